@@ -1,0 +1,34 @@
+"""The controller interface shared by every expert of the suite."""
+
+from __future__ import annotations
+
+import abc
+from typing import Any
+
+import numpy as np
+
+
+class Controller(abc.ABC):
+    """An expert policy: acts from the observation alone plus its own memory.
+
+    A controller is built from the environment's ``design_constants`` (control period,
+    actuator limits, geometry: fixed figures, never the live simulator state) and is stepped
+    once per environment step at the environment's control rate.
+    """
+
+    def __init__(self, design_constants: dict[str, Any]):
+        self.constants = dict(design_constants)
+        self.dt = float(self.constants["dt"])
+
+    @abc.abstractmethod
+    def reset(self) -> None:
+        """Forget everything remembered from the previous episode."""
+
+    @abc.abstractmethod
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Return the normalized action in [-1, 1] for this observation."""
+
+    def ctrl_to_action(self, ctrl: np.ndarray) -> np.ndarray:
+        """Actuator units (ctrlrange) to a clipped normalized action."""
+        mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
+        return np.clip((np.asarray(ctrl, dtype=np.float64) - mid) / half, -1.0, 1.0)

@@ -1,0 +1,30 @@
+"""legged_envs: legged running on classic controllers, as Gymnasium environments on MuJoCo.
+
+Importing the package registers the suite's environments with Gymnasium::
+
+    import gymnasium as gym
+    import legged_envs  # noqa: F401
+
+    env = gym.make("RaibertHopper-v0")
+"""
+
+from gymnasium.envs.registration import register, registry
+
+__version__ = "0.1.0"
+
+#: (id, entry point, max_episode_steps) of every environment in the suite
+ENVIRONMENTS = (
+    ("RaibertHopper-v0", "legged_envs.raibert_hopper:RaibertHopperEnv", 1000),
+)
+
+ENV_IDS = tuple(env_id for env_id, _, _ in ENVIRONMENTS)
+
+
+def register_envs() -> None:
+    """Register the suite's environments (idempotent)."""
+    for env_id, entry_point, max_steps in ENVIRONMENTS:
+        if env_id not in registry:
+            register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+
+
+register_envs()

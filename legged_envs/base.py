@@ -1,0 +1,326 @@
+"""Shared machinery for the suite's MuJoCo environments.
+
+Every environment of the suite derives from :class:`LeggedMujocoEnv`, which adds to
+Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
+
+* normalized actions in ``[-1, 1]`` mapped linearly onto each actuator's ``ctrlrange``,
+  with clear errors for malformed actions (wrong shape, NaN, inf) and clipping of
+  out-of-range values;
+* a *command* (desired speed) sampled per episode from a configurable range, optionally
+  resampled mid-episode, and fixed with ``reset(options={"command": value})``;
+* reward terms that appear one by one in ``info`` (``reward_<name>``) and add up exactly to
+  the reward;
+* fall termination with ``info["termination_reason"]``, and a simulation that becomes
+  unstable ends the episode (reason ``"simulation_unstable"``) instead of raising or
+  returning NaN;
+* pickling and ``copy.deepcopy`` that keep the full simulator state (``mjSTATE_INTEGRATION``),
+  the random generator and the environment's own memory (estimators, command, timers);
+* ``design_constants``: the fixed figures a controller may be designed with (control
+  period, actuator limits, geometry), computed from the model and the constructor
+  keywords, never from the live state.
+"""
+
+from __future__ import annotations
+
+import copy
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco import MujocoEnv
+
+DEFAULT_SIZE = 480
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+
+
+def asset_path(file_name: str) -> str:
+    """Absolute path of a model file shipped in the package's ``assets`` folder."""
+    return str(resources.files("legged_envs.assets").joinpath(file_name))
+
+
+def resolve_model_path(xml_file: str | None, default_file: str) -> str:
+    """Resolve ``xml_file`` (``None``: the packaged default) to an existing file path."""
+    path = Path(asset_path(default_file) if xml_file is None else xml_file).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"xml_file {str(path)!r} does not exist; pass the path of an MJCF file "
+            f"or leave xml_file=None for the packaged model {default_file!r}"
+        )
+    return str(path.resolve())
+
+
+def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarray:
+    """Return the command range as an array of shape ``(len(names), 2)`` (low, high)."""
+    arr = np.asarray(command_range, dtype=np.float64)
+    if arr.shape == (2,) and len(names) == 1:
+        arr = arr.reshape(1, 2)
+    if arr.shape != (len(names), 2) or not np.isfinite(arr).all() or (arr[:, 0] > arr[:, 1]).any():
+        raise ValueError(
+            f"command_range must give a finite (low, high) pair with low <= high for each of "
+            f"{list(names)}, i.e. shape {(len(names), 2)}; got {command_range!r}"
+        )
+    return arr
+
+
+class LeggedMujocoEnv(MujocoEnv):
+    """Base class; see the module docstring. Subclasses define the robot."""
+
+    metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
+
+    #: names of the command components, e.g. ``("forward_speed",)``
+    command_names: tuple[str, ...] = ()
+    #: attributes holding the environment's own memory, saved by pickle/deepcopy
+    _memory_attrs: tuple[str, ...] = ()
+
+    def __init__(
+        self,
+        *,
+        model_path: str,
+        frame_skip: int,
+        observation_size: int,
+        command_range: Any,
+        command_resample_interval: float | None,
+        reset_noise_scale: float,
+        render_mode: str | None,
+        width: int,
+        height: int,
+        camera_id: int | None,
+        camera_name: str | None,
+        default_camera_config: dict[str, float] | None,
+    ):
+        if not (isinstance(frame_skip, int | np.integer) and frame_skip >= 1):
+            raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode {render_mode!r} is not supported; use one of "
+                f"{self.metadata['render_modes']} or None"
+            )
+        if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
+            raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
+        if command_resample_interval is not None and not command_resample_interval > 0:
+            raise ValueError(
+                "command_resample_interval must be a positive number of seconds or None, "
+                f"got {command_resample_interval!r}"
+            )
+        self._command_range = parse_command_range(command_range, self.command_names)
+        self._command_resample_interval = command_resample_interval
+        self._reset_noise_scale = float(reset_noise_scale)
+
+        observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size,), dtype=np.float64)
+        MujocoEnv.__init__(
+            self,
+            model_path,
+            int(frame_skip),
+            observation_space=observation_space,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_id=camera_id,
+            camera_name=camera_name,
+            default_camera_config=default_camera_config,
+        )
+        self.metadata = {**type(self).metadata, "render_fps": int(np.round(1.0 / self.dt))}
+
+        low, high = self.model.actuator_ctrlrange.T.copy()
+        self._ctrl_mid = (high + low) / 2.0
+        self._ctrl_half = (high - low) / 2.0
+        self._actuator_names = tuple(
+            mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(self.model.nu)
+        )
+        self._state_buffer = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
+        self._command = self._command_range.mean(axis=1)
+        self._time_since_command = 0.0
+        self._last_obs: np.ndarray | None = None
+        self._badqacc_seen = 0
+
+    # ----------------------------------------------------------------- spaces
+    def _set_action_space(self):
+        nu = self.model.nu
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(nu,), dtype=np.float32)
+        return self.action_space
+
+    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
+        """Map a normalized action in [-1, 1] to actuator controls (ctrlrange units)."""
+        return self._ctrl_mid + self._ctrl_half * action
+
+    def ctrl_to_action(self, ctrl: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`action_to_ctrl`: actuator controls to a normalized action."""
+        return (np.asarray(ctrl, dtype=np.float64) - self._ctrl_mid) / self._ctrl_half
+
+    def _validate_action(self, action: Any) -> np.ndarray:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"action must be a numeric array of shape {self.action_space.shape}; got {action!r}"
+            ) from exc
+        if a.shape != self.action_space.shape:
+            raise ValueError(
+                f"action has shape {a.shape}, expected {self.action_space.shape} "
+                f"(one entry per actuator: {list(self._actuator_names)})"
+            )
+        finite = np.isfinite(a)
+        if not finite.all():
+            bad = np.flatnonzero(~finite)
+            names = [self._actuator_names[i] for i in bad]
+            raise ValueError(
+                f"action entries {bad.tolist()} ({names}) are not finite: {a[bad].tolist()}; "
+                "actions must be finite numbers in [-1, 1] (values outside are clipped)"
+            )
+        return np.clip(a, -1.0, 1.0)
+
+    # ---------------------------------------------------------------- command
+    @property
+    def command(self) -> np.ndarray:
+        """The current command (copy), in the units of ``command_names``."""
+        return self._command.copy()
+
+    def _sample_command(self) -> np.ndarray:
+        low, high = self._command_range.T
+        return self.np_random.uniform(low, high)
+
+    def _parse_command_option(self, value: Any) -> np.ndarray:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+        if arr.shape != (len(self.command_names),) or not np.isfinite(arr).all():
+            raise ValueError(
+                f"options['command'] must be {len(self.command_names)} finite number(s) "
+                f"{list(self.command_names)}; got {value!r}"
+            )
+        return arr
+
+    # ------------------------------------------------------------------- reset
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        options = {} if options is None else dict(options)
+        unknown = set(options) - self._reset_option_names()
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {sorted(unknown)}; supported: {sorted(self._reset_option_names())}"
+            )
+        # seed first so that the command and the noise come from the seeded generator
+        super(MujocoEnv, self).reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        self._badqacc_seen = 0
+        if "command" in options:
+            self._command = self._parse_command_option(options["command"])
+            self._command_fixed = True
+        else:
+            self._command = self._sample_command()
+            self._command_fixed = False
+        self._time_since_command = 0.0
+        obs = self.reset_model()
+        self._last_obs = obs
+        if self.render_mode == "human":
+            self.render()
+        return obs, self._reset_info()
+
+    def _reset_option_names(self) -> set[str]:
+        return {"command"}
+
+    def _reset_info(self) -> dict[str, Any]:
+        return {"command": self.command, **self._state_info()}
+
+    # -------------------------------------------------------------------- step
+    def step(self, action):
+        a = self._validate_action(action)
+        self.data.ctrl[:] = self.action_to_ctrl(a)
+        length_before = self.data.actuator_length.copy()
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+
+        reason = self._instability_reason()
+        if reason is not None:
+            # MuJoCo has reset or corrupted the state: end the episode with the last good
+            # observation and no reward, instead of propagating NaN.
+            info = {"command": self.command, "termination_reason": reason}
+            info.update({f"reward_{k}": 0.0 for k in self._reward_term_names()})
+            return self._last_obs.copy(), 0.0, True, False, info
+
+        self._advance_command()
+        self._update_estimators()
+        obs = self._get_obs()
+        work = np.abs(self.data.actuator_force * (self.data.actuator_length - length_before))
+        terms = self._reward_terms(a, work)
+        reward = 0.0
+        for value in terms.values():
+            reward += value
+        info = {"command": self.command, **self._state_info(), "actuator_work": float(work.sum())}
+        for name, value in terms.items():
+            info[f"reward_{name}"] = value
+        fall = self._fall_reason()
+        if fall is not None:
+            info["termination_reason"] = fall
+        self._last_obs = obs
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, fall is not None, False, info
+
+    def _advance_command(self) -> None:
+        self._time_since_command += self.dt
+        interval = self._command_resample_interval
+        if interval is not None and not self._command_fixed and self._time_since_command >= interval - 1e-9:
+            self._command = self._sample_command()
+            self._time_since_command = 0.0
+
+    def _instability_reason(self) -> str | None:
+        badqacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        if badqacc > self._badqacc_seen:
+            self._badqacc_seen = badqacc
+            return "simulation_unstable"
+        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
+            return "simulation_unstable"
+        return None
+
+    # ------------------------------------------------- to be defined by robots
+    def _update_estimators(self) -> None:
+        """Update on-board estimators after the physics step (default: none)."""
+
+    def reset_model(self) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _get_obs(self) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _reward_term_names(self) -> tuple[str, ...]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
+        raise NotImplementedError  # pragma: no cover - abstract
+
+    def _fall_reason(self) -> str | None:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _state_info(self) -> dict[str, Any]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    @property
+    def design_constants(self) -> dict[str, Any]:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    # ------------------------------------------------------- pickle and copy
+    def _store_init_kwargs(self, local_vars: dict[str, Any]) -> None:
+        self._init_kwargs = {k: v for k, v in local_vars.items() if k not in ("self", "__class__")}
+
+    def __getstate__(self) -> dict[str, Any]:
+        mujoco.mj_getState(self.model, self.data, self._state_buffer, _STATE_SPEC)
+        memory_attrs = ("_command", "_command_fixed", "_time_since_command", "_last_obs", "_badqacc_seen")
+        return {
+            "init_kwargs": self._init_kwargs,
+            "physics": self._state_buffer.copy(),
+            "warning_counts": [w.number for w in self.data.warning],
+            "np_random": copy.deepcopy(self._np_random),
+            "np_random_seed": self._np_random_seed,
+            "memory": {k: copy.deepcopy(getattr(self, k, None)) for k in memory_attrs + self._memory_attrs},
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        type(self).__init__(self, **state["init_kwargs"])
+        mujoco.mj_setState(self.model, self.data, state["physics"], _STATE_SPEC)
+        for warning, count in zip(self.data.warning, state["warning_counts"], strict=True):
+            warning.number = count
+        mujoco.mj_forward(self.model, self.data)
+        self._np_random = state["np_random"]
+        self._np_random_seed = state["np_random_seed"]
+        for key, value in state["memory"].items():
+            setattr(self, key, value)

@@ -1,0 +1,261 @@
+"""RaibertHopper-v0: Raibert's planar one-leg hopper (seed 000, Sec. II)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
+
+DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 4.0, "lookat": np.array([0.0, 0.0, 0.8]), "elevation": -5.0}
+
+#: names of the observation entries, in order (see the class docstring for units)
+OBSERVATION_NAMES = (
+    "pitch",
+    "pitch_rate",
+    "hip_angle",
+    "hip_rate",
+    "thrust_position",
+    "thrust_velocity",
+    "spring_compression",
+    "spring_compression_rate",
+    "leg_length",
+    "leg_length_rate",
+    "foot_contact",
+    "height_estimate",
+    "forward_velocity_estimate",
+    "vertical_velocity_estimate",
+    "command_forward_speed",
+)
+OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
+
+
+class RaibertHopperEnv(LeggedMujocoEnv):
+    r"""Raibert's planar one-leg hopper, commanded to run at a desired forward speed.
+
+    A 10 kg body and a 1 kg telescoping leg joined by a hip hinge, held to the sagittal plane
+    (model: ``assets/raibert_hopper.xml``, where every physical figure and its source is
+    listed). The leg's axial spring (1000 N/m) acts in series with a hydraulic thrust actuator,
+    so hopping is a resonant bounce that the thrust sustains.
+
+    **Control period.** ``dt = timestep * frame_skip`` = 0.0005 s x 20 = 0.01 s (100 Hz).
+
+    **Action** (normalized to [-1, 1], mapped linearly onto each actuator's range; values
+    outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``):
+
+    ===== ============== ========================================= ============
+    index name           meaning                                   range
+    ===== ============== ========================================= ============
+    0     hip_torque     torque on the leg about the hip            -150..150 N m
+    1     leg_thrust     set point of the hydraulic thrust servo    -0.1..0.2 m
+    ===== ============== ========================================= ============
+
+    **Observation** (float64): only what the machine measured or estimated on board. The
+    estimates (11-13) come from leg kinematics during stance (foot assumed fixed) and ballistic
+    propagation in flight, as on the machine; they never read the simulator's root state.
+
+    ===== =========================== =====================================================
+    index name                        unit / meaning
+    ===== =========================== =====================================================
+    0     pitch                       rad, body inclination, positive nose down (gyro)
+    1     pitch_rate                  rad/s
+    2     hip_angle                   rad, leg relative to body, positive foot backwards
+    3     hip_rate                    rad/s
+    4     thrust_position             m, hydraulic actuator extension
+    5     thrust_velocity             m/s
+    6     spring_compression          m, 0 = unloaded
+    7     spring_compression_rate     m/s
+    8     leg_length                  m, hip to foot centre
+    9     leg_length_rate             m/s
+    10    foot_contact                1 if the foot switch is closed, else 0
+    11    height_estimate             m, hip above the ground
+    12    forward_velocity_estimate   m/s
+    13    vertical_velocity_estimate  m/s
+    14    command_forward_speed       m/s, the commanded forward speed
+    ===== =========================== =====================================================
+
+    **Reward** = ``tracking + alive + upright + energy``, each also in ``info["reward_<name>"]``:
+    ``tracking = w_track * exp(-((v_x - v_cmd) / 0.25)^2)`` with ``v_x`` the true hip velocity;
+    ``alive = w_alive``; ``upright = -w_upright * pitch^2``; ``energy = -w_energy * sum |F dl|``
+    (actuator work over the step, J).
+
+    **Termination**: the body tips past ``max_pitch`` (``"body_tipped"``) or the hip falls
+    below ``min_hip_height`` (``"body_too_low"``), or the simulation becomes unstable
+    (``"simulation_unstable"``); the reason is in ``info["termination_reason"]``.
+    Truncation: ``max_episode_steps`` (1000 steps = 10 s by default, via ``gymnasium.make``).
+
+    **Info**: ``x_position``, ``x_velocity`` (true hip position / velocity, m, m/s), ``z_position``,
+    ``pitch``, ``command``, ``actuator_work`` and the reward terms.
+    """
+
+    command_names = ("forward_speed",)
+    _memory_attrs = ("_estimate", "_was_in_contact")
+
+    def __init__(
+        self,
+        xml_file: str | None = None,
+        frame_skip: int = 20,
+        command_range: Any = (0.0, 1.0),
+        command_resample_interval: float | None = None,
+        tracking_reward_weight: float = 1.0,
+        alive_reward_weight: float = 0.5,
+        upright_reward_weight: float = 1.0,
+        energy_cost_weight: float = 0.01,
+        tracking_sigma: float = 0.25,
+        max_pitch: float = 0.8,
+        min_hip_height: float = 0.45,
+        reset_noise_scale: float = 0.01,
+        render_mode: str | None = None,
+        width: int = DEFAULT_SIZE,
+        height: int = DEFAULT_SIZE,
+        camera_id: int | None = None,
+        camera_name: str | None = None,
+        default_camera_config: dict[str, Any] | None = None,
+    ):
+        self._store_init_kwargs(locals())
+        self._weights = {
+            "tracking": float(tracking_reward_weight),
+            "alive": float(alive_reward_weight),
+            "upright": float(upright_reward_weight),
+            "energy": float(energy_cost_weight),
+        }
+        self._tracking_sigma = float(tracking_sigma)
+        self._max_pitch = float(max_pitch)
+        self._min_hip_height = float(min_hip_height)
+        super().__init__(
+            model_path=resolve_model_path(xml_file, "raibert_hopper.xml"),
+            frame_skip=frame_skip,
+            observation_size=len(OBSERVATION_NAMES),
+            command_range=command_range,
+            command_resample_interval=command_resample_interval,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_id=camera_id,
+            camera_name=camera_name,
+            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+        )
+        m = self.model
+        self._foot_radius = float(m.geom("foot").size[0])
+        self._rest_length = float(-m.geom("foot").pos[2])
+        self._touch_adr = int(m.sensor("foot_touch").adr[0])
+        self._gravity = float(-m.opt.gravity[2])
+        self._estimate = np.zeros(3)  # height, forward velocity, vertical velocity
+        self._was_in_contact = True
+
+    # ------------------------------------------------------------------ model
+    @property
+    def design_constants(self) -> dict[str, Any]:
+        """Fixed figures a controller may be designed with (from the model and keywords)."""
+        m = self.model
+        return {
+            "dt": self.dt,
+            "gravity": self._gravity,
+            "total_mass": float(m.body_subtreemass[m.body("body").id]),
+            "rest_leg_length": self._rest_length,
+            "foot_radius": self._foot_radius,
+            "spring_stiffness": float(m.jnt_stiffness[m.joint("leg_spring").id]),
+            "hip_torque_limit": float(m.actuator("hip_torque").ctrlrange[1]),
+            "thrust_range": tuple(float(v) for v in m.actuator("leg_thrust").ctrlrange),
+            "hip_range": tuple(float(v) for v in m.jnt_range[m.joint("hip").id]),
+            "ctrl_mid": self._ctrl_mid.copy(),
+            "ctrl_half": self._ctrl_half.copy(),
+        }
+
+    def reset_model(self) -> np.ndarray:
+        noise = self._reset_noise_scale
+        qpos = self.init_qpos.copy()
+        qvel = self.init_qvel.copy()
+        # Standing at rest: foot on the ground with the spring at its static compression.
+        static_compression = float(self.model.body_subtreemass[1]) * self._gravity / float(
+            self.model.jnt_stiffness[self.model.joint("leg_spring").id]
+        )
+        qpos[5] = static_compression
+        qpos[1] = self._rest_length - static_compression + self._foot_radius
+        qpos[2] += self.np_random.uniform(-noise, noise)
+        qpos[3] += self.np_random.uniform(-noise, noise)
+        qvel[:] += self.np_random.uniform(-noise, noise, size=qvel.shape)
+        self.set_state(qpos, qvel)
+        self._was_in_contact = True
+        self._update_estimate(force_stance=True)  # it starts standing on its foot
+        return self._get_obs()
+
+    # ------------------------------------------------------------ estimation
+    def _update_estimate(self, force_stance: bool = False) -> None:
+        """On-board estimate of hip height and velocity from leg kinematics (foot fixed in
+        stance) and ballistic flight, as the machines of seed 000 did."""
+        qpos, qvel = self.data.qpos, self.data.qvel
+        in_contact = force_stance or self.data.sensordata[self._touch_adr] > 1.0
+        leg_length = self._rest_length + qpos[4] - qpos[5]
+        leg_rate = qvel[4] - qvel[5]
+        beta = qpos[2] + qpos[3]  # absolute leg angle from vertical, foot backwards positive
+        beta_rate = qvel[2] + qvel[3]
+        if in_contact:
+            s, c = np.sin(beta), np.cos(beta)
+            self._estimate[0] = leg_length * c + self._foot_radius
+            self._estimate[1] = leg_rate * s + leg_length * c * beta_rate
+            self._estimate[2] = leg_rate * c - leg_length * s * beta_rate
+        else:
+            dt = self.dt
+            self._estimate[0] += self._estimate[2] * dt - 0.5 * self._gravity * dt * dt
+            self._estimate[2] -= self._gravity * dt
+        self._was_in_contact = in_contact
+
+    def _get_obs(self) -> np.ndarray:
+        qpos, qvel = self.data.qpos, self.data.qvel
+        contact = 1.0 if self.data.sensordata[self._touch_adr] > 1.0 else 0.0
+        return np.array(
+            [
+                qpos[2],
+                qvel[2],
+                qpos[3],
+                qvel[3],
+                qpos[4],
+                qvel[4],
+                qpos[5],
+                qvel[5],
+                self._rest_length + qpos[4] - qpos[5],
+                qvel[4] - qvel[5],
+                contact,
+                self._estimate[0],
+                self._estimate[1],
+                self._estimate[2],
+                self._command[0],
+            ]
+        )
+
+    def _update_estimators(self) -> None:
+        self._update_estimate()
+
+    # ----------------------------------------------------------------- reward
+    def _reward_term_names(self) -> tuple[str, ...]:
+        return ("tracking", "alive", "upright", "energy")
+
+    def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
+        w = self._weights
+        speed_error = (self.data.qvel[0] - self._command[0]) / self._tracking_sigma
+        pitch = self.data.qpos[2]
+        return {
+            "tracking": w["tracking"] * float(np.exp(-speed_error * speed_error)),
+            "alive": w["alive"],
+            "upright": -w["upright"] * float(pitch * pitch),
+            "energy": -w["energy"] * float(work.sum()),
+        }
+
+    def _fall_reason(self) -> str | None:
+        if abs(self.data.qpos[2]) > self._max_pitch:
+            return "body_tipped"
+        if self.data.qpos[1] < self._min_hip_height:
+            return "body_too_low"
+        return None
+
+    def _state_info(self) -> dict[str, Any]:
+        return {
+            "x_position": float(self.data.qpos[0]),
+            "z_position": float(self.data.qpos[1]),
+            "x_velocity": float(self.data.qvel[0]),
+            "pitch": float(self.data.qpos[2]),
+        }
+
