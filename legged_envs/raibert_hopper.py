@@ -26,6 +26,7 @@ OBSERVATION_NAMES = (
     "height_estimate",
     "forward_velocity_estimate",
     "vertical_velocity_estimate",
+    "com_offset",
     "command_forward_speed",
 )
 OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
@@ -52,8 +53,11 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     ===== ============== ========================================= ============
 
     **Observation** (float64): only what the machine measured or estimated on board. The
-    estimates (11-13) come from leg kinematics during stance (foot assumed fixed) and ballistic
-    propagation in flight, as on the machine; they never read the simulator's root state.
+    estimates (11-14) come from the joint sensors and the model's geometry: leg kinematics
+    during stance (foot assumed fixed), ballistic propagation in flight (the centre of mass
+    keeps its horizontal velocity), as on the machine; they never read the simulator's root
+    state. The centre-of-mass velocity adds to the hip velocity the rate of change of
+    ``com_offset`` over the last control period.
 
     ===== =========================== =====================================================
     index name                        unit / meaning
@@ -70,9 +74,10 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     9     leg_length_rate             m/s
     10    foot_contact                1 if the foot switch is closed, else 0
     11    height_estimate             m, hip above the ground
-    12    forward_velocity_estimate   m/s
-    13    vertical_velocity_estimate  m/s
-    14    command_forward_speed       m/s, the commanded forward speed
+    12    forward_velocity_estimate   m/s, of the centre of mass (held through flight)
+    13    vertical_velocity_estimate  m/s, of the hip
+    14    com_offset                  m, centre of mass ahead of the hip (from kinematics)
+    15    command_forward_speed       m/s, the commanded forward speed
     ===== =========================== =====================================================
 
     **Reward** = ``tracking + alive + upright + energy``, each also in ``info["reward_<name>"]``:
@@ -90,7 +95,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     """
 
     command_names = ("forward_speed",)
-    _memory_attrs = ("_estimate", "_was_in_contact")
+    _memory_attrs = ("_estimate", "_com_offset")
 
     def __init__(
         self,
@@ -142,8 +147,9 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         self._rest_length = float(-m.geom("foot").pos[2])
         self._touch_adr = int(m.sensor("foot_touch").adr[0])
         self._gravity = float(-m.opt.gravity[2])
-        self._estimate = np.zeros(3)  # height, forward velocity, vertical velocity
-        self._was_in_contact = True
+        self._body_id = m.body("body").id
+        self._estimate = np.zeros(3)  # hip height, COM forward velocity, hip vertical velocity
+        self._com_offset = 0.0
 
     # ------------------------------------------------------------------ model
     @property
@@ -173,12 +179,13 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             self.model.jnt_stiffness[self.model.joint("leg_spring").id]
         )
         qpos[5] = static_compression
-        qpos[1] = self._rest_length - static_compression + self._foot_radius
+        # 2 mm of contact penetration so the foot switch reads closed from the first step
+        qpos[1] = self._rest_length - static_compression + self._foot_radius - 0.002
         qpos[2] += self.np_random.uniform(-noise, noise)
         qpos[3] += self.np_random.uniform(-noise, noise)
         qvel[:] += self.np_random.uniform(-noise, noise, size=qvel.shape)
         self.set_state(qpos, qvel)
-        self._was_in_contact = True
+        self._com_offset = self._measure_com_offset()
         self._update_estimate(force_stance=True)  # it starts standing on its foot
         return self._get_obs()
 
@@ -192,16 +199,23 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         leg_rate = qvel[4] - qvel[5]
         beta = qpos[2] + qpos[3]  # absolute leg angle from vertical, foot backwards positive
         beta_rate = qvel[2] + qvel[3]
+        com_offset = self._measure_com_offset()
+        com_offset_rate = (com_offset - self._com_offset) / self.dt
+        self._com_offset = com_offset
         if in_contact:
             s, c = np.sin(beta), np.cos(beta)
             self._estimate[0] = leg_length * c + self._foot_radius
-            self._estimate[1] = leg_rate * s + leg_length * c * beta_rate
+            self._estimate[1] = leg_rate * s + leg_length * c * beta_rate + com_offset_rate
             self._estimate[2] = leg_rate * c - leg_length * s * beta_rate
         else:
             dt = self.dt
             self._estimate[0] += self._estimate[2] * dt - 0.5 * self._gravity * dt * dt
             self._estimate[2] -= self._gravity * dt
-        self._was_in_contact = in_contact
+
+    def _measure_com_offset(self) -> float:
+        """Horizontal position of the centre of mass relative to the hip: a function of the
+        measured joint angles and the model's mass distribution only."""
+        return float(self.data.subtree_com[self._body_id, 0] - self.data.xpos[self._body_id, 0])
 
     def _get_obs(self) -> np.ndarray:
         qpos, qvel = self.data.qpos, self.data.qvel
@@ -222,6 +236,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
                 self._estimate[0],
                 self._estimate[1],
                 self._estimate[2],
+                self._com_offset,
                 self._command[0],
             ]
         )

@@ -1,0 +1,429 @@
+"""The experts as Stable-Baselines3 policies, demonstrations, and behaviour cloning.
+
+* :class:`ExpertPolicy` — SB3's ``predict`` signature on top of the suite's controllers, one
+  controller per sub-environment of a vector env, each reset on ``episode_start``; usable with
+  :func:`stable_baselines3.common.evaluation.evaluate_policy`.
+* :func:`collect_demonstrations` / :func:`record_demonstrations` /
+  :func:`save_demonstrations` / :func:`load_demonstrations` — expert roll-outs as ``.npz``
+  files (``observations``, ``actions``, ``rewards``, ``episode_starts``, ``dones``), written
+  atomically.
+* :func:`behavior_clone` — supervised pre-training of an SB3 PPO / SAC / TD3 / TQC policy on
+  demonstrations (MSE on the deterministic action: the Gaussian mean for PPO, whose ``log_std``
+  is also set low, the squashed actor mean for SAC/TQC, the actor for TD3).
+
+Behaviour cloning is written directly against SB3 and torch on purpose: the ``imitation``
+package pins old Gymnasium / SB3 versions incompatible with this suite's (Gymnasium >= 1.0,
+SB3 >= 2.4).
+
+**Observation normalization.** The expert must read *raw* observations. Under
+``VecNormalize`` the observation handed to ``predict`` is normalized, so an
+:class:`ExpertPolicy` built from a VecEnv that contains a ``VecNormalize`` (``norm_obs=True``)
+reads the raw observation of the latest ``step``/``reset`` with ``VecNormalize.get_original_obs()``
+instead of the argument (it checks the shapes agree). That is exactly right inside
+``evaluate_policy`` and any loop that calls ``predict`` on the observation the VecEnv just
+returned. Elsewhere, build it with ``obs_source=None`` and pass raw observations yourself
+(``vec_normalize.unnormalize_obs`` is *not* exact: the normalized observation is clipped).
+
+**Residual environments.** In an environment wrapped by
+:class:`legged_envs.wrappers.ResidualActionWrapper` the expert is the zero residual, so an
+ExpertPolicy built from such a VecEnv returns zeros (the wrappers run the controllers).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines import expert_class_for, make_expert
+from baselines.base import Controller
+
+DEMO_KEYS = ("observations", "actions", "rewards", "episode_starts", "dones")
+
+
+def _unwrap_vec(venv: Any) -> tuple[Any, Any]:
+    """(innermost VecEnv, the first VecNormalize with norm_obs on the way, or None)."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+
+    normalizer = None
+    v = venv
+    while isinstance(v, VecEnvWrapper):
+        if normalizer is None and isinstance(v, VecNormalize) and v.norm_obs:
+            normalizer = v
+        v = v.venv
+    return v, normalizer
+
+
+def controllers_from_venv(venv: Any, **controller_kwargs: Any) -> list[Controller]:
+    """One fresh expert controller per sub-environment of ``venv`` (any SB3 VecEnv)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    base, _ = _unwrap_vec(venv)
+    if isinstance(base, DummyVecEnv):
+        return [make_expert(env, **controller_kwargs) for env in base.envs]
+    # sub-environments live elsewhere (SubprocVecEnv): fetch the class and the constants
+    constants = venv.get_attr("design_constants")
+    specs = venv.get_attr("spec")
+    controllers = []
+    for i, (spec, dc) in enumerate(zip(specs, constants, strict=True)):
+        entry = getattr(spec, "entry_point", None)
+        if isinstance(entry, str) and ":" in entry:
+            class_name = entry.split(":")[1]
+        else:  # not made by gymnasium.make from a string entry point: ask the env itself
+            class_name = type(venv.get_attr("unwrapped", indices=[i])[0]).__name__
+        controllers.append(expert_class_for(class_name)(dc, **controller_kwargs))
+    return controllers
+
+
+class ExpertPolicy:
+    """The suite's expert controllers behind SB3's ``predict`` interface.
+
+    Build it from a VecEnv (``ExpertPolicy(venv)``), or from an env id
+    (``ExpertPolicy.from_env_id("RaibertHopper-v0", n_envs=4)``), or from a list of controllers.
+
+    :param venv: the VecEnv the policy will act in; one controller per sub-environment.
+    :param controllers: alternatively, the controllers themselves (one per sub-environment).
+    :param obs_source: where raw observations come from: ``"auto"`` (default) reads
+        ``VecNormalize.get_original_obs()`` when ``venv`` normalizes observations (see the
+        module docstring), ``None`` always uses the ``observation`` argument, or a
+        ``VecNormalize`` to read from.
+    :param controller_kwargs: passed to each controller's constructor.
+    """
+
+    def __init__(
+        self,
+        venv: Any = None,
+        *,
+        controllers: Sequence[Controller] | None = None,
+        obs_source: Any = "auto",
+        **controller_kwargs: Any,
+    ):
+        self.residual = False
+        self._normalizer = None
+        if venv is not None:
+            from legged_envs.wrappers import ResidualActionWrapper
+
+            wrapped = venv.env_is_wrapped(ResidualActionWrapper)
+            if any(wrapped) and not all(wrapped):
+                raise ValueError("some but not all sub-environments are residual: cannot act in both")
+            self.residual = all(wrapped)
+            _, normalizer = _unwrap_vec(venv)
+            if obs_source == "auto":
+                self._normalizer = normalizer
+            self.action_shape = venv.action_space.shape
+            self.n_envs = venv.num_envs
+            if controllers is None and not self.residual:
+                controllers = controllers_from_venv(venv, **controller_kwargs)
+        elif controllers is None:
+            raise ValueError("ExpertPolicy needs a VecEnv or a list of controllers")
+        if obs_source not in ("auto", None):
+            self._normalizer = obs_source
+        if controllers is not None:
+            self.controllers = list(controllers)
+            self.n_envs = len(self.controllers)
+        else:
+            self.controllers = []
+        if venv is None:
+            self.action_shape = None
+        self._started = False
+
+    @classmethod
+    def from_env_id(
+        cls, env_id: str, n_envs: int = 1, env_kwargs: dict[str, Any] | None = None, **controller_kwargs
+    ) -> ExpertPolicy:
+        """Controllers for ``n_envs`` sub-environments of ``gymnasium.make(env_id, **env_kwargs)``."""
+        import gymnasium as gym
+
+        import legged_envs  # noqa: F401
+
+        env = gym.make(env_id, **(env_kwargs or {}))
+        try:
+            controllers = [make_expert(env, **controller_kwargs) for _ in range(n_envs)]
+            policy = cls(controllers=controllers)
+            policy.action_shape = env.action_space.shape
+        finally:
+            env.close()
+        return policy
+
+    def reset(self, indices: Sequence[int] | None = None) -> None:
+        for i in range(len(self.controllers)) if indices is None else indices:
+            self.controllers[i].reset()
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """Expert actions for a batch of observations (or a single one), SB3 style.
+
+        ``episode_start[i]`` (as passed by ``evaluate_policy``) resets controller ``i`` before
+        it acts; the very first call resets every controller. ``deterministic`` is accepted
+        for compatibility: the experts are deterministic.
+        """
+        obs = np.asarray(observation)
+        if self._normalizer is not None:
+            raw = np.asarray(self._normalizer.get_original_obs())
+            if raw.shape != obs.shape and raw.shape[1:] != obs.shape:
+                raise ValueError(
+                    f"observation of shape {obs.shape} does not match the VecNormalize's raw "
+                    f"observation {raw.shape}: call predict on the observation the VecEnv just returned"
+                )
+            obs = raw.reshape(obs.shape)
+        single = obs.ndim == 1
+        batch = obs[None] if single else obs
+        if self.residual:
+            zeros = np.zeros((batch.shape[0], *self.action_shape), dtype=np.float32)
+            return (zeros[0] if single else zeros), state
+        if batch.shape[0] != len(self.controllers):
+            raise ValueError(
+                f"got {batch.shape[0]} observation(s) but the policy has {len(self.controllers)} "
+                "controller(s), one per sub-environment"
+            )
+        if not self._started:
+            self.reset()
+            self._started = True
+        elif episode_start is not None:
+            starts = np.asarray(episode_start, dtype=bool).reshape(-1)
+            for i in np.flatnonzero(starts):
+                self.controllers[i].reset()
+        # float64, as the controllers compute them: exactly what running them directly gives
+        actions = np.stack(
+            [np.asarray(c.act(o), dtype=np.float64) for c, o in zip(self.controllers, batch, strict=True)]
+        )
+        return (actions[0] if single else actions), state
+
+    def __call__(self, observation: np.ndarray, state: Any = None, episode_start: Any = None):
+        return self.predict(observation, state, episode_start)[0]
+
+
+# --------------------------------------------------------------------------- demonstrations
+def atomic_write_bytes(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
+    """Call ``write(file)`` on a temporary file next to ``path``, fsync, then ``os.replace``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:  # make the rename itself durable
+        dir_fd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dir_fd)
+        finally:
+            os.close(dir_fd)
+    except OSError:  # pragma: no cover - some file systems refuse directory fsync
+        pass
+
+
+def collect_demonstrations(
+    venv: Any, n_steps: int, policy: Any = None, *, seed: int | None = None
+) -> dict[str, np.ndarray]:
+    """Roll ``policy`` (default: the expert) out in ``venv`` for ``n_steps`` vector steps.
+
+    Returns arrays of shape ``(n_steps * n_envs, ...)`` in time-major order (step 0 of every
+    sub-env, then step 1, ...): ``observations`` (as the VecEnv returns them; give a VecEnv
+    without VecNormalize to record raw observations), ``actions`` (what the policy chose),
+    ``rewards``, ``episode_starts`` (the observation is the first of an episode) and ``dones``.
+    """
+    if n_steps < 1:
+        raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+    policy = ExpertPolicy(venv) if policy is None else policy
+    if seed is not None:
+        venv.seed(seed)
+    obs = venv.reset()
+    starts = np.ones(venv.num_envs, dtype=bool)
+    out: dict[str, list] = {k: [] for k in DEMO_KEYS}
+    for _ in range(n_steps):
+        actions, _ = policy.predict(obs, episode_start=starts, deterministic=True)
+        next_obs, rewards, dones, _ = venv.step(actions)
+        out["observations"].append(np.array(obs))
+        out["actions"].append(np.array(actions))
+        out["rewards"].append(np.array(rewards))
+        out["episode_starts"].append(starts.copy())
+        out["dones"].append(np.array(dones, dtype=bool))
+        obs, starts = next_obs, np.asarray(dones, dtype=bool)
+    return {k: np.concatenate(v, axis=0) for k, v in out.items()}
+
+
+def save_demonstrations(path: str | os.PathLike, demos: dict[str, np.ndarray]) -> Path:
+    """Write demonstrations to ``path`` (``.npz``) atomically; returns the path."""
+    missing = [k for k in DEMO_KEYS if k not in demos]
+    if missing:
+        raise ValueError(f"demonstrations lack {missing}; need {list(DEMO_KEYS)}")
+    path = Path(path)
+    if path.suffix != ".npz":
+        path = path.with_name(path.name + ".npz")
+    atomic_write_bytes(path, lambda f: np.savez_compressed(f, **{k: np.asarray(v) for k, v in demos.items()}))
+    return path
+
+
+def load_demonstrations(path: str | os.PathLike) -> dict[str, np.ndarray]:
+    """Read a demonstrations file written by :func:`save_demonstrations`."""
+    with np.load(path, allow_pickle=False) as data:
+        demos = {k: data[k] for k in data.files}
+    missing = [k for k in DEMO_KEYS if k not in demos]
+    if missing:
+        raise ValueError(f"{path}: not a demonstrations file (missing {missing})")
+    return demos
+
+
+def record_demonstrations(
+    env_id: str,
+    path: str | os.PathLike,
+    n_steps: int,
+    *,
+    n_envs: int = 1,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+) -> Path:
+    """Roll the expert out in ``n_envs`` copies of ``env_id`` (raw observations) and save."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    import legged_envs  # noqa: F401
+
+    kwargs = dict(env_kwargs or {})
+    venv = DummyVecEnv([lambda: gym.make(env_id, **kwargs) for _ in range(n_envs)])
+    try:
+        demos = collect_demonstrations(venv, int(np.ceil(n_steps / n_envs)), seed=seed)
+    finally:
+        venv.close()
+    return save_demonstrations(path, demos)
+
+
+# ---------------------------------------------------------------------------- behaviour cloning
+def _deterministic_action_fn(model: Any) -> tuple[Callable[[Any], Any], list, Callable[[], None]]:
+    """(obs tensor -> deterministic action tensor, parameters to train, after-training hook)."""
+    import torch as th
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    policy = model.policy
+    if isinstance(policy, ActorCriticPolicy):  # PPO, A2C
+
+        def forward(obs):
+            features = policy.extract_features(obs, policy.pi_features_extractor)
+            latent_pi = policy.mlp_extractor.forward_actor(features)
+            return policy.action_net(latent_pi)
+
+        params = [
+            *policy.pi_features_extractor.parameters(),
+            *policy.mlp_extractor.policy_net.parameters(),
+            *policy.action_net.parameters(),
+        ]
+        return forward, params, lambda: None
+    actor = getattr(model, "actor", None)
+    if actor is None:
+        raise ValueError(f"behaviour cloning does not know the policy of {type(model).__name__}")
+    if hasattr(actor, "get_action_dist_params"):  # SAC, TQC: squashed Gaussian
+
+        def forward(obs):
+            mean, _, _ = actor.get_action_dist_params(obs)
+            return th.tanh(mean)
+
+        return forward, list(actor.parameters()), lambda: None
+
+    # TD3 / DDPG: deterministic actor with a target copy
+    def sync_target():
+        target = getattr(model, "actor_target", None)
+        if target is not None:
+            target.load_state_dict(actor.state_dict())
+
+    return (lambda obs: actor(obs)), list(actor.parameters()), sync_target
+
+
+def behavior_clone(
+    model: Any,
+    observations: np.ndarray,
+    actions: np.ndarray,
+    *,
+    epochs: int = 20,
+    batch_size: int = 256,
+    learning_rate: float = 1e-3,
+    log_std: float | None = -2.0,
+    seed: int = 0,
+) -> dict[str, float]:
+    """Fit ``model``'s deterministic action to ``actions`` by MSE; returns losses.
+
+    ``observations`` must be what the policy network sees (normalize them with the training
+    ``VecNormalize`` first: ``vec_normalize.normalize_obs(raw)``). Targets are clipped to the
+    action space. For PPO the Gaussian ``log_std`` is then set to ``log_std`` (default -2, std
+    0.14) so that exploration does not wash out the cloned behaviour; for SAC/TQC the squashed
+    mean ``tanh(mu)`` is fitted (targets clipped to ±0.97 to keep ``mu`` finite); for TD3 the
+    actor is fitted and copied to its target network. Critics are left untouched. The model's
+    own optimizers are not used (a separate Adam), so their state stays as constructed.
+    """
+    import torch as th
+    from stable_baselines3.common.policies import ActorCriticPolicy
+
+    obs = np.asarray(observations, dtype=np.float32)
+    act = np.asarray(actions, dtype=np.float32).reshape(len(obs), -1)
+    if len(obs) != len(act) or len(obs) == 0:
+        raise ValueError(f"need as many observations as actions (>0), got {len(obs)} and {len(act)}")
+    if obs.shape[1:] != model.observation_space.shape:
+        raise ValueError(
+            f"observations have shape {obs.shape[1:]}, the model expects {model.observation_space.shape}"
+        )
+    low = model.action_space.low.reshape(1, -1)
+    high = model.action_space.high.reshape(1, -1)
+    squashed = not isinstance(model.policy, ActorCriticPolicy) and hasattr(
+        getattr(model, "actor", None), "get_action_dist_params"
+    )
+    margin = 0.03 if squashed else 0.0
+    act = np.clip(act, low + margin * (high - low) / 2, high - margin * (high - low) / 2)
+    forward, params, after = _deterministic_action_fn(model)
+    device = model.device
+    obs_t = th.as_tensor(obs, device=device)
+    act_t = th.as_tensor(act, device=device)
+    optimizer = th.optim.Adam(params, lr=learning_rate)
+    generator = th.Generator().manual_seed(seed)
+    model.policy.set_training_mode(True)
+    losses = []
+    n = len(obs_t)
+    for _ in range(epochs):
+        perm = th.randperm(n, generator=generator)
+        total = 0.0
+        for start in range(0, n, batch_size):
+            idx = perm[start : start + batch_size].to(device)
+            loss = th.nn.functional.mse_loss(forward(obs_t[idx]), act_t[idx])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            total += float(loss) * len(idx)
+        losses.append(total / n)
+    model.policy.set_training_mode(False)
+    after()
+    is_ppo = isinstance(model.policy, ActorCriticPolicy)
+    if log_std is not None and is_ppo and hasattr(model.policy, "log_std"):
+        with th.no_grad():
+            model.policy.log_std.fill_(float(log_std))
+    with th.no_grad():
+        final = float(th.nn.functional.mse_loss(forward(obs_t), act_t))
+    return {"first_epoch_loss": losses[0], "last_epoch_loss": losses[-1], "final_mse": final}
+
+
+__all__ = [
+    "DEMO_KEYS",
+    "ExpertPolicy",
+    "atomic_write_bytes",
+    "behavior_clone",
+    "collect_demonstrations",
+    "controllers_from_venv",
+    "load_demonstrations",
+    "record_demonstrations",
+    "save_demonstrations",
+]

@@ -1,0 +1,354 @@
+"""Expert for QuadTrot-v0: the trotting controller of seed 000 (Raibert, Chepponis, Brown 1986).
+
+The controller treats each diagonal pair of legs as one *virtual leg* (Sec. IV) and runs the
+one-leg algorithms on it (Sec. V), sequenced by the 10-state machine of Table I / Fig. 11:
+
+====  ===============  =========================================  ==========================
+state name             entered when (Table I, trigger event)      support / recovery pair
+====  ===============  =========================================  ==========================
+1     loading A        A touches ground                           A / B
+2     compression A    A air springs shortened                    A / B
+3     thrust A         A air springs lengthening                  A / B
+4     unloading A      A air springs near full length             A / B
+5     flight A         A not touching ground                      (A just left) / B lands
+6-10  as 1-5 with A and B exchanged
+====  ===============  =========================================  ==========================
+
+A = legs 1 and 3 (left front, right rear), B = legs 2 and 4 (left rear, right front).
+
+Control functions (equation numbers of seed 000):
+
+* foot placement, eqs. (3)-(4): ``x_fd = xdot Ts/2 + k_x (xdot - xdot_d)`` (and ``y``), from the
+  velocity estimated the paper's way (stance feet fixed, hip kinematics and gyro, held in
+  flight; the stance-average of the estimate is used) and the measured duration of the last
+  stance ``Ts``; mapped to both physical feet of the recovery pair, eqs. (7)-(8), and turned
+  into hip angles by the leg kinematics, taking the measured pitch and roll into account;
+* attitude servo about the virtual hip during stance, eqs. (5)-(6): the virtual hip torque is
+  shared equally by the two hips of the support pair (eq. (23), ``tau = tau_1 + tau_2``). The
+  paper's ``k_f f`` term turns a hydraulic valve signal into a torque servo; here the hip
+  actuators are torque sources, so it is implicit;
+* leg-length schedule ``L1 < L2 < L3`` (recovery / landing and compression / thrust);
+* touchdown synchronization of the landing pair in flight: the leg lengths are servoed so that
+  both feet have the same altitude (differential only; ``L2`` sets the mean);
+* axial-force equalization during stance, eq. (9): the differential hydraulic length is servoed
+  so that both air springs of the pair have the same length (``L2``/``L3`` set the mean);
+* actuator servos, eq. (10): hip positions are servoed here (``u = -k_p (w - w_d) - k_v dw/dt``,
+  output a torque); the leg lengths by the environment's hydraulic position servo.
+
+The controller reads only the observation (plus its own memory) and acts at the env's rate.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Controller
+
+PAIR_A = (0, 2)  # legs 1 and 3
+PAIR_B = (1, 3)  # legs 2 and 4
+
+STATE_NAMES = {
+    1: "loading A",
+    2: "compression A",
+    3: "thrust A",
+    4: "unloading A",
+    5: "flight A",
+    6: "loading B",
+    7: "compression B",
+    8: "thrust B",
+    9: "unloading B",
+    10: "flight B",
+}
+
+
+class QuadTrotController(Controller):
+    """The 10-state trotting controller of seed 000 (Table I); see the module docstring.
+
+    ``state`` (1..10) is the current state of Table I; ``state_name`` its name.
+    """
+
+    def __init__(
+        self,
+        design_constants: dict[str, Any],
+        *,
+        L1: float = 0.345,
+        L2: float = 0.46,
+        L3: float = 0.50,
+        k_x: float = 0.05,
+        k_y: float = 0.05,
+        k_p_pitch: float = 300.0,
+        k_v_pitch: float = 30.0,
+        k_p_roll: float = 150.0,
+        k_v_roll: float = 15.0,
+        k_p_yaw: float = 400.0,
+        k_v_yaw: float = 35.0,
+        k_p_hip: float = 150.0,
+        k_v_hip: float = 8.0,
+        compression_threshold: float = 0.004,
+        lengthening_rate: float = 0.02,
+        full_length_threshold: float = 0.004,
+        initial_stance_time: float = 0.18,
+    ):
+        super().__init__(design_constants)
+        c = self.constants
+        names = tuple(c["observation_names"])
+        self._i = {n: k for k, n in enumerate(names)}
+        self._has_estimate = "forward_velocity_estimate" in self._i
+        self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
+        self._front_sign = np.sign(self._hips[:, 0])
+        self._foot_radius = float(c["foot_radius"])
+        self._stroke = float(c["spring_stroke"])
+        self._w_range = tuple(float(v) for v in c["hydraulic_length_range"])
+        self._hx_range = tuple(float(v) for v in c["hip_x_range"])
+        self._hy_range = tuple(float(v) for v in c["hip_y_range"])
+        self.params = {
+            "L1": L1,
+            "L2": L2,
+            "L3": L3,
+            "k_x": k_x,
+            "k_y": k_y,
+            "k_p_pitch": k_p_pitch,
+            "k_v_pitch": k_v_pitch,
+            "k_p_roll": k_p_roll,
+            "k_v_roll": k_v_roll,
+            "k_p_yaw": k_p_yaw,
+            "k_v_yaw": k_v_yaw,
+            "k_p_hip": k_p_hip,
+            "k_v_hip": k_v_hip,
+            "compression_threshold": compression_threshold,
+            "lengthening_rate": lengthening_rate,
+            "full_length_threshold": full_length_threshold,
+            "initial_stance_time": initial_stance_time,
+        }
+        if not L1 < L2 < L3:
+            raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        # Start-up: the machine stands on all four feet; it is launched as if in "thrust A"
+        # (A extends to L3 while B shortens), after which the normal cycle takes over.
+        self.state = 3
+        self._starting = True
+        self._time_in_state = 0.0
+        self._time = 0.0
+        self.stance_time = float(self.params["initial_stance_time"])  # T_s, measured each stance
+        self._touchdown_time = 0.0
+        self.velocity = np.zeros(2)  # stance-average velocity estimate used in eqs. (3)-(4)
+        self._v_sum = np.zeros(2)
+        self._v_n = 0
+        self._held_hips = np.zeros((4, 2))
+        self._hold_valid = np.zeros(4, dtype=bool)
+        self._est_v = np.zeros(2)
+        self._prev_feet: np.ndarray | None = None
+        self._prev_contact = np.zeros(4, dtype=bool)
+        self.transitions: list[tuple[float, int]] = []
+
+    @property
+    def state_name(self) -> str:
+        return STATE_NAMES[self.state]
+
+    @property
+    def support_pair(self) -> tuple[int, int]:
+        return PAIR_A if self.state <= 5 else PAIR_B
+
+    @property
+    def recovery_pair(self) -> tuple[int, int]:
+        return PAIR_B if self.state <= 5 else PAIR_A
+
+    # ------------------------------------------------------------- kinematics
+    @staticmethod
+    def _rotation(pitch: float, roll: float) -> np.ndarray:
+        """Body frame -> heading frame (yaw removed): Ry(pitch) Rx(roll)."""
+        sp, cp = math.sin(pitch), math.cos(pitch)
+        sr, cr = math.sin(roll), math.cos(roll)
+        return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+
+    def _feet_heading(self, rot: np.ndarray, hx: np.ndarray, hy: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """Foot-centre positions relative to the body COM in the heading frame (4x3)."""
+        rc = r - self._foot_radius
+        chy = np.cos(hy)
+        body = self._hips + np.stack((rc * chy * np.sin(hx), rc * np.sin(hy), -rc * chy * np.cos(hx)), axis=1)
+        return body @ rot.T
+
+    def _hip_angles_for(self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float) -> tuple[float, float]:
+        """Hip angles that put the foot of ``leg`` at (x_f, y_f) from its hip's projection
+        (heading frame) with leg length ``r``: the kinematic transformation of Sec. V."""
+        rc = r - self._foot_radius
+        horiz2 = x_f * x_f + y_f * y_f
+        h = math.sqrt(max(rc * rc - horiz2, 0.25 * rc * rc))
+        d = rot.T @ np.array([x_f, y_f, -h])  # hip-to-foot vector in the body frame
+        hx = math.atan2(d[0], -d[2])
+        hy = math.asin(max(-1.0, min(1.0, d[1] / rc)))
+        return (
+            min(max(hx, self._hx_range[0]), self._hx_range[1]),
+            min(max(hy, self._hy_range[0]), self._hy_range[1]),
+        )
+
+    # -------------------------------------------------------------------- act
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        o = np.asarray(observation, dtype=np.float64)
+        i = self._i
+        p = self.params
+        dt = self.dt
+        pitch, roll = o[i["pitch"]], o[i["roll"]]
+        pitch_rate, roll_rate = o[i["pitch_rate"]], o[i["roll_rate"]]
+        hx = o[i["hip_x_1"] : i["hip_x_1"] + 4]
+        hy = o[i["hip_y_1"] : i["hip_y_1"] + 4]
+        hx_rate = o[i["hip_x_rate_1"] : i["hip_x_rate_1"] + 4]
+        hy_rate = o[i["hip_y_rate_1"] : i["hip_y_rate_1"] + 4]
+        w = o[i["hydraulic_length_1"] : i["hydraulic_length_1"] + 4]
+        r = o[i["leg_length_1"] : i["leg_length_1"] + 4]
+        rs = o[i["spring_length_1"] : i["spring_length_1"] + 4]
+        rs_rate = o[i["spring_length_rate_1"] : i["spring_length_rate_1"] + 4]
+        contact = o[i["foot_contact_1"] : i["foot_contact_1"] + 4] > 0.5
+        cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
+        rot = self._rotation(pitch, roll)
+        feet = self._feet_heading(rot, hx, hy, r)
+
+        # ---- velocity estimate (Sec. V): feet fixed in stance, hip kinematics + gyro
+        if self._has_estimate:
+            v_est = o[[i["forward_velocity_estimate"], i["lateral_velocity_estimate"]]]
+        else:
+            both = contact & self._prev_contact
+            if self._prev_feet is not None and both.any():
+                self._est_v = -(feet[both, :2] - self._prev_feet[both, :2]).mean(axis=0) / dt
+            v_est = self._est_v
+        self._prev_feet = feet
+        self._prev_contact = contact
+
+        # ---- Table I: state transitions, triggered by events of the support pair
+        self._time += dt
+        self._time_in_state += dt
+        self._advance_state(contact, rs, rs_rate, w)
+        support, recovery = self.support_pair, self.recovery_pair
+        phase = (self.state - 1) % 5 + 1
+        s = np.array(support)
+        rc = np.array(recovery)
+
+        if phase in (1, 2, 3, 4) and contact[s].any():
+            self._v_sum += v_est
+            self._v_n += 1
+
+        ctrl = np.zeros(12)
+        tau_x = np.zeros(4)
+        tau_y = np.zeros(4)
+        w_d = np.full(4, p["L1"])
+
+        # ---- hip of the support pair
+        if phase in (2, 3):
+            # eqs. (5)-(6): erect the body about the virtual hip; shared by the pair (eq. (23)).
+            # hip_x > 0 pitches the body nose down, hip_y > 0 rolls it right side up (negative
+            # roll), hence the sign of the roll servo relative to eq. (6).
+            u_x = -p["k_p_pitch"] * pitch - p["k_v_pitch"] * pitch_rate
+            u_y = p["k_p_roll"] * roll + p["k_v_roll"] * roll_rate
+            tau_x[s] = 0.5 * u_x
+            tau_y[s] = 0.5 * u_y
+            # Yaw (an addition; the paper controls no yaw): with two feet pinned, the axial leg
+            # forces make yaw unstable (a yawed body splays the legs sideways in opposite
+            # directions, and the leg forces then push the hips further the same way). Servo the
+            # antisymmetric sideways hip angle of the pair, a = sum_i s_i hy_i / 2 (s_i = +1 front,
+            # -1 rear leg), to zero: equal and opposite sideways hip torques, no net roll torque.
+            sgn = self._front_sign[s]
+            a_yaw = 0.5 * float(sgn @ hy[s])
+            a_rate = 0.5 * float(sgn @ hy_rate[s])
+            tau_y[s] -= sgn * (p["k_p_yaw"] * a_yaw + p["k_v_yaw"] * a_rate)
+        elif phase == 5:
+            # "don't move hip": hold the angles the legs had when they left the ground
+            tau_x[s], tau_y[s] = self._hold(s, hx, hy, hx_rate, hy_rate)
+        # phases 1 and 4: zero hip torque on the support pair
+
+        # ---- hip of the recovery pair
+        if phase == 1:
+            tau_x[rc], tau_y[rc] = self._hold(rc, hx, hy, hx_rate, hy_rate)  # "don't move hip B"
+        else:
+            # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
+            v = self.velocity
+            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v[0] - cmd[0])
+            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1])
+            r_land = p["L2"] + self._stroke
+            for leg in recovery:
+                hx_d, hy_d = self._hip_angles_for(rot, leg, x_f, y_f, r_land)
+                # eq. (10): hip position servo
+                tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
+                tau_y[leg] = -p["k_p_hip"] * (hy[leg] - hy_d) - p["k_v_hip"] * hy_rate[leg]
+            self._hold_valid[rc] = False
+
+        # ---- leg lengths
+        a, b = support
+        if phase in (1, 2, 3, 4):
+            mean = {1: p["L2"], 2: p["L2"], 3: p["L3"], 4: p["L1"]}[phase]
+            # eq. (9): servo the differential hydraulic length so both air springs (and so
+            # the axial forces) become equal; the schedule sets the mean.
+            diff = 0.5 * (r[a] - r[b]) if contact[a] and contact[b] else 0.5 * (w[a] - w[b])
+            w_d[a] = mean + diff
+            w_d[b] = mean - diff
+            w_d[rc] = p["L1"]  # "shorten B" / "keep B short"
+        else:  # phase 5: support pair shortens, recovery pair lengthens for landing, in sync
+            w_d[s] = p["L1"]
+            c_, d_ = recovery
+            # touchdown synchronization: equal foot altitudes (differential about L2)
+            dz = 0.5 * (feet[c_, 2] - feet[d_, 2])
+            dw = 0.5 * (w[c_] - w[d_])
+            w_d[c_] = p["L2"] + dw + dz
+            w_d[d_] = p["L2"] - dw - dz
+
+        w_d = np.clip(w_d, self._w_range[0], self._w_range[1])
+        ctrl[0::3] = tau_x
+        ctrl[1::3] = tau_y
+        ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
+        return self.ctrl_to_action(ctrl)
+
+    def _hold(self, legs, hx, hy, hx_rate, hy_rate):
+        for leg in legs:
+            if not self._hold_valid[leg]:
+                self._held_hips[leg] = (hx[leg], hy[leg])
+                self._hold_valid[leg] = True
+        p = self.params
+        tx = -p["k_p_hip"] * (hx[legs] - self._held_hips[legs, 0]) - p["k_v_hip"] * hx_rate[legs]
+        ty = -p["k_p_hip"] * (hy[legs] - self._held_hips[legs, 1]) - p["k_v_hip"] * hy_rate[legs]
+        return tx, ty
+
+    def _enter(self, state: int) -> None:
+        self.state = state
+        self._time_in_state = 0.0
+        self.transitions.append((self._time, state))
+
+    def _advance_state(self, contact, rs, rs_rate, w) -> None:
+        p = self.params
+        support = list(self.support_pair)
+        recovery = list(self.recovery_pair)
+        phase = (self.state - 1) % 5 + 1
+        compression = self._stroke - rs[support]
+        offset = 0 if self.state <= 5 else 5
+        if phase == 1:
+            if compression.mean() > p["compression_threshold"]:
+                self._enter(offset + 2)  # "air springs shortened"
+        elif phase == 2:
+            if rs_rate[support].mean() > p["lengthening_rate"]:
+                self._enter(offset + 3)  # "air springs lengthening"
+        elif phase == 3:
+            ready = not self._starting or self._time_in_state > 0.12
+            if ready and compression.mean() < p["full_length_threshold"]:
+                self._starting = False
+                self._enter(offset + 4)  # "air springs near full length"
+        elif phase == 4:
+            if not contact[support].any():
+                self._enter(offset + 5)  # "not touching ground"
+                # stance over: record T_s and the stance-average velocity (eqs. (3)-(4))
+                self.stance_time = self._time - self._touchdown_time if self._touchdown_time > 0 else (
+                    self.stance_time)
+                if self._v_n:
+                    self.velocity = self._v_sum / self._v_n
+                self._v_sum = np.zeros(2)
+                self._v_n = 0
+                self._hold_valid[support] = False
+        elif phase == 5:
+            if contact[recovery].any():
+                nxt = 6 if self.state == 5 else 1
+                self._enter(nxt)  # the other pair "touches ground": loading
+                self._touchdown_time = self._time
+                self._hold_valid[support] = False

@@ -1,0 +1,515 @@
+"""HZD running controller for RABBIT (seed 003, Sec. 3), the expert of ``RabbitRun-v0``.
+
+Equation numbers refer to seed 003 (Morris, Westervelt, Chevallereau, Buche, Grizzle,
+"Achieving Bipedal Running with RABBIT: Six Steps toward Infinity", 2006).
+
+Coordinates (those of ``assets/rabbit.xml``): ``q = (x, z, pitch, hip_1, knee_1, hip_2, knee_2)``
+with the hip as the floating base; q_b = (hip_st, knee_st, hip_sw, knee_sw) are the actuated
+body coordinates of eq. (9) after *relabeling* (the stance leg first, eq. (6)), and the
+torso pitch is the unactuated absolute orientation (q_5 of the paper).
+
+* **Stance** (Sec. 3.3): virtual constraints ``y = q_b - h_{d,s}[a_s](theta_s(q))`` (eq. 10a) with
+  ``theta_s = pitch + hip_st + knee_st / 2``, the absolute angle of the line from the stance foot
+  to the hip (femur and tibia are equally long), monotonic over stance. ``h_{d,s}`` is a Bézier
+  polynomial in ``s = (theta_s - theta_s^+) / (theta_s^- - theta_s^+)`` whose control points
+  alpha_0..alpha_M fix the boundary values of eq. (12): ``h(theta^+) = a_{s,0} = alpha_0``,
+  ``h'(theta^+) = a_{s,1} = M (alpha_1 - alpha_0) / Delta``, ``h'(theta^-) = a_{s,M-1} =
+  M (alpha_M - alpha_{M-1}) / Delta``, ``h(theta^-) = a_{s,M} = alpha_M``.
+  The outputs are zeroed by input-output linearization on the model's dynamics
+  (``mj_fullM``/``qfrc_bias`` of the controller's own copy of the MuJoCo model, the stance foot
+  held as a holonomic constraint), ``y'' = v`` with a high-gain PD or the finite-time
+  controller of Bhat and Bernstein (ref. [1] of the seed). Takeoff is the control decision
+  ``theta_s = theta_s^-`` (Sec. 3.6).
+* **Flight** (Sec. 3.4): time-scaled virtual constraints (eqs. 10b, 14, 15),
+  ``theta_f = t_f / T_f``, with the flight time ``T_f`` estimated at takeoff by eq. (17) from the
+  centre of mass height and vertical velocity at takeoff and the design landing height
+  ``y_{cm,f}^{-*}``; input-output linearization of the free-flight dynamics.
+* **Takeoff update** (eq. 17, Sec. 3.6): ``a_f`` is set at takeoff; the first two control
+  points continue the measured joint positions and velocities (on the periodic orbit these
+  equal a_{f,0}^*, a_{f,1}^* of eq. (22)), the others are the design values.
+* **Landing update** (eq. 16, Sec. 3.5): at touchdown of the swing foot the legs are
+  relabeled (eq. 6) and ``a_{s,0} = q_b^+``, ``theta_s^+ = theta_s(q^+)`` (the measured
+  post-impact configuration), the remaining coefficients at their design values, so that the
+  stance constraints hold at the start of stance.
+
+The controller reads only the observation (joint encoders, torso angle and rate, foot contact
+switches, command). Its model copy (compiled from the environment's XML with the same
+keywords) supplies the mass matrix, bias forces and kinematics; base velocities are not read:
+in stance they follow from the fixed stance foot, in flight they do not enter the joint
+dynamics (Galilean invariance).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from math import comb
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from baselines.base import Controller
+from legged_envs.rabbit_run import build_rabbit_model
+
+#: theta_s = C_THETA . q (stance coordinates, stance leg first)
+C_THETA = np.array([0.0, 0.0, 1.0, 1.0, 0.5, 0.0, 0.0])
+#: permutation that swaps the legs in q (and in the 4-vector of joint torques: SWAP_U)
+SWAP_Q = np.array([0, 1, 2, 5, 6, 3, 4])
+SWAP_U = np.array([2, 3, 0, 1])
+GAITS_FILE = "rabbit_gaits.json"
+
+
+# ----------------------------------------------------------------------------- Bézier
+_BINOM = {m: np.array([comb(m, k) for k in range(m + 1)], dtype=float) for m in range(12)}
+
+
+def bezier_coefficients(alpha: np.ndarray) -> np.ndarray:
+    """Monomial coefficients of a Bézier polynomial and its first two derivatives.
+
+    Returns C of shape (3 k, M + 1) such that ``C @ (1, s, ..., s^M)`` stacks the value, the
+    first and the second derivative with respect to s."""
+    alpha = np.asarray(alpha, dtype=float)
+    k, m1 = alpha.shape
+    m = m1 - 1
+    # Bernstein basis in monomials: B_{i,m}(s) = sum_j (-1)^(j-i) C(m,j) C(j,i) s^j
+    basis = np.zeros((m1, m1))
+    for i in range(m1):
+        for j in range(i, m1):
+            basis[i, j] = (-1) ** (j - i) * comb(m, j) * comb(j, i)
+    c0 = alpha @ basis
+    c1 = np.zeros_like(c0)
+    c1[:, :-1] = c0[:, 1:] * np.arange(1, m1)
+    c2 = np.zeros_like(c0)
+    c2[:, :-1] = c1[:, 1:] * np.arange(1, m1)
+    return np.vstack([c0, c1, c2])
+
+
+def bezier_eval(coeffs: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Value, d/ds, d2/ds2 from :func:`bezier_coefficients`."""
+    m1 = coeffs.shape[1]
+    pw = [1.0]
+    for _ in range(m1 - 1):
+        pw.append(pw[-1] * s)
+    out = coeffs @ np.array(pw)
+    k = len(out) // 3
+    return out[:k], out[k : 2 * k], out[2 * k :]
+
+
+def bezier(alpha: np.ndarray, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bézier polynomial with control points ``alpha`` (k x (M+1)) at ``s``: value, d/ds, d2/ds2."""
+    return bezier_eval(bezier_coefficients(alpha), float(s))
+
+
+# ------------------------------------------------------------------------------- gaits
+@dataclass
+class Gait:
+    """One designed periodic running gait (the design values ``*`` of Sec. 4)."""
+
+    speed: float
+    alpha_s: np.ndarray  # (4, Ms+1) stance Bézier control points, stance coordinates
+    theta_plus: float
+    theta_minus: float
+    alpha_f: np.ndarray  # (4, Mf+1) flight Bézier control points (takeoff leg labels)
+    y_cm_minus: float  # y_{cm,f}^{-*}: CoM height at landing on the orbit
+    x_s_plus: np.ndarray  # (10,) post-impact state (pitch, q_b, rates), stance coordinates
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def a_s1(self) -> np.ndarray:
+        """d h_{d,s} / d theta at theta^+ (a_{s,1}^* of eq. 12)."""
+        m = self.alpha_s.shape[1] - 1
+        return m * (self.alpha_s[:, 1] - self.alpha_s[:, 0]) / (self.theta_minus - self.theta_plus)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "speed": self.speed,
+            "alpha_s": self.alpha_s.tolist(),
+            "theta_plus": self.theta_plus,
+            "theta_minus": self.theta_minus,
+            "alpha_f": self.alpha_f.tolist(),
+            "y_cm_minus": self.y_cm_minus,
+            "x_s_plus": self.x_s_plus.tolist(),
+            "info": self.info,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Gait:
+        return cls(
+            speed=float(d["speed"]),
+            alpha_s=np.array(d["alpha_s"], dtype=float),
+            theta_plus=float(d["theta_plus"]),
+            theta_minus=float(d["theta_minus"]),
+            alpha_f=np.array(d["alpha_f"], dtype=float),
+            y_cm_minus=float(d["y_cm_minus"]),
+            x_s_plus=np.array(d["x_s_plus"], dtype=float),
+            info=dict(d.get("info", {})),
+        )
+
+
+def gaits_path() -> Path:
+    return Path(str(resources.files("baselines").joinpath("data", GAITS_FILE)))
+
+
+def load_gaits(path: str | Path | None = None, model_key: str | None = None) -> list[Gait]:
+    """The shipped gait family (sorted by speed) for the model variant ``model_key``."""
+    with open(gaits_path() if path is None else path) as f:
+        data = json.load(f)
+    families = data["families"]
+    key = model_key if model_key is not None else data["default_family"]
+    if key not in families:
+        raise ValueError(f"no gait family for model variant {key!r}; shipped: {sorted(families)}")
+    gaits = [Gait.from_dict(g) for g in families[key]["gaits"]]
+    return sorted(gaits, key=lambda g: g.speed)
+
+
+def model_key(constants: dict[str, Any]) -> str:
+    """Name of the gait family for a model variant (torso mass, rotor inertia, friction)."""
+    return (
+        f"torso{constants.get('torso_mass', 12.0):g}"
+        f"_rotor{int(bool(constants.get('rotor_inertia', True)))}"
+        f"_friction{int(bool(constants.get('joint_friction', False)))}"
+    )
+
+
+def interpolate_gait(gaits: list[Gait], speed: float) -> Gait:
+    """Linear interpolation of the design parameters between the two nearest gaits."""
+    speeds = np.array([g.speed for g in gaits])
+    if speed <= speeds[0] or len(gaits) == 1:
+        return gaits[0]
+    if speed >= speeds[-1]:
+        return gaits[-1]
+    i = int(np.searchsorted(speeds, speed)) - 1
+    g0, g1 = gaits[i], gaits[i + 1]
+    w = (speed - g0.speed) / (g1.speed - g0.speed)
+
+    def mix(a, b):
+        return (1 - w) * np.asarray(a) + w * np.asarray(b)
+
+    return Gait(
+        speed=float(speed),
+        alpha_s=mix(g0.alpha_s, g1.alpha_s),
+        theta_plus=float(mix(g0.theta_plus, g1.theta_plus)),
+        theta_minus=float(mix(g0.theta_minus, g1.theta_minus)),
+        alpha_f=mix(g0.alpha_f, g1.alpha_f),
+        y_cm_minus=float(mix(g0.y_cm_minus, g1.y_cm_minus)),
+        x_s_plus=mix(g0.x_s_plus, g1.x_s_plus),
+    )
+
+
+# --------------------------------------------------------------------------- dynamics
+class RabbitDynamics:
+    """The controller's own copy of the MuJoCo model (contacts off): M, bias, Jacobians.
+
+    All methods work in *model* coordinates of the copy, where leg 1 plays the stance leg
+    (the caller relabels with SWAP_Q / SWAP_U; the legs are identical).
+    """
+
+    def __init__(self, model_path: str, torso_mass: float = 12.0, rotor_inertia: bool = True,
+                 joint_friction: bool = False):
+        self.model = build_rabbit_model(model_path, torso_mass, rotor_inertia, joint_friction)
+        self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.nv = m.nv
+        self.foot_site = [m.site("foot_1").id, m.site("foot_2").id]
+        self.tibia_body = [m.body("tibia_1").id, m.body("tibia_2").id]
+        self.torso = m.body("torso").id
+        self.mass = float(m.body_subtreemass[self.torso])
+        self.gravity = float(-m.opt.gravity[2])
+        self.foot_radius = float(m.geom("foot_1").size[0])
+        self.static_friction = np.array([m.dof_frictionloss[m.joint(n).dofadr[0]]
+                                         for n in ("hip_1", "knee_1", "hip_2", "knee_2")])
+        self.M = np.zeros((self.nv, self.nv))
+        self._jp = np.zeros((3, self.nv))
+        self._jd = np.zeros((3, self.nv))
+        self._jc = np.zeros((3, self.nv))
+        n = self.nv
+        self._A_stance = np.zeros((n + 6, n + 6))
+        self._A_stance[3:n, n : n + 4] = -np.eye(4)
+        self._A_stance[n + 2 :, 3:n] = np.eye(4)
+
+    def set_position(self, q: np.ndarray) -> None:
+        d = self.data
+        d.qpos[:] = q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+
+    def forward(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Mass matrix and ``bias - passive`` forces at (q, qd)."""
+        d = self.data
+        d.qpos[:] = q
+        d.qvel[:] = qd
+        d.qacc_warmstart[:] = 0
+        mujoco.mj_forward(self.model, d)
+        mujoco.mj_fullM(self.model, d, self.M)
+        # viscous joint friction is in qfrc_passive; static friction (frictionloss) is not
+        # modelled by the controller
+        return self.M, d.qfrc_bias - d.qfrc_passive
+
+    def foot_pos(self, leg: int) -> np.ndarray:
+        return self.data.site_xpos[self.foot_site[leg]][[0, 2]].copy()
+
+    def foot_jac(self, leg: int) -> np.ndarray:
+        mujoco.mj_jacSite(self.model, self.data, self._jp, None, self.foot_site[leg])
+        return self._jp[[0, 2]].copy()
+
+    def foot_jacdot_qd(self, leg: int, qd: np.ndarray) -> np.ndarray:
+        """J_dot * qd of the foot point (needs forward() at the same state)."""
+        mujoco.mj_jacDot(self.model, self.data, self._jd, None,
+                         self.data.site_xpos[self.foot_site[leg]], self.tibia_body[leg])
+        return self._jd[[0, 2]] @ qd
+
+    def com(self) -> np.ndarray:
+        return self.data.subtree_com[self.torso][[0, 2]].copy()
+
+    def com_jac(self) -> np.ndarray:
+        mujoco.mj_jacSubtreeCom(self.model, self.data, self._jc, self.torso)
+        return self._jc[[0, 2]].copy()
+
+    def angular_momentum_about(self, point: np.ndarray, qd: np.ndarray) -> float:
+        """Angular momentum about the y axis through ``point`` (x, z); needs forward()."""
+        mujoco.mj_subtreeVel(self.model, self.data)
+        d = self.data
+        l_com = d.subtree_angmom[self.torso][1]
+        r = self.com() - point
+        v = d.subtree_linvel[self.torso][[0, 2]]
+        # L_y = L_com,y + (r x m v)_y with (r x v)_y = r_z v_x - r_x v_z
+        return float(l_com + self.mass * (r[1] * v[0] - r[0] * v[1]))
+
+    # ------------------------------------------------------------ computed torque
+    def stance_solve(self, q, qd, v_out, hd, dhd, ddhd, stab=(0.0, 0.0), foot_ref=None):
+        """Input-output linearization in stance (foot 1 of the copy held as a holonomic constraint).
+
+        Solves M qdd + b = S u + J' lam, J qdd = -Jdot qd (- Baumgarte terms), and
+        ``y'' = q_b'' - h' theta'' - h'' theta'^2 = v_out`` for (qdd, u, lam).
+        """
+        M, b = self.forward(q, qd)
+        J = self.foot_jac(0)
+        jdqd = self.foot_jacdot_qd(0, qd)
+        th_dot = C_THETA @ qd
+        n = self.nv
+        A = self._A_stance.copy()
+        A[:n, :n] = M
+        A[:n, n + 4 :] = -J.T
+        A[n : n + 2, :n] = J
+        A[n + 2 :, :n] -= np.outer(dhd, C_THETA)
+        acc = -jdqd
+        if foot_ref is not None:
+            acc = acc - stab[0] * (self.foot_pos(0) - foot_ref) - stab[1] * (J @ qd)
+        rhs = np.concatenate([-b, acc, v_out + ddhd * (th_dot * th_dot)])
+        z = np.linalg.solve(A, rhs)
+        return z[:n], z[n : n + 4], z[n + 4 :]
+
+    def flight_solve(self, q, qd, qb_dd_des):
+        """Input-output linearization in flight: M qdd + b = S u with q_b'' prescribed."""
+        M, b = self.forward(q, qd)
+        n = self.nv
+        # unactuated rows (x, z, pitch): M_uu qdd_u = -b_u - M_ua qb_dd
+        Muu = M[:3, :3]
+        Mua = M[:3, 3:]
+        qdd_u = np.linalg.solve(Muu, -b[:3] - Mua @ qb_dd_des)
+        qdd = np.concatenate([qdd_u, qb_dd_des])
+        u = M[3:n] @ qdd + b[3:n]
+        return qdd, u
+
+    def impact(self, q, qd_minus, leg: int):
+        """Rigid impact map (eq. 5): post-impact velocity and impulse with foot ``leg`` landing."""
+        M, _ = self.forward(q, qd_minus)
+        J = self.foot_jac(leg)
+        n = self.nv
+        A = np.zeros((n + 2, n + 2))
+        A[:n, :n] = M
+        A[:n, n:] = -J.T
+        A[n:, :n] = J
+        rhs = np.concatenate([M @ qd_minus, np.zeros(2)])
+        z = np.linalg.solve(A, rhs)
+        return z[:n], z[n:]
+
+
+# ------------------------------------------------------------------- output control
+def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> np.ndarray:
+    """v for y'' = v: high-gain PD (Kp = 1/eps^2, Kd = 2/eps) or the finite-time controller
+    psi_alpha of Bhat and Bernstein (seed ref. [1]), scaled by eps as in Westervelt et al."""
+    if kind == "pd":
+        return -y / eps**2 - 2.0 * dy / eps
+    x1, x2 = y, eps * dy
+    phi = x1 + np.sign(x2) * np.abs(x2) ** (2 - alpha) / (2 - alpha)
+    psi = -np.sign(x2) * np.abs(x2) ** alpha - np.sign(phi) * np.abs(phi) ** (alpha / (2 - alpha))
+    return psi / eps**2
+
+
+# --------------------------------------------------------------------- the expert
+class RabbitHZDController(Controller):
+    """The HZD running controller of seed 003 (Sec. 3) for ``RabbitRunEnv``.
+
+    Public state for tests and plots: ``phase`` ("stance" or "flight"), ``stance_leg`` (0 for
+    leg 1, 1 for leg 2), ``y`` and ``dy`` (the virtual-constraint output of the last step),
+    ``theta`` (theta_s in stance, theta_f in flight), ``gait`` (the gait in use), ``events``
+    (list of (time, event) with event in "takeoff", "landing").
+    """
+
+    def __init__(self, design_constants: dict[str, Any], gaits: list[Gait] | None = None,
+                 eps_stance: float = 0.04, eps_flight: float = 0.04, output_control: str = "pd",
+                 finite_time_alpha: float = 0.9, gait_file: str | None = None):
+        super().__init__(design_constants)
+        c = self.constants
+        self.dyn = RabbitDynamics(c["model_path"], c.get("torso_mass", 12.0),
+                                  c.get("rotor_inertia", True), c.get("joint_friction", False))
+        self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
+        self.eps_stance = float(eps_stance)
+        self.eps_flight = float(eps_flight)
+        self.output_control = output_control
+        self.alpha_ft = float(finite_time_alpha)
+        self.torque_limit = float(c["torque_limit"])
+        names = list(c["observation_names"])
+        self._i = {n: names.index(n) for n in names}
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = "stance"
+        self.stance_leg = 0
+        self.time = 0.0
+        self.gait: Gait | None = None
+        self.a_s: dict[str, Any] | None = None
+        self.a_f: dict[str, Any] | None = None
+        self.y = np.zeros(4)
+        self.dy = np.zeros(4)
+        self.theta = 0.0
+        self.events: list[tuple[float, str]] = []
+        self.last_u = np.zeros(4)
+        self.last_grf = np.zeros(2)
+        self.t_flight = 0.0
+
+    # ---------------------------------------------------------- observation helpers
+    def _state(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qd) in relabeled model coordinates (stance/first leg = leg 1 of the copy).
+
+        Base x is set to 0 and z to the measured hip height; base velocities are filled in
+        by the caller (stance) or set to 0 (flight)."""
+        q = np.zeros(7)
+        qd = np.zeros(7)
+        q[1] = obs[10]
+        q[2:7] = obs[0:5]
+        qd[2:7] = obs[5:10]
+        if self.stance_leg == 1:
+            q = q[SWAP_Q]
+            qd = qd[SWAP_Q]
+        return q, qd
+
+    def _stance_base_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        self.dyn.set_position(q)
+        J = self.dyn.foot_jac(0)
+        qd = qd.copy()
+        qd[0:2] = -J[:, 2:] @ qd[2:]  # the stance foot does not move (J[:, :2] = I)
+        return qd
+
+    # --------------------------------------------------------------- transitions
+    def _begin_stance(self, q: np.ndarray) -> None:
+        """Landing update w_f^s, eq. (16): a_{s,0} = q_b^+, theta^+ = theta_s(q^+)."""
+        g = self.gait
+        th_plus = float(C_THETA @ q)
+        th_minus = g.theta_minus
+        if th_minus - th_plus < 0.05:  # degenerate landing far behind: keep a usable stance
+            th_plus = th_minus - 0.05
+        m = g.alpha_s.shape[1] - 1
+        alpha = g.alpha_s.copy()
+        alpha[:, 0] = q[3:7]
+        alpha[:, 1] = alpha[:, 0] + g.a_s1 * (th_minus - th_plus) / m
+        self.a_s = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "theta_plus": th_plus,
+                    "theta_minus": th_minus}
+        self.phase = "stance"
+
+    def _begin_flight(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Takeoff update w_s^f, eq. (17): T_f from the CoM state at takeoff; a_f (eq. 22)."""
+        g = self.gait
+        self.dyn.set_position(q)
+        foot = self.dyn.foot_pos(0)
+        y_cm = self.dyn.com()[1] - (foot[1] - self.dyn.foot_radius)  # above the floor
+        dy_cm = float((self.dyn.com_jac() @ qd)[1])
+        grav = self.dyn.gravity
+        disc = dy_cm**2 - 2 * grav * (g.y_cm_minus - y_cm)
+        t_f = (dy_cm + np.sqrt(max(disc, 0.0))) / grav
+        t_f = float(max(t_f, 0.04))
+        m = g.alpha_f.shape[1] - 1
+        alpha = g.alpha_f.copy()
+        alpha[:, 0] = q[3:7]
+        alpha[:, 1] = q[3:7] + qd[3:7] * t_f / m
+        self.a_f = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "T_f": t_f}
+        self.t_flight = 0.0
+        self.phase = "flight"
+
+    def _pick_gait(self, command: float) -> None:
+        self.gait = interpolate_gait(self.gaits, command)
+
+    # ----------------------------------------------------------------------- act
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float64)
+        contact = obs[13:15] > 0.5
+        if self.gait is None:  # first call of an episode: start in stance on the loaded foot
+            self.stance_leg = 0 if contact[0] or not contact[1] else 1
+            self._pick_gait(float(obs[15]))
+            q, _ = self._state(obs)
+            self._begin_stance(q)
+        if self.phase == "flight":
+            swing = 1 - self.stance_leg
+            if contact[swing] and self.t_flight > 0.01:
+                # landing: relabel (eq. 6) and update the stance parameters (eq. 16)
+                self.stance_leg = swing
+                self.events.append((self.time, "landing"))
+                self._pick_gait(float(obs[15]))
+                q, _ = self._state(obs)
+                self._begin_stance(q)
+        q, qd = self._state(obs)
+        if self.phase == "stance":
+            qd = self._stance_base_velocity(q, qd)
+            th = float(C_THETA @ q)
+            if th >= self.a_s["theta_minus"]:
+                self.events.append((self.time, "takeoff"))
+                self._begin_flight(q, qd)
+        if self.phase == "stance":
+            u = self._stance_torque(q, qd)
+        else:
+            u = self._flight_torque(q, qd)
+        self.time += self.dt
+        if self.phase == "flight":
+            self.t_flight += self.dt
+        u_model = u[SWAP_U] if self.stance_leg == 1 else u
+        self.last_u = u_model
+        return self.ctrl_to_action(u_model)
+
+    def _stance_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        a = self.a_s
+        th = float(C_THETA @ q)
+        th_dot = float(C_THETA @ qd)
+        delta = a["theta_minus"] - a["theta_plus"]
+        s = float(np.clip((th - a["theta_plus"]) / delta, 0.0, 1.0))
+        b, db, ddb = bezier_eval(a["coeffs"], s)
+        hd, dhd, ddhd = b, db / delta, ddb / delta**2
+        self.y = q[3:7] - hd
+        self.dy = qd[3:7] - dhd * th_dot
+        self.theta = th
+        v = output_feedback(self.y, self.dy, self.eps_stance, self.output_control, self.alpha_ft)
+        _, u, lam = self.dyn.stance_solve(q, qd, v, hd, dhd, ddhd)
+        self.last_grf = lam
+        return u
+
+    def _flight_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        a = self.a_f
+        t_f = a["T_f"]
+        s = self.t_flight / t_f
+        if s < 1.0:
+            b, db, ddb = bezier_eval(a["coeffs"], s)
+            hd, dhd, ddhd = b, db / t_f, ddb / t_f**2
+        else:  # past the planned landing: hold the landing configuration
+            hd, dhd, ddhd = a["alpha"][:, -1], np.zeros(4), np.zeros(4)
+        qd = qd.copy()
+        qd[0:2] = 0.0  # base velocity does not enter the joint dynamics
+        self.y = q[3:7] - hd
+        self.dy = qd[3:7] - dhd
+        self.theta = min(s, 1.0)
+        v = output_feedback(self.y, self.dy, self.eps_flight, self.output_control, self.alpha_ft)
+        _, u = self.dyn.flight_solve(q, qd, ddhd + v)
+        return u

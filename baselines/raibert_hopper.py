@@ -1,0 +1,155 @@
+"""Raibert's three-part controller for the planar one-leg hopper (seed 000, Sec. II).
+
+The three parts, sequenced by a phase machine driven by the foot switch and the spring:
+
+* **Hopping height** - the thrust actuator extends the leg during the second half of stance
+  (after the spring stops compressing) to put back the energy lost in each hop; the extension
+  is adapted once per hop from the measured apex height.
+* **Body attitude** - during stance a hip-torque servo moves the body towards the desired
+  inclination, eq. (1): ``tau = -k_p (phi - phi_d) - k_v dphi`` (sign: hip torque acts on the
+  leg, its reaction on the body).
+* **Forward speed** - during flight the foot is placed ahead of the hip by
+  ``x_f = dx T_s / 2 + k_x (dx - dx_d)``, eq. (2), where ``dx T_s / 2`` is the neutral point
+  (half the CG-print, with the measured duration of the last stance ``T_s``).
+
+Beyond the seed: a slow integral of the speed error is added to the foot displacement of
+eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed error ("known
+limitations of the velocity control algorithm"); the integral removes it. Set
+``speed_integral_gain=0`` for the paper's controller exactly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from baselines.base import Controller
+from legged_envs.raibert_hopper import OBS
+
+FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"
+
+
+class RaibertHopperController(Controller):
+    """Three-part hopping controller; acts on the observation of ``RaibertHopper-v0``.
+
+    Memory: the phase, the duration of the last stance ``T_s``, the apex height of the
+    last flight, the thrust extension adapted for hop height, and the speed-error integral.
+    """
+
+    def __init__(
+        self,
+        design_constants,
+        desired_apex_height: float = 1.20,
+        desired_pitch: float = 0.0,
+        attitude_kp: float = 150.0,
+        attitude_kv: float = 15.0,
+        leg_angle_pitch_share: float = 0.3,
+        placement_gain: float = 0.05,
+        neutral_point_scale: float = 1.0,
+        speed_integral_gain: float = 0.005,
+        hip_kp: float = 300.0,
+        hip_kv: float = 25.0,
+        initial_thrust: float = 0.12,
+        height_gain: float = 1.0,
+        height_integral_gain: float = 0.1,
+        min_stance_time: float = 0.08,
+    ):
+        super().__init__(design_constants)
+        c = self.constants
+        self.desired_apex_height = float(desired_apex_height)
+        self.desired_pitch = float(desired_pitch)
+        self.attitude_kp, self.attitude_kv = float(attitude_kp), float(attitude_kv)
+        self.leg_angle_pitch_share = float(leg_angle_pitch_share)
+        self.placement_gain = float(placement_gain)
+        self.neutral_point_scale = float(neutral_point_scale)
+        self.speed_integral_gain = float(speed_integral_gain)
+        self.hip_kp, self.hip_kv = float(hip_kp), float(hip_kv)
+        self.initial_thrust = float(initial_thrust)
+        self.height_gain = float(height_gain)
+        self.height_integral_gain = float(height_integral_gain)
+        self.min_stance_time = float(min_stance_time)
+        self._thrust_low, self._thrust_high = c["thrust_range"]
+        self._hip_low, self._hip_high = c["hip_range"]
+        # first guess of the stance time: half a period of the body bouncing on the spring
+        self._stance_time_guess = float(np.pi * np.sqrt(c["total_mass"] / c["spring_stiffness"]))
+        self.reset()
+
+    def reset(self) -> None:
+        # the robot starts standing: begin with a thrust so that it hops from rest
+        self.phase = THRUST
+        self.stance_time = self._stance_time_guess
+        self._stance_clock = 0.0
+        self._apex_height = None
+        self._thrust = self.initial_thrust
+        self._thrust_integral = self.initial_thrust
+        self._speed_integral = 0.0
+        self._flight_speed = 0.0
+        self._speed_sum, self._stance_samples = 0.0, 0
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        o = np.asarray(observation, dtype=np.float64)
+        contact = o[OBS["foot_contact"]] > 0.5
+        self._advance_phase(o, contact)
+
+        pitch, pitch_rate = o[OBS["pitch"]], o[OBS["pitch_rate"]]
+        hip, hip_rate = o[OBS["hip_angle"]], o[OBS["hip_rate"]]
+        if self.phase == FLIGHT:
+            # eq. (2): foot displacement ahead of the hip, from the neutral point dx*T_s/2
+            # the centre of mass keeps its take-off velocity through flight (held estimate)
+            speed, command = o[OBS["forward_velocity_estimate"]], o[OBS["command_forward_speed"]]
+            # foot relative to the centre of mass (eq. 2), then to the hip
+            foot_x = o[OBS["com_offset"]] + (
+                self.neutral_point_scale * speed * self.stance_time / 2.0
+                + self.placement_gain * (speed - command)
+                + self._speed_integral
+            )
+            leg_length = o[OBS["leg_length"]]
+            leg_angle = -np.arcsin(np.clip(foot_x / leg_length, -0.9, 0.9))  # foot forward: < 0
+            hip_target = np.clip(leg_angle - pitch, self._hip_low, self._hip_high)
+            # servo the leg's absolute angle: hip rate target cancels the body's rotation
+            torque = -self.hip_kp * (hip - hip_target) - self.hip_kv * (hip_rate + pitch_rate)
+            # shorten the leg while rising for swing clearance, lengthen it for landing
+            thrust = self._thrust_low if o[OBS["vertical_velocity_estimate"]] > 0.0 else 0.0
+            self._apex_height = max(self._apex_height or -np.inf, o[OBS["height_estimate"]])
+        else:
+            # eq. (1): attitude servo through the hip; the body feels the reaction -tau
+            pitch_target = self.desired_pitch + self.leg_angle_pitch_share * (pitch + hip)
+            torque = self.attitude_kp * (pitch - pitch_target) + self.attitude_kv * pitch_rate
+            thrust = self._thrust if self.phase == THRUST else 0.0
+        ctrl = np.array([torque, np.clip(thrust, self._thrust_low, self._thrust_high)])
+        return self.ctrl_to_action(ctrl)
+
+    def _advance_phase(self, o: np.ndarray, contact: bool) -> None:
+        if self.phase == FLIGHT:
+            if contact:  # touchdown
+                self.phase = COMPRESSION
+                self._stance_clock = 0.0
+                self._speed_sum, self._stance_samples = 0.0, 0
+                self._adapt_thrust()
+        else:
+            self._stance_clock += self.dt
+            # a contact shorter than min_stance_time is the foot chattering at touchdown
+            if not contact and self._stance_clock >= self.min_stance_time:  # lift-off
+                self.phase = FLIGHT
+                self.stance_time = self._stance_clock
+                # mean over stance = CG-print length / T_s, the speed eq. (2) is built on
+                self._flight_speed = self._speed_sum / self._stance_samples
+                error = self._flight_speed - o[OBS["command_forward_speed"]]
+                self._speed_integral = float(
+                    np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15)
+                )
+                self._apex_height = None
+            else:
+                self._speed_sum += o[OBS["forward_velocity_estimate"]]
+                self._stance_samples += 1
+            if self.phase == COMPRESSION and o[OBS["spring_compression_rate"]] < 0.0:
+                self.phase = THRUST  # bottom of stance: the spring starts to lengthen
+
+    def _adapt_thrust(self) -> None:
+        """Hopping height: adjust the stance thrust from the last apex height (once per hop)."""
+        if self._apex_height is None:
+            return
+        error = self.desired_apex_height - self._apex_height
+        self._thrust_integral = float(
+            np.clip(self._thrust_integral + self.height_integral_gain * error, 0.0, self._thrust_high)
+        )
+        self._thrust = float(np.clip(self._thrust_integral + self.height_gain * error, 0.0, self._thrust_high))

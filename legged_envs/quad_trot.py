@@ -1,0 +1,461 @@
+"""QuadTrot-v0: Raibert, Chepponis and Brown's trotting quadruped (seed 000, Secs. IV-V)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
+
+DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 3.2, "lookat": np.array([0.0, 0.0, 0.4]), "elevation": -15.0}
+
+#: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
+#: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
+LEG_NAMES = ("left_front", "left_rear", "right_rear", "right_front")
+PAIR_A = (0, 2)
+PAIR_B = (1, 3)
+
+_BASE_NAMES = (
+    "pitch",
+    "roll",
+    "pitch_rate",
+    "roll_rate",
+    *(f"hip_x_{i}" for i in range(1, 5)),
+    *(f"hip_y_{i}" for i in range(1, 5)),
+    *(f"hip_x_rate_{i}" for i in range(1, 5)),
+    *(f"hip_y_rate_{i}" for i in range(1, 5)),
+    *(f"hydraulic_length_{i}" for i in range(1, 5)),
+    *(f"leg_length_{i}" for i in range(1, 5)),
+    *(f"spring_length_{i}" for i in range(1, 5)),
+    *(f"spring_length_rate_{i}" for i in range(1, 5)),
+    *(f"foot_contact_{i}" for i in range(1, 5)),
+    "command_forward_speed",
+    "command_lateral_speed",
+)
+_ESTIMATE_NAMES = ("forward_velocity_estimate", "lateral_velocity_estimate", "altitude_estimate")
+
+#: names of the observation entries, in order, with the on-board estimate (the default)
+OBSERVATION_NAMES = _BASE_NAMES + _ESTIMATE_NAMES
+#: names of the observation entries without the estimate (``include_velocity_estimate=False``)
+OBSERVATION_NAMES_NO_ESTIMATE = _BASE_NAMES
+OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
+#: start index of each per-leg block of four entries (legs 1..4)
+OBS_BLOCK = {
+    "hip_x": OBS["hip_x_1"],
+    "hip_y": OBS["hip_y_1"],
+    "hip_x_rate": OBS["hip_x_rate_1"],
+    "hip_y_rate": OBS["hip_y_rate_1"],
+    "hydraulic_length": OBS["hydraulic_length_1"],
+    "leg_length": OBS["leg_length_1"],
+    "spring_length": OBS["spring_length_1"],
+    "spring_length_rate": OBS["spring_length_rate_1"],
+    "foot_contact": OBS["foot_contact_1"],
+}
+
+#: contact threshold of the foot switches, N (a closed switch reads the normal force)
+TOUCH_THRESHOLD = 1.0
+
+
+def pitch_roll_rotation(pitch: float, roll: float) -> np.ndarray:
+    """Rotation from the body frame to the heading frame (yaw removed): Ry(pitch) Rx(roll).
+
+    Positive pitch is nose down, positive roll is left side up (rotations about +y, +x)."""
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    sr, cr = math.sin(roll), math.cos(roll)
+    return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
+
+
+def foot_vectors_body(hip_x: np.ndarray, hip_y: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """Vectors from each hip to the point at ``length`` along its leg, in the body frame (4x3).
+
+    ``foot = r (cos hy sin hx, sin hy, -cos hy cos hx)``: hip_x sweeps fore-aft (positive
+    forward), hip_y sideways (positive left), the second axis carried by the first."""
+    chy = np.cos(hip_y)
+    return np.stack((length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1)
+
+
+class QuadTrotEnv(LeggedMujocoEnv):
+    r"""The trotting quadruped of seed 000 (Raibert, Chepponis, Brown 1986), commanded with a
+    two-axis joystick to run at a desired forward and lateral speed.
+
+    A 25.2 kg body and four 1.40 kg telescoping legs with two-axis hips (model:
+    ``assets/quad_trot.xml``, where every figure of Table II and its source is listed). Each leg
+    has a hydraulic length actuator (a position servo, eq. (10)) in series with an air spring
+    that stiffens as it compresses (cubic fit to the gas law, 2100 N/m at full extension).
+    Legs are numbered as the paper: 1 left front, 2 left rear, 3 right rear, 4 right front;
+    trotting pairs A = (1, 3), B = (2, 4).
+
+    **Control period.** ``dt = timestep * frame_skip`` = 0.0005 s x 10 = 0.005 s (200 Hz).
+
+    **Action** (12, normalized to [-1, 1], mapped linearly onto each actuator's range; values
+    outside are clipped; NaN, inf or a wrong shape raise ``ValueError``). For leg ``i`` = 1..4
+    the entries ``3(i-1) + k`` are:
+
+    ===== ================ ======================================================= ==============
+    k     name             meaning                                                 range
+    ===== ================ ======================================================= ==============
+    0     hip_x_i          torque sweeping the leg fore-aft (positive: foot fwd)    -111..111 N m
+    1     hip_y_i          torque sweeping the leg sideways (positive: foot left)   -77.6..77.6 N m
+    2     hydraulic_i      set point of the hydraulic length servo (extension)      0..0.229 m
+    ===== ================ ======================================================= ==============
+
+    **Observation** (float64): what the machine measured (Fig. 9 caption: pitch and roll, hip
+    actuator positions and velocities, hydraulic and overall leg lengths, air-spring state, foot
+    switches) plus the command, and by default (``include_velocity_estimate=True``) the on-board
+    estimate. No privileged simulator state: no yaw, no position, no true velocity.
+
+    ====== ============================= ===================================================
+    index  name                          unit / meaning
+    ====== ============================= ===================================================
+    0      pitch                         rad, positive nose down (vertical gyro)
+    1      roll                          rad, positive left side up
+    2      pitch_rate                    rad/s, body angular velocity about its y axis (gyro)
+    3      roll_rate                     rad/s, body angular velocity about its x axis (gyro)
+    4-7    hip_x_1..4                    rad, fore-aft hip angle, positive foot forward
+    8-11   hip_y_1..4                    rad, sideways hip angle, positive foot left
+    12-15  hip_x_rate_1..4               rad/s
+    16-19  hip_y_rate_1..4               rad/s
+    20-23  hydraulic_length_1..4         m, w_l = 0.337..0.566 (eq. (9))
+    24-27  leg_length_1..4               m, r = w_l + r_s, hip to the bottom of the foot
+    28-31  spring_length_1..4            m, air-spring length r_s, 0.102 = fully extended
+    32-35  spring_length_rate_1..4       m/s (the machine differentiated the spring pressure)
+    36-39  foot_contact_1..4             1 if the foot switch is closed, else 0
+    40     command_forward_speed         m/s, joystick x_d (heading frame)
+    41     command_lateral_speed         m/s, joystick y_d, positive left
+    42     forward_velocity_estimate     m/s  } on-board estimate, only with
+    43     lateral_velocity_estimate     m/s  } include_velocity_estimate=True
+    44     altitude_estimate             m    } (body COM above the floor)
+    ====== ============================= ===================================================
+
+    *Estimate* (seed 000, Sec. V): "with the assumption that the feet do not move with respect
+    to the ground during stance ... Gyroscope and hip angle measurements are used together with
+    kinematics"; "the forward running velocity does not change during flight". Each step, the
+    feet that touch the ground now and touched it one step before give the body velocity as
+    minus the change of their position relative to the body, expressed in the heading frame
+    (leg kinematics rotated by the measured pitch and roll), averaged over those feet. In flight
+    the horizontal estimate is held and the altitude follows a ballistic path.
+
+    *Yaw and heading drift.* The machine measured no yaw, so neither does the observation.
+    Commands, estimates and the tracking reward live in the *heading frame* (horizontal axes
+    turned with the body's yaw): the joystick steers relative to where the body points, as an
+    operator's would. A slow yaw drift therefore changes the world direction of travel but not
+    the task; ``info["yaw"]`` reports it (diagnostic only).
+
+    **Reward** = ``tracking + attitude + height + energy + alive``, each in ``info["reward_<name>"]``:
+    ``tracking = w_track exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the true body velocity in the
+    heading frame; ``attitude = -w_att (pitch^2 + roll^2)``; ``height = -w_h (z - z_nominal)^2`` with
+    ``z`` the body's COM height; ``energy = -w_energy sum |F dl|`` (actuator work over the step, J);
+    ``alive = w_alive``.
+
+    **Termination**: ``"body_tipped"`` (|pitch| or |roll| > ``max_tilt``), ``"body_too_low"`` (COM
+    below ``min_height``), ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
+    Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
+
+    **Info**: ``x_position``, ``y_position`` (world, m), ``z_position`` (m), ``x_velocity``,
+    ``y_velocity`` (true body velocity in the heading frame, m/s), ``pitch``, ``roll``, ``yaw`` (rad),
+    ``foot_force`` (4 normal foot forces, N), ``spring_force`` (4 axial air-spring forces, N),
+    ``command``, ``actuator_work`` and the reward terms.
+    """
+
+    command_names = ("forward_speed", "lateral_speed")
+    _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude")
+
+    def __init__(
+        self,
+        xml_file: str | None = None,
+        frame_skip: int = 10,
+        command_range: Any = ((0.0, 1.5), (-0.5, 0.5)),
+        command_resample_interval: float | None = None,
+        include_velocity_estimate: bool = True,
+        tracking_reward_weight: float = 1.0,
+        attitude_reward_weight: float = 2.0,
+        height_reward_weight: float = 2.0,
+        energy_cost_weight: float = 0.002,
+        alive_reward_weight: float = 0.5,
+        tracking_sigma: float = 0.25,
+        nominal_height: float = 0.55,
+        max_tilt: float = 0.6,
+        min_height: float = 0.3,
+        reset_noise_scale: float = 0.01,
+        render_mode: str | None = None,
+        width: int = DEFAULT_SIZE,
+        height: int = DEFAULT_SIZE,
+        camera_id: int | None = None,
+        camera_name: str | None = None,
+        default_camera_config: dict[str, Any] | None = None,
+    ):
+        self._store_init_kwargs(locals())
+        self._weights = {
+            "tracking": float(tracking_reward_weight),
+            "attitude": float(attitude_reward_weight),
+            "height": float(height_reward_weight),
+            "energy": float(energy_cost_weight),
+            "alive": float(alive_reward_weight),
+        }
+        self._include_estimate = bool(include_velocity_estimate)
+        self._tracking_sigma = float(tracking_sigma)
+        self._nominal_height = float(nominal_height)
+        self._max_tilt = float(max_tilt)
+        self._min_height = float(min_height)
+        names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
+        super().__init__(
+            model_path=resolve_model_path(xml_file, "quad_trot.xml"),
+            frame_skip=frame_skip,
+            observation_size=len(names),
+            command_range=command_range,
+            command_resample_interval=command_resample_interval,
+            reset_noise_scale=reset_noise_scale,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_id=camera_id,
+            camera_name=camera_name,
+            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+        )
+        m = self.model
+        self._gravity = float(-m.opt.gravity[2])
+        jq = lambda name: int(m.jnt_qposadr[m.joint(name).id])  # noqa: E731
+        jv = lambda name: int(m.jnt_dofadr[m.joint(name).id])  # noqa: E731
+        legs = range(1, 5)
+        self._q_hx = np.array([jq(f"hip_x_{i}") for i in legs])
+        self._q_hy = np.array([jq(f"hip_y_{i}") for i in legs])
+        self._q_hyd = np.array([jq(f"hydraulic_{i}") for i in legs])
+        self._q_spr = np.array([jq(f"spring_{i}") for i in legs])
+        self._v_hx = np.array([jv(f"hip_x_{i}") for i in legs])
+        self._v_hy = np.array([jv(f"hip_y_{i}") for i in legs])
+        self._v_hyd = np.array([jv(f"hydraulic_{i}") for i in legs])
+        self._v_spr = np.array([jv(f"spring_{i}") for i in legs])
+        # contiguous index blocks: qpos = [root 7 | (hx, hy, hyd, spr) x 4]
+        self._qsel = np.concatenate((self._q_hx, self._q_hy, self._q_hyd, self._q_spr))
+        self._vsel = np.concatenate((self._v_hx, self._v_hy, self._v_hyd, self._v_spr))
+        self._touch_adr = np.array([int(m.sensor(f"foot_touch_{i}").adr[0]) for i in legs])
+        self._hips = np.array([m.body(f"housing_{i}").pos for i in legs])
+        self._foot_radius = float(m.geom("foot_1").size[0])
+        # leg length r = base + hydraulic - spring, hydraulic length w_l = w_min + hydraulic
+        foot_z = float(m.body("lower_1").pos[2] + m.body("rod_1").pos[2] + m.geom("foot_1").pos[2])
+        self._leg_base = -foot_z + self._foot_radius  # 0.439 m
+        self._spring_stroke = float(m.jnt_range[m.joint("spring_1").id][1])
+        self._hydraulic_min = self._leg_base - self._spring_stroke  # 0.337 m
+        self._n_obs = len(names)
+        # views into the simulator state, laid out as [root | (hip_x, hip_y, hydraulic, spring) x 4]
+        if not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all() or not (
+            np.diff(self._vsel.reshape(4, 4).T.ravel()) == 1
+        ).all():
+            raise ValueError("quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order")
+        self._leg_q = self.data.qpos[self._q_hx[0] : self._q_hx[0] + 16].reshape(4, 4)
+        self._leg_v = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16].reshape(4, 4)
+        self._touch = self.data.sensordata[self._touch_adr[0] : self._touch_adr[0] + 4]
+        if not (np.diff(self._touch_adr) == 1).all():
+            raise ValueError("quad_trot model: the four foot touch sensors must be consecutive")
+        self._foot_centre_base = self._leg_base - self._foot_radius
+        self._leg_q_flat = self.data.qpos[self._q_hx[0] : self._q_hx[0] + 16]
+        self._hips_list = self._hips.tolist()
+        self._leg_v_flat = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16]
+        self._q_list = self._leg_q_flat.tolist()
+        self._attitude = (0.0, 0.0, 0.0)
+        self._estimate = np.zeros(4)  # forward, lateral, vertical velocity; altitude
+        self._prev_feet = [(0.0, 0.0, 0.0)] * 4
+        self._prev_contact = [False] * 4
+
+    # ------------------------------------------------------------------ model
+    @property
+    def design_constants(self) -> dict[str, Any]:
+        """Fixed figures a controller may be designed with (from the model and keywords)."""
+        m = self.model
+        sid = m.joint("spring_1").id
+        return {
+            "dt": self.dt,
+            "gravity": self._gravity,
+            "total_mass": float(m.body_subtreemass[m.body("body").id]),
+            "body_inertia": tuple(float(v) for v in m.body_inertia[m.body("body").id]),
+            "hip_positions": self._hips.copy(),
+            "foot_radius": self._foot_radius,
+            "hydraulic_length_range": (self._hydraulic_min, self._hydraulic_min + float(
+                m.jnt_range[m.joint("hydraulic_1").id][1])),
+            "spring_stroke": self._spring_stroke,
+            "spring_coefficients": (float(m.jnt_stiffness[sid]), *(float(v) for v in m.jnt_stiffnesspoly[sid][:2])),
+            "spring_ref": float(m.qpos_spring[m.jnt_qposadr[sid]]),
+            "hip_x_range": tuple(float(v) for v in m.jnt_range[m.joint("hip_x_1").id]),
+            "hip_y_range": tuple(float(v) for v in m.jnt_range[m.joint("hip_y_1").id]),
+            "hip_x_torque_limit": float(m.actuator("hip_x_1").ctrlrange[1]),
+            "hip_y_torque_limit": float(m.actuator("hip_y_1").ctrlrange[1]),
+            "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
+            "include_velocity_estimate": self._include_estimate,
+            "observation_names": OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE,
+            "ctrl_mid": self._ctrl_mid.copy(),
+            "ctrl_half": self._ctrl_half.copy(),
+        }
+
+    def reset_model(self) -> np.ndarray:
+        noise = self._reset_noise_scale
+        qpos = self.init_qpos.copy()
+        qvel = self.init_qvel.copy()
+        # Standing on four vertical legs, hydraulics at 0.14 m extension (w_l = 0.477 m), air
+        # springs fully extended (75 N per leg is below the 130 N preload): hip height 0.616 m.
+        qpos[self._q_hyd] = 0.14
+        qpos[self._q_spr] = 0.0
+        qpos[2] = self._leg_base + 0.14 - 0.0005
+        qpos[self._q_hx] += self.np_random.uniform(-noise, noise, size=4)
+        qpos[self._q_hy] += self.np_random.uniform(-noise, noise, size=4)
+        qvel[:] += self.np_random.uniform(-noise, noise, size=qvel.shape)
+        self.set_state(qpos, qvel)
+        self._estimate[:] = 0.0
+        self._estimate[3] = qpos[2]
+        self._prev_contact = [False] * 4
+        self._update_estimate()
+        return self._get_obs()
+
+    # ------------------------------------------------------------- kinematics
+    def _update_attitude(self) -> None:
+        """Pitch, roll (ZYX Euler, as a vertical gyro reads them) and yaw from the root quaternion;
+        computed once per step and shared by the observation, reward, info and termination."""
+        w, x, y, z = self.data.qpos[3:7]
+        s = -2.0 * (x * z - w * y)
+        pitch = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
+        roll = math.atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
+        yaw = math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z))
+        self._attitude = (pitch, roll, yaw)
+
+    def _update_estimate(self) -> None:
+        """On-board velocity and altitude estimate from stance-leg kinematics (see class doc).
+
+        Plain Python floats: for four legs this is several times cheaper than small numpy ops."""
+        self._update_attitude()
+        pitch, roll, _ = self._attitude
+        sp, cp = math.sin(pitch), math.cos(pitch)
+        sr, cr = math.sin(roll), math.cos(roll)
+        q = self._q_list = self._leg_q_flat.tolist()  # (hip_x, hip_y, hydraulic, spring) x 4
+        touch = self._touch.tolist()
+        base = self._foot_centre_base
+        hips = self._hips_list
+        prev, prev_contact = self._prev_feet, self._prev_contact
+        feet = []
+        contact = []
+        sx = sy = sz = 0.0
+        n_both = 0
+        hz = 0.0
+        n_contact = 0
+        for i in range(4):
+            hx, hy, hyd, spr = q[4 * i : 4 * i + 4]
+            r = base + hyd - spr
+            chy = math.cos(hy)
+            # hip-to-foot-centre vector in the body frame, plus the hip position
+            bx = r * chy * math.sin(hx) + hips[i][0]
+            by = r * math.sin(hy) + hips[i][1]
+            bz = -r * chy * math.cos(hx) + hips[i][2]
+            # body frame -> heading frame: Ry(pitch) Rx(roll)
+            y1 = cr * by - sr * bz
+            z1 = sr * by + cr * bz
+            px = cp * bx + sp * z1
+            pz = -sp * bx + cp * z1
+            feet.append((px, y1, pz))
+            c = touch[i] > TOUCH_THRESHOLD
+            contact.append(c)
+            if c:
+                n_contact += 1
+                hz += pz
+                if prev_contact[i]:
+                    n_both += 1
+                    ox, oy, oz = prev[i]
+                    sx += ox - px
+                    sy += oy - y1
+                    sz += oz - pz
+        est = self._estimate
+        dt = self.dt
+        if n_both:
+            k = 1.0 / (n_both * dt)
+            est[0] = sx * k
+            est[1] = sy * k
+            est[2] = sz * k
+        if n_contact:
+            est[3] = self._foot_radius - hz / n_contact
+        else:  # flight: horizontal velocity held, ballistic vertical motion
+            est[3] += est[2] * dt - 0.5 * self._gravity * dt * dt
+            est[2] -= self._gravity * dt
+        self._prev_feet = feet
+        self._prev_contact = contact
+
+    def _update_estimators(self) -> None:
+        self._update_estimate()
+
+    def _get_obs(self) -> np.ndarray:
+        # uses the attitude, joint list and contacts cached by _update_estimate this step
+        pitch, roll, _ = self._attitude
+        q = self._q_list
+        v = self._leg_v_flat.tolist()
+        w = self.data.qvel
+        hmin, stroke = self._hydraulic_min, self._spring_stroke
+        hyd = [hmin + q[4 * i + 2] for i in range(4)]
+        spring = [stroke - q[4 * i + 3] for i in range(4)]
+        values = [
+            pitch,
+            roll,
+            float(w[4]),
+            float(w[3]),
+            *q[0::4],
+            *q[1::4],
+            *v[0::4],
+            *v[1::4],
+            *hyd,
+            *(hyd[i] + spring[i] for i in range(4)),
+            *spring,
+            *(-x for x in v[3::4]),
+            *(1.0 if c else 0.0 for c in self._prev_contact),
+            *self._command.tolist(),
+        ]
+        if self._include_estimate:
+            e = self._estimate
+            values += (float(e[0]), float(e[1]), float(e[3]))
+        return np.array(values)
+
+    def _heading_velocity(self) -> tuple[float, float]:
+        vx, vy = self.data.qvel[0], self.data.qvel[1]
+        yaw = self._attitude[2]
+        c, s = math.cos(yaw), math.sin(yaw)
+        return c * vx + s * vy, -s * vx + c * vy
+
+    # ----------------------------------------------------------------- reward
+    def _reward_term_names(self) -> tuple[str, ...]:
+        return ("tracking", "attitude", "height", "energy", "alive")
+
+    def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
+        w = self._weights
+        vx, vy = self._heading_velocity()
+        ex = vx - self._command[0]
+        ey = vy - self._command[1]
+        pitch, roll, _ = self._attitude
+        dz = self.data.qpos[2] - self._nominal_height
+        return {
+            "tracking": w["tracking"] * math.exp(-(ex * ex + ey * ey) / (self._tracking_sigma**2)),
+            "attitude": -w["attitude"] * (pitch * pitch + roll * roll),
+            "height": -w["height"] * dz * dz,
+            "energy": -w["energy"] * float(work.sum()),
+            "alive": w["alive"],
+        }
+
+    def _fall_reason(self) -> str | None:
+        pitch, roll, _ = self._attitude
+        if abs(pitch) > self._max_tilt or abs(roll) > self._max_tilt:
+            return "body_tipped"
+        if self.data.qpos[2] < self._min_height:
+            return "body_too_low"
+        return None
+
+    def _state_info(self) -> dict[str, Any]:
+        qpos = self.data.qpos
+        pitch, roll, yaw = self._attitude
+        vx, vy = self._heading_velocity()
+        return {
+            "x_position": float(qpos[0]),
+            "y_position": float(qpos[1]),
+            "z_position": float(qpos[2]),
+            "x_velocity": float(vx),
+            "y_velocity": float(vy),
+            "pitch": pitch,
+            "roll": roll,
+            "yaw": yaw,
+            "foot_force": self._touch.copy(),
+            "spring_force": -self.data.qfrc_spring[self._v_spr],
+        }
