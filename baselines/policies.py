@@ -403,7 +403,7 @@ def behavior_clone(
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
-            total += float(loss) * len(idx)
+            total += float(loss.detach()) * len(idx)
         losses.append(total / n)
     model.policy.set_training_mode(False)
     after()

@@ -20,7 +20,7 @@ Control functions (equation numbers of seed 000):
 
 * foot placement, eqs. (3)-(4): ``x_fd = xdot Ts/2 + k_x (xdot - xdot_d)`` (and ``y``), from the
   velocity estimated the paper's way (stance feet fixed, hip kinematics and gyro, held in
-  flight; the stance-average of the estimate is used) and the measured duration of the last
+  flight), averaged over the last stance and the measured duration of the last
   stance ``Ts``; mapped to both physical feet of the recovery pair, eqs. (7)-(8), and turned
   into hip angles by the leg kinematics, taking the measured pitch and roll into account;
 * attitude servo about the virtual hip during stance, eqs. (5)-(6): the virtual hip torque is
@@ -76,17 +76,20 @@ class QuadTrotController(Controller):
         *,
         L1: float = 0.345,
         L2: float = 0.46,
-        L3: float = 0.50,
+        L3: float = 0.468,
         k_x: float = 0.05,
         k_y: float = 0.05,
+        k_i: float = 0.01,
+        integral_band: float = 0.2,
+        max_offset: float = 0.06,
         k_p_pitch: float = 300.0,
         k_v_pitch: float = 30.0,
-        k_p_roll: float = 150.0,
-        k_v_roll: float = 15.0,
+        k_p_roll: float = 300.0,
+        k_v_roll: float = 25.0,
         k_p_yaw: float = 400.0,
         k_v_yaw: float = 35.0,
-        k_p_hip: float = 150.0,
-        k_v_hip: float = 8.0,
+        k_p_hip: float = 300.0,
+        k_v_hip: float = 12.0,
         compression_threshold: float = 0.004,
         lengthening_rate: float = 0.02,
         full_length_threshold: float = 0.004,
@@ -110,6 +113,9 @@ class QuadTrotController(Controller):
             "L3": L3,
             "k_x": k_x,
             "k_y": k_y,
+            "k_i": k_i,
+            "max_offset": max_offset,
+            "integral_band": integral_band,
             "k_p_pitch": k_p_pitch,
             "k_v_pitch": k_v_pitch,
             "k_p_roll": k_p_roll,
@@ -137,9 +143,14 @@ class QuadTrotController(Controller):
         self._time = 0.0
         self.stance_time = float(self.params["initial_stance_time"])  # T_s, measured each stance
         self._touchdown_time = 0.0
+        self.placement_offset = np.zeros(2)  # integral term (addition, see _advance_state)
+        self._last_command = np.zeros(2)
         self.velocity = np.zeros(2)  # stance-average velocity estimate used in eqs. (3)-(4)
         self._v_sum = np.zeros(2)
         self._v_n = 0
+        self.step_velocity = np.zeros(2)  # mean velocity over the last step (lift-off to lift-off)
+        self._vstep_sum = np.zeros(2)
+        self._vstep_n = 0
         self._held_hips = np.zeros((4, 2))
         self._hold_valid = np.zeros(4, dtype=bool)
         self._est_v = np.zeros(2)
@@ -168,8 +179,8 @@ class QuadTrotController(Controller):
         return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
 
     def _feet_heading(self, rot: np.ndarray, hx: np.ndarray, hy: np.ndarray, r: np.ndarray) -> np.ndarray:
-        """Foot-centre positions relative to the body COM in the heading frame (4x3)."""
-        rc = r - self._foot_radius
+        """Sole positions (leg axis, length r) relative to the body COM, heading frame (4x3)."""
+        rc = r
         chy = np.cos(hy)
         body = self._hips + np.stack((rc * chy * np.sin(hx), rc * np.sin(hy), -rc * chy * np.cos(hx)), axis=1)
         return body @ rot.T
@@ -177,7 +188,7 @@ class QuadTrotController(Controller):
     def _hip_angles_for(self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float) -> tuple[float, float]:
         """Hip angles that put the foot of ``leg`` at (x_f, y_f) from its hip's projection
         (heading frame) with leg length ``r``: the kinematic transformation of Sec. V."""
-        rc = r - self._foot_radius
+        rc = r
         horiz2 = x_f * x_f + y_f * y_f
         h = math.sqrt(max(rc * rc - horiz2, 0.25 * rc * rc))
         d = rot.T @ np.array([x_f, y_f, -h])  # hip-to-foot vector in the body frame
@@ -206,6 +217,7 @@ class QuadTrotController(Controller):
         rs_rate = o[i["spring_length_rate_1"] : i["spring_length_rate_1"] + 4]
         contact = o[i["foot_contact_1"] : i["foot_contact_1"] + 4] > 0.5
         cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
+        self._last_command = cmd
         rot = self._rotation(pitch, roll)
         feet = self._feet_heading(rot, hx, hy, r)
 
@@ -229,9 +241,14 @@ class QuadTrotController(Controller):
         s = np.array(support)
         rc = np.array(recovery)
 
+        # stance average of the estimate (eqs. (3)-(4)), and its average over the whole step,
+        # lift-off to lift-off, flight included (held in flight, as the paper assumes): the mean
+        # running speed, which the slow integral term regulates
         if phase in (1, 2, 3, 4) and contact[s].any():
             self._v_sum += v_est
             self._v_n += 1
+        self._vstep_sum += v_est
+        self._vstep_n += 1
 
         ctrl = np.zeros(12)
         tau_x = np.zeros(4)
@@ -267,8 +284,8 @@ class QuadTrotController(Controller):
         else:
             # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
             v = self.velocity
-            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v[0] - cmd[0])
-            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1])
+            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v[0] - cmd[0]) + self.placement_offset[0]
+            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1]) + self.placement_offset[1]
             r_land = p["L2"] + self._stroke
             for leg in recovery:
                 hx_d, hy_d = self._hip_angles_for(rot, leg, x_f, y_f, r_land)
@@ -343,8 +360,21 @@ class QuadTrotController(Controller):
                     self.stance_time)
                 if self._v_n:
                     self.velocity = self._v_sum / self._v_n
+                    # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
+                    # integral of the speed error shifts the foot target, removing the steady
+                    # speed error that the paper reports ("rather poor" regulation).
+                    self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
+                    error = self.step_velocity - self._last_command
+                    error = np.where(np.abs(error) < p["integral_band"], error, 0.0)  # no wind-up
+                    self.placement_offset = np.clip(
+                        self.placement_offset + p["k_i"] * error,
+                        -p["max_offset"],
+                        p["max_offset"],
+                    )
                 self._v_sum = np.zeros(2)
                 self._v_n = 0
+                self._vstep_sum = np.zeros(2)
+                self._vstep_n = 0
                 self._hold_valid[support] = False
         elif phase == 5:
             if contact[recovery].any():
@@ -352,3 +382,109 @@ class QuadTrotController(Controller):
                 self._enter(nxt)  # the other pair "touches ground": loading
                 self._touchdown_time = self._time
                 self._hold_valid[support] = False
+
+
+def evaluate_expert(
+    command: tuple[float, float] = (1.0, 0.0),
+    seconds: float = 60.0,
+    seed: int = 0,
+    settle: float = 20.0,
+    env_kwargs: dict[str, Any] | None = None,
+    controller_kwargs: dict[str, Any] | None = None,
+    record: bool = False,
+) -> dict[str, Any]:
+    """Run the expert on ``QuadTrotEnv`` for ``seconds`` at a fixed command; return metrics.
+
+    Metrics (over ``t >= settle`` unless noted): ``survived`` (no termination), ``t_end``,
+    ``speed_error`` (mean true heading-frame velocity minus the command, x and y, m/s),
+    ``pitch_rms_deg``, ``roll_rms_deg``, ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean
+    time between the two feet of a pair touching down / lifting off), ``axial_force_difference``
+    (mean |F_i - F_j| of the air-spring forces of the pair in stance, N) and
+    ``axial_force_mean`` (their mean, N). With ``record`` the trace for ``plot_gait`` is
+    returned under ``"trace"``.
+    """
+    from legged_envs.quad_trot import PAIR_A, PAIR_B, QuadTrotEnv
+
+    env = QuadTrotEnv(**(env_kwargs or {}))
+    obs, info = env.reset(seed=seed, options={"command": list(command)})
+    ctrl = QuadTrotController(env.design_constants, **(controller_kwargs or {}))
+    n = int(round(seconds / env.dt))
+    contact_idx = env.design_constants["observation_names"].index("foot_contact_1")
+    keys = ("forward_velocity", "lateral_velocity", "x_velocity", "pitch", "roll", "z_position")
+    rows = {k: np.empty(n) for k in keys}
+    contacts = np.empty((n, 4), dtype=bool)
+    forces = np.empty((n, 4))
+    states = np.empty(n, dtype=int)
+    obs_log = [] if record else None
+    act_log = [] if record else None
+    cmd_log = [] if record else None
+    reason = None
+    k = 0
+    for k in range(n):
+        action = ctrl.act(obs)
+        if record:
+            obs_log.append(obs)
+            act_log.append(action)
+        obs, _, terminated, _, info = env.step(action)
+        for key in keys:
+            rows[key][k] = info[key]
+        contacts[k] = obs[contact_idx : contact_idx + 4] > 0.5
+        forces[k] = info["spring_force"]
+        states[k] = ctrl.state
+        if record:
+            cmd_log.append(info["command"])
+        if terminated:
+            reason = info.get("termination_reason")
+            break
+    m = k + 1
+    dt = env.dt
+    t = np.arange(1, m + 1) * dt
+    sel = t >= settle
+    if not sel.any():
+        sel = t >= 0
+    out: dict[str, Any] = {
+        "command": tuple(float(v) for v in command),
+        "seed": seed,
+        "survived": reason is None,
+        "termination_reason": reason,
+        "t_end": float(t[-1]),
+        "speed_error": (
+            float(rows["forward_velocity"][:m][sel].mean() - command[0]),
+            float(rows["lateral_velocity"][:m][sel].mean() - command[1]),
+        ),
+        "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(rows["pitch"][:m][sel] ** 2)))),
+        "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(rows["roll"][:m][sel] ** 2)))),
+    }
+    td, lo, fdiff, fmean = [], [], [], []
+    c = contacts[:m]
+    for a, b in (PAIR_A, PAIR_B):
+        for edge, store in ((1, td), (-1, lo)):
+            ea = np.flatnonzero(np.diff(c[:, a].astype(int)) == edge)
+            eb = np.flatnonzero(np.diff(c[:, b].astype(int)) == edge)
+            for ia in ea:
+                if t[ia] < settle or eb.size == 0:
+                    continue
+                j = eb[np.argmin(np.abs(eb - ia))]
+                if abs(j - ia) * dt < 0.1:
+                    store.append(abs(j - ia) * dt)
+        both = c[:, a] & c[:, b] & sel
+        if both.any():
+            fdiff.append(np.abs(forces[:m][both, a] - forces[:m][both, b]).mean())
+            fmean.append(0.5 * (forces[:m][both, a] + forces[:m][both, b]).mean())
+    out["touchdown_spread_ms"] = float(1000 * np.mean(td)) if td else float("nan")
+    out["liftoff_spread_ms"] = float(1000 * np.mean(lo)) if lo else float("nan")
+    out["axial_force_difference"] = float(np.mean(fdiff)) if fdiff else float("nan")
+    out["axial_force_mean"] = float(np.mean(fmean)) if fmean else float("nan")
+    out["states_visited"] = sorted({int(s) for s in states[:m]})
+    if record:
+        out["trace"] = {
+            "time": t,
+            "obs": np.array(obs_log),
+            "action": np.array(act_log),
+            "command": np.array(cmd_log),
+            "state": states[:m].copy(),
+            "spring_force": forces[:m].copy(),
+            **{key: rows[key][:m].copy() for key in keys},
+        }
+    env.close()
+    return out

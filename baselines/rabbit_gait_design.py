@@ -471,18 +471,33 @@ def initial_guess(problem: GaitProblem, speed: float) -> np.ndarray:
 
 
 def design_family(speeds: list[float], settings: DesignSettings, maxiter: int, start: Gait | None = None,
-                  verbose: bool = True) -> list[Gait]:
+                  verbose: bool = True, on_result: Any = None) -> list[Gait]:
     """Design gaits for ``speeds`` by continuation (each start = the previous solution)."""
-    gaits = []
-    x_prev = None if start is None else np.array(start.info["design_vector"])
+    gaits: list[Gait] = []
+    done: dict[float, np.ndarray] = {}
+    if start is not None:
+        done[start.speed] = np.array(start.info["design_vector"])
     for v in speeds:
         prob = GaitProblem(v, settings)
-        x0 = x_prev if x_prev is not None else initial_guess(prob, v)
-        x0 = prob.feasibility(x0, verbose=verbose)
+        if done:
+            nearest = min(done, key=lambda s: abs(s - v))
+            x0 = done[nearest]
+        else:
+            x0 = prob.feasibility(initial_guess(prob, v), verbose=verbose)
         t0 = time.perf_counter()
+        prob.setup_sizes(x0)
+        _, e0, i0 = prob.evaluate(x0)
+        if np.abs(e0).max() > 1e-3 or i0.min() < -1e-3:  # restore feasibility first
+            x0 = prob.feasibility(x0, max_nfev=25, verbose=verbose)
         x, res = prob.solve(x0, maxiter=maxiter, verbose=verbose)
         f, e, i = prob.evaluate(x)
-        ok = bool(np.abs(e).max() < 1e-5 and i.min() > -1e-6)
+        for _ in range(2):  # SLSQP can stall away from feasibility: restore, then polish
+            if np.abs(e).max() < 1e-4 and i.min() > -1e-4:
+                break
+            x = prob.feasibility(x, max_nfev=40, verbose=verbose)
+            x, res = prob.solve(x, maxiter=maxiter // 2, verbose=verbose)
+            f, e, i = prob.evaluate(x)
+        ok = bool(np.abs(e).max() < 1e-4 and i.min() > -1e-4)
         elapsed = time.perf_counter() - t0
         if verbose:
             print(f"speed {v}: success={res.success} feasible={ok} J={f:.4f} "
@@ -492,7 +507,9 @@ def design_family(speeds: list[float], settings: DesignSettings, maxiter: int, s
                                 "iterations": int(res.nit), "seconds": round(elapsed, 1)})
         gaits.append(gait)
         if ok:
-            x_prev = x
+            done[v] = x
+        if on_result is not None:
+            on_result(gait)
     return gaits
 
 
@@ -501,13 +518,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.58, 0.5, 0.75, 1.0, 1.25, 1.5])
     ap.add_argument("--order", type=float, nargs="*", default=None,
                     help="continuation order of the speeds (default: as given)")
-    ap.add_argument("--maxiter", type=int, default=150)
+    ap.add_argument("--maxiter", type=int, default=60)
     ap.add_argument("--torso-mass", type=float, default=12.0)
     ap.add_argument("--no-rotor-inertia", action="store_true")
     ap.add_argument("--joint-friction", action="store_true")
     ap.add_argument("--out", type=Path, default=None, help="JSON file to write or update")
     ap.add_argument("--start-from", type=Path, default=None,
                     help="start the continuation from the gait nearest the first speed in this file")
+    ap.add_argument("--start-vector", type=Path, default=None,
+                    help="start from a saved design vector (.npy) designed at the first speed")
     ap.add_argument("--print-launch-states", action="store_true",
                     help="print LAUNCH_STATES for legged_envs/rabbit_run.py from the shipped gaits")
     args = ap.parse_args(argv)
@@ -520,30 +539,34 @@ def main(argv: list[str] | None = None) -> int:
         print("LAUNCH_STATES = {")
         for g in load_gaits(args.out, key):
             q, qd = prob.stance_state(g.x_s_plus)
-            print(f"    {g.speed:.3f}: ({tuple(round(v, 6) for v in q[2:7])}, "
-                  f"{tuple(round(v, 6) for v in qd)}),")
+            print(f"    {g.speed:.3f}: ({tuple(round(float(v), 6) for v in q[2:7])}, "
+                  f"{tuple(round(float(v), 6) for v in qd)}),")
         print("}")
         return 0
     start = None
     if args.start_from is not None:
         fam = load_gaits(args.start_from, key)
         start = min(fam, key=lambda g: abs(g.speed - args.speeds[0]))
-    gaits = design_family(args.speeds, settings, args.maxiter, start)
+    if args.start_vector is not None:
+        start = GaitProblem(args.speeds[0], settings).to_gait(np.load(args.start_vector))
     out = args.out or gaits_path()
-    data = {"default_family": key, "families": {}}
-    if out.exists():
-        data = json.loads(out.read_text())
-    fam = data["families"].setdefault(key, {"gaits": []})
-    old = {round(g["speed"], 3): g for g in fam["gaits"]}
-    for g in gaits:
-        if g.info.get("feasible"):
-            old[round(g.info["target_speed"], 3)] = g.to_dict()
-    fam["gaits"] = [old[k] for k in sorted(old)]
-    fam["settings"] = asdict(settings)
-    fam.setdefault("commands", []).append("python -m baselines.rabbit_gait_design " + " ".join(
-        sys.argv[1:] if argv is None else argv))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(data, indent=1))
+    command = "python -m baselines.rabbit_gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
+
+    def save(gait: Gait) -> None:
+        data = {"default_family": key, "families": {}}
+        if out.exists():
+            data = json.loads(out.read_text())
+        fam = data["families"].setdefault(key, {"gaits": []})
+        old = {round(g["info"]["target_speed"], 3): g for g in fam["gaits"]}
+        if gait.info.get("feasible"):
+            gait.info["command"] = command
+            gait.info["settings"] = asdict(settings)
+            old[round(gait.info["target_speed"], 3)] = gait.to_dict()
+        fam["gaits"] = [old[k] for k in sorted(old)]
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(data, indent=1))
+
+    design_family(args.speeds, settings, args.maxiter, start, on_result=save)
     print(f"wrote {out}")
     return 0
 

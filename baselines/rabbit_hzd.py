@@ -353,7 +353,10 @@ class RabbitHZDController(Controller):
 
     def __init__(self, design_constants: dict[str, Any], gaits: list[Gait] | None = None,
                  eps_stance: float = 0.04, eps_flight: float = 0.04, output_control: str = "pd",
-                 finite_time_alpha: float = 0.9, gait_file: str | None = None):
+                 finite_time_alpha: float = 0.9, gait_file: str | None = None,
+                 max_impact_steps: int = 5, impact_end_speed: float = 0.1,
+                 landing_velocity_update: bool = True, speed_gain: float = 0.5,
+                 max_speed_bias: float = 0.3):
         super().__init__(design_constants)
         c = self.constants
         self.dyn = RabbitDynamics(c["model_path"], c.get("torso_mass", 12.0),
@@ -363,6 +366,11 @@ class RabbitHZDController(Controller):
         self.eps_flight = float(eps_flight)
         self.output_control = output_control
         self.alpha_ft = float(finite_time_alpha)
+        self.max_impact_steps = int(max_impact_steps)
+        self.landing_velocity_update = bool(landing_velocity_update)
+        self.speed_gain = float(speed_gain)
+        self.max_speed_bias = float(max_speed_bias)
+        self.impact_end_speed = float(impact_end_speed)
         self.torque_limit = float(c["torque_limit"])
         names = list(c["observation_names"])
         self._i = {n: names.index(n) for n in names}
@@ -382,6 +390,11 @@ class RabbitHZDController(Controller):
         self.last_u = np.zeros(4)
         self.last_grf = np.zeros(2)
         self.t_flight = 0.0
+        self._impact_steps: int | None = None
+        self.speed_bias = 0.0
+        self.last_stride_speed = float("nan")
+        self._stride_speed_sum = 0.0
+        self._stride_samples = 0
 
     # ---------------------------------------------------------- observation helpers
     def _state(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -407,8 +420,13 @@ class RabbitHZDController(Controller):
         return qd
 
     # --------------------------------------------------------------- transitions
-    def _begin_stance(self, q: np.ndarray) -> None:
-        """Landing update w_f^s, eq. (16): a_{s,0} = q_b^+, theta^+ = theta_s(q^+)."""
+    def _begin_stance(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        """Landing update w_f^s, eq. (16): a_{s,0} = q_b^+, theta^+ = theta_s(q^+).
+
+        With ``landing_velocity_update`` (and ``qd`` given) a_{s,1} is also matched to the
+        measured post-impact velocity, a_{s,1} = qdot_b^+ / thetadot^+, so that ydot = 0 at
+        the start of stance too (eq. 16 keeps a_{s,1} = a_{s,1}^*; on the periodic orbit of
+        the rigid model the two coincide)."""
         g = self.gait
         th_plus = float(C_THETA @ q)
         th_minus = g.theta_minus
@@ -417,7 +435,12 @@ class RabbitHZDController(Controller):
         m = g.alpha_s.shape[1] - 1
         alpha = g.alpha_s.copy()
         alpha[:, 0] = q[3:7]
-        alpha[:, 1] = alpha[:, 0] + g.a_s1 * (th_minus - th_plus) / m
+        a_s1 = g.a_s1
+        if qd is not None and self.landing_velocity_update:
+            th_dot = float(C_THETA @ qd)
+            if th_dot > 0.2:
+                a_s1 = qd[3:7] / th_dot
+        alpha[:, 1] = alpha[:, 0] + a_s1 * (th_minus - th_plus) / m
         self.a_s = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "theta_plus": th_plus,
                     "theta_minus": th_minus}
         self.phase = "stance"
@@ -442,12 +465,26 @@ class RabbitHZDController(Controller):
         self.phase = "flight"
 
     def _pick_gait(self, command: float) -> None:
-        self.gait = interpolate_gait(self.gaits, command)
+        """Gait for the next stride: the family interpolated at the command plus the
+        stride-to-stride speed correction (an integral of the speed error, updated at landing)."""
+        lo, hi = self.gaits[0].speed, self.gaits[-1].speed
+        self.gait = interpolate_gait(self.gaits, float(np.clip(command + self.speed_bias, lo, hi)))
+
+    def _stride_speed_update(self, command: float) -> None:
+        if self._stride_samples >= 10:
+            v_stride = self._stride_speed_sum / self._stride_samples
+            self.last_stride_speed = v_stride
+            self.speed_bias = float(np.clip(self.speed_bias + self.speed_gain * (command - v_stride),
+                                            -self.max_speed_bias, self.max_speed_bias))
+        self._stride_speed_sum = 0.0
+        self._stride_samples = 0
 
     # ----------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         contact = obs[13:15] > 0.5
+        self._stride_speed_sum += float(obs[11])  # boom: hip forward velocity
+        self._stride_samples += 1
         if self.gait is None:  # first call of an episode: start in stance on the loaded foot
             self.stance_leg = 0 if contact[0] or not contact[1] else 1
             self._pick_gait(float(obs[15]))
@@ -456,13 +493,26 @@ class RabbitHZDController(Controller):
         if self.phase == "flight":
             swing = 1 - self.stance_leg
             if contact[swing] and self.t_flight > 0.01:
-                # landing: relabel (eq. 6) and update the stance parameters (eq. 16)
+                # landing: relabel (eq. 6); the stance parameters are updated (eq. 16) once the
+                # (soft, few-millisecond) impact is over, from the post-impact configuration
                 self.stance_leg = swing
                 self.events.append((self.time, "landing"))
+                self._stride_speed_update(float(obs[15]))
                 self._pick_gait(float(obs[15]))
-                q, _ = self._state(obs)
-                self._begin_stance(q)
+                self.phase = "stance"
+                self._impact_steps = 0
         q, qd = self._state(obs)
+        if self._impact_steps is not None:
+            # impact in progress: the rigid model treats it as instantaneous; hold the last
+            # torque until the landing foot has stopped (boom hip velocity + leg kinematics)
+            self.dyn.set_position(q)
+            v_foot = obs[11:13] + self.dyn.foot_jac(0)[:, 2:] @ qd[2:]
+            if self._impact_steps < self.max_impact_steps and np.hypot(*v_foot) > self.impact_end_speed:
+                self._impact_steps += 1
+                self.time += self.dt
+                return self.ctrl_to_action(self.last_u)
+            self._impact_steps = None
+            self._begin_stance(q, self._stance_base_velocity(q, qd))
         if self.phase == "stance":
             qd = self._stance_base_velocity(q, qd)
             th = float(C_THETA @ q)
@@ -513,3 +563,152 @@ class RabbitHZDController(Controller):
         v = output_feedback(self.y, self.dy, self.eps_flight, self.output_control, self.alpha_ft)
         _, u = self.dyn.flight_solve(q, qd, ddhd + v)
         return u
+
+
+# --------------------------------------------------------------------- rollouts
+def rollout(env: Any, controller: RabbitHZDController, n_steps: int, command: float | None = None,
+            seed: int | None = 0, record: bool = True, push: tuple[float, float] | None = None,
+            stop_on_termination: bool = True) -> dict[str, Any]:
+    """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
+
+    ``push = (time_s, impulse_Ns)``: a horizontal impulse applied to the torso at that time (as
+    a force over one control period). Returns a dict of equal-length arrays (``time``, ``obs``,
+    ``action``, every scalar info key, controller ``phase`` (1 stance, 0 flight),
+    ``stance_leg``, ``y`` (T x 4), applied ``torque`` (T x 4), stance ``grf`` from the
+    simulator (T x 2 per foot: tangential, normal)) plus ``terminated``, ``steps``."""
+    base = env.unwrapped
+    options = None if command is None else {"command": command}
+    obs, info = env.reset(seed=seed, options=options)
+    controller.reset()
+    trace: dict[str, list] = {"time": [], "obs": [], "action": [], "phase": [], "stance_leg": [],
+                              "y": [], "torque": [], "grf_1": [], "grf_2": []}
+    terminated = False
+    torso = base.model.body("torso").id
+    foot_geoms = [base.model.geom("foot_1").id, base.model.geom("foot_2").id]
+    force6 = np.zeros(6)
+    k = 0
+    for k in range(n_steps):
+        action = controller.act(obs)
+        if push is not None:
+            t_push, impulse = push
+            on = abs(k * base.dt - t_push) < 0.5 * base.dt
+            base.data.xfrc_applied[torso, 0] = impulse / base.dt if on else 0.0
+        obs_next, _, terminated, truncated, info = env.step(action)
+        if record:
+            trace["time"].append(base.data.time)
+            trace["obs"].append(obs_next)
+            trace["action"].append(action)
+            trace["phase"].append(1.0 if controller.phase == "stance" else 0.0)
+            trace["stance_leg"].append(float(controller.stance_leg))
+            trace["y"].append(controller.y.copy())
+            trace["torque"].append(base.data.actuator_force.copy())
+            grf = np.zeros((2, 2))
+            d = base.data
+            for c in range(d.ncon):
+                con = d.contact[c]
+                for leg in (0, 1):
+                    if foot_geoms[leg] in (con.geom1, con.geom2):
+                        mujoco.mj_contactForce(base.model, d, c, force6)
+                        # contact frame: normal first; the plane's normal is +z
+                        frame = con.frame.reshape(3, 3)
+                        f_world = frame.T @ force6[:3]
+                        sign = 1.0 if con.geom2 == foot_geoms[leg] else -1.0
+                        grf[leg] += sign * f_world[[0, 2]]
+            trace["grf_1"].append(grf[0])
+            trace["grf_2"].append(grf[1])
+            for key, value in info.items():
+                if np.isscalar(value) and not isinstance(value, str):
+                    trace.setdefault(key, []).append(float(value))
+        obs = obs_next
+        if terminated and stop_on_termination:
+            break
+        if truncated:
+            break
+    if push is not None:
+        base.data.xfrc_applied[torso] = 0.0
+    out: dict[str, Any] = {}
+    n = len(trace["time"])
+    for key, values in trace.items():
+        if len(values) == n:
+            out[key] = np.array(values)
+    out["terminated"] = bool(terminated)
+    out["termination_reason"] = info.get("termination_reason")
+    out["steps"] = k + 1
+    out["events"] = list(controller.events)
+    return out
+
+
+def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> dict[str, Any]:
+    """The Sec. 4.4 quantities measured on a closed-loop trace of :func:`rollout`.
+
+    Strides are delimited by the controller's landing events; the first ``skip_strides``
+    (start-up from the launch state) are left out. Friction ratio = |F_t| / F_n of the
+    simulator's contact force on the stance foot (samples with F_n > 50 N, the impact
+    included); swing clearance = lowest swing-foot point during stance, after the impact;
+    approach angle = landing-foot velocity direction from vertical in the step before touchdown.
+    """
+    t = trace["time"]
+    landings = [tt for tt, ev in trace["events"] if ev == "landing"]
+    takeoffs = [tt for tt, ev in trace["events"] if ev == "takeoff"]
+    if len(landings) < skip_strides + 2:
+        return {"strides": 0}
+    t0, t1 = landings[skip_strides], landings[-1]
+    sel = (t > t0 + 1e-9) & (t <= t1 + 1e-9)
+    x = trace["x_position"]
+    n_str = len(landings) - 1 - skip_strides
+    speed = (np.interp(t1, t, x) - np.interp(t0, t, x)) / (t1 - t0)
+    flight_times = []
+    for tl in landings[skip_strides + 1 :]:
+        prev = [to for to in takeoffs if to < tl]
+        if prev:
+            flight_times.append(tl - prev[-1])
+    stride = (t1 - t0) / n_str
+    phase = trace["phase"][sel]
+    leg = trace["stance_leg"][sel].astype(int)
+    obs = trace["obs"][sel]
+    grf = np.stack([trace["grf_1"][sel], trace["grf_2"][sel]], axis=1)  # (T, 2 legs, (t, n))
+    idx = np.arange(len(leg))
+    g_st = grf[idx, leg]
+    loaded = g_st[:, 1] > 50.0
+    friction = float(np.max(np.abs(g_st[loaded, 0]) / g_st[loaded, 1])) if loaded.any() else float("nan")
+    heights = np.stack([trace["foot_1_height"][sel], trace["foot_2_height"][sel]], axis=1)
+    swing_h = heights[idx, 1 - leg]
+    in_stance = phase > 0.5
+    # the first 20 ms after a landing belong to the impact / leg exchange
+    t_sel = t[sel]
+    after_impact = np.ones_like(in_stance)
+    for tl in landings:
+        after_impact &= ~((t_sel > tl) & (t_sel < tl + 0.02))
+    clearance = float(swing_h[in_stance & after_impact].min())
+    approach = []
+    xs = np.stack([trace["foot_1_x"], trace["foot_2_x"]], axis=1)
+    hs = np.stack([trace["foot_1_height"], trace["foot_2_height"]], axis=1)
+    legs_all = trace["stance_leg"].astype(int)
+    for tl in landings[skip_strides:]:
+        k = int(np.searchsorted(t, tl - 1e-9))  # the sample in which the contact appeared
+        if k < 2 or k + 1 >= len(t):
+            continue
+        lg = legs_all[k + 1]  # relabeled at the next control step
+        vx = (xs[k - 1, lg] - xs[k - 2, lg]) / dt
+        vz = (hs[k - 1, lg] - hs[k - 2, lg]) / dt
+        approach.append(float(np.degrees(np.arctan2(abs(vx), -vz))))
+    torque = trace["torque"][sel]
+    return {
+        "strides": n_str,
+        "average_speed": float(speed),
+        "stride_time": float(stride),
+        "flight_time": float(np.mean(flight_times)),
+        "flight_fraction": float(np.mean(flight_times) / stride),
+        "peak_torque": float(np.abs(torque).max()),
+        "peak_torque_outside_impact": float(np.abs(torque[after_impact]).max()),
+        "torque_p99": float(np.percentile(np.abs(torque), 99)),
+        "max_friction_ratio": friction,
+        "min_swing_clearance": clearance,
+        "max_approach_angle_deg": float(max(approach)) if approach else float("nan"),
+        "peak_joint_speed": float(np.abs(obs[:, 6:10]).max()),
+        "knee_range": [float(obs[:, [2, 4]].min()), float(obs[:, [2, 4]].max())],
+        "hip_range": [float(obs[:, [1, 3]].min()), float(obs[:, [1, 3]].max())],
+        "max_abs_y_end_of_stance": float(max(
+            np.abs(trace["y"][max(int(np.searchsorted(t, tt - 1e-9)) - 1, 0)]).max()
+            for tt in takeoffs if t0 < tt < t1)),
+    }

@@ -12,8 +12,20 @@ The three parts, sequenced by a phase machine driven by the foot switch and the 
   ``x_f = dx T_s / 2 + k_x (dx - dx_d)``, eq. (2), where ``dx T_s / 2`` is the neutral point
   (half the CG-print, with the measured duration of the last stance ``T_s``).
 
-Beyond the seed: a slow integral of the speed error is added to the foot displacement of
-eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed error ("known
+Two refinements, both named here because they go beyond the seed's equations:
+
+* The desired body inclination during stance leans with the leg,
+  ``phi_d = phi_0 + c (phi + theta_hip)`` (``leg_angle_pitch_share = c``, 0.2). The leg is
+  heavy here (1 kg, 1 kg m^2), so swinging it forward in flight pitches the body by reaction;
+  leaning the body target with the leg anticipates that and keeps the attitude servo of
+  eq. (1) from pushing the speed around. Raibert's simulations used the same device
+  (body servoed towards half the leg angle).
+* The neutral point is scaled, ``x_n = 0.85 dx T_s / 2`` (``neutral_point_scale``): in this
+  model the centre of mass slows during stance, so the CG-print is shorter than
+  ``dx T_s``; 0.85 is the value that removed the steady error in 60 s runs from 0.3 to
+  1.0 m/s (``python -m train.evaluate`` reports the result).
+* A slow integral of the speed error (of the stride-average speed) is added to the
+foot displacement of eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed error ("known
 limitations of the velocity control algorithm"); the integral removes it. Set
 ``speed_integral_gain=0`` for the paper's controller exactly.
 """
@@ -40,12 +52,12 @@ class RaibertHopperController(Controller):
         design_constants,
         desired_apex_height: float = 1.20,
         desired_pitch: float = 0.0,
-        attitude_kp: float = 150.0,
-        attitude_kv: float = 15.0,
-        leg_angle_pitch_share: float = 0.3,
+        attitude_kp: float = 200.0,
+        attitude_kv: float = 20.0,
+        leg_angle_pitch_share: float = 0.2,
         placement_gain: float = 0.05,
-        neutral_point_scale: float = 1.0,
-        speed_integral_gain: float = 0.005,
+        neutral_point_scale: float = 0.85,
+        speed_integral_gain: float = 0.02,
         hip_kp: float = 300.0,
         hip_kv: float = 25.0,
         initial_thrust: float = 0.12,
@@ -82,6 +94,8 @@ class RaibertHopperController(Controller):
         self._thrust = self.initial_thrust
         self._thrust_integral = self.initial_thrust
         self._speed_integral = 0.0
+        self._stance_mean_speed = None
+        self._flight_clock = 0.0
         self._flight_speed = 0.0
         self._speed_sum, self._stance_samples = 0.0, 0
 
@@ -120,8 +134,9 @@ class RaibertHopperController(Controller):
 
     def _advance_phase(self, o: np.ndarray, contact: bool) -> None:
         if self.phase == FLIGHT:
-            if contact:  # touchdown
+            if contact:  # touchdown: one stride done
                 self.phase = COMPRESSION
+                self._update_speed_integral(o)
                 self._stance_clock = 0.0
                 self._speed_sum, self._stance_samples = 0.0, 0
                 self._adapt_thrust()
@@ -131,18 +146,29 @@ class RaibertHopperController(Controller):
             if not contact and self._stance_clock >= self.min_stance_time:  # lift-off
                 self.phase = FLIGHT
                 self.stance_time = self._stance_clock
-                # mean over stance = CG-print length / T_s, the speed eq. (2) is built on
-                self._flight_speed = self._speed_sum / self._stance_samples
-                error = self._flight_speed - o[OBS["command_forward_speed"]]
-                self._speed_integral = float(
-                    np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15)
-                )
+                self._stance_mean_speed = self._speed_sum / self._stance_samples
+                self._flight_clock = 0.0
                 self._apex_height = None
             else:
                 self._speed_sum += o[OBS["forward_velocity_estimate"]]
                 self._stance_samples += 1
-            if self.phase == COMPRESSION and o[OBS["spring_compression_rate"]] < 0.0:
-                self.phase = THRUST  # bottom of stance: the spring starts to lengthen
+        if self.phase == FLIGHT:
+            self._flight_clock += self.dt
+            self._flight_speed = o[OBS["forward_velocity_estimate"]]
+        if self.phase == COMPRESSION and o[OBS["spring_compression_rate"]] < 0.0:
+            self.phase = THRUST  # bottom of stance: the spring starts to lengthen
+
+    def _update_speed_integral(self, o: np.ndarray) -> None:
+        """Integrate the error of the stride-average speed (stance mean and flight speed,
+        weighted by their durations): the mean progress that the command asks for."""
+        if self._stance_mean_speed is None:
+            return
+        stride = self.stance_time + self._flight_clock
+        mean_speed = (self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock) / stride
+        error = mean_speed - o[OBS["command_forward_speed"]]
+        self._speed_integral = float(
+            np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15)
+        )
 
     def _adapt_thrust(self) -> None:
         """Hopping height: adjust the stance thrust from the last apex height (once per hop)."""

@@ -54,7 +54,10 @@ def resolve_model_path(xml_file: str | None, default_file: str) -> str:
 
 def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarray:
     """Return the command range as an array of shape ``(len(names), 2)`` (low, high)."""
-    arr = np.asarray(command_range, dtype=np.float64)
+    try:
+        arr = np.asarray(command_range, dtype=np.float64)
+    except (TypeError, ValueError):
+        arr = np.empty(0)
     if arr.shape == (2,) and len(names) == 1:
         arr = arr.reshape(1, 2)
     if arr.shape != (len(names), 2) or not np.isfinite(arr).all() or (arr[:, 0] > arr[:, 1]).any():
@@ -130,11 +133,15 @@ class LeggedMujocoEnv(MujocoEnv):
         self._actuator_names = tuple(
             mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(self.model.nu)
         )
+        if not (self.model.actuator_trntype == mujoco.mjtTrn.mjTRN_JOINT).all():
+            raise ValueError("the suite's models drive joints directly (joint transmissions only)")
+        self._actuator_qposadr = self.model.jnt_qposadr[self.model.actuator_trnid[:, 0]]
+        self._actuator_gear = self.model.actuator_gear[:, 0].copy()
         self._state_buffer = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
         self._command = self._command_range.mean(axis=1)
         self._time_since_command = 0.0
         self._last_obs: np.ndarray | None = None
-        self._badqacc_seen = 0
+        self._instabilities_seen = 0
 
     # ----------------------------------------------------------------- spaces
     def _set_action_space(self):
@@ -202,7 +209,7 @@ class LeggedMujocoEnv(MujocoEnv):
         # seed first so that the command and the noise come from the seeded generator
         super(MujocoEnv, self).reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
-        self._badqacc_seen = 0
+        self._instabilities_seen = 0
         if "command" in options:
             self._command = self._parse_command_option(options["command"])
             self._command_fixed = True
@@ -226,7 +233,7 @@ class LeggedMujocoEnv(MujocoEnv):
     def step(self, action):
         a = self._validate_action(action)
         self.data.ctrl[:] = self.action_to_ctrl(a)
-        length_before = self.data.actuator_length.copy()
+        length_before = self._actuator_lengths()
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
 
         reason = self._instability_reason()
@@ -240,7 +247,7 @@ class LeggedMujocoEnv(MujocoEnv):
         self._advance_command()
         self._update_estimators()
         obs = self._get_obs()
-        work = np.abs(self.data.actuator_force * (self.data.actuator_length - length_before))
+        work = np.abs(self.data.actuator_force * (self._actuator_lengths() - length_before))
         terms = self._reward_terms(a, work)
         reward = 0.0
         for value in terms.values():
@@ -256,6 +263,11 @@ class LeggedMujocoEnv(MujocoEnv):
             self.render()
         return obs, reward, fall is not None, False, info
 
+    def _actuator_lengths(self) -> np.ndarray:
+        """Actuator lengths from the current joint positions (``data.actuator_length`` lags
+        one physics step behind the state after ``mj_step``)."""
+        return self._actuator_gear * self.data.qpos[self._actuator_qposadr]
+
     def _advance_command(self) -> None:
         self._time_since_command += self.dt
         interval = self._command_resample_interval
@@ -264,9 +276,15 @@ class LeggedMujocoEnv(MujocoEnv):
             self._time_since_command = 0.0
 
     def _instability_reason(self) -> str | None:
-        badqacc = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
-        if badqacc > self._badqacc_seen:
-            self._badqacc_seen = badqacc
+        # MuJoCo resets the state and counts a warning when qpos, qvel or qacc blow up
+        warnings = self.data.warning
+        bad = (
+            warnings[mujoco.mjtWarning.mjWARN_BADQPOS].number
+            + warnings[mujoco.mjtWarning.mjWARN_BADQVEL].number
+            + warnings[mujoco.mjtWarning.mjWARN_BADQACC].number
+        )
+        if bad > self._instabilities_seen:
+            self._instabilities_seen = bad
             return "simulation_unstable"
         if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
             return "simulation_unstable"
@@ -304,7 +322,7 @@ class LeggedMujocoEnv(MujocoEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         mujoco.mj_getState(self.model, self.data, self._state_buffer, _STATE_SPEC)
-        memory_attrs = ("_command", "_command_fixed", "_time_since_command", "_last_obs", "_badqacc_seen")
+        memory_attrs = ("_command", "_command_fixed", "_time_since_command", "_last_obs", "_instabilities_seen")
         return {
             "init_kwargs": self._init_kwargs,
             "physics": self._state_buffer.copy(),

@@ -154,7 +154,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
     Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
 
     **Info**: ``x_position``, ``y_position`` (world, m), ``z_position`` (m), ``x_velocity``,
-    ``y_velocity`` (true body velocity in the heading frame, m/s), ``pitch``, ``roll``, ``yaw`` (rad),
+    ``y_velocity`` (true body velocity, world frame, m/s), ``forward_velocity``,
+    ``lateral_velocity`` (true body velocity in the heading frame, m/s: what the command asks
+    for and the tracking reward uses), ``pitch``, ``roll``, ``yaw`` (rad),
     ``foot_force`` (4 normal foot forces, N), ``spring_force`` (4 axial air-spring forces, N),
     ``command``, ``actuator_work`` and the reward terms.
     """
@@ -249,7 +251,6 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._touch = self.data.sensordata[self._touch_adr[0] : self._touch_adr[0] + 4]
         if not (np.diff(self._touch_adr) == 1).all():
             raise ValueError("quad_trot model: the four foot touch sensors must be consecutive")
-        self._foot_centre_base = self._leg_base - self._foot_radius
         self._leg_q_flat = self.data.qpos[self._q_hx[0] : self._q_hx[0] + 16]
         self._hips_list = self._hips.tolist()
         self._leg_v_flat = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16]
@@ -328,7 +329,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         sr, cr = math.sin(roll), math.cos(roll)
         q = self._q_list = self._leg_q_flat.tolist()  # (hip_x, hip_y, hydraulic, spring) x 4
         touch = self._touch.tolist()
-        base = self._foot_centre_base
+        base = self._leg_base
         hips = self._hips_list
         prev, prev_contact = self._prev_feet, self._prev_contact
         feet = []
@@ -341,7 +342,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
             hx, hy, hyd, spr = q[4 * i : 4 * i + 4]
             r = base + hyd - spr
             chy = math.cos(hy)
-            # hip-to-foot-centre vector in the body frame, plus the hip position
+            # hip-to-sole vector in the body frame (the point of the foot on the leg axis, which a
+            # rolling foot keeps fixed to first order; the foot centre would move by R dtheta/dt),
+            # plus the hip position
             bx = r * chy * math.sin(hx) + hips[i][0]
             by = r * math.sin(hy) + hips[i][1]
             bz = -r * chy * math.cos(hx) + hips[i][2]
@@ -370,7 +373,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             est[1] = sy * k
             est[2] = sz * k
         if n_contact:
-            est[3] = self._foot_radius - hz / n_contact
+            est[3] = -hz / n_contact
         else:  # flight: horizontal velocity held, ballistic vertical motion
             est[3] += est[2] * dt - 0.5 * self._gravity * dt * dt
             est[2] -= self._gravity * dt
@@ -451,8 +454,10 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "x_position": float(qpos[0]),
             "y_position": float(qpos[1]),
             "z_position": float(qpos[2]),
-            "x_velocity": float(vx),
-            "y_velocity": float(vy),
+            "x_velocity": float(self.data.qvel[0]),
+            "y_velocity": float(self.data.qvel[1]),
+            "forward_velocity": float(vx),
+            "lateral_velocity": float(vy),
             "pitch": pitch,
             "roll": roll,
             "yaw": yaw,

@@ -49,7 +49,8 @@ CONTACT_THRESHOLD = 5.0
 #: ``python -m baselines.rabbit_gait_design --print-launch-states`` from the shipped gaits;
 #: reset interpolates linearly in the command and clips to the table's range.
 LAUNCH_STATES: dict[float, tuple[tuple[float, ...], tuple[float, ...]]] = {
-    1.0: ((0.05, -0.25, 0.3, 0.3, 0.6), (1.0, -0.2, 0.0, 0.0, 0.0, 0.0, 0.0)),
+    1.000: ((0.258088, -0.977088, 1.059647, 0.101998, 0.617366),
+            (1.136721, -0.262944, -1.145628, 1.523819, 2.334936, 2.039886, 4.224048)),
 }
 
 
@@ -77,7 +78,7 @@ def build_rabbit_model(
             joint.armature = 0.0
         if joint_friction:
             kind = "hip" if name.startswith("hip") else "knee"
-            joint.damping = float(numerics[f"{kind}_viscous_friction"][0])
+            joint.damping = [float(numerics[f"{kind}_viscous_friction"][0]), 0.0, 0.0]
             joint.frictionloss = float(numerics[f"{kind}_static_friction"][0])
     return spec.compile()
 
@@ -89,8 +90,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
     joints (two hips, two knees), held to the sagittal plane by a boom (root joints x, z,
     pitch); the absolute orientation is unactuated. Model: ``assets/rabbit.xml``.
 
-    **Control period.** ``dt = timestep * frame_skip`` = 0.0001 s x 10 = 1 ms (1 kHz). The
-    torque is held over the control period.
+    **Control period.** ``dt = timestep * frame_skip`` = 0.00005 s x 40 = 2 ms (500 Hz). The
+    torque is held over the control period. The 0.05 ms physics step resolves the stiff,
+    critically damped foot contact (time constant 2 ms): a landing is over in about 8 ms and
+    the post-impact joint velocities come within about 0.3-0.6 rad/s of the rigid impact map
+    (eq. 5 of seed 003) computed from the mass matrix and the foot Jacobian.
 
     **Action** (normalized to [-1, 1], mapped linearly onto each actuator's range; values
     outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``):
@@ -134,7 +138,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
     **Termination**: the hip falls below ``min_hip_height`` (``"hip_too_low"``), the torso
     tips past ``max_pitch`` (``"torso_tipped"``), a knee or hip touches the floor
     (``"knee_on_ground"``), or the simulation becomes unstable (``"simulation_unstable"``).
-    Truncation: ``max_episode_steps`` (10000 steps = 10 s via ``gymnasium.make``).
+    Truncation: ``max_episode_steps`` (5000 steps = 10 s via ``gymnasium.make``).
 
     **Reset**: the robot starts at the beginning of a stance phase on leg 1 in the
     post-impact state of the shipped running gait nearest the command (``LAUNCH_STATES``),

@@ -205,7 +205,10 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         if in_contact:
             s, c = np.sin(beta), np.cos(beta)
             self._estimate[0] = leg_length * c + self._foot_radius
-            self._estimate[1] = leg_rate * s + leg_length * c * beta_rate + com_offset_rate
+            # the foot rolls on the ground: its centre moves by foot_radius * beta_rate
+            self._estimate[1] = (
+                leg_rate * s + (leg_length * c + self._foot_radius) * beta_rate + com_offset_rate
+            )
             self._estimate[2] = leg_rate * c - leg_length * s * beta_rate
         else:
             dt = self.dt

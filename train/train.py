@@ -93,7 +93,11 @@ RESERVED_KEYS = {
     "_init_setup_model": "internal to SB3",
 }
 #: flags that may be given with --resume (everything else comes from the run's config)
-RESUME_FLAGS = {"timesteps", "device", "progress_bar", "resume"}
+RESUME_FLAGS = {"timesteps", "device", "progress_bar", "resume", "threads"}
+
+
+#: callables ``hook(model, train_venv)`` run right after training (used by the tests)
+END_HOOKS: list = []
 
 
 class UsageError(Exception):
@@ -380,8 +384,9 @@ class EnvFactory:
     snapshot: bool = False
 
     def __call__(self) -> gym.Env:
-        import legged_envs  # noqa: F401  (registers the ids in subprocesses)
         from stable_baselines3.common.monitor import Monitor
+
+        import legged_envs  # noqa: F401  (registers the ids in subprocesses)
 
         env = gym.make(self.env_id, **self.env_kwargs)
         if self.residual_scale is not None:
@@ -472,7 +477,7 @@ def _write_model_dir(
             "vecnormalize_returns": None if vn is None else vn.returns.copy(),
             "rng": {
                 "torch": th.get_rng_state(),
-                "numpy": np.random.get_state(),
+                "numpy": np.random.get_state(),  # noqa: NPY002 (SB3 uses the global generator)
                 "random": random.getstate(),
                 "action_space": model.action_space.np_random.bit_generator.state,
             },
@@ -883,7 +888,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
         base_venv(venv)._reset_seeds()  # load() re-seeds the envs' *next reset*: undo
         rng = state["rng"]
         th.set_rng_state(rng["torch"])
-        np.random.set_state(rng["numpy"])
+        np.random.set_state(rng["numpy"])  # noqa: NPY002
         random.setstate(rng["random"])
         model.action_space.np_random.bit_generator.state = rng["action_space"]
         if is_off_policy(algo_cls):
@@ -907,6 +912,8 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
             progress_bar=progress_bar,
         )
     wall = time.time() - t0
+    for hook in END_HOOKS:
+        hook(model, venv)
     steps_done = int(model.num_timesteps) - start_steps
     # --- the end: a last evaluation, a checkpoint, the final model
     if eval_env is not None and (
@@ -1021,10 +1028,11 @@ def load_run(
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
-        description="Train an SB3 agent on a legged_envs environment, from scratch or as a residual on the expert.",
+        description="Train an SB3 agent on a legged_envs environment, from scratch or as a residual "
+        "on the expert.",
         epilog="Hyperparameter overrides: positional key=value or --set key=value (values parsed as YAML).",
     )
-    p.add_argument("overrides", nargs="*", metavar="key=value", help="hyperparameter overrides")
+    p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="hyperparameter overrides")
     p.add_argument("--env", help=f"environment id ({', '.join(legged_envs.ENV_IDS)})")
     p.add_argument("--algo", help="ppo, sac, td3 or tqc")
     p.add_argument("--residual", action="store_true", help="learn a residual on the expert's action")
@@ -1056,12 +1064,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its last checkpoint")
     p.add_argument("--device", default="cpu")
+    p.add_argument(
+        "--threads", type=int, default=1, help="torch CPU threads (default 1: fastest for small MLPs)"
+    )
     p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     return p
 
 
 def _explicit_flags(parser: argparse.ArgumentParser, args: argparse.Namespace) -> set[str]:
     return {a.dest for a in parser._actions if a.dest != "help" and getattr(args, a.dest, None) != a.default}
+
+
+def _flag(dest: str) -> str:
+    return "--" + dest.replace("_", "-")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -1078,7 +1093,7 @@ def main(argv: list[str] | None = None) -> int:
             if extra:
                 raise UsageError(
                     f"--resume takes the run's own config; only --timesteps, --device and "
-                    f"--no-progress-bar may be given (got {', '.join('--' + e.replace('_', '-') for e in sorted(extra))})"
+                    f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
                 )
             out = Path(args.resume)
             cfg = read_config(out)
@@ -1100,7 +1115,8 @@ def main(argv: list[str] | None = None) -> int:
             ckpt_steps = int(read_json(ckpt / "meta.json")["num_timesteps"])
             if cfg["timesteps"] <= ckpt_steps and files.final.is_dir():
                 raise UsageError(
-                    f"run {str(out)!r} is finished at {ckpt_steps} steps; pass --timesteps N > {ckpt_steps} to extend it"
+                    f"run {str(out)!r} is finished at {ckpt_steps} steps; "
+                    f"pass --timesteps N > {ckpt_steps} to extend it"
                 )
             if files.final.is_dir():
                 shutil.rmtree(files.final)  # being extended: the final model will be rewritten
@@ -1127,6 +1143,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
 
+    import torch as th
+
+    th.set_num_threads(max(1, args.threads))
     mode = "residual" if cfg["residual"] else "scratch"
     print(f"{PROG}: {cfg['algo']} on {cfg['env_id']} ({mode}), {cfg['timesteps']} steps -> {out}")
     summary = run_training(cfg, out, args.device, args.progress_bar, resume)

@@ -1,0 +1,252 @@
+"""Poincaré return map of RABBIT's simulated closed loop (seed 003, Sec. 3.8, Fig. 2(b)).
+
+Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRunEnv`` driven by
+``RabbitHZDController``), not on the design model:
+
+* Poincaré section = takeoff, ``theta_s = theta_s^-`` (Sec. 3.6). A point on the section is the
+  stance-coordinate state ``x = (pitch, q_b, pitch_rate, q_b_rates)`` (10 numbers, stance leg
+  first) at the instant theta_s crosses theta_s^-, linearly interpolated between the two
+  control steps around the crossing.
+* :func:`return_map` restarts the simulation at a section point (stance foot on the floor,
+  base velocity from the fixed foot) with the controller just before its takeoff decision, runs
+  one step (flight, landing, stance) and returns the next section point.
+* :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes central
+  finite differences in the 9 coordinates of the section (the pitch is solved from
+  ``theta_s = theta_s^-``); its eigenvalues decide local exponential stability.
+* :func:`restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma = angular
+  momentum about the stance foot, as in Fig. 2) at successive takeoffs from section points on
+  the stance constraint surface (the fixed point's velocities scaled), giving
+  ``zeta_{k+1} = rho(zeta_k)`` and its slope at the fixed point.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.rabbit_hzd import C_THETA, SWAP_Q, Gait, RabbitHZDController
+
+SECTION_PERTURB = np.array([5e-3] * 5 + [2e-2] * 5)
+
+
+class ClosedLoop:
+    """A RabbitRunEnv + RabbitHZDController pair sampled at takeoff."""
+
+    def __init__(self, env: Any, controller: RabbitHZDController, command: float):
+        self.env = env.unwrapped
+        self.ctrl = controller
+        self.command = float(command)
+        self.dyn = controller.dyn
+        self.foot_depth = 0.0  # stance-foot penetration at takeoff, measured on the orbit
+
+    # ------------------------------------------------------------- helpers
+    def _foot_depth(self, leg: int) -> float:
+        m, d = self.env.model, self.env.data
+        site = m.site(f"foot_{leg + 1}").id
+        return float(m.geom(f"foot_{leg + 1}").size[0] - d.site_xpos[site][2])
+
+    def _obs_state(self, obs: np.ndarray, leg: int) -> np.ndarray:
+        """Stance-coordinate state (10) from an observation, stance leg ``leg`` first."""
+        q = np.zeros(7)
+        qd = np.zeros(7)
+        q[2:7] = obs[0:5]
+        qd[2:7] = obs[5:10]
+        if leg == 1:
+            q, qd = q[SWAP_Q], qd[SWAP_Q]
+        return np.concatenate([q[2:7], qd[2:7]])
+
+    def zeta(self, xs: np.ndarray) -> float:
+        """zeta = sigma^2 / 2, sigma = angular momentum about the stance foot (Fig. 2)."""
+        q = np.zeros(7)
+        q[2:7] = xs[:5]
+        self.dyn.set_position(q)
+        foot = self.dyn.foot_pos(0)
+        J = self.dyn.foot_jac(0)
+        qd = np.zeros(7)
+        qd[2:7] = xs[5:]
+        qd[0:2] = -J[:, 2:] @ qd[2:]
+        self.dyn.forward(q, qd)
+        sigma = self.dyn.angular_momentum_about(foot, qd)
+        return 0.5 * sigma * sigma
+
+    def run_until_takeoffs(self, n_takeoffs: int, max_steps: int = 3000, collect: bool = False):
+        """Step the closed loop from the current state; section points at the next takeoffs."""
+        env, ctrl = self.env, self.ctrl
+        obs = env._get_obs()
+        prev = None
+        points = []
+        for _ in range(max_steps):
+            leg_before, phase_before = ctrl.stance_leg, ctrl.phase
+            if phase_before == "stance":
+                th_prev_state = self._obs_state(obs, leg_before)
+            action = ctrl.act(obs)
+            if phase_before == "stance" and ctrl.phase == "flight":
+                xs_now = th_prev_state
+                th_minus = ctrl.a_s["theta_minus"]
+                if prev is not None:
+                    th0 = float(C_THETA[2:7] @ prev[:5])
+                    th1 = float(C_THETA[2:7] @ xs_now[:5])
+                    w = (th_minus - th0) / (th1 - th0) if th1 > th0 else 1.0
+                    xs = prev + float(np.clip(w, 0.0, 1.0)) * (xs_now - prev)
+                else:
+                    xs = xs_now
+                points.append(xs)
+                if collect:
+                    self.foot_depth = self._foot_depth(leg_before)
+                if len(points) >= n_takeoffs:
+                    return points, False
+            prev = self._obs_state(obs, ctrl.stance_leg) if ctrl.phase == "stance" else None
+            obs, _, terminated, truncated, _ = env.step(action)
+            if terminated:
+                return points, True
+        return points, True
+
+    def set_section_state(self, xs: np.ndarray, gait: Gait) -> None:
+        """Put the robot at section point ``xs`` (stance on leg 1) and the controller at takeoff."""
+        env = self.env
+        q = np.zeros(7)
+        q[2:7] = xs[:5]
+        self.dyn.set_position(q)
+        foot = self.dyn.foot_pos(0)
+        r = self.dyn.foot_radius
+        q[0] = -foot[0]
+        q[1] = r - self.foot_depth - foot[1]
+        self.dyn.set_position(q)
+        J = self.dyn.foot_jac(0)
+        qd = np.zeros(7)
+        qd[2:7] = xs[5:]
+        qd[0:2] = -J[:, 2:] @ qd[2:]
+        env.set_state(q, qd)
+        ctrl = self.ctrl
+        ctrl.reset()
+        ctrl.gait = gait
+        ctrl.stance_leg = 0
+        ctrl._begin_stance(q)
+        ctrl.a_s["theta_minus"] = float(C_THETA @ q) - 1e-9  # takeoff decision at the next act
+
+    def return_map(self, xs: np.ndarray, gait: Gait) -> np.ndarray | None:
+        self.set_section_state(xs, gait)
+        pts, failed = self.run_until_takeoffs(2)
+        if failed or len(pts) < 2:
+            return None
+        return pts[1]
+
+
+def make_closed_loop(env: Any, controller: RabbitHZDController, command: float) -> ClosedLoop:
+    return ClosedLoop(env, controller, command)
+
+
+def fixed_point(loop: ClosedLoop, n_strides: int = 30, seed: int = 0) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Run from the launch state; the last takeoff state approximates the fixed point."""
+    loop.env.reset(seed=seed, options={"command": loop.command})
+    loop.ctrl.reset()
+    pts, failed = loop.run_until_takeoffs(n_strides, collect=True)
+    if failed:
+        raise RuntimeError(f"the closed loop fell after {len(pts)} takeoffs")
+    return pts[-1], pts
+
+
+def section_coordinates(xs: np.ndarray, theta_minus: float) -> np.ndarray:
+    """9 coordinates of a section point: q_b and the 5 rates (pitch follows from theta_s)."""
+    return np.concatenate([xs[1:5], xs[5:]])
+
+
+def section_point(z: np.ndarray, theta_minus: float) -> np.ndarray:
+    qb = z[:4]
+    pitch = theta_minus - qb[0] - 0.5 * qb[1]
+    return np.concatenate([[pitch], qb, z[4:]])
+
+
+def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float) -> np.ndarray:
+    """Central finite-difference Jacobian of the return map on the 9-D section."""
+    z0 = section_coordinates(xs_star, theta_minus)
+    steps = np.concatenate([SECTION_PERTURB[1:5], SECTION_PERTURB[5:]])
+    jac = np.zeros((9, 9))
+    for k in range(9):
+        zp, zm = z0.copy(), z0.copy()
+        zp[k] += steps[k]
+        zm[k] -= steps[k]
+        fp = loop.return_map(section_point(zp, theta_minus), gait)
+        fm = loop.return_map(section_point(zm, theta_minus), gait)
+        if fp is None or fm is None:
+            raise RuntimeError(f"perturbation {k} of the section fell")
+        jac[:, k] = (section_coordinates(fp, theta_minus) - section_coordinates(fm, theta_minus)) / (2 * steps[k])
+    return jac
+
+
+def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
+                   scales: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """zeta_{k+1} = rho(zeta_k) from section points with the fixed point's velocities scaled."""
+    scales = np.linspace(0.85, 1.15, 7) if scales is None else np.asarray(scales)
+    z0, z1 = [], []
+    for c in scales:
+        xs = xs_star.copy()
+        xs[5:] *= c
+        nxt = loop.return_map(xs, gait)
+        if nxt is None:
+            continue
+        z0.append(loop.zeta(xs))
+        z1.append(loop.zeta(nxt))
+    return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
+
+
+def analyze(env: Any, controller: RabbitHZDController, command: float, n_strides: int = 30,
+            with_jacobian: bool = True) -> dict[str, Any]:
+    """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop."""
+    loop = make_closed_loop(env, controller, command)
+    xs_star, pts = fixed_point(loop, n_strides)
+    gait = controller.gait
+    th_minus = gait.theta_minus
+    # a few return-map iterations from the converged point refine the fixed point
+    xs = xs_star
+    for _ in range(3):
+        nxt = loop.return_map(xs, gait)
+        if nxt is None:
+            break
+        xs = nxt
+    xs_star = xs
+    residual = None
+    nxt = loop.return_map(xs_star, gait)
+    if nxt is not None:
+        residual = float(np.abs(nxt - xs_star).max())
+    out: dict[str, Any] = {"xs_star": xs_star, "fixed_point_residual": residual,
+                           "zeta_star": loop.zeta(xs_star),
+                           "convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
+    rm = restricted_map(loop, xs_star, gait)
+    out["restricted_map"] = rm
+    if len(rm["zeta"]) >= 3:
+        slope = np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0]
+        # local slope from the two scales around 1
+        out["rho_slope"] = float(slope)
+    if with_jacobian:
+        jac = jacobian(loop, xs_star, gait, th_minus)
+        out["jacobian"] = jac
+        out["eigenvalues"] = np.linalg.eigvals(jac)
+        out["spectral_radius"] = float(np.abs(out["eigenvalues"]).max())
+    return out
+
+
+def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "") -> None:
+    """rho against the identity, as in Fig. 2(b) of seed 003."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rm = result["restricted_map"]
+    fig, ax = plt.subplots(figsize=(4.5, 4.0))
+    z, zn = rm["zeta"], rm["zeta_next"]
+    lo, hi = min(z.min(), zn.min()), max(z.max(), zn.max())
+    ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="identity")
+    ax.plot(z, zn, "o-", label=r"$\rho(\zeta)$")
+    ax.plot([result["zeta_star"]], [result["zeta_star"]], "r*", ms=12, label=r"$\zeta^*$")
+    ax.set_xlabel(r"$\zeta_k$  ((kg m$^2$/s)$^2$)")
+    ax.set_ylabel(r"$\zeta_{k+1}$")
+    slope = result.get("rho_slope")
+    ax.set_title(title + (f"  slope {slope:.3f}" if slope is not None else ""))
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,260 @@
+"""Conformance suite: every registered environment of the suite goes through these tests."""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+import warnings
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import legged_envs
+
+ENV_IDS = legged_envs.ENV_IDS
+N_STEPS = 200
+
+
+def random_actions(env, n, seed=123):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-1.0, 1.0, size=(n, *env.action_space.shape))
+
+
+def rollout(env, actions, seed):
+    """Observations, rewards, flags and infos of a rollout from reset(seed)."""
+    obs, info = env.reset(seed=seed)
+    trace = [(obs, info)]
+    for action in actions:
+        obs, reward, terminated, truncated, info = env.step(action)
+        trace.append((obs, reward, terminated, truncated, info))
+        if terminated or truncated:
+            obs, info = env.reset()
+            trace.append((obs, info))
+    return trace
+
+
+def assert_same_trace(a, b):
+    assert len(a) == len(b)
+    for item_a, item_b in zip(a, b, strict=True):
+        for x, y in zip(item_a, item_b, strict=True):
+            if isinstance(x, dict):
+                assert x.keys() == y.keys()
+                for key in x:
+                    np.testing.assert_array_equal(x[key], y[key], err_msg=key)
+            else:
+                np.testing.assert_array_equal(x, y)
+
+
+def unexpected_warnings(caught):
+    """Warning messages other than the infinite-observation-bounds one (allowed)."""
+    return [str(w.message) for w in caught if "infinit" not in str(w.message).lower()]
+
+
+@pytest.fixture(params=ENV_IDS)
+def env_id(request):
+    return request.param
+
+
+def test_every_environment_is_registered_and_importable():
+    assert "RaibertHopper-v0" in ENV_IDS
+    for env_id in ENV_IDS:
+        assert env_id in gym.registry
+
+
+def test_make_with_module_prefix_registers_on_demand(env_id):
+    env = gym.make(f"legged_envs:{env_id}")
+    assert env.spec.id == env_id
+    env.close()
+
+
+def test_gymnasium_check_env_without_warnings_beyond_infinite_bounds(env_id):
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(env_id).unwrapped
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, skip_render_check=True)
+    assert unexpected_warnings(caught) == []
+
+
+def test_sb3_check_env_without_warnings_beyond_infinite_bounds(env_id):
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env, warn=True)
+    assert unexpected_warnings(caught) == []
+
+
+def test_same_seed_gives_identical_rollouts(env_id):
+    env_a, env_b = gym.make(env_id), gym.make(env_id)
+    actions = random_actions(env_a, N_STEPS)
+    assert_same_trace(rollout(env_a, actions, seed=7), rollout(env_b, actions, seed=7))
+
+
+def test_reset_with_same_seed_gives_same_state(env_id):
+    env = gym.make(env_id)
+    obs1, info1 = env.reset(seed=11)
+    state1 = (env.unwrapped.data.qpos.copy(), env.unwrapped.data.qvel.copy())
+    env.step(env.action_space.sample())
+    obs2, info2 = env.reset(seed=11)
+    np.testing.assert_array_equal(obs1, obs2)
+    np.testing.assert_array_equal(state1[0], env.unwrapped.data.qpos)
+    np.testing.assert_array_equal(state1[1], env.unwrapped.data.qvel)
+    np.testing.assert_array_equal(info1["command"], info2["command"])
+    obs3, _ = env.reset(seed=12)
+    assert not np.array_equal(obs1, obs3)
+
+
+@pytest.mark.parametrize("clone", [pickle.loads, copy.deepcopy], ids=["pickle", "deepcopy"])
+def test_pickle_and_deepcopy_keep_state_mid_episode(env_id, clone):
+    env = gym.make(env_id)
+    actions = random_actions(env, 100)
+    env.reset(seed=3)
+    for action in actions[:50]:
+        env.step(action)
+    twin = clone(pickle.dumps(env)) if clone is pickle.loads else clone(env)
+    np.testing.assert_array_equal(twin.unwrapped.data.qpos, env.unwrapped.data.qpos)
+    for action in actions[50:]:
+        out_a, out_b = env.step(action), twin.step(action)
+        assert_same_trace([out_a], [out_b])
+        if out_a[2] or out_a[3]:
+            break
+    # the random generator travels too: the next reset samples the same command
+    np.testing.assert_array_equal(env.reset()[1]["command"], twin.reset()[1]["command"])
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_make_vec(env_id, mode):
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode=mode)
+    try:
+        obs, info = envs.reset(seed=0)
+        assert obs.shape == (2, *envs.single_observation_space.shape)
+        assert not np.array_equal(obs[0], obs[1])  # sub-environments are seeded apart
+        for _ in range(5):
+            obs, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+        assert np.isfinite(obs).all() and reward.shape == (2,)
+        assert "x_velocity" in info
+    finally:
+        envs.close()
+
+
+def test_reward_is_sum_of_terms_and_info_matches_simulator(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=5)
+    data = env.unwrapped.data
+    for action in random_actions(env, 50):
+        obs, reward, terminated, truncated, info = env.step(action)
+        terms = [value for key, value in info.items() if key.startswith("reward_")]
+        assert len(terms) >= 3
+        total = 0.0
+        for value in terms:
+            total += value
+        assert reward == total
+        assert info["x_position"] == data.qpos[0]
+        assert info["x_velocity"] == data.qvel[0]
+        np.testing.assert_array_equal(info["command"], env.unwrapped.command)
+        if terminated:
+            assert isinstance(info["termination_reason"], str) and info["termination_reason"]
+            break
+
+
+def test_command_option_fixes_the_command(env_id):
+    env = gym.make(env_id)
+    n = len(env.unwrapped.command_names)
+    value = np.linspace(0.1, 0.2, n)
+    _, info = env.reset(seed=0, options={"command": value})
+    np.testing.assert_allclose(info["command"], value)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    np.testing.assert_allclose(info["command"], value)
+    with pytest.raises(ValueError, match="command"):
+        env.reset(options={"command": [np.nan] * n})
+    with pytest.raises(ValueError, match="unknown reset option"):
+        env.reset(options={"comand": value})
+
+
+def test_command_resampled_mid_episode_when_asked(env_id):
+    env = gym.make(env_id, command_resample_interval=0.5)
+    _, info = env.reset(seed=1)
+    commands = [info["command"]]
+    steps = int(np.ceil(0.5 / env.unwrapped.dt)) * 3
+    for _ in range(steps):
+        *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+        commands.append(info["command"])
+        if terminated or truncated:
+            break
+    assert len({tuple(c) for c in commands}) >= 2
+
+
+def test_rgb_array_render_is_not_blank(env_id):
+    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120)
+    env.reset(seed=0)
+    frame = env.render()
+    env.close()
+    assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5.0  # not one flat colour
+
+
+def test_bad_actions_raise_clear_errors(env_id):
+    env = gym.make(env_id).unwrapped  # no passive checker in between
+    env.reset(seed=0)
+    shape = env.action_space.shape
+    bad = np.zeros(shape)
+    bad[0] = np.nan
+    with pytest.raises(ValueError, match=r"\[0\].*not finite"):
+        env.step(bad)
+    bad[0] = np.inf
+    with pytest.raises(ValueError, match="not finite"):
+        env.step(bad)
+    with pytest.raises(ValueError, match=rf"expected \({shape[0]},\)"):
+        env.step(np.zeros(shape[0] + 1))
+    with pytest.raises(ValueError, match="numeric"):
+        env.step("forward")
+
+
+def test_out_of_range_actions_are_clipped(env_id):
+    env_a, env_b = gym.make(env_id).unwrapped, gym.make(env_id).unwrapped
+    env_a.reset(seed=0)
+    env_b.reset(seed=0)
+    action = np.linspace(-1.0, 1.0, env_a.action_space.shape[0])
+    out_a = env_a.step(action * 5.0)
+    out_b = env_b.step(action)
+    assert_same_trace([out_a], [out_b])
+
+
+def test_unstable_simulation_ends_episode_with_reason(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = 1e30  # an exploding state
+    obs, reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert terminated
+    assert info["termination_reason"] == "simulation_unstable"
+    assert np.isfinite(obs).all() and np.isfinite(reward)
+
+
+def test_bad_constructor_arguments_raise(env_id):
+    with pytest.raises(ValueError, match="frame_skip"):
+        gym.make(env_id, frame_skip=0)
+    with pytest.raises(ValueError, match="command_range"):
+        gym.make(env_id, command_range="fast")
+    with pytest.raises(FileNotFoundError, match="xml_file"):
+        gym.make(env_id, xml_file="no_such_model.xml")
+    with pytest.raises(ValueError, match="render_mode"):
+        gym.make(env_id, render_mode="ascii")
+
+
+def test_expert_exists_and_follows_the_interface(env_id):
+    import baselines
+
+    env = gym.make(env_id)
+    expert = baselines.make_expert(env)
+    obs, _ = env.reset(seed=0)
+    expert.reset()
+    action = expert.act(obs)
+    assert action.shape == env.action_space.shape
+    assert np.all(np.abs(action) <= 1.0)

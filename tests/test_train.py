@@ -1,0 +1,314 @@
+"""The training command: every algorithm on every env in both modes, run dirs, resume, errors."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+import legged_envs
+from train import train as tr
+
+torch.set_num_threads(1)
+
+ENV_IDS = legged_envs.ENV_IDS
+TINY = ["--set", "policy_kwargs=dict(net_arch=[8])"]
+ALGO_ARGS = {
+    "ppo": ["n_steps=64", "batch_size=64", "n_epochs=1"],
+    "sac": ["learning_starts=60", "buffer_size=1000", "batch_size=32"],
+    "td3": ["learning_starts=60", "buffer_size=1000", "batch_size=32"],
+    "tqc": [
+        "learning_starts=60",
+        "buffer_size=1000",
+        "batch_size=32",
+        "policy_kwargs=dict(net_arch=[8], n_critics=2)",
+    ],
+}
+
+
+def run(argv):
+    return tr.main([*argv, "--no-progress-bar"])
+
+
+def tree(path: Path) -> list[str]:
+    return sorted(str(p.relative_to(path)) for p in path.rglob("*")) if path.exists() else []
+
+
+def train_args(env_id, algo, out, *, residual=False, steps=128, n_envs=1, extra=()):
+    args = ["--env", env_id, "--algo", algo, "--timesteps", str(steps), "--n-envs", str(n_envs)]
+    args += ["--output", str(out), "--eval-freq", "0", "--save-freq", str(steps), *TINY, *ALGO_ARGS[algo]]
+    if residual:
+        args += ["--residual", "--residual-scale", "0.25"]
+    return [*args, *extra]
+
+
+@pytest.fixture
+def capture_end(monkeypatch):
+    """Record the in-memory model's deterministic actions at the end of training."""
+    seen = {}
+
+    def hook(model, venv):
+        rng = np.random.default_rng(0)
+        vn = tr.find_vec_normalize(venv)
+        raw = np.asarray(vn.get_original_obs() if vn is not None else venv.reset())
+        raw = raw[:1] + rng.normal(0, 0.05, size=(16, raw.shape[1]))
+        obs = vn.normalize_obs(raw) if vn is not None else raw
+        seen["raw"] = raw
+        seen["actions"] = model.predict(obs, deterministic=True)[0]
+        seen["num_timesteps"] = model.num_timesteps
+
+    monkeypatch.setattr(tr, "END_HOOKS", [hook])
+    return seen
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc"])
+@pytest.mark.parametrize("residual", [False, True], ids=["scratch", "residual"])
+def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(
+    tmp_path, env_id, algo, residual, capture_end
+):
+    out = tmp_path / "run"
+    assert run(train_args(env_id, algo, out, residual=residual)) == 0
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["env_id"] == env_id and cfg["algo"] == algo and cfg["residual"] is residual
+    assert cfg["residual_scale"] == (0.25 if residual else None)
+    assert (out / "command.txt").read_text().startswith("legged-train --env")
+    assert (out / "monitor" / "train_0.monitor.csv").is_file() and list((out / "tb").glob("run_1/events*"))
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "finished" and manifest["summary"]["num_timesteps"] >= 128
+    ckpt = out / "checkpoints" / json.loads((out / "checkpoints" / "latest.json").read_text())["dir"]
+    assert (ckpt / "vecnormalize.pkl").is_file()
+    assert (ckpt / "replay_buffer.pkl").is_file() == (algo != "ppo")
+    # save -> load: the same deterministic actions, with the same normalization and wrappers
+    model, venv = tr.load_run(out, "final")
+    assert model.num_timesteps == capture_end["num_timesteps"]
+    assert venv.training is False and venv.norm_reward is False
+    from legged_envs.wrappers import ResidualActionWrapper
+
+    assert all(venv.env_is_wrapped(ResidualActionWrapper)) is residual
+    actions, _ = model.predict(venv.normalize_obs(capture_end["raw"]), deterministic=True)
+    assert np.array_equal(actions, capture_end["actions"])
+    if residual:
+        assert venv.get_attr("scale") == [0.25]
+
+
+def test_run_dir_contents_eval_best_and_bc_init(tmp_path):
+    out = tmp_path / "run"
+    args = train_args("RaibertHopper-v0", "ppo", out, steps=256, n_envs=2)
+    args += [
+        "--eval-freq",
+        "128",
+        "--eval-episodes",
+        "1",
+        "--bc-init",
+        "--bc-steps",
+        "200",
+        "--bc-epochs",
+        "3",
+    ]
+    args += ["--env-kwargs", "max_episode_steps=100", "command_range=[0.2, 0.4]"]
+    assert run(args) == 0
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["env_kwargs"] == {"max_episode_steps": 100, "command_range": [0.2, 0.4]}
+    evaluations = json.loads((out / "evaluations.json").read_text())
+    assert [e["num_timesteps"] for e in evaluations] == [128, 256]
+    assert all(e["mean_ep_length"] <= 100 for e in evaluations)
+    best = json.loads((out / "best" / "best.json").read_text())
+    assert best["mean_reward"] == max(e["mean_reward"] for e in evaluations)
+    assert (out / "best" / best["dir"] / "vecnormalize.pkl").is_file()
+    demos = np.load(out / "demonstrations.npz")
+    assert demos["observations"].shape[0] == 200
+    bc = json.loads((out / "manifest.json").read_text())["summary"]["bc"]
+    assert bc["last_epoch_loss"] < bc["first_epoch_loss"]
+    model, venv = tr.load_run(out, "best")
+    assert venv.get_attr("spec")[0].max_episode_steps == 100
+    assert np.allclose(venv.get_attr("unwrapped")[0]._command_range, [[0.2, 0.4]])
+    with pytest.raises(FileNotFoundError, match="no best model"):
+        tr.load_run(_no_eval_run(tmp_path), "best")
+
+
+def _no_eval_run(tmp_path):
+    out = tmp_path / "noeval"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    return out
+
+
+def _params(run_dir):
+    model, _ = tr.load_run(run_dir, "final")
+    return model.num_timesteps, {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path, algo):
+    # PPO: 2 envs x n_steps 64 = 128 steps per rollout; the split (256) is a rollout boundary.
+    # SAC: train_freq 1, every step is a boundary. Checkpoints are taken at rollout starts, and
+    # the envs, VecNormalize (incl. running returns), RNGs and replay buffer are restored, so
+    # the resumed run is bit-identical to the uninterrupted one.
+    steps = {"ppo": (256, 512), "sac": (100, 200)}[algo]
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    assert run(train_args("RaibertHopper-v0", algo, whole, steps=steps[1], n_envs=2)) == 0
+    assert run(train_args("RaibertHopper-v0", algo, part, steps=steps[0], n_envs=2)) == 0
+    assert run(["--resume", str(part), "--timesteps", str(steps[1])]) == 0
+    n_whole, p_whole = _params(whole)
+    n_part, p_part = _params(part)
+    assert n_whole == n_part == steps[1]
+    assert all(torch.equal(p_whole[k], p_part[k]) for k in p_whole)
+    # the step count continued in the same TensorBoard run, and both command lines are kept
+    assert [p.name for p in (part / "tb").iterdir()] == ["run_1"]
+    assert len((part / "command.txt").read_text().splitlines()) == 2
+    # the Monitor files hold the same episodes
+    a = (whole / "monitor" / "train_0.monitor.csv").read_text().splitlines()[2:]
+    b = (part / "monitor" / "train_0.monitor.csv").read_text().splitlines()[2:]
+    assert [r.split(",")[:2] for r in a] == [r.split(",")[:2] for r in b]
+
+
+def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    before = json.loads((out / "checkpoints" / "latest.json").read_text())
+    real = tr.atomic_write
+
+    def dying_write(path, write):
+        if Path(path).name == "model.zip" and "step_0000000128" in str(path):
+
+            def half(f):
+                write(f)
+                f.truncate(f.tell() // 2)
+                raise KeyboardInterrupt("killed mid-write")
+
+            return real(path, half)
+        return real(path, write)
+
+    monkeypatch.setattr(tr, "atomic_write", dying_write)
+    with pytest.raises(KeyboardInterrupt):
+        run(["--resume", str(out), "--timesteps", "128"])
+    assert json.loads((out / "checkpoints" / "latest.json").read_text()) == before
+    assert not list((out / "checkpoints").rglob(".*.tmp"))  # no temporary file left behind
+    model, _ = tr.load_run(out, "latest")
+    assert model.num_timesteps == before["num_timesteps"] == 64
+    monkeypatch.setattr(tr, "atomic_write", real)
+    assert run(["--resume", str(out), "--timesteps", "128"]) == 0
+    assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 128
+
+
+def test_subproc_vec_env_trains(tmp_path):
+    out = tmp_path / "run"
+    assert (
+        run(train_args("RaibertHopper-v0", "ppo", out, steps=128, n_envs=2, extra=["--vec-env", "subproc"]))
+        == 0
+    )
+    model, venv = tr.load_run(out, "final")
+    assert model.num_timesteps == 128
+
+
+# ------------------------------------------------------------------------------ bad inputs
+def _bad_yaml(tmp_path):
+    f = tmp_path / "bad.yml"
+    f.write_text("RaibertHopper-v0: {n_steps: [1, 2\n")
+    return ["--hyperparams", str(f)]
+
+
+BAD = {
+    "unknown env": (["--env", "NoSuch-v0", "--algo", "ppo"], "unknown env id 'NoSuch-v0'"),
+    "unknown algo": (["--env", "RaibertHopper-v0", "--algo", "dqn"], "unknown algorithm 'dqn'"),
+    "unknown key": (["--env", "RaibertHopper-v0", "--algo", "ppo", "n_step=64"], "did you mean 'n_steps'"),
+    "bad key=value": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--set", "n_steps"],
+        "expected key=value",
+    ),
+    "bad value": (["--env", "RaibertHopper-v0", "--algo", "ppo", "--set", "n_steps=[1,"], "not valid YAML"),
+    "bad hp value": (["--env", "RaibertHopper-v0", "--algo", "ppo", "learning_rate=lin_x"], "lin_<number>"),
+    "bad env kwarg": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--env-kwargs", "no_such_kwarg=1"],
+        "cannot make RaibertHopper-v0",
+    ),
+    "reserved key": (["--env", "RaibertHopper-v0", "--algo", "ppo", "seed=3"], "use --seed"),
+    "scale without residual": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual-scale", "0.2"],
+        "--residual-scale needs --residual",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", [*BAD, "malformed yaml"])
+def test_bad_input_fails_cleanly_and_writes_nothing(tmp_path, capsys, case):
+    out = tmp_path / "out"
+    if case == "malformed yaml":
+        argv, msg = ["--env", "RaibertHopper-v0", "--algo", "ppo", *_bad_yaml(tmp_path)], "malformed YAML"
+    else:
+        argv, msg = BAD[case]
+    assert run([*argv, "--output", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("legged-train: error: ") and msg in err and "Traceback" not in err
+    assert len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_output_dir_of_a_different_run_is_refused(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    before = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    capsys.readouterr()
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64, extra=["gamma=0.9"])) == 2
+    assert "holds a different run (differs in hyperparams)" in capsys.readouterr().err
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 2
+    assert "already finished" in capsys.readouterr().err
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert run(train_args("RaibertHopper-v0", "ppo", other, steps=64)) == 2
+    assert "holds no legged-train run" in capsys.readouterr().err
+    assert tree(other) == ["notes.txt"]
+
+
+def test_resume_errors(tmp_path, capsys):
+    assert run(["--resume", str(tmp_path / "missing")]) == 2
+    assert "not a run directory" in capsys.readouterr().err
+    out = tmp_path / "run"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    capsys.readouterr()
+    assert run(["--resume", str(out), "--seed", "3"]) == 2
+    assert "only --timesteps" in capsys.readouterr().err
+    assert run(["--resume", str(out)]) == 2
+    assert "pass --timesteps N > 64" in capsys.readouterr().err
+    latest = out / "checkpoints" / json.loads((out / "checkpoints" / "latest.json").read_text())["dir"]
+    data = (latest / "model.zip").read_bytes()
+    (latest / "model.zip").write_bytes(data[: len(data) // 2])  # corrupt
+    snapshot = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    assert run(["--resume", str(out), "--timesteps", "128"]) == 2
+    err = capsys.readouterr().err
+    assert "is corrupt" in err and len(err.strip().splitlines()) == 1
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == snapshot
+    (latest / "model.zip").unlink()
+    assert run(["--resume", str(out), "--timesteps", "128"]) == 2
+    assert "incomplete (missing model.zip)" in capsys.readouterr().err
+    (out / "checkpoints" / "latest.json").unlink()
+    assert run(["--resume", str(out), "--timesteps", "128"]) == 2
+    assert "no checkpoint" in capsys.readouterr().err
+
+
+def test_shipped_hyperparams_are_valid_for_every_env_and_mode():
+    algos = tr.algorithms()
+    for algo, cls in algos.items():
+        for env_id in ENV_IDS:
+            for residual in (False, True):
+                hp, key = tr.hyperparams_entry(
+                    tr.default_hyperparams_file(algo), env_id, residual, allow_default=True
+                )
+                assert key == (f"{env_id}-residual" if residual else env_id) or key.startswith("default")
+                tr.validate_hyperparams(hp, algo, cls)
+                assert hp["normalize"] is True and "n_envs" in hp and isinstance(hp["policy_kwargs"], str)
+                assert ("residual_scale" in hp) is residual
+                assert isinstance(tr.eval_policy_kwargs(hp["policy_kwargs"]), dict)
+
+
+def test_console_script_is_declared():
+    text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
+    assert 'legged-train = "train.train:main"' in text
+    assert os.path.isfile(tr.default_hyperparams_file("ppo"))

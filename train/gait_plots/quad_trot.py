@@ -1,0 +1,76 @@
+"""Gait plots for QuadTrot-v0, after Figs. 13-14 of seed 000 (Raibert, Chepponis, Brown 1986).
+
+Fig. 13: air-spring compression of the two diagonal pairs (and the equalization of axial forces
+within a pair), body altitude. Fig. 14: desired and actual forward speed, pitch and roll.
+"""
+
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from legged_envs.quad_trot import OBS, PAIR_A, PAIR_B  # noqa: E402
+
+SPRING_STROKE = 0.102  # m, Table II
+
+
+def plot_gait(trace: dict, out_path: pathlib.Path) -> None:
+    """Draw Figs. 13-14 of seed 000 from a QuadTrot-v0 trace and save it to ``out_path``.
+
+    ``trace`` holds equal-length numpy arrays: ``"time"`` (s), ``"obs"`` (T x obs_dim),
+    ``"action"`` (T x 12) and per-step info values, of which this uses ``"command"`` (T x 2),
+    ``"forward_velocity"`` (or ``"x_velocity"``), ``"pitch"``, ``"roll"`` and, if present,
+    ``"z_position"`` (true body height; otherwise the observation's altitude estimate).
+    """
+    out_path = pathlib.Path(out_path)
+    t = np.asarray(trace["time"], dtype=float)
+    obs = np.asarray(trace["obs"], dtype=float)
+    spring = obs[:, OBS["spring_length_1"] : OBS["spring_length_1"] + 4]
+    compression = 100.0 * (SPRING_STROKE - spring)  # cm
+    contact = obs[:, OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4] > 0.5
+    if "z_position" in trace:
+        altitude, altitude_label = np.asarray(trace["z_position"]), "body altitude z (m)"
+    else:
+        altitude, altitude_label = obs[:, OBS["altitude_estimate"]], "altitude estimate z (m)"
+    speed = np.asarray(trace["forward_velocity"] if "forward_velocity" in trace else trace["x_velocity"])
+    command = np.asarray(trace["command"], dtype=float).reshape(len(t), -1)
+
+    fig, axes = plt.subplots(6, 1, figsize=(9, 11), sharex=True)
+    for ax, pair, name in ((axes[0], PAIR_A, "A (legs 1, 3)"), (axes[1], PAIR_B, "B (legs 2, 4)")):
+        for leg, style in zip(pair, ("-", "--"), strict=True):
+            ax.plot(t, compression[:, leg], style, lw=1.2, label=f"leg {leg + 1}")
+        stance = contact[:, pair[0]] | contact[:, pair[1]]
+        ax.fill_between(t, 0, 1, where=stance, transform=ax.get_xaxis_transform(), color="0.9", lw=0)
+        ax.set_ylabel("spring\ncompression (cm)")
+        ax.set_title(f"(a/b) air-spring compression, pair {name}; shaded: stance", fontsize=9, loc="left")
+        ax.legend(loc="upper right", fontsize=8)
+    axes[2].plot(t, altitude, color="k", lw=1.2)
+    axes[2].set_ylabel(altitude_label.replace(" z", "\nz"))
+    axes[2].set_title("(c) altitude of the body above the floor", fontsize=9, loc="left")
+    axes[3].plot(t, speed, color="C0", lw=1.2, label="actual $\\dot{x}$")
+    axes[3].plot(t, command[:, 0], "--", color="k", lw=1.0, label="desired $\\dot{x}_d$")
+    if command.shape[1] > 1 and np.any(command[:, 1] != 0):
+        lateral = trace.get("lateral_velocity", trace.get("y_velocity"))
+        if lateral is not None:
+            axes[3].plot(t, lateral, color="C1", lw=1.0, label="actual $\\dot{y}$")
+        axes[3].plot(t, command[:, 1], ":", color="C1", lw=1.0, label="desired $\\dot{y}_d$")
+    axes[3].set_ylabel("speed (m/s)")
+    axes[3].set_title("forward running speed (Fig. 14)", fontsize=9, loc="left")
+    axes[3].legend(loc="lower right", fontsize=8)
+    axes[4].plot(t, np.degrees(np.asarray(trace["pitch"])), color="C2", lw=1.2)
+    axes[4].set_ylabel("pitch (deg)\n+ nose down")
+    axes[5].plot(t, np.degrees(np.asarray(trace["roll"])), color="C3", lw=1.2)
+    axes[5].set_ylabel("roll (deg)\n+ left up")
+    axes[5].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(True, lw=0.3)
+    fig.suptitle("QuadTrot-v0 trotting (cf. seed 000, Figs. 13-14)")
+    fig.tight_layout()
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_path, dpi=110)
+    plt.close(fig)

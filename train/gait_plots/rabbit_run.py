@@ -1,0 +1,154 @@
+"""Gait plots and report section for RabbitRun-v0 (seed 003, Figs. 2 and 3)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+FEMUR = 0.4
+TIBIA = 0.4
+TORSO = 0.625
+
+
+def _points(x: float, z: float, pitch: float, joints: np.ndarray) -> dict[str, np.ndarray]:
+    """Hip, torso top, knees, feet in the sagittal plane (conventions of assets/rabbit.xml)."""
+    hip = np.array([x, z])
+
+    def direction(angle: float) -> np.ndarray:  # unit vector of a link pointing down at angle
+        return np.array([-np.sin(angle), -np.cos(angle)])
+
+    top = hip - TORSO * direction(pitch)
+    out = {"hip": hip, "top": top}
+    for leg in (0, 1):
+        a_femur = pitch + joints[2 * leg]
+        a_tibia = a_femur + joints[2 * leg + 1]
+        knee = hip + FEMUR * direction(a_femur)
+        foot = knee + TIBIA * direction(a_tibia)
+        out[f"knee_{leg + 1}"] = knee
+        out[f"foot_{leg + 1}"] = foot
+    return out
+
+
+def plot_gait(trace: dict, out_path: Path) -> None:
+    """Stick diagram (Fig. 2(a)) and foot heights with flight phases shaded (Fig. 3).
+
+    ``trace``: equal-length arrays ``time``, ``obs`` (T x 16, RabbitRun-v0 observation),
+    ``action`` and the scalar info keys of the environment (``x_position``, ``z_position``,
+    ``foot_1_height``, ``foot_2_height``, ...)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_path = Path(out_path)
+    t = np.asarray(trace["time"])
+    obs = np.asarray(trace["obs"])
+    x = np.asarray(trace["x_position"])
+    z = np.asarray(trace["z_position"]) if "z_position" in trace else obs[:, 10]
+    h1 = np.asarray(trace["foot_1_height"])
+    h2 = np.asarray(trace["foot_2_height"])
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6.5), gridspec_kw={"height_ratios": [1.3, 1]})
+    # stick diagram over the last ~2 strides, every 25 ms
+    t_end = t[-1]
+    sel = np.flatnonzero(t >= max(t[0], t_end - 1.0))
+    stride = max(1, int(round(0.025 / max(np.median(np.diff(t)), 1e-6))))
+    for k in sel[::stride]:
+        p = _points(x[k], z[k], obs[k, 0], obs[k, 1:5])
+        ax1.plot(*np.array([p["hip"], p["top"]]).T, color="tab:orange", lw=1.5, alpha=0.8)
+        ax1.plot(*np.array([p["hip"], p["knee_1"], p["foot_1"]]).T, color="tab:blue", lw=1, alpha=0.8)
+        ax1.plot(*np.array([p["hip"], p["knee_2"], p["foot_2"]]).T, color="tab:green", lw=1, alpha=0.8)
+    ax1.axhline(0.0, color="k", lw=1)
+    ax1.set_aspect("equal")
+    ax1.set_xlabel("x (m)")
+    ax1.set_ylabel("z (m)")
+    ax1.set_title("RABBIT running: stick diagram every 25 ms (leg 1 blue, leg 2 green)")
+    ax2.plot(t, 100 * h1, color="tab:blue", label="foot 1")
+    ax2.plot(t, 100 * h2, color="tab:green", label="foot 2")
+    flight = (h1 > 0.002) & (h2 > 0.002)
+    ax2.fill_between(t, 0, 1, where=flight, transform=ax2.get_xaxis_transform(), color="0.85",
+                     label="flight", step="mid")
+    ax2.set_xlabel("time (s)")
+    ax2.set_ylabel("foot height (cm)")
+    ax2.legend(loc="upper right")
+    ax2.set_title("Foot heights, flight phases shaded (cf. seed 003 Fig. 3)")
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+    plt.close(fig)
+
+
+def report_section(out_dir: Path) -> str:
+    """Markdown: Sec. 4.4 constraints measured on the MuJoCo closed loop + Poincaré results.
+
+    Writes ``rabbit_poincare.png`` and ``rabbit_gait.png`` into ``out_dir``."""
+    import gymnasium as gym
+
+    import legged_envs  # noqa: F401
+    from baselines.rabbit_hzd import RabbitHZDController, rollout, stride_metrics
+    from baselines.rabbit_poincare import analyze, plot_restricted_map
+
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    t_start = time.perf_counter()
+    env = gym.make("RabbitRun-v0")
+    base = env.unwrapped
+    ctrl = RabbitHZDController(base.design_constants)
+    speed = 0.58 if any(abs(g.speed - 0.58) < 1e-3 for g in ctrl.gaits) else ctrl.gaits[0].speed
+    trace = rollout(env, ctrl, 2000, command=speed, seed=0)
+    m = stride_metrics(trace, base.dt)
+    plot_gait(trace, out_dir / "rabbit_gait.png")
+    design = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info.get("design_metrics", {})
+    rows = [
+        ("average speed (m/s)", f"= {speed}", design.get("speed"), m.get("average_speed")),
+        ("peak torque (N m)", "< 100", design.get("peak_torque"), m.get("peak_torque")),
+        ("peak torque outside 20 ms after landing (N m)", "< 100", None, m.get("peak_torque_outside_impact")),
+        ("knee range (rad)", "0 .. 1.222", design.get("knee_range"), m.get("knee_range")),
+        ("hip range (rad)", "-1.222 .. 0.873", design.get("hip_range"), m.get("hip_range")),
+        ("min swing-foot height in stance (m)", "> 0.07", design.get("min_swing_clearance"),
+         m.get("min_swing_clearance")),
+        ("required friction |Ft|/Fn", "< 0.7", design.get("max_friction_ratio"), m.get("max_friction_ratio")),
+        ("flight fraction", ">= 0.25", design.get("flight_fraction"), m.get("flight_fraction")),
+        ("landing approach from vertical (deg)", "< 45", design.get("approach_angle_deg"),
+         m.get("max_approach_angle_deg")),
+        ("peak joint speed (rad/s)", "< 5", design.get("peak_joint_speed"), m.get("peak_joint_speed")),
+    ]
+
+    def fmt(v):
+        if v is None:
+            return "-"
+        if isinstance(v, list | tuple):
+            return " .. ".join(f"{float(a):.3f}" for a in v)
+        return f"{float(v):.3f}"
+
+    lines = [
+        "## RabbitRun-v0: HZD running (seed 003)",
+        "",
+        f"Gait designed for {speed} m/s; closed loop = RabbitRun-v0 (MuJoCo, soft contact) with "
+        f"RabbitHZDController, {m.get('strides', 0)} strides after 2 start-up strides, seed 0.",
+        "",
+        "| quantity | limit (Sec. 4.4) | design model | MuJoCo closed loop |",
+        "|---|---|---|---|",
+    ]
+    lines += [f"| {name} | {lim} | {fmt(dv)} | {fmt(mv)} |" for name, lim, dv, mv in rows]
+    lines += ["", "![gait](rabbit_gait.png)", ""]
+    res = analyze(env, RabbitHZDController(base.design_constants), speed, n_strides=12, with_jacobian=True)
+    plot_restricted_map(res, out_dir / "rabbit_poincare.png", title=f"{speed} m/s")
+    eig = np.sort(np.abs(res["eigenvalues"]))[::-1]
+    lines += [
+        "### Poincaré map of the simulated closed loop (section: takeoff)",
+        "",
+        f"- fixed point residual |P(x*) - x*|: {res['fixed_point_residual']:.2e}",
+        f"- zeta* = sigma^2/2 = {res['zeta_star']:.1f} (kg m^2/s)^2 (seed 003 reports 303 for its model)",
+        f"- slope of the restricted map d rho / d zeta at zeta*: {res.get('rho_slope', float('nan')):.3f} "
+        "(seed 003: 0.67 at 0.58 m/s; IJRR 2005, 17 kg torso: 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s)",
+        f"- eigenvalue magnitudes of the 9-D return-map Jacobian (finite differences): "
+        + ", ".join(f"{v:.3f}" for v in eig),
+        f"- spectral radius {res['spectral_radius']:.3f} ({'stable' if res['spectral_radius'] < 1 else 'unstable'})",
+        "",
+        "![restricted Poincaré map](rabbit_poincare.png)",
+        "",
+        f"_(computed in {time.perf_counter() - t_start:.0f} s)_",
+    ]
+    env.close()
+    return "\n".join(lines)
