@@ -20,8 +20,8 @@ Control functions (equation numbers of seed 000):
 
 * foot placement, eqs. (3)-(4): ``x_fd = xdot Ts/2 + k_x (xdot - xdot_d)`` (and ``y``), from the
   velocity estimated the paper's way (stance feet fixed, hip kinematics and gyro, held in
-  flight), averaged over the last stance and the measured duration of the last
-  stance ``Ts``; mapped to both physical feet of the recovery pair, eqs. (7)-(8), and turned
+  flight), averaged over the last stance, and the measured duration ``Ts`` of the last stance;
+  mapped to both physical feet of the recovery pair, eqs. (7)-(8), and turned
   into hip angles by the leg kinematics, taking the measured pitch and roll into account;
 * attitude servo about the virtual hip during stance, eqs. (5)-(6): the virtual hip torque is
   shared equally by the two hips of the support pair (eq. (23), ``tau = tau_1 + tau_2``). The
@@ -34,6 +34,16 @@ Control functions (equation numbers of seed 000):
   so that both air springs of the pair have the same length (``L2``/``L3`` set the mean);
 * actuator servos, eq. (10): hip positions are servoed here (``u = -k_p (w - w_d) - k_v dw/dt``,
   output a torque); the leg lengths by the environment's hydraulic position servo.
+
+Additions to the paper (each documented where it acts; set its gain to zero to remove it):
+
+* a yaw servo in stance (``k_p_yaw``, ``k_v_yaw``): equal and opposite sideways hip torques on
+  the support pair. The paper controls no yaw, but in simulation a diagonal pair's stance is
+  unstable in yaw (growth rate ~8 rad/s): without it the body spins 100 deg/s within 2 s;
+* a slow per-step integral of the speed error added to the foot target (``k_i``; 0 recovers
+  eqs. (3)-(4)), which removes the steady speed error the paper reports;
+* a start-up from standing: the first state is "thrust A" (A extends, B shortens), held at
+  least 0.12 s, after which the cycle of Table I runs.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
@@ -89,7 +99,7 @@ class QuadTrotController(Controller):
         k_p_yaw: float = 400.0,
         k_v_yaw: float = 35.0,
         k_p_hip: float = 300.0,
-        k_v_hip: float = 12.0,
+        k_v_hip: float | None = None,
         compression_threshold: float = 0.004,
         lengthening_rate: float = 0.02,
         full_length_threshold: float = 0.004,
@@ -129,6 +139,12 @@ class QuadTrotController(Controller):
             "full_length_threshold": full_length_threshold,
             "initial_stance_time": initial_stance_time,
         }
+        if k_v_hip is None:
+            # 12 N m s/rad at the default 200 Hz; the velocity feedback runs at the control
+            # rate, so keep k_v dt / I_leg below ~0.7 on the lightest leg (0.083 kg m^2 when
+            # retracted): 5-6 at 100 Hz (measured: 12 at 100 Hz destabilizes lateral motion)
+            k_v_hip = min(12.0, 0.06 / self.dt)
+            self.params["k_v_hip"] = k_v_hip
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
         self.reset()
@@ -185,7 +201,9 @@ class QuadTrotController(Controller):
         body = self._hips + np.stack((rc * chy * np.sin(hx), rc * np.sin(hy), -rc * chy * np.cos(hx)), axis=1)
         return body @ rot.T
 
-    def _hip_angles_for(self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float) -> tuple[float, float]:
+    def _hip_angles_for(
+        self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float
+    ) -> tuple[float, float]:
         """Hip angles that put the foot of ``leg`` at (x_f, y_f) from its hip's projection
         (heading frame) with leg length ``r``: the kinematic transformation of Sec. V."""
         rc = r
@@ -356,8 +374,8 @@ class QuadTrotController(Controller):
             if not contact[support].any():
                 self._enter(offset + 5)  # "not touching ground"
                 # stance over: record T_s and the stance-average velocity (eqs. (3)-(4))
-                self.stance_time = self._time - self._touchdown_time if self._touchdown_time > 0 else (
-                    self.stance_time)
+                if self._touchdown_time > 0:
+                    self.stance_time = self._time - self._touchdown_time
                 if self._v_n:
                     self.velocity = self._v_sum / self._v_n
                     # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
@@ -365,7 +383,9 @@ class QuadTrotController(Controller):
                     # speed error that the paper reports ("rather poor" regulation).
                     self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
                     error = self.step_velocity - self._last_command
-                    error = np.where(np.abs(error) < p["integral_band"], error, 0.0)  # no wind-up
+                    # saturate (not gate) the error: limits wind-up while speeding up without
+                    # biasing the integral when the step speed oscillates about the command
+                    error = np.clip(error, -p["integral_band"], p["integral_band"])
                     self.placement_offset = np.clip(
                         self.placement_offset + p["k_i"] * error,
                         -p["max_offset"],
@@ -408,7 +428,7 @@ def evaluate_expert(
     env = QuadTrotEnv(**(env_kwargs or {}))
     obs, info = env.reset(seed=seed, options={"command": list(command)})
     ctrl = QuadTrotController(env.design_constants, **(controller_kwargs or {}))
-    n = int(round(seconds / env.dt))
+    n = round(seconds / env.dt)
     contact_idx = env.design_constants["observation_names"].index("foot_contact_1")
     keys = ("forward_velocity", "lateral_velocity", "x_velocity", "pitch", "roll", "z_position")
     rows = {k: np.empty(n) for k in keys}

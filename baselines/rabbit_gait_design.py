@@ -408,7 +408,7 @@ class GaitProblem:
                 {"type": "eq", "fun": lambda x: self.evaluate(x)[1], "jac": lambda x: jac(x)[1]},
                 {"type": "ineq", "fun": lambda x: self.evaluate(x)[2], "jac": lambda x: jac(x)[2]},
             ],
-            bounds=self.bounds(), options={"maxiter": maxiter, "ftol": 1e-7}, callback=callback,
+            bounds=self.bounds(), options={"maxiter": maxiter, "ftol": 1e-6}, callback=callback,
         )
         return res.x, res
 

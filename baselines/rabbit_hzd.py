@@ -450,7 +450,7 @@ class RabbitHZDController(Controller):
         g = self.gait
         self.dyn.set_position(q)
         foot = self.dyn.foot_pos(0)
-        y_cm = self.dyn.com()[1] - (foot[1] - self.dyn.foot_radius)  # above the floor
+        y_cm = self.dyn.com()[1] - foot[1]  # CoM height above the stance foot's centre
         dy_cm = float((self.dyn.com_jac() @ qd)[1])
         grav = self.dyn.gravity
         disc = dy_cm**2 - 2 * grav * (g.y_cm_minus - y_cm)
@@ -553,8 +553,15 @@ class RabbitHZDController(Controller):
         if s < 1.0:
             b, db, ddb = bezier_eval(a["coeffs"], s)
             hd, dhd, ddhd = b, db / t_f, ddb / t_f**2
-        else:  # past the planned landing: hold the landing configuration
-            hd, dhd, ddhd = a["alpha"][:, -1], np.zeros(4), np.zeros(4)
+        else:
+            # past the planned landing (the ground is not there yet): continue along the
+            # landing direction at the landing rate h'(1), so that the foot keeps approaching
+            # the ground as designed, for at most 0.25 T_f, then hold
+            _, db1, _ = bezier_eval(a["coeffs"], 1.0)
+            s_ext = min(s, 1.25)
+            hd = a["alpha"][:, -1] + db1 * (s_ext - 1.0)
+            dhd = db1 / t_f if s < 1.25 else np.zeros(4)
+            ddhd = np.zeros(4)
         qd = qd.copy()
         qd[0:2] = 0.0  # base velocity does not enter the joint dynamics
         self.y = q[3:7] - hd

@@ -10,7 +10,7 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
 * :func:`return_map` restarts the simulation at a section point (stance foot on the floor,
   base velocity from the fixed foot) with the controller just before its takeoff decision, runs
   one step (flight, landing, stance) and returns the next section point.
-* :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes central
+* :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes forward
   finite differences in the 9 coordinates of the section (the pitch is solved from
   ``theta_s = theta_s^-``); its eigenvalues decide local exponential stability.
 * :func:`restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma = angular
@@ -159,27 +159,30 @@ def section_point(z: np.ndarray, theta_minus: float) -> np.ndarray:
     return np.concatenate([[pitch], qb, z[4:]])
 
 
-def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float) -> np.ndarray:
-    """Central finite-difference Jacobian of the return map on the 9-D section."""
+def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float,
+             p_star: np.ndarray | None = None) -> np.ndarray:
+    """Forward finite-difference Jacobian of the return map on the 9-D section."""
     z0 = section_coordinates(xs_star, theta_minus)
+    if p_star is None:
+        p_star = loop.return_map(xs_star, gait)
+    f0 = section_coordinates(p_star, theta_minus)
     steps = np.concatenate([SECTION_PERTURB[1:5], SECTION_PERTURB[5:]])
     jac = np.zeros((9, 9))
     for k in range(9):
-        zp, zm = z0.copy(), z0.copy()
+        zp = z0.copy()
         zp[k] += steps[k]
-        zm[k] -= steps[k]
         fp = loop.return_map(section_point(zp, theta_minus), gait)
-        fm = loop.return_map(section_point(zm, theta_minus), gait)
-        if fp is None or fm is None:
+        if fp is None:
             raise RuntimeError(f"perturbation {k} of the section fell")
-        jac[:, k] = (section_coordinates(fp, theta_minus) - section_coordinates(fm, theta_minus)) / (2 * steps[k])
+        jac[:, k] = (section_coordinates(fp, theta_minus) - f0) / steps[k]
     return jac
 
 
 def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
                    scales: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """zeta_{k+1} = rho(zeta_k) from section points with the fixed point's velocities scaled."""
-    scales = np.linspace(0.85, 1.15, 7) if scales is None else np.asarray(scales)
+    """zeta_{k+1} = rho(zeta_k) from section points with the fixed point's velocities scaled
+    (points on the stance constraint surface at takeoff)."""
+    scales = np.linspace(0.9, 1.1, 5) if scales is None else np.asarray(scales)
     z0, z1 = [], []
     for c in scales:
         xs = xs_star.copy()
@@ -192,39 +195,39 @@ def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
-def analyze(env: Any, controller: RabbitHZDController, command: float, n_strides: int = 30,
+def analyze(env: Any, controller: RabbitHZDController, command: float, n_strides: int = 8,
             with_jacobian: bool = True) -> dict[str, Any]:
-    """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop."""
+    """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop.
+
+    The fixed point is approached by running ``n_strides`` steps from the launch state, then
+    refined by one Newton step with the finite-difference Jacobian."""
     loop = make_closed_loop(env, controller, command)
-    xs_star, pts = fixed_point(loop, n_strides)
+    x0, pts = fixed_point(loop, n_strides)
     gait = controller.gait
     th_minus = gait.theta_minus
-    # a few return-map iterations from the converged point refine the fixed point
-    xs = xs_star
-    for _ in range(3):
-        nxt = loop.return_map(xs, gait)
-        if nxt is None:
-            break
-        xs = nxt
-    xs_star = xs
-    residual = None
-    nxt = loop.return_map(xs_star, gait)
-    if nxt is not None:
-        residual = float(np.abs(nxt - xs_star).max())
-    out: dict[str, Any] = {"xs_star": xs_star, "fixed_point_residual": residual,
-                           "zeta_star": loop.zeta(xs_star),
-                           "convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
-    rm = restricted_map(loop, xs_star, gait)
-    out["restricted_map"] = rm
-    if len(rm["zeta"]) >= 3:
-        slope = np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0]
-        # local slope from the two scales around 1
-        out["rho_slope"] = float(slope)
+    p0 = loop.return_map(x0, gait)
+    if p0 is None:
+        raise RuntimeError("the return map from the approximate fixed point fell")
+    out: dict[str, Any] = {"convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
+    xs_star, p_star = x0, p0
     if with_jacobian:
-        jac = jacobian(loop, xs_star, gait, th_minus)
+        jac = jacobian(loop, x0, gait, th_minus, p0)
+        z0 = section_coordinates(x0, th_minus)
+        dz = np.linalg.solve(np.eye(9) - jac, section_coordinates(p0, th_minus) - z0)
+        x1 = section_point(z0 + dz, th_minus)
+        p1 = loop.return_map(x1, gait)
+        if p1 is not None and np.abs(p1 - x1).max() < np.abs(p0 - x0).max():
+            xs_star, p_star = x1, p1
         out["jacobian"] = jac
         out["eigenvalues"] = np.linalg.eigvals(jac)
         out["spectral_radius"] = float(np.abs(out["eigenvalues"]).max())
+    out["xs_star"] = xs_star
+    out["fixed_point_residual"] = float(np.abs(p_star - xs_star).max())
+    out["zeta_star"] = loop.zeta(xs_star)
+    rm = restricted_map(loop, xs_star, gait)
+    out["restricted_map"] = rm
+    if len(rm["zeta"]) >= 3:
+        out["rho_slope"] = float(np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0])
     return out
 
 

@@ -12,7 +12,9 @@ The three parts, sequenced by a phase machine driven by the foot switch and the 
   ``x_f = dx T_s / 2 + k_x (dx - dx_d)``, eq. (2), where ``dx T_s / 2`` is the neutral point
   (half the CG-print, with the measured duration of the last stance ``T_s``).
 
-Two refinements, both named here because they go beyond the seed's equations:
+Three refinements, named here because they go beyond the seed's equations (set
+``leg_angle_pitch_share=0, neutral_point_scale=1, speed_integral_gain=0`` for the paper's
+controller exactly):
 
 * The desired body inclination during stance leans with the leg,
   ``phi_d = phi_0 + c (phi + theta_hip)`` (``leg_angle_pitch_share = c``, 0.2). The leg is
@@ -24,10 +26,9 @@ Two refinements, both named here because they go beyond the seed's equations:
   model the centre of mass slows during stance, so the CG-print is shorter than
   ``dx T_s``; 0.85 is the value that removed the steady error in 60 s runs from 0.3 to
   1.0 m/s (``python -m train.evaluate`` reports the result).
-* A slow integral of the speed error (of the stride-average speed) is added to the
-foot displacement of eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed error ("known
-limitations of the velocity control algorithm"); the integral removes it. Set
-``speed_integral_gain=0`` for the paper's controller exactly.
+* A slow integral of the error of the stride-average speed is added to the foot
+  displacement of eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed
+  error ("known limitations of the velocity control algorithm"); the integral removes it.
 """
 
 from __future__ import annotations
@@ -95,6 +96,7 @@ class RaibertHopperController(Controller):
         self._thrust_integral = self.initial_thrust
         self._speed_integral = 0.0
         self._stance_mean_speed = None
+        self._spring_was_compressing = False
         self._flight_clock = 0.0
         self._flight_speed = 0.0
         self._speed_sum, self._stance_samples = 0.0, 0
@@ -136,6 +138,7 @@ class RaibertHopperController(Controller):
         if self.phase == FLIGHT:
             if contact:  # touchdown: one stride done
                 self.phase = COMPRESSION
+                self._spring_was_compressing = False
                 self._update_speed_integral(o)
                 self._stance_clock = 0.0
                 self._speed_sum, self._stance_samples = 0.0, 0
@@ -155,8 +158,11 @@ class RaibertHopperController(Controller):
         if self.phase == FLIGHT:
             self._flight_clock += self.dt
             self._flight_speed = o[OBS["forward_velocity_estimate"]]
-        if self.phase == COMPRESSION and o[OBS["spring_compression_rate"]] < 0.0:
-            self.phase = THRUST  # bottom of stance: the spring starts to lengthen
+        if self.phase == COMPRESSION:
+            rate = o[OBS["spring_compression_rate"]]
+            self._spring_was_compressing |= rate > 0.0
+            if self._spring_was_compressing and rate < 0.0:
+                self.phase = THRUST  # bottom of stance: the spring starts to lengthen
 
     def _update_speed_integral(self, o: np.ndarray) -> None:
         """Integrate the error of the stride-average speed (stance mean and flight speed,
@@ -164,7 +170,9 @@ class RaibertHopperController(Controller):
         if self._stance_mean_speed is None:
             return
         stride = self.stance_time + self._flight_clock
-        mean_speed = (self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock) / stride
+        mean_speed = (
+            self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock
+        ) / stride
         error = mean_speed - o[OBS["command_forward_speed"]]
         self._speed_integral = float(
             np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15)
@@ -178,4 +186,6 @@ class RaibertHopperController(Controller):
         self._thrust_integral = float(
             np.clip(self._thrust_integral + self.height_integral_gain * error, 0.0, self._thrust_high)
         )
-        self._thrust = float(np.clip(self._thrust_integral + self.height_gain * error, 0.0, self._thrust_high))
+        self._thrust = float(
+            np.clip(self._thrust_integral + self.height_gain * error, 0.0, self._thrust_high)
+        )

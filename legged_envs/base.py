@@ -185,6 +185,11 @@ class LeggedMujocoEnv(MujocoEnv):
         """The current command (copy), in the units of ``command_names``."""
         return self._command.copy()
 
+    @property
+    def command_range(self) -> np.ndarray:
+        """(low, high) of each command component, shape ``(len(command_names), 2)``."""
+        return self._command_range.copy()
+
     def _sample_command(self) -> np.ndarray:
         low, high = self._command_range.T
         return self.np_random.uniform(low, high)
@@ -322,7 +327,13 @@ class LeggedMujocoEnv(MujocoEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         mujoco.mj_getState(self.model, self.data, self._state_buffer, _STATE_SPEC)
-        memory_attrs = ("_command", "_command_fixed", "_time_since_command", "_last_obs", "_instabilities_seen")
+        memory_attrs = (
+            "_command",
+            "_command_fixed",
+            "_time_since_command",
+            "_last_obs",
+            "_instabilities_seen",
+        )
         return {
             "init_kwargs": self._init_kwargs,
             "physics": self._state_buffer.copy(),

@@ -9,7 +9,12 @@ import numpy as np
 
 from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
 
-DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 3.2, "lookat": np.array([0.0, 0.0, 0.4]), "elevation": -15.0}
+DEFAULT_CAMERA_CONFIG = {
+    "trackbodyid": 1,
+    "distance": 3.2,
+    "lookat": np.array([0.0, 0.0, 0.4]),
+    "elevation": -15.0,
+}
 
 #: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
@@ -73,7 +78,9 @@ def foot_vectors_body(hip_x: np.ndarray, hip_y: np.ndarray, length: np.ndarray) 
     ``foot = r (cos hy sin hx, sin hy, -cos hy cos hx)``: hip_x sweeps fore-aft (positive
     forward), hip_y sideways (positive left), the second axis carried by the first."""
     chy = np.cos(hip_y)
-    return np.stack((length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1)
+    return np.stack(
+        (length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1
+    )
 
 
 class QuadTrotEnv(LeggedMujocoEnv):
@@ -88,6 +95,15 @@ class QuadTrotEnv(LeggedMujocoEnv):
     trotting pairs A = (1, 3), B = (2, 4).
 
     **Control period.** ``dt = timestep * frame_skip`` = 0.0005 s x 10 = 0.005 s (200 Hz).
+    (``frame_skip=20`` gives 100 Hz; the expert then lowers its hip velocity gain by itself.)
+
+    **Model approximations** (details in the XML): the air spring is a cubic fit (within 5.5 %)
+    to an adiabatic gas law whose bore and gas column are chosen so that it has Table II's
+    2100 N/m at full extension; the split of the sprung leg mass between housing and rod, the
+    leg's inertia distribution (0.14 kg m^2 about the hip met at mid-stroke), foot size and
+    friction, joint and servo damping and the hydraulic servo gains are chosen, not measured;
+    the hydraulic actuators are ideal force-limited position servos (no valve or oil dynamics);
+    the hip actuators are ideal torque sources; yaw inertia 1.855 kg m^2 (English column).
 
     **Action** (12, normalized to [-1, 1], mapped linearly onto each actuator's range; values
     outside are clipped; NaN, inf or a wrong shape raise ``ValueError``). For leg ``i`` = 1..4
@@ -162,7 +178,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
     """
 
     command_names = ("forward_speed", "lateral_speed")
-    _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude")
+    _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude", "_heading_v", "_q_list")
 
     def __init__(
         self,
@@ -214,7 +230,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
             height=height,
             camera_id=camera_id,
             camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+            default_camera_config=DEFAULT_CAMERA_CONFIG
+            if default_camera_config is None
+            else default_camera_config,
         )
         m = self.model
         self._gravity = float(-m.opt.gravity[2])
@@ -242,12 +260,13 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._hydraulic_min = self._leg_base - self._spring_stroke  # 0.337 m
         self._n_obs = len(names)
         # views into the simulator state, laid out as [root | (hip_x, hip_y, hydraulic, spring) x 4]
-        if not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all() or not (
-            np.diff(self._vsel.reshape(4, 4).T.ravel()) == 1
-        ).all():
-            raise ValueError("quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order")
-        self._leg_q = self.data.qpos[self._q_hx[0] : self._q_hx[0] + 16].reshape(4, 4)
-        self._leg_v = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16].reshape(4, 4)
+        if (
+            not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all()
+            or not (np.diff(self._vsel.reshape(4, 4).T.ravel()) == 1).all()
+        ):
+            raise ValueError(
+                "quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order"
+            )
         self._touch = self.data.sensordata[self._touch_adr[0] : self._touch_adr[0] + 4]
         if not (np.diff(self._touch_adr) == 1).all():
             raise ValueError("quad_trot model: the four foot touch sensors must be consecutive")
@@ -256,6 +275,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._leg_v_flat = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16]
         self._q_list = self._leg_q_flat.tolist()
         self._attitude = (0.0, 0.0, 0.0)
+        self._heading_v = (0.0, 0.0)
+        self._qvel_xy = self.data.qvel[0:2]
+        self._spring_dofs = slice(int(self._v_spr[0]), int(self._v_spr[-1]) + 1, 4)
         self._estimate = np.zeros(4)  # forward, lateral, vertical velocity; altitude
         self._prev_feet = [(0.0, 0.0, 0.0)] * 4
         self._prev_contact = [False] * 4
@@ -273,10 +295,15 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "body_inertia": tuple(float(v) for v in m.body_inertia[m.body("body").id]),
             "hip_positions": self._hips.copy(),
             "foot_radius": self._foot_radius,
-            "hydraulic_length_range": (self._hydraulic_min, self._hydraulic_min + float(
-                m.jnt_range[m.joint("hydraulic_1").id][1])),
+            "hydraulic_length_range": (
+                self._hydraulic_min,
+                self._hydraulic_min + float(m.jnt_range[m.joint("hydraulic_1").id][1]),
+            ),
             "spring_stroke": self._spring_stroke,
-            "spring_coefficients": (float(m.jnt_stiffness[sid]), *(float(v) for v in m.jnt_stiffnesspoly[sid][:2])),
+            "spring_coefficients": (
+                float(m.jnt_stiffness[sid]),
+                *(float(v) for v in m.jnt_stiffnesspoly[sid][:2]),
+            ),
             "spring_ref": float(m.qpos_spring[m.jnt_qposadr[sid]]),
             "hip_x_range": tuple(float(v) for v in m.jnt_range[m.joint("hip_x_1").id]),
             "hip_y_range": tuple(float(v) for v in m.jnt_range[m.joint("hip_y_1").id]),
@@ -284,7 +311,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "hip_y_torque_limit": float(m.actuator("hip_y_1").ctrlrange[1]),
             "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
             "include_velocity_estimate": self._include_estimate,
-            "observation_names": OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE,
+            "observation_names": OBSERVATION_NAMES
+            if self._include_estimate
+            else OBSERVATION_NAMES_NO_ESTIMATE,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),
         }
@@ -318,6 +347,9 @@ class QuadTrotEnv(LeggedMujocoEnv):
         roll = math.atan2(2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y))
         yaw = math.atan2(2.0 * (x * y + w * z), 1.0 - 2.0 * (y * y + z * z))
         self._attitude = (pitch, roll, yaw)
+        vx, vy = self._qvel_xy.tolist()
+        c, s = math.cos(yaw), math.sin(yaw)
+        self._heading_v = (c * vx + s * vy, -s * vx + c * vy)
 
     def _update_estimate(self) -> None:
         """On-board velocity and altitude estimate from stance-leg kinematics (see class doc).
@@ -414,10 +446,8 @@ class QuadTrotEnv(LeggedMujocoEnv):
         return np.array(values)
 
     def _heading_velocity(self) -> tuple[float, float]:
-        vx, vy = self.data.qvel[0], self.data.qvel[1]
-        yaw = self._attitude[2]
-        c, s = math.cos(yaw), math.sin(yaw)
-        return c * vx + s * vy, -s * vx + c * vy
+        """True body velocity in the heading frame (cached per step by _update_attitude)."""
+        return self._heading_v
 
     # ----------------------------------------------------------------- reward
     def _reward_term_names(self) -> tuple[str, ...]:
@@ -425,11 +455,11 @@ class QuadTrotEnv(LeggedMujocoEnv):
 
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
         w = self._weights
-        vx, vy = self._heading_velocity()
-        ex = vx - self._command[0]
-        ey = vy - self._command[1]
+        vx, vy = self._heading_v
+        cx, cy = self._command.tolist()
+        ex, ey = vx - cx, vy - cy
         pitch, roll, _ = self._attitude
-        dz = self.data.qpos[2] - self._nominal_height
+        dz = float(self.data.qpos[2]) - self._nominal_height
         return {
             "tracking": w["tracking"] * math.exp(-(ex * ex + ey * ey) / (self._tracking_sigma**2)),
             "attitude": -w["attitude"] * (pitch * pitch + roll * roll),
@@ -447,20 +477,21 @@ class QuadTrotEnv(LeggedMujocoEnv):
         return None
 
     def _state_info(self) -> dict[str, Any]:
-        qpos = self.data.qpos
+        x, y, z = self.data.qpos[0:3].tolist()
+        vx, vy = self._qvel_xy.tolist()
         pitch, roll, yaw = self._attitude
-        vx, vy = self._heading_velocity()
+        forward, lateral = self._heading_v
         return {
-            "x_position": float(qpos[0]),
-            "y_position": float(qpos[1]),
-            "z_position": float(qpos[2]),
-            "x_velocity": float(self.data.qvel[0]),
-            "y_velocity": float(self.data.qvel[1]),
-            "forward_velocity": float(vx),
-            "lateral_velocity": float(vy),
+            "x_position": x,
+            "y_position": y,
+            "z_position": z,
+            "x_velocity": vx,
+            "y_velocity": vy,
+            "forward_velocity": forward,
+            "lateral_velocity": lateral,
             "pitch": pitch,
             "roll": roll,
             "yaw": yaw,
             "foot_force": self._touch.copy(),
-            "spring_force": -self.data.qfrc_spring[self._v_spr],
+            "spring_force": -self.data.qfrc_spring[self._spring_dofs],
         }

@@ -39,6 +39,7 @@ OBSERVATION_NAMES = (
 )
 OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
 JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
+_STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
 CONTACT_THRESHOLD = 5.0
 
@@ -268,7 +269,8 @@ class RabbitRunEnv(LeggedMujocoEnv):
         mujoco.mj_kinematics(self.model, self.data)
         foot = self.data.site_xpos[self._foot_site[0]]
         qpos[0] -= foot[0]
-        qpos[1] += self._foot_radius - foot[2]
+        # the foot rests at the contact's static penetration (~ g tau^2, 0.04 mm)
+        qpos[1] += self._foot_radius - foot[2] - _STATIC_PENETRATION
         self.set_state(qpos, qvel)
         return self._get_obs()
 

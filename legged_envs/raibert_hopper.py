@@ -8,7 +8,12 @@ import numpy as np
 
 from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
 
-DEFAULT_CAMERA_CONFIG = {"trackbodyid": 1, "distance": 4.0, "lookat": np.array([0.0, 0.0, 0.8]), "elevation": -5.0}
+DEFAULT_CAMERA_CONFIG = {
+    "trackbodyid": 1,
+    "distance": 4.0,
+    "lookat": np.array([0.0, 0.0, 0.8]),
+    "elevation": -5.0,
+}
 
 #: names of the observation entries, in order (see the class docstring for units)
 OBSERVATION_NAMES = (
@@ -140,7 +145,9 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             height=height,
             camera_id=camera_id,
             camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+            default_camera_config=DEFAULT_CAMERA_CONFIG
+            if default_camera_config is None
+            else default_camera_config,
         )
         m = self.model
         self._foot_radius = float(m.geom("foot").size[0])
@@ -175,8 +182,10 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         qpos = self.init_qpos.copy()
         qvel = self.init_qvel.copy()
         # Standing at rest: foot on the ground with the spring at its static compression.
-        static_compression = float(self.model.body_subtreemass[1]) * self._gravity / float(
-            self.model.jnt_stiffness[self.model.joint("leg_spring").id]
+        static_compression = (
+            float(self.model.body_subtreemass[1])
+            * self._gravity
+            / float(self.model.jnt_stiffness[self.model.joint("leg_spring").id])
         )
         qpos[5] = static_compression
         # 2 mm of contact penetration so the foot switch reads closed from the first step
@@ -276,4 +285,3 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             "x_velocity": float(self.data.qvel[0]),
             "pitch": float(self.data.qpos[2]),
         }
-

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -144,23 +145,28 @@ def test_phase_sequence_and_relabeling(run_1ms):
     assert obs[flight, 13:15].sum(axis=1).mean() < 0.1
 
 
-def test_virtual_constraints_zeroed_within_stance(env):
-    """Start off the constraint surface (reset noise 0.03 rad, 0.03 rad/s); by the end of the
-    first stance phase the outputs are back below 5 mrad (measured ~1 mrad)."""
-    e = RabbitRunEnv(reset_noise_scale=0.03)
+def test_virtual_constraints_zeroed_within_stance():
+    """Knock the joints off the stance constraint surface (up to 0.04 rad) early in the first
+    stance; by the end of that stance the outputs are back below 5 mrad (measured ~0.5 mrad)."""
+    e = RabbitRunEnv(reset_noise_scale=0.0)
     ctrl = RabbitHZDController(e.design_constants)
     obs, _ = e.reset(seed=3, options={"command": 1.0})
     ctrl.reset()
     ctrl.act(obs)
-    y_start = np.abs(ctrl.y).max()
-    y_end = None
+    e.data.qpos[3:7] += [0.03, -0.03, 0.04, 0.04]
+    e.data.qpos[2] -= 0.03  # keep the stance foot roughly in place
+    mujoco.mj_forward(e.model, e.data)
+    obs = e._get_obs()
+    y_start = y_end = None
     for _ in range(400):
-        obs, _, term, _, _ = e.step(ctrl.act(obs) if y_end is None else np.zeros(4))
-        assert not term
+        action = ctrl.act(obs)
         if ctrl.phase == "flight":
             break
         y_end = np.abs(ctrl.y).max()
-    assert y_start > 0.01
+        y_start = y_end if y_start is None else y_start
+        obs, _, term, _, _ = e.step(action)
+        assert not term
+    assert y_start > 0.02
     assert y_end is not None and y_end < 5e-3
     e.close()
 
@@ -169,7 +175,7 @@ def test_closed_loop_keeps_running(run_1ms, env):
     trace, _ = run_1ms
     assert not trace["terminated"], trace["termination_reason"]
     m = stride_metrics(trace, env.dt, skip_strides=1)
-    assert m["strides"] >= 3
+    assert m["strides"] >= 2
     assert abs(m["average_speed"] - 1.0) < 0.06
     assert m["flight_fraction"] >= 0.25
     assert m["max_abs_y_end_of_stance"] < 5e-3

@@ -125,7 +125,7 @@ def test_run_dir_contents_eval_best_and_bc_init(tmp_path):
     assert demos["observations"].shape[0] == 200
     bc = json.loads((out / "manifest.json").read_text())["summary"]["bc"]
     assert bc["last_epoch_loss"] < bc["first_epoch_loss"]
-    model, venv = tr.load_run(out, "best")
+    _, venv = tr.load_run(out, "best")
     assert venv.get_attr("spec")[0].max_episode_steps == 100
     assert np.allclose(venv.get_attr("unwrapped")[0]._command_range, [[0.2, 0.4]])
     with pytest.raises(FileNotFoundError, match="no best model"):
@@ -202,7 +202,7 @@ def test_subproc_vec_env_trains(tmp_path):
         run(train_args("RaibertHopper-v0", "ppo", out, steps=128, n_envs=2, extra=["--vec-env", "subproc"]))
         == 0
     )
-    model, venv = tr.load_run(out, "final")
+    model, _ = tr.load_run(out, "final")
     assert model.num_timesteps == 128
 
 

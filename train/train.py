@@ -821,13 +821,12 @@ def load_checkpoint_files(ckpt: Path, cfg: dict[str, Any]) -> None:
     missing = [n for n in needed if not (ckpt / n).is_file()]
     if missing:
         raise UsageError(f"checkpoint {str(ckpt)!r} is incomplete (missing {', '.join(missing)})")
-    import zipfile
+    from stable_baselines3.common.save_util import load_from_zip_file
 
     try:
-        with zipfile.ZipFile(ckpt / "model.zip") as z:
-            bad = z.testzip()
-        if bad is not None:
-            raise zipfile.BadZipFile(bad)
+        data, params, _ = load_from_zip_file(ckpt / "model.zip", device="cpu")
+        if data is None or not params:
+            raise ValueError("model.zip lacks the model's data or parameters")
         for name in ("env_state.pkl", "vecnormalize.pkl"):
             if (ckpt / name).is_file():
                 with open(ckpt / name, "rb") as f:

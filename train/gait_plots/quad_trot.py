@@ -11,10 +11,10 @@ import pathlib
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from legged_envs.quad_trot import OBS, PAIR_A, PAIR_B  # noqa: E402
+from legged_envs.quad_trot import OBS, PAIR_A, PAIR_B
 
 SPRING_STROKE = 0.102  # m, Table II
 

@@ -1,0 +1,248 @@
+"""QuadTrot-v0: the model against Table II of seed 000, the 10-state machine of Table I, and the
+expert trotting closed loop.
+
+Tolerances of the closed-loop tests come from measured runs (numbers in the comments), with
+margin; the whole file is a few closed-loop runs of 8-10 s of simulated time.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import pickle
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import baselines
+import legged_envs  # noqa: F401  (registers the environments)
+from baselines.quad_trot import QuadTrotController, evaluate_expert
+from legged_envs.base import asset_path
+from legged_envs.quad_trot import OBS, OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, QuadTrotEnv
+
+
+@pytest.fixture(scope="module")
+def model():
+    return mujoco.MjModel.from_xml_path(asset_path("quad_trot.xml"))
+
+
+# ------------------------------------------------------------------- Table II
+def test_body_mass_and_inertia_match_table_ii(model):
+    body = model.body("body").id
+    assert model.body_mass[body] == pytest.approx(25.2)
+    # x (roll) 0.257, y (pitch) 1.60; z (yaw) from the English column, 6340 lb in^2 = 1.855
+    np.testing.assert_allclose(model.body_inertia[body], [0.257, 1.60, 1.855], atol=1e-9)
+    np.testing.assert_allclose(model.body_ipos[body], 0.0, atol=1e-12)
+
+
+def test_leg_masses_and_inertia_about_the_hip_match_table_ii(model):
+    for i in range(1, 5):
+        parts = [model.body(f"{name}_{i}").id for name in ("housing", "rod", "lower")]
+        assert sum(model.body_mass[p] for p in parts) == pytest.approx(1.40)
+        assert model.body_mass[parts[2]] == pytest.approx(0.286)  # unsprung, below the air spring
+    # 0.14 kg m^2 about the hip at the reference configuration (hydraulic mid-stroke, spring
+    # extended), measured with MuJoCo's own composite inertia
+    data = mujoco.MjData(model)
+    data.qpos[model.jnt_qposadr[model.joint("hydraulic_1").id]] = 0.229 / 2
+    mujoco.mj_forward(model, data)
+    hip = data.xpos[model.body("housing_1").id]
+    inertia = 0.0
+    for name in ("housing_1", "rod_1", "lower_1"):
+        b = model.body(name).id
+        d = data.xipos[b] - hip
+        inertia += model.body_mass[b] * (d[0] ** 2 + d[2] ** 2) + model.body_inertia[b][1]
+    assert inertia == pytest.approx(0.14, abs=1e-3)
+    assert model.body_subtreemass[model.body("body").id] == pytest.approx(25.2 + 4 * 1.40)
+
+
+def test_hip_geometry_and_leg_sweep_match_table_ii(model):
+    hips = np.array([model.body(f"housing_{i}").pos for i in range(1, 5)])
+    # legs 1 left front, 2 left rear, 3 right rear, 4 right front (Table I footnote)
+    np.testing.assert_allclose(
+        hips, [[0.388, 0.1195, 0], [-0.388, 0.1195, 0], [-0.388, -0.1195, 0], [0.388, -0.1195, 0]]
+    )
+    assert np.ptp(hips[:, 0]) == pytest.approx(0.776) and np.ptp(hips[:, 1]) == pytest.approx(0.239)
+    for i in range(1, 5):
+        np.testing.assert_allclose(model.jnt_range[model.joint(f"hip_x_{i}").id], [-0.565, 0.565])
+        np.testing.assert_allclose(model.jnt_range[model.joint(f"hip_y_{i}").id], [-0.384, 0.384])
+        np.testing.assert_allclose(model.jnt_range[model.joint(f"hydraulic_{i}").id], [0.0, 0.229])
+        np.testing.assert_allclose(model.jnt_range[model.joint(f"spring_{i}").id], [0.0, 0.102])
+
+
+def test_maximum_hip_height_is_0668(model):
+    data = mujoco.MjData(model)
+    for i in range(1, 5):
+        data.qpos[model.jnt_qposadr[model.joint(f"hydraulic_{i}").id]] = 0.229
+    mujoco.mj_forward(model, data)
+    foot = data.geom_xpos[model.geom("foot_1").id]
+    hip = data.xpos[model.body("housing_1").id]
+    assert hip[2] - (foot[2] - model.geom("foot_1").size[0]) == pytest.approx(0.668, abs=1e-9)
+
+
+def test_actuator_limits_match_table_ii(model):
+    for i in range(1, 5):
+        # x = fore-aft sweep (111 N m), y = sideways sweep (77.6 N m); see the XML comment
+        np.testing.assert_allclose(model.actuator(f"hip_x_{i}").ctrlrange, [-111, 111])
+        np.testing.assert_allclose(model.actuator(f"hip_y_{i}").ctrlrange, [-77.6, 77.6])
+        np.testing.assert_allclose(model.actuator(f"hydraulic_{i}").forcerange, [-765, 765])
+        assert model.actuator(f"hydraulic_{i}").forcelimited
+    # the fore-aft hip actuator drives the hinge about the lateral (pitch) axis
+    np.testing.assert_allclose(np.abs(model.jnt_axis[model.joint("hip_x_1").id]), [0, 1, 0])
+    np.testing.assert_allclose(np.abs(model.jnt_axis[model.joint("hip_y_1").id]), [1, 0, 0])
+
+
+def _spring_force(model, compression):
+    j = model.joint("spring_1").id
+    a, (b, c) = model.jnt_stiffness[j], model.jnt_stiffnesspoly[j][:2]
+    x = compression - model.qpos_spring[model.jnt_qposadr[j]]
+    return a * x + b * x**2 + c * x**3
+
+
+def test_air_spring_is_2100_n_per_m_at_full_extension_and_stiffens(model):
+    eps = 1e-6
+    k0 = (_spring_force(model, eps) - _spring_force(model, 0.0)) / eps
+    assert k0 == pytest.approx(2100, rel=1e-3)
+    k_end = (_spring_force(model, 0.102) - _spring_force(model, 0.102 - eps)) / eps
+    assert k_end > 10 * k0  # gas-law stiffening
+    # the cubic follows the adiabatic gas law within 6 % over the stroke (see the XML)
+    q = np.linspace(0, 0.102, 50)
+    p0, patm, area, gas = 20 * 6894.76 + 101325.0, 101325.0, 9.4056e-4, 0.15
+    gas_law = p0 * area * (gas / (gas - q)) ** 1.4 - patm * area
+    np.testing.assert_allclose(_spring_force(model, q), gas_law, rtol=0.06)
+    # and MuJoCo applies it: the passive force at 5 cm compression
+    data = mujoco.MjData(model)
+    data.qpos[model.jnt_qposadr[model.joint("spring_1").id]] = 0.05
+    mujoco.mj_forward(model, data)
+    assert -data.qfrc_spring[model.jnt_dofadr[model.joint("spring_1").id]] == pytest.approx(
+        _spring_force(model, 0.05)
+    )
+
+
+# --------------------------------------------------------------- environment
+def test_observation_layout_and_standing_values():
+    env = QuadTrotEnv(reset_noise_scale=0.0)
+    obs, info = env.reset(seed=0, options={"command": [0.7, -0.2]})
+    assert obs.shape == (len(OBSERVATION_NAMES),) == (45,)
+    assert "yaw" not in OBSERVATION_NAMES and not any("position" in n for n in OBSERVATION_NAMES)
+    r = obs[OBS["leg_length_1"] : OBS["leg_length_1"] + 4]
+    w = obs[OBS["hydraulic_length_1"] : OBS["hydraulic_length_1"] + 4]
+    rs = obs[OBS["spring_length_1"] : OBS["spring_length_1"] + 4]
+    np.testing.assert_allclose(r, w + rs)  # r = w_l + r_s (eq. (9))
+    np.testing.assert_allclose(rs, 0.102)  # standing load is below the air-spring preload
+    np.testing.assert_array_equal(obs[OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4], 1.0)
+    np.testing.assert_allclose(obs[[OBS["command_forward_speed"], OBS["command_lateral_speed"]]], [0.7, -0.2])
+    assert obs[OBS["altitude_estimate"]] == pytest.approx(info["z_position"], abs=2e-3)
+    env2 = QuadTrotEnv(include_velocity_estimate=False)
+    assert env2.reset(seed=0)[0].shape == (len(OBSERVATION_NAMES_NO_ESTIMATE),)
+
+
+def test_registered_env_and_expert():
+    env = gym.make("QuadTrot-v0")
+    assert env.spec.max_episode_steps * env.unwrapped.dt == pytest.approx(10.0)
+    assert isinstance(baselines.make_expert(env), QuadTrotController)
+    cmds = np.array([env.reset(seed=s)[1]["command"] for s in range(20)])
+    assert (cmds[:, 0] >= 0).all() and (cmds[:, 0] <= 1.5).all()
+    assert (np.abs(cmds[:, 1]) <= 0.5).all() and cmds[:, 1].min() < 0 < cmds[:, 1].max()
+
+
+# --------------------------------------------------------------- closed loop
+@pytest.fixture(scope="module")
+def forward_run():
+    # measured (seed 0, 10 s): speed error over 5-10 s -0.009 m/s (y +0.001); pitch RMS 1.48 deg
+    # (max 2.69), roll RMS 0.19 deg (max 0.46); touchdown spread within a pair 4.3 ms (about one
+    # 5 ms control step), lift-off spread 0 ms; axial-force difference 10.2 N against 232 N (4 %)
+    return evaluate_expert((1.0, 0.0), seconds=10.0, seed=0, settle=5.0, record=True)
+
+
+def test_expert_trots_forward_without_falling_and_tracks_speed(forward_run):
+    r = forward_run
+    assert r["survived"], r["termination_reason"]
+    assert abs(r["speed_error"][0]) < 0.08
+    assert abs(r["speed_error"][1]) < 0.05
+    assert r["pitch_rms_deg"] < 2.5 and r["roll_rms_deg"] < 1.5
+    assert np.abs(np.degrees(r["trace"]["pitch"])).max() < 5.0
+
+
+def test_diagonal_pairs_touch_down_and_lift_off_together(forward_run):
+    r = forward_run
+    assert r["touchdown_spread_ms"] < 15.0
+    assert r["liftoff_spread_ms"] < 15.0
+    assert r["axial_force_difference"] < 0.1 * r["axial_force_mean"]
+
+
+def test_pairs_alternate(forward_run):
+    tr = forward_run["trace"]
+    contact = tr["obs"][:, OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4] > 0.5
+    late = tr["time"] > 2.0
+    a = contact[late][:, [0, 2]].any(axis=1)
+    b = contact[late][:, [1, 3]].any(axis=1)
+    # a trot: the two pairs (almost) never share the ground, each is used about half the time
+    assert (a & b).mean() < 0.05
+    assert 0.25 < a.mean() < 0.6 and 0.25 < b.mean() < 0.6
+    # flight phases exist (a running gait)
+    assert (~a & ~b).mean() > 0.05
+
+
+def test_fsm_visits_states_in_order_and_both_pairs_alternate():
+    env = QuadTrotEnv()
+    obs, _ = env.reset(seed=1, options={"command": [0.8, 0.0]})
+    ctrl = QuadTrotController(env.design_constants)
+    seen = []
+    support_contacts = []
+    for _ in range(int(5.0 / env.dt)):
+        obs, *_ = env.step(ctrl.act(obs))
+        if not seen or seen[-1] != ctrl.state:
+            seen.append(ctrl.state)
+        if ctrl.state in (2, 3):  # compression / thrust of pair A: A on the ground, B in the air
+            support_contacts.append(obs[OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4].copy())
+    steady = seen[3:]  # after the start-up
+    assert len(steady) > 50
+    for s0, s1 in itertools.pairwise(steady):
+        assert s1 == s0 % 10 + 1, f"{s0} -> {s1} out of order in {steady}"
+    c = np.array(support_contacts)
+    assert c[:, [0, 2]].mean() > 0.9 and c[:, [1, 3]].mean() < 0.05
+
+
+def test_expert_tracks_lateral_command():
+    # measured (seed 2, 10 s, command (0.5, 0.4)): survived; speed error over 5-10 s
+    # (+0.009, +0.018) m/s; pitch RMS 0.78 deg, roll RMS 1.84 deg (max 6.1)
+    r = evaluate_expert((0.5, 0.4), seconds=10.0, seed=2, settle=5.0)
+    assert r["survived"], r["termination_reason"]
+    assert abs(r["speed_error"][0]) < 0.1 and abs(r["speed_error"][1]) < 0.1
+    assert r["pitch_rms_deg"] < 2.5 and r["roll_rms_deg"] < 3.0
+
+
+def test_expert_works_without_the_env_estimate():
+    # the controller then runs the same stance-kinematics estimate on its own; measured
+    # (seed 3, 8 s): speed error over 4-8 s -0.018 m/s
+    r = evaluate_expert(
+        (0.6, 0.0), seconds=8.0, seed=3, settle=4.0, env_kwargs={"include_velocity_estimate": False}
+    )
+    assert r["survived"], r["termination_reason"]
+    assert abs(r["speed_error"][0]) < 0.15
+
+
+def test_velocity_estimate_follows_the_true_velocity(forward_run):
+    tr = forward_run["trace"]
+    est = tr["obs"][1:, OBS["forward_velocity_estimate"]]
+    true = tr["forward_velocity"][:-1]
+    late = tr["time"][:-1] > 3.0
+    # mean bias small (rolling-foot kinematics are exact to first order), tracking within 0.1
+    assert abs(est[late].mean() - true[late].mean()) < 0.05
+
+
+def test_controller_state_survives_deepcopy_mid_trot():
+    env = QuadTrotEnv()
+    obs, _ = env.reset(seed=4, options={"command": [1.0, 0.0]})
+    ctrl = QuadTrotController(env.design_constants)
+    for _ in range(300):
+        obs, *_ = env.step(ctrl.act(obs))
+    env2, ctrl2 = pickle.loads(pickle.dumps(env)), copy.deepcopy(ctrl)
+    obs2 = obs.copy()
+    for _ in range(100):
+        obs, *_ = env.step(ctrl.act(obs))
+        obs2, *_ = env2.step(ctrl2.act(obs2))
+    np.testing.assert_array_equal(obs, obs2)
+    assert ctrl.state == ctrl2.state

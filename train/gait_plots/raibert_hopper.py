@@ -1,0 +1,40 @@
+"""Gait plots for RaibertHopper-v0, in the manner of seed 000, Figs. 13-14."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from legged_envs.raibert_hopper import OBS
+
+
+def plot_gait(trace: dict[str, np.ndarray], out_path: Path) -> None:
+    """Forward speed against command, hip height, pitch and spring compression over time."""
+    t = trace["time"]
+    obs = trace["obs"]
+    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    axes[0].plot(t, trace["x_velocity"], label="actual (simulator)")
+    axes[0].plot(t, obs[:, OBS["forward_velocity_estimate"]], lw=0.8, alpha=0.7, label="on-board estimate")
+    axes[0].plot(t, np.asarray(trace["command"]).reshape(len(t), -1)[:, 0], "k--", label="desired")
+    axes[0].set_ylabel("forward speed (m/s)")
+    axes[0].legend(loc="lower right", fontsize=8)
+    axes[1].plot(t, trace["z_position"])
+    axes[1].set_ylabel("hip height (m)")
+    axes[2].plot(t, np.degrees(trace["pitch"]))
+    axes[2].axhline(5.0, color="grey", ls=":", lw=0.8)
+    axes[2].axhline(-5.0, color="grey", ls=":", lw=0.8)
+    axes[2].set_ylabel("pitch (deg)\n+ nose down")
+    axes[3].plot(t, 100.0 * obs[:, OBS["spring_compression"]])
+    axes[3].set_ylabel("spring\ncompression (cm)")
+    axes[3].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("RaibertHopper-v0, three-part controller")
+    fig.tight_layout()
+    fig.savefig(out_path, dpi=110)
+    plt.close(fig)
