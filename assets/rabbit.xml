@@ -29,8 +29,8 @@
 -->
 <mujoco model="rabbit">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <!-- 0.05 ms steps [D]: resolves the stiff foot contact (solref 2 ms) of the landings, which
-       keeps the landing close to the rigid impact the papers assume (see rabbit_run.py). -->
+  <!-- 0.05 ms steps [D]: resolve the stiff foot contact (natural frequency ~450 rad/s) of the
+       landings, which keeps the landing close to the rigid impact the papers assume. -->
   <option timestep="0.00005" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic" impratio="1"/>
 
   <custom>
@@ -67,12 +67,16 @@
     <default class="knee">
       <joint type="hinge" axis="0 1 0" armature="0.83" range="-0.3 1.52"/>
     </default>
-    <!-- point foot: a 1 cm sphere [D] (RABBIT's feet are points); stiff, critically damped
-         contact (time constant 2 ms, damping ratio 1) [D] so that landings do not bounce;
-         floor friction 1.0 [D], a rubber foot on the rubber walking surface; gaits need < 0.7. -->
+    <!-- point foot: a 1 cm sphere [D] (RABBIT's feet are points). Contact [D], tuned to come
+         close to the rigid, non-bouncing landing the papers assume: direct (mass-normalized)
+         stiffness 2e5 1/s^2 and damping 2000 1/s (negative solref; overdamped, ratio ~2.2),
+         hard impedance solimp 0.99-0.999. Measured in the running closed loop: penetration at
+         landing < 1 mm, impact over in ~4 ms, no rebound. (MuJoCo's default-style
+         solref="0.002 1" let the foot sink 7 mm and creep back up over 40 ms, which spoils
+         the stance foot's pivot.) Floor friction 1.0 [D], rubber on rubber; gaits need < 0.7. -->
     <default class="foot">
-      <geom type="sphere" size="0.01" contype="1" conaffinity="0" condim="3" solref="0.002 1"
-            solimp="0.95 0.99 0.001" friction="1.0 0.005 0.0001"/>
+      <geom type="sphere" size="0.01" contype="1" conaffinity="0" condim="3" solref="-200000 -2000"
+            solimp="0.99 0.999 0.001" friction="1.0 0.005 0.0001"/>
     </default>
   </default>
 

@@ -64,10 +64,10 @@
           <inertial pos="0 0 -0.1" mass="0.1" diaginertia="0.001 0.001 0.001"/>
           <body name="leg">
             <!-- axial spring: 1000 N/m, unloaded (springref 0) at the 1.0 m rest length [P3];
-                 0.3 m of compression stroke before the hard stop [D]; light damping 2 N s/m [D]
+                 0.3 m of compression stroke between stiff stops (solreflimit 4 ms) [D]; light damping 2 N s/m [D]
                  for the real spring's losses. -->
             <joint name="leg_spring" type="slide" axis="0 0 1" range="0 0.3" stiffness="1000"
-                   springref="0" damping="2"/>
+                   springref="0" damping="2" solreflimit="0.004 1"/>
             <!-- leg mass 1 kg, inertia 1 kg m^2 about its COM, COM 0.5 m above the foot [P3] -->
             <inertial pos="0 0 -0.5" mass="1" diaginertia="1 1 1"/>
             <geom name="leg_geom" type="capsule" fromto="0 0 -0.2 0 0 -0.97" size="0.02" material="leg"/>

@@ -104,6 +104,8 @@ class QuadTrotController(Controller):
         lengthening_rate: float = 0.02,
         full_length_threshold: float = 0.004,
         initial_stance_time: float = 0.18,
+        loading_timeout: float = 0.05,
+        compression_timeout: float = 0.25,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -138,6 +140,8 @@ class QuadTrotController(Controller):
             "lengthening_rate": lengthening_rate,
             "full_length_threshold": full_length_threshold,
             "initial_stance_time": initial_stance_time,
+            "loading_timeout": loading_timeout,
+            "compression_timeout": compression_timeout,
         }
         if k_v_hip is None:
             # 12 N m s/rad at the default 200 Hz; the velocity feedback runs at the control
@@ -359,11 +363,18 @@ class QuadTrotController(Controller):
         phase = (self.state - 1) % 5 + 1
         compression = self._stroke - rs[support]
         offset = 0 if self.state <= 5 else 5
+        # Safeguard (not in Table I): if a sensor event never comes (e.g. a light, late
+        # landing after a sudden command change leaves the springs unloaded), move on after
+        # a time-out, so that the attitude servo of states 2-3 is not withheld indefinitely.
+        # In a steady trot loading lasts 5-10 ms and compression about 0.1 s.
         if phase == 1:
-            if compression.mean() > p["compression_threshold"]:
+            if compression.mean() > p["compression_threshold"] or self._time_in_state > p["loading_timeout"]:
                 self._enter(offset + 2)  # "air springs shortened"
         elif phase == 2:
-            if rs_rate[support].mean() > p["lengthening_rate"]:
+            if (
+                rs_rate[support].mean() > p["lengthening_rate"]
+                or self._time_in_state > p["compression_timeout"]
+            ):
                 self._enter(offset + 3)  # "air springs lengthening"
         elif phase == 3:
             ready = not self._starting or self._time_in_state > 0.12

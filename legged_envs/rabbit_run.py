@@ -93,9 +93,12 @@ class RabbitRunEnv(LeggedMujocoEnv):
 
     **Control period.** ``dt = timestep * frame_skip`` = 0.00005 s x 40 = 2 ms (500 Hz). The
     torque is held over the control period. The 0.05 ms physics step resolves the stiff,
-    critically damped foot contact (time constant 2 ms): a landing is over in about 8 ms and
-    the post-impact joint velocities come within about 0.3-0.6 rad/s of the rigid impact map
-    (eq. 5 of seed 003) computed from the mass matrix and the foot Jacobian.
+    overdamped foot contact (see the XML). Measured on the running closed loop at 1 m/s: the
+    landing foot sinks < 1 mm and stops within one control period; 2 ms after touchdown the
+    joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of seed 003, from
+    the mass matrix and the foot Jacobian) for velocity jumps of up to 7 rad/s (the remainder is
+    the torque and gravity acting over the 2 ms), and the ground impulse is within 2 % of the
+    rigid one.
 
     **Action** (normalized to [-1, 1], mapped linearly onto each actuator's range; values
     outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``):

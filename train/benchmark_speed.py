@@ -123,7 +123,8 @@ def main(argv=None) -> int:
 
     print(f"{args.steps} steps x {args.rounds} rounds, medians; raw = mj_step with nstep=frame_skip")
     print(
-        f"{'environment':<20}{'env steps/s':>13}{'raw steps/s':>13}{'env/raw':>9}{'expert us':>11}{'expert/env':>12}"
+        f"{'environment':<20}{'env steps/s':>13}{'raw steps/s':>13}{'env/raw':>9}"
+        f"{'expert us':>11}{'expert/env':>12}"
     )
     for env_id, env_rate, raw_rate, ratio, expert_us, expert_share in rows:
         print(

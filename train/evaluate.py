@@ -119,10 +119,10 @@ def gait_plot_module(env_id: str):
         return None
 
 
-def record_video(env_id: str, path: Path, seconds: float, command: np.ndarray, fps: int = 30) -> None:
+def record_video(env_id: str, path: Path, seconds: float, command: np.ndarray, fps: int = 25) -> None:
     import imageio.v2 as imageio
 
-    env = gym.make(env_id, render_mode="rgb_array", width=480, height=360).unwrapped
+    env = gym.make(env_id, render_mode="rgb_array", width=320, height=240).unwrapped
     expert = baselines.make_expert(env)
     obs, _ = env.reset(seed=0, options={"command": command})
     expert.reset()
@@ -147,7 +147,8 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     for row in rows:
         lines.append(
             f"| {row['command']} | {row['runs']} | {row['return']:.1f} | {row['survival_time']:.1f} "
-            f"| {row['falls']}/{row['runs']} | {row['speed_error_rms']:.3f} | {row['steady_state_speed_error']:.3f} "
+            f"| {row['falls']}/{row['runs']} | {row['speed_error_rms']:.3f} "
+            f"| {row['steady_state_speed_error']:.3f} "
             f"| {row['pitch_rms_deg']:.2f} | {row['pitch_max_deg']:.2f} |"
         )
     return "\n".join(lines)
@@ -241,7 +242,7 @@ def parse_args(argv=None):
         "--commands", type=int, default=3, help="commands per environment, spread over its range"
     )
     parser.add_argument("--seconds", type=float, default=20.0, help="episode length")
-    parser.add_argument("--video-seconds", type=float, default=4.0, help="0 disables the video")
+    parser.add_argument("--video-seconds", type=float, default=3.0, help="0 disables the video")
     parser.add_argument("--output", type=Path, default=Path("results/experts"))
     args = parser.parse_args(argv)
     unknown = [e for e in args.env if e not in legged_envs.ENV_IDS]
