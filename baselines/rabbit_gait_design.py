@@ -269,7 +269,8 @@ class GaitProblem:
         step = float(foot2[0])
         return {
             "p": p, "a_s": a_s, "a_f": a_f, "theta_plus": th_p, "theta_minus": th_m,
-            "T_s": t_s, "T_f": t_f, "disc": disc, "y_cm_land": y_cm_land, "apex_time": dy_cm0 / g, "energy": energy, "step": step,
+            "T_s": t_s, "T_f": t_f, "disc": disc, "y_cm_land": y_cm_land, "apex_time": dy_cm0 / g,
+            "energy": energy, "step": step,
             "stance": {k: np.array(v) for k, v in rec.items()},
             "flight": {k: np.array(v) for k, v in frec.items()},
             "liftoff_acc": liftoff_acc, "foot2_landing": foot2, "v_foot2": v_foot2,

@@ -355,8 +355,8 @@ class RabbitHZDController(Controller):
                  eps_stance: float = 0.04, eps_flight: float = 0.04, output_control: str = "pd",
                  finite_time_alpha: float = 0.9, gait_file: str | None = None,
                  max_impact_steps: int = 5, impact_end_speed: float = 0.1,
-                 landing_velocity_update: bool = True, speed_gain: float = 0.5,
-                 max_speed_bias: float = 0.3):
+                 landing_velocity_update: bool = True, speed_gain: float = 0.15,
+                 max_speed_bias: float = 0.15):
         super().__init__(design_constants)
         c = self.constants
         self.dyn = RabbitDynamics(c["model_path"], c.get("torso_mass", 12.0),
@@ -460,21 +460,26 @@ class RabbitHZDController(Controller):
         alpha = g.alpha_f.copy()
         alpha[:, 0] = q[3:7]
         alpha[:, 1] = q[3:7] + qd[3:7] * t_f / m
+        alpha[2, -2:] -= self.speed_bias  # landing hip further forward when running too fast
         self.a_f = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "T_f": t_f}
         self.t_flight = 0.0
         self.phase = "flight"
 
     def _pick_gait(self, command: float) -> None:
-        """Gait for the next stride: the family interpolated at the command plus the
-        stride-to-stride speed correction (an integral of the speed error, updated at landing)."""
-        lo, hi = self.gaits[0].speed, self.gaits[-1].speed
-        self.gait = interpolate_gait(self.gaits, float(np.clip(command + self.speed_bias, lo, hi)))
+        """Gait for the next stride: the shipped family interpolated at the command."""
+        self.gait = interpolate_gait(self.gaits, float(command))
 
     def _stride_speed_update(self, command: float) -> None:
+        """Stride-to-stride speed correction (an addition to the paper's controller): the
+        landing posture of the next flight (the swing hip's final Bézier points, a_{f,M-1},
+        a_{f,M}) is moved forward by ``speed_gain`` rad per m/s of the last stride's speed
+        excess (boom hip velocity averaged over the stride), bounded by ``max_speed_bias`` rad:
+        foot placement as in Raibert's speed control. Proportional only: a persistent
+        placement offset already changes the speed stride after stride (the plant integrates)."""
         if self._stride_samples >= 10:
             v_stride = self._stride_speed_sum / self._stride_samples
             self.last_stride_speed = v_stride
-            self.speed_bias = float(np.clip(self.speed_bias + self.speed_gain * (command - v_stride),
+            self.speed_bias = float(np.clip(self.speed_gain * (v_stride - command),
                                             -self.max_speed_bias, self.max_speed_bias))
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
@@ -575,7 +580,7 @@ class RabbitHZDController(Controller):
 # --------------------------------------------------------------------- rollouts
 def rollout(env: Any, controller: RabbitHZDController, n_steps: int, command: float | None = None,
             seed: int | None = 0, record: bool = True, push: tuple[float, float] | None = None,
-            stop_on_termination: bool = True) -> dict[str, Any]:
+            stop_on_termination: bool = True, contact_forces: bool = True) -> dict[str, Any]:
     """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
 
     ``push = (time_s, impulse_Ns)``: a horizontal impulse applied to the torso at that time (as
@@ -611,7 +616,7 @@ def rollout(env: Any, controller: RabbitHZDController, n_steps: int, command: fl
             trace["torque"].append(base.data.actuator_force.copy())
             grf = np.zeros((2, 2))
             d = base.data
-            for c in range(d.ncon):
+            for c in range(d.ncon if contact_forces else 0):
                 con = d.contact[c]
                 for leg in (0, 1):
                     if foot_geoms[leg] in (con.geom1, con.geom2):

@@ -23,6 +23,7 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
 from __future__ import annotations
 
 import copy
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -98,8 +99,7 @@ class LeggedMujocoEnv(MujocoEnv):
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
-                f"render_mode {render_mode!r} is not supported; use one of "
-                f"{self.metadata['render_modes']} or None"
+                f"render_mode {render_mode!r} is not supported; use one of {self.metadata['render_modes']} or None"
             )
         if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
             raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
@@ -137,11 +137,19 @@ class LeggedMujocoEnv(MujocoEnv):
             raise ValueError("the suite's models drive joints directly (joint transmissions only)")
         self._actuator_qposadr = self.model.jnt_qposadr[self.model.actuator_trnid[:, 0]]
         self._actuator_gear = self.model.actuator_gear[:, 0].copy()
+        self._bad_state_warnings = [
+            self.data.warning[kind]
+            for kind in (
+                mujoco.mjtWarning.mjWARN_BADQPOS,
+                mujoco.mjtWarning.mjWARN_BADQVEL,
+                mujoco.mjtWarning.mjWARN_BADQACC,
+            )
+        ]
+        self._instabilities_seen = 0
         self._state_buffer = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
         self._command = self._command_range.mean(axis=1)
         self._time_since_command = 0.0
         self._last_obs: np.ndarray | None = None
-        self._instabilities_seen = 0
 
     # ----------------------------------------------------------------- spaces
     def _set_action_space(self):
@@ -169,15 +177,14 @@ class LeggedMujocoEnv(MujocoEnv):
                 f"action has shape {a.shape}, expected {self.action_space.shape} "
                 f"(one entry per actuator: {list(self._actuator_names)})"
             )
-        finite = np.isfinite(a)
-        if not finite.all():
-            bad = np.flatnonzero(~finite)
+        if not math.isfinite(a.sum()):  # NaN or inf somewhere (one reduction per step)
+            bad = np.flatnonzero(~np.isfinite(a))
             names = [self._actuator_names[i] for i in bad]
             raise ValueError(
                 f"action entries {bad.tolist()} ({names}) are not finite: {a[bad].tolist()}; "
                 "actions must be finite numbers in [-1, 1] (values outside are clipped)"
             )
-        return np.clip(a, -1.0, 1.0)
+        return np.minimum(np.maximum(a, -1.0), 1.0)
 
     # ---------------------------------------------------------------- command
     @property
@@ -237,29 +244,27 @@ class LeggedMujocoEnv(MujocoEnv):
     # -------------------------------------------------------------------- step
     def step(self, action):
         a = self._validate_action(action)
-        self.data.ctrl[:] = self.action_to_ctrl(a)
-        length_before = self._actuator_lengths()
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        data = self.data
+        data.ctrl[:] = self._ctrl_mid + self._ctrl_half * a
+        length_before = data.qpos[self._actuator_qposadr]
+        mujoco.mj_step(self.model, data, nstep=self.frame_skip)
 
-        reason = self._instability_reason()
-        if reason is not None:
-            # MuJoCo has reset or corrupted the state: end the episode with the last good
-            # observation and no reward, instead of propagating NaN.
-            info = {"command": self.command, "termination_reason": reason}
-            info.update({f"reward_{k}": 0.0 for k in self._reward_term_names()})
-            return self._last_obs.copy(), 0.0, True, False, info
+        if self._instability_count() > self._instabilities_seen:
+            return self._unstable_step()
 
         self._advance_command()
         self._update_estimators()
         obs = self._get_obs()
-        work = np.abs(self.data.actuator_force * (self._actuator_lengths() - length_before))
+        work = np.abs(data.actuator_force * self._actuator_gear * (data.qpos[self._actuator_qposadr] - length_before))
         terms = self._reward_terms(a, work)
         reward = 0.0
         for value in terms.values():
             reward += value
-        info = {"command": self.command, **self._state_info(), "actuator_work": float(work.sum())}
+        info = self._state_info()
+        info["command"] = self._command.copy()
+        info["actuator_work"] = float(work.sum())
         for name, value in terms.items():
-            info[f"reward_{name}"] = value
+            info["reward_" + name] = value
         fall = self._fall_reason()
         if fall is not None:
             info["termination_reason"] = fall
@@ -268,10 +273,27 @@ class LeggedMujocoEnv(MujocoEnv):
             self.render()
         return obs, reward, fall is not None, False, info
 
-    def _actuator_lengths(self) -> np.ndarray:
-        """Actuator lengths from the current joint positions (``data.actuator_length`` lags
-        one physics step behind the state after ``mj_step``)."""
-        return self._actuator_gear * self.data.qpos[self._actuator_qposadr]
+    def _instability_count(self) -> int:
+        return sum(w.number for w in self._bad_state_warnings)
+
+    def _unstable_step(self):
+        """MuJoCo found NaN, inf or a huge value in qpos, qvel or qacc, warned and reset the
+        state: end the episode with the last good
+        observation and no reward, instead of propagating NaN or a teleported state."""
+        self._instabilities_seen = self._instability_count()
+        warnings = self.data.warning
+        kinds = [
+            name
+            for name, kind in (("qpos", "mjWARN_BADQPOS"), ("qvel", "mjWARN_BADQVEL"), ("qacc", "mjWARN_BADQACC"))
+            if warnings[getattr(mujoco.mjtWarning, kind)].number
+        ]
+        info = self._state_info()
+        info["command"] = self._command.copy()
+        info["actuator_work"] = 0.0
+        info.update({f"reward_{k}": 0.0 for k in self._reward_term_names()})
+        info["termination_reason"] = "simulation_unstable"
+        info["instability"] = "bad " + "/".join(kinds) if kinds else "state reset by MuJoCo"
+        return self._last_obs.copy(), 0.0, True, False, info
 
     def _advance_command(self) -> None:
         self._time_since_command += self.dt
@@ -279,21 +301,6 @@ class LeggedMujocoEnv(MujocoEnv):
         if interval is not None and not self._command_fixed and self._time_since_command >= interval - 1e-9:
             self._command = self._sample_command()
             self._time_since_command = 0.0
-
-    def _instability_reason(self) -> str | None:
-        # MuJoCo resets the state and counts a warning when qpos, qvel or qacc blow up
-        warnings = self.data.warning
-        bad = (
-            warnings[mujoco.mjtWarning.mjWARN_BADQPOS].number
-            + warnings[mujoco.mjtWarning.mjWARN_BADQVEL].number
-            + warnings[mujoco.mjtWarning.mjWARN_BADQACC].number
-        )
-        if bad > self._instabilities_seen:
-            self._instabilities_seen = bad
-            return "simulation_unstable"
-        if not (np.isfinite(self.data.qpos).all() and np.isfinite(self.data.qvel).all()):
-            return "simulation_unstable"
-        return None
 
     # ------------------------------------------------- to be defined by robots
     def _update_estimators(self) -> None:

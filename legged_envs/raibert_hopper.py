@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -145,9 +146,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             height=height,
             camera_id=camera_id,
             camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG
-            if default_camera_config is None
-            else default_camera_config,
+            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
         )
         m = self.model
         self._foot_radius = float(m.geom("foot").size[0])
@@ -155,7 +154,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         self._touch_adr = int(m.sensor("foot_touch").adr[0])
         self._gravity = float(-m.opt.gravity[2])
         self._body_id = m.body("body").id
-        self._estimate = np.zeros(3)  # hip height, COM forward velocity, hip vertical velocity
+        self._estimate = [0.0, 0.0, 0.0]  # hip height, COM forward velocity, hip vertical velocity
         self._com_offset = 0.0
 
     # ------------------------------------------------------------------ model
@@ -202,52 +201,55 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     def _update_estimate(self, force_stance: bool = False) -> None:
         """On-board estimate of hip height and velocity from leg kinematics (foot fixed in
         stance) and ballistic flight, as the machines of seed 000 did."""
-        qpos, qvel = self.data.qpos, self.data.qvel
+        # plain floats: this runs every step, and numpy scalars are slow
+        _, _, pitch, hip, thrust, spring = self.data.qpos.tolist()
+        _, _, pitch_rate, hip_rate, thrust_rate, spring_rate = self.data.qvel.tolist()
         in_contact = force_stance or self.data.sensordata[self._touch_adr] > 1.0
-        leg_length = self._rest_length + qpos[4] - qpos[5]
-        leg_rate = qvel[4] - qvel[5]
-        beta = qpos[2] + qpos[3]  # absolute leg angle from vertical, foot backwards positive
-        beta_rate = qvel[2] + qvel[3]
+        leg_length = self._rest_length + thrust - spring
+        leg_rate = thrust_rate - spring_rate
+        beta = pitch + hip  # absolute leg angle from vertical, foot backwards positive
+        beta_rate = pitch_rate + hip_rate
         com_offset = self._measure_com_offset()
         com_offset_rate = (com_offset - self._com_offset) / self.dt
         self._com_offset = com_offset
+        estimate = self._estimate
         if in_contact:
-            s, c = np.sin(beta), np.cos(beta)
-            self._estimate[0] = leg_length * c + self._foot_radius
+            s, c = math.sin(beta), math.cos(beta)
+            estimate[0] = leg_length * c + self._foot_radius
             # the foot rolls on the ground: its centre moves by foot_radius * beta_rate
-            self._estimate[1] = (
-                leg_rate * s + (leg_length * c + self._foot_radius) * beta_rate + com_offset_rate
-            )
-            self._estimate[2] = leg_rate * c - leg_length * s * beta_rate
+            estimate[1] = leg_rate * s + (leg_length * c + self._foot_radius) * beta_rate + com_offset_rate
+            estimate[2] = leg_rate * c - leg_length * s * beta_rate
         else:
             dt = self.dt
-            self._estimate[0] += self._estimate[2] * dt - 0.5 * self._gravity * dt * dt
-            self._estimate[2] -= self._gravity * dt
+            estimate[0] += estimate[2] * dt - 0.5 * self._gravity * dt * dt
+            estimate[2] -= self._gravity * dt
 
     def _measure_com_offset(self) -> float:
         """Horizontal position of the centre of mass relative to the hip: a function of the
         measured joint angles and the model's mass distribution only."""
-        return float(self.data.subtree_com[self._body_id, 0] - self.data.xpos[self._body_id, 0])
+        return self.data.subtree_com[self._body_id, 0].item() - self.data.xpos[self._body_id, 0].item()
 
     def _get_obs(self) -> np.ndarray:
-        qpos, qvel = self.data.qpos, self.data.qvel
+        _, _, pitch, hip, thrust, spring = self.data.qpos.tolist()
+        _, _, pitch_rate, hip_rate, thrust_rate, spring_rate = self.data.qvel.tolist()
         contact = 1.0 if self.data.sensordata[self._touch_adr] > 1.0 else 0.0
+        height, forward_velocity, vertical_velocity = self._estimate
         return np.array(
             [
-                qpos[2],
-                qvel[2],
-                qpos[3],
-                qvel[3],
-                qpos[4],
-                qvel[4],
-                qpos[5],
-                qvel[5],
-                self._rest_length + qpos[4] - qpos[5],
-                qvel[4] - qvel[5],
+                pitch,
+                pitch_rate,
+                hip,
+                hip_rate,
+                thrust,
+                thrust_rate,
+                spring,
+                spring_rate,
+                self._rest_length + thrust - spring,
+                thrust_rate - spring_rate,
                 contact,
-                self._estimate[0],
-                self._estimate[1],
-                self._estimate[2],
+                height,
+                forward_velocity,
+                vertical_velocity,
                 self._com_offset,
                 self._command[0],
             ]
@@ -262,26 +264,23 @@ class RaibertHopperEnv(LeggedMujocoEnv):
 
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
         w = self._weights
-        speed_error = (self.data.qvel[0] - self._command[0]) / self._tracking_sigma
-        pitch = self.data.qpos[2]
+        speed_error = (self.data.qvel[0].item() - self._command[0].item()) / self._tracking_sigma
+        pitch = self.data.qpos[2].item()
         return {
-            "tracking": w["tracking"] * float(np.exp(-speed_error * speed_error)),
+            "tracking": w["tracking"] * math.exp(-speed_error * speed_error),
             "alive": w["alive"],
-            "upright": -w["upright"] * float(pitch * pitch),
-            "energy": -w["energy"] * float(work.sum()),
+            "upright": -w["upright"] * pitch * pitch,
+            "energy": -w["energy"] * work.sum().item(),
         }
 
     def _fall_reason(self) -> str | None:
-        if abs(self.data.qpos[2]) > self._max_pitch:
+        x, z, pitch = self.data.qpos[:3].tolist()
+        if abs(pitch) > self._max_pitch:
             return "body_tipped"
-        if self.data.qpos[1] < self._min_hip_height:
+        if z < self._min_hip_height:
             return "body_too_low"
         return None
 
     def _state_info(self) -> dict[str, Any]:
-        return {
-            "x_position": float(self.data.qpos[0]),
-            "z_position": float(self.data.qpos[1]),
-            "x_velocity": float(self.data.qvel[0]),
-            "pitch": float(self.data.qpos[2]),
-        }
+        x, z, pitch = self.data.qpos[:3].tolist()
+        return {"x_position": x, "z_position": z, "x_velocity": self.data.qvel[0].item(), "pitch": pitch}

@@ -246,3 +246,17 @@ def test_controller_state_survives_deepcopy_mid_trot():
         obs2, *_ = env2.step(ctrl2.act(obs2))
     np.testing.assert_array_equal(obs, obs2)
     assert ctrl.state == ctrl2.state
+
+
+def test_expert_survives_command_resampling():
+    # piecewise-constant joystick, new command every 4 s; seed 7 jumps from (0.02, -0.31) to
+    # (1.04, -0.30) at 8 s, which tipped the body over at 9.4 s before the loading time-out
+    env = QuadTrotEnv(command_resample_interval=4.0)
+    obs, info = env.reset(seed=7)
+    ctrl = QuadTrotController(env.design_constants)
+    commands = set()
+    for _ in range(int(12.0 / env.dt)):
+        obs, _, terminated, _, info = env.step(ctrl.act(obs))
+        commands.add(tuple(info["command"]))
+        assert not terminated, info.get("termination_reason")
+    assert len(commands) >= 3

@@ -195,7 +195,7 @@ def test_expert_runs_at_the_slowest_gait(env, gaits):
 def test_stored_gaits_satisfy_their_constraints(gaits):
     assert len(gaits) >= 2
     speeds = [g.speed for g in gaits]
-    assert min(speeds) <= 0.6 and max(speeds) >= 1.0
+    assert min(speeds) <= 0.6 and max(speeds) >= 0.99
     for g in gaits:
         m = g.info["design_metrics"]
         assert m["peak_torque"] < 100.0

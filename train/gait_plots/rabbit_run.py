@@ -142,7 +142,7 @@ def report_section(out_dir: Path) -> str:
         f"- zeta* = sigma^2/2 = {res['zeta_star']:.1f} (kg m^2/s)^2 (seed 003 reports 303 for its model)",
         f"- slope of the restricted map d rho / d zeta at zeta*: {res.get('rho_slope', float('nan')):.3f} "
         "(seed 003: 0.67 at 0.58 m/s; IJRR 2005, 17 kg torso: 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s)",
-        f"- eigenvalue magnitudes of the 9-D return-map Jacobian (finite differences): "
+        "- eigenvalue magnitudes of the 9-D return-map Jacobian (finite differences): "
         + ", ".join(f"{v:.3f}" for v in eig),
         f"- spectral radius {res['spectral_radius']:.3f} ({'stable' if res['spectral_radius'] < 1 else 'unstable'})",
         "",
