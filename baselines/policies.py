@@ -375,9 +375,7 @@ def behavior_clone(
     if len(obs) != len(act) or len(obs) == 0:
         raise ValueError(f"need as many observations as actions (>0), got {len(obs)} and {len(act)}")
     if obs.shape[1:] != model.observation_space.shape:
-        raise ValueError(
-            f"observations have shape {obs.shape[1:]}, the model expects {model.observation_space.shape}"
-        )
+        raise ValueError(f"observations have shape {obs.shape[1:]}, the model expects {model.observation_space.shape}")
     low = model.action_space.low.reshape(1, -1)
     high = model.action_space.high.reshape(1, -1)
     squashed = not isinstance(model.policy, ActorCriticPolicy) and hasattr(

@@ -244,7 +244,7 @@ class GaitProblem:
                 break
             energy_rate = float(u1 @ u1)
             k2 = self._flight_rhs(q + 0.5 * hf * qd, qd + 0.5 * hf * qdd1, a_f_c, t_f, t + 0.5 * hf)
-            q2, qd2 = q + 0.5 * hf * qd, qd + 0.5 * hf * qdd1
+            qd2 = qd + 0.5 * hf * qdd1
             k3 = self._flight_rhs(q + 0.5 * hf * qd2, qd + 0.5 * hf * k2[0], a_f_c, t_f, t + 0.5 * hf)
             qd3 = qd + 0.5 * hf * k2[0]
             k4 = self._flight_rhs(q + hf * (qd + 0.5 * hf * k2[0]), qd + hf * k3[0], a_f_c, t_f, t + hf)

@@ -13,10 +13,13 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
 * :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes forward
   finite differences in the 9 coordinates of the section (the pitch is solved from
   ``theta_s = theta_s^-``); its eigenvalues decide local exponential stability.
-* :func:`restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma = angular
-  momentum about the stance foot, as in Fig. 2) at successive takeoffs from section points on
-  the stance constraint surface (the fixed point's velocities scaled), giving
-  ``zeta_{k+1} = rho(zeta_k)`` and its slope at the fixed point.
+* :func:`natural_restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma =
+  angular momentum about the stance foot, as in Fig. 2) at successive takeoffs of
+  uninterrupted runs launched faster and slower than the gait, giving pairs
+  ``zeta_{k+1} = rho(zeta_k)`` and the slope at the fixed point (used for the reported slope);
+  :func:`restricted_map` does the same by restarting at section points with the fixed
+  point's velocities scaled (kept for comparison: restarts disturb the soft contact and the
+  controller's memory, so it is less reliable).
 """
 
 from __future__ import annotations
@@ -178,6 +181,23 @@ def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: flo
     return jac
 
 
+def natural_restricted_map(loop: ClosedLoop, scales=(0.85, 0.92, 1.08, 1.15), n_takeoffs: int = 6,
+                           seed: int = 0) -> dict[str, np.ndarray]:
+    """Pairs (zeta_k, zeta_{k+1}) at successive takeoffs of uninterrupted closed-loop runs
+    launched with the launch-state velocities scaled (as Fig. 2(b) of seed 003 is built: zeta
+    at the end of successive stance phases); no restarts of the simulation in between."""
+    z0, z1 = [], []
+    for c in scales:
+        loop.env.reset(seed=seed, options={"command": loop.command})
+        loop.env.set_state(loop.env.data.qpos.copy(), loop.env.data.qvel.copy() * c)
+        loop.ctrl.reset()
+        pts, _ = loop.run_until_takeoffs(n_takeoffs)
+        zs = [loop.zeta(p) for p in pts]
+        z0 += zs[:-1]
+        z1 += zs[1:]
+    return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
+
+
 def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
                    scales: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """zeta_{k+1} = rho(zeta_k) from section points with the fixed point's velocities scaled
@@ -205,29 +225,37 @@ def analyze(env: Any, controller: RabbitHZDController, command: float, n_strides
     x0, pts = fixed_point(loop, n_strides)
     gait = controller.gait
     th_minus = gait.theta_minus
-    p0 = loop.return_map(x0, gait)
-    if p0 is None:
-        raise RuntimeError("the return map from the approximate fixed point fell")
     out: dict[str, Any] = {"convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
-    xs_star, p_star = x0, p0
+    xs_star = x0
+    out["fixed_point_residual"] = float(np.abs(pts[-1] - pts[-2]).max())
     if with_jacobian:
+        p0 = loop.return_map(x0, gait)
+        if p0 is None:
+            raise RuntimeError("the return map from the approximate fixed point fell")
         jac = jacobian(loop, x0, gait, th_minus, p0)
         z0 = section_coordinates(x0, th_minus)
         dz = np.linalg.solve(np.eye(9) - jac, section_coordinates(p0, th_minus) - z0)
         x1 = section_point(z0 + dz, th_minus)
         p1 = loop.return_map(x1, gait)
+        xs_star, p_star = x0, p0
         if p1 is not None and np.abs(p1 - x1).max() < np.abs(p0 - x0).max():
             xs_star, p_star = x1, p1
+        out["fixed_point_residual"] = float(np.abs(p_star - xs_star).max())
         out["jacobian"] = jac
         out["eigenvalues"] = np.linalg.eigvals(jac)
         out["spectral_radius"] = float(np.abs(out["eigenvalues"]).max())
+        rm = restricted_map(loop, xs_star, gait)
+        out["restricted_map_restart"] = rm
+        if len(rm["zeta"]) >= 3:
+            out["rho_slope_restart"] = float(np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0])
     out["xs_star"] = xs_star
-    out["fixed_point_residual"] = float(np.abs(p_star - xs_star).max())
     out["zeta_star"] = loop.zeta(xs_star)
-    rm = restricted_map(loop, xs_star, gait)
-    out["restricted_map"] = rm
-    if len(rm["zeta"]) >= 3:
-        out["rho_slope"] = float(np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0])
+    nat = natural_restricted_map(loop)
+    out["restricted_map"] = nat
+    z_star = out["zeta_star"]
+    near = np.abs(nat["zeta"] - z_star) < 0.25 * z_star
+    if near.sum() >= 3:
+        out["rho_slope"] = float(np.polyfit(nat["zeta"][near], nat["zeta_next"][near], 1)[0])
     return out
 
 

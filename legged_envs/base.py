@@ -74,6 +74,8 @@ class LeggedMujocoEnv(MujocoEnv):
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
 
+    #: names of the observation entries, in order (the command's start with "command")
+    observation_names: tuple[str, ...] = ()
     #: names of the command components, e.g. ``("forward_speed",)``
     command_names: tuple[str, ...] = ()
     #: attributes holding the environment's own memory, saved by pickle/deepcopy

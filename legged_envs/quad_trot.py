@@ -177,6 +177,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
     ``command``, ``actuator_work`` and the reward terms.
     """
 
+    observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed", "lateral_speed")
     _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude", "_heading_v", "_q_list")
 

@@ -171,6 +171,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
     centre x and height of the foot's lowest point), ``command``, ``actuator_work``, reward terms.
     """
 
+    observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed",)
 
     def __init__(

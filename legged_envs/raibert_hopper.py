@@ -100,6 +100,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     ``pitch``, ``command``, ``actuator_work`` and the reward terms.
     """
 
+    observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed",)
     _memory_attrs = ("_estimate", "_com_offset")
 

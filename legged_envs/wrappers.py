@@ -77,9 +77,7 @@ class ResidualActionWrapper(gym.Wrapper):
         if self.append_expert_action:
             obs_space = env.observation_space
             if not (isinstance(obs_space, spaces.Box) and len(obs_space.shape) == 1):
-                raise ValueError(
-                    f"append_expert_action needs a flat Box observation space, got {obs_space!r}"
-                )
+                raise ValueError(f"append_expert_action needs a flat Box observation space, got {obs_space!r}")
             n = int(np.prod(base_space.shape))
             dtype = np.result_type(obs_space.dtype, np.float32)
             self.observation_space = spaces.Box(
@@ -152,9 +150,7 @@ def make_residual_env(
     """``ResidualActionWrapper(gymnasium.make(env_id, **env_kwargs), scale=scale, ...)``."""
     import legged_envs  # noqa: F401  (registers the suite's ids)
 
-    return ResidualActionWrapper(
-        gym.make(env_id, **env_kwargs), scale=scale, append_expert_action=append_expert_action
-    )
+    return ResidualActionWrapper(gym.make(env_id, **env_kwargs), scale=scale, append_expert_action=append_expert_action)
 
 
 __all__ = ["ResidualActionWrapper", "make_residual_env"]

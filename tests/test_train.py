@@ -69,9 +69,7 @@ def capture_end(monkeypatch):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc"])
 @pytest.mark.parametrize("residual", [False, True], ids=["scratch", "residual"])
-def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(
-    tmp_path, env_id, algo, residual, capture_end
-):
+def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(tmp_path, env_id, algo, residual, capture_end):
     out = tmp_path / "run"
     assert run(train_args(env_id, algo, out, residual=residual)) == 0
     cfg = yaml.safe_load((out / "config.yml").read_text())
@@ -198,10 +196,7 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
 
 def test_subproc_vec_env_trains(tmp_path):
     out = tmp_path / "run"
-    assert (
-        run(train_args("RaibertHopper-v0", "ppo", out, steps=128, n_envs=2, extra=["--vec-env", "subproc"]))
-        == 0
-    )
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=128, n_envs=2, extra=["--vec-env", "subproc"])) == 0
     model, _ = tr.load_run(out, "final")
     assert model.num_timesteps == 128
 
@@ -298,9 +293,7 @@ def test_shipped_hyperparams_are_valid_for_every_env_and_mode():
     for algo, cls in algos.items():
         for env_id in ENV_IDS:
             for residual in (False, True):
-                hp, key = tr.hyperparams_entry(
-                    tr.default_hyperparams_file(algo), env_id, residual, allow_default=True
-                )
+                hp, key = tr.hyperparams_entry(tr.default_hyperparams_file(algo), env_id, residual, allow_default=True)
                 assert key == (f"{env_id}-residual" if residual else env_id) or key.startswith("default")
                 tr.validate_hyperparams(hp, algo, cls)
                 assert hp["normalize"] is True and "n_envs" in hp and isinstance(hp["policy_kwargs"], str)

@@ -43,11 +43,7 @@ def run_state(run_dir: Path, timesteps: int) -> str:
     manifest = run_dir / "manifest.json"
     if manifest.is_file():
         m = json.loads(manifest.read_text())
-        if (
-            m.get("status") == "finished"
-            and m.get("num_timesteps", 0) >= timesteps
-            and (run_dir / "final").is_dir()
-        ):
+        if m.get("status") == "finished" and m.get("num_timesteps", 0) >= timesteps and (run_dir / "final").is_dir():
             return "done"
     if (run_dir / "checkpoints" / "latest.json").is_file():
         return "resume"
@@ -160,9 +156,7 @@ def summarize(args, out: Path, expert: dict, throughput: dict | None) -> dict[st
             run_dir = out / "runs" / f"{mode}-seed{seed}"
             steps, rewards = load_curve(run_dir)
             manifest = (
-                json.loads((run_dir / "manifest.json").read_text())
-                if (run_dir / "manifest.json").is_file()
-                else {}
+                json.loads((run_dir / "manifest.json").read_text()) if (run_dir / "manifest.json").is_file() else {}
             )
             summary = manifest.get("summary") or {}
             per_seed[seed] = {
@@ -222,11 +216,7 @@ def markdown(result: dict[str, Any]) -> str:
         "|---|---|---|---|",
     ]
     for mode, d in result["modes"].items():
-        fe = (
-            "n/a"
-            if d["final_eval_mean"] is None
-            else f"{d['final_eval_mean']:.1f} ± {d['final_eval_std']:.1f}"
-        )
+        fe = "n/a" if d["final_eval_mean"] is None else f"{d['final_eval_mean']:.1f} ± {d['final_eval_std']:.1f}"
         be = "n/a" if d["best_eval_mean"] is None else f"{d['best_eval_mean']:.1f}"
         sp = "n/a" if d["steps_per_second_mean"] is None else f"{d['steps_per_second_mean']:.0f}"
         lines.append(f"| {mode} | {fe} | {be} | {sp} |")
@@ -282,6 +272,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--expert-episodes", type=int, default=10)
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
     p.add_argument("--output", default=None, help="default: results/compare-<env>-<algo>-<timesteps>")
+    p.add_argument("--report-only", action="store_true", help="summarize what exists, train nothing")
     args = p.parse_args(argv)
     out = Path(args.output or f"results/compare-{args.env}-{args.algo}-{args.timesteps}")
     out.mkdir(parents=True, exist_ok=True)
@@ -290,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     jobs = []
-    for seed in args.seeds:
+    for seed in [] if args.report_only else args.seeds:
         for mode in args.modes:
             run_dir = out / "runs" / f"{mode}-seed{seed}"
             cmd = train_command(args, mode, seed, run_dir)
@@ -300,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
                 jobs.append((f"{mode}-seed{seed}", cmd, out / "logs" / f"{mode}-seed{seed}.log"))
     run_all(jobs, args.jobs)
     expert = expert_score(args.env, args.expert_episodes, args.seeds[0])
-    throughput = measure_throughput(args, out) if args.throughput_steps > 0 else None
+    throughput = measure_throughput(args, out) if args.throughput_steps > 0 and not args.report_only else None
     result = summarize(args, out, expert, throughput)
     (out / "summary.json").write_text(json.dumps(result, indent=2))
     (out / "summary.md").write_text(markdown(result))

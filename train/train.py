@@ -197,9 +197,7 @@ def load_yaml_file(path: Path, what: str) -> Any:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         first = str(exc).strip().splitlines()
-        raise UsageError(
-            f"malformed YAML in {what} {str(path)!r}: {' '.join(s.strip() for s in first)}"
-        ) from None
+        raise UsageError(f"malformed YAML in {what} {str(path)!r}: {' '.join(s.strip() for s in first)}") from None
 
 
 def hyperparams_entry(path: Path, env_id: str, residual: bool, *, allow_default: bool) -> tuple[dict, str]:
@@ -212,9 +210,7 @@ def hyperparams_entry(path: Path, env_id: str, residual: bool, *, allow_default:
         if k in data:
             entry = data[k] or {}
             if not isinstance(entry, dict):
-                raise UsageError(
-                    f"entry {k!r} of {str(path)!r} must be a mapping, got {type(entry).__name__}"
-                )
+                raise UsageError(f"entry {k!r} of {str(path)!r} must be a mapping, got {type(entry).__name__}")
             return dict(entry), k
     raise UsageError(
         f"hyperparameter file {str(path)!r} has no entry {' or '.join(map(repr, candidates))}; "
@@ -240,9 +236,7 @@ def validate_hyperparams(hp: dict[str, Any], algo: str, algo_cls: type) -> None:
         if key in RESERVED_KEYS:
             raise UsageError(f"hyperparameter {key!r} cannot be set: {RESERVED_KEYS[key]}")
         if key in UNSUPPORTED_ZOO_KEYS:
-            raise UsageError(
-                f"hyperparameter {key!r} (an RL Zoo key) is not supported by {PROG}; use rl_zoo3"
-            )
+            raise UsageError(f"hyperparameter {key!r} (an RL Zoo key) is not supported by {PROG}; use rl_zoo3")
         if key not in allowed:
             close = difflib.get_close_matches(key, sorted(allowed), n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -331,9 +325,7 @@ def algo_kwargs(hp: dict[str, Any], n_envs: int, action_dim: int) -> dict[str, A
         from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
 
         std = float(hp.get("noise_std", 0.1))
-        cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}.get(
-            noise_type
-        )
+        cls = {"normal": NormalActionNoise, "ornstein-uhlenbeck": OrnsteinUhlenbeckActionNoise}.get(noise_type)
         if cls is None:
             raise UsageError(f"noise_type={noise_type!r}: expected 'normal' or 'ornstein-uhlenbeck'")
         kwargs["action_noise"] = cls(mean=np.zeros(action_dim), sigma=std * np.ones(action_dim))
@@ -392,9 +384,7 @@ class EnvFactory:
         if self.residual_scale is not None:
             from legged_envs.wrappers import ResidualActionWrapper
 
-            env = ResidualActionWrapper(
-                env, scale=self.residual_scale, append_expert_action=self.append_expert_action
-            )
+            env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
         env = Monitor(env, self.monitor_file, override_existing=not self.monitor_append)
         if self.snapshot:
             env = SnapshotWrapper(env)
@@ -621,9 +611,7 @@ def make_callbacks(files: RunFiles, cfg: dict[str, Any], eval_env, start_steps: 
                     replay_buffer=False,
                     meta={"num_timesteps": steps, "mean_reward": mean},
                 )
-                atomic_write_json(
-                    files.best_pointer, {"dir": name, "num_timesteps": steps, "mean_reward": mean}
-                )
+                atomic_write_json(files.best_pointer, {"dir": name, "num_timesteps": steps, "mean_reward": mean})
                 for old in files.best.glob("step_*"):
                     if old.name != name:
                         shutil.rmtree(old, ignore_errors=True)
@@ -747,9 +735,7 @@ def build_model(cfg: dict[str, Any], venv, device: str, tensorboard_log: str | N
     hp = cfg["hyperparams"]
     kwargs = algo_kwargs(hp, cfg["n_envs"], int(np.prod(venv.action_space.shape)))
     policy = hp.get("policy", "MlpPolicy")
-    return algo_cls(
-        policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs
-    )
+    return algo_cls(policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs)
 
 
 def wrap_normalize(venv, cfg, *, training: bool):
@@ -797,19 +783,13 @@ def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
     old = read_config(out)
     if comparable(old) != comparable(cfg):
         diff = sorted(
-            k
-            for k in set(comparable(old)) | set(comparable(cfg))
-            if comparable(old).get(k) != comparable(cfg).get(k)
+            k for k in set(comparable(old)) | set(comparable(cfg)) if comparable(old).get(k) != comparable(cfg).get(k)
         )
-        raise UsageError(
-            f"output dir {str(out)!r} holds a different run (differs in {', '.join(diff)}); refusing"
-        )
+        raise UsageError(f"output dir {str(out)!r} holds a different run (differs in {', '.join(diff)}); refusing")
     if files.final.is_dir():
         raise UsageError(f"output dir {str(out)!r} holds this run, already finished; use another --output")
     if files.latest.is_file():
-        raise UsageError(
-            f"output dir {str(out)!r} holds this run, unfinished; continue it with --resume {out}"
-        )
+        raise UsageError(f"output dir {str(out)!r} holds this run, unfinished; continue it with --resume {out}")
 
 
 def load_checkpoint_files(ckpt: Path, cfg: dict[str, Any]) -> None:
@@ -915,9 +895,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
         hook(model, venv)
     steps_done = int(model.num_timesteps) - start_steps
     # --- the end: a last evaluation, a checkpoint, the final model
-    if eval_env is not None and (
-        not callback.history or callback.history[-1]["num_timesteps"] != model.num_timesteps
-    ):
+    if eval_env is not None and (not callback.history or callback.history[-1]["num_timesteps"] != model.num_timesteps):
         callback.evaluate()
     save_checkpoint(files, model, venv)
     tmp_final = files.root / ".final.tmp"
@@ -958,9 +936,7 @@ def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: RunFiles) -> d
     n_envs = cfg["n_envs"]
     demo_env = make_venv(cfg, n_envs)  # raw observations, no monitor: not part of the learning curve
     try:
-        demos = collect_demonstrations(
-            demo_env, max(1, math.ceil(bc["steps"] / n_envs)), seed=cfg["seed"] + 20_000
-        )
+        demos = collect_demonstrations(demo_env, max(1, math.ceil(bc["steps"] / n_envs)), seed=cfg["seed"] + 20_000)
     finally:
         demo_env.close()
     save_demonstrations(files.demonstrations, demos)
@@ -969,9 +945,7 @@ def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: RunFiles) -> d
     if vn is not None and vn.norm_obs:
         vn.obs_rms.update(obs)  # start normalization from the expert's state distribution
         obs = vn.normalize_obs(obs)
-    losses = behavior_clone(
-        model, obs, demos["actions"], epochs=bc["epochs"], log_std=bc["log_std"], seed=cfg["seed"]
-    )
+    losses = behavior_clone(model, obs, demos["actions"], epochs=bc["epochs"], log_std=bc["log_std"], seed=cfg["seed"])
     expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
     return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}
 
@@ -1011,9 +985,7 @@ def load_run(
     if normalize_kwargs(cfg["hyperparams"]) is not None:
         stats = directory / "vecnormalize.pkl"
         if not stats.is_file():
-            raise FileNotFoundError(
-                f"{str(directory)!r} lacks vecnormalize.pkl, which the run's config needs"
-            )
+            raise FileNotFoundError(f"{str(directory)!r} lacks vecnormalize.pkl, which the run's config needs")
         venv = VecNormalize.load(str(stats), venv)
         venv.training = False
         venv.norm_reward = False
@@ -1027,45 +999,32 @@ def load_run(
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog=PROG,
-        description="Train an SB3 agent on a legged_envs environment, from scratch or as a residual "
-        "on the expert.",
+        description="Train an SB3 agent on a legged_envs environment, from scratch or as a residual on the expert.",
         epilog="Hyperparameter overrides: positional key=value or --set key=value (values parsed as YAML).",
     )
     p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="hyperparameter overrides")
     p.add_argument("--env", help=f"environment id ({', '.join(legged_envs.ENV_IDS)})")
     p.add_argument("--algo", help="ppo, sac, td3 or tqc")
     p.add_argument("--residual", action="store_true", help="learn a residual on the expert's action")
-    p.add_argument(
-        "--residual-scale", type=float, default=None, help="residual scale (default: from hyperparams, 0.3)"
-    )
-    p.add_argument(
-        "--bc-init", action="store_true", help="initialize the policy by behaviour cloning of the expert"
-    )
+    p.add_argument("--residual-scale", type=float, default=None, help="residual scale (default: from hyperparams, 0.3)")
+    p.add_argument("--bc-init", action="store_true", help="initialize the policy by behaviour cloning of the expert")
     p.add_argument("--bc-steps", type=int, default=20_000, help="expert steps recorded for --bc-init")
     p.add_argument("--bc-epochs", type=int, default=20, help="epochs of behaviour cloning")
     p.add_argument("--bc-log-std", type=float, default=-2.0, help="PPO log_std after behaviour cloning")
-    p.add_argument(
-        "--timesteps", type=int, default=None, help="total environment steps (default: n_timesteps)"
-    )
+    p.add_argument("--timesteps", type=int, default=None, help="total environment steps (default: n_timesteps)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--n-envs", type=int, default=None, help="parallel environments (default: n_envs)")
     p.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
     p.add_argument("--env-kwargs", nargs="+", default=[], metavar="key=value", help="environment keywords")
     p.add_argument("--hyperparams", metavar="FILE", help="YAML file in the RL Zoo's format")
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
-    p.add_argument(
-        "--output", metavar="DIR", help="run directory (default: runs/<env>-<algo>[-residual]-seed<N>)"
-    )
+    p.add_argument("--output", metavar="DIR", help="run directory (default: runs/<env>-<algo>[-residual]-seed<N>)")
     p.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: never)")
     p.add_argument("--eval-episodes", type=int, default=5)
-    p.add_argument(
-        "--save-freq", type=int, default=50_000, help="checkpoint every N steps (0: only at the end)"
-    )
+    p.add_argument("--save-freq", type=int, default=50_000, help="checkpoint every N steps (0: only at the end)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its last checkpoint")
     p.add_argument("--device", default="cpu")
-    p.add_argument(
-        "--threads", type=int, default=1, help="torch CPU threads (default 1: fastest for small MLPs)"
-    )
+    p.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1: fastest for small MLPs)")
     p.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     return p
 
@@ -1139,7 +1098,7 @@ def main(argv: list[str] | None = None) -> int:
             files.update_manifest(status="starting", created=time.time())
             resume = False
     except UsageError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
+        print(f"{PROG}: error: {' '.join(str(exc).split())}", file=sys.stderr)  # one line
         return 2
 
     import torch as th

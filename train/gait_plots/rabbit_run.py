@@ -132,7 +132,8 @@ def report_section(out_dir: Path) -> str:
     ]
     lines += [f"| {name} | {lim} | {fmt(dv)} | {fmt(mv)} |" for name, lim, dv, mv in rows]
     lines += ["", "![gait](rabbit_gait.png)", ""]
-    res = analyze(env, RabbitHZDController(base.design_constants), speed, n_strides=12, with_jacobian=True)
+    # the stride-to-stride speed regulator is switched off: the map is that of the HZD controller
+    res = analyze(env, RabbitHZDController(base.design_constants, speed_gain=0.0), speed, n_strides=8)
     plot_restricted_map(res, out_dir / "rabbit_poincare.png", title=f"{speed} m/s")
     eig = np.sort(np.abs(res["eigenvalues"]))[::-1]
     lines += [
@@ -144,7 +145,8 @@ def report_section(out_dir: Path) -> str:
         "(seed 003: 0.67 at 0.58 m/s; IJRR 2005, 17 kg torso: 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s)",
         "- eigenvalue magnitudes of the 9-D return-map Jacobian (finite differences): "
         + ", ".join(f"{v:.3f}" for v in eig),
-        f"- spectral radius {res['spectral_radius']:.3f} ({'stable' if res['spectral_radius'] < 1 else 'unstable'})",
+        f"- spectral radius {res['spectral_radius']:.3f} (finite differences with restarts of the "
+        "simulation at the section; less reliable than the uninterrupted runs behind the slope)",
         "",
         "![restricted Poincaré map](rabbit_poincare.png)",
         "",

@@ -1,0 +1,141 @@
+"""Benchmark statistics, perturbations and the report."""
+
+from __future__ import annotations
+
+import json
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import legged_envs
+from legged_envs.perturbations import PerturbationWrapper
+from train import benchmark, stats
+
+
+def test_iqm_of_a_fixed_array():
+    # the middle 50 % of 1..8 is 3, 4, 5, 6
+    assert stats.iqm(np.arange(1, 9)) == pytest.approx(4.5)
+    assert stats.iqm([1, 2, 3, 4, 100, 200, 300, 1000]) == pytest.approx(np.mean([3, 4, 100, 200]))
+
+
+def test_bootstrap_interval_covers_the_true_mean_about_95_percent_of_the_time():
+    rng = np.random.default_rng(0)
+    trials, covered = 200, 0
+    for i in range(trials):
+        sample = rng.normal(1.0, 2.0, size=30)
+        _, low, high = stats.bootstrap_interval(sample, np.mean, n_resamples=500, seed=i)
+        covered += low <= 1.0 <= high
+    assert 0.88 <= covered / trials <= 0.99
+
+
+def test_stratified_bootstrap_keeps_each_stratum():
+    point, low, high = stats.stratified_bootstrap_interval([[0.0, 0.0, 0.0], [10.0, 10.0, 10.0]], np.mean)
+    # each stratum is constant, so every resample has the same mean
+    assert point == low == high == pytest.approx(5.0)
+
+
+def test_probability_of_improvement_known_cases():
+    assert stats.probability_of_improvement([2, 3], [0, 1]) == 1.0
+    assert stats.probability_of_improvement([0, 1], [2, 3]) == 0.0
+    assert stats.probability_of_improvement([1, 1], [1, 1]) == 0.5
+
+
+def test_half_failure_level_interpolates():
+    assert stats.half_failure_level([0, 1, 2], [1.0, 1.0, 0.0]) == pytest.approx(1.5)
+    assert stats.half_failure_level([0, 1], [1.0, 0.9]) == float("inf")
+
+
+@pytest.mark.parametrize("env_id", legged_envs.ENV_IDS)
+def test_push_changes_centre_of_mass_velocity_by_impulse_over_mass(env_id):
+    env = PerturbationWrapper(gym.make(env_id), push_impulse=10.0, push_window=(0.0, 0.0))
+    env.reset(seed=0)
+    base = env.unwrapped
+    model, data = base.model, base.data
+    model.opt.gravity[:] = 0.0  # no gravity and lifted clear of the floor: only the push acts
+    data.qpos[1 if env_id != "QuadTrot-v0" else 2] += 2.0
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
+    mujoco.mj_forward(model, data)  # velocities of the state after the step
+    mujoco.mj_subtreeVel(model, data)
+    velocity = data.subtree_linvel[1]
+    expected = info["push_impulse"] / env.total_mass
+    np.testing.assert_allclose(velocity, expected, atol=1e-6 + 1e-3 * np.abs(expected).max())
+
+
+def test_friction_change_reaches_the_contact():
+    env = PerturbationWrapper(gym.make("RaibertHopper-v0"), friction_scale=0.25)
+    env.reset(seed=0)
+    env.step(np.zeros(2))
+    data = env.unwrapped.data
+    assert data.ncon > 0
+    assert data.contact.friction[0][0] == pytest.approx(0.25)  # floor 1.0 x 0.25
+
+
+def test_mass_and_actuator_changes_and_their_reset():
+    env = PerturbationWrapper(gym.make("RaibertHopper-v0"), mass_scale=(0.5, 0.5), actuator_scale=0.5)
+    nominal_mass = env.unwrapped.model.body_mass[1]
+    nominal_range = env.unwrapped.model.actuator_forcerange[1, 1]
+    _, info = env.reset(seed=0)
+    assert env.unwrapped.model.body_mass[1] == pytest.approx(0.5 * nominal_mass)
+    assert env.unwrapped.model.actuator_forcerange[1, 1] == pytest.approx(0.5 * nominal_range)
+    assert info["perturbation"]["mass_scale"] == 0.5
+    with pytest.raises(ValueError, match="mass_scale"):
+        PerturbationWrapper(gym.make("RaibertHopper-v0"), mass_scale=(1.2, 0.8))
+
+
+def test_sensor_noise_leaves_the_command_alone():
+    env = PerturbationWrapper(gym.make("RaibertHopper-v0"), sensor_noise=0.1)
+    clean = gym.make("RaibertHopper-v0")
+    obs, _ = env.reset(seed=3, options={"command": 0.4})
+    ref, _ = clean.reset(seed=3, options={"command": 0.4})
+    assert obs[-1] == ref[-1] == 0.4
+    assert np.abs(obs[:-1] - ref[:-1]).max() > 0.01
+
+
+def test_benchmark_report_and_zero_residual_row(tmp_path):
+    args = benchmark.parse_args(
+        [
+            "--env",
+            "RaibertHopper-v0",
+            "--seeds",
+            "2",
+            "--episodes",
+            "1",
+            "--seconds",
+            "3",
+            "--sweeps",
+            "push",
+            "--video-seconds",
+            "0",
+            "--output",
+            str(tmp_path),
+        ]
+    )
+    results = benchmark.benchmark(args)
+    report = (tmp_path / "report.md").read_text()
+    parsed = json.loads((tmp_path / "results.json").read_text())
+    env_result = parsed["environments"]["RaibertHopper-v0"]
+    assert env_result["zero_residual_equals_expert"] is True
+    assert "equals the expert episode for episode: **yes**" in report
+    expert = env_result["episodes"]["expert"]
+    zero = env_result["episodes"]["expert + zero residual"]
+    assert [e["return"] for e in expert] == [e["return"] for e in zero]
+    assert len(expert) == 2 and {e["seed"] for e in expert} == {0, 1}
+    assert "push" in env_result["robustness"]
+    assert (tmp_path / "RaibertHopper-v0_robustness.png").stat().st_size > 1000
+    assert results["environments"]["RaibertHopper-v0"]["summary"]["expert"]["return"]["runs"] == 2
+
+
+def test_benchmark_rejects_bad_arguments(capsys):
+    with pytest.raises(SystemExit):
+        benchmark.parse_args(["--env", "NoSuchEnv-v0"])
+    assert "unknown environment" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        benchmark.parse_args(["--runs", "/nonexistent/run"])
+    assert "not a training run directory" in capsys.readouterr().err
