@@ -30,6 +30,9 @@
     <material name="grid" texture="grid" texrepeat="2 2" texuniform="true"/>
     <material name="body" rgba="0.75 0.45 0.2 1"/>
     <material name="leg" rgba="0.3 0.55 0.8 1"/>
+    <!-- uneven ground for robustness tests, 20 m x 4 m at 5 cm resolution: 0.2 m below the
+         floor (out of reach) unless PerturbationWrapper(terrain_roughness=...) raises bumps -->
+    <hfield name="terrain" nrow="81" ncol="401" size="10 2 0.4 0.05"/>
   </asset>
 
   <default>
@@ -41,6 +44,8 @@
     <!-- friction 1.0 [D]: a rubber foot on a lab floor; the gait needs well under 0.5. -->
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="1" conaffinity="1"
           friction="1.0 0.005 0.0001" condim="3"/>
+    <geom name="terrain" type="hfield" hfield="terrain" pos="8 0 -0.2" contype="1" conaffinity="1"
+          material="grid" friction="1.0 0.005 0.0001" condim="3"/>
     <!-- Body frame origin is the hip; root_z is the hip height above the floor. -->
     <body name="body" pos="0 0 0">
       <camera name="side" mode="trackcom" pos="0 -4.0 0.2" xyaxes="1 0 0 0 0 1"/>

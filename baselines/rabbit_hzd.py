@@ -32,6 +32,18 @@ torso pitch is the unactuated absolute orientation (q_5 of the paper).
   post-impact configuration), the remaining coefficients at their design values, so that the
   stance constraints hold at the start of stance.
 
+Additions to the paper's controller, needed in MuJoCo and documented where they act:
+
+* the (soft, ~2 ms) impact is sampled after it is over: from touchdown until the landing foot
+  has stopped (boom hip velocity + leg kinematics, at most 5 control periods) the last flight
+  torque is held, then eq. (16) is applied to the measured post-impact state;
+* ``landing_velocity_update`` (default on): a_{s,1} is matched to the measured post-impact
+  velocity as well, so that ydot = 0 at the start of stance (eq. 16 keeps a_{s,1}^*);
+* past the planned flight time the flight constraints continue along the landing direction;
+* a stride-to-stride speed regulator (``speed_gain``): foot placement, the landing hip moved
+  forward in proportion to the last stride's speed excess (at 0.58 m/s the HZD controller
+  alone is slowly unstable in MuJoCo; with the regulator it converges, see rabbit_poincare).
+
 The controller reads only the observation (joint encoders, torso angle and rate, foot contact
 switches, command). Its model copy (compiled from the environment's XML with the same
 keywords) supplies the mass matrix, bias forces and kinematics; base velocities are not read:

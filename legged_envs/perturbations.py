@@ -17,6 +17,11 @@ keyword             effect
                     observation entry except the command
 ``actuator_scale``  scales every actuator's strength (motor gain; servo stiffness, damping
                     and force limit)
+``terrain_rough…``  ``terrain_roughness``: uneven ground, m (standard deviation of the
+                    heights): the model's ``terrain`` height field, which otherwise lies
+                    out of reach below the floor, gets smooth random bumps that rise
+                    through the floor (hollows stay filled by the floor); flat for the
+                    first metre
 =================== ======================================================================
 
 Each scale or amount may be a number or a ``(low, high)`` range sampled uniformly at every
@@ -58,6 +63,7 @@ class PerturbationWrapper(gym.Wrapper):
         friction_scale: float | tuple[float, float] = 1.0,
         sensor_noise: float | tuple[float, float] = 0.0,
         actuator_scale: float | tuple[float, float] = 1.0,
+        terrain_roughness: float | tuple[float, float] = 0.0,
     ):
         super().__init__(env)
         base = env.unwrapped
@@ -69,6 +75,7 @@ class PerturbationWrapper(gym.Wrapper):
             "friction_scale": _as_range("friction_scale", friction_scale, 0.0),
             "sensor_noise": _as_range("sensor_noise", sensor_noise, 0.0),
             "actuator_scale": _as_range("actuator_scale", actuator_scale, 0.0),
+            "terrain_roughness": _as_range("terrain_roughness", terrain_roughness, 0.0),
         }
         if int(push_count) < 0:
             raise ValueError(f"push_count must be >= 0, got {push_count!r}")
@@ -85,6 +92,10 @@ class PerturbationWrapper(gym.Wrapper):
             "biasprm": model.actuator_biasprm[:, 1:3].copy(),
             "forcerange": model.actuator_forcerange.copy(),
         }
+        self._terrain = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "terrain")
+        if self._ranges["terrain_roughness"][1] > 0.0 and self._terrain < 0:
+            raise ValueError(f"{type(base).__name__}'s model has no 'terrain' height field for terrain_roughness")
+
         self._planar = model.jnt_type[0] == mujoco.mjtJoint.mjJNT_SLIDE  # planar robots: x only
         names = getattr(base, "observation_names", ())
         if len(names) != base.observation_space.shape[0]:
@@ -121,6 +132,30 @@ class PerturbationWrapper(gym.Wrapper):
         model.actuator_forcerange[:] = nominal["forcerange"] * values["actuator_scale"]
         # body masses changed: recompute the derived constants (subtree masses etc.)
         mujoco.mj_setConst(model, self.env.unwrapped.data)
+        if self._terrain >= 0:
+            self._set_terrain(values["terrain_roughness"])
+
+    def _set_terrain(self, roughness: float) -> None:
+        """Smooth random bumps (a sum of random plane waves) in the terrain height field;
+        roughness 0 lowers it all back out of reach below the floor."""
+        model = self.env.unwrapped.model
+        hfield = model.geom_dataid[self._terrain]
+        nrow, ncol = model.hfield_nrow[hfield], model.hfield_ncol[hfield]
+        radius_x, radius_y, elevation, _ = model.hfield_size[hfield]
+        if roughness <= 0.0:
+            model.hfield_data[:] = 0.0
+            return
+        x = model.geom_pos[self._terrain, 0] + np.linspace(-radius_x, radius_x, ncol)
+        y = np.linspace(-radius_y, radius_y, nrow)
+        heights = np.zeros((nrow, ncol))
+        for _ in range(40):  # bumps of 0.2-0.8 m wavelength in random directions
+            k = 2 * np.pi / self._rng.uniform(0.2, 0.8)
+            angle, phase = self._rng.uniform(0, 2 * np.pi, size=2)
+            heights += np.cos(k * (np.cos(angle) * x[None, :] + np.sin(angle) * y[:, None]) + phase)
+        heights *= roughness / heights.std()
+        heights *= np.clip(x - 0.5, 0.0, 1.0)[None, :]  # flat where the robot starts
+        # the geom sits elevation/2 below the floor, so 0.5 of the range is floor level
+        model.hfield_data[:] = np.clip(0.5 + heights / elevation, 0.0, 1.0).ravel()
 
     def _draw_pushes(self, impulse: float) -> dict[int, np.ndarray]:
         if impulse <= 0.0 or self._push_count == 0:

@@ -50,6 +50,10 @@ CONTACT_THRESHOLD = 5.0
 #: ``python -m baselines.rabbit_gait_design --print-launch-states`` from the shipped gaits;
 #: reset interpolates linearly in the command and clips to the table's range.
 LAUNCH_STATES: dict[float, tuple[tuple[float, ...], tuple[float, ...]]] = {
+    0.500: (
+        (0.078631, -0.718149, 1.033763, 0.115657, 0.800733),
+        (0.682412, -0.305388, -1.146506, 1.088783, 1.955666, 2.026528, 4.179637),
+    ),
     0.580: (
         (0.147272, -0.812992, 1.036927, 0.071981, 0.778368),
         (0.76711, -0.290275, -1.191869, 1.214396, 2.016401, 2.047186, 4.17727),
@@ -181,7 +185,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
         torso_mass: float = 12.0,
         rotor_inertia: bool = True,
         joint_friction: bool = False,
-        command_range: Any = (0.5, 1.5),
+        command_range: Any = (0.5, 1.0),
         command_resample_interval: float | None = None,
         tracking_reward_weight: float = 1.0,
         alive_reward_weight: float = 0.5,

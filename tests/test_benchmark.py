@@ -139,3 +139,23 @@ def test_benchmark_rejects_bad_arguments(capsys):
     with pytest.raises(SystemExit):
         benchmark.parse_args(["--runs", "/nonexistent/run"])
     assert "not a training run directory" in capsys.readouterr().err
+
+
+def test_uneven_ground_rises_only_when_asked():
+    def terrain_contacts(roughness):
+        env = PerturbationWrapper(gym.make("RaibertHopper-v0"), terrain_roughness=roughness)
+        import baselines
+
+        expert = baselines.make_expert(env)
+        obs, _ = env.reset(seed=0, options={"command": 0.8})
+        expert.reset()
+        model, data = env.unwrapped.model, env.unwrapped.data
+        terrain = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "terrain")
+        touches = 0
+        for _ in range(400):
+            obs, *_ = env.step(expert.act(obs))
+            touches += sum(terrain in (c.geom1, c.geom2) for c in data.contact[: data.ncon])
+        return touches
+
+    assert terrain_contacts(0.0) == 0
+    assert terrain_contacts(0.03) > 0

@@ -70,6 +70,7 @@ DEFAULT_SWEEPS = {
     "ground friction": ("friction_scale", [0.3, 0.6], "x nominal"),
     "sensor noise": ("sensor_noise", [0.01, 0.03], "std (obs units)"),
     "actuator strength": ("actuator_scale", [0.7, 0.85], "x nominal"),
+    "uneven ground": ("terrain_roughness", [0.01, 0.02], "height std, m"),
 }
 
 
