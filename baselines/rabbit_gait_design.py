@@ -517,8 +517,6 @@ def design_family(speeds: list[float], settings: DesignSettings, maxiter: int, s
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.58, 0.5, 0.75, 1.0, 1.25, 1.5])
-    ap.add_argument("--order", type=float, nargs="*", default=None,
-                    help="continuation order of the speeds (default: as given)")
     ap.add_argument("--maxiter", type=int, default=60)
     ap.add_argument("--torso-mass", type=float, default=12.0)
     ap.add_argument("--no-rotor-inertia", action="store_true")

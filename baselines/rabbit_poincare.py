@@ -181,7 +181,7 @@ def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: flo
     return jac
 
 
-def natural_restricted_map(loop: ClosedLoop, scales=(0.85, 0.92, 1.08, 1.15), n_takeoffs: int = 6,
+def natural_restricted_map(loop: ClosedLoop, scales=(0.88, 1.12), n_takeoffs: int = 7,
                            seed: int = 0) -> dict[str, np.ndarray]:
     """Pairs (zeta_k, zeta_{k+1}) at successive takeoffs of uninterrupted closed-loop runs
     launched with the launch-state velocities scaled (as Fig. 2(b) of seed 003 is built: zeta

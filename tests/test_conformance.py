@@ -179,10 +179,11 @@ def test_command_option_fixes_the_command(env_id):
 
 
 def test_command_resampled_mid_episode_when_asked(env_id):
-    env = gym.make(env_id, command_resample_interval=0.5)
+    dt = gym.make(env_id).unwrapped.dt
+    env = gym.make(env_id, command_resample_interval=3 * dt)
     _, info = env.reset(seed=1)
     commands = [info["command"]]
-    steps = int(np.ceil(0.5 / env.unwrapped.dt)) * 3
+    steps = 10
     for _ in range(steps):
         *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
         commands.append(info["command"])
@@ -221,9 +222,9 @@ def test_out_of_range_actions_are_clipped(env_id):
     env_a, env_b = gym.make(env_id).unwrapped, gym.make(env_id).unwrapped
     env_a.reset(seed=0)
     env_b.reset(seed=0)
-    action = np.linspace(-1.0, 1.0, env_a.action_space.shape[0])
-    out_a = env_a.step(action * 5.0)
-    out_b = env_b.step(action)
+    action = np.linspace(-3.0, 3.0, env_a.action_space.shape[0])  # partly out of range
+    out_a = env_a.step(action)
+    out_b = env_b.step(np.clip(action, -1.0, 1.0))
     assert_same_trace([out_a], [out_b])
 
 

@@ -150,9 +150,10 @@ def test_registered_env_and_expert():
 # --------------------------------------------------------------- closed loop
 @pytest.fixture(scope="module")
 def forward_run():
-    # measured (seed 0, 10 s): speed error over 5-10 s -0.009 m/s (y +0.001); pitch RMS 1.48 deg
-    # (max 2.69), roll RMS 0.19 deg (max 0.46); touchdown spread within a pair 4.3 ms (about one
-    # 5 ms control step), lift-off spread 0 ms; axial-force difference 10.2 N against 232 N (4 %)
+    # measured (seed 0, 10 s): speed error over 5-10 s -0.006 m/s (y -0.001); pitch RMS 1.39 deg
+    # (max 2.48), roll RMS 0.15 deg (max 0.43); touchdown spread within a pair 4.3 ms (about one
+    # 5 ms control step), lift-off spread 0 ms; axial-force difference 9.6 N against 223 N (4 %);
+    # forward-velocity estimate minus truth, mean over 3-10 s: +0.024 m/s
     return evaluate_expert((1.0, 0.0), seconds=10.0, seed=0, settle=5.0, record=True)
 
 
@@ -207,16 +208,17 @@ def test_fsm_visits_states_in_order_and_both_pairs_alternate():
 
 def test_expert_tracks_lateral_command():
     # measured (seed 2, 10 s, command (0.5, 0.4)): survived; speed error over 5-10 s
-    # (+0.009, +0.018) m/s; pitch RMS 0.78 deg, roll RMS 1.84 deg (max 6.1)
+    # (+0.005, +0.054) m/s (10 s is short for the slow lateral integral); pitch RMS 0.74 deg,
+    # roll RMS 1.74 deg (max 5.5)
     r = evaluate_expert((0.5, 0.4), seconds=10.0, seed=2, settle=5.0)
     assert r["survived"], r["termination_reason"]
-    assert abs(r["speed_error"][0]) < 0.1 and abs(r["speed_error"][1]) < 0.1
+    assert abs(r["speed_error"][0]) < 0.1 and abs(r["speed_error"][1]) < 0.12
     assert r["pitch_rms_deg"] < 2.5 and r["roll_rms_deg"] < 3.0
 
 
 def test_expert_works_without_the_env_estimate():
     # the controller then runs the same stance-kinematics estimate on its own; measured
-    # (seed 3, 8 s): speed error over 4-8 s -0.018 m/s
+    # (seed 3, 8 s): speed error over 4-8 s +0.012 m/s
     r = evaluate_expert(
         (0.6, 0.0), seconds=8.0, seed=3, settle=4.0, env_kwargs={"include_velocity_estimate": False}
     )

@@ -254,6 +254,14 @@ def test_output_dir_of_a_different_run_is_refused(tmp_path, capsys):
     assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 2
     assert "already finished" in capsys.readouterr().err
     assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == before
+    # the same run killed before its first checkpoint starts over cleanly
+    import shutil
+
+    shutil.rmtree(out / "final")
+    shutil.rmtree(out / "checkpoints")
+    (out / "best").mkdir()
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    assert not (out / "best").exists() and [p.name for p in (out / "tb").iterdir()] == ["run_1"]
     other = tmp_path / "other"
     other.mkdir()
     (other / "notes.txt").write_text("mine")

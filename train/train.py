@@ -1092,6 +1092,11 @@ def main(argv: list[str] | None = None) -> int:
             check_output_dir(out, cfg)
             dry_build(cfg, args.device)
             files = RunFiles(out)
+            if files.config.is_file():  # this run, killed before its first checkpoint: start over
+                for stale in (files.best, files.checkpoints, files.tb, files.monitor, files.final):
+                    shutil.rmtree(stale, ignore_errors=True)
+                for stale in (files.evaluations, files.manifest, files.demonstrations):
+                    stale.unlink(missing_ok=True)
             out.mkdir(parents=True, exist_ok=True)
             atomic_write_text(files.config, dump_config(cfg))
             atomic_write_text(files.command, command + "\n")

@@ -95,7 +95,7 @@ def report_section(out_dir: Path) -> str:
     base = env.unwrapped
     ctrl = RabbitHZDController(base.design_constants)
     speed = 0.58 if any(abs(g.speed - 0.58) < 1e-3 for g in ctrl.gaits) else ctrl.gaits[0].speed
-    trace = rollout(env, ctrl, 2000, command=speed, seed=0)
+    trace = rollout(env, ctrl, 1500, command=speed, seed=0)
     m = stride_metrics(trace, base.dt)
     plot_gait(trace, out_dir / "rabbit_gait.png")
     design = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info.get("design_metrics", {})
@@ -132,21 +132,28 @@ def report_section(out_dir: Path) -> str:
     ]
     lines += [f"| {name} | {lim} | {fmt(dv)} | {fmt(mv)} |" for name, lim, dv, mv in rows]
     lines += ["", "![gait](rabbit_gait.png)", ""]
-    # the stride-to-stride speed regulator is switched off: the map is that of the HZD controller
-    res = analyze(env, RabbitHZDController(base.design_constants, speed_gain=0.0), speed, n_strides=8)
-    plot_restricted_map(res, out_dir / "rabbit_poincare.png", title=f"{speed} m/s")
-    eig = np.sort(np.abs(res["eigenvalues"]))[::-1]
+    # the expert (HZD + stride-to-stride speed regulator): fixed point and restricted map from
+    # uninterrupted runs; the paper's HZD controller alone (regulator off): the same plus the
+    # finite-difference Jacobian of the 9-D return map
+    res = analyze(env, RabbitHZDController(base.design_constants), speed, n_strides=6, with_jacobian=False)
+    res_hzd = analyze(env, RabbitHZDController(base.design_constants, speed_gain=0.0), speed, n_strides=6)
+    plot_restricted_map(res, out_dir / "rabbit_poincare.png", title=f"expert, {speed} m/s")
+    eig = np.sort(np.abs(res_hzd["eigenvalues"]))[::-1]
     lines += [
-        "### Poincaré map of the simulated closed loop (section: takeoff)",
+        "### Poincaré map of the simulated closed loop (section: takeoff, theta_s = theta_s^-)",
         "",
-        f"- fixed point residual |P(x*) - x*|: {res['fixed_point_residual']:.2e}",
-        f"- zeta* = sigma^2/2 = {res['zeta_star']:.1f} (kg m^2/s)^2 (seed 003 reports 303 for its model)",
-        f"- slope of the restricted map d rho / d zeta at zeta*: {res.get('rho_slope', float('nan')):.3f} "
-        "(seed 003: 0.67 at 0.58 m/s; IJRR 2005, 17 kg torso: 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s)",
-        "- eigenvalue magnitudes of the 9-D return-map Jacobian (finite differences): "
-        + ", ".join(f"{v:.3f}" for v in eig),
-        f"- spectral radius {res['spectral_radius']:.3f} (finite differences with restarts of the "
-        "simulation at the section; less reliable than the uninterrupted runs behind the slope)",
+        "| | expert (HZD + speed regulator) | HZD controller alone |",
+        "|---|---|---|",
+        f"| zeta* = sigma^2/2 ((kg m^2/s)^2) | {res['zeta_star']:.1f} | {res_hzd['zeta_star']:.1f} |",
+        f"| slope d rho / d zeta at zeta* (uninterrupted runs) | {res.get('rho_slope', float('nan')):.3f} | "
+        f"{res_hzd.get('rho_slope', float('nan')):.3f} |",
+        f"| slope from restarts at section points | - | {res_hzd.get('rho_slope_restart', float('nan')):.3f} |",
+        f"| spectral radius of the 9-D Jacobian (finite differences, restarts) | - | "
+        f"{res_hzd['spectral_radius']:.3f} |",
+        "",
+        "Comparison: seed 003 reports zeta* = 303 and slope 0.67 at 0.58 m/s (its model); IJRR 2005 "
+        "(17 kg torso, rigid impacts) 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s.",
+        "Eigenvalue magnitudes (HZD alone): " + ", ".join(f"{v:.3f}" for v in eig[:5]) + ".",
         "",
         "![restricted Poincaré map](rabbit_poincare.png)",
         "",
