@@ -2,7 +2,10 @@
 # Set-up and main tasks of legged_envs, from a fresh clone with nothing but Python 3.10+.
 #
 #   ./tasks.sh test       create .venv if needed, install, lint, run the test suite
-#   ./tasks.sh evaluate   create .venv if needed, install, evaluate every expert -> results/experts
+#   ./tasks.sh evaluate   create .venv if needed, install, evaluate every expert (long runs, gait
+#                         plots, videos -> results/experts) and run the benchmark (experts, the
+#                         zero-residual sanity row, and any training runs under results/*/runs
+#                         -> results/benchmark)
 #   ./tasks.sh benchmark  create .venv if needed, install, run the speed benchmark
 #
 # PYTHON selects the interpreter (default python3). The CPU build of PyTorch is installed
@@ -38,6 +41,9 @@ case "${1:-}" in
     setup
     shift
     legged-evaluate --output results/experts "$@"
+    shopt -s nullglob
+    runs=(results/*/runs/*/)
+    legged-benchmark --output results/benchmark ${runs[@]:+--runs "${runs[@]}"}
     ;;
   benchmark)
     setup
