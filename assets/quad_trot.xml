@@ -49,6 +49,9 @@
     <material name="body" rgba="0.75 0.45 0.2 1"/>
     <material name="legA" rgba="0.3 0.55 0.8 1"/>
     <material name="legB" rgba="0.35 0.7 0.35 1"/>
+    <!-- uneven ground for robustness tests, 20 m x 12 m at 5 cm resolution: 0.2 m below the
+         floor (out of reach) unless PerturbationWrapper(terrain_roughness=...) raises bumps -->
+    <hfield name="terrain" nrow="241" ncol="401" size="10 6 0.4 0.05"/>
   </asset>
 
   <default>
@@ -98,6 +101,8 @@
     <light pos="0 -2 4" dir="0 0.4 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="1"
           condim="3" friction="1.0 0.005 0.0001"/>
+    <geom name="terrain" type="hfield" hfield="terrain" pos="8 0 -0.2" contype="0" conaffinity="1"
+          material="grid" condim="3" friction="1.0 0.005 0.0001"/>
     <body name="body" pos="0 0 0.6">
       <camera name="side" mode="trackcom" pos="0 -3.2 0.2" xyaxes="1 0 0 0 0 1"/>
       <camera name="oblique" mode="trackcom" pos="1.8 -2.4 1.0" xyaxes="0.8 0.6 0 -0.2 0.27 0.94"/>

@@ -291,7 +291,15 @@ def main(argv: list[str] | None = None) -> int:
                 jobs.append((f"{mode}-seed{seed}", cmd, out / "logs" / f"{mode}-seed{seed}.log"))
     run_all(jobs, args.jobs)
     expert = expert_score(args.env, args.expert_episodes, args.seeds[0])
-    throughput = measure_throughput(args, out) if args.throughput_steps > 0 and not args.report_only else None
+    throughput = None
+    if args.throughput_steps > 0 and not args.report_only:
+        throughput = measure_throughput(args, out)
+    elif all(run_state(out / "throughput" / m, 1) == "done" for m in ("scratch", "residual")):
+        throughput = {"steps": None, "steps_per_second": {}}  # measured earlier: report it
+        for m in ("scratch", "residual"):
+            summary = json.loads((out / "throughput" / m / "manifest.json").read_text())["summary"]
+            throughput["steps"] = summary["num_timesteps"]
+            throughput["steps_per_second"][m] = summary["steps_per_second"]
     result = summarize(args, out, expert, throughput)
     (out / "summary.json").write_text(json.dumps(result, indent=2))
     (out / "summary.md").write_text(markdown(result))
