@@ -55,6 +55,9 @@
     <material name="torso" rgba="0.75 0.45 0.2 1"/>
     <material name="leg1" rgba="0.3 0.55 0.8 1"/>
     <material name="leg2" rgba="0.3 0.75 0.4 1"/>
+    <!-- uneven ground for robustness tests, 20 m x 2 m at 5 cm resolution: 0.2 m below the
+         floor (out of reach) unless PerturbationWrapper(terrain_roughness=...) raises bumps -->
+    <hfield name="terrain" nrow="41" ncol="401" size="10 1 0.4 0.05"/>
   </asset>
 
   <default>
@@ -84,6 +87,8 @@
     <light pos="0 -2 4" dir="0 0.4 -1" directional="true"/>
     <geom name="floor" type="plane" size="0 0 0.05" material="grid" contype="0" conaffinity="1"
           friction="1.0 0.005 0.0001" condim="3"/>
+    <geom name="terrain" type="hfield" hfield="terrain" pos="8 0 -0.2" contype="0" conaffinity="1"
+          material="grid" friction="1.0 0.005 0.0001" condim="3"/>
     <body name="torso" pos="0 0 0">
       <camera name="side" mode="trackcom" pos="0 -3.0 0.0" xyaxes="1 0 0 0 0 1"/>
       <joint name="root_x" type="slide" axis="1 0 0" limited="false"/>

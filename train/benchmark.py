@@ -63,14 +63,24 @@ METRICS = (
     ("peak_effort", "peak actuator effort / limit", ""),
 )
 #: robustness sweeps: name -> (wrapper keyword, levels, unit). Push levels are velocity
-#: changes (m/s); the impulse is that times the robot's mass.
+#: changes (m/s); the impulse is that times the robot's mass. Each curve also gets the
+#: nominal condition as its point at NOMINAL_LEVEL.
 DEFAULT_SWEEPS = {
-    "push": ("push_impulse", [0.0, 0.5, 1.0, 1.5], "m/s (impulse / mass)"),
+    "push": ("push_impulse", [0.5, 1.0, 1.5], "m/s (impulse / mass)"),
     "body mass": ("mass_scale", [0.8, 1.2], "x nominal"),
     "ground friction": ("friction_scale", [0.3, 0.6], "x nominal"),
     "sensor noise": ("sensor_noise", [0.01, 0.03], "std (obs units)"),
     "actuator strength": ("actuator_scale", [0.7, 0.85], "x nominal"),
     "uneven ground": ("terrain_roughness", [0.01, 0.02], "height std, m"),
+}
+
+NOMINAL_LEVEL = {
+    "push_impulse": 0.0,
+    "mass_scale": 1.0,
+    "friction_scale": 1.0,
+    "sensor_noise": 0.0,
+    "actuator_scale": 1.0,
+    "terrain_roughness": 0.0,
 }
 
 
@@ -460,12 +470,13 @@ def benchmark(args) -> dict[str, Any]:
                 for group, eps in condition.items():
                     success.setdefault(group, []).append(float(np.mean([e["survived"] for e in eps])))
                     raw.setdefault(group, []).append(eps)
-            if keyword == "push_impulse":
-                nominal_success = {g: float(np.mean([e["survived"] for e in eps])) for g, eps in nominal.items()}
-                for group in success:
-                    if levels[0] != 0.0:
-                        success[group].insert(0, nominal_success[group])
-                levels = levels if levels[0] == 0.0 else [0.0, *levels]
+            # the nominal episodes are the curve's point at the nominal level
+            nominal_level = NOMINAL_LEVEL[keyword]
+            order = np.argsort([*levels, nominal_level], kind="stable")
+            levels = [[*levels, nominal_level][i] for i in order]
+            for group, eps in nominal.items():
+                rates = [*success[group], float(np.mean([e["survived"] for e in eps]))]
+                success[group] = [rates[i] for i in order]
             sweep_results[sweep] = {"keyword": keyword, "levels": list(levels), "unit": unit, "success": success}
             results.setdefault("sweeps_raw", {}).setdefault(env_id, {})[sweep] = raw
         progress.close()
@@ -526,7 +537,7 @@ def benchmark(args) -> dict[str, Any]:
             if args.video_seconds > 0:
                 record_video(policy, output / f"{env_id}_{tag}.mp4", args.video_seconds)
                 report += [f"Video of {policy.group}: [{env_id}_{tag}.mp4]({env_id}_{tag}.mp4)", ""]
-        if module is not None and hasattr(module, "report_section") and not args.skip_extra:
+        if module is not None and hasattr(module, "report_section") and args.extra:
             report += [module.report_section(output), ""]
     elapsed = f"{(time.time() - started) / 60:.1f} min"
     (output / "report.md").write_text("\n".join(report).replace("{elapsed}", elapsed) + "\n")
@@ -547,7 +558,9 @@ def parse_args(argv=None):
     parser.add_argument("--seconds", type=float, default=6.0, help="episode length")
     parser.add_argument("--sweeps", nargs="*", default=list(DEFAULT_SWEEPS), choices=list(DEFAULT_SWEEPS))
     parser.add_argument("--video-seconds", type=float, default=3.0, help="0 disables videos")
-    parser.add_argument("--skip-extra", action="store_true", help="skip per-robot extra sections (Poincaré map)")
+    parser.add_argument(
+        "--extra", action="store_true", help="add per-robot sections (RabbitRun: constraint table, Poincaré map)"
+    )
     parser.add_argument("--output", type=Path, default=Path("results/benchmark"))
     args = parser.parse_args(argv)
     unknown = [e for e in args.env if e not in legged_envs.ENV_IDS]
