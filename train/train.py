@@ -49,7 +49,6 @@ import random
 import shlex
 import shutil
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from importlib import resources
@@ -61,6 +60,7 @@ import numpy as np
 import yaml
 
 import legged_envs
+from baselines.policies import atomic_write_bytes
 
 PROG = "legged-train"
 CONFIG_VERSION = 1
@@ -142,21 +142,8 @@ def fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-def atomic_write(path: Path, write) -> None:
-    """``write(binary file)`` into a temporary file next to ``path``, fsync, ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    fsync_dir(path.parent)
+# one implementation of the atomic write for the package: baselines.policies.atomic_write_bytes
+atomic_write = atomic_write_bytes
 
 
 def atomic_write_text(path: Path, text: str) -> None:
