@@ -13,6 +13,10 @@ plain PPO vs PPO with the expert in the loop, one run each, nothing else of this
 running), and writes ``summary.json``, ``summary.md`` and ``curves.png`` (evaluation return vs
 steps, mean and range over seeds, the expert's score as a horizontal line).
 
+With ``--benchmark`` it ends with :mod:`train.benchmark`'s report of these runs against the
+expert on common seeds (``<output>/benchmark/report.md``), so one command goes from nothing to
+the report.
+
 Modes: ``scratch`` (plain PPO), ``residual`` (``--residual``), ``bc`` (scratch + ``--bc-init``),
 ``residual-bc`` (both).
 """
@@ -273,6 +277,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
     p.add_argument("--output", default=None, help="default: results/compare-<env>-<algo>-<timesteps>")
     p.add_argument("--report-only", action="store_true", help="summarize what exists, train nothing")
+    p.add_argument(
+        "--benchmark",
+        action="store_true",
+        help="end with the benchmark report of these runs against the expert in <output>/benchmark",
+    )
+    p.add_argument(
+        "--benchmark-args", default="", help="extra legged-benchmark arguments, e.g. '--seeds 3 --episodes 2'"
+    )
     args = p.parse_args(argv)
     out = Path(args.output or f"results/compare-{args.env}-{args.algo}-{args.timesteps}")
     out.mkdir(parents=True, exist_ok=True)
@@ -306,6 +318,23 @@ def main(argv: list[str] | None = None) -> int:
     plot(result, out / "curves.png")
     print(markdown(result))
     print(f"[compare] results in {out}/ (summary.md, summary.json, curves.png)")
+    if args.benchmark:
+        import shlex
+
+        from train import benchmark
+
+        run_dirs = sorted(str(d) for d in (out / "runs").iterdir() if (d / "config.yml").is_file())
+        benchmark.main(
+            [
+                "--env",
+                args.env,
+                "--runs",
+                *run_dirs,
+                "--output",
+                str(out / "benchmark"),
+                *shlex.split(args.benchmark_args),
+            ]
+        )
     return 0
 
 
