@@ -30,8 +30,7 @@ def expert_class_for(env_class_name: str) -> type[Controller]:
         target = EXPERTS[env_class_name]
     except KeyError:
         raise ValueError(
-            f"no expert controller for environment class {env_class_name!r}; "
-            f"experts exist for {sorted(EXPERTS)}"
+            f"no expert controller for environment class {env_class_name!r}; experts exist for {sorted(EXPERTS)}"
         ) from None
     module_name, class_name = target.split(":")
     return getattr(import_module(module_name), class_name)

@@ -205,9 +205,7 @@ class QuadTrotController(Controller):
         body = self._hips + np.stack((rc * chy * np.sin(hx), rc * np.sin(hy), -rc * chy * np.cos(hx)), axis=1)
         return body @ rot.T
 
-    def _hip_angles_for(
-        self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float
-    ) -> tuple[float, float]:
+    def _hip_angles_for(self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float) -> tuple[float, float]:
         """Hip angles that put the foot of ``leg`` at (x_f, y_f) from its hip's projection
         (heading frame) with leg length ``r``: the kinematic transformation of Sec. V."""
         rc = r
@@ -371,10 +369,7 @@ class QuadTrotController(Controller):
             if compression.mean() > p["compression_threshold"] or self._time_in_state > p["loading_timeout"]:
                 self._enter(offset + 2)  # "air springs shortened"
         elif phase == 2:
-            if (
-                rs_rate[support].mean() > p["lengthening_rate"]
-                or self._time_in_state > p["compression_timeout"]
-            ):
+            if rs_rate[support].mean() > p["lengthening_rate"] or self._time_in_state > p["compression_timeout"]:
                 self._enter(offset + 3)  # "air springs lengthening"
         elif phase == 3:
             ready = not self._starting or self._time_in_state > 0.12

@@ -92,8 +92,9 @@ class GaitProblem:
     def __init__(self, speed: float, settings: DesignSettings, model_path: str | None = None):
         self.speed = float(speed)
         self.st = settings
-        self.dyn = RabbitDynamics(model_path or asset_path("rabbit.xml"), settings.torso_mass,
-                                  settings.rotor_inertia, settings.joint_friction)
+        self.dyn = RabbitDynamics(
+            model_path or asset_path("rabbit.xml"), settings.torso_mass, settings.rotor_inertia, settings.joint_friction
+        )
         self.r = self.dyn.foot_radius
         self.n_var = 10 + 4 * (MS - 1) + 1 + 4 * (MF - 1) + 1
         self._cache: dict[bytes, Any] = {}
@@ -251,8 +252,9 @@ class GaitProblem:
             qd4 = qd + hf * k3[0]
             q = q + hf / 6 * (qd + 2 * qd2 + 2 * qd3 + qd4)
             qd = qd + hf / 6 * (qdd1 + 2 * k2[0] + 2 * k3[0] + k4[0])
-            energy += hf / 6 * (energy_rate + 2 * float(k2[1] @ k2[1]) + 2 * float(k3[1] @ k3[1])
-                                + float(k4[1] @ k4[1]))
+            energy += (
+                hf / 6 * (energy_rate + 2 * float(k2[1] @ k2[1]) + 2 * float(k3[1] @ k3[1]) + float(k4[1] @ k4[1]))
+            )
             t += hf
             if not (np.abs(qd).max() < 100 and np.abs(q[2:]).max() < 4):
                 raise FloatingPointError("flight diverged")
@@ -268,13 +270,28 @@ class GaitProblem:
         xs_new = np.concatenate([q_new[2:7], qd_new[2:7]])
         step = float(foot2[0])
         return {
-            "p": p, "a_s": a_s, "a_f": a_f, "theta_plus": th_p, "theta_minus": th_m,
-            "T_s": t_s, "T_f": t_f, "disc": disc, "y_cm_land": y_cm_land, "apex_time": dy_cm0 / g,
-            "energy": energy, "step": step,
+            "p": p,
+            "a_s": a_s,
+            "a_f": a_f,
+            "theta_plus": th_p,
+            "theta_minus": th_m,
+            "T_s": t_s,
+            "T_f": t_f,
+            "disc": disc,
+            "y_cm_land": y_cm_land,
+            "apex_time": dy_cm0 / g,
+            "energy": energy,
+            "step": step,
             "stance": {k: np.array(v) for k, v in rec.items()},
             "flight": {k: np.array(v) for k, v in frec.items()},
-            "liftoff_acc": liftoff_acc, "foot2_landing": foot2, "v_foot2": v_foot2,
-            "impulse": impulse, "xs_new": xs_new, "q_minus": q, "qd_minus": qd, "qd_plus": qd_plus,
+            "liftoff_acc": liftoff_acc,
+            "foot2_landing": foot2,
+            "v_foot2": v_foot2,
+            "impulse": impulse,
+            "xs_new": xs_new,
+            "q_minus": q,
+            "qd_minus": qd,
+            "qd_plus": qd_plus,
         }
 
     # ------------------------------------------------------- J, EQ, INEQ
@@ -301,11 +318,13 @@ class GaitProblem:
         step = r["step"]
         t_tot = r["T_s"] + r["T_f"]
         cost = 1e-4 * r["energy"] / max(step, 0.05)
-        eq = np.concatenate([
-            (r["xs_new"] - p["xs"]) * np.array([1, 1, 1, 1, 1, 0.1, 0.1, 0.1, 0.1, 0.1]) * 10,
-            [10 * (r["foot2_landing"][1] - self.r)],
-            [step / t_tot - self.speed],
-        ])
+        eq = np.concatenate(
+            [
+                (r["xs_new"] - p["xs"]) * np.array([1, 1, 1, 1, 1, 0.1, 0.1, 0.1, 0.1, 0.1]) * 10,
+                [10 * (r["foot2_landing"][1] - self.r)],
+                [step / t_tot - self.speed],
+            ]
+        )
         qb_all = np.vstack([stance["q"][:, 3:7], flight["q"][:, 3:7]])
         rates_all = np.vstack([stance["qd"][:, 3:7], flight["qd"][:, 3:7]])
         u_all = np.vstack([stance["u"], flight["u"]])
@@ -379,8 +398,7 @@ class GaitProblem:
             _, e, i = self.evaluate(x)
             return np.concatenate([e, np.minimum(i, 0.0)])
 
-        sol = least_squares(res, x0, bounds=(lo, hi), max_nfev=max_nfev, diff_step=1e-6,
-                            verbose=2 if verbose else 0)
+        sol = least_squares(res, x0, bounds=(lo, hi), max_nfev=max_nfev, diff_step=1e-6, verbose=2 if verbose else 0)
         return sol.x
 
     def solve(self, x0: np.ndarray, maxiter: int = 150, verbose: bool = True) -> tuple[np.ndarray, Any]:
@@ -400,16 +418,20 @@ class GaitProblem:
             it[0] += 1
             if verbose and it[0] % 5 == 0:
                 f, e, i = self.evaluate(x)
-                print(f"  iter {it[0]:4d}  J={f:.4f}  |EQ|={np.abs(e).max():.2e}  "
-                      f"min INEQ={i.min():.3e}", flush=True)
+                print(f"  iter {it[0]:4d}  J={f:.4f}  |EQ|={np.abs(e).max():.2e}  min INEQ={i.min():.3e}", flush=True)
 
         res = minimize(
-            lambda x: self.evaluate(x)[0], x0, jac=lambda x: jac(x)[0], method="SLSQP",
+            lambda x: self.evaluate(x)[0],
+            x0,
+            jac=lambda x: jac(x)[0],
+            method="SLSQP",
             constraints=[
                 {"type": "eq", "fun": lambda x: self.evaluate(x)[1], "jac": lambda x: jac(x)[1]},
                 {"type": "ineq", "fun": lambda x: self.evaluate(x)[2], "jac": lambda x: jac(x)[2]},
             ],
-            bounds=self.bounds(), options={"maxiter": maxiter, "ftol": 1e-6}, callback=callback,
+            bounds=self.bounds(),
+            options={"maxiter": maxiter, "ftol": 1e-6},
+            callback=callback,
         )
         return res.x, res
 
@@ -418,9 +440,14 @@ class GaitProblem:
         r = self.simulate(x)
         m = self.metrics(r)
         return Gait(
-            speed=float(r["step"] / (r["T_s"] + r["T_f"])), alpha_s=r["a_s"], theta_plus=r["theta_plus"],
-            theta_minus=r["theta_minus"], alpha_f=r["a_f"], y_cm_minus=float(r["y_cm_land"]),
-            x_s_plus=r["p"]["xs"].copy(), info={"design_metrics": m, "design_vector": x.tolist(), **(extra or {})},
+            speed=float(r["step"] / (r["T_s"] + r["T_f"])),
+            alpha_s=r["a_s"],
+            theta_plus=r["theta_plus"],
+            theta_minus=r["theta_minus"],
+            alpha_f=r["a_f"],
+            y_cm_minus=float(r["y_cm_land"]),
+            x_s_plus=r["p"]["xs"].copy(),
+            info={"design_metrics": m, "design_vector": x.tolist(), **(extra or {})},
         )
 
     def metrics(self, r: dict[str, Any]) -> dict[str, float]:
@@ -455,24 +482,34 @@ def initial_guess(problem: GaitProblem, speed: float) -> np.ndarray:
     pitch = 0.1
     th_m = 0.15
     xs = np.array([pitch, -0.55, 0.4, 0.0, 1.0, 0.0, th_dot - 1.0, 2.0, -3.0, 1.0])
-    a_s_free = np.array([
-        [-0.5, -0.45, -0.35, -0.3],  # stance hip
-        [0.7, 0.85, 0.85, 0.7],  # stance knee
-        [-0.2, -0.5, -0.75, -0.8],  # swing hip
-        [1.1, 1.1, 0.9, 0.6],  # swing knee
-    ])
+    a_s_free = np.array(
+        [
+            [-0.5, -0.45, -0.35, -0.3],  # stance hip
+            [0.7, 0.85, 0.85, 0.7],  # stance knee
+            [-0.2, -0.5, -0.75, -0.8],  # swing hip
+            [1.1, 1.1, 0.9, 0.6],  # swing knee
+        ]
+    )
     # flight: leg 1 (takeoff leg) folds to the swing posture, leg 2 reaches the landing posture
-    a_f_free = np.array([
-        [-0.2, -0.05, 0.0],
-        [0.9, 1.0, 1.0],
-        [-0.75, -0.65, -0.55],
-        [0.5, 0.45, 0.4],
-    ])
+    a_f_free = np.array(
+        [
+            [-0.2, -0.05, 0.0],
+            [0.9, 1.0, 1.0],
+            [-0.75, -0.65, -0.55],
+            [0.5, 0.45, 0.4],
+        ]
+    )
     return GaitProblem.pack(xs, a_s_free, th_m, a_f_free, 0.1)
 
 
-def design_family(speeds: list[float], settings: DesignSettings, maxiter: int, start: Gait | None = None,
-                  verbose: bool = True, on_result: Any = None) -> list[Gait]:
+def design_family(
+    speeds: list[float],
+    settings: DesignSettings,
+    maxiter: int,
+    start: Gait | None = None,
+    verbose: bool = True,
+    on_result: Any = None,
+) -> list[Gait]:
     """Design gaits for ``speeds`` by continuation (each start = the previous solution)."""
     gaits: list[Gait] = []
     done: dict[float, np.ndarray] = {}
@@ -501,11 +538,22 @@ def design_family(speeds: list[float], settings: DesignSettings, maxiter: int, s
         ok = bool(np.abs(e).max() < 1e-4 and i.min() > -1e-4)
         elapsed = time.perf_counter() - t0
         if verbose:
-            print(f"speed {v}: success={res.success} feasible={ok} J={f:.4f} "
-                  f"({res.nit} iterations, {elapsed:.0f} s): {res.message}", flush=True)
-        gait = prob.to_gait(x, {"target_speed": v, "optimizer_success": bool(res.success),
-                                "feasible": ok, "optimizer_message": str(res.message),
-                                "iterations": int(res.nit), "seconds": round(elapsed, 1)})
+            print(
+                f"speed {v}: success={res.success} feasible={ok} J={f:.4f} "
+                f"({res.nit} iterations, {elapsed:.0f} s): {res.message}",
+                flush=True,
+            )
+        gait = prob.to_gait(
+            x,
+            {
+                "target_speed": v,
+                "optimizer_success": bool(res.success),
+                "feasible": ok,
+                "optimizer_message": str(res.message),
+                "iterations": int(res.nit),
+                "seconds": round(elapsed, 1),
+            },
+        )
         gaits.append(gait)
         if ok:
             done[v] = x
@@ -522,24 +570,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--no-rotor-inertia", action="store_true")
     ap.add_argument("--joint-friction", action="store_true")
     ap.add_argument("--out", type=Path, default=None, help="JSON file to write or update")
-    ap.add_argument("--start-from", type=Path, default=None,
-                    help="start the continuation from the gait nearest the first speed in this file")
-    ap.add_argument("--start-vector", type=Path, default=None,
-                    help="start from a saved design vector (.npy) designed at the first speed")
-    ap.add_argument("--print-launch-states", action="store_true",
-                    help="print LAUNCH_STATES for legged_envs/rabbit_run.py from the shipped gaits")
+    ap.add_argument(
+        "--start-from",
+        type=Path,
+        default=None,
+        help="start the continuation from the gait nearest the first speed in this file",
+    )
+    ap.add_argument(
+        "--start-vector",
+        type=Path,
+        default=None,
+        help="start from a saved design vector (.npy) designed at the first speed",
+    )
+    ap.add_argument(
+        "--print-launch-states",
+        action="store_true",
+        help="print LAUNCH_STATES for legged_envs/rabbit_run.py from the shipped gaits",
+    )
     args = ap.parse_args(argv)
-    settings = DesignSettings(torso_mass=args.torso_mass, rotor_inertia=not args.no_rotor_inertia,
-                              joint_friction=args.joint_friction)
-    key = model_key({"torso_mass": settings.torso_mass, "rotor_inertia": settings.rotor_inertia,
-                     "joint_friction": settings.joint_friction})
+    settings = DesignSettings(
+        torso_mass=args.torso_mass, rotor_inertia=not args.no_rotor_inertia, joint_friction=args.joint_friction
+    )
+    key = model_key(
+        {
+            "torso_mass": settings.torso_mass,
+            "rotor_inertia": settings.rotor_inertia,
+            "joint_friction": settings.joint_friction,
+        }
+    )
     if args.print_launch_states:
         prob = GaitProblem(1.0, settings)
         print("LAUNCH_STATES = {")
         for g in load_gaits(args.out, key):
             q, qd = prob.stance_state(g.x_s_plus)
-            print(f"    {g.speed:.3f}: ({tuple(round(float(v), 6) for v in q[2:7])}, "
-                  f"{tuple(round(float(v), 6) for v in qd)}),")
+            print(
+                f"    {g.speed:.3f}: ({tuple(round(float(v), 6) for v in q[2:7])}, "
+                f"{tuple(round(float(v), 6) for v in qd)}),"
+            )
         print("}")
         return 0
     start = None

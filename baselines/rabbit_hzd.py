@@ -219,8 +219,9 @@ class RabbitDynamics:
     (the caller relabels with SWAP_Q / SWAP_U; the legs are identical).
     """
 
-    def __init__(self, model_path: str, torso_mass: float = 12.0, rotor_inertia: bool = True,
-                 joint_friction: bool = False):
+    def __init__(
+        self, model_path: str, torso_mass: float = 12.0, rotor_inertia: bool = True, joint_friction: bool = False
+    ):
         self.model = build_rabbit_model(model_path, torso_mass, rotor_inertia, joint_friction)
         self.model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
         self.data = mujoco.MjData(self.model)
@@ -232,8 +233,9 @@ class RabbitDynamics:
         self.mass = float(m.body_subtreemass[self.torso])
         self.gravity = float(-m.opt.gravity[2])
         self.foot_radius = float(m.geom("foot_1").size[0])
-        self.static_friction = np.array([m.dof_frictionloss[m.joint(n).dofadr[0]]
-                                         for n in ("hip_1", "knee_1", "hip_2", "knee_2")])
+        self.static_friction = np.array(
+            [m.dof_frictionloss[m.joint(n).dofadr[0]] for n in ("hip_1", "knee_1", "hip_2", "knee_2")]
+        )
         self.M = np.zeros((self.nv, self.nv))
         self._jp = np.zeros((3, self.nv))
         self._jd = np.zeros((3, self.nv))
@@ -270,8 +272,9 @@ class RabbitDynamics:
 
     def foot_jacdot_qd(self, leg: int, qd: np.ndarray) -> np.ndarray:
         """J_dot * qd of the foot point (needs forward() at the same state)."""
-        mujoco.mj_jacDot(self.model, self.data, self._jd, None,
-                         self.data.site_xpos[self.foot_site[leg]], self.tibia_body[leg])
+        mujoco.mj_jacDot(
+            self.model, self.data, self._jd, None, self.data.site_xpos[self.foot_site[leg]], self.tibia_body[leg]
+        )
         return self._jd[[0, 2]] @ qd
 
     def com(self) -> np.ndarray:
@@ -363,16 +366,26 @@ class RabbitHZDController(Controller):
     (list of (time, event) with event in "takeoff", "landing").
     """
 
-    def __init__(self, design_constants: dict[str, Any], gaits: list[Gait] | None = None,
-                 eps_stance: float = 0.04, eps_flight: float = 0.04, output_control: str = "pd",
-                 finite_time_alpha: float = 0.9, gait_file: str | None = None,
-                 max_impact_steps: int = 5, impact_end_speed: float = 0.1,
-                 landing_velocity_update: bool = True, speed_gain: float = 0.15,
-                 max_speed_bias: float = 0.15):
+    def __init__(
+        self,
+        design_constants: dict[str, Any],
+        gaits: list[Gait] | None = None,
+        eps_stance: float = 0.04,
+        eps_flight: float = 0.04,
+        output_control: str = "pd",
+        finite_time_alpha: float = 0.9,
+        gait_file: str | None = None,
+        max_impact_steps: int = 5,
+        impact_end_speed: float = 0.1,
+        landing_velocity_update: bool = True,
+        speed_gain: float = 0.15,
+        max_speed_bias: float = 0.15,
+    ):
         super().__init__(design_constants)
         c = self.constants
-        self.dyn = RabbitDynamics(c["model_path"], c.get("torso_mass", 12.0),
-                                  c.get("rotor_inertia", True), c.get("joint_friction", False))
+        self.dyn = RabbitDynamics(
+            c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
+        )
         self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
         self.eps_stance = float(eps_stance)
         self.eps_flight = float(eps_flight)
@@ -453,8 +466,12 @@ class RabbitHZDController(Controller):
             if th_dot > 0.2:
                 a_s1 = qd[3:7] / th_dot
         alpha[:, 1] = alpha[:, 0] + a_s1 * (th_minus - th_plus) / m
-        self.a_s = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "theta_plus": th_plus,
-                    "theta_minus": th_minus}
+        self.a_s = {
+            "alpha": alpha,
+            "coeffs": bezier_coefficients(alpha),
+            "theta_plus": th_plus,
+            "theta_minus": th_minus,
+        }
         self.phase = "stance"
 
     def _begin_flight(self, q: np.ndarray, qd: np.ndarray) -> None:
@@ -491,8 +508,9 @@ class RabbitHZDController(Controller):
         if self._stride_samples >= 10:
             v_stride = self._stride_speed_sum / self._stride_samples
             self.last_stride_speed = v_stride
-            self.speed_bias = float(np.clip(self.speed_gain * (v_stride - command),
-                                            -self.max_speed_bias, self.max_speed_bias))
+            self.speed_bias = float(
+                np.clip(self.speed_gain * (v_stride - command), -self.max_speed_bias, self.max_speed_bias)
+            )
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
 
@@ -590,9 +608,17 @@ class RabbitHZDController(Controller):
 
 
 # --------------------------------------------------------------------- rollouts
-def rollout(env: Any, controller: RabbitHZDController, n_steps: int, command: float | None = None,
-            seed: int | None = 0, record: bool = True, push: tuple[float, float] | None = None,
-            stop_on_termination: bool = True, contact_forces: bool = True) -> dict[str, Any]:
+def rollout(
+    env: Any,
+    controller: RabbitHZDController,
+    n_steps: int,
+    command: float | None = None,
+    seed: int | None = 0,
+    record: bool = True,
+    push: tuple[float, float] | None = None,
+    stop_on_termination: bool = True,
+    contact_forces: bool = True,
+) -> dict[str, Any]:
     """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
 
     ``push = (time_s, impulse_Ns)``: a horizontal impulse applied to the torso at that time (as
@@ -604,8 +630,17 @@ def rollout(env: Any, controller: RabbitHZDController, n_steps: int, command: fl
     options = None if command is None else {"command": command}
     obs, info = env.reset(seed=seed, options=options)
     controller.reset()
-    trace: dict[str, list] = {"time": [], "obs": [], "action": [], "phase": [], "stance_leg": [],
-                              "y": [], "torque": [], "grf_1": [], "grf_2": []}
+    trace: dict[str, list] = {
+        "time": [],
+        "obs": [],
+        "action": [],
+        "phase": [],
+        "stance_leg": [],
+        "y": [],
+        "torque": [],
+        "grf_1": [],
+        "grf_2": [],
+    }
     terminated = False
     torso = base.model.body("torso").id
     foot_geoms = [base.model.geom("foot_1").id, base.model.geom("foot_2").id]
@@ -732,7 +767,11 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
         "peak_joint_speed": float(np.abs(obs[:, 6:10]).max()),
         "knee_range": [float(obs[:, [2, 4]].min()), float(obs[:, [2, 4]].max())],
         "hip_range": [float(obs[:, [1, 3]].min()), float(obs[:, [1, 3]].max())],
-        "max_abs_y_end_of_stance": float(max(
-            np.abs(trace["y"][max(int(np.searchsorted(t, tt - 1e-9)) - 1, 0)]).max()
-            for tt in takeoffs if t0 < tt < t1)),
+        "max_abs_y_end_of_stance": float(
+            max(
+                np.abs(trace["y"][max(int(np.searchsorted(t, tt - 1e-9)) - 1, 0)]).max()
+                for tt in takeoffs
+                if t0 < tt < t1
+            )
+        ),
     }

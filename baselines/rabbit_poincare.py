@@ -162,8 +162,9 @@ def section_point(z: np.ndarray, theta_minus: float) -> np.ndarray:
     return np.concatenate([[pitch], qb, z[4:]])
 
 
-def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float,
-             p_star: np.ndarray | None = None) -> np.ndarray:
+def jacobian(
+    loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float, p_star: np.ndarray | None = None
+) -> np.ndarray:
     """Forward finite-difference Jacobian of the return map on the 9-D section."""
     z0 = section_coordinates(xs_star, theta_minus)
     if p_star is None:
@@ -181,8 +182,9 @@ def jacobian(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: flo
     return jac
 
 
-def natural_restricted_map(loop: ClosedLoop, scales=(0.88, 1.12), n_takeoffs: int = 7,
-                           seed: int = 0) -> dict[str, np.ndarray]:
+def natural_restricted_map(
+    loop: ClosedLoop, scales=(0.88, 1.12), n_takeoffs: int = 7, seed: int = 0
+) -> dict[str, np.ndarray]:
     """Pairs (zeta_k, zeta_{k+1}) at successive takeoffs of uninterrupted closed-loop runs
     launched with the launch-state velocities scaled (as Fig. 2(b) of seed 003 is built: zeta
     at the end of successive stance phases); no restarts of the simulation in between."""
@@ -198,8 +200,9 @@ def natural_restricted_map(loop: ClosedLoop, scales=(0.88, 1.12), n_takeoffs: in
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
-def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
-                   scales: np.ndarray | None = None) -> dict[str, np.ndarray]:
+def restricted_map(
+    loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, scales: np.ndarray | None = None
+) -> dict[str, np.ndarray]:
     """zeta_{k+1} = rho(zeta_k) from section points with the fixed point's velocities scaled
     (points on the stance constraint surface at takeoff)."""
     scales = np.linspace(0.9, 1.1, 5) if scales is None else np.asarray(scales)
@@ -215,8 +218,9 @@ def restricted_map(loop: ClosedLoop, xs_star: np.ndarray, gait: Gait,
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
-def analyze(env: Any, controller: RabbitHZDController, command: float, n_strides: int = 8,
-            with_jacobian: bool = True) -> dict[str, Any]:
+def analyze(
+    env: Any, controller: RabbitHZDController, command: float, n_strides: int = 8, with_jacobian: bool = True
+) -> dict[str, Any]:
     """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop.
 
     The fixed point is approached by running ``n_strides`` steps from the launch state, then

@@ -170,13 +170,9 @@ class RaibertHopperController(Controller):
         if self._stance_mean_speed is None:
             return
         stride = self.stance_time + self._flight_clock
-        mean_speed = (
-            self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock
-        ) / stride
+        mean_speed = (self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock) / stride
         error = mean_speed - o[OBS["command_forward_speed"]]
-        self._speed_integral = float(
-            np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15)
-        )
+        self._speed_integral = float(np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15))
 
     def _adapt_thrust(self) -> None:
         """Hopping height: adjust the stance thrust from the last apex height (once per hop)."""
@@ -186,6 +182,4 @@ class RaibertHopperController(Controller):
         self._thrust_integral = float(
             np.clip(self._thrust_integral + self.height_integral_gain * error, 0.0, self._thrust_high)
         )
-        self._thrust = float(
-            np.clip(self._thrust_integral + self.height_gain * error, 0.0, self._thrust_high)
-        )
+        self._thrust = float(np.clip(self._thrust_integral + self.height_gain * error, 0.0, self._thrust_high))

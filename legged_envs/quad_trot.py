@@ -78,9 +78,7 @@ def foot_vectors_body(hip_x: np.ndarray, hip_y: np.ndarray, length: np.ndarray) 
     ``foot = r (cos hy sin hx, sin hy, -cos hy cos hx)``: hip_x sweeps fore-aft (positive
     forward), hip_y sideways (positive left), the second axis carried by the first."""
     chy = np.cos(hip_y)
-    return np.stack(
-        (length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1
-    )
+    return np.stack((length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1)
 
 
 class QuadTrotEnv(LeggedMujocoEnv):
@@ -231,9 +229,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             height=height,
             camera_id=camera_id,
             camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG
-            if default_camera_config is None
-            else default_camera_config,
+            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
         )
         m = self.model
         self._gravity = float(-m.opt.gravity[2])
@@ -265,9 +261,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all()
             or not (np.diff(self._vsel.reshape(4, 4).T.ravel()) == 1).all()
         ):
-            raise ValueError(
-                "quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order"
-            )
+            raise ValueError("quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order")
         self._touch = self.data.sensordata[self._touch_adr[0] : self._touch_adr[0] + 4]
         if not (np.diff(self._touch_adr) == 1).all():
             raise ValueError("quad_trot model: the four foot touch sensors must be consecutive")
@@ -312,9 +306,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "hip_y_torque_limit": float(m.actuator("hip_y_1").ctrlrange[1]),
             "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
             "include_velocity_estimate": self._include_estimate,
-            "observation_names": OBSERVATION_NAMES
-            if self._include_estimate
-            else OBSERVATION_NAMES_NO_ESTIMATE,
+            "observation_names": OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),
         }

@@ -115,9 +115,7 @@ def test_air_spring_is_2100_n_per_m_at_full_extension_and_stiffens(model):
     data = mujoco.MjData(model)
     data.qpos[model.jnt_qposadr[model.joint("spring_1").id]] = 0.05
     mujoco.mj_forward(model, data)
-    assert -data.qfrc_spring[model.jnt_dofadr[model.joint("spring_1").id]] == pytest.approx(
-        _spring_force(model, 0.05)
-    )
+    assert -data.qfrc_spring[model.jnt_dofadr[model.joint("spring_1").id]] == pytest.approx(_spring_force(model, 0.05))
 
 
 # --------------------------------------------------------------- environment
@@ -219,9 +217,7 @@ def test_expert_tracks_lateral_command():
 def test_expert_works_without_the_env_estimate():
     # the controller then runs the same stance-kinematics estimate on its own; measured
     # (seed 3, 8 s): speed error over 4-8 s +0.012 m/s
-    r = evaluate_expert(
-        (0.6, 0.0), seconds=8.0, seed=3, settle=4.0, env_kwargs={"include_velocity_estimate": False}
-    )
+    r = evaluate_expert((0.6, 0.0), seconds=8.0, seed=3, settle=4.0, env_kwargs={"include_velocity_estimate": False})
     assert r["survived"], r["termination_reason"]
     assert abs(r["speed_error"][0]) < 0.15
 

@@ -122,14 +122,9 @@ def main(argv=None) -> int:
         rows.append((env_id, env_rate, raw_rate, env_rate / raw_rate, expert_us, expert_us / env_us))
 
     print(f"{args.steps} steps x {args.rounds} rounds, medians; raw = mj_step with nstep=frame_skip")
-    print(
-        f"{'environment':<20}{'env steps/s':>13}{'raw steps/s':>13}{'env/raw':>9}"
-        f"{'expert us':>11}{'expert/env':>12}"
-    )
+    print(f"{'environment':<20}{'env steps/s':>13}{'raw steps/s':>13}{'env/raw':>9}{'expert us':>11}{'expert/env':>12}")
     for env_id, env_rate, raw_rate, ratio, expert_us, expert_share in rows:
-        print(
-            f"{env_id:<20}{env_rate:>13.0f}{raw_rate:>13.0f}{ratio:>9.2f}{expert_us:>11.1f}{expert_share:>12.2f}"
-        )
+        print(f"{env_id:<20}{env_rate:>13.0f}{raw_rate:>13.0f}{ratio:>9.2f}{expert_us:>11.1f}{expert_share:>12.2f}")
     return 0
 
 

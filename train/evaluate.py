@@ -99,9 +99,7 @@ def episode_metrics(trace: dict[str, Any], command: np.ndarray) -> dict[str, Any
         "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["pitch"][settled] ** 2))))
         if settled.any()
         else float("nan"),
-        "pitch_max_deg": float(np.degrees(np.abs(trace["pitch"][settled]).max()))
-        if settled.any()
-        else float("nan"),
+        "pitch_max_deg": float(np.degrees(np.abs(trace["pitch"][settled]).max())) if settled.any() else float("nan"),
         "distance": float(trace["x_position"][-1] - trace["x_position"][0]),
         "expert_ms_per_step": 1e3 * trace["expert_seconds_per_step"],
     }
@@ -234,13 +232,9 @@ def evaluate(env_ids, seeds, n_commands, seconds, output: Path, video_seconds: f
 
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(prog="legged-evaluate", description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "--env", nargs="+", default=list(legged_envs.ENV_IDS), help="environment ids (default: all)"
-    )
+    parser.add_argument("--env", nargs="+", default=list(legged_envs.ENV_IDS), help="environment ids (default: all)")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
-    parser.add_argument(
-        "--commands", type=int, default=3, help="commands per environment, spread over its range"
-    )
+    parser.add_argument("--commands", type=int, default=3, help="commands per environment, spread over its range")
     parser.add_argument("--seconds", type=float, default=20.0, help="episode length")
     parser.add_argument("--video-seconds", type=float, default=3.0, help="0 disables the video")
     parser.add_argument("--output", type=Path, default=Path("results/experts"))

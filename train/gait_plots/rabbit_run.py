@@ -67,8 +67,9 @@ def plot_gait(trace: dict, out_path: Path) -> None:
     ax2.plot(t, 100 * h1, color="tab:blue", label="foot 1")
     ax2.plot(t, 100 * h2, color="tab:green", label="foot 2")
     flight = (h1 > 0.002) & (h2 > 0.002)
-    ax2.fill_between(t, 0, 1, where=flight, transform=ax2.get_xaxis_transform(), color="0.85",
-                     label="flight", step="mid")
+    ax2.fill_between(
+        t, 0, 1, where=flight, transform=ax2.get_xaxis_transform(), color="0.85", label="flight", step="mid"
+    )
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("foot height (cm)")
     ax2.legend(loc="upper right")
@@ -105,12 +106,20 @@ def report_section(out_dir: Path) -> str:
         ("peak torque outside 20 ms after landing (N m)", "< 100", None, m.get("peak_torque_outside_impact")),
         ("knee range (rad)", "0 .. 1.222", design.get("knee_range"), m.get("knee_range")),
         ("hip range (rad)", "-1.222 .. 0.873", design.get("hip_range"), m.get("hip_range")),
-        ("min swing-foot height in stance (m)", "> 0.07", design.get("min_swing_clearance"),
-         m.get("min_swing_clearance")),
+        (
+            "min swing-foot height in stance (m)",
+            "> 0.07",
+            design.get("min_swing_clearance"),
+            m.get("min_swing_clearance"),
+        ),
         ("required friction |Ft|/Fn", "< 0.7", design.get("max_friction_ratio"), m.get("max_friction_ratio")),
         ("flight fraction", ">= 0.25", design.get("flight_fraction"), m.get("flight_fraction")),
-        ("landing approach from vertical (deg)", "< 45", design.get("approach_angle_deg"),
-         m.get("max_approach_angle_deg")),
+        (
+            "landing approach from vertical (deg)",
+            "< 45",
+            design.get("approach_angle_deg"),
+            m.get("max_approach_angle_deg"),
+        ),
         ("peak joint speed (rad/s)", "< 5", design.get("peak_joint_speed"), m.get("peak_joint_speed")),
     ]
 
