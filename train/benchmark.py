@@ -67,11 +67,11 @@ METRICS = (
 #: nominal condition as its point at NOMINAL_LEVEL.
 DEFAULT_SWEEPS = {
     "push": ("push_impulse", [0.5, 1.0, 1.5], "m/s (impulse / mass)"),
-    "body mass": ("mass_scale", [0.8, 1.2], "x nominal"),
-    "ground friction": ("friction_scale", [0.3, 0.6], "x nominal"),
-    "sensor noise": ("sensor_noise", [0.01, 0.03], "std (obs units)"),
-    "actuator strength": ("actuator_scale", [0.7, 0.85], "x nominal"),
-    "uneven ground": ("terrain_roughness", [0.01, 0.02], "height std, m"),
+    "body mass": ("mass_scale", [1.25], "x nominal"),
+    "ground friction": ("friction_scale", [0.3], "x nominal"),
+    "sensor noise": ("sensor_noise", [0.02], "std (obs units)"),
+    "actuator strength": ("actuator_scale", [0.7], "x nominal"),
+    "uneven ground": ("terrain_roughness", [0.015], "height std, m"),
 }
 
 NOMINAL_LEVEL = {
@@ -435,6 +435,9 @@ def benchmark(args) -> dict[str, Any]:
         "",
     ]
     sweeps = {name: DEFAULT_SWEEPS[name] for name in args.sweeps}
+    for name, levels in args.levels.items():
+        keyword, _, unit = sweeps[name]
+        sweeps[name] = (keyword, levels, unit)
     for env_id in args.env:
         probe = gym.make(env_id).unwrapped
         dt, mass = probe.dt, float(probe.model.body_subtreemass[1])
@@ -557,6 +560,13 @@ def parse_args(argv=None):
     parser.add_argument("--episodes", type=int, default=2, help="episodes per run")
     parser.add_argument("--seconds", type=float, default=6.0, help="episode length")
     parser.add_argument("--sweeps", nargs="*", default=list(DEFAULT_SWEEPS), choices=list(DEFAULT_SWEEPS))
+    parser.add_argument(
+        "--levels",
+        nargs="*",
+        default=[],
+        metavar="SWEEP=V1,V2",
+        help='levels of a sweep instead of its default, e.g. "body mass=0.8,1.2,1.4" (push: m/s)',
+    )
     parser.add_argument("--video-seconds", type=float, default=3.0, help="0 disables videos")
     parser.add_argument(
         "--extra", action="store_true", help="add per-robot sections (RabbitRun: constraint table, Poincaré map)"
@@ -569,6 +579,16 @@ def parse_args(argv=None):
     for run in args.runs:
         if not (Path(run) / "config.yml").is_file():
             parser.error(f"{run!r} is not a training run directory (no config.yml)")
+    levels = {}
+    for item in args.levels:
+        name, _, values = item.partition("=")
+        if name not in args.sweeps:
+            parser.error(f"--levels: unknown or unselected sweep {name!r}; sweeps: {args.sweeps}")
+        try:
+            levels[name] = sorted(float(v) for v in values.split(","))
+        except ValueError:
+            parser.error(f"--levels: {item!r} is not SWEEP=V1,V2,... with numbers")
+    args.levels = levels
     if args.seeds < 1 or args.episodes < 1:
         parser.error("--seeds and --episodes must be at least 1")
     if args.seconds <= SETTLING_TIME:
