@@ -397,6 +397,14 @@ def learning_curves(env_id, run_dirs: list[Path], expert_return: float | None, p
     return True
 
 
+def expert_return_over_training_episodes(env_id: str, seeds=(0, 1)) -> float:
+    """The expert's mean return over episodes as long as the training evaluations' (the
+    registered time limit), the reference line of the learning curves."""
+    steps = gym.spec(env_id).max_episode_steps
+    policy = Policy(EXPERT, EXPERT, 0, env_id)
+    return float(np.mean([run_episode(policy, seed, {}, steps)["return"] for seed in seeds]))
+
+
 def record_video(policy: Policy, path: Path, seconds: float) -> None:
     import imageio.v2 as imageio
 
@@ -527,7 +535,8 @@ def benchmark(args) -> dict[str, Any]:
                         report.append(f"- {g}: half the episodes fall at a push of {impulse}")
                 report.append("")
             report += [f"![robustness]({env_id}_robustness.png)", ""]
-        expert_return = summaries[EXPERT]["return"]["mean"][0] if summaries[EXPERT]["return"] else None
+        if run_dirs:
+            expert_return = expert_return_over_training_episodes(env_id)
         if run_dirs and learning_curves(env_id, run_dirs, expert_return, output / f"{env_id}_learning.png"):
             report += [f"![learning curves]({env_id}_learning.png)", ""]
         module = gait_plot_module(env_id)
