@@ -452,8 +452,10 @@ def benchmark(args) -> dict[str, Any]:
         probe.close()
         max_steps = int(round(args.seconds / dt))
         policies = expert_policies(env_id, args.seeds) + [p for p in learned if p.env_id == env_id]
-        n_conditions = 1 + sum(len(levels) for _, levels, _ in sweeps.values())
-        total = n_conditions * len(policies) * args.episodes
+        # the zero-residual sanity row is checked on the nominal episodes only
+        swept = [p for p in policies if p.group != ZERO_RESIDUAL]
+        n_sweep_levels = sum(len(levels) for _, levels, _ in sweeps.values())
+        total = (len(policies) + n_sweep_levels * len(swept)) * args.episodes
         progress = tqdm(total=total, desc=f"benchmark {env_id}", unit="episode")
         nominal = evaluate_condition(policies, {}, args.episodes, max_steps, progress, "nominal")
         summaries = {group: summarize_group(eps) for group, eps in nominal.items()}
@@ -476,7 +478,7 @@ def benchmark(args) -> dict[str, Any]:
                 if keyword == "push_impulse":  # one push at a random time, after the start
                     perturbation = {keyword: level * mass, "push_window": (SETTLING_TIME, args.seconds - 1.0)}
                 condition = evaluate_condition(
-                    policies, perturbation, args.episodes, max_steps, progress, f"{sweep}={level:g}"
+                    swept, perturbation, args.episodes, max_steps, progress, f"{sweep}={level:g}"
                 )
                 for group, eps in condition.items():
                     success.setdefault(group, []).append(float(np.mean([e["survived"] for e in eps])))
@@ -486,6 +488,8 @@ def benchmark(args) -> dict[str, Any]:
             order = np.argsort([*levels, nominal_level], kind="stable")
             levels = [[*levels, nominal_level][i] for i in order]
             for group, eps in nominal.items():
+                if group not in success:
+                    continue
                 rates = [*success[group], float(np.mean([e["survived"] for e in eps]))]
                 success[group] = [rates[i] for i in order]
             sweep_results[sweep] = {"keyword": keyword, "levels": list(levels), "unit": unit, "success": success}
@@ -531,8 +535,12 @@ def benchmark(args) -> dict[str, Any]:
                     report.append("")
                     for g, rates in data["success"].items():
                         level = stats.half_failure_level(data["levels"], rates)
-                        impulse = "never" if not np.isfinite(level) else f"{level * mass:.1f} N s ({level:.2f} m/s)"
-                        report.append(f"- {g}: half the episodes fall at a push of {impulse}")
+                        if np.isfinite(level):
+                            report.append(
+                                f"- {g}: half the episodes fall at a push of {level * mass:.1f} N s ({level:.2f} m/s)"
+                            )
+                        else:
+                            report.append(f"- {g}: more than half the episodes survive every push tried")
                 report.append("")
             report += [f"![robustness]({env_id}_robustness.png)", ""]
         if run_dirs:
@@ -567,7 +575,7 @@ def parse_args(argv=None):
     parser.add_argument("--which", default="best", choices=["best", "final", "latest"])
     parser.add_argument("--seeds", type=int, default=3, help="runs per policy (expert: seed blocks)")
     parser.add_argument("--episodes", type=int, default=2, help="episodes per run")
-    parser.add_argument("--seconds", type=float, default=6.0, help="episode length")
+    parser.add_argument("--seconds", type=float, default=5.0, help="episode length")
     parser.add_argument("--sweeps", nargs="*", default=list(DEFAULT_SWEEPS), choices=list(DEFAULT_SWEEPS))
     parser.add_argument(
         "--levels",
