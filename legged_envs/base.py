@@ -69,6 +69,28 @@ def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarra
     return arr
 
 
+def validate_normalized_action(
+    action: Any, shape: tuple[int, ...], label: str, entry_names: tuple[str, ...] | None = None
+) -> np.ndarray:
+    """``action`` as a float array clipped to [-1, 1]; ``ValueError`` naming what is wrong for a
+    non-numeric value, a wrong shape, or NaN/inf entries (``label`` names it in the message)."""
+    try:
+        a = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{label} must be a numeric array of shape {shape}; got {action!r}") from exc
+    if a.shape != shape:
+        per_entry = f" (one entry per actuator: {list(entry_names)})" if entry_names else ""
+        raise ValueError(f"{label} has shape {a.shape}, expected {shape}{per_entry}")
+    if not math.isfinite(a.sum()):  # NaN or inf somewhere (one reduction per step)
+        bad = np.flatnonzero(~np.isfinite(a.reshape(-1)))
+        names = f" ({[entry_names[i] for i in bad]})" if entry_names else ""
+        raise ValueError(
+            f"{label} entries {bad.tolist()}{names} are not finite: {a.reshape(-1)[bad].tolist()}; "
+            f"{label}s must be finite numbers in [-1, 1] (values outside are clipped)"
+        )
+    return np.minimum(np.maximum(a, -1.0), 1.0)
+
+
 class LeggedMujocoEnv(MujocoEnv):
     """Base class; see the module docstring. Subclasses define the robot."""
 
@@ -163,30 +185,8 @@ class LeggedMujocoEnv(MujocoEnv):
         """Map a normalized action in [-1, 1] to actuator controls (ctrlrange units)."""
         return self._ctrl_mid + self._ctrl_half * action
 
-    def ctrl_to_action(self, ctrl: np.ndarray) -> np.ndarray:
-        """Inverse of :meth:`action_to_ctrl`: actuator controls to a normalized action."""
-        return (np.asarray(ctrl, dtype=np.float64) - self._ctrl_mid) / self._ctrl_half
-
     def _validate_action(self, action: Any) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"action must be a numeric array of shape {self.action_space.shape}; got {action!r}"
-            ) from exc
-        if a.shape != self.action_space.shape:
-            raise ValueError(
-                f"action has shape {a.shape}, expected {self.action_space.shape} "
-                f"(one entry per actuator: {list(self._actuator_names)})"
-            )
-        if not math.isfinite(a.sum()):  # NaN or inf somewhere (one reduction per step)
-            bad = np.flatnonzero(~np.isfinite(a))
-            names = [self._actuator_names[i] for i in bad]
-            raise ValueError(
-                f"action entries {bad.tolist()} ({names}) are not finite: {a[bad].tolist()}; "
-                "actions must be finite numbers in [-1, 1] (values outside are clipped)"
-            )
-        return np.minimum(np.maximum(a, -1.0), 1.0)
+        return validate_normalized_action(action, self.action_space.shape, "action", self._actuator_names)
 
     # ---------------------------------------------------------------- command
     @property

@@ -24,6 +24,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from legged_envs.base import validate_normalized_action
+
 
 class ResidualActionWrapper(gym.Wrapper):
     """The agent's action is a residual on the expert's: ``clip(expert(obs) + scale · a, -1, 1)``.
@@ -101,21 +103,7 @@ class ResidualActionWrapper(gym.Wrapper):
         )
 
     def _validate_residual(self, action: Any) -> np.ndarray:
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"residual action must be a numeric array of shape {self._action_shape}; got {action!r}"
-            ) from exc
-        if a.shape != self._action_shape:
-            raise ValueError(f"residual action has shape {a.shape}, expected {self._action_shape}")
-        if not np.isfinite(a).all():
-            bad = np.flatnonzero(~np.isfinite(a.reshape(-1)))
-            raise ValueError(
-                f"residual action entries {bad.tolist()} are not finite: {a.reshape(-1)[bad].tolist()}; "
-                "residual actions must be finite numbers in [-1, 1] (values outside are clipped)"
-            )
-        return np.clip(a, -1.0, 1.0)
+        return validate_normalized_action(action, self._action_shape, "residual action")
 
     # --------------------------------------------------------------------- API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
