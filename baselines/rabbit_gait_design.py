@@ -1,9 +1,20 @@
 """Design periodic running gaits for RABBIT by constrained optimization (seed 003, Sec. 4).
 
-Run as::
+Run as (each shipped gait stores the exact command and settings that produced it)::
 
-    python -m baselines.rabbit_gait_design --speeds 0.58 0.5 0.75 1.0 1.25 1.5 \
+    python -m baselines.rabbit_gait_design --speeds 0.58 0.5 0.75 1.0 \
         --out baselines/data/rabbit_gaits.json
+    python -m baselines.rabbit_gait_design --speeds 1.1 1.2 --setting torque_max=95 \
+        --setting joint_speed=4.8 --start-from baselines/data/rabbit_gaits.json \
+        --out baselines/data/rabbit_gaits.json
+    python -m baselines.rabbit_gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
+        --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
+
+Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
+overrides a design margin of :class:`DesignSettings`. Shipped: the 12 kg family 0.5 to 1.2 m/s
+and the 17 kg family (IJRR 2005 torso) 0.5 to 1.25 m/s. Above those the optimizer found no
+feasible gait with all the limits of Sec. 4.4: the gaits shorten their stance as the speed
+rises, with the joint-speed (5 rad/s) and torque (100 N m) limits active.
 
 **Design model.** The MuJoCo model itself (the controller's contact-free copy,
 :class:`baselines.rabbit_hzd.RabbitDynamics`): stance = the rigid model with the stance foot as
@@ -84,6 +95,22 @@ class DesignSettings:
     torso_mass: float = 12.0
     rotor_inertia: bool = True
     joint_friction: bool = False
+
+    def relaxed_limits(self) -> list[str]:
+        """The Sec. 4.4 limits these settings go beyond (``--setting`` can relax them)."""
+        beyond = {
+            "torque_max": self.torque_max > 100.0,
+            "knee_min": self.knee_min < 0.0,
+            "knee_max": self.knee_max > np.radians(70),
+            "hip_min": self.hip_min < -np.radians(70),
+            "hip_max": self.hip_max > np.radians(50),
+            "swing_clearance": self.swing_clearance < 0.07,
+            "friction": self.friction > 0.7,
+            "flight_fraction": self.flight_fraction < 0.25,
+            "approach_margin": self.approach_margin < 0.0,
+            "joint_speed": self.joint_speed > 5.0,
+        }
+        return [name for name, out in beyond.items() if out]
 
 
 class GaitProblem:
@@ -562,6 +589,50 @@ def design_family(
     return gaits
 
 
+def launch_states_source(path: Path) -> str:
+    """``LAUNCH_STATES`` of legged_envs/rabbit_run.py (Python source) from the gaits in ``path``:
+    the post-impact state of every shipped gait of every rotor-inertia, friction-free family."""
+    data = json.loads(Path(path).read_text())
+    lines = ["LAUNCH_STATES: dict[float, dict[float, tuple[tuple[float, ...], tuple[float, ...]]]] = {"]
+    for key in sorted(data["families"]):
+        gaits = load_gaits(path, key)
+        mass = gaits[0].info["settings"]["torso_mass"]
+        if not (gaits[0].info["settings"]["rotor_inertia"] and not gaits[0].info["settings"]["joint_friction"]):
+            continue
+        prob = GaitProblem(1.0, DesignSettings(torso_mass=mass))
+        lines.append(f"    {mass:.1f}: {{")
+        for g in gaits:
+            q, qd = prob.stance_state(g.x_s_plus)
+            lines += [
+                f"        {g.speed:.3f}: (",
+                f"            {tuple(round(float(v), 6) for v in q[2:7])},",
+                f"            {tuple(round(float(v), 6) for v in qd)},",
+                "        ),",
+            ]
+        lines.append("    },")
+    lines.append("}")
+    return "\n".join(lines)
+
+
+def parse_settings(items: list[str], parser: argparse.ArgumentParser) -> dict[str, float]:
+    """``NAME=VALUE`` overrides of the numeric DesignSettings fields (clear error otherwise)."""
+    numeric = {
+        name: type(value)
+        for name, value in asdict(DesignSettings()).items()
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and name != "torso_mass"
+    }
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or name not in numeric:
+            parser.error(f"--setting {item!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(numeric))}")
+        try:
+            out[name] = numeric[name](value)
+        except ValueError:
+            parser.error(f"--setting {item!r}: {value!r} is not a valid {numeric[name].__name__}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.58, 0.5, 0.75, 1.0, 1.25, 1.5])
@@ -569,6 +640,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--torso-mass", type=float, default=12.0)
     ap.add_argument("--no-rotor-inertia", action="store_true")
     ap.add_argument("--joint-friction", action="store_true")
+    ap.add_argument(
+        "--setting",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a DesignSettings margin, e.g. --setting torque_max=95 (repeatable)",
+    )
+    ap.add_argument(
+        "--start-family",
+        default=None,
+        help="with --start-from: the family (model key) to start from, e.g. torso12_rotor1_friction0",
+    )
     ap.add_argument("--out", type=Path, default=None, help="JSON file to write or update")
     ap.add_argument(
         "--start-from",
@@ -588,8 +671,12 @@ def main(argv: list[str] | None = None) -> int:
         help="print LAUNCH_STATES for legged_envs/rabbit_run.py from the shipped gaits",
     )
     args = ap.parse_args(argv)
+    overrides = parse_settings(args.setting, ap)
     settings = DesignSettings(
-        torso_mass=args.torso_mass, rotor_inertia=not args.no_rotor_inertia, joint_friction=args.joint_friction
+        torso_mass=args.torso_mass,
+        rotor_inertia=not args.no_rotor_inertia,
+        joint_friction=args.joint_friction,
+        **overrides,
     )
     key = model_key(
         {
@@ -599,19 +686,11 @@ def main(argv: list[str] | None = None) -> int:
         }
     )
     if args.print_launch_states:
-        prob = GaitProblem(1.0, settings)
-        print("LAUNCH_STATES = {")
-        for g in load_gaits(args.out, key):
-            q, qd = prob.stance_state(g.x_s_plus)
-            print(
-                f"    {g.speed:.3f}: ({tuple(round(float(v), 6) for v in q[2:7])}, "
-                f"{tuple(round(float(v), 6) for v in qd)}),"
-            )
-        print("}")
+        print(launch_states_source(args.out or gaits_path()))
         return 0
     start = None
     if args.start_from is not None:
-        fam = load_gaits(args.start_from, key)
+        fam = load_gaits(args.start_from, args.start_family or key)
         start = min(fam, key=lambda g: abs(g.speed - args.speeds[0]))
     if args.start_vector is not None:
         start = GaitProblem(args.speeds[0], settings).to_gait(np.load(args.start_vector))
@@ -627,6 +706,7 @@ def main(argv: list[str] | None = None) -> int:
         if gait.info.get("feasible"):
             gait.info["command"] = command
             gait.info["settings"] = asdict(settings)
+            gait.info["relaxed_limits"] = settings.relaxed_limits()
             old[round(gait.info["target_speed"], 3)] = gait.to_dict()
         fam["gaits"] = [old[k] for k in sorted(old)]
         out.parent.mkdir(parents=True, exist_ok=True)

@@ -42,7 +42,9 @@ Additions to the paper's controller, needed in MuJoCo and documented where they 
 * past the planned flight time the flight constraints continue along the landing direction;
 * a stride-to-stride speed regulator (``speed_gain``): foot placement, the landing hip moved
   forward in proportion to the last stride's speed excess (at 0.58 m/s the HZD controller
-  alone is slowly unstable in MuJoCo; with the regulator it converges, see rabbit_poincare).
+  alone is slowly unstable in MuJoCo; with the regulator it converges, see rabbit_poincare);
+* ``torque_saturation`` (default 100 N m, the design limit of Sec. 4.4; the actuators take
+  150 N m): the commanded torque is clipped there, which acts only in the landing transient.
 
 The controller reads only the observation (joint encoders, torso angle and rate, foot contact
 switches, command). Its model copy (compiled from the environment's XML with the same
@@ -380,6 +382,7 @@ class RabbitHZDController(Controller):
         landing_velocity_update: bool = True,
         speed_gain: float = 0.15,
         max_speed_bias: float = 0.15,
+        torque_saturation: float | None = 100.0,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -397,6 +400,15 @@ class RabbitHZDController(Controller):
         self.max_speed_bias = float(max_speed_bias)
         self.impact_end_speed = float(impact_end_speed)
         self.torque_limit = float(c["torque_limit"])
+        # the gaits are designed under 100 N m (Sec. 4.4) while the actuators take 150 N m; the
+        # landing transient (soft impact, leg exchange) can ask for more than the design limit
+        # for a few milliseconds, so the command is saturated there (None: actuator limit only)
+        self.torque_saturation = self.torque_limit if torque_saturation is None else float(torque_saturation)
+        if not 0.0 < self.torque_saturation <= self.torque_limit:
+            raise ValueError(
+                f"torque_saturation must lie in (0, {self.torque_limit}] N m (the actuator limit); "
+                f"got {torque_saturation!r}"
+            )
         names = list(c["observation_names"])
         self._i = {n: names.index(n) for n in names}
         self.reset()
@@ -561,6 +573,7 @@ class RabbitHZDController(Controller):
         self.time += self.dt
         if self.phase == "flight":
             self.t_flight += self.dt
+        u = np.clip(u, -self.torque_saturation, self.torque_saturation)
         u_model = u[SWAP_U] if self.stance_leg == 1 else u
         self.last_u = u_model
         return self.ctrl_to_action(u_model)
@@ -618,6 +631,7 @@ def rollout(
     push: tuple[float, float] | None = None,
     stop_on_termination: bool = True,
     contact_forces: bool = True,
+    max_landings: int | None = None,
 ) -> dict[str, Any]:
     """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
 
@@ -625,7 +639,8 @@ def rollout(
     a force over one control period). Returns a dict of equal-length arrays (``time``, ``obs``,
     ``action``, every scalar info key, controller ``phase`` (1 stance, 0 flight),
     ``stance_leg``, ``y`` (T x 4), applied ``torque`` (T x 4), stance ``grf`` from the
-    simulator (T x 2 per foot: tangential, normal)) plus ``terminated``, ``steps``."""
+    simulator (T x 2 per foot: tangential, normal)) plus ``terminated``, ``steps``.
+    ``max_landings``: stop after that many landings (running steps) of the controller."""
     base = env.unwrapped
     options = None if command is None else {"command": command}
     obs, info = env.reset(seed=seed, options=options)
@@ -646,6 +661,7 @@ def rollout(
     foot_geoms = [base.model.geom("foot_1").id, base.model.geom("foot_2").id]
     force6 = np.zeros(6)
     k = 0
+    n_events = landings = 0
     for k in range(n_steps):
         action = controller.act(obs)
         if push is not None:
@@ -681,6 +697,11 @@ def rollout(
         obs = obs_next
         if terminated and stop_on_termination:
             break
+        if max_landings is not None and len(controller.events) > n_events:
+            n_events = len(controller.events)
+            landings += controller.events[-1][1] == "landing"
+            if landings >= max_landings:
+                break
         if truncated:
             break
     if push is not None:
@@ -775,3 +796,208 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
             )
         ),
     }
+
+
+# ------------------------------------------------------------------ evaluation
+def _make_env(env_kwargs: dict[str, Any] | None):
+    from legged_envs.rabbit_run import RabbitRunEnv
+
+    return RabbitRunEnv(**(env_kwargs or {}))
+
+
+def stride_speeds(trace: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(landing times, average hip speed of each stride between successive landings)."""
+    landings = np.array([tt for tt, ev in trace["events"] if ev == "landing"])
+    if len(landings) < 2:
+        return landings, np.zeros(0)
+    x = np.interp(landings, trace["time"], trace["x_position"])
+    return landings, np.diff(x) / np.diff(landings)
+
+
+def evaluate_expert(
+    speed: float,
+    steps: int = 201,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+    controller_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Run the expert for ``steps`` running steps (landings) at the command ``speed``.
+
+    Returns ``survived``, ``steps`` (landings reached), ``termination_reason``, the
+    :func:`stride_metrics` of the run (Sec. 4.4 quantities measured on the MuJoCo closed loop,
+    the first two start-up strides left out), ``speed_error`` (average speed minus command) and
+    ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
+    env = _make_env(env_kwargs)
+    ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
+    stride_time = interpolate_gait(ctrl.gaits, speed).info.get("design_metrics", {}).get("stance_time", 0.4) + 0.2
+    n_max = int(np.ceil(1.5 * (steps + 3) * stride_time / env.dt))
+    trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1)
+    env.close()
+    n_landings = sum(ev == "landing" for _, ev in trace["events"])
+    metrics = stride_metrics(trace, env.dt)
+    torque = np.abs(trace["torque"])
+    return {
+        "command": float(speed),
+        "seed": int(seed),
+        "survived": not trace["terminated"] and n_landings >= steps,
+        "steps": int(n_landings),
+        "termination_reason": trace["termination_reason"],
+        "seconds": float(trace["time"][-1]),
+        "speed_error": metrics.get("average_speed", float("nan")) - float(speed),
+        "torque_saturated_fraction": float(np.mean(torque.max(axis=1) >= ctrl.torque_saturation - 1e-6)),
+        **metrics,
+    }
+
+
+def push_recovery(
+    speed: float,
+    impulse: float,
+    seed: int = 0,
+    push_time: float = 4.0,
+    after: float = 8.0,
+    tolerance: float = 0.03,
+    env_kwargs: dict[str, Any] | None = None,
+    controller_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A horizontal push of ``impulse`` N s on the torso at ``push_time`` s (one control period).
+
+    ``survived``: no fall within ``after`` s of the push; ``recovered``: the last three strides
+    average within ``tolerance`` m/s of the speed of the three strides before the push;
+    ``strides_to_recover``: strides after the push until every later stride speed is within
+    2 ``tolerance`` of that pre-push speed (NaN if never)."""
+    env = _make_env(env_kwargs)
+    ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
+    trace = rollout(
+        env, ctrl, int(round((push_time + after) / env.dt)), command=speed, seed=seed, push=(push_time, impulse)
+    )
+    env.close()
+    landings, v = stride_speeds(trace)
+    before = v[(landings[1:] <= push_time)][-3:]
+    after_push = v[landings[:-1] > push_time]
+    v_ref = float(np.mean(before)) if len(before) else float("nan")
+    survived = not trace["terminated"]
+    recovered = bool(survived and len(after_push) >= 3 and abs(np.mean(after_push[-3:]) - v_ref) <= tolerance)
+    off = np.flatnonzero(np.abs(after_push - v_ref) > 2 * tolerance)
+    strides = float(off[-1] + 1) if len(off) else 0.0
+    if not recovered or (len(off) and off[-1] >= len(after_push) - 1):
+        strides = float("nan")
+    return {
+        "command": float(speed),
+        "impulse": float(impulse),
+        "seed": int(seed),
+        "survived": survived,
+        "recovered": recovered,
+        "pre_push_speed": v_ref,
+        "strides_to_recover": strides,
+        "termination_reason": trace["termination_reason"],
+    }
+
+
+def largest_push(
+    speed: float,
+    direction: float,
+    seed: int = 0,
+    step: float = 2.5,
+    max_impulse: float = 40.0,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Largest push (multiples of ``step`` N s, sign ``direction``) the expert recovers from;
+    pushes are tried in increasing size until the first one it does not recover from."""
+    best: dict[str, Any] | None = None
+    tried = []
+    impulse = step
+    while impulse <= max_impulse + 1e-9:
+        r = push_recovery(speed, direction * impulse, seed=seed, **kwargs)
+        tried.append(r)
+        if not r["recovered"]:
+            break
+        best = r
+        impulse += step
+    return {"largest": best, "first_failure": tried[-1] if not tried[-1]["recovered"] else None}
+
+
+def _evaluate_job(args: tuple) -> dict[str, Any]:
+    kind, speed, seed, steps, env_kwargs = args
+    if kind == "run":
+        return evaluate_expert(speed, steps=steps, seed=seed, env_kwargs=env_kwargs)
+    return {"command": speed, "seed": seed, "direction": kind, **largest_push(speed, kind, seed, env_kwargs=env_kwargs)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.rabbit_hzd``: the long closed-loop evaluation of the expert
+    (200+ running steps per shipped gait and seed, the Sec. 4.4 table, pushes)."""
+    import argparse
+    import json as _json
+    from concurrent.futures import ProcessPoolExecutor
+
+    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
+    ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--steps", type=int, default=201, help="running steps (landings) per run")
+    ap.add_argument("--torso-mass", type=float, default=12.0)
+    ap.add_argument(
+        "--push-speeds", type=float, nargs="*", default=[], help="commands at which to find the largest pushes (seed 0)"
+    )
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
+    args = ap.parse_args(argv)
+    if args.steps < 3:
+        ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
+    env_kwargs = {"torso_mass": args.torso_mass}
+    env = _make_env(env_kwargs)
+    shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
+    env.close()
+    speeds = args.speeds or shipped
+    jobs = [("run", v, s, args.steps, env_kwargs) for v in speeds for s in args.seeds]
+    jobs += [(d, v, 0, 0, env_kwargs) for v in args.push_speeds for d in (1.0, -1.0)]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = list(pool.map(_evaluate_job, jobs))
+    runs = [r for r in results if "survived" in r]
+    print(f"RabbitRun-v0 expert, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
+    print()
+    print(
+        "| command (m/s) | runs without fall | steps | speed error (m/s) | flight fraction | peak torque (N m) "
+        "| time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for v in speeds:
+        rs = [r for r in runs if r["command"] == v]
+        ok = [r for r in rs if r.get("strides", 0)]
+
+        def worst(key, fn=max, rs=ok):
+            vals = [r[key] for r in rs if np.isfinite(r[key])]
+            return fn(vals) if vals else float("nan")
+
+        print(
+            f"| {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} | {min(r['steps'] for r in rs)} "
+            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {worst('flight_fraction', min):.3f} "
+            f"| {worst('peak_torque'):.1f} | {worst('torque_saturated_fraction'):.4f} "
+            f"| {worst('max_friction_ratio'):.3f} | {worst('min_swing_clearance', min):.3f} "
+            f"| {worst('max_approach_angle_deg'):.1f} | {worst('peak_joint_speed'):.2f} |"
+        )
+    print()
+    print(
+        "limits (Sec. 4.4): |error| <= 0.03, flight >= 0.25, torque < 100, friction < 0.7, clearance > 0.07, "
+        "approach < 45, joint speed < 5; worst value over seeds shown"
+    )
+    pushes = [r for r in results if "direction" in r]
+    if pushes:
+        print()
+        print("| command (m/s) | direction | largest push recovered (N s) | strides to recover | first failure (N s) |")
+        print("|---|---|---|---|---|")
+        for r in pushes:
+            best, fail = r["largest"], r["first_failure"]
+            print(
+                f"| {r['command']:.2f} | {'forward' if r['direction'] > 0 else 'backward'} "
+                f"| {abs(best['impulse']) if best else 0:.1f} "
+                f"| {best['strides_to_recover'] if best else float('nan'):.0f} "
+                f"| {abs(fail['impulse']) if fail else float('nan'):.1f} |"
+            )
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(_json.dumps(results, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -285,3 +285,80 @@ def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "")
     fig.tight_layout()
     fig.savefig(out_path, dpi=110)
     plt.close(fig)
+
+
+def _analyze_job(args: tuple) -> dict[str, Any]:
+    speed, torso_mass, regulator = args
+    from legged_envs.rabbit_run import RabbitRunEnv
+
+    env = RabbitRunEnv(torso_mass=torso_mass)
+    kwargs = {} if regulator else {"speed_gain": 0.0}
+    ctrl = RabbitHZDController(env.design_constants, **kwargs)
+    try:
+        res = analyze(env, ctrl, speed, n_strides=8, with_jacobian=not regulator)
+        res["error"] = None
+    except RuntimeError as exc:  # a closed loop that falls has no fixed point to report
+        res = {"error": str(exc)}
+    env.close()
+    res.update(speed=speed, torso_mass=torso_mass, regulator=regulator)
+    return res
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.rabbit_poincare``: fixed point, restricted-map slope and Jacobian
+    eigenvalues of the MuJoCo closed loop at several speeds, next to the published slopes."""
+    import argparse
+    import json
+    from concurrent.futures import ProcessPoolExecutor
+
+    from baselines.rabbit_hzd import load_gaits, model_key
+
+    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
+    ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
+    ap.add_argument("--torso-mass", type=float, default=12.0)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--plots", type=Path, default=None, help="folder for one Fig. 2(b)-style plot per speed")
+    ap.add_argument("--out", type=Path, default=None, help="JSON file for the figures")
+    args = ap.parse_args(argv)
+    key = model_key({"torso_mass": args.torso_mass, "rotor_inertia": True, "joint_friction": False})
+    speeds = args.speeds or sorted({round(g.speed, 3) for g in load_gaits(None, key)})
+    jobs = [(v, args.torso_mass, reg) for v in speeds for reg in (True, False)]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = list(pool.map(_analyze_job, jobs))
+    published = {0.5: 0.695, 0.58: 0.67, 0.75: 0.708, 1.0: 0.729, 1.25: 0.754, 1.5: 0.785}
+    print(f"Poincaré map of the RabbitRun-v0 closed loop, torso {args.torso_mass} kg (section: takeoff)")
+    print()
+    print(
+        "| speed (m/s) | zeta* | slope, expert | slope, HZD alone | spectral radius, HZD alone (9-D) "
+        "| published slope |"
+    )
+    print("|---|---|---|---|---|---|")
+    for v in speeds:
+        exp = next(r for r in results if r["speed"] == v and r["regulator"])
+        hzd = next(r for r in results if r["speed"] == v and not r["regulator"])
+
+        def f(r, k):
+            return f"{r[k]:.3f}" if r.get(k) is not None and np.isfinite(r[k]) else (r["error"] or "-")
+
+        ref = published.get(round(v, 2))
+        ref_txt = "-" if ref is None else f"{ref} ({'seed 003, 12 kg' if round(v, 2) == 0.58 else 'IJRR 2005, 17 kg'})"
+        print(
+            f"| {v:.2f} | {f(exp, 'zeta_star')} | {f(exp, 'rho_slope')} | {f(hzd, 'rho_slope')} "
+            f"| {f(hzd, 'spectral_radius')} | {ref_txt} |"
+        )
+        if args.plots is not None and exp.get("error") is None:
+            args.plots.mkdir(parents=True, exist_ok=True)
+            plot_restricted_map(exp, args.plots / f"rabbit_poincare_{v:.2f}.png", title=f"expert, {v} m/s")
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        keep = ("speed", "torso_mass", "regulator", "error", "zeta_star", "rho_slope", "spectral_radius")
+        rows = [
+            {k: r.get(k) for k in keep} | {"eigenvalues_abs": np.abs(r.get("eigenvalues", [])).tolist()}
+            for r in results
+        ]
+        args.out.write_text(json.dumps(rows, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -6,12 +6,15 @@ import mujoco
 import numpy as np
 import pytest
 
+from baselines.rabbit_gait_design import DesignSettings
 from baselines.rabbit_hzd import (
     C_THETA,
     RabbitDynamics,
     RabbitHZDController,
     bezier,
+    evaluate_expert,
     load_gaits,
+    model_key,
     rollout,
     stride_metrics,
 )
@@ -172,8 +175,10 @@ def test_virtual_constraints_zeroed_within_stance():
 
 
 def test_closed_loop_keeps_running(run_1ms, env):
-    trace, _ = run_1ms
+    trace, ctrl = run_1ms
     assert not trace["terminated"], trace["termination_reason"]
+    # the landing transient is saturated at the 100 N m design limit, not the 150 N m actuators
+    assert np.abs(trace["torque"]).max() <= ctrl.torque_saturation + 1e-9 == 100.0 + 1e-9
     m = stride_metrics(trace, env.dt, skip_strides=1)
     assert m["strides"] >= 2
     assert abs(m["average_speed"] - 1.0) < 0.06
@@ -183,23 +188,42 @@ def test_closed_loop_keeps_running(run_1ms, env):
     assert m["min_swing_clearance"] > 0.05
 
 
-def test_expert_runs_at_the_slowest_gait(env, gaits):
-    ctrl = RabbitHZDController(env.design_constants)
-    v = gaits[0].speed
-    trace = rollout(env, ctrl, 900, command=v, seed=1)
-    assert not trace["terminated"], trace["termination_reason"]
-    assert trace["x_position"][-1] > 0.5 * v * trace["time"][-1]
+@pytest.mark.parametrize("which", [0, -1], ids=["slowest", "fastest"])
+def test_expert_runs_at_the_ends_of_the_family(gaits, which):
+    """12 running steps at the slowest and the fastest shipped gait (200-step runs at every
+    gait: ``python -m baselines.rabbit_hzd``); tolerance 0.03 m/s as in the issue (measured
+    within 0.02 m/s over 10 strides)."""
+    v = gaits[which].speed
+    r = evaluate_expert(v, steps=12, seed=1)
+    assert r["survived"], r["termination_reason"]
+    assert abs(r["speed_error"]) < 0.03
+    assert r["flight_fraction"] >= 0.25
+    assert r["peak_torque"] <= 100.0 + 1e-9
+
+
+def test_torque_saturation_is_validated(env):
+    with pytest.raises(ValueError, match="torque_saturation must lie in"):
+        RabbitHZDController(env.design_constants, torque_saturation=200.0)
 
 
 # ---------------------------------------------------------------------- gaits
-def test_stored_gaits_satisfy_their_constraints(gaits):
-    assert len(gaits) >= 2
+@pytest.mark.parametrize("torso_mass", [12.0, 17.0])
+def test_stored_gaits_satisfy_their_constraints(torso_mass):
+    gaits = load_gaits(None, model_key({"torso_mass": torso_mass, "rotor_inertia": True, "joint_friction": False}))
     speeds = [g.speed for g in gaits]
-    assert min(speeds) <= 0.6 and max(speeds) >= 0.99
+    assert min(speeds) <= 0.5 + 1e-6 and max(speeds) >= 1.5 - 1e-6  # the family of the issue
+    assert any(abs(v - 0.58) < 1e-3 for v in speeds)  # the seed's example gait
+    assert max(np.diff(sorted(speeds))) <= 0.26  # the expert interpolates between neighbours
     for g in gaits:
+        assert g.info["settings"]["torso_mass"] == torso_mass
+        # only the joint-speed limit may be relaxed, and only above the seed's speeds (the
+        # optimizer found no gait over 1.25 m/s under 5 rad/s; IJRR 2005 runs to 2.75 m/s)
+        relaxed = DesignSettings(**g.info["settings"]).relaxed_limits()
+        assert g.info["relaxed_limits"] == relaxed and set(relaxed) <= {"joint_speed"}
+        assert not relaxed or g.speed > 1.25
         m = g.info["design_metrics"]
         assert m["peak_torque"] < 100.0
-        assert m["peak_joint_speed"] < 5.0
+        assert m["peak_joint_speed"] < (g.info["settings"]["joint_speed"] + 1e-6 if relaxed else 5.0)
         assert 0.0 <= m["knee_range"][0] and m["knee_range"][1] <= np.radians(70)
         assert np.radians(-70) <= m["hip_range"][0] and m["hip_range"][1] <= np.radians(50)
         assert m["min_swing_clearance"] > 0.07
@@ -214,10 +238,64 @@ def test_stored_gaits_satisfy_their_constraints(gaits):
 
 
 def test_stored_gait_is_periodic_in_the_design_model(gaits):
-    from baselines.rabbit_gait_design import DesignSettings, GaitProblem
+    from baselines.rabbit_gait_design import GaitProblem
 
     g = gaits[len(gaits) // 2]
     prob = GaitProblem(g.info["target_speed"], DesignSettings(**g.info["settings"]))
     r = prob.simulate(np.array(g.info["design_vector"]))
     assert np.abs(r["xs_new"] - g.x_s_plus).max() < 1e-3
     assert r["step"] / (r["T_s"] + r["T_f"]) == pytest.approx(g.speed, abs=1e-3)
+
+
+def test_expert_runs_the_17kg_torso_of_the_running_study():
+    """The IJRR 2005 model (17 kg torso) with its own gait family and launch states."""
+    r = evaluate_expert(1.0, steps=12, seed=0, env_kwargs={"torso_mass": 17.0})
+    assert r["survived"], r["termination_reason"]
+    assert abs(r["speed_error"]) < 0.03
+    assert r["flight_fraction"] >= 0.25
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--setting", "torque=90"], "expected NAME=VALUE with NAME one of"),
+        (["--setting", "torque_max=high"], "is not a valid float"),
+    ],
+)
+def test_gait_design_rejects_bad_settings(argv, message, capsys):
+    from baselines.rabbit_gait_design import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--speeds", "1.0", *argv])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_expert_changes_speed_between_strides():
+    """The command steps from 0.7 to 1.0 m/s mid-run; the expert switches gait at the next
+    landing and the stride speeds settle at the new command (measured: within 0.02 m/s
+    after 4 strides)."""
+    from baselines.rabbit_hzd import stride_speeds
+
+    e = RabbitRunEnv()
+    ctrl = RabbitHZDController(e.design_constants)
+    obs, _ = e.reset(seed=0, options={"command": 0.7})
+    ctrl.reset()
+    i_cmd = OBSERVATION_NAMES.index("command_forward_speed")
+    t_switch, t_end = 3.0, 7.0
+    trace = {"time": [], "x_position": [], "events": ctrl.events}
+    while e.data.time < t_end:
+        seen = obs.copy()
+        if e.data.time >= t_switch:
+            seen[i_cmd] = 1.0
+        obs, _, term, _, info = e.step(ctrl.act(seen))
+        assert not term, info["termination_reason"]
+        trace["time"].append(e.data.time)
+        trace["x_position"].append(info["x_position"])
+    trace = {k: np.asarray(v) if k != "events" else v for k, v in trace.items()}
+    landings, v = stride_speeds(trace)
+    before = v[(landings[1:] < t_switch) & (landings[:-1] > 1.0)]
+    after = v[landings[:-1] > t_switch + 2.0]
+    assert abs(before.mean() - 0.7) < 0.03
+    assert len(after) >= 2 and abs(after.mean() - 1.0) < 0.03
+    e.close()
