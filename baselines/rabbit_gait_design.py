@@ -1,6 +1,6 @@
 """Design periodic running gaits for RABBIT by constrained optimization (seed 003, Sec. 4).
 
-Run as (each shipped gait stores the exact command and settings that produced it)::
+Run as (each shipped gait stores the command and the settings that produced it)::
 
     python -m baselines.rabbit_gait_design --speeds 0.58 0.5 0.75 1.0 \
         --out baselines/data/rabbit_gaits.json
@@ -11,10 +11,18 @@ Run as (each shipped gait stores the exact command and settings that produced it
         --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
 
 Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
-overrides a design margin of :class:`DesignSettings`. Shipped: the 12 kg family 0.5 to 1.2 m/s
-and the 17 kg family (IJRR 2005 torso) 0.5 to 1.25 m/s. Above those the optimizer found no
-feasible gait with all the limits of Sec. 4.4: the gaits shorten their stance as the speed
-rises, with the joint-speed (5 rad/s) and torque (100 N m) limits active.
+overrides a design margin of :class:`DesignSettings`.
+
+**Shipped families.** 12 kg torso (as built): 0.5, 0.58, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4,
+1.5 m/s; 17 kg torso (IJRR 2005): 0.5, 0.58, 0.75, 1.0, 1.25, 1.4, 1.5 m/s. Up to 1.2 m/s
+(12 kg) and 1.25 m/s (17 kg) every limit of Sec. 4.4 holds with margin. Above, the optimizer
+found no gait with joint speeds under 5 rad/s (from the 1.2/1.25 m/s gaits it stalls with the
+joint-speed, torque and knee-range constraints active); the 1.3 to 1.5 m/s gaits are designed
+with the joint-speed limit raised to 6.5 rad/s, every other limit kept, and carry
+``info["relaxed_limits"] == ["joint_speed"]``. (Sec. 4.4 lists the limits of the seed's
+0.58 m/s example; the IJRR 2005 family runs to 2.75 m/s, which no 5 rad/s bound allows.)
+Design margins: 90 N m and 4.5 rad/s up to 1.0 m/s, 95 N m and 4.8 rad/s above (the
+closed loop saturates the torque at 100 N m).
 
 **Design model.** The MuJoCo model itself (the controller's contact-free copy,
 :class:`baselines.rabbit_hzd.RabbitDynamics`): stance = the rigid model with the stance foot as

@@ -51,6 +51,13 @@ switches, command). Its model copy (compiled from the environment's XML with the
 keywords) supplies the mass matrix, bias forces and kinematics; base velocities are not read:
 in stance they follow from the fixed stance foot, in flight they do not enter the joint
 dynamics (Galilean invariance).
+
+**Measured** (``python -m baselines.rabbit_hzd``, 201 running steps per run, seeds 0-2, every
+shipped gait of the 12 kg and the 17 kg families): no falls; average speed within 0.02 m/s of
+the command; flight 27-41 % of the stride; the Sec. 4.4 quantities of the running robot are
+tabled next to their limits (the landing approach reaches 45.9 deg against 45 deg, joint
+speeds 5.1 rad/s against 5 rad/s, and 6.8 rad/s on the 1.3-1.5 m/s gaits designed with that
+limit relaxed).
 """
 
 from __future__ import annotations
@@ -983,15 +990,19 @@ def main(argv: list[str] | None = None) -> int:
     pushes = [r for r in results if "direction" in r]
     if pushes:
         print()
-        print("| command (m/s) | direction | largest push recovered (N s) | strides to recover | first failure (N s) |")
-        print("|---|---|---|---|---|")
+        print(
+            "| command (m/s) | direction | largest push recovered (N s) | strides to recover "
+            "| next push (N s) | next push: fell or not recovered |"
+        )
+        print("|---|---|---|---|---|---|")
         for r in pushes:
             best, fail = r["largest"], r["first_failure"]
             print(
                 f"| {r['command']:.2f} | {'forward' if r['direction'] > 0 else 'backward'} "
                 f"| {abs(best['impulse']) if best else 0:.1f} "
                 f"| {best['strides_to_recover'] if best else float('nan'):.0f} "
-                f"| {abs(fail['impulse']) if fail else float('nan'):.1f} |"
+                f"| {abs(fail['impulse']) if fail else float('nan'):.1f} "
+                f"| {('not recovered' if fail['survived'] else 'fell') if fail else '-'} |"
             )
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)

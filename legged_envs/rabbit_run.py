@@ -219,6 +219,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
     (``"knee_on_ground"``), or the simulation becomes unstable (``"simulation_unstable"``).
     Truncation: ``max_episode_steps`` (5000 steps = 10 s via ``gymnasium.make``).
 
+    **Command**: the average running speed, drawn per episode uniformly from ``command_range``
+    (default 0.5 to 1.0 m/s, the range the shipped training runs and the benchmark use), or
+    set with ``reset(options={"command": v})``. The expert's gaits cover 0.5 to 1.5 m/s for the
+    12 kg and the 17 kg torso: pass ``command_range=(0.5, 1.5)`` for the whole family.
+
     **Reset**: the robot starts at the beginning of a stance phase on leg 1 in the
     post-impact state of the shipped running gait nearest the command (``LAUNCH_STATES``),
     plus uniform noise of ``reset_noise_scale`` on the joint angles and rates.

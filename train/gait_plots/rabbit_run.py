@@ -104,6 +104,12 @@ def report_section(out_dir: Path) -> str:
         ("average speed (m/s)", f"= {speed}", design.get("speed"), m.get("average_speed")),
         ("peak torque (N m)", "< 100", design.get("peak_torque"), m.get("peak_torque")),
         ("peak torque outside 20 ms after landing (N m)", "< 100", None, m.get("peak_torque_outside_impact")),
+        (
+            "share of control periods at the torque saturation",
+            "-",
+            None,
+            float(np.mean(np.abs(trace["torque"]).max(axis=1) >= ctrl.torque_saturation - 1e-6)),
+        ),
         ("knee range (rad)", "0 .. 1.222", design.get("knee_range"), m.get("knee_range")),
         ("hip range (rad)", "-1.222 .. 0.873", design.get("hip_range"), m.get("hip_range")),
         (
@@ -140,7 +146,16 @@ def report_section(out_dir: Path) -> str:
         "|---|---|---|---|",
     ]
     lines += [f"| {name} | {lim} | {fmt(dv)} | {fmt(mv)} |" for name, lim, dv, mv in rows]
-    lines += ["", "![gait](rabbit_gait.png)", ""]
+    lines += [
+        "",
+        "The same table for every shipped gait over 201 running steps and three seeds, with the "
+        "largest pushes recovered: `python -m baselines.rabbit_hzd --push-speeds 0.58 1.0` "
+        "(about 30 min on 2 cores); the Poincaré analysis at every gait: "
+        "`python -m baselines.rabbit_poincare`.",
+        "",
+        "![gait](rabbit_gait.png)",
+        "",
+    ]
     # the expert (HZD + stride-to-stride speed regulator): fixed point and restricted map from
     # uninterrupted runs; the paper's HZD controller alone (regulator off): the same plus the
     # finite-difference Jacobian of the 9-D return map
