@@ -272,7 +272,8 @@ def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "")
 
     rm = result["restricted_map"]
     fig, ax = plt.subplots(figsize=(4.5, 4.0))
-    z, zn = rm["zeta"], rm["zeta_next"]
+    order = np.argsort(rm["zeta"])  # the pairs of both runs, as one curve rho(zeta)
+    z, zn = rm["zeta"][order], rm["zeta_next"][order]
     lo, hi = min(z.min(), zn.min()), max(z.max(), zn.max())
     ax.plot([lo, hi], [lo, hi], "k--", lw=1, label="identity")
     ax.plot(z, zn, "o-", label=r"$\rho(\zeta)$")
