@@ -836,7 +836,8 @@ def evaluate_expert(
     ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
     env = _make_env(env_kwargs)
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
-    stride_time = interpolate_gait(ctrl.gaits, speed).info.get("design_metrics", {}).get("stance_time", 0.4) + 0.2
+    nearest = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info["design_metrics"]
+    stride_time = nearest["stance_time"] + nearest["flight_time"]
     n_max = int(np.ceil(1.5 * (steps + 3) * stride_time / env.dt))
     trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1)
     env.close()
