@@ -73,7 +73,7 @@ import mujoco
 import numpy as np
 
 from baselines.base import Controller
-from legged_envs.rabbit_run import build_rabbit_model
+from legged_envs.rabbit_run import RabbitRunEnv, build_rabbit_model
 
 #: theta_s = C_THETA . q (stance coordinates, stance leg first)
 C_THETA = np.array([0.0, 0.0, 1.0, 1.0, 0.5, 0.0, 0.0])
@@ -806,12 +806,6 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
 
 
 # ------------------------------------------------------------------ evaluation
-def _make_env(env_kwargs: dict[str, Any] | None):
-    from legged_envs.rabbit_run import RabbitRunEnv
-
-    return RabbitRunEnv(**(env_kwargs or {}))
-
-
 def stride_speeds(trace: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     """(landing times, average hip speed of each stride between successive landings)."""
     landings = np.array([tt for tt, ev in trace["events"] if ev == "landing"])
@@ -834,7 +828,7 @@ def evaluate_expert(
     :func:`stride_metrics` of the run (Sec. 4.4 quantities measured on the MuJoCo closed loop,
     the first two start-up strides left out), ``speed_error`` (average speed minus command) and
     ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
-    env = _make_env(env_kwargs)
+    env = RabbitRunEnv(**(env_kwargs or {}))
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
     nearest = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info["design_metrics"]
     stride_time = nearest["stance_time"] + nearest["flight_time"]
@@ -873,7 +867,7 @@ def push_recovery(
     average within ``tolerance`` m/s of the speed of the three strides before the push;
     ``strides_to_recover``: strides after the push until every later stride speed is within
     2 ``tolerance`` of that pre-push speed (NaN if never)."""
-    env = _make_env(env_kwargs)
+    env = RabbitRunEnv(**(env_kwargs or {}))
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
     trace = rollout(
         env, ctrl, int(round((push_time + after) / env.dt)), command=speed, seed=seed, push=(push_time, impulse)
@@ -952,7 +946,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 3:
         ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
     env_kwargs = {"torso_mass": args.torso_mass}
-    env = _make_env(env_kwargs)
+    env = RabbitRunEnv(**(env_kwargs or {}))
     shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
     env.close()
     speeds = args.speeds or shipped

@@ -299,3 +299,12 @@ def test_expert_changes_speed_between_strides():
     assert abs(before.mean() - 0.7) < 0.03
     assert len(after) >= 2 and abs(after.mean() - 1.0) < 0.03
     e.close()
+
+
+def test_expert_evaluation_rejects_too_few_steps(capsys):
+    from baselines.rabbit_hzd import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--steps", "2"])
+    assert exc.value.code == 2
+    assert "--steps must be at least 3" in capsys.readouterr().err
