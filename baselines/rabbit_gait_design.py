@@ -698,7 +698,10 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     start = None
     if args.start_from is not None:
-        fam = load_gaits(args.start_from, args.start_family or key)
+        try:
+            fam = load_gaits(args.start_from, args.start_family or key)
+        except (OSError, ValueError, KeyError) as exc:
+            ap.error(f"--start-from {args.start_from}: {exc}")
         start = min(fam, key=lambda g: abs(g.speed - args.speeds[0]))
     if args.start_vector is not None:
         start = GaitProblem(args.speeds[0], settings).to_gait(np.load(args.start_vector))
