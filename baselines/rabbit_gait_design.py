@@ -21,8 +21,8 @@ joint-speed, torque and knee-range constraints active); the 1.3 to 1.5 m/s gaits
 with the joint-speed limit raised to 6.5 rad/s, every other limit kept, and carry
 ``info["relaxed_limits"] == ["joint_speed"]``. (Sec. 4.4 lists the limits of the seed's
 0.58 m/s example; the IJRR 2005 family runs to 2.75 m/s, which no 5 rad/s bound allows.)
-Design margins: 90 N m and 4.5 rad/s up to 1.0 m/s, 95 N m and 4.8 rad/s above (the
-closed loop saturates the torque at 100 N m).
+Design margins: 90 N m and 4.5 rad/s for the 12 kg gaits up to 1.0 m/s, 95 N m and 4.8 rad/s
+(6.5 rad/s where relaxed) for the others (the closed loop saturates the torque at 100 N m).
 
 **Design model.** The MuJoCo model itself (the controller's contact-free copy,
 :class:`baselines.rabbit_hzd.RabbitDynamics`): stance = the rigid model with the stance foot as
