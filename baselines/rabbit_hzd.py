@@ -815,6 +815,11 @@ def stride_speeds(trace: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return landings, np.diff(x) / np.diff(landings)
 
 
+def saturated_fraction(trace: dict[str, Any], controller: RabbitHZDController) -> float:
+    """Share of the control periods of a :func:`rollout` trace with a joint at the saturation."""
+    return float(np.mean(np.abs(trace["torque"]).max(axis=1) >= controller.torque_saturation - 1e-6))
+
+
 def evaluate_expert(
     speed: float,
     steps: int = 201,
@@ -837,7 +842,6 @@ def evaluate_expert(
     env.close()
     n_landings = sum(ev == "landing" for _, ev in trace["events"])
     metrics = stride_metrics(trace, env.dt)
-    torque = np.abs(trace["torque"])
     return {
         "command": float(speed),
         "seed": int(seed),
@@ -846,7 +850,7 @@ def evaluate_expert(
         "termination_reason": trace["termination_reason"],
         "seconds": float(trace["time"][-1]),
         "speed_error": metrics.get("average_speed", float("nan")) - float(speed),
-        "torque_saturated_fraction": float(np.mean(torque.max(axis=1) >= ctrl.torque_saturation - 1e-6)),
+        "torque_saturated_fraction": saturated_fraction(trace, ctrl),
         **metrics,
     }
 

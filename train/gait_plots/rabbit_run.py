@@ -86,7 +86,7 @@ def report_section(out_dir: Path) -> str:
     import gymnasium as gym
 
     import legged_envs  # noqa: F401
-    from baselines.rabbit_hzd import RabbitHZDController, rollout, stride_metrics
+    from baselines.rabbit_hzd import RabbitHZDController, rollout, saturated_fraction, stride_metrics
     from baselines.rabbit_poincare import analyze, plot_restricted_map
 
     out_dir = Path(out_dir)
@@ -108,7 +108,7 @@ def report_section(out_dir: Path) -> str:
             "share of control periods at the torque saturation",
             "-",
             None,
-            float(np.mean(np.abs(trace["torque"]).max(axis=1) >= ctrl.torque_saturation - 1e-6)),
+            saturated_fraction(trace, ctrl),
         ),
         ("knee range (rad)", "0 .. 1.222", design.get("knee_range"), m.get("knee_range")),
         ("hip range (rad)", "-1.222 .. 0.873", design.get("hip_range"), m.get("hip_range")),
@@ -150,7 +150,7 @@ def report_section(out_dir: Path) -> str:
         "",
         "The same table for every shipped gait over 201 running steps and three seeds, with the "
         "largest pushes recovered: `python -m baselines.rabbit_hzd --push-speeds 0.58 1.0` "
-        "(about 30 min on 2 cores); the Poincaré analysis at every gait: "
+        "(about 22 min on 2 shared cores); the Poincaré analysis at every gait: "
         "`python -m baselines.rabbit_poincare`.",
         "",
         "![gait](rabbit_gait.png)",
