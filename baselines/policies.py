@@ -32,7 +32,6 @@ ExpertPolicy built from such a VecEnv returns zeros (the wrappers run the contro
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -41,6 +40,7 @@ import numpy as np
 
 from baselines import expert_class_for, make_expert
 from baselines.base import Controller
+from legged_envs.fileio import atomic_write_bytes
 
 DEMO_KEYS = ("observations", "actions", "rewards", "episode_starts", "dones")
 
@@ -203,33 +203,6 @@ class ExpertPolicy:
 
 
 # --------------------------------------------------------------------------- demonstrations
-def atomic_write_bytes(path: str | os.PathLike, write: Callable[[Any], None]) -> None:
-    """Call ``write(file)`` on a temporary file next to ``path``, fsync, then ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:  # make the rename itself durable
-        dir_fd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dir_fd)
-        finally:
-            os.close(dir_fd)
-    except OSError:  # pragma: no cover - some file systems refuse directory fsync
-        pass
-
-
 def collect_demonstrations(
     venv: Any, n_steps: int, policy: Any = None, *, seed: int | None = None
 ) -> dict[str, np.ndarray]:
@@ -417,7 +390,6 @@ def behavior_clone(
 __all__ = [
     "DEMO_KEYS",
     "ExpertPolicy",
-    "atomic_write_bytes",
     "behavior_clone",
     "collect_demonstrations",
     "controllers_from_venv",

@@ -313,3 +313,16 @@ def test_console_script_is_declared():
     text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
     assert 'legged-train = "train.train:main"' in text
     assert os.path.isfile(tr.default_hyperparams_file("ppo"))
+
+
+def test_run_files_are_readable_by_group_and_others_under_umask_022(tmp_path):
+    out = tmp_path / "run"
+    old = os.umask(0o022)
+    try:
+        assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    finally:
+        os.umask(old)
+    files = [p for p in out.rglob("*") if p.is_file() and "tb" not in p.relative_to(out).parts]
+    assert {"config.yml", "manifest.json", "model.zip", "latest.json", "env_state.pkl"} <= {p.name for p in files}
+    modes = {str(p.relative_to(out)): oct(p.stat().st_mode & 0o777) for p in files}
+    assert modes == dict.fromkeys(modes, "0o644")

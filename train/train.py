@@ -60,7 +60,8 @@ import numpy as np
 import yaml
 
 import legged_envs
-from baselines.policies import atomic_write_bytes
+from legged_envs import fileio
+from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 PROG = "legged-train"
 CONFIG_VERSION = 1
@@ -129,39 +130,8 @@ def constructor_keys(algo_cls: type) -> set[str]:
 
 
 # ------------------------------------------------------------------------------ atomic I/O
-def fsync_dir(path: Path) -> None:
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:  # pragma: no cover
-        return
-    try:
-        os.fsync(fd)
-    except OSError:  # pragma: no cover - some file systems refuse
-        pass
-    finally:
-        os.close(fd)
-
-
-# one implementation of the atomic write for the package: baselines.policies.atomic_write_bytes
+fsync_dir = fileio.fsync_dir
 atomic_write = atomic_write_bytes
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    atomic_write(path, lambda f: f.write(text.encode()))
-
-
-def atomic_write_json(path: Path, obj: Any) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=True, default=_json_default) + "\n")
-
-
-def _json_default(obj: Any):
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
 def read_json(path: Path) -> Any:
