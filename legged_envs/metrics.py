@@ -1,0 +1,93 @@
+"""The one set of episode metrics every report of the suite uses, computed from a :class:`Trace`.
+
+Every figure is a function of one trace (:mod:`legged_envs.rollout`) and the settling time:
+
+==========================  ===========================================================
+``return``                  sum of the rewards
+``survived``                the episode did not terminate (no fall)
+``survival_time``           simulated seconds until the fall or the end (s)
+``termination_reason``      the env's reason, None if it did not terminate
+``speed_error_rms``         RMS over ``t > settling_time`` of |v - v_cmd| (m/s)
+``steady_state_speed_error``  |mean of v - v_cmd| over the second half of the episode (m/s)
+``distance``                x at the end minus x at the reset (m)
+``pitch_rms_deg``           RMS body pitch over ``t > settling_time`` (deg)
+``pitch_max_deg``           largest |pitch| over ``t > settling_time`` (deg)
+``roll_rms_deg``            RMS body roll over ``t > settling_time`` (deg; None without roll)
+``attitude_rms_deg``        RMS of sqrt(pitch^2 + roll^2) over ``t > settling_time`` (deg)
+``cost_of_transport``       actuator work / (weight x |distance|); NaN under 5 cm of travel
+``peak_effort``             largest |actuator force| / its limit over the episode
+``policy_ms_per_step``      wall-clock milliseconds per policy call
+==========================  ===========================================================
+
+Tracking and attitude figures are NaN when the episode ends before the settling time. The
+velocity compared with the command is :func:`tracked_velocity` (one place, so that a
+command-frame velocity can replace it once).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from legged_envs.rollout import Trace
+
+__all__ = ["MIN_TRAVEL", "SETTLING_TIME", "episode_metrics", "speed_error", "tracked_velocity"]
+
+#: seconds at the start of an episode that tracking and attitude figures leave out, while
+#: the robot gets going (the hopper's run-up to speed takes about 5 s)
+SETTLING_TIME = 5.0
+
+#: distance (m) under which the cost of transport is not defined (NaN)
+MIN_TRAVEL = 0.05
+
+
+def tracked_velocity(trace: Trace) -> np.ndarray:
+    """The velocity compared with the command, (T x n_command): world x, then world y
+    velocity (``x_velocity``, ``y_velocity``), as many components as the command has."""
+    n_command = trace["command"].reshape(len(trace), -1).shape[1]
+    components = [trace["x_velocity"], trace.get("y_velocity", np.zeros(len(trace)))]
+    return np.stack(components[:n_command], axis=1)
+
+
+def speed_error(trace: Trace) -> np.ndarray:
+    """Tracked velocity minus the command in force at each step (T x n_command)."""
+    command = trace["command"].reshape(len(trace), -1)
+    return tracked_velocity(trace) - command
+
+
+def _rms_deg(angle: np.ndarray) -> float:
+    return float(np.degrees(np.sqrt(np.mean(angle**2))))
+
+
+def episode_metrics(trace: Trace, settling_time: float = SETTLING_TIME) -> dict[str, Any]:
+    """The metrics of the module docstring for one episode."""
+    if len(trace) == 0:
+        raise ValueError("episode_metrics needs a trace of at least one step")
+    t = trace.time
+    settled = t > settling_time
+    second_half = t > t[-1] / 2.0
+    error = speed_error(trace)
+    pitch = trace["pitch"]
+    roll = trace.get("roll")
+    tilt_squared = pitch**2 + (0.0 if roll is None else roll**2)
+    distance = float(trace["x_position"][-1] - trace.initial_info["x_position"])
+    work = float(np.sum(trace.get("actuator_work", np.zeros(1))))
+    nan = float("nan")
+    any_settled = bool(settled.any())
+    return {
+        "return": float(np.sum(trace.reward)),
+        "survived": not trace.terminated,
+        "survival_time": trace.duration,
+        "termination_reason": trace.termination_reason,
+        "speed_error_rms": float(np.sqrt(np.mean(np.sum(error[settled] ** 2, axis=1)))) if any_settled else nan,
+        "steady_state_speed_error": float(np.linalg.norm(error[second_half].mean(axis=0))),
+        "distance": distance,
+        "pitch_rms_deg": _rms_deg(pitch[settled]) if any_settled else nan,
+        "pitch_max_deg": float(np.degrees(np.abs(pitch[settled]).max())) if any_settled else nan,
+        "roll_rms_deg": None if roll is None else (_rms_deg(roll[settled]) if any_settled else nan),
+        "attitude_rms_deg": float(np.degrees(np.sqrt(np.mean(tilt_squared[settled])))) if any_settled else nan,
+        "cost_of_transport": work / (trace.mass * trace.gravity * abs(distance)) if abs(distance) > MIN_TRAVEL else nan,
+        "peak_effort": float(np.max(np.abs(trace.actuator_force) / trace.actuator_limits)),
+        "policy_ms_per_step": trace.policy_ms_per_step,
+    }
