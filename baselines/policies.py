@@ -25,7 +25,7 @@ returned. Elsewhere, build it with ``obs_source=None`` and pass raw observations
 (``vec_normalize.unnormalize_obs`` is *not* exact: the normalized observation is clipped).
 
 **Residual environments.** In an environment wrapped by
-:class:`legged_envs.wrappers.ResidualActionWrapper` the expert is the zero residual, so an
+:class:`baselines.residual.ResidualActionWrapper` the expert is the zero residual, so an
 ExpertPolicy built from such a VecEnv returns zeros (the wrappers run the controllers).
 """
 
@@ -105,7 +105,7 @@ class ExpertPolicy:
         self.residual = False
         self._normalizer = None
         if venv is not None:
-            from legged_envs.wrappers import ResidualActionWrapper
+            from baselines.residual import ResidualActionWrapper
 
             wrapped = venv.env_is_wrapped(ResidualActionWrapper)
             if any(wrapped) and not all(wrapped):

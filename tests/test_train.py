@@ -86,7 +86,7 @@ def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(tmp_path, env_
     model, venv = tr.load_run(out, "final")
     assert model.num_timesteps == capture_end["num_timesteps"]
     assert venv.training is False and venv.norm_reward is False
-    from legged_envs.wrappers import ResidualActionWrapper
+    from baselines.residual import ResidualActionWrapper
 
     assert all(venv.env_is_wrapped(ResidualActionWrapper)) is residual
     actions, _ = model.predict(venv.normalize_obs(capture_end["raw"]), deterministic=True)

@@ -21,7 +21,7 @@ from baselines.policies import (
     record_demonstrations,
     save_demonstrations,
 )
-from legged_envs.wrappers import ResidualActionWrapper, make_residual_env
+from baselines.residual import ResidualActionWrapper, make_residual_env
 
 ENV_IDS = legged_envs.ENV_IDS
 torch.set_num_threads(1)  # small networks: threads only contend

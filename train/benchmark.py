@@ -109,7 +109,7 @@ class Policy:
         self._expert = baselines.make_expert(env) if self.group == EXPERT else None
         env = PerturbationWrapper(env, **perturbation)
         if self.residual_scale is not None:
-            from legged_envs.wrappers import ResidualActionWrapper
+            from baselines.residual import ResidualActionWrapper
 
             env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
         return env

@@ -339,7 +339,7 @@ class EnvFactory:
 
         env = gym.make(self.env_id, **self.env_kwargs)
         if self.residual_scale is not None:
-            from legged_envs.wrappers import ResidualActionWrapper
+            from baselines.residual import ResidualActionWrapper
 
             env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
         env = Monitor(env, self.monitor_file, override_existing=not self.monitor_append)

@@ -1,15 +1,14 @@
-"""Wrappers for learning on top of the suite's expert controllers.
+"""Residual learning on top of the suite's expert controllers.
 
 :class:`ResidualActionWrapper` turns any environment of the suite into a *residual* task:
 the agent's action ``a`` in ``[-1, 1]`` is a correction added to the expert's action, and the
 environment receives ``clip(expert(obs) + scale * a, -1, 1)``::
 
     import gymnasium as gym
-    import legged_envs
-    from legged_envs.wrappers import ResidualActionWrapper
+    from baselines.residual import ResidualActionWrapper, make_residual_env
 
     env = ResidualActionWrapper(gym.make("RaibertHopper-v0"), scale=0.3)
-    # or: env = legged_envs.wrappers.make_residual_env("RaibertHopper-v0", scale=0.3)
+    # or: env = make_residual_env("RaibertHopper-v0", scale=0.3)
 
 The wrapper must sit directly on the environment (as made by ``gymnasium.make``), below any
 observation normalization (``VecNormalize``, ``NormalizeObservation``): the expert always
@@ -24,6 +23,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+import legged_envs  # noqa: F401  (registers the suite's ids for make_residual_env)
+from baselines import make_expert
 from legged_envs.base import validate_normalized_action
 
 
@@ -68,8 +69,6 @@ class ResidualActionWrapper(gym.Wrapper):
         if not isinstance(base_space, spaces.Box):
             raise ValueError(f"ResidualActionWrapper needs a Box action space, got {base_space!r}")
         if controller is None:
-            from baselines import make_expert  # lazy: baselines is an optional layer above the envs
-
             controller = make_expert(env)
         self.controller = controller
         self.scale = scale
@@ -136,8 +135,6 @@ def make_residual_env(
     env_id: str, *, scale: float, append_expert_action: bool = False, **env_kwargs: Any
 ) -> ResidualActionWrapper:
     """``ResidualActionWrapper(gymnasium.make(env_id, **env_kwargs), scale=scale, ...)``."""
-    import legged_envs  # noqa: F401  (registers the suite's ids)
-
     return ResidualActionWrapper(gym.make(env_id, **env_kwargs), scale=scale, append_expert_action=append_expert_action)
 
 
