@@ -318,6 +318,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
             "total_mass": float(m.body_subtreemass[m.body("torso").id]),
             "femur_length": float(-m.body("tibia_1").pos[2]),
             "tibia_length": float(-m.site("foot_1").pos[2]),
+            "torso_length": float(2.0 * m.geom("torso_geom").size[1]),
             "foot_radius": self._foot_radius,
             "torque_limit": float(m.actuator("hip_1").ctrlrange[1]),
             "contact_threshold": CONTACT_THRESHOLD,

@@ -173,6 +173,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             "hip_torque_limit": float(m.actuator("hip_torque").ctrlrange[1]),
             "thrust_range": tuple(float(v) for v in m.actuator("leg_thrust").ctrlrange),
             "hip_range": tuple(float(v) for v in m.jnt_range[m.joint("hip").id]),
+            "observation_names": OBSERVATION_NAMES,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),
         }
