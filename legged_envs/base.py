@@ -8,8 +8,12 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
   out-of-range values;
 * a *command* (desired speed) sampled per episode from a configurable range, optionally
   resampled mid-episode, and fixed with ``reset(options={"command": value})``;
-* reward terms that appear one by one in ``info`` (``reward_<name>``) and add up exactly to
-  the reward;
+* reward terms computed unweighted by each robot and multiplied in one place by
+  :attr:`~LeggedMujocoEnv.reward_weights` (term name -> weight, built from the constructor
+  keywords, like the ``reward_config.scales`` of MuJoCo Playground's joystick tasks); the
+  weighted terms appear one by one in ``info`` (``reward_<name>``) and add up exactly to the
+  reward. The speed-tracking term of every robot is the one kernel
+  :meth:`~LeggedMujocoEnv._tracking_term`, ``exp(-|v - v_cmd|^2 / sigma^2)``;
 * fall termination with ``info["termination_reason"]``, and a simulation that becomes
   unstable ends the episode (reason ``"simulation_unstable"``) instead of raising or
   returning NaN;
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -69,6 +74,21 @@ def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarra
     return arr
 
 
+def parse_reward_weights(weights: Mapping[str, Any]) -> dict[str, float]:
+    """The reward weights as a dict of floats (term name -> weight); ``ValueError`` naming the
+    term for a weight that is not a finite number."""
+    parsed = {}
+    for name, weight in weights.items():
+        try:
+            value = float(weight)
+        except (TypeError, ValueError):
+            value = math.nan
+        if not math.isfinite(value):
+            raise ValueError(f"the weight of reward term {name!r} must be a finite number, got {weight!r}")
+        parsed[name] = value
+    return parsed
+
+
 def validate_normalized_action(
     action: Any, shape: tuple[int, ...], label: str, entry_names: tuple[str, ...] | None = None
 ) -> np.ndarray:
@@ -111,6 +131,8 @@ class LeggedMujocoEnv(MujocoEnv):
         observation_size: int,
         command_range: Any,
         command_resample_interval: float | None,
+        reward_weights: Mapping[str, float],
+        tracking_sigma: float,
         reset_noise_scale: float,
         render_mode: str | None,
         width: int,
@@ -132,6 +154,10 @@ class LeggedMujocoEnv(MujocoEnv):
                 "command_resample_interval must be a positive number of seconds or None, "
                 f"got {command_resample_interval!r}"
             )
+        if not (np.isfinite(tracking_sigma) and tracking_sigma > 0):
+            raise ValueError(f"tracking_sigma must be a positive number of m/s, got {tracking_sigma!r}")
+        self._reward_weights = parse_reward_weights(reward_weights)
+        self._tracking_sigma = float(tracking_sigma)
         self._command_range = parse_command_range(command_range, self.command_names)
         self._command_resample_interval = command_resample_interval
         self._reset_noise_scale = float(reset_noise_scale)
@@ -187,6 +213,18 @@ class LeggedMujocoEnv(MujocoEnv):
 
     def _validate_action(self, action: Any) -> np.ndarray:
         return validate_normalized_action(action, self.action_space.shape, "action", self._actuator_names)
+
+    # ----------------------------------------------------------------- reward
+    @property
+    def reward_weights(self) -> dict[str, float]:
+        """Weight of each reward term (copy), keyed by term name: ``info["reward_<name>"]`` is
+        ``reward_weights[name]`` times the unweighted term, and the reward is their sum."""
+        return dict(self._reward_weights)
+
+    def _tracking_term(self, squared_error: float) -> float:
+        """The speed-tracking kernel of every robot, ``exp(-|v - v_cmd|^2 / sigma^2)`` for the
+        squared speed error ``|v - v_cmd|^2`` (1 at zero error, 1/e at ``tracking_sigma``)."""
+        return math.exp(-squared_error / self._tracking_sigma**2)
 
     # ---------------------------------------------------------------- command
     @property
@@ -259,14 +297,15 @@ class LeggedMujocoEnv(MujocoEnv):
         obs = self._get_obs()
         work = np.abs(data.actuator_force * self._actuator_gear * (data.qpos[self._actuator_qposadr] - length_before))
         terms = self._reward_terms(a, work)
-        reward = 0.0
-        for value in terms.values():
-            reward += value
+        weights = self._reward_weights
         info = self._state_info()
         info["command"] = self._command.copy()
         info["actuator_work"] = float(work.sum())
+        reward = 0.0
         for name, value in terms.items():
-            info["reward_" + name] = value
+            weighted = weights[name] * value
+            info["reward_" + name] = weighted
+            reward += weighted
         fall = self._fall_reason()
         if fall is not None:
             info["termination_reason"] = fall
@@ -292,7 +331,7 @@ class LeggedMujocoEnv(MujocoEnv):
         info = self._state_info()
         info["command"] = self._command.copy()
         info["actuator_work"] = 0.0
-        info.update({f"reward_{k}": 0.0 for k in self._reward_term_names()})
+        info.update({f"reward_{k}": 0.0 for k in self._reward_weights})
         info["termination_reason"] = "simulation_unstable"
         info["instability"] = "bad " + "/".join(kinds) if kinds else "state reset by MuJoCo"
         return self._last_obs.copy(), 0.0, True, False, info
@@ -314,10 +353,8 @@ class LeggedMujocoEnv(MujocoEnv):
     def _get_obs(self) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _reward_term_names(self) -> tuple[str, ...]:  # pragma: no cover - abstract
-        raise NotImplementedError
-
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
+        """The unweighted reward terms of this step, keyed as :attr:`reward_weights`."""
         raise NotImplementedError  # pragma: no cover - abstract
 
     def _fall_reason(self) -> str | None:  # pragma: no cover - abstract

@@ -157,11 +157,12 @@ class QuadTrotEnv(LeggedMujocoEnv):
     operator's would. A slow yaw drift therefore changes the world direction of travel but not
     the task; ``info["yaw"]`` reports it (diagnostic only).
 
-    **Reward** = ``tracking + attitude + height + energy + alive``, each in ``info["reward_<name>"]``:
-    ``tracking = w_track exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the true body velocity in the
-    heading frame; ``attitude = -w_att (pitch^2 + roll^2)``; ``height = -w_h (z - z_nominal)^2`` with
-    ``z`` the body's COM height; ``energy = -w_energy sum |F dl|`` (actuator work over the step, J);
-    ``alive = w_alive``.
+    **Reward** = the sum of the terms below times their weights (``reward_weights``: the
+    ``*_reward_weight`` / ``energy_cost_weight`` keywords), each weighted term in
+    ``info["reward_<name>"]``: ``tracking = exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the true
+    body velocity in the heading frame and ``sigma = tracking_sigma``; ``attitude = -(pitch^2 +
+    roll^2)``; ``height = -(z - z_nominal)^2`` with ``z`` the body's COM height; ``energy = -sum
+    |F dl|`` (actuator work over the step, J); ``alive = 1``.
 
     **Termination**: ``"body_tipped"`` (|pitch| or |roll| > ``max_tilt``), ``"body_too_low"`` (COM
     below ``min_height``), ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
@@ -204,15 +205,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         default_camera_config: dict[str, Any] | None = None,
     ):
         self._store_init_kwargs(locals())
-        self._weights = {
-            "tracking": float(tracking_reward_weight),
-            "attitude": float(attitude_reward_weight),
-            "height": float(height_reward_weight),
-            "energy": float(energy_cost_weight),
-            "alive": float(alive_reward_weight),
-        }
         self._include_estimate = bool(include_velocity_estimate)
-        self._tracking_sigma = float(tracking_sigma)
         self._nominal_height = float(nominal_height)
         self._max_tilt = float(max_tilt)
         self._min_height = float(min_height)
@@ -223,6 +216,14 @@ class QuadTrotEnv(LeggedMujocoEnv):
             observation_size=len(names),
             command_range=command_range,
             command_resample_interval=command_resample_interval,
+            reward_weights={
+                "tracking": tracking_reward_weight,
+                "attitude": attitude_reward_weight,
+                "height": height_reward_weight,
+                "energy": energy_cost_weight,
+                "alive": alive_reward_weight,
+            },
+            tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
             render_mode=render_mode,
             width=width,
@@ -443,22 +444,18 @@ class QuadTrotEnv(LeggedMujocoEnv):
         return self._heading_v
 
     # ----------------------------------------------------------------- reward
-    def _reward_term_names(self) -> tuple[str, ...]:
-        return ("tracking", "attitude", "height", "energy", "alive")
-
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        w = self._weights
         vx, vy = self._heading_v
         cx, cy = self._command.tolist()
         ex, ey = vx - cx, vy - cy
         pitch, roll, _ = self._attitude
         dz = float(self.data.qpos[2]) - self._nominal_height
         return {
-            "tracking": w["tracking"] * math.exp(-(ex * ex + ey * ey) / (self._tracking_sigma**2)),
-            "attitude": -w["attitude"] * (pitch * pitch + roll * roll),
-            "height": -w["height"] * dz * dz,
-            "energy": -w["energy"] * float(work.sum()),
-            "alive": w["alive"],
+            "tracking": self._tracking_term(ex * ex + ey * ey),
+            "attitude": -(pitch * pitch + roll * roll),
+            "height": -dz * dz,
+            "energy": -float(work.sum()),
+            "alive": 1.0,
         }
 
     def _fall_reason(self) -> str | None:

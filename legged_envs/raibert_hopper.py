@@ -86,10 +86,12 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     15    command_forward_speed       m/s, the commanded forward speed
     ===== =========================== =====================================================
 
-    **Reward** = ``tracking + alive + upright + energy``, each also in ``info["reward_<name>"]``:
-    ``tracking = w_track * exp(-((v_x - v_cmd) / 0.25)^2)`` with ``v_x`` the true hip velocity;
-    ``alive = w_alive``; ``upright = -w_upright * pitch^2``; ``energy = -w_energy * sum |F dl|``
-    (actuator work over the step, J).
+    **Reward** = ``w_tracking tracking + w_alive alive + w_upright upright + w_energy energy``,
+    each weighted term also in ``info["reward_<name>"]``; the weights (``reward_weights``) are
+    the ``*_reward_weight`` / ``energy_cost_weight`` keywords. ``tracking = exp(-(v_x - v_cmd)^2
+    / sigma^2)`` with ``v_x`` the true hip velocity and ``sigma = tracking_sigma`` (0.25 m/s);
+    ``alive = 1``; ``upright = -pitch^2``; ``energy = -sum |F dl|`` (actuator work over the
+    step, J).
 
     **Termination**: the body tips past ``max_pitch`` (``"body_tipped"``) or the hip falls
     below ``min_hip_height`` (``"body_too_low"``), or the simulation becomes unstable
@@ -126,13 +128,6 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         default_camera_config: dict[str, Any] | None = None,
     ):
         self._store_init_kwargs(locals())
-        self._weights = {
-            "tracking": float(tracking_reward_weight),
-            "alive": float(alive_reward_weight),
-            "upright": float(upright_reward_weight),
-            "energy": float(energy_cost_weight),
-        }
-        self._tracking_sigma = float(tracking_sigma)
         self._max_pitch = float(max_pitch)
         self._min_hip_height = float(min_hip_height)
         super().__init__(
@@ -141,6 +136,13 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             observation_size=len(OBSERVATION_NAMES),
             command_range=command_range,
             command_resample_interval=command_resample_interval,
+            reward_weights={
+                "tracking": tracking_reward_weight,
+                "alive": alive_reward_weight,
+                "upright": upright_reward_weight,
+                "energy": energy_cost_weight,
+            },
+            tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
             render_mode=render_mode,
             width=width,
@@ -261,18 +263,14 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         self._update_estimate()
 
     # ----------------------------------------------------------------- reward
-    def _reward_term_names(self) -> tuple[str, ...]:
-        return ("tracking", "alive", "upright", "energy")
-
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        w = self._weights
-        speed_error = (self.data.qvel[0].item() - self._command[0].item()) / self._tracking_sigma
+        speed_error = self.data.qvel[0].item() - self._command[0].item()
         pitch = self.data.qpos[2].item()
         return {
-            "tracking": w["tracking"] * math.exp(-speed_error * speed_error),
-            "alive": w["alive"],
-            "upright": -w["upright"] * pitch * pitch,
-            "energy": -w["energy"] * work.sum().item(),
+            "tracking": self._tracking_term(speed_error * speed_error),
+            "alive": 1.0,
+            "upright": -pitch * pitch,
+            "energy": -work.sum().item(),
         }
 
     def _fall_reason(self) -> str | None:

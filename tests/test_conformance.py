@@ -164,6 +164,27 @@ def test_reward_is_sum_of_terms_and_info_matches_simulator(env_id):
             break
 
 
+def test_reward_terms_are_weighted_by_the_weight_keywords(env_id):
+    weights = gym.make(env_id).unwrapped.reward_weights
+    keyword = {name: "energy_cost_weight" if name == "energy" else f"{name}_reward_weight" for name in weights}
+    doubled = gym.make(env_id, **{keyword[name]: 2.0 * w for name, w in weights.items()}).unwrapped
+    assert doubled.reward_weights == {name: 2.0 * w for name, w in weights.items()}
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=2)
+    doubled.reset(seed=2)
+    for action in random_actions(env, 20):
+        out, out2 = env.step(action), doubled.step(action)
+        terms = {key: value for key, value in out[4].items() if key.startswith("reward_")}
+        assert terms.keys() == {f"reward_{name}" for name in weights}
+        for key, value in terms.items():
+            assert out2[4][key] == 2.0 * value, key  # exact: a power of two
+        assert out2[1] == 2.0 * out[1]
+        if out[2]:
+            break
+    with pytest.raises(ValueError, match="weight of reward term 'alive'"):
+        gym.make(env_id, alive_reward_weight=float("nan"))
+
+
 def test_command_option_fixes_the_command(env_id):
     env = gym.make(env_id)
     n = len(env.unwrapped.command_names)
