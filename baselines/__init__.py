@@ -20,7 +20,7 @@ from baselines.base import Controller
 #: environment class name -> "module:ControllerClass"
 EXPERTS = {
     "RaibertHopperEnv": "baselines.raibert_hopper:RaibertHopperController",
-    "RabbitRunEnv": "baselines.rabbit_hzd:RabbitHZDController",
+    "RabbitRunEnv": "baselines.rabbit.hzd:RabbitHZDController",
     "QuadTrotEnv": "baselines.quad_trot:QuadTrotController",
 }
 

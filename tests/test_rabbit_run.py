@@ -6,18 +6,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from baselines.rabbit_gait_design import DesignSettings
-from baselines.rabbit_hzd import (
-    C_THETA,
-    RabbitDynamics,
-    RabbitHZDController,
-    bezier,
-    evaluate_expert,
-    load_gaits,
-    model_key,
-    rollout,
-    stride_metrics,
-)
+from baselines.rabbit.bezier import bezier
+from baselines.rabbit.dynamics import C_THETA, RabbitDynamics
+from baselines.rabbit.evaluate import evaluate_expert, rollout, stride_metrics
+from baselines.rabbit.gait_design import DesignSettings
+from baselines.rabbit.gaits import load_gaits, model_key
+from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import OBSERVATION_NAMES, RabbitRunEnv
 
@@ -191,7 +185,7 @@ def test_closed_loop_keeps_running(run_1ms, env):
 @pytest.mark.parametrize("which", [0, -1], ids=["slowest", "fastest"])
 def test_expert_runs_at_the_ends_of_the_family(gaits, which):
     """12 running steps at the slowest and the fastest shipped gait (200-step runs at every
-    gait: ``python -m baselines.rabbit_hzd``); tolerance 0.03 m/s as in the issue (measured
+    gait: ``python -m baselines.rabbit.evaluate``); tolerance 0.03 m/s as in the issue (measured
     +0.002 m/s at 0.5 m/s and -0.001 m/s at 1.5 m/s over 10 strides)."""
     v = gaits[which].speed
     r = evaluate_expert(v, steps=12, seed=1)
@@ -238,7 +232,7 @@ def test_stored_gaits_satisfy_their_constraints(torso_mass):
 
 
 def test_stored_gait_is_periodic_in_the_design_model(gaits):
-    from baselines.rabbit_gait_design import GaitProblem
+    from baselines.rabbit.gait_design import GaitProblem
 
     g = gaits[len(gaits) // 2]
     prob = GaitProblem(g.info["target_speed"], DesignSettings(**g.info["settings"]))
@@ -263,7 +257,7 @@ def test_expert_runs_the_17kg_torso_of_the_running_study():
     ],
 )
 def test_gait_design_rejects_bad_settings(argv, message, capsys):
-    from baselines.rabbit_gait_design import main
+    from baselines.rabbit.gait_design import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--speeds", "1.0", *argv])
@@ -275,7 +269,7 @@ def test_expert_changes_speed_between_strides():
     """The command steps from 0.7 to 1.0 m/s mid-run; the expert switches gait at the next
     landing and the stride speeds settle at the new command (measured: 0.698 m/s before,
     within 0.025 m/s of 1.0 from the fourth stride after the step, mean 1.011 m/s)."""
-    from baselines.rabbit_hzd import stride_speeds
+    from baselines.rabbit.evaluate import stride_speeds
 
     e = RabbitRunEnv()
     ctrl = RabbitHZDController(e.design_constants)
@@ -302,7 +296,7 @@ def test_expert_changes_speed_between_strides():
 
 
 def test_expert_evaluation_rejects_too_few_steps(capsys):
-    from baselines.rabbit_hzd import main
+    from baselines.rabbit.evaluate import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--steps", "2"])

@@ -2,12 +2,12 @@
 
 Run as (each shipped gait stores the command and the settings that produced it)::
 
-    python -m baselines.rabbit_gait_design --speeds 0.58 0.5 0.75 1.0 \
+    python -m baselines.rabbit.gait_design --speeds 0.58 0.5 0.75 1.0 \
         --out baselines/data/rabbit_gaits.json
-    python -m baselines.rabbit_gait_design --speeds 1.1 1.2 --setting torque_max=95 \
+    python -m baselines.rabbit.gait_design --speeds 1.1 1.2 --setting torque_max=95 \
         --setting joint_speed=4.8 --start-from baselines/data/rabbit_gaits.json \
         --out baselines/data/rabbit_gaits.json
-    python -m baselines.rabbit_gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
+    python -m baselines.rabbit.gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
         --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
 
 Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
@@ -25,7 +25,7 @@ Design margins: 90 N m and 4.5 rad/s for the 12 kg gaits up to 1.0 m/s, 95 N m a
 (6.5 rad/s where relaxed) for the others (the closed loop saturates the torque at 100 N m).
 
 **Design model.** The MuJoCo model itself (the controller's contact-free copy,
-:class:`baselines.rabbit_hzd.RabbitDynamics`): stance = the rigid model with the stance foot as
+:class:`baselines.rabbit.dynamics.RabbitDynamics`): stance = the rigid model with the stance foot as
 a holonomic constraint and the virtual constraints enforced (the closed loop of the expert's
 stance controller, integrated with RK4 on a fixed grid in theta_s, so the stance ends exactly
 at theta_s^-); flight = free dynamics with the time-scaled constraints, integrated with RK4 on
@@ -65,17 +65,9 @@ from typing import Any
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from baselines.rabbit_hzd import (
-    C_THETA,
-    SWAP_Q,
-    Gait,
-    RabbitDynamics,
-    bezier_coefficients,
-    bezier_eval,
-    gaits_path,
-    load_gaits,
-    model_key,
-)
+from baselines.rabbit.bezier import bezier_coefficients, bezier_eval
+from baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
+from baselines.rabbit.gaits import Gait, gaits_path, load_gaits, model_key, store_gait
 from legged_envs.base import asset_path
 
 MS = 5  # stance Bézier degree (m_s)
@@ -706,22 +698,14 @@ def main(argv: list[str] | None = None) -> int:
     if args.start_vector is not None:
         start = GaitProblem(args.speeds[0], settings).to_gait(np.load(args.start_vector))
     out = args.out or gaits_path()
-    command = "python -m baselines.rabbit_gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
 
     def save(gait: Gait) -> None:
-        data = {"default_family": key, "families": {}}
-        if out.exists():
-            data = json.loads(out.read_text())
-        fam = data["families"].setdefault(key, {"gaits": []})
-        old = {round(g["info"]["target_speed"], 3): g for g in fam["gaits"]}
         if gait.info.get("feasible"):
             gait.info["command"] = command
             gait.info["settings"] = asdict(settings)
             gait.info["relaxed_limits"] = settings.relaxed_limits()
-            old[round(gait.info["target_speed"], 3)] = gait.to_dict()
-        fam["gaits"] = [old[k] for k in sorted(old)]
-        out.parent.mkdir(parents=True, exist_ok=True)
-        out.write_text(json.dumps(data, indent=1))
+            store_gait(out, key, gait)
 
     design_family(args.speeds, settings, args.maxiter, start, on_result=save)
     print(f"wrote {out}")

@@ -24,12 +24,18 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
 
 from __future__ import annotations
 
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from baselines.rabbit_hzd import C_THETA, SWAP_Q, Gait, RabbitHZDController
+from baselines.rabbit.dynamics import C_THETA, SWAP_Q
+from baselines.rabbit.gaits import Gait, load_gaits, model_key
+from baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.rabbit_run import RabbitRunEnv
 
 SECTION_PERTURB = np.array([5e-3] * 5 + [2e-2] * 5)
 
@@ -290,8 +296,6 @@ def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "")
 
 def _analyze_job(args: tuple) -> dict[str, Any]:
     speed, torso_mass, regulator = args
-    from legged_envs.rabbit_run import RabbitRunEnv
-
     env = RabbitRunEnv(torso_mass=torso_mass)
     kwargs = {} if regulator else {"speed_gain": 0.0}
     ctrl = RabbitHZDController(env.design_constants, **kwargs)
@@ -306,14 +310,8 @@ def _analyze_job(args: tuple) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m baselines.rabbit_poincare``: fixed point, restricted-map slope and Jacobian
+    """``python -m baselines.rabbit.poincare``: fixed point, restricted-map slope and Jacobian
     eigenvalues of the MuJoCo closed loop at several speeds, next to the published slopes."""
-    import argparse
-    import json
-    from concurrent.futures import ProcessPoolExecutor
-
-    from baselines.rabbit_hzd import load_gaits, model_key
-
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
     ap.add_argument("--torso-mass", type=float, default=12.0)

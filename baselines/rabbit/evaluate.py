@@ -1,0 +1,402 @@
+"""Closed-loop evaluation of RABBIT's HZD expert on ``RabbitRun-v0`` (seed 003, Sec. 4.4).
+
+:func:`rollout` runs the expert and records a trace with the controller's phase, stance leg,
+outputs and the simulator's ground reaction forces; :func:`stride_metrics` measures the
+Sec. 4.4 quantities on it; :func:`evaluate_expert` and :func:`push_recovery` are the runs of
+``python -m baselines.rabbit.evaluate``, whose table is reported in ``reports/rabbit/closed_loop.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from baselines.rabbit.gaits import load_gaits, model_key
+from baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.rabbit_run import RabbitRunEnv
+
+
+def rollout(
+    env: Any,
+    controller: RabbitHZDController,
+    n_steps: int,
+    command: float | None = None,
+    seed: int | None = 0,
+    record: bool = True,
+    push: tuple[float, float] | None = None,
+    stop_on_termination: bool = True,
+    contact_forces: bool = True,
+    max_landings: int | None = None,
+) -> dict[str, Any]:
+    """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
+
+    ``push = (time_s, impulse_Ns)``: a horizontal impulse applied to the torso at that time (as
+    a force over one control period). Returns a dict of equal-length arrays (``time``, ``obs``,
+    ``action``, every scalar info key, controller ``phase`` (1 stance, 0 flight),
+    ``stance_leg``, ``y`` (T x 4), applied ``torque`` (T x 4), stance ``grf`` from the
+    simulator (T x 2 per foot: tangential, normal)) plus ``terminated``, ``steps``.
+    ``max_landings``: stop after that many landings (running steps) of the controller."""
+    base = env.unwrapped
+    options = None if command is None else {"command": command}
+    obs, info = env.reset(seed=seed, options=options)
+    controller.reset()
+    trace: dict[str, list] = {
+        "time": [],
+        "obs": [],
+        "action": [],
+        "phase": [],
+        "stance_leg": [],
+        "y": [],
+        "torque": [],
+        "grf_1": [],
+        "grf_2": [],
+    }
+    terminated = False
+    torso = base.model.body("torso").id
+    foot_geoms = [base.model.geom("foot_1").id, base.model.geom("foot_2").id]
+    force6 = np.zeros(6)
+    k = 0
+    n_events = landings = 0
+    for k in range(n_steps):
+        action = controller.act(obs)
+        if push is not None:
+            t_push, impulse = push
+            on = abs(k * base.dt - t_push) < 0.5 * base.dt
+            base.data.xfrc_applied[torso, 0] = impulse / base.dt if on else 0.0
+        obs_next, _, terminated, truncated, info = env.step(action)
+        if record:
+            trace["time"].append(base.data.time)
+            trace["obs"].append(obs_next)
+            trace["action"].append(action)
+            trace["phase"].append(1.0 if controller.phase == "stance" else 0.0)
+            trace["stance_leg"].append(float(controller.stance_leg))
+            trace["y"].append(controller.y.copy())
+            trace["torque"].append(base.data.actuator_force.copy())
+            grf = np.zeros((2, 2))
+            d = base.data
+            for c in range(d.ncon if contact_forces else 0):
+                con = d.contact[c]
+                for leg in (0, 1):
+                    if foot_geoms[leg] in (con.geom1, con.geom2):
+                        mujoco.mj_contactForce(base.model, d, c, force6)
+                        # contact frame: normal first; the plane's normal is +z
+                        frame = con.frame.reshape(3, 3)
+                        f_world = frame.T @ force6[:3]
+                        sign = 1.0 if con.geom2 == foot_geoms[leg] else -1.0
+                        grf[leg] += sign * f_world[[0, 2]]
+            trace["grf_1"].append(grf[0])
+            trace["grf_2"].append(grf[1])
+            for key, value in info.items():
+                if np.isscalar(value) and not isinstance(value, str):
+                    trace.setdefault(key, []).append(float(value))
+        obs = obs_next
+        if terminated and stop_on_termination:
+            break
+        if max_landings is not None and len(controller.events) > n_events:
+            n_events = len(controller.events)
+            landings += controller.events[-1][1] == "landing"
+            if landings >= max_landings:
+                break
+        if truncated:
+            break
+    if push is not None:
+        base.data.xfrc_applied[torso] = 0.0
+    out: dict[str, Any] = {}
+    n = len(trace["time"])
+    for key, values in trace.items():
+        if len(values) == n:
+            out[key] = np.array(values)
+    out["terminated"] = bool(terminated)
+    out["termination_reason"] = info.get("termination_reason")
+    out["steps"] = k + 1
+    out["events"] = list(controller.events)
+    return out
+
+
+def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> dict[str, Any]:
+    """The Sec. 4.4 quantities measured on a closed-loop trace of :func:`rollout`.
+
+    Strides are delimited by the controller's landing events; the first ``skip_strides``
+    (start-up from the launch state) are left out. Friction ratio = |F_t| / F_n of the
+    simulator's contact force on the stance foot (samples with F_n > 50 N, the impact
+    included); swing clearance = lowest swing-foot point during stance, after the impact;
+    approach angle = landing-foot velocity direction from vertical in the step before touchdown.
+    """
+    t = trace["time"]
+    landings = [tt for tt, ev in trace["events"] if ev == "landing"]
+    takeoffs = [tt for tt, ev in trace["events"] if ev == "takeoff"]
+    if len(landings) < skip_strides + 2:
+        return {"strides": 0}
+    t0, t1 = landings[skip_strides], landings[-1]
+    sel = (t > t0 + 1e-9) & (t <= t1 + 1e-9)
+    x = trace["x_position"]
+    n_str = len(landings) - 1 - skip_strides
+    speed = (np.interp(t1, t, x) - np.interp(t0, t, x)) / (t1 - t0)
+    flight_times = []
+    for tl in landings[skip_strides + 1 :]:
+        prev = [to for to in takeoffs if to < tl]
+        if prev:
+            flight_times.append(tl - prev[-1])
+    stride = (t1 - t0) / n_str
+    phase = trace["phase"][sel]
+    leg = trace["stance_leg"][sel].astype(int)
+    obs = trace["obs"][sel]
+    grf = np.stack([trace["grf_1"][sel], trace["grf_2"][sel]], axis=1)  # (T, 2 legs, (t, n))
+    idx = np.arange(len(leg))
+    g_st = grf[idx, leg]
+    loaded = g_st[:, 1] > 50.0
+    friction = float(np.max(np.abs(g_st[loaded, 0]) / g_st[loaded, 1])) if loaded.any() else float("nan")
+    heights = np.stack([trace["foot_1_height"][sel], trace["foot_2_height"][sel]], axis=1)
+    swing_h = heights[idx, 1 - leg]
+    in_stance = phase > 0.5
+    # the first 20 ms after a landing belong to the impact / leg exchange
+    t_sel = t[sel]
+    after_impact = np.ones_like(in_stance)
+    for tl in landings:
+        after_impact &= ~((t_sel > tl) & (t_sel < tl + 0.02))
+    clearance = float(swing_h[in_stance & after_impact].min())
+    approach = []
+    xs = np.stack([trace["foot_1_x"], trace["foot_2_x"]], axis=1)
+    hs = np.stack([trace["foot_1_height"], trace["foot_2_height"]], axis=1)
+    legs_all = trace["stance_leg"].astype(int)
+    for tl in landings[skip_strides:]:
+        k = int(np.searchsorted(t, tl - 1e-9))  # the sample in which the contact appeared
+        if k < 2 or k + 1 >= len(t):
+            continue
+        lg = legs_all[k + 1]  # relabeled at the next control step
+        vx = (xs[k - 1, lg] - xs[k - 2, lg]) / dt
+        vz = (hs[k - 1, lg] - hs[k - 2, lg]) / dt
+        approach.append(float(np.degrees(np.arctan2(abs(vx), -vz))))
+    torque = trace["torque"][sel]
+    return {
+        "strides": n_str,
+        "average_speed": float(speed),
+        "stride_time": float(stride),
+        "flight_time": float(np.mean(flight_times)),
+        "flight_fraction": float(np.mean(flight_times) / stride),
+        "peak_torque": float(np.abs(torque).max()),
+        "peak_torque_outside_impact": float(np.abs(torque[after_impact]).max()),
+        "torque_p99": float(np.percentile(np.abs(torque), 99)),
+        "max_friction_ratio": friction,
+        "min_swing_clearance": clearance,
+        "max_approach_angle_deg": float(max(approach)) if approach else float("nan"),
+        "peak_joint_speed": float(np.abs(obs[:, 6:10]).max()),
+        "knee_range": [float(obs[:, [2, 4]].min()), float(obs[:, [2, 4]].max())],
+        "hip_range": [float(obs[:, [1, 3]].min()), float(obs[:, [1, 3]].max())],
+        "max_abs_y_end_of_stance": float(
+            max(
+                np.abs(trace["y"][max(int(np.searchsorted(t, tt - 1e-9)) - 1, 0)]).max()
+                for tt in takeoffs
+                if t0 < tt < t1
+            )
+        ),
+    }
+
+
+def stride_speeds(trace: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """(landing times, average hip speed of each stride between successive landings)."""
+    landings = np.array([tt for tt, ev in trace["events"] if ev == "landing"])
+    if len(landings) < 2:
+        return landings, np.zeros(0)
+    x = np.interp(landings, trace["time"], trace["x_position"])
+    return landings, np.diff(x) / np.diff(landings)
+
+
+def saturated_fraction(trace: dict[str, Any], controller: RabbitHZDController) -> float:
+    """Share of the control periods of a :func:`rollout` trace with a joint at the saturation."""
+    return float(np.mean(np.abs(trace["torque"]).max(axis=1) >= controller.torque_saturation - 1e-6))
+
+
+def evaluate_expert(
+    speed: float,
+    steps: int = 201,
+    seed: int = 0,
+    env_kwargs: dict[str, Any] | None = None,
+    controller_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Run the expert for ``steps`` running steps (landings) at the command ``speed``.
+
+    Returns ``survived``, ``steps`` (landings reached), ``termination_reason``, the
+    :func:`stride_metrics` of the run (Sec. 4.4 quantities measured on the MuJoCo closed loop,
+    the first two start-up strides left out), ``speed_error`` (average speed minus command) and
+    ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
+    env = RabbitRunEnv(**(env_kwargs or {}))
+    ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
+    nearest = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info["design_metrics"]
+    stride_time = nearest["stance_time"] + nearest["flight_time"]
+    n_max = int(np.ceil(1.5 * (steps + 3) * stride_time / env.dt))
+    trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1)
+    env.close()
+    n_landings = sum(ev == "landing" for _, ev in trace["events"])
+    metrics = stride_metrics(trace, env.dt)
+    return {
+        "command": float(speed),
+        "seed": int(seed),
+        "survived": not trace["terminated"] and n_landings >= steps,
+        "steps": int(n_landings),
+        "termination_reason": trace["termination_reason"],
+        "seconds": float(trace["time"][-1]),
+        "speed_error": metrics.get("average_speed", float("nan")) - float(speed),
+        "torque_saturated_fraction": saturated_fraction(trace, ctrl),
+        **metrics,
+    }
+
+
+def push_recovery(
+    speed: float,
+    impulse: float,
+    seed: int = 0,
+    push_time: float = 4.0,
+    after: float = 8.0,
+    tolerance: float = 0.03,
+    env_kwargs: dict[str, Any] | None = None,
+    controller_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """A horizontal push of ``impulse`` N s on the torso at ``push_time`` s (one control period).
+
+    ``survived``: no fall within ``after`` s of the push; ``recovered``: the last three strides
+    average within ``tolerance`` m/s of the speed of the three strides before the push;
+    ``strides_to_recover``: strides after the push until every later stride speed is within
+    2 ``tolerance`` of that pre-push speed (NaN if never)."""
+    env = RabbitRunEnv(**(env_kwargs or {}))
+    ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
+    trace = rollout(
+        env, ctrl, int(round((push_time + after) / env.dt)), command=speed, seed=seed, push=(push_time, impulse)
+    )
+    env.close()
+    landings, v = stride_speeds(trace)
+    before = v[(landings[1:] <= push_time)][-3:]
+    after_push = v[landings[:-1] > push_time]
+    v_ref = float(np.mean(before)) if len(before) else float("nan")
+    survived = not trace["terminated"]
+    recovered = bool(survived and len(after_push) >= 3 and abs(np.mean(after_push[-3:]) - v_ref) <= tolerance)
+    off = np.flatnonzero(np.abs(after_push - v_ref) > 2 * tolerance)
+    strides = float(off[-1] + 1) if len(off) else 0.0
+    if not recovered or (len(off) and off[-1] >= len(after_push) - 1):
+        strides = float("nan")
+    return {
+        "command": float(speed),
+        "impulse": float(impulse),
+        "seed": int(seed),
+        "survived": survived,
+        "recovered": recovered,
+        "pre_push_speed": v_ref,
+        "strides_to_recover": strides,
+        "termination_reason": trace["termination_reason"],
+    }
+
+
+def largest_push(
+    speed: float,
+    direction: float,
+    seed: int = 0,
+    step: float = 2.5,
+    max_impulse: float = 40.0,
+    **kwargs: Any,
+) -> dict[str, Any]:
+    """Largest push (multiples of ``step`` N s, sign ``direction``) the expert recovers from;
+    pushes are tried in increasing size until the first one it does not recover from."""
+    best: dict[str, Any] | None = None
+    tried = []
+    impulse = step
+    while impulse <= max_impulse + 1e-9:
+        r = push_recovery(speed, direction * impulse, seed=seed, **kwargs)
+        tried.append(r)
+        if not r["recovered"]:
+            break
+        best = r
+        impulse += step
+    return {"largest": best, "first_failure": tried[-1] if not tried[-1]["recovered"] else None}
+
+
+def _evaluate_job(args: tuple) -> dict[str, Any]:
+    kind, speed, seed, steps, env_kwargs = args
+    if kind == "run":
+        return evaluate_expert(speed, steps=steps, seed=seed, env_kwargs=env_kwargs)
+    return {"command": speed, "seed": seed, "direction": kind, **largest_push(speed, kind, seed, env_kwargs=env_kwargs)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.rabbit.evaluate``: the long closed-loop evaluation of the expert
+    (200+ running steps per shipped gait and seed, the Sec. 4.4 table, pushes)."""
+    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
+    ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--steps", type=int, default=201, help="running steps (landings) per run")
+    ap.add_argument("--torso-mass", type=float, default=12.0)
+    ap.add_argument(
+        "--push-speeds", type=float, nargs="*", default=[], help="commands at which to find the largest pushes (seed 0)"
+    )
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
+    args = ap.parse_args(argv)
+    if args.steps < 3:
+        ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
+    env_kwargs = {"torso_mass": args.torso_mass}
+    env = RabbitRunEnv(**(env_kwargs or {}))
+    shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
+    env.close()
+    speeds = args.speeds or shipped
+    jobs = [("run", v, s, args.steps, env_kwargs) for v in speeds for s in args.seeds]
+    jobs += [(d, v, 0, 0, env_kwargs) for v in args.push_speeds for d in (1.0, -1.0)]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = list(pool.map(_evaluate_job, jobs))
+    runs = [r for r in results if "survived" in r]
+    print(f"RabbitRun-v0 expert, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
+    print()
+    print(
+        "| command (m/s) | runs without fall | steps | speed error (m/s) | flight fraction | peak torque (N m) "
+        "| time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for v in speeds:
+        rs = [r for r in runs if r["command"] == v]
+        ok = [r for r in rs if r.get("strides", 0)]
+
+        def worst(key, fn=max, rs=ok):
+            vals = [r[key] for r in rs if np.isfinite(r[key])]
+            return fn(vals) if vals else float("nan")
+
+        print(
+            f"| {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} | {min(r['steps'] for r in rs)} "
+            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {worst('flight_fraction', min):.3f} "
+            f"| {worst('peak_torque'):.1f} | {worst('torque_saturated_fraction'):.4f} "
+            f"| {worst('max_friction_ratio'):.3f} | {worst('min_swing_clearance', min):.3f} "
+            f"| {worst('max_approach_angle_deg'):.1f} | {worst('peak_joint_speed'):.2f} |"
+        )
+    print()
+    print(
+        "limits (Sec. 4.4): |error| <= 0.03, flight >= 0.25, torque < 100, friction < 0.7, clearance > 0.07, "
+        "approach < 45, joint speed < 5; worst value over seeds shown"
+    )
+    pushes = [r for r in results if "direction" in r]
+    if pushes:
+        print()
+        print(
+            "| command (m/s) | direction | largest push recovered (N s) | strides to recover "
+            "| next push (N s) | next push: fell or not recovered |"
+        )
+        print("|---|---|---|---|---|---|")
+        for r in pushes:
+            best, fail = r["largest"], r["first_failure"]
+            print(
+                f"| {r['command']:.2f} | {'forward' if r['direction'] > 0 else 'backward'} "
+                f"| {abs(best['impulse']) if best else 0:.1f} "
+                f"| {best['strides_to_recover'] if best else float('nan'):.0f} "
+                f"| {abs(fail['impulse']) if fail else float('nan'):.1f} "
+                f"| {('not recovered' if fail['survived'] else 'fell') if fail else '-'} |"
+            )
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(json.dumps(results, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,337 @@
+"""HZD running controller for RABBIT (seed 003, Sec. 3), the expert of ``RabbitRun-v0``.
+
+Equation numbers refer to seed 003 (Morris, Westervelt, Chevallereau, Buche, Grizzle,
+"Achieving Bipedal Running with RABBIT: Six Steps toward Infinity", 2006).
+
+Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
+
+* **Stance** (Sec. 3.3): virtual constraints ``y = q_b - h_{d,s}[a_s](theta_s(q))`` (eq. 10a) with
+  ``theta_s = pitch + hip_st + knee_st / 2``, the absolute angle of the line from the stance foot
+  to the hip (femur and tibia are equally long), monotonic over stance. ``h_{d,s}`` is a Bézier
+  polynomial in ``s = (theta_s - theta_s^+) / (theta_s^- - theta_s^+)`` whose control points
+  alpha_0..alpha_M fix the boundary values of eq. (12): ``h(theta^+) = a_{s,0} = alpha_0``,
+  ``h'(theta^+) = a_{s,1} = M (alpha_1 - alpha_0) / Delta``, ``h'(theta^-) = a_{s,M-1} =
+  M (alpha_M - alpha_{M-1}) / Delta``, ``h(theta^-) = a_{s,M} = alpha_M``.
+  The outputs are zeroed by input-output linearization on the model's dynamics
+  (``mj_fullM``/``qfrc_bias`` of the controller's own copy of the MuJoCo model, the stance foot
+  held as a holonomic constraint), ``y'' = v`` with a high-gain PD or the finite-time
+  controller of Bhat and Bernstein (ref. [1] of the seed). Takeoff is the control decision
+  ``theta_s = theta_s^-`` (Sec. 3.6).
+* **Flight** (Sec. 3.4): time-scaled virtual constraints (eqs. 10b, 14, 15),
+  ``theta_f = t_f / T_f``, with the flight time ``T_f`` estimated at takeoff by eq. (17) from the
+  centre of mass height and vertical velocity at takeoff and the design landing height
+  ``y_{cm,f}^{-*}``; input-output linearization of the free-flight dynamics.
+* **Takeoff update** (eq. 17, Sec. 3.6): ``a_f`` is set at takeoff; the first two control
+  points continue the measured joint positions and velocities (on the periodic orbit these
+  equal a_{f,0}^*, a_{f,1}^* of eq. (22)), the others are the design values.
+* **Landing update** (eq. 16, Sec. 3.5): at touchdown of the swing foot the legs are
+  relabeled (eq. 6) and ``a_{s,0} = q_b^+``, ``theta_s^+ = theta_s(q^+)`` (the measured
+  post-impact configuration), the remaining coefficients at their design values, so that the
+  stance constraints hold at the start of stance.
+
+Additions to the paper's controller, needed in MuJoCo and documented where they act:
+
+* the (soft, ~2 ms) impact is sampled after it is over: from touchdown until the landing foot
+  has stopped (boom hip velocity + leg kinematics, at most 5 control periods) the last flight
+  torque is held, then eq. (16) is applied to the measured post-impact state;
+* ``landing_velocity_update`` (default on): a_{s,1} is matched to the measured post-impact
+  velocity as well, so that ydot = 0 at the start of stance (eq. 16 keeps a_{s,1}^*);
+* past the planned flight time the flight constraints continue along the landing direction;
+* a stride-to-stride speed regulator (``speed_gain``): foot placement, the landing hip moved
+  forward in proportion to the last stride's speed excess (at 0.58 m/s the HZD controller
+  alone is slowly unstable in MuJoCo; with the regulator it converges: :mod:`baselines.rabbit.poincare`);
+* ``torque_saturation`` (default 100 N m, the design limit of Sec. 4.4; the actuators take
+  150 N m): the commanded torque is clipped there, which acts only in the landing transient.
+
+The controller reads only the observation (joint encoders, torso angle and rate, foot contact
+switches, command). Its model copy (compiled from the environment's XML with the same
+keywords) supplies the mass matrix, bias forces and kinematics; base velocities are not read:
+in stance they follow from the fixed stance foot, in flight they do not enter the joint
+dynamics (Galilean invariance).
+
+**Measured** (``python -m baselines.rabbit.evaluate``, 201 running steps per run, seeds 0-2, every
+shipped gait of the 12 kg and the 17 kg families): no falls; average speed within 0.02 m/s of
+the command; flight 27-41 % of the stride; the Sec. 4.4 quantities of the running robot are
+tabled next to their limits (the landing approach reaches 45.9 deg against 45 deg, joint
+speeds 5.1 rad/s against 5 rad/s, and 6.8 rad/s on the 1.3-1.5 m/s gaits designed with that
+limit relaxed).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Controller
+from baselines.rabbit.bezier import bezier_coefficients, bezier_eval
+from baselines.rabbit.dynamics import C_THETA, SWAP_Q, SWAP_U, RabbitDynamics
+from baselines.rabbit.gaits import Gait, interpolate_gait, load_gaits, model_key
+
+
+def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> np.ndarray:
+    """v for y'' = v: high-gain PD (Kp = 1/eps^2, Kd = 2/eps) or the finite-time controller
+    psi_alpha of Bhat and Bernstein (seed ref. [1]), scaled by eps as in Westervelt et al."""
+    if kind == "pd":
+        return -y / eps**2 - 2.0 * dy / eps
+    x1, x2 = y, eps * dy
+    phi = x1 + np.sign(x2) * np.abs(x2) ** (2 - alpha) / (2 - alpha)
+    psi = -np.sign(x2) * np.abs(x2) ** alpha - np.sign(phi) * np.abs(phi) ** (alpha / (2 - alpha))
+    return psi / eps**2
+
+
+class RabbitHZDController(Controller):
+    """The HZD running controller of seed 003 (Sec. 3) for ``RabbitRunEnv``.
+
+    Public state for tests and plots: ``phase`` ("stance" or "flight"), ``stance_leg`` (0 for
+    leg 1, 1 for leg 2), ``y`` and ``dy`` (the virtual-constraint output of the last step),
+    ``theta`` (theta_s in stance, theta_f in flight), ``gait`` (the gait in use), ``events``
+    (list of (time, event) with event in "takeoff", "landing").
+    """
+
+    def __init__(
+        self,
+        design_constants: dict[str, Any],
+        gaits: list[Gait] | None = None,
+        eps_stance: float = 0.04,
+        eps_flight: float = 0.04,
+        output_control: str = "pd",
+        finite_time_alpha: float = 0.9,
+        gait_file: str | None = None,
+        max_impact_steps: int = 5,
+        impact_end_speed: float = 0.1,
+        landing_velocity_update: bool = True,
+        speed_gain: float = 0.15,
+        max_speed_bias: float = 0.15,
+        torque_saturation: float | None = 100.0,
+    ):
+        super().__init__(design_constants)
+        c = self.constants
+        self.dyn = RabbitDynamics(
+            c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
+        )
+        self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
+        self.eps_stance = float(eps_stance)
+        self.eps_flight = float(eps_flight)
+        self.output_control = output_control
+        self.alpha_ft = float(finite_time_alpha)
+        self.max_impact_steps = int(max_impact_steps)
+        self.landing_velocity_update = bool(landing_velocity_update)
+        self.speed_gain = float(speed_gain)
+        self.max_speed_bias = float(max_speed_bias)
+        self.impact_end_speed = float(impact_end_speed)
+        self.torque_limit = float(c["torque_limit"])
+        # the gaits are designed under 100 N m (Sec. 4.4) while the actuators take 150 N m; the
+        # landing transient (soft impact, leg exchange) can ask for more than the design limit
+        # for a few milliseconds, so the command is saturated there (None: actuator limit only)
+        self.torque_saturation = self.torque_limit if torque_saturation is None else float(torque_saturation)
+        if not 0.0 < self.torque_saturation <= self.torque_limit:
+            raise ValueError(
+                f"torque_saturation must lie in (0, {self.torque_limit}] N m (the actuator limit); "
+                f"got {torque_saturation!r}"
+            )
+        names = list(c["observation_names"])
+        self._i = {n: names.index(n) for n in names}
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase = "stance"
+        self.stance_leg = 0
+        self.time = 0.0
+        self.gait: Gait | None = None
+        self.a_s: dict[str, Any] | None = None
+        self.a_f: dict[str, Any] | None = None
+        self.y = np.zeros(4)
+        self.dy = np.zeros(4)
+        self.theta = 0.0
+        self.events: list[tuple[float, str]] = []
+        self.last_u = np.zeros(4)
+        self.t_flight = 0.0
+        self._impact_steps: int | None = None
+        self.speed_bias = 0.0
+        self._stride_speed_sum = 0.0
+        self._stride_samples = 0
+
+    # ---------------------------------------------------------- observation helpers
+    def _state(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qd) in relabeled model coordinates (stance/first leg = leg 1 of the copy).
+
+        Base x is set to 0 and z to the measured hip height; base velocities are filled in
+        by the caller (stance) or set to 0 (flight)."""
+        q = np.zeros(7)
+        qd = np.zeros(7)
+        q[1] = obs[10]
+        q[2:7] = obs[0:5]
+        qd[2:7] = obs[5:10]
+        if self.stance_leg == 1:
+            q = q[SWAP_Q]
+            qd = qd[SWAP_Q]
+        return q, qd
+
+    def _stance_base_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        self.dyn.set_position(q)
+        J = self.dyn.foot_jac(0)
+        qd = qd.copy()
+        qd[0:2] = -J[:, 2:] @ qd[2:]  # the stance foot does not move (J[:, :2] = I)
+        return qd
+
+    # --------------------------------------------------------------- transitions
+    def _begin_stance(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
+        """Landing update w_f^s, eq. (16): a_{s,0} = q_b^+, theta^+ = theta_s(q^+).
+
+        With ``landing_velocity_update`` (and ``qd`` given) a_{s,1} is also matched to the
+        measured post-impact velocity, a_{s,1} = qdot_b^+ / thetadot^+, so that ydot = 0 at
+        the start of stance too (eq. 16 keeps a_{s,1} = a_{s,1}^*; on the periodic orbit of
+        the rigid model the two coincide)."""
+        g = self.gait
+        th_plus = float(C_THETA @ q)
+        th_minus = g.theta_minus
+        if th_minus - th_plus < 0.05:  # degenerate landing far behind: keep a usable stance
+            th_plus = th_minus - 0.05
+        m = g.alpha_s.shape[1] - 1
+        alpha = g.alpha_s.copy()
+        alpha[:, 0] = q[3:7]
+        a_s1 = g.a_s1
+        if qd is not None and self.landing_velocity_update:
+            th_dot = float(C_THETA @ qd)
+            if th_dot > 0.2:
+                a_s1 = qd[3:7] / th_dot
+        alpha[:, 1] = alpha[:, 0] + a_s1 * (th_minus - th_plus) / m
+        self.a_s = {
+            "alpha": alpha,
+            "coeffs": bezier_coefficients(alpha),
+            "theta_plus": th_plus,
+            "theta_minus": th_minus,
+        }
+        self.phase = "stance"
+
+    def _begin_flight(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """Takeoff update w_s^f, eq. (17): T_f from the CoM state at takeoff; a_f (eq. 22)."""
+        g = self.gait
+        self.dyn.set_position(q)
+        foot = self.dyn.foot_pos(0)
+        y_cm = self.dyn.com()[1] - foot[1]  # CoM height above the stance foot's centre
+        dy_cm = float((self.dyn.com_jac() @ qd)[1])
+        grav = self.dyn.gravity
+        disc = dy_cm**2 - 2 * grav * (g.y_cm_minus - y_cm)
+        t_f = (dy_cm + np.sqrt(max(disc, 0.0))) / grav
+        t_f = float(max(t_f, 0.04))
+        m = g.alpha_f.shape[1] - 1
+        alpha = g.alpha_f.copy()
+        alpha[:, 0] = q[3:7]
+        alpha[:, 1] = q[3:7] + qd[3:7] * t_f / m
+        alpha[2, -2:] -= self.speed_bias  # landing hip further forward when running too fast
+        self.a_f = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "T_f": t_f}
+        self.t_flight = 0.0
+        self.phase = "flight"
+
+    def _pick_gait(self, command: float) -> None:
+        """Gait for the next stride: the shipped family interpolated at the command."""
+        self.gait = interpolate_gait(self.gaits, float(command))
+
+    def _stride_speed_update(self, command: float) -> None:
+        """Stride-to-stride speed correction (an addition to the paper's controller): the
+        landing posture of the next flight (the swing hip's final Bézier points, a_{f,M-1},
+        a_{f,M}) is moved forward by ``speed_gain`` rad per m/s of the last stride's speed
+        excess (boom hip velocity averaged over the stride), bounded by ``max_speed_bias`` rad:
+        foot placement as in Raibert's speed control. Proportional only: a persistent
+        placement offset already changes the speed stride after stride (the plant integrates)."""
+        if self._stride_samples >= 10:
+            v_stride = self._stride_speed_sum / self._stride_samples
+            self.speed_bias = float(
+                np.clip(self.speed_gain * (v_stride - command), -self.max_speed_bias, self.max_speed_bias)
+            )
+        self._stride_speed_sum = 0.0
+        self._stride_samples = 0
+
+    # ----------------------------------------------------------------------- act
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation, dtype=np.float64)
+        contact = obs[13:15] > 0.5
+        self._stride_speed_sum += float(obs[11])  # boom: hip forward velocity
+        self._stride_samples += 1
+        if self.gait is None:  # first call of an episode: start in stance on the loaded foot
+            self.stance_leg = 0 if contact[0] or not contact[1] else 1
+            self._pick_gait(float(obs[15]))
+            q, _ = self._state(obs)
+            self._begin_stance(q)
+        if self.phase == "flight":
+            swing = 1 - self.stance_leg
+            if contact[swing] and self.t_flight > 0.01:
+                # landing: relabel (eq. 6); the stance parameters are updated (eq. 16) once the
+                # (soft, few-millisecond) impact is over, from the post-impact configuration
+                self.stance_leg = swing
+                self.events.append((self.time, "landing"))
+                self._stride_speed_update(float(obs[15]))
+                self._pick_gait(float(obs[15]))
+                self.phase = "stance"
+                self._impact_steps = 0
+        q, qd = self._state(obs)
+        if self._impact_steps is not None:
+            # impact in progress: the rigid model treats it as instantaneous; hold the last
+            # torque until the landing foot has stopped (boom hip velocity + leg kinematics)
+            self.dyn.set_position(q)
+            v_foot = obs[11:13] + self.dyn.foot_jac(0)[:, 2:] @ qd[2:]
+            if self._impact_steps < self.max_impact_steps and np.hypot(*v_foot) > self.impact_end_speed:
+                self._impact_steps += 1
+                self.time += self.dt
+                return self.ctrl_to_action(self.last_u)
+            self._impact_steps = None
+            self._begin_stance(q, self._stance_base_velocity(q, qd))
+        if self.phase == "stance":
+            qd = self._stance_base_velocity(q, qd)
+            th = float(C_THETA @ q)
+            if th >= self.a_s["theta_minus"]:
+                self.events.append((self.time, "takeoff"))
+                self._begin_flight(q, qd)
+        if self.phase == "stance":
+            u = self._stance_torque(q, qd)
+        else:
+            u = self._flight_torque(q, qd)
+        self.time += self.dt
+        if self.phase == "flight":
+            self.t_flight += self.dt
+        u = np.clip(u, -self.torque_saturation, self.torque_saturation)
+        u_model = u[SWAP_U] if self.stance_leg == 1 else u
+        self.last_u = u_model
+        return self.ctrl_to_action(u_model)
+
+    def _stance_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        a = self.a_s
+        th = float(C_THETA @ q)
+        th_dot = float(C_THETA @ qd)
+        delta = a["theta_minus"] - a["theta_plus"]
+        s = float(np.clip((th - a["theta_plus"]) / delta, 0.0, 1.0))
+        b, db, ddb = bezier_eval(a["coeffs"], s)
+        hd, dhd, ddhd = b, db / delta, ddb / delta**2
+        self.y = q[3:7] - hd
+        self.dy = qd[3:7] - dhd * th_dot
+        self.theta = th
+        v = output_feedback(self.y, self.dy, self.eps_stance, self.output_control, self.alpha_ft)
+        _, u, _ = self.dyn.stance_solve(q, qd, v, hd, dhd, ddhd)
+        return u
+
+    def _flight_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        a = self.a_f
+        t_f = a["T_f"]
+        s = self.t_flight / t_f
+        if s < 1.0:
+            b, db, ddb = bezier_eval(a["coeffs"], s)
+            hd, dhd, ddhd = b, db / t_f, ddb / t_f**2
+        else:
+            # past the planned landing (the ground is not there yet): continue along the
+            # landing direction at the landing rate h'(1), so that the foot keeps approaching
+            # the ground as designed, for at most 0.25 T_f, then hold
+            _, db1, _ = bezier_eval(a["coeffs"], 1.0)
+            s_ext = min(s, 1.25)
+            hd = a["alpha"][:, -1] + db1 * (s_ext - 1.0)
+            dhd = db1 / t_f if s < 1.25 else np.zeros(4)
+            ddhd = np.zeros(4)
+        qd = qd.copy()
+        qd[0:2] = 0.0  # base velocity does not enter the joint dynamics
+        self.y = q[3:7] - hd
+        self.dy = qd[3:7] - dhd
+        self.theta = min(s, 1.0)
+        v = output_feedback(self.y, self.dy, self.eps_flight, self.output_control, self.alpha_ft)
+        _, u = self.dyn.flight_solve(q, qd, ddhd + v)
+        return u
