@@ -19,6 +19,12 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
   returning NaN;
 * pickling and ``copy.deepcopy`` that keep the full simulator state (``mjSTATE_INTEGRATION``),
   the random generator and the environment's own memory (estimators, command, timers);
+* the rendering keywords of Gymnasium's ``MujocoEnv`` (``render_mode``, ``width``, ``height``,
+  ``camera_id``, ``camera_name``, ``default_camera_config``), which every robot's constructor
+  takes as ``**render_kwargs`` and forwards here, as Gymnasium's v5 environments forward
+  ``**kwargs``. Without a camera keyword the frames come from the model's camera
+  ``"side"`` (:data:`TRACKING_CAMERA`), which follows the robot (``mode="trackcom"`` on its root
+  body); ``default_camera_config`` configures Gymnasium's free camera, which stays put;
 * ``design_constants``: the fixed figures a controller may be designed with (control
   period, actuator limits, geometry), computed from the model and the constructor
   keywords, never from the live state.
@@ -39,6 +45,8 @@ from gymnasium import spaces
 from gymnasium.envs.mujoco import MujocoEnv
 
 DEFAULT_SIZE = 480
+#: the model camera that frames come from by default: it follows the robot (mode "trackcom")
+TRACKING_CAMERA = "side"
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
@@ -134,12 +142,12 @@ class LeggedMujocoEnv(MujocoEnv):
         reward_weights: Mapping[str, float],
         tracking_sigma: float,
         reset_noise_scale: float,
-        render_mode: str | None,
-        width: int,
-        height: int,
-        camera_id: int | None,
-        camera_name: str | None,
-        default_camera_config: dict[str, float] | None,
+        render_mode: str | None = None,
+        width: int = DEFAULT_SIZE,
+        height: int = DEFAULT_SIZE,
+        camera_id: int | None = None,
+        camera_name: str | None = None,
+        default_camera_config: dict[str, Any] | None = None,
     ):
         if not (isinstance(frame_skip, int | np.integer) and frame_skip >= 1):
             raise ValueError(f"frame_skip must be a positive integer, got {frame_skip!r}")
@@ -162,6 +170,8 @@ class LeggedMujocoEnv(MujocoEnv):
         self._command_resample_interval = command_resample_interval
         self._reset_noise_scale = float(reset_noise_scale)
 
+        if camera_id is None and camera_name is None and default_camera_config is None:
+            camera_name = TRACKING_CAMERA
         observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size,), dtype=np.float64)
         MujocoEnv.__init__(
             self,
@@ -176,6 +186,12 @@ class LeggedMujocoEnv(MujocoEnv):
             default_camera_config=default_camera_config,
         )
         self.metadata = {**type(self).metadata, "render_fps": int(np.round(1.0 / self.dt))}
+        if render_mode is not None and camera_name is not None and self.mujoco_renderer.camera_id == -1:
+            cameras = [self.model.camera(i).name for i in range(self.model.ncam)]
+            raise ValueError(
+                f"camera_name {camera_name!r} is not a camera of the model (its cameras: {cameras}); "
+                f"name one of them, or pass camera_id or default_camera_config"
+            )
 
         low, high = self.model.actuator_ctrlrange.T.copy()
         self._ctrl_mid = (high + low) / 2.0
@@ -369,7 +385,10 @@ class LeggedMujocoEnv(MujocoEnv):
 
     # ------------------------------------------------------- pickle and copy
     def _store_init_kwargs(self, local_vars: dict[str, Any]) -> None:
-        self._init_kwargs = {k: v for k, v in local_vars.items() if k not in ("self", "__class__")}
+        """Keep the constructor's keywords (``locals()`` at its start; ``render_kwargs`` flattened)
+        so that unpickling builds the same environment."""
+        kwargs = {k: v for k, v in local_vars.items() if k not in ("self", "__class__", "render_kwargs")}
+        self._init_kwargs = {**kwargs, **local_vars.get("render_kwargs", {})}
 
     def __getstate__(self) -> dict[str, Any]:
         mujoco.mj_getState(self.model, self.data, self._state_buffer, _STATE_SPEC)

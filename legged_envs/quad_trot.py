@@ -7,14 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
-
-DEFAULT_CAMERA_CONFIG = {
-    "trackbodyid": 1,
-    "distance": 3.2,
-    "lookat": np.array([0.0, 0.0, 0.4]),
-    "elevation": -15.0,
-}
+from legged_envs.base import LeggedMujocoEnv, resolve_model_path
 
 #: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
@@ -174,6 +167,10 @@ class QuadTrotEnv(LeggedMujocoEnv):
     for and the tracking reward uses), ``pitch``, ``roll``, ``yaw`` (rad),
     ``foot_force`` (4 normal foot forces, N), ``spring_force`` (4 axial air-spring forces, N),
     ``command``, ``actuator_work`` and the reward terms.
+
+    **Rendering**: the keywords ``render_kwargs`` of :class:`~legged_envs.base.LeggedMujocoEnv`
+    (``render_mode``, ``width``, ``height``, ``camera_id``, ``camera_name``,
+    ``default_camera_config``); by default the model's ``"side"`` camera follows the robot.
     """
 
     observation_names = OBSERVATION_NAMES
@@ -197,12 +194,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         max_tilt: float = 0.6,
         min_height: float = 0.3,
         reset_noise_scale: float = 0.01,
-        render_mode: str | None = None,
-        width: int = DEFAULT_SIZE,
-        height: int = DEFAULT_SIZE,
-        camera_id: int | None = None,
-        camera_name: str | None = None,
-        default_camera_config: dict[str, Any] | None = None,
+        **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
         self._include_estimate = bool(include_velocity_estimate)
@@ -225,12 +217,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_id=camera_id,
-            camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+            **render_kwargs,
         )
         m = self.model
         self._gravity = float(-m.opt.gravity[2])

@@ -7,14 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.base import DEFAULT_SIZE, LeggedMujocoEnv, resolve_model_path
-
-DEFAULT_CAMERA_CONFIG = {
-    "trackbodyid": 1,
-    "distance": 4.0,
-    "lookat": np.array([0.0, 0.0, 0.8]),
-    "elevation": -5.0,
-}
+from legged_envs.base import LeggedMujocoEnv, resolve_model_path
 
 #: names of the observation entries, in order (see the class docstring for units)
 OBSERVATION_NAMES = (
@@ -100,6 +93,10 @@ class RaibertHopperEnv(LeggedMujocoEnv):
 
     **Info**: ``x_position``, ``x_velocity`` (true hip position / velocity, m, m/s), ``z_position``,
     ``pitch``, ``command``, ``actuator_work`` and the reward terms.
+
+    **Rendering**: the keywords ``render_kwargs`` of :class:`~legged_envs.base.LeggedMujocoEnv`
+    (``render_mode``, ``width``, ``height``, ``camera_id``, ``camera_name``,
+    ``default_camera_config``); by default the model's ``"side"`` camera follows the robot.
     """
 
     observation_names = OBSERVATION_NAMES
@@ -120,12 +117,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         max_pitch: float = 0.8,
         min_hip_height: float = 0.45,
         reset_noise_scale: float = 0.01,
-        render_mode: str | None = None,
-        width: int = DEFAULT_SIZE,
-        height: int = DEFAULT_SIZE,
-        camera_id: int | None = None,
-        camera_name: str | None = None,
-        default_camera_config: dict[str, Any] | None = None,
+        **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
         self._max_pitch = float(max_pitch)
@@ -144,12 +136,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_id=camera_id,
-            camera_name=camera_name,
-            default_camera_config=DEFAULT_CAMERA_CONFIG if default_camera_config is None else default_camera_config,
+            **render_kwargs,
         )
         m = self.model
         self._foot_radius = float(m.geom("foot").size[0])

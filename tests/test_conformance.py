@@ -10,6 +10,7 @@ import warnings
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 
@@ -220,6 +221,39 @@ def test_rgb_array_render_is_not_blank(env_id):
     env.close()
     assert frame.shape == (120, 160, 3) and frame.dtype == np.uint8
     assert frame.std() > 5.0  # not one flat colour
+
+
+def test_default_camera_follows_the_robot(env_id):
+    """Frames come from a model camera that tracks the robot's root body, so the robot stays in
+    the frame wherever it runs (here: moved 20 m forward)."""
+    env = gym.make(env_id, render_mode="rgb_array", width=160, height=120).unwrapped
+    env.reset(seed=0)
+    model, data = env.model, env.data
+    camera = env.mujoco_renderer.camera_id
+    root = model.jnt_bodyid[0]
+    assert model.body_parentid[root] == 0  # the robot's root body, child of the world
+    assert camera >= 0 and model.cam_bodyid[camera] == root
+    tracking_modes = (mujoco.mjtCamLight.mjCAMLIGHT_TRACK, mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
+    assert int(model.cam_mode[camera]) in {int(mode) for mode in tracking_modes}
+    robot_geoms = np.flatnonzero(model.geom_bodyid != 0)
+    renderer = mujoco.Renderer(model, 120, 160)
+    renderer.enable_segmentation_rendering()
+
+    def robot_pixels() -> int:
+        renderer.update_scene(data, camera=camera)
+        ids, types = np.moveaxis(renderer.render(), -1, 0)
+        return int(np.isin(ids[types == mujoco.mjtObj.mjOBJ_GEOM], robot_geoms).sum())
+
+    at_start = robot_pixels()
+    data.qpos[0] += 20.0
+    mujoco.mj_forward(model, data)
+    moved = robot_pixels()
+    renderer.close()
+    env.close()
+    assert at_start > 0.005 * 120 * 160  # the robot is in view at the start
+    assert moved == pytest.approx(at_start, rel=0.05)
+    with pytest.raises(ValueError, match="camera_name 'top'"):
+        gym.make(env_id, render_mode="rgb_array", camera_name="top")
 
 
 def test_bad_actions_raise_clear_errors(env_id):
