@@ -12,6 +12,7 @@ import torch
 import yaml
 
 import legged_envs
+from train import experiment, hyperparams, runs, vecenv
 from train import train as tr
 
 torch.set_num_threads(1)
@@ -54,7 +55,7 @@ def capture_end(monkeypatch):
 
     def hook(model, venv):
         rng = np.random.default_rng(0)
-        vn = tr.find_vec_normalize(venv)
+        vn = vecenv.find_vec_normalize(venv)
         raw = np.asarray(vn.get_original_obs() if vn is not None else venv.reset())
         raw = raw[:1] + rng.normal(0, 0.05, size=(16, raw.shape[1]))
         obs = vn.normalize_obs(raw) if vn is not None else raw
@@ -62,7 +63,7 @@ def capture_end(monkeypatch):
         seen["actions"] = model.predict(obs, deterministic=True)[0]
         seen["num_timesteps"] = model.num_timesteps
 
-    monkeypatch.setattr(tr, "END_HOOKS", [hook])
+    monkeypatch.setattr(experiment, "END_HOOKS", [hook])
     return seen
 
 
@@ -76,14 +77,14 @@ def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(tmp_path, env_
     assert cfg["env_id"] == env_id and cfg["algo"] == algo and cfg["residual"] is residual
     assert cfg["residual_scale"] == (0.25 if residual else None)
     assert (out / "command.txt").read_text().startswith("legged-train --env")
-    assert (out / "monitor" / "train_0.monitor.csv").is_file() and list((out / "tb").glob("run_1/events*"))
+    assert (out / "monitor" / "train" / "0.monitor.csv").is_file() and list((out / "tb").glob("run_1/events*"))
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "finished" and manifest["summary"]["num_timesteps"] >= 128
     ckpt = out / "checkpoints" / json.loads((out / "checkpoints" / "latest.json").read_text())["dir"]
     assert (ckpt / "vecnormalize.pkl").is_file()
     assert (ckpt / "replay_buffer.pkl").is_file() == (algo != "ppo")
     # save -> load: the same deterministic actions, with the same normalization and wrappers
-    model, venv = tr.load_run(out, "final")
+    model, venv = runs.load_run(out, "final")
     assert model.num_timesteps == capture_end["num_timesteps"]
     assert venv.training is False and venv.norm_reward is False
     from baselines.residual import ResidualActionWrapper
@@ -123,11 +124,20 @@ def test_run_dir_contents_eval_best_and_bc_init(tmp_path):
     assert demos["observations"].shape[0] == 200
     bc = json.loads((out / "manifest.json").read_text())["summary"]["bc"]
     assert bc["last_epoch_loss"] < bc["first_epoch_loss"]
-    _, venv = tr.load_run(out, "best")
+    # training and evaluation episodes in separate Monitor folders: SB3's load_results reads a folder
+    from stable_baselines3.common.monitor import load_results
+
+    train_episodes = load_results(str(out / "monitor" / "train"))
+    eval_episodes = load_results(str(out / "monitor" / "eval"))
+    assert len(eval_episodes) == len(evaluations) and train_episodes["l"].sum() <= 256
+    assert runs.eval_monitor_file(out) == out / "monitor" / "eval" / "0.monitor.csv"
+    (out / "monitor" / "eval" / "0.monitor.csv").rename(out / "monitor" / "eval_0.monitor.csv")
+    assert runs.eval_monitor_file(out) == out / "monitor" / "eval_0.monitor.csv"  # a run of the old layout
+    _, venv = runs.load_run(out, "best")
     assert venv.get_attr("spec")[0].max_episode_steps == 100
     assert np.allclose(venv.get_attr("unwrapped")[0]._command_range, [[0.2, 0.4]])
     with pytest.raises(FileNotFoundError, match="no best model"):
-        tr.load_run(_no_eval_run(tmp_path), "best")
+        runs.load_run(_no_eval_run(tmp_path), "best")
 
 
 def _no_eval_run(tmp_path):
@@ -137,7 +147,7 @@ def _no_eval_run(tmp_path):
 
 
 def _params(run_dir):
-    model, _ = tr.load_run(run_dir, "final")
+    model, _ = runs.load_run(run_dir, "final")
     return model.num_timesteps, {k: v.clone() for k, v in model.policy.state_dict().items()}
 
 
@@ -160,8 +170,8 @@ def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path, algo):
     assert [p.name for p in (part / "tb").iterdir()] == ["run_1"]
     assert len((part / "command.txt").read_text().splitlines()) == 2
     # the Monitor files hold the same episodes
-    a = (whole / "monitor" / "train_0.monitor.csv").read_text().splitlines()[2:]
-    b = (part / "monitor" / "train_0.monitor.csv").read_text().splitlines()[2:]
+    a = (whole / "monitor" / "train" / "0.monitor.csv").read_text().splitlines()[2:]
+    b = (part / "monitor" / "train" / "0.monitor.csv").read_text().splitlines()[2:]
     assert [r.split(",")[:2] for r in a] == [r.split(",")[:2] for r in b]
 
 
@@ -169,7 +179,7 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
     out = tmp_path / "run"
     assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
     before = json.loads((out / "checkpoints" / "latest.json").read_text())
-    real = tr.atomic_write
+    real = runs.atomic_write_bytes
 
     def dying_write(path, write):
         if Path(path).name == "model.zip" and "step_0000000128" in str(path):
@@ -182,14 +192,14 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
             return real(path, half)
         return real(path, write)
 
-    monkeypatch.setattr(tr, "atomic_write", dying_write)
+    monkeypatch.setattr(runs, "atomic_write_bytes", dying_write)
     with pytest.raises(KeyboardInterrupt):
         run(["--resume", str(out), "--timesteps", "128"])
     assert json.loads((out / "checkpoints" / "latest.json").read_text()) == before
     assert not list((out / "checkpoints").rglob(".*.tmp"))  # no temporary file left behind
-    model, _ = tr.load_run(out, "latest")
+    model, _ = runs.load_run(out, "latest")
     assert model.num_timesteps == before["num_timesteps"] == 64
-    monkeypatch.setattr(tr, "atomic_write", real)
+    monkeypatch.setattr(runs, "atomic_write_bytes", real)
     assert run(["--resume", str(out), "--timesteps", "128"]) == 0
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 128
 
@@ -197,7 +207,7 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
 def test_subproc_vec_env_trains(tmp_path):
     out = tmp_path / "run"
     assert run(train_args("RaibertHopper-v0", "ppo", out, steps=128, n_envs=2, extra=["--vec-env", "subproc"])) == 0
-    model, _ = tr.load_run(out, "final")
+    model, _ = runs.load_run(out, "final")
     assert model.num_timesteps == 128
 
 
@@ -297,22 +307,24 @@ def test_resume_errors(tmp_path, capsys):
 
 
 def test_shipped_hyperparams_are_valid_for_every_env_and_mode():
-    algos = tr.algorithms()
+    algos = hyperparams.algorithms()
     for algo, cls in algos.items():
         for env_id in ENV_IDS:
             for residual in (False, True):
-                hp, key = tr.hyperparams_entry(tr.default_hyperparams_file(algo), env_id, residual, allow_default=True)
+                hp, key = hyperparams.hyperparams_entry(
+                    hyperparams.default_hyperparams_file(algo), env_id, residual, allow_default=True
+                )
                 assert key == (f"{env_id}-residual" if residual else env_id) or key.startswith("default")
-                tr.validate_hyperparams(hp, algo, cls)
+                hyperparams.validate_hyperparams(hp, algo, cls)
                 assert hp["normalize"] is True and "n_envs" in hp and isinstance(hp["policy_kwargs"], str)
                 assert ("residual_scale" in hp) is residual
-                assert isinstance(tr.eval_policy_kwargs(hp["policy_kwargs"]), dict)
+                assert isinstance(hyperparams.eval_policy_kwargs(hp["policy_kwargs"]), dict)
 
 
 def test_console_script_is_declared():
     text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
     assert 'legged-train = "train.train:main"' in text
-    assert os.path.isfile(tr.default_hyperparams_file("ppo"))
+    assert os.path.isfile(hyperparams.default_hyperparams_file("ppo"))
 
 
 def test_run_files_are_readable_by_group_and_others_under_umask_022(tmp_path):
@@ -326,3 +338,53 @@ def test_run_files_are_readable_by_group_and_others_under_umask_022(tmp_path):
     assert {"config.yml", "manifest.json", "model.zip", "latest.json", "env_state.pkl"} <= {p.name for p in files}
     modes = {str(p.relative_to(out)): oct(p.stat().st_mode & 0o777) for p in files}
     assert modes == dict.fromkeys(modes, "0o644")
+
+
+def test_run_state_says_what_a_sweep_does_with_a_run(tmp_path):
+    out = tmp_path / "run"
+    assert runs.run_state(out, 64) == "new"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    assert runs.run_state(out, 64) == "finished"
+    assert runs.run_state(out, 128) == "resumable"  # extend it with --resume --timesteps 128
+    (out / "checkpoints" / "latest.json").unlink()
+    import shutil
+
+    shutil.rmtree(out / "final")
+    assert runs.run_state(out, 64) == "new"  # killed before its first checkpoint: legged-train starts it over
+
+
+def test_a_run_of_the_old_monitor_layout_resumes_in_its_own_files(tmp_path):
+    out = tmp_path / "run"
+    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    (out / "monitor" / "train" / "0.monitor.csv").rename(out / "monitor" / "train_0.monitor.csv")
+    (out / "monitor" / "train").rmdir()
+    before = (out / "monitor" / "train_0.monitor.csv").read_text()
+    assert run(["--resume", str(out), "--timesteps", "256"]) == 0
+    after = (out / "monitor" / "train_0.monitor.csv").read_text()
+    assert after.startswith(before) and len(after.splitlines()) > len(before.splitlines())
+    assert sorted(p.name for p in (out / "monitor").iterdir()) == ["train_0.monitor.csv"]
+
+
+@pytest.mark.parametrize("command", ["train.train", "train.compare"])
+def test_without_the_train_extra_the_command_says_so_in_one_line(command):
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; sys.modules['stable_baselines3'] = None; "  # as if the train extra were not installed
+        f"from {command} import main; sys.exit(main(['--env', 'RaibertHopper-v0', '--algo', 'ppo']))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stdout == "" and len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert "needs the 'train' extra" in proc.stderr and "pip install 'legged_envs[train]'" in proc.stderr
+
+
+def test_help_shows_the_defaults(capsys):
+    from train import compare
+
+    with pytest.raises(SystemExit):
+        compare.main(["--help"])
+    assert "training seeds (a list) (default: [0, 1, 2])" in " ".join(capsys.readouterr().out.split())
+    assert run(["--help"]) == 0
+    assert "checkpoint every N steps (0: only at the end) (default: 50000)" in " ".join(capsys.readouterr().out.split())

@@ -12,16 +12,16 @@ import torch
 
 import baselines
 import legged_envs
-from baselines.policies import (
+from baselines.residual import ResidualActionWrapper, make_residual_env
+from train.bc import behavior_clone
+from train.expert_policy import (
     DEMO_KEYS,
     ExpertPolicy,
-    behavior_clone,
     collect_demonstrations,
     load_demonstrations,
     record_demonstrations,
     save_demonstrations,
 )
-from baselines.residual import ResidualActionWrapper, make_residual_env
 
 ENV_IDS = legged_envs.ENV_IDS
 torch.set_num_threads(1)  # small networks: threads only contend
@@ -267,7 +267,7 @@ def test_interrupted_demonstration_write_keeps_the_old_file(tmp_path):
     good = {k: np.arange(4.0) for k in DEMO_KEYS}
     save_demonstrations(path, good)
 
-    import baselines.policies as pol
+    import train.expert_policy as pol
 
     real = pol.np.savez_compressed
 

@@ -24,7 +24,7 @@ Modes: ``scratch`` (plain PPO), ``residual`` (``--residual``), ``bc`` (scratch +
 from __future__ import annotations
 
 import argparse
-import json
+import shlex
 import shutil
 import subprocess
 import sys
@@ -34,6 +34,10 @@ from typing import Any
 
 import numpy as np
 
+from legged_envs.fileio import atomic_write_json, atomic_write_text
+from train import runs
+from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
+
 MODES = {
     "scratch": [],
     "residual": ["--residual"],
@@ -42,24 +46,12 @@ MODES = {
 }
 
 
-def run_state(run_dir: Path, timesteps: int) -> str:
-    """'done', 'resume' (has a checkpoint), or 'fresh'."""
-    manifest = run_dir / "manifest.json"
-    if manifest.is_file():
-        m = json.loads(manifest.read_text())
-        if m.get("status") == "finished" and m.get("num_timesteps", 0) >= timesteps and (run_dir / "final").is_dir():
-            return "done"
-    if (run_dir / "checkpoints" / "latest.json").is_file():
-        return "resume"
-    return "fresh"
-
-
 def train_command(args, mode: str, seed: int, run_dir: Path) -> list[str] | None:
-    state = run_state(run_dir, args.timesteps)
+    state = runs.run_state(run_dir, args.timesteps)
     base = [sys.executable, "-m", "train.train", "--no-progress-bar", "--threads", "1"]
-    if state == "done":
+    if state == "finished":
         return None
-    if state == "resume":
+    if state == "resumable":
         return [*base, "--resume", str(run_dir), "--timesteps", str(args.timesteps)]
     if run_dir.exists():  # started but killed before its first checkpoint: start again
         shutil.rmtree(run_dir)
@@ -119,11 +111,11 @@ def expert_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict | Non
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    import legged_envs  # noqa: F401
-    from baselines.policies import ExpertPolicy
+    from train.experiment import EVAL_SEED_OFFSET
+    from train.expert_policy import ExpertPolicy
 
     venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **(env_kwargs or {})))])
-    venv.seed(seed + 10_000)
+    venv.seed(seed + EVAL_SEED_OFFSET)
     rewards, lengths = evaluate_policy(
         ExpertPolicy(venv), venv, n_eval_episodes=n_episodes, return_episode_rewards=True
     )
@@ -136,11 +128,9 @@ def expert_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict | Non
 
 
 def load_curve(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
-    path = run_dir / "evaluations.json"
-    if not path.is_file():
-        return np.zeros(0), np.zeros(0)
-    ev = json.loads(path.read_text())
-    return np.array([e["num_timesteps"] for e in ev]), np.array([e["mean_reward"] for e in ev])
+    """(steps, mean evaluation return) of a run's evaluations; empty arrays if it has none."""
+    ev = runs.read_evaluations(run_dir)
+    return np.array([e["num_timesteps"] for e in ev], dtype=int), np.array([e["mean_reward"] for e in ev])
 
 
 def summarize(args, out: Path, expert: dict, throughput: dict | None) -> dict[str, Any]:
@@ -159,12 +149,9 @@ def summarize(args, out: Path, expert: dict, throughput: dict | None) -> dict[st
         for seed in args.seeds:
             run_dir = out / "runs" / f"{mode}-seed{seed}"
             steps, rewards = load_curve(run_dir)
-            manifest = (
-                json.loads((run_dir / "manifest.json").read_text()) if (run_dir / "manifest.json").is_file() else {}
-            )
-            summary = manifest.get("summary") or {}
+            summary = runs.read_manifest(run_dir).get("summary") or {}
             per_seed[seed] = {
-                "finished": run_state(run_dir, args.timesteps) == "done",
+                "finished": runs.run_state(run_dir, args.timesteps) == "finished",
                 "final_eval": float(rewards[-1]) if len(rewards) else None,
                 "best_eval": float(rewards.max()) if len(rewards) else None,
                 "steps_per_second": summary.get("steps_per_second"),
@@ -237,7 +224,7 @@ def measure_throughput(args, out: Path) -> dict[str, Any]:
     result = {"steps": args.throughput_steps, "steps_per_second": {}}
     for mode in ("scratch", "residual"):
         run_dir = out / "throughput" / mode
-        if run_state(run_dir, args.throughput_steps) != "done":
+        if runs.run_state(run_dir, args.throughput_steps) != "finished":
             if run_dir.exists():
                 shutil.rmtree(run_dir)
             cmd = [
@@ -255,42 +242,51 @@ def measure_throughput(args, out: Path) -> dict[str, Any]:
             for item in args.set:
                 cmd += ["--set", item]
             run_all([(f"throughput-{mode}", cmd, out / "logs" / f"throughput-{mode}.log")], 1)
-        manifest = json.loads((run_dir / "manifest.json").read_text())
-        result["steps_per_second"][mode] = manifest["summary"]["steps_per_second"]
+        result["steps_per_second"][mode] = runs.read_manifest(run_dir)["summary"]["steps_per_second"]
     return result
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="compare", description=__doc__.split("\n")[0])
-    p.add_argument("--env", default="RaibertHopper-v0")
-    p.add_argument("--algo", default="ppo")
-    p.add_argument("--timesteps", type=int, default=100_000)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--modes", nargs="+", default=["scratch", "residual"], choices=sorted(MODES))
-    p.add_argument("--residual-scale", type=float, default=None)
-    p.add_argument("--eval-freq", type=int, default=10_000)
-    p.add_argument("--eval-episodes", type=int, default=5)
-    p.add_argument("--save-freq", type=int, default=20_000)
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m train.compare",
+        description=__doc__.split("\n")[0],
+        formatter_class=DefaultsHelpFormatter,
+    )
+    p.add_argument("--env", default="RaibertHopper-v0", help="environment id")
+    p.add_argument("--algo", default="ppo", help="algorithm of every run")
+    p.add_argument("--timesteps", type=int, default=100_000, help="environment steps per run")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds (a list)")
+    p.add_argument("--modes", nargs="+", default=["scratch", "residual"], choices=sorted(MODES), help="run modes")
+    p.add_argument("--residual-scale", type=float, default=None, help="residual scale (default: the hyperparameters')")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every N steps")
+    p.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
+    p.add_argument("--save-freq", type=int, default=20_000, help="checkpoint every N steps")
     p.add_argument("--jobs", type=int, default=2, choices=(1, 2), help="training processes at once (max 2)")
     p.add_argument("--throughput-steps", type=int, default=0, help="also measure steps/s alone (0: skip)")
-    p.add_argument("--expert-episodes", type=int, default=10)
+    p.add_argument("--expert-episodes", type=int, default=10, help="evaluation episodes of the expert")
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
-    p.add_argument("--output", default=None, help="default: results/compare-<env>-<algo>-<timesteps>")
+    p.add_argument("--output", default=None, help="output folder (default: results/compare-<env>-<algo>-<timesteps>)")
     p.add_argument("--report-only", action="store_true", help="summarize what exists, train nothing")
     p.add_argument(
         "--benchmark",
         action="store_true",
         help="end with the benchmark report of these runs against the expert in <output>/benchmark",
     )
-    p.add_argument(
-        "--benchmark-args", default="", help="extra legged-benchmark arguments, e.g. '--seeds 3 --episodes 2'"
-    )
-    args = p.parse_args(argv)
+    p.add_argument("--benchmark-args", default="", help="extra legged-benchmark arguments, e.g. '--episodes 2'")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(argv)
+    try:
+        require_train_extra("train.compare")
+    except UsageError as exc:
+        return report("train.compare", exc)
     out = Path(args.output or f"results/compare-{args.env}-{args.algo}-{args.timesteps}")
     out.mkdir(parents=True, exist_ok=True)
-    (out / "command.txt").open("a").write(
-        " ".join([sys.executable, "-m", "train.compare", *(argv or sys.argv[1:])]) + "\n"
-    )
+    with open(out / "command.txt", "a") as f:
+        f.write(shlex.join(["python", "-m", "train.compare", *argv]) + "\n")
 
     jobs = []
     for seed in [] if args.report_only else args.seeds:
@@ -306,24 +302,22 @@ def main(argv: list[str] | None = None) -> int:
     throughput = None
     if args.throughput_steps > 0 and not args.report_only:
         throughput = measure_throughput(args, out)
-    elif all(run_state(out / "throughput" / m, 1) == "done" for m in ("scratch", "residual")):
+    elif all(runs.run_state(out / "throughput" / m, 1) == "finished" for m in ("scratch", "residual")):
         throughput = {"steps": None, "steps_per_second": {}}  # measured earlier: report it
         for m in ("scratch", "residual"):
-            summary = json.loads((out / "throughput" / m / "manifest.json").read_text())["summary"]
+            summary = runs.read_manifest(out / "throughput" / m)["summary"]
             throughput["steps"] = summary["num_timesteps"]
             throughput["steps_per_second"][m] = summary["steps_per_second"]
     result = summarize(args, out, expert, throughput)
-    (out / "summary.json").write_text(json.dumps(result, indent=2))
-    (out / "summary.md").write_text(markdown(result))
+    atomic_write_json(out / "summary.json", result, sort_keys=False)
+    atomic_write_text(out / "summary.md", markdown(result))
     plot(result, out / "curves.png")
     print(markdown(result))
     print(f"[compare] results in {out}/ (summary.md, summary.json, curves.png)")
     if args.benchmark:
-        import shlex
-
         from train import benchmark
 
-        run_dirs = sorted(str(d) for d in (out / "runs").iterdir() if (d / "config.yml").is_file())
+        run_dirs = sorted(str(d) for d in (out / "runs").iterdir() if runs.is_run_dir(d))
         benchmark.main(
             [
                 "--env",

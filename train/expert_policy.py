@@ -1,4 +1,4 @@
-"""The experts as Stable-Baselines3 policies, demonstrations, and behaviour cloning.
+"""The experts as Stable-Baselines3 policies, and expert demonstrations.
 
 * :class:`ExpertPolicy` — SB3's ``predict`` signature on top of the suite's controllers, one
   controller per sub-environment of a vector env, each reset on ``episode_start``; usable with
@@ -6,14 +6,7 @@
 * :func:`collect_demonstrations` / :func:`record_demonstrations` /
   :func:`save_demonstrations` / :func:`load_demonstrations` — expert roll-outs as ``.npz``
   files (``observations``, ``actions``, ``rewards``, ``episode_starts``, ``dones``), written
-  atomically.
-* :func:`behavior_clone` — supervised pre-training of an SB3 PPO / SAC / TD3 / TQC policy on
-  demonstrations (MSE on the deterministic action: the Gaussian mean for PPO, whose ``log_std``
-  is also set low, the squashed actor mean for SAC/TQC, the actor for TD3).
-
-Behaviour cloning is written directly against SB3 and torch on purpose: the ``imitation``
-package pins old Gymnasium / SB3 versions incompatible with this suite's (Gymnasium >= 1.0,
-SB3 >= 2.4).
+  atomically. :func:`train.bc.behavior_clone` fits a policy to them.
 
 **Observation normalization.** The expert must read *raw* observations. Under
 ``VecNormalize`` the observation handed to ``predict`` is normalized, so an
@@ -32,37 +25,27 @@ ExpertPolicy built from such a VecEnv returns zeros (the wrappers run the contro
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env import DummyVecEnv
 
+import legged_envs  # noqa: F401  (registers the ids)
 from baselines import expert_class_for, make_expert
 from baselines.base import Controller
+from baselines.residual import ResidualActionWrapper
 from legged_envs.fileio import atomic_write_bytes
+from train.vecenv import base_venv, find_vec_normalize
 
 DEMO_KEYS = ("observations", "actions", "rewards", "episode_starts", "dones")
 
 
-def _unwrap_vec(venv: Any) -> tuple[Any, Any]:
-    """(innermost VecEnv, the first VecNormalize with norm_obs on the way, or None)."""
-    from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
-
-    normalizer = None
-    v = venv
-    while isinstance(v, VecEnvWrapper):
-        if normalizer is None and isinstance(v, VecNormalize) and v.norm_obs:
-            normalizer = v
-        v = v.venv
-    return v, normalizer
-
-
 def controllers_from_venv(venv: Any, **controller_kwargs: Any) -> list[Controller]:
     """One fresh expert controller per sub-environment of ``venv`` (any SB3 VecEnv)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    base, _ = _unwrap_vec(venv)
+    base = base_venv(venv)
     if isinstance(base, DummyVecEnv):
         return [make_expert(env, **controller_kwargs) for env in base.envs]
     # sub-environments live elsewhere (SubprocVecEnv): fetch the class and the constants
@@ -105,14 +88,12 @@ class ExpertPolicy:
         self.residual = False
         self._normalizer = None
         if venv is not None:
-            from baselines.residual import ResidualActionWrapper
-
             wrapped = venv.env_is_wrapped(ResidualActionWrapper)
             if any(wrapped) and not all(wrapped):
                 raise ValueError("some but not all sub-environments are residual: cannot act in both")
             self.residual = all(wrapped)
-            _, normalizer = _unwrap_vec(venv)
-            if obs_source == "auto":
+            normalizer = find_vec_normalize(venv)
+            if obs_source == "auto" and normalizer is not None and normalizer.norm_obs:
                 self._normalizer = normalizer
             self.action_shape = venv.action_space.shape
             self.n_envs = venv.num_envs
@@ -136,10 +117,6 @@ class ExpertPolicy:
         cls, env_id: str, n_envs: int = 1, env_kwargs: dict[str, Any] | None = None, **controller_kwargs
     ) -> ExpertPolicy:
         """Controllers for ``n_envs`` sub-environments of ``gymnasium.make(env_id, **env_kwargs)``."""
-        import gymnasium as gym
-
-        import legged_envs  # noqa: F401
-
         env = gym.make(env_id, **(env_kwargs or {}))
         try:
             controllers = [make_expert(env, **controller_kwargs) for _ in range(n_envs)]
@@ -265,11 +242,6 @@ def record_demonstrations(
     env_kwargs: dict[str, Any] | None = None,
 ) -> Path:
     """Roll the expert out in ``n_envs`` copies of ``env_id`` (raw observations) and save."""
-    import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    import legged_envs  # noqa: F401
-
     kwargs = dict(env_kwargs or {})
     venv = DummyVecEnv([lambda: gym.make(env_id, **kwargs) for _ in range(n_envs)])
     try:
@@ -277,123 +249,3 @@ def record_demonstrations(
     finally:
         venv.close()
     return save_demonstrations(path, demos)
-
-
-# ---------------------------------------------------------------------------- behaviour cloning
-def _deterministic_action_fn(model: Any) -> tuple[Callable[[Any], Any], list, Callable[[], None]]:
-    """(obs tensor -> deterministic action tensor, parameters to train, after-training hook)."""
-    import torch as th
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
-    policy = model.policy
-    if isinstance(policy, ActorCriticPolicy):  # PPO, A2C
-
-        def forward(obs):
-            features = policy.extract_features(obs, policy.pi_features_extractor)
-            latent_pi = policy.mlp_extractor.forward_actor(features)
-            return policy.action_net(latent_pi)
-
-        params = [
-            *policy.pi_features_extractor.parameters(),
-            *policy.mlp_extractor.policy_net.parameters(),
-            *policy.action_net.parameters(),
-        ]
-        return forward, params, lambda: None
-    actor = getattr(model, "actor", None)
-    if actor is None:
-        raise ValueError(f"behaviour cloning does not know the policy of {type(model).__name__}")
-    if hasattr(actor, "get_action_dist_params"):  # SAC, TQC: squashed Gaussian
-
-        def forward(obs):
-            mean, _, _ = actor.get_action_dist_params(obs)
-            return th.tanh(mean)
-
-        return forward, list(actor.parameters()), lambda: None
-
-    # TD3 / DDPG: deterministic actor with a target copy
-    def sync_target():
-        target = getattr(model, "actor_target", None)
-        if target is not None:
-            target.load_state_dict(actor.state_dict())
-
-    return (lambda obs: actor(obs)), list(actor.parameters()), sync_target
-
-
-def behavior_clone(
-    model: Any,
-    observations: np.ndarray,
-    actions: np.ndarray,
-    *,
-    epochs: int = 20,
-    batch_size: int = 256,
-    learning_rate: float = 1e-3,
-    log_std: float | None = -2.0,
-    seed: int = 0,
-) -> dict[str, float]:
-    """Fit ``model``'s deterministic action to ``actions`` by MSE; returns losses.
-
-    ``observations`` must be what the policy network sees (normalize them with the training
-    ``VecNormalize`` first: ``vec_normalize.normalize_obs(raw)``). Targets are clipped to the
-    action space. For PPO the Gaussian ``log_std`` is then set to ``log_std`` (default -2, std
-    0.14) so that exploration does not wash out the cloned behaviour; for SAC/TQC the squashed
-    mean ``tanh(mu)`` is fitted (targets clipped to ±0.97 to keep ``mu`` finite); for TD3 the
-    actor is fitted and copied to its target network. Critics are left untouched. The model's
-    own optimizers are not used (a separate Adam), so their state stays as constructed.
-    """
-    import torch as th
-    from stable_baselines3.common.policies import ActorCriticPolicy
-
-    obs = np.asarray(observations, dtype=np.float32)
-    act = np.asarray(actions, dtype=np.float32).reshape(len(obs), -1)
-    if len(obs) != len(act) or len(obs) == 0:
-        raise ValueError(f"need as many observations as actions (>0), got {len(obs)} and {len(act)}")
-    if obs.shape[1:] != model.observation_space.shape:
-        raise ValueError(f"observations have shape {obs.shape[1:]}, the model expects {model.observation_space.shape}")
-    low = model.action_space.low.reshape(1, -1)
-    high = model.action_space.high.reshape(1, -1)
-    squashed = not isinstance(model.policy, ActorCriticPolicy) and hasattr(
-        getattr(model, "actor", None), "get_action_dist_params"
-    )
-    margin = 0.03 if squashed else 0.0
-    act = np.clip(act, low + margin * (high - low) / 2, high - margin * (high - low) / 2)
-    forward, params, after = _deterministic_action_fn(model)
-    device = model.device
-    obs_t = th.as_tensor(obs, device=device)
-    act_t = th.as_tensor(act, device=device)
-    optimizer = th.optim.Adam(params, lr=learning_rate)
-    generator = th.Generator().manual_seed(seed)
-    model.policy.set_training_mode(True)
-    losses = []
-    n = len(obs_t)
-    for _ in range(epochs):
-        perm = th.randperm(n, generator=generator)
-        total = 0.0
-        for start in range(0, n, batch_size):
-            idx = perm[start : start + batch_size].to(device)
-            loss = th.nn.functional.mse_loss(forward(obs_t[idx]), act_t[idx])
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            total += float(loss.detach()) * len(idx)
-        losses.append(total / n)
-    model.policy.set_training_mode(False)
-    after()
-    is_ppo = isinstance(model.policy, ActorCriticPolicy)
-    if log_std is not None and is_ppo and hasattr(model.policy, "log_std"):
-        with th.no_grad():
-            model.policy.log_std.fill_(float(log_std))
-    with th.no_grad():
-        final = float(th.nn.functional.mse_loss(forward(obs_t), act_t))
-    return {"first_epoch_loss": losses[0], "last_epoch_loss": losses[-1], "final_mse": final}
-
-
-__all__ = [
-    "DEMO_KEYS",
-    "ExpertPolicy",
-    "behavior_clone",
-    "collect_demonstrations",
-    "controllers_from_venv",
-    "load_demonstrations",
-    "record_demonstrations",
-    "save_demonstrations",
-]

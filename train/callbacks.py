@@ -1,0 +1,81 @@
+"""The callback of a ``legged-train`` run: checkpoints at clean points, evaluation, the best model."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+from stable_baselines3.common.vec_env import sync_envs_normalization
+
+from train import runs
+from train.vecenv import find_vec_normalize
+
+
+def _next_multiple(steps: int, every: int) -> float:
+    """The first multiple of ``every`` after ``steps`` (never, if ``every`` is 0)."""
+    return (steps // every + 1) * every if every > 0 else math.inf
+
+
+class RunCallback(BaseCallback):
+    """Atomic checkpoints every ``save_freq`` steps, taken at the start of a rollout (the last
+    update is done and no rollout data is held, so that a resumed run continues exactly), and an
+    evaluation every ``eval_freq`` steps on ``eval_env`` (``eval_episodes`` deterministic
+    episodes, VecNormalize statistics synchronised), the best model kept in the run directory.
+
+    A resumed run (``start_steps`` > 0) keeps the evaluation history and the best model up to
+    its checkpoint.
+    """
+
+    def __init__(
+        self, files: runs.RunFiles, eval_env, *, save_freq: int, eval_freq: int, eval_episodes: int, start_steps: int
+    ):
+        super().__init__()
+        self.files = files
+        self.eval_env = eval_env
+        self.save_freq, self.eval_freq, self.eval_episodes = int(save_freq), int(eval_freq), int(eval_episodes)
+        self.next_save = _next_multiple(start_steps, self.save_freq)
+        self.next_eval = _next_multiple(start_steps, self.eval_freq)
+        self.history = [h for h in runs.read_evaluations(files.root) if h["num_timesteps"] <= start_steps]
+        best = files.best_record()
+        self.best_mean = -math.inf if best is None else float(best["mean_reward"])
+        self.best_steps = None if best is None else int(best["num_timesteps"])
+
+    # the start of a rollout is a clean point: the last update is done, no rollout data
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps >= self.next_save:
+            runs.save_checkpoint(self.files, self.model, self.training_env)
+            self.next_save = _next_multiple(self.num_timesteps, self.save_freq)
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.next_eval:
+            self.evaluate()
+            self.next_eval = _next_multiple(self.num_timesteps, self.eval_freq)
+        return True
+
+    def evaluate(self) -> None:
+        if self.eval_env is None:
+            return
+        if find_vec_normalize(self.training_env) is not None:
+            sync_envs_normalization(self.training_env, self.eval_env)
+        rewards, lengths = evaluate_policy(
+            self.model,
+            self.eval_env,
+            n_eval_episodes=self.eval_episodes,
+            deterministic=True,
+            return_episode_rewards=True,
+        )
+        mean, std = float(np.mean(rewards)), float(np.std(rewards))
+        steps = int(self.num_timesteps)
+        self.history.append(
+            {"num_timesteps": steps, "mean_reward": mean, "std_reward": std, "mean_ep_length": float(np.mean(lengths))}
+        )
+        runs.write_evaluations(self.files, self.history)
+        self.logger.record("eval/mean_reward", mean)
+        self.logger.record("eval/mean_ep_length", float(np.mean(lengths)))
+        if mean > self.best_mean:
+            self.best_mean, self.best_steps = mean, steps
+            runs.save_best(self.files, self.model, self.training_env, steps, mean)
+        if self.verbose:
+            print(f"eval at {steps} steps: {mean:.1f} +- {std:.1f}")

@@ -1,0 +1,170 @@
+"""The experiment of a ``legged-train`` run (the RL Zoo's ``exp_manager`` role): environments,
+model, behaviour-clone initialization, training, resume.
+
+:func:`run_training` builds the training envs (:mod:`train.vecenv`), then either a new model
+(:func:`build_model`, optionally initialized by :func:`behaviour_clone_init`) or the model of the
+run's latest checkpoint (:func:`train.runs.restore_checkpoint`), trains it with the
+:class:`~train.callbacks.RunCallback`, and writes the last checkpoint and the final model. With
+the dummy vec env a resumed run reproduces the uninterrupted run bit for bit (PPO and SAC
+checked by the tests).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from train import runs
+from train.bc import behavior_clone
+from train.callbacks import RunCallback
+from train.expert_policy import collect_demonstrations, save_demonstrations
+from train.hyperparams import algo_kwargs, algorithms
+from train.usage import UsageError
+from train.vecenv import find_vec_normalize, make_venv, wrap_frame_stack, wrap_normalize
+
+#: callables ``hook(model, train_venv)`` run right after training (used by the tests)
+END_HOOKS: list = []
+#: offsets of the evaluation and demonstration env seeds from the run's seed
+EVAL_SEED_OFFSET = 10_000
+DEMO_SEED_OFFSET = 20_000
+
+
+def build_model(cfg: dict[str, Any], venv, device: str, tensorboard_log: str | None):
+    algo_cls = algorithms()[cfg["algo"]]
+    hp = cfg["hyperparams"]
+    kwargs = algo_kwargs(hp, int(np.prod(venv.action_space.shape)))
+    policy = hp.get("policy", "MlpPolicy")
+    return algo_cls(policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs)
+
+
+def dry_build(cfg: dict[str, Any], device: str) -> None:
+    """Build the env and the model once in memory, writing nothing, so that bad env kwargs
+    or hyperparameter values fail before the run directory is touched."""
+    try:
+        venv = make_venv(cfg, 1)
+    except (TypeError, ValueError, FileNotFoundError, gym.error.Error) as exc:
+        raise UsageError(f"cannot make {cfg['env_id']} with env kwargs {cfg['env_kwargs']}: {exc}") from None
+    try:
+        venv = wrap_normalize(wrap_frame_stack(venv, cfg), cfg, training=True)
+        dry = dict(cfg, n_envs=1)
+        hp = dict(cfg["hyperparams"])
+        if "buffer_size" in hp:
+            hp["buffer_size"] = 1  # do not allocate a replay buffer for the check
+        dry["hyperparams"] = hp
+        build_model(dry, venv, device, None)
+    except UsageError:
+        raise
+    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as exc:
+        raise UsageError(f"invalid hyperparameters for {cfg['algo']}: {type(exc).__name__}: {exc}") from None
+    finally:
+        venv.close()
+
+
+def make_eval_env(cfg: dict[str, Any], files: runs.RunFiles, resume: bool):
+    """The evaluation env (one sub-env, its own Monitor files, rewards not normalized), or None."""
+    if cfg["eval_freq"] <= 0:
+        return None
+    eval_env = make_venv(cfg, 1, monitor_prefix=files.monitor_prefix("eval"), monitor_append=resume)
+    eval_env = wrap_normalize(wrap_frame_stack(eval_env, cfg), cfg, training=False)
+    if find_vec_normalize(eval_env) is not None:
+        find_vec_normalize(eval_env).norm_reward = False
+    eval_env.seed(cfg["seed"] + EVAL_SEED_OFFSET)
+    return eval_env
+
+
+def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool, resume: bool) -> dict:
+    """Train (or, with ``resume``, continue from the latest checkpoint) the run in ``out``; returns its summary."""
+    algo_cls = algorithms()[cfg["algo"]]
+    files = runs.RunFiles(out)
+    t_setup = time.time()
+    ckpt = files.latest_checkpoint() if resume else None
+    venv = make_venv(
+        cfg,
+        cfg["n_envs"],
+        vec_env=cfg["vec_env"],
+        monitor_prefix=files.monitor_prefix("train"),
+        monitor_append=resume,
+        snapshot=True,
+    )
+    venv = wrap_frame_stack(venv, cfg)
+    restored = None if ckpt is None else runs.load_vec_normalize(ckpt, venv, training=True)
+    venv = wrap_normalize(venv, cfg, training=True) if restored is None else restored
+    eval_env = make_eval_env(cfg, files, resume)
+
+    bc_info = None
+    if ckpt is not None:
+        model = runs.restore_checkpoint(ckpt, algo_cls, venv, device=device, tensorboard_log=str(files.tb))
+        start_steps = int(model.num_timesteps)
+    else:
+        model = build_model(cfg, venv, device, str(files.tb))
+        start_steps = 0
+        if cfg["bc_init"]:
+            bc_info = behaviour_clone_init(cfg, model, venv, files)
+    callback = RunCallback(
+        files,
+        eval_env,
+        save_freq=cfg["save_freq"],
+        eval_freq=cfg["eval_freq"],
+        eval_episodes=cfg["eval_episodes"],
+        start_steps=start_steps,
+    )
+    remaining = cfg["timesteps"] - start_steps
+    files.update_manifest(status="running", algo=cfg["algo"], env_id=cfg["env_id"], num_timesteps=start_steps)
+    t0 = time.time()
+    if remaining > 0:
+        model.learn(
+            total_timesteps=remaining,
+            callback=callback,
+            reset_num_timesteps=ckpt is None,
+            tb_log_name="run",
+            progress_bar=progress_bar,
+        )
+    wall = time.time() - t0
+    for hook in END_HOOKS:
+        hook(model, venv)
+    steps_done = int(model.num_timesteps) - start_steps
+    # the end: a last evaluation, a checkpoint, the final model
+    if eval_env is not None and (not callback.history or callback.history[-1]["num_timesteps"] != model.num_timesteps):
+        callback.evaluate()
+    runs.save_checkpoint(files, model, venv)
+    summary = {
+        "num_timesteps": int(model.num_timesteps),
+        "steps_this_session": steps_done,
+        "train_seconds": round(wall, 2),
+        "setup_seconds": round(t0 - t_setup, 2),
+        "steps_per_second": round(steps_done / wall, 1) if wall > 0 else None,
+        "best_mean_reward": None if callback.best_steps is None else callback.best_mean,
+        "best_num_timesteps": callback.best_steps,
+        "bc": bc_info,
+    }
+    runs.save_final(files, model, venv, summary)
+    venv.close()
+    if eval_env is not None:
+        eval_env.close()
+    return summary
+
+
+def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: runs.RunFiles) -> dict[str, Any]:
+    """Expert demonstrations (raw observations) -> VecNormalize statistics -> BC of the policy."""
+    bc = cfg["bc"]
+    n_envs = cfg["n_envs"]
+    demo_env = make_venv(cfg, n_envs)  # raw observations, no monitor: not part of the learning curve
+    try:
+        n_steps = max(1, math.ceil(bc["steps"] / n_envs))
+        demos = collect_demonstrations(demo_env, n_steps, seed=cfg["seed"] + DEMO_SEED_OFFSET)
+    finally:
+        demo_env.close()
+    save_demonstrations(files.demonstrations, demos)
+    obs = demos["observations"]
+    vn = find_vec_normalize(venv)
+    if vn is not None and vn.norm_obs:
+        vn.obs_rms.update(obs)  # start normalization from the expert's state distribution
+        obs = vn.normalize_obs(obs)
+    losses = behavior_clone(model, obs, demos["actions"], epochs=bc["epochs"], log_std=bc["log_std"], seed=cfg["seed"])
+    expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
+    return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}

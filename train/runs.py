@@ -1,0 +1,456 @@
+"""The run directory of ``legged-train``: the one module that knows its files.
+
+A run directory holds::
+
+    config.yml            resolved configuration (what load_run and --resume rebuild from)
+    command.txt           the exact command line(s) that made / resumed the run
+    manifest.json         status, latest checkpoint, best, final, summary (written last)
+    monitor/train/        Monitor CSVs of the training envs (<i>.monitor.csv)
+    monitor/eval/         Monitor CSV of the evaluation env (0.monitor.csv)
+    tb/                   TensorBoard logs
+    checkpoints/step_<N>/ model.zip, vecnormalize.pkl, env_state.pkl (environments, random
+                          generators), replay_buffer.pkl (off-policy; kept in the latest only)
+    checkpoints/latest.json  pointer to the last complete checkpoint (written after it)
+    best/step_<N>/ + best/best.json   best model by evaluation, with its VecNormalize statistics
+    final/                model.zip, vecnormalize.pkl at the end of training
+    evaluations.json      evaluation history
+    demonstrations.npz    expert demonstrations (with --bc-init)
+
+The training and evaluation Monitor files are kept in separate folders because SB3's
+``load_results(folder)`` reads every ``*.monitor.csv`` of a folder. Runs made before that
+layout (``monitor/train_<i>.monitor.csv``, ``monitor/eval_0.monitor.csv``) load, resume (they
+keep writing their own layout) and are read by :func:`eval_monitor_file` as they are.
+
+Every file is written with :mod:`legged_envs.fileio` (a temporary file in its directory,
+fsynced and ``os.replace``-d); the pointers are updated last, so a run killed at any moment
+leaves its last checkpoint loadable. A checkpoint holds everything a resumed run needs to go on
+*exactly* (:func:`save_checkpoint` / :func:`restore_checkpoint`): the model and its optimizer,
+the VecNormalize statistics and running returns, every sub-env's full state (the suite's envs
+pickle their simulator) and the random generators of torch, NumPy, ``random`` and the action space.
+
+Reading a run (:func:`read_config`, :func:`read_manifest`, :func:`read_evaluations`,
+:func:`run_state`) needs only the core install; the functions that save or load models import
+SB3 and torch when called.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import random
+import shutil
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text, fsync_dir
+from train.hyperparams import algorithms, is_off_policy, normalize_kwargs
+from train.usage import UsageError
+
+CONFIG_VERSION = 1
+MODEL_FILE = "model.zip"
+VECNORMALIZE_FILE = "vecnormalize.pkl"
+ENV_STATE_FILE = "env_state.pkl"
+REPLAY_BUFFER_FILE = "replay_buffer.pkl"
+META_FILE = "meta.json"
+#: config keys that may differ between two invocations of the same run
+VOLATILE_KEYS = {"timesteps", "hyperparams_source"}
+#: keys every legged-train config has
+CONFIG_KEYS = {"env_id", "algo", "residual", "residual_scale", "env_kwargs", "hyperparams", "seed", "n_envs"}
+
+
+def read_json(path: Path) -> Any:
+    with open(path) as f:
+        return json.load(f)
+
+
+class RunFiles:
+    """Paths and pointer files of a run directory."""
+
+    def __init__(self, root: str | os.PathLike):
+        self.root = Path(root)
+        self.config = self.root / "config.yml"
+        self.command = self.root / "command.txt"
+        self.manifest = self.root / "manifest.json"
+        self.monitor = self.root / "monitor"
+        self.tb = self.root / "tb"
+        self.checkpoints = self.root / "checkpoints"
+        self.latest = self.checkpoints / "latest.json"
+        self.best = self.root / "best"
+        self.best_pointer = self.best / "best.json"
+        self.final = self.root / "final"
+        self.final_model = self.final / MODEL_FILE
+        self.evaluations = self.root / "evaluations.json"
+        self.demonstrations = self.root / "demonstrations.npz"
+
+    def latest_checkpoint(self) -> Path | None:
+        if not self.latest.is_file():
+            return None
+        return self.checkpoints / read_json(self.latest)["dir"]
+
+    def best_dir(self) -> Path | None:
+        if not self.best_pointer.is_file():
+            return None
+        return self.best / read_json(self.best_pointer)["dir"]
+
+    def best_record(self) -> dict[str, Any] | None:
+        """``{"dir", "num_timesteps", "mean_reward"}`` of the best model so far, or None."""
+        return read_json(self.best_pointer) if self.best_pointer.is_file() else None
+
+    def update_manifest(self, **fields: Any) -> None:
+        manifest = read_json(self.manifest) if self.manifest.is_file() else {}
+        manifest.update(fields)
+        atomic_write_json(self.manifest, manifest)
+
+    def monitor_prefix(self, kind: str) -> str:
+        """Prefix of the Monitor files of the ``"train"`` or ``"eval"`` envs (sub-env ``i``: prefix + ``i``)."""
+        old = f"{self.monitor / kind}_"
+        return old if Path(f"{old}0.monitor.csv").is_file() else f"{self.monitor / kind}{os.sep}"
+
+
+# --------------------------------------------------------------------------- reading a run
+def is_run_dir(path: str | os.PathLike) -> bool:
+    return RunFiles(path).config.is_file()
+
+
+def read_config(run_dir: str | os.PathLike) -> dict[str, Any]:
+    path = RunFiles(run_dir).config
+    if not path.is_file():
+        raise UsageError(f"{str(run_dir)!r} is not a run directory (no config.yml)")
+    try:
+        cfg = yaml.safe_load(path.read_text())
+    except yaml.YAMLError:
+        raise UsageError(f"{str(path)!r} is corrupt (malformed YAML)") from None
+    if not isinstance(cfg, dict) or not CONFIG_KEYS <= set(cfg):
+        raise UsageError(f"{str(path)!r} is not a legged-train config")
+    return cfg
+
+
+def dump_config(cfg: dict[str, Any]) -> str:
+    return yaml.safe_dump(cfg, sort_keys=False, default_flow_style=None)
+
+
+def comparable(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The config without what may change between invocations of one run (the step budget)."""
+    out = {k: v for k, v in cfg.items() if k not in VOLATILE_KEYS}
+    out["hyperparams"] = {k: v for k, v in cfg["hyperparams"].items() if k != "n_timesteps"}
+    return out
+
+
+def read_manifest(run_dir: str | os.PathLike) -> dict[str, Any]:
+    """The run's manifest (status, checkpoints, ``summary`` once finished); ``{}`` if it has none."""
+    files = RunFiles(run_dir)
+    return read_json(files.manifest) if files.manifest.is_file() else {}
+
+
+def read_evaluations(run_dir: str | os.PathLike) -> list[dict[str, Any]]:
+    """The evaluation history (``num_timesteps``, ``mean_reward``, ``std_reward``, ``mean_ep_length``); [] if none."""
+    files = RunFiles(run_dir)
+    return read_json(files.evaluations) if files.evaluations.is_file() else []
+
+
+def eval_monitor_file(run_dir: str | os.PathLike) -> Path | None:
+    """The Monitor CSV of the evaluation episodes (new or old layout), or None."""
+    path = Path(f"{RunFiles(run_dir).monitor_prefix('eval')}0.monitor.csv")
+    return path if path.is_file() else None
+
+
+def run_state(run_dir: str | os.PathLike, timesteps: int) -> str:
+    """What a sweep does with a run of ``timesteps`` steps in ``run_dir``.
+
+    ``"finished"``: trained to at least ``timesteps``, skip it; ``"resumable"``: it has a
+    checkpoint, continue it with ``legged-train --resume run_dir --timesteps N``; ``"new"``: no
+    run, or one killed before its first checkpoint, start it (legged-train starts it over).
+    """
+    files = RunFiles(run_dir)
+    manifest = read_manifest(run_dir)
+    finished = manifest.get("status") == "finished" and manifest.get("num_timesteps", 0) >= timesteps
+    if finished and files.final.is_dir():
+        return "finished"
+    return "resumable" if files.latest.is_file() else "new"
+
+
+# --------------------------------------------------------------------- starting and resuming
+def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
+    """Refuse an output directory that holds something else than the start of this very run."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise UsageError(f"output {str(out)!r} exists and is not a directory")
+    files = RunFiles(out)
+    if not files.config.is_file():
+        if any(out.iterdir()):
+            raise UsageError(f"output dir {str(out)!r} is not empty and holds no legged-train run; refusing")
+        return
+    old, new = comparable(read_config(out)), comparable(cfg)
+    if old != new:
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        raise UsageError(f"output dir {str(out)!r} holds a different run (differs in {', '.join(diff)}); refusing")
+    if files.final.is_dir():
+        raise UsageError(f"output dir {str(out)!r} holds this run, already finished; use another --output")
+    if files.latest.is_file():
+        raise UsageError(f"output dir {str(out)!r} holds this run, unfinished; continue it with --resume {out}")
+
+
+def start_run(out: Path, cfg: dict[str, Any], command: str) -> RunFiles:
+    """Write a new run's config and command (after :func:`check_output_dir`); returns its files.
+
+    The same run killed before its first checkpoint is started over: its partial outputs go.
+    """
+    files = RunFiles(out)
+    if files.config.is_file():
+        for stale in (files.best, files.checkpoints, files.tb, files.monitor, files.final):
+            shutil.rmtree(stale, ignore_errors=True)
+        for stale in (files.evaluations, files.manifest, files.demonstrations):
+            stale.unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(files.config, dump_config(cfg))
+    atomic_write_text(files.command, command + "\n")
+    files.update_manifest(status="starting", created=time.time())
+    return files
+
+
+def prepare_resume(run_dir: Path, timesteps: int | None, command: str) -> dict[str, Any]:
+    """Check that ``run_dir`` can continue (to ``timesteps`` if given) and record the command; returns its config."""
+    cfg = read_config(run_dir)
+    files = RunFiles(run_dir)
+    try:
+        ckpt = files.latest_checkpoint()
+    except (OSError, ValueError, KeyError) as exc:
+        raise UsageError(f"{str(files.latest)!r} is corrupt: {exc}") from None
+    if ckpt is None:
+        raise UsageError(f"run {str(run_dir)!r} has no checkpoint to resume from")
+    if not ckpt.is_dir():
+        raise UsageError(f"checkpoint {str(ckpt)!r} named by latest.json is missing")
+    check_checkpoint(ckpt, cfg)
+    if timesteps is not None:
+        if timesteps < 1:
+            raise UsageError(f"timesteps must be a positive integer, got {timesteps}")
+        cfg["timesteps"] = int(timesteps)
+        cfg["hyperparams"]["n_timesteps"] = int(timesteps)
+    ckpt_steps = int(read_json(ckpt / META_FILE)["num_timesteps"])
+    if cfg["timesteps"] <= ckpt_steps and files.final.is_dir():
+        raise UsageError(
+            f"run {str(run_dir)!r} is finished at {ckpt_steps} steps; pass --timesteps N > {ckpt_steps} to extend it"
+        )
+    if files.final.is_dir():
+        shutil.rmtree(files.final)  # being extended: the final model will be rewritten
+    atomic_write_text(files.config, dump_config(cfg))
+    previous = files.command.read_text() if files.command.is_file() else ""
+    atomic_write_text(files.command, previous + command + "\n")
+    return cfg
+
+
+def check_checkpoint(ckpt: Path, cfg: dict[str, Any]) -> None:
+    """Raise :class:`UsageError` unless ``ckpt`` holds every file the run needs, each readable."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    needed = [MODEL_FILE, ENV_STATE_FILE, META_FILE]
+    if normalize_kwargs(cfg["hyperparams"]) is not None:
+        needed.append(VECNORMALIZE_FILE)
+    if is_off_policy(algorithms()[cfg["algo"]]):
+        needed.append(REPLAY_BUFFER_FILE)
+    missing = [n for n in needed if not (ckpt / n).is_file()]
+    if missing:
+        raise UsageError(f"checkpoint {str(ckpt)!r} is incomplete (missing {', '.join(missing)})")
+    try:
+        data, params, _ = load_from_zip_file(ckpt / MODEL_FILE, device="cpu")
+        if data is None or not params:
+            raise ValueError("model.zip lacks the model's data or parameters")
+        for name in (ENV_STATE_FILE, VECNORMALIZE_FILE):
+            if (ckpt / name).is_file():
+                with open(ckpt / name, "rb") as f:
+                    pickle.load(f)
+        read_json(ckpt / META_FILE)
+    except Exception as exc:
+        raise UsageError(f"checkpoint {str(ckpt)!r} is corrupt: {type(exc).__name__}: {exc}") from None
+
+
+# --------------------------------------------------------------------------------- saving
+def _write_model_dir(
+    directory: Path, model, venv, *, env_state: bool, replay_buffer: bool, meta: dict[str, Any]
+) -> None:
+    """Write model.zip, vecnormalize.pkl (if normalized), env_state.pkl, replay_buffer.pkl and
+    meta.json (the completeness marker, last) into ``directory``, each atomically."""
+    from train.vecenv import find_vec_normalize
+
+    directory.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(directory / MODEL_FILE, model.save)
+    vn = find_vec_normalize(venv)
+    if vn is not None:
+        atomic_write_bytes(directory / VECNORMALIZE_FILE, lambda f: pickle.dump(vn, f))
+    if env_state:
+        import torch as th
+
+        state = {
+            "envs": venv.env_method("get_snapshot"),
+            "vecnormalize_returns": None if vn is None else vn.returns.copy(),
+            "rng": {
+                "torch": th.get_rng_state(),
+                "numpy": np.random.get_state(),  # noqa: NPY002 (SB3 uses the global generator)
+                "random": random.getstate(),
+                "action_space": model.action_space.np_random.bit_generator.state,
+            },
+        }
+        atomic_write_bytes(directory / ENV_STATE_FILE, lambda f: pickle.dump(state, f))
+    if replay_buffer:
+        from stable_baselines3.common.save_util import save_to_pkl
+
+        atomic_write_bytes(directory / REPLAY_BUFFER_FILE, lambda f: save_to_pkl(f, model.replay_buffer))
+    atomic_write_json(directory / META_FILE, meta)
+
+
+def save_checkpoint(files: RunFiles, model, venv) -> Path:
+    """A checkpoint at ``model.num_timesteps`` (call it at a clean point: a rollout's start)."""
+    steps = int(model.num_timesteps)
+    name = f"step_{steps:010d}"
+    directory = files.checkpoints / name
+    latest = files.latest_checkpoint()
+    if latest is not None and latest.name == name:
+        return latest
+    if directory.exists():  # left over by a run killed while writing it: never pointed to
+        shutil.rmtree(directory)
+    off_policy = hasattr(model, "replay_buffer") and model.replay_buffer is not None
+    _write_model_dir(
+        directory,
+        model,
+        venv,
+        env_state=True,
+        replay_buffer=off_policy,
+        meta={"num_timesteps": steps, "time": time.time()},
+    )
+    atomic_write_json(files.latest, {"dir": name, "num_timesteps": steps})
+    # only the latest checkpoint keeps its (large) replay buffer
+    for old in files.checkpoints.glob(f"step_*/{REPLAY_BUFFER_FILE}"):
+        if old.parent.name != name:
+            old.unlink(missing_ok=True)
+    files.update_manifest(latest_checkpoint=name, num_timesteps=steps)
+    return directory
+
+
+def write_evaluations(files: RunFiles, history: list[dict[str, Any]]) -> None:
+    atomic_write_json(files.evaluations, history)
+
+
+def save_best(files: RunFiles, model, venv, steps: int, mean_reward: float) -> None:
+    """The model (and its normalization), evaluated at ``steps``, as the new best, replacing the previous best."""
+    name = f"step_{steps:010d}"
+    record = {"dir": name, "num_timesteps": steps, "mean_reward": mean_reward}
+    _write_model_dir(
+        files.best / name,
+        model,
+        venv,
+        env_state=False,
+        replay_buffer=False,
+        meta={"num_timesteps": steps, "mean_reward": mean_reward},
+    )
+    atomic_write_json(files.best_pointer, record)
+    for old in files.best.glob("step_*"):
+        if old.name != name:
+            shutil.rmtree(old, ignore_errors=True)
+    files.update_manifest(best=record)
+
+
+def save_final(files: RunFiles, model, venv, summary: dict[str, Any]) -> None:
+    """The final model, then the manifest's ``finished`` status and ``summary``."""
+    tmp_final = files.root / ".final.tmp"
+    if tmp_final.exists():
+        shutil.rmtree(tmp_final)
+    _write_model_dir(
+        tmp_final,
+        model,
+        venv,
+        env_state=False,
+        replay_buffer=False,
+        meta={"num_timesteps": int(model.num_timesteps)},
+    )
+    os.replace(tmp_final, files.final)
+    fsync_dir(files.root)
+    files.update_manifest(status="finished", final=files.final.name, summary=summary)
+
+
+# -------------------------------------------------------------------------------- loading
+def load_vec_normalize(directory: Path, venv, *, training: bool):
+    """``venv`` under the VecNormalize statistics saved in ``directory``; None if it has none."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    path = directory / VECNORMALIZE_FILE
+    if not path.is_file():
+        return None
+    venv = VecNormalize.load(str(path), venv)
+    venv.training = training
+    return venv
+
+
+def restore_checkpoint(ckpt: Path, algo_cls: type, venv, *, device: str, tensorboard_log: str):
+    """The model of checkpoint ``ckpt`` in ``venv`` (already under the checkpoint's VecNormalize),
+    with the envs, running returns, random generators and replay buffer as they were saved."""
+    import torch as th
+
+    from train.vecenv import base_venv, find_vec_normalize
+
+    with open(ckpt / ENV_STATE_FILE, "rb") as f:
+        state = pickle.load(f)
+    for i, blob in enumerate(state["envs"]):
+        venv.env_method("set_snapshot", blob, indices=[i])
+    vn = find_vec_normalize(venv)
+    if vn is not None and state["vecnormalize_returns"] is not None:
+        vn.returns = state["vecnormalize_returns"].copy()
+    model = algo_cls.load(
+        str(ckpt / MODEL_FILE), env=venv, device=device, force_reset=False, tensorboard_log=tensorboard_log
+    )
+    base_venv(venv)._reset_seeds()  # load() re-seeds the envs' *next reset*: undo
+    rng = state["rng"]
+    th.set_rng_state(rng["torch"])
+    np.random.set_state(rng["numpy"])  # noqa: NPY002
+    random.setstate(rng["random"])
+    model.action_space.np_random.bit_generator.state = rng["action_space"]
+    if is_off_policy(algo_cls):
+        model.load_replay_buffer(str(ckpt / REPLAY_BUFFER_FILE))
+    return model
+
+
+def load_run(
+    run_dir: str | os.PathLike,
+    which: str = "best",
+    *,
+    device: str = "cpu",
+    n_envs: int = 1,
+    seed: int | None = None,
+):
+    """``(model, vec_env)`` of a run, with the wrappers and normalization of its training.
+
+    Everything is rebuilt from the run's ``config.yml``: env id, env kwargs, residual wrapper
+    and scale, frame stack; VecNormalize statistics come from the chosen snapshot, with
+    ``training=False, norm_reward=False``. ``which``: ``"best"`` (by evaluation), ``"final"``
+    or ``"latest"`` (checkpoint). SB3 checks that the model's spaces match the env's.
+    """
+    from train.vecenv import make_venv, wrap_frame_stack
+
+    run_dir = Path(run_dir)
+    cfg = read_config(run_dir)
+    files = RunFiles(run_dir)
+    if which == "best":
+        directory = files.best_dir()
+    elif which == "final":
+        directory = files.final if files.final.is_dir() else None
+    elif which == "latest":
+        directory = files.latest_checkpoint()
+    else:
+        raise ValueError(f"which must be 'best', 'final' or 'latest', got {which!r}")
+    if directory is None or not (directory / MODEL_FILE).is_file():
+        raise FileNotFoundError(f"run {str(run_dir)!r} has no {which} model")
+    venv = wrap_frame_stack(make_venv(cfg, n_envs), cfg)
+    if normalize_kwargs(cfg["hyperparams"]) is not None:
+        venv = load_vec_normalize(directory, venv, training=False)
+        if venv is None:
+            raise FileNotFoundError(f"{str(directory)!r} lacks {VECNORMALIZE_FILE}, which the run's config needs")
+        venv.norm_reward = False
+    if seed is not None:
+        venv.seed(seed)
+    model = algorithms()[cfg["algo"]].load(str(directory / MODEL_FILE), env=venv, device=device)
+    return model, venv
