@@ -426,63 +426,49 @@ def evaluate_expert(
     ``pitch_rms_deg``, ``roll_rms_deg``, ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean
     time between the two feet of a pair touching down / lifting off), ``axial_force_difference``
     (mean |F_i - F_j| of the air-spring forces of the pair in stance, N) and
-    ``axial_force_mean`` (their mean, N). With ``record`` the trace for ``plot_gait`` is
-    returned under ``"trace"``.
+    ``axial_force_mean`` (their mean, N). With ``record`` the episode's
+    :class:`~legged_envs.rollout.Trace` (for ``plot_gait``; the controller's state per step is
+    its info entry ``controller_state``) is returned under ``"trace"``.
     """
     from legged_envs.quad_trot import PAIR_A, PAIR_B, QuadTrotEnv
+    from legged_envs.rollout import run_episode
 
     env = QuadTrotEnv(**(env_kwargs or {}))
-    obs, info = env.reset(seed=seed, options={"command": list(command)})
     ctrl = QuadTrotController(env.design_constants, **(controller_kwargs or {}))
-    n = round(seconds / env.dt)
-    contact_idx = env.design_constants["observation_names"].index("foot_contact_1")
-    keys = ("forward_velocity", "lateral_velocity", "x_velocity", "pitch", "roll", "z_position")
-    rows = {k: np.empty(n) for k in keys}
-    contacts = np.empty((n, 4), dtype=bool)
-    forces = np.empty((n, 4))
-    states = np.empty(n, dtype=int)
-    obs_log = [] if record else None
-    act_log = [] if record else None
-    cmd_log = [] if record else None
-    reason = None
-    k = 0
-    for k in range(n):
-        action = ctrl.act(obs)
-        if record:
-            obs_log.append(obs)
-            act_log.append(action)
-        obs, _, terminated, _, info = env.step(action)
-        for key in keys:
-            rows[key][k] = info[key]
-        contacts[k] = obs[contact_idx : contact_idx + 4] > 0.5
-        forces[k] = info["spring_force"]
-        states[k] = ctrl.state
-        if record:
-            cmd_log.append(info["command"])
-        if terminated:
-            reason = info.get("termination_reason")
-            break
-    m = k + 1
+
+    def record_state(step, obs, action, reward, info, env) -> None:
+        info["controller_state"] = ctrl.state
+
+    trace = run_episode(
+        env,
+        ctrl,
+        seed=seed,
+        options={"command": list(command)},
+        max_steps=round(seconds / env.dt),
+        on_step=record_state,
+    )
+    env.close()
     dt = env.dt
-    t = np.arange(1, m + 1) * dt
+    t = trace.time
     sel = t >= settle
     if not sel.any():
         sel = t >= 0
     out: dict[str, Any] = {
         "command": tuple(float(v) for v in command),
         "seed": seed,
-        "survived": reason is None,
-        "termination_reason": reason,
-        "t_end": float(t[-1]),
+        "survived": not trace.terminated,
+        "termination_reason": trace.termination_reason,
+        "t_end": trace.duration,
         "speed_error": (
-            float(rows["forward_velocity"][:m][sel].mean() - command[0]),
-            float(rows["lateral_velocity"][:m][sel].mean() - command[1]),
+            float(trace["forward_velocity"][sel].mean() - command[0]),
+            float(trace["lateral_velocity"][sel].mean() - command[1]),
         ),
-        "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(rows["pitch"][:m][sel] ** 2)))),
-        "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(rows["roll"][:m][sel] ** 2)))),
+        "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["pitch"][sel] ** 2)))),
+        "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["roll"][sel] ** 2)))),
     }
     td, lo, fdiff, fmean = [], [], [], []
-    c = contacts[:m]
+    c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
+    forces = trace["spring_force"]
     for a, b in (PAIR_A, PAIR_B):
         for edge, store in ((1, td), (-1, lo)):
             ea = np.flatnonzero(np.diff(c[:, a].astype(int)) == edge)
@@ -495,22 +481,13 @@ def evaluate_expert(
                     store.append(abs(j - ia) * dt)
         both = c[:, a] & c[:, b] & sel
         if both.any():
-            fdiff.append(np.abs(forces[:m][both, a] - forces[:m][both, b]).mean())
-            fmean.append(0.5 * (forces[:m][both, a] + forces[:m][both, b]).mean())
+            fdiff.append(np.abs(forces[both, a] - forces[both, b]).mean())
+            fmean.append(0.5 * (forces[both, a] + forces[both, b]).mean())
     out["touchdown_spread_ms"] = float(1000 * np.mean(td)) if td else float("nan")
     out["liftoff_spread_ms"] = float(1000 * np.mean(lo)) if lo else float("nan")
     out["axial_force_difference"] = float(np.mean(fdiff)) if fdiff else float("nan")
     out["axial_force_mean"] = float(np.mean(fmean)) if fmean else float("nan")
-    out["states_visited"] = sorted({int(s) for s in states[:m]})
+    out["states_visited"] = sorted({int(s) for s in trace["controller_state"]})
     if record:
-        out["trace"] = {
-            "time": t,
-            "obs": np.array(obs_log),
-            "action": np.array(act_log),
-            "command": np.array(cmd_log),
-            "state": states[:m].copy(),
-            "spring_force": forces[:m].copy(),
-            **{key: rows[key][:m].copy() for key in keys},
-        }
-    env.close()
+        out["trace"] = trace
     return out

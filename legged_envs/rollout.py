@@ -41,7 +41,6 @@ Example::
 
 from __future__ import annotations
 
-import io
 import json
 import time
 from collections.abc import Callable, Iterator, Mapping
@@ -215,9 +214,7 @@ def save_traces(path: str | Path, traces: Mapping[str, Trace]) -> None:
         if "::" in name:
             raise ValueError(f"trace name {name!r} must not contain '::'")
         arrays.update({f"{name}::{k}": v for k, v in trace.to_arrays().items()})
-    buffer = io.BytesIO()
-    np.savez_compressed(buffer, **arrays)
-    atomic_write_bytes(path, buffer.getvalue())
+    atomic_write_bytes(path, lambda file: np.savez_compressed(file, **arrays))
 
 
 def load_traces(path: str | Path) -> dict[str, Trace]:

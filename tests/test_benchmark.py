@@ -4,17 +4,23 @@ from __future__ import annotations
 
 import json
 import os
+import re
+import shlex
+import shutil
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
+import imageio.v3
 import mujoco
 import numpy as np
 import pytest
 
 import legged_envs
+from legged_envs.metrics import SETTLING_TIME
 from legged_envs.perturbations import PerturbationWrapper
-from train import benchmark, stats
+from train import benchmark, evaluate, stats
+from train import video as video_module
 
 
 def test_iqm_of_a_fixed_array():
@@ -98,28 +104,29 @@ def test_sensor_noise_leaves_the_command_alone():
     assert np.abs(obs[:-1] - ref[:-1]).max() > 0.01
 
 
-def test_benchmark_report_and_zero_residual_row(tmp_path):
-    args = benchmark.parse_args(
-        [
-            "--env",
-            "RaibertHopper-v0",
-            "--seeds",
-            "2",
-            "--episodes",
-            "1",
-            "--seconds",
-            "3",
-            "--sweeps",
-            "push",
-            "--video-seconds",
-            "0",
-            "--output",
-            str(tmp_path),
-        ]
-    )
-    results = benchmark.benchmark(args)
-    report = (tmp_path / "report.md").read_text()
-    parsed = json.loads((tmp_path / "results.json").read_text())
+BENCHMARK_ARGS = ["--env", "RaibertHopper-v0", "--seeds", "0", "1", "--episodes", "1", "--seconds", "6"]
+BENCHMARK_ARGS += ["--sweeps", "push", "--video-seconds", "1"]
+
+
+@pytest.fixture(scope="module")
+def benchmark_run(tmp_path_factory):
+    """One small benchmark run: (its output folder, its arguments)."""
+    output = tmp_path_factory.mktemp("benchmark")
+    argv = [*BENCHMARK_ARGS, "--output", str(output)]
+    assert benchmark.main(argv) == 0
+    return output, benchmark.parse_args(argv)
+
+
+def produced_by(report: str) -> list[str]:
+    """The words of a report's "Produced by `...`" command."""
+    (command,) = re.findall(r"Produced by `([^`]+)`", report)
+    return shlex.split(command)
+
+
+def test_benchmark_report_and_zero_residual_row(benchmark_run):
+    output, _ = benchmark_run
+    report = (output / "report.md").read_text()
+    parsed = json.loads((output / "results.json").read_text())
     env_result = parsed["environments"]["RaibertHopper-v0"]
     assert env_result["zero_residual_equals_expert"] is True
     assert "equals the expert episode for episode: **yes**" in report
@@ -128,8 +135,67 @@ def test_benchmark_report_and_zero_residual_row(tmp_path):
     assert [e["return"] for e in expert] == [e["return"] for e in zero]
     assert len(expert) == 2 and {e["seed"] for e in expert} == {0, 1}
     assert "push" in env_result["robustness"]
-    assert (tmp_path / "RaibertHopper-v0_robustness.png").stat().st_size > 1000
-    assert results["environments"]["RaibertHopper-v0"]["summary"]["expert"]["return"]["runs"] == 2
+    assert (output / "RaibertHopper-v0_robustness.png").stat().st_size > 1000
+    assert env_result["summary"]["expert"]["return"]["runs"] == 2
+
+
+def test_report_from_results_reproduces_the_report(benchmark_run, tmp_path):
+    output, _ = benchmark_run
+    copy = tmp_path / "copy"
+    shutil.copytree(output, copy)
+    for plot in copy.glob("*.png"):
+        plot.unlink()
+    assert benchmark.main(["--report-from", str(copy / "results.json")]) == 0
+    assert (copy / "report.md").read_text() == (output / "report.md").read_text()
+    assert sorted(p.name for p in copy.glob("*.png")) == sorted(p.name for p in output.glob("*.png"))
+
+
+def test_report_header_command_reparses_to_the_same_arguments(benchmark_run):
+    output, args = benchmark_run
+    words = produced_by((output / "report.md").read_text())
+    assert words[0] == "legged-benchmark"
+    assert benchmark.parse_args(words[1:]) == args
+    # quoting survives: a sweep name with a space is one word
+    quoted = benchmark.parse_args(["--sweeps", "push", "body mass", "--levels", "body mass=1.2,1.4"])
+    assert benchmark.parse_args(shlex.split(benchmark.command_line(quoted))[1:]) == quoted
+
+
+def test_videos_play_at_about_30_fps(benchmark_run):
+    output, _ = benchmark_run
+    (video,) = output.glob("RaibertHopper-v0_expert.mp4")
+    fps = imageio.v3.immeta(video)["fps"]
+    assert 25 <= fps <= 35
+    frames = sum(1 for _ in imageio.v3.imiter(video))
+    assert abs(frames - fps * 1.0) <= 1  # 1 s of video
+    for env_id in legged_envs.ENV_IDS:
+        dt = gym.make(env_id).unwrapped.dt
+        assert 25 <= 1.0 / (video_module.frame_interval(dt) * dt) <= 35
+
+
+def test_default_episode_length_is_the_registered_one():
+    for env_id, _, max_steps in legged_envs.ENVIRONMENTS:
+        assert benchmark.DEFAULT_SECONDS >= max_steps * gym.make(env_id).unwrapped.dt - 1e-9
+    assert benchmark.parse_args([]).seconds == benchmark.DEFAULT_SECONDS
+    assert benchmark.DEFAULT_SECONDS > SETTLING_TIME
+
+
+def test_legged_evaluate_header_and_report_from(tmp_path):
+    output = tmp_path / "experts"
+    argv = ["--env", "RaibertHopper-v0", "--seeds", "0", "--commands", "1", "--seconds", "6"]
+    argv += ["--video-seconds", "0", "--output", str(output)]
+    assert evaluate.main(argv) == 0
+    report = (output / "report.md").read_text()
+    words = produced_by(report)
+    assert words[0] == "legged-evaluate" and "--env" in words
+    assert evaluate.parse_args(words[1:]) == evaluate.parse_args(argv)
+    (output / "report.md").unlink()
+    assert evaluate.main(["--report-from", str(output / "results.json")]) == 0
+    assert (output / "report.md").read_text() == report
+
+
+def test_report_from_a_missing_file_is_one_line(tmp_path, capsys):
+    assert benchmark.main(["--report-from", str(tmp_path / "results.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err
 
 
 def test_benchmark_rejects_bad_arguments(capsys):

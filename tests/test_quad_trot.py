@@ -224,7 +224,8 @@ def test_expert_works_without_the_env_estimate():
 
 def test_velocity_estimate_follows_the_true_velocity(forward_run):
     tr = forward_run["trace"]
-    est = tr["obs"][1:, OBS["forward_velocity_estimate"]]
+    # obs[k] is the observation after step k (the trace rule of legged_envs.rollout)
+    est = tr["obs"][:-1, OBS["forward_velocity_estimate"]]
     true = tr["forward_velocity"][:-1]
     late = tr["time"][:-1] > 3.0
     # mean bias small (rolling-foot kinematics are exact to first order), tracking within 0.1

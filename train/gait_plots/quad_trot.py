@@ -14,31 +14,25 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from legged_envs.quad_trot import OBS, PAIR_A, PAIR_B
+from legged_envs.quad_trot import PAIR_A, PAIR_B
+from legged_envs.rollout import Trace
 
-SPRING_STROKE = 0.102  # m, Table II
 
-
-def plot_gait(trace: dict, out_path: pathlib.Path) -> None:
+def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     """Draw Figs. 13-14 of seed 000 from a QuadTrot-v0 trace and save it to ``out_path``.
 
-    ``trace`` holds equal-length numpy arrays: ``"time"`` (s), ``"obs"`` (T x obs_dim),
-    ``"action"`` (T x 12) and per-step info values, of which this uses ``"command"`` (T x 2),
-    ``"forward_velocity"`` (or ``"x_velocity"``), ``"pitch"``, ``"roll"`` and, if present,
-    ``"z_position"`` (true body height; otherwise the observation's altitude estimate).
+    Uses the spring lengths and foot contacts of the observation, the info entries
+    ``command``, ``forward_velocity``, ``lateral_velocity``, ``z_position`` (true body height),
+    ``pitch``, ``roll``, and the air-spring stroke of the env's design constants.
     """
     out_path = pathlib.Path(out_path)
-    t = np.asarray(trace["time"], dtype=float)
-    obs = np.asarray(trace["obs"], dtype=float)
-    spring = obs[:, OBS["spring_length_1"] : OBS["spring_length_1"] + 4]
-    compression = 100.0 * (SPRING_STROKE - spring)  # cm
-    contact = obs[:, OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4] > 0.5
-    if "z_position" in trace:
-        altitude, altitude_label = np.asarray(trace["z_position"]), "body altitude z (m)"
-    else:
-        altitude, altitude_label = obs[:, OBS["altitude_estimate"]], "altitude estimate z (m)"
-    speed = np.asarray(trace["forward_velocity"] if "forward_velocity" in trace else trace["x_velocity"])
-    command = np.asarray(trace["command"], dtype=float).reshape(len(t), -1)
+    t = trace.time
+    spring = np.stack([trace.observation(f"spring_length_{leg}") for leg in range(1, 5)], axis=1)
+    compression = 100.0 * (trace.constants["spring_stroke"] - spring)  # cm
+    contact = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
+    altitude = trace["z_position"]
+    speed = trace["forward_velocity"]
+    command = trace["command"].reshape(len(t), -1)
 
     fig, axes = plt.subplots(6, 1, figsize=(9, 11), sharex=True)
     for ax, pair, name in ((axes[0], PAIR_A, "A (legs 1, 3)"), (axes[1], PAIR_B, "B (legs 2, 4)")):
@@ -50,21 +44,19 @@ def plot_gait(trace: dict, out_path: pathlib.Path) -> None:
         ax.set_title(f"(a/b) air-spring compression, pair {name}; shaded: stance", fontsize=9, loc="left")
         ax.legend(loc="upper right", fontsize=8)
     axes[2].plot(t, altitude, color="k", lw=1.2)
-    axes[2].set_ylabel(altitude_label.replace(" z", "\nz"))
+    axes[2].set_ylabel("body altitude\nz (m)")
     axes[2].set_title("(c) altitude of the body above the floor", fontsize=9, loc="left")
     axes[3].plot(t, speed, color="C0", lw=1.2, label="actual $\\dot{x}$")
     axes[3].plot(t, command[:, 0], "--", color="k", lw=1.0, label="desired $\\dot{x}_d$")
     if command.shape[1] > 1 and np.any(command[:, 1] != 0):
-        lateral = trace.get("lateral_velocity", trace.get("y_velocity"))
-        if lateral is not None:
-            axes[3].plot(t, lateral, color="C1", lw=1.0, label="actual $\\dot{y}$")
+        axes[3].plot(t, trace["lateral_velocity"], color="C1", lw=1.0, label="actual $\\dot{y}$")
         axes[3].plot(t, command[:, 1], ":", color="C1", lw=1.0, label="desired $\\dot{y}_d$")
     axes[3].set_ylabel("speed (m/s)")
     axes[3].set_title("forward running speed (Fig. 14)", fontsize=9, loc="left")
     axes[3].legend(loc="lower right", fontsize=8)
-    axes[4].plot(t, np.degrees(np.asarray(trace["pitch"])), color="C2", lw=1.2)
+    axes[4].plot(t, np.degrees(trace["pitch"]), color="C2", lw=1.2)
     axes[4].set_ylabel("pitch (deg)\n+ nose down")
-    axes[5].plot(t, np.degrees(np.asarray(trace["roll"])), color="C3", lw=1.2)
+    axes[5].plot(t, np.degrees(trace["roll"]), color="C3", lw=1.2)
     axes[5].set_ylabel("roll (deg)\n+ left up")
     axes[5].set_xlabel("time (s)")
     for ax in axes:

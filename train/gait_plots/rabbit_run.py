@@ -1,4 +1,4 @@
-"""Gait plots and report section for RabbitRun-v0 (seed 003, Figs. 2 and 3)."""
+"""Gait plots and report section for RabbitRun-v0 (seed 003, Figs. 2 and 3); they draw from a trace only."""
 
 from __future__ import annotations
 
@@ -7,55 +7,55 @@ from pathlib import Path
 
 import numpy as np
 
-FEMUR = 0.4
-TIBIA = 0.4
-TORSO = 0.625
+from legged_envs.rollout import Trace
 
 
-def _points(x: float, z: float, pitch: float, joints: np.ndarray) -> dict[str, np.ndarray]:
-    """Hip, torso top, knees, feet in the sagittal plane (conventions of assets/rabbit.xml)."""
+def _points(constants: dict, x: float, z: float, pitch: float, joints: np.ndarray) -> dict[str, np.ndarray]:
+    """Hip, torso top, knees, feet in the sagittal plane (conventions of assets/rabbit.xml),
+    with the link lengths of the env's design constants."""
     hip = np.array([x, z])
 
     def direction(angle: float) -> np.ndarray:  # unit vector of a link pointing down at angle
         return np.array([-np.sin(angle), -np.cos(angle)])
 
-    top = hip - TORSO * direction(pitch)
+    top = hip - constants["torso_length"] * direction(pitch)
     out = {"hip": hip, "top": top}
     for leg in (0, 1):
         a_femur = pitch + joints[2 * leg]
         a_tibia = a_femur + joints[2 * leg + 1]
-        knee = hip + FEMUR * direction(a_femur)
-        foot = knee + TIBIA * direction(a_tibia)
+        knee = hip + constants["femur_length"] * direction(a_femur)
+        foot = knee + constants["tibia_length"] * direction(a_tibia)
         out[f"knee_{leg + 1}"] = knee
         out[f"foot_{leg + 1}"] = foot
     return out
 
 
-def plot_gait(trace: dict, out_path: Path) -> None:
+def plot_gait(trace: Trace, out_path: Path) -> None:
     """Stick diagram (Fig. 2(a)) and foot heights with flight phases shaded (Fig. 3).
 
-    ``trace``: equal-length arrays ``time``, ``obs`` (T x 16, RabbitRun-v0 observation),
-    ``action`` and the scalar info keys of the environment (``x_position``, ``z_position``,
-    ``foot_1_height``, ``foot_2_height``, ...)."""
+    Uses the pitch and joint angles of the observation, the info entries ``x_position``,
+    ``z_position``, ``foot_1_height``, ``foot_2_height`` and the link lengths of the env's
+    design constants."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out_path = Path(out_path)
-    t = np.asarray(trace["time"])
-    obs = np.asarray(trace["obs"])
-    x = np.asarray(trace["x_position"])
-    z = np.asarray(trace["z_position"]) if "z_position" in trace else obs[:, 10]
-    h1 = np.asarray(trace["foot_1_height"])
-    h2 = np.asarray(trace["foot_2_height"])
+    t = trace.time
+    pitch = trace.observation("pitch")
+    joints = np.stack([trace.observation(name) for name in ("hip_1", "knee_1", "hip_2", "knee_2")], axis=1)
+    x = trace["x_position"]
+    z = trace["z_position"]
+    h1 = trace["foot_1_height"]
+    h2 = trace["foot_2_height"]
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 6.5), gridspec_kw={"height_ratios": [1.3, 1]})
     # stick diagram over the last ~2 strides, every 25 ms
     t_end = t[-1]
     sel = np.flatnonzero(t >= max(t[0], t_end - 1.0))
-    stride = max(1, int(round(0.025 / max(np.median(np.diff(t)), 1e-6))))
+    stride = max(1, int(round(0.025 / trace.dt)))
     for k in sel[::stride]:
-        p = _points(x[k], z[k], obs[k, 0], obs[k, 1:5])
+        p = _points(trace.constants, x[k], z[k], pitch[k], joints[k])
         ax1.plot(*np.array([p["hip"], p["top"]]).T, color="tab:orange", lw=1.5, alpha=0.8)
         ax1.plot(*np.array([p["hip"], p["knee_1"], p["foot_1"]]).T, color="tab:blue", lw=1, alpha=0.8)
         ax1.plot(*np.array([p["hip"], p["knee_2"], p["foot_2"]]).T, color="tab:green", lw=1, alpha=0.8)
@@ -86,8 +86,9 @@ def report_section(out_dir: Path) -> str:
     import gymnasium as gym
 
     import legged_envs  # noqa: F401
-    from baselines.rabbit_hzd import RabbitHZDController, rollout, saturated_fraction, stride_metrics
-    from baselines.rabbit_poincare import analyze, plot_restricted_map
+    from baselines.rabbit.evaluate import rollout, saturated_fraction, stride_metrics
+    from baselines.rabbit.hzd import RabbitHZDController
+    from baselines.rabbit.poincare import analyze, plot_restricted_map
 
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -149,9 +150,9 @@ def report_section(out_dir: Path) -> str:
     lines += [
         "",
         "The same table for every shipped gait over 201 running steps and three seeds, with the "
-        "largest pushes recovered: `python -m baselines.rabbit_hzd --push-speeds 0.58 1.0` "
+        "largest pushes recovered: `python -m baselines.rabbit.evaluate --push-speeds 0.58 1.0` "
         "(about 22 min on 2 shared cores); the Poincaré analysis at every gait: "
-        "`python -m baselines.rabbit_poincare`.",
+        "`python -m baselines.rabbit.poincare`.",
         "",
         "![gait](rabbit_gait.png)",
         "",

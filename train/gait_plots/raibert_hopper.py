@@ -1,4 +1,4 @@
-"""Gait plots for RaibertHopper-v0, in the manner of seed 000, Figs. 13-14."""
+"""Gait plot for RaibertHopper-v0, in the manner of seed 000, Figs. 13-14 (draws from a trace only)."""
 
 from __future__ import annotations
 
@@ -10,17 +10,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from legged_envs.raibert_hopper import OBS
+from legged_envs.rollout import Trace
 
 
-def plot_gait(trace: dict[str, np.ndarray], out_path: Path) -> None:
+def plot_gait(trace: Trace, out_path: Path) -> None:
     """Forward speed against command, hip height, pitch and spring compression over time."""
-    t = trace["time"]
-    obs = trace["obs"]
+    t = trace.time
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     axes[0].plot(t, trace["x_velocity"], label="actual (simulator)")
-    axes[0].plot(t, obs[:, OBS["forward_velocity_estimate"]], lw=0.8, alpha=0.7, label="on-board estimate")
-    axes[0].plot(t, np.asarray(trace["command"]).reshape(len(t), -1)[:, 0], "k--", label="desired")
+    axes[0].plot(t, trace.observation("forward_velocity_estimate"), lw=0.8, alpha=0.7, label="on-board estimate")
+    axes[0].plot(t, trace["command"].reshape(len(t), -1)[:, 0], "k--", label="desired")
     axes[0].set_ylabel("forward speed (m/s)")
     axes[0].legend(loc="lower right", fontsize=8)
     axes[1].plot(t, trace["z_position"])
@@ -29,7 +28,7 @@ def plot_gait(trace: dict[str, np.ndarray], out_path: Path) -> None:
     axes[2].axhline(5.0, color="grey", ls=":", lw=0.8)
     axes[2].axhline(-5.0, color="grey", ls=":", lw=0.8)
     axes[2].set_ylabel("pitch (deg)\n+ nose down")
-    axes[3].plot(t, 100.0 * obs[:, OBS["spring_compression"]])
+    axes[3].plot(t, 100.0 * trace.observation("spring_compression"))
     axes[3].set_ylabel("spring\ncompression (cm)")
     axes[3].set_xlabel("time (s)")
     for ax in axes:

@@ -1,0 +1,71 @@
+"""What the reports of ``legged-evaluate`` and ``legged-benchmark`` share: the command line that
+reproduces a report (its "Produced by" header), and the results file a report is rendered from.
+
+A report is computed once into a results object (``results.json``, plus the episode traces its
+plots draw from, ``traces.npz``) and rendered from it, so ``--report-from results.json``
+re-renders the same report without running an episode, as the RL Zoo's plotting scripts work
+from saved files.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from legged_envs.fileio import atomic_write_json, atomic_write_text
+from train.usage import UsageError
+
+__all__ = ["RESULTS_FILE", "TRACES_FILE", "command_line", "read_results", "write_report", "write_results"]
+
+RESULTS_FILE = "results.json"
+TRACES_FILE = "traces.npz"
+
+
+def _word(value: Any) -> str:
+    """One command-line word for an option value; floats as short as round-trips allow."""
+    if isinstance(value, float):
+        short = f"{value:g}"
+        return short if float(short) == value else repr(value)
+    return str(value)
+
+
+def command_line(program: str, options: Iterable[tuple[str, Any]]) -> str:
+    """The shell command ``program`` with ``options`` ((flag, value) pairs), quoted to paste.
+
+    A list value gives the flag followed by each item (an empty list leaves the flag out),
+    ``True`` the bare flag, ``False`` or ``None`` nothing."""
+    words = [program]
+    for flag, value in options:
+        if value is None or value is False or (isinstance(value, list | tuple) and not value):
+            continue
+        words.append(flag)
+        if value is True:
+            continue
+        words += [_word(v) for v in value] if isinstance(value, list | tuple) else [_word(value)]
+    return shlex.join(words)
+
+
+def write_results(output: Path, results: dict[str, Any]) -> Path:
+    path = Path(output) / RESULTS_FILE
+    atomic_write_json(path, results, indent=1, sort_keys=False)
+    return path
+
+
+def read_results(path: str | Path, program: str) -> dict[str, Any]:
+    """The results object of ``path``, checked to come from ``program`` (else :class:`UsageError`)."""
+    path = Path(path)
+    if not path.is_file():
+        raise UsageError(f"--report-from: {str(path)!r} does not exist; pass the results.json of a run")
+    results = json.loads(path.read_text())
+    if not isinstance(results, dict) or results.get("program") != program:
+        raise UsageError(f"--report-from: {str(path)!r} is not a results.json written by {program}")
+    return results
+
+
+def write_report(output: Path, lines: list[str]) -> Path:
+    path = Path(output) / "report.md"
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path
