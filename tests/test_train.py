@@ -343,9 +343,15 @@ def test_run_files_are_readable_by_group_and_others_under_umask_022(tmp_path):
 def test_run_state_says_what_a_sweep_does_with_a_run(tmp_path):
     out = tmp_path / "run"
     assert runs.run_state(out, 64) == "new"
-    assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
+    argv = [*train_args("RaibertHopper-v0", "ppo", out, steps=64), "--no-progress-bar"]
+    assert tr.main(argv, manifest_fields={"host": "here", "attempts": 1}) == 0
     assert runs.run_state(out, 64) == "finished"
     assert runs.run_state(out, 128) == "resumable"  # extend it with --resume --timesteps 128
+    argv = ["--resume", str(out), "--timesteps", "128", "--no-progress-bar"]
+    assert tr.main(argv, manifest_fields={"attempts": 2}) == 0
+    manifest = runs.read_manifest(out)  # the sweep's fields, kept and updated on resume
+    assert (manifest["host"], manifest["attempts"], manifest["status"]) == ("here", 2, "finished")
+    assert runs.run_state(out, 128) == "finished"
     (out / "checkpoints" / "latest.json").unlink()
     import shutil
 

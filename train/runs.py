@@ -196,8 +196,9 @@ def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
         raise UsageError(f"output dir {str(out)!r} holds this run, unfinished; continue it with --resume {out}")
 
 
-def start_run(out: Path, cfg: dict[str, Any], command: str) -> RunFiles:
-    """Write a new run's config and command (after :func:`check_output_dir`); returns its files.
+def start_run(out: Path, cfg: dict[str, Any], command: str, manifest_fields: dict[str, Any] | None = None) -> RunFiles:
+    """Write a new run's config, command and manifest (with ``manifest_fields``, e.g. where it runs),
+    after :func:`check_output_dir`; returns its files.
 
     The same run killed before its first checkpoint is started over: its partial outputs go.
     """
@@ -210,12 +211,15 @@ def start_run(out: Path, cfg: dict[str, Any], command: str) -> RunFiles:
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(files.config, dump_config(cfg))
     atomic_write_text(files.command, command + "\n")
-    files.update_manifest(status="starting", created=time.time())
+    files.update_manifest(status="starting", created=time.time(), **(manifest_fields or {}))
     return files
 
 
-def prepare_resume(run_dir: Path, timesteps: int | None, command: str) -> dict[str, Any]:
-    """Check that ``run_dir`` can continue (to ``timesteps`` if given) and record the command; returns its config."""
+def prepare_resume(
+    run_dir: Path, timesteps: int | None, command: str, manifest_fields: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Check that ``run_dir`` can continue (to ``timesteps`` if given), record the command and
+    ``manifest_fields`` in the manifest; returns its config."""
     cfg = read_config(run_dir)
     files = RunFiles(run_dir)
     try:
@@ -242,6 +246,8 @@ def prepare_resume(run_dir: Path, timesteps: int | None, command: str) -> dict[s
     atomic_write_text(files.config, dump_config(cfg))
     previous = files.command.read_text() if files.command.is_file() else ""
     atomic_write_text(files.command, previous + command + "\n")
+    if manifest_fields:
+        files.update_manifest(**manifest_fields)
     return cfg
 
 

@@ -176,7 +176,9 @@ def default_output(cfg: dict[str, Any]) -> Path:
     return Path("runs") / f"{cfg['env_id']}-{cfg['algo']}{'-residual' if cfg['residual'] else ''}-seed{cfg['seed']}"
 
 
-def prepare(parser: argparse.ArgumentParser, args: argparse.Namespace, command: str) -> tuple[dict, Path, bool]:
+def prepare(
+    parser: argparse.ArgumentParser, args: argparse.Namespace, command: str, manifest_fields: dict[str, Any] | None
+) -> tuple[dict, Path, bool]:
     """``(config, run dir, resume)``: a new run's config and directory written, or a run checked for ``--resume``."""
     from train.experiment import dry_build
 
@@ -188,16 +190,18 @@ def prepare(parser: argparse.ArgumentParser, args: argparse.Namespace, command: 
                 f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
             )
         out = Path(args.resume)
-        return runs.prepare_resume(out, args.timesteps, command), out, True
+        return runs.prepare_resume(out, args.timesteps, command, manifest_fields), out, True
     cfg = build_config(args)
     out = Path(args.output) if args.output else default_output(cfg)
     runs.check_output_dir(out, cfg)
     dry_build(cfg, args.device)
-    runs.start_run(out, cfg, command)
+    runs.start_run(out, cfg, command, manifest_fields)
     return cfg, out, False
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, manifest_fields: dict[str, Any] | None = None) -> int:
+    """``legged-train``; ``manifest_fields`` are recorded in the run's manifest from its first write
+    on, and again on resume (a sweep records there where the run ran)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     try:
@@ -206,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     try:
         require_train_extra(PROG)
-        cfg, out, resume = prepare(parser, args, shlex.join([PROG, *argv]))
+        cfg, out, resume = prepare(parser, args, shlex.join([PROG, *argv]), manifest_fields)
     except UsageError as exc:
         return report(PROG, exc)
 
