@@ -7,18 +7,23 @@ from typing import Any
 
 import numpy as np
 
+from legged_envs.base import ObservationIndex
+
 
 class Controller(abc.ABC):
     """An expert policy: acts from the observation alone plus its own memory.
 
     A controller is built from the environment's ``design_constants`` (control period,
     actuator limits, geometry: fixed figures, never the live simulator state) and is stepped
-    once per environment step at the environment's control rate.
+    once per environment step at the environment's control rate. It reads the observation by
+    entry name, through :attr:`obs_index` (from ``design_constants["observation_names"]``).
     """
 
     def __init__(self, design_constants: dict[str, Any]):
         self.constants = dict(design_constants)
         self.dt = float(self.constants["dt"])
+        #: position of each named observation entry (``obs_index["pitch"]``, ``obs_index.span(a, b)``)
+        self.obs_index = ObservationIndex(self.constants["observation_names"])
 
     @abc.abstractmethod
     def reset(self) -> None:

@@ -50,34 +50,18 @@ The controller reads only the observation (plus its own memory) and acts at the 
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
 from baselines.base import Controller
-
-PAIR_A = (0, 2)  # legs 1 and 3
-PAIR_B = (1, 3)  # legs 2 and 4
-
-STATE_NAMES = {
-    1: "loading A",
-    2: "compression A",
-    3: "thrust A",
-    4: "unloading A",
-    5: "flight A",
-    6: "loading B",
-    7: "compression B",
-    8: "thrust B",
-    9: "unloading B",
-    10: "flight B",
-}
+from legged_envs.quad_trot import PAIR_A, PAIR_B, foot_vectors_body, hip_angles_for_foot, pitch_roll_rotation
 
 
 class QuadTrotController(Controller):
     """The 10-state trotting controller of seed 000 (Table I); see the module docstring.
 
-    ``state`` (1..10) is the current state of Table I; ``state_name`` its name.
+    ``state`` (1..10) is the current state of Table I (names in the module docstring).
     """
 
     def __init__(
@@ -109,12 +93,24 @@ class QuadTrotController(Controller):
     ):
         super().__init__(design_constants)
         c = self.constants
-        names = tuple(c["observation_names"])
-        self._i = {n: k for k, n in enumerate(names)}
-        self._has_estimate = "forward_velocity_estimate" in self._i
+        self._has_estimate = "forward_velocity_estimate" in self.obs_index
+        #: the four entries (legs 1..4) of each per-leg observation quantity
+        self._legs = {
+            q: self.obs_index.span(f"{q}_1", f"{q}_4")
+            for q in (
+                "hip_x",
+                "hip_y",
+                "hip_x_rate",
+                "hip_y_rate",
+                "hydraulic_length",
+                "leg_length",
+                "spring_length",
+                "spring_length_rate",
+                "foot_contact",
+            )
+        }
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
         self._front_sign = np.sign(self._hips[:, 0])
-        self._foot_radius = float(c["foot_radius"])
         self._stroke = float(c["spring_stroke"])
         self._w_range = tuple(float(v) for v in c["hydraulic_length_range"])
         self._hx_range = tuple(float(v) for v in c["hip_x_range"])
@@ -176,11 +172,6 @@ class QuadTrotController(Controller):
         self._est_v = np.zeros(2)
         self._prev_feet: np.ndarray | None = None
         self._prev_contact = np.zeros(4, dtype=bool)
-        self.transitions: list[tuple[float, int]] = []
-
-    @property
-    def state_name(self) -> str:
-        return STATE_NAMES[self.state]
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -191,29 +182,10 @@ class QuadTrotController(Controller):
         return PAIR_B if self.state <= 5 else PAIR_A
 
     # ------------------------------------------------------------- kinematics
-    @staticmethod
-    def _rotation(pitch: float, roll: float) -> np.ndarray:
-        """Body frame -> heading frame (yaw removed): Ry(pitch) Rx(roll)."""
-        sp, cp = math.sin(pitch), math.cos(pitch)
-        sr, cr = math.sin(roll), math.cos(roll)
-        return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
-
-    def _feet_heading(self, rot: np.ndarray, hx: np.ndarray, hy: np.ndarray, r: np.ndarray) -> np.ndarray:
-        """Sole positions (leg axis, length r) relative to the body COM, heading frame (4x3)."""
-        rc = r
-        chy = np.cos(hy)
-        body = self._hips + np.stack((rc * chy * np.sin(hx), rc * np.sin(hy), -rc * chy * np.cos(hx)), axis=1)
-        return body @ rot.T
-
-    def _hip_angles_for(self, rot: np.ndarray, leg: int, x_f: float, y_f: float, r: float) -> tuple[float, float]:
-        """Hip angles that put the foot of ``leg`` at (x_f, y_f) from its hip's projection
-        (heading frame) with leg length ``r``: the kinematic transformation of Sec. V."""
-        rc = r
-        horiz2 = x_f * x_f + y_f * y_f
-        h = math.sqrt(max(rc * rc - horiz2, 0.25 * rc * rc))
-        d = rot.T @ np.array([x_f, y_f, -h])  # hip-to-foot vector in the body frame
-        hx = math.atan2(d[0], -d[2])
-        hy = math.asin(max(-1.0, min(1.0, d[1] / rc)))
+    def _hip_targets(self, rot: np.ndarray, x_f: float, y_f: float, r: float) -> tuple[float, float]:
+        """Hip angles that put a foot at (x_f, y_f) from its hip's projection (heading frame) with
+        leg length ``r`` (the kinematic transformation of Sec. V), clipped to the joint ranges."""
+        hx, hy = hip_angles_for_foot(rot, x_f, y_f, r)
         return (
             min(max(hx, self._hx_range[0]), self._hx_range[1]),
             min(max(hy, self._hy_range[0]), self._hy_range[1]),
@@ -222,24 +194,21 @@ class QuadTrotController(Controller):
     # -------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
         o = np.asarray(observation, dtype=np.float64)
-        i = self._i
+        i = self.obs_index
         p = self.params
         dt = self.dt
         pitch, roll = o[i["pitch"]], o[i["roll"]]
         pitch_rate, roll_rate = o[i["pitch_rate"]], o[i["roll_rate"]]
-        hx = o[i["hip_x_1"] : i["hip_x_1"] + 4]
-        hy = o[i["hip_y_1"] : i["hip_y_1"] + 4]
-        hx_rate = o[i["hip_x_rate_1"] : i["hip_x_rate_1"] + 4]
-        hy_rate = o[i["hip_y_rate_1"] : i["hip_y_rate_1"] + 4]
-        w = o[i["hydraulic_length_1"] : i["hydraulic_length_1"] + 4]
-        r = o[i["leg_length_1"] : i["leg_length_1"] + 4]
-        rs = o[i["spring_length_1"] : i["spring_length_1"] + 4]
-        rs_rate = o[i["spring_length_rate_1"] : i["spring_length_rate_1"] + 4]
-        contact = o[i["foot_contact_1"] : i["foot_contact_1"] + 4] > 0.5
+        hx, hy = o[self._legs["hip_x"]], o[self._legs["hip_y"]]
+        hx_rate, hy_rate = o[self._legs["hip_x_rate"]], o[self._legs["hip_y_rate"]]
+        w = o[self._legs["hydraulic_length"]]
+        r = o[self._legs["leg_length"]]
+        rs, rs_rate = o[self._legs["spring_length"]], o[self._legs["spring_length_rate"]]
+        contact = o[self._legs["foot_contact"]] > 0.5
         cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
         self._last_command = cmd
-        rot = self._rotation(pitch, roll)
-        feet = self._feet_heading(rot, hx, hy, r)
+        rot = pitch_roll_rotation(pitch, roll)
+        feet = (self._hips + foot_vectors_body(hx, hy, r)) @ rot.T  # soles from the COM, heading frame
 
         # ---- velocity estimate (Sec. V): feet fixed in stance, hip kinematics + gyro
         if self._has_estimate:
@@ -308,7 +277,7 @@ class QuadTrotController(Controller):
             y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1]) + self.placement_offset[1]
             r_land = p["L2"] + self._stroke
             for leg in recovery:
-                hx_d, hy_d = self._hip_angles_for(rot, leg, x_f, y_f, r_land)
+                hx_d, hy_d = self._hip_targets(rot, x_f, y_f, r_land)
                 # eq. (10): hip position servo
                 tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
                 tau_y[leg] = -p["k_p_hip"] * (hy[leg] - hy_d) - p["k_v_hip"] * hy_rate[leg]
@@ -352,7 +321,6 @@ class QuadTrotController(Controller):
     def _enter(self, state: int) -> None:
         self.state = state
         self._time_in_state = 0.0
-        self.transitions.append((self._time, state))
 
     def _advance_state(self, contact, rs, rs_rate, w) -> None:
         p = self.params

@@ -36,7 +36,6 @@ from __future__ import annotations
 import numpy as np
 
 from baselines.base import Controller
-from legged_envs.raibert_hopper import OBS
 
 FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"
 
@@ -103,29 +102,30 @@ class RaibertHopperController(Controller):
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         o = np.asarray(observation, dtype=np.float64)
-        contact = o[OBS["foot_contact"]] > 0.5
+        i = self.obs_index
+        contact = o[i["foot_contact"]] > 0.5
         self._advance_phase(o, contact)
 
-        pitch, pitch_rate = o[OBS["pitch"]], o[OBS["pitch_rate"]]
-        hip, hip_rate = o[OBS["hip_angle"]], o[OBS["hip_rate"]]
+        pitch, pitch_rate = o[i["pitch"]], o[i["pitch_rate"]]
+        hip, hip_rate = o[i["hip_angle"]], o[i["hip_rate"]]
         if self.phase == FLIGHT:
             # eq. (2): foot displacement ahead of the hip, from the neutral point dx*T_s/2
             # the centre of mass keeps its take-off velocity through flight (held estimate)
-            speed, command = o[OBS["forward_velocity_estimate"]], o[OBS["command_forward_speed"]]
+            speed, command = o[i["forward_velocity_estimate"]], o[i["command_forward_speed"]]
             # foot relative to the centre of mass (eq. 2), then to the hip
-            foot_x = o[OBS["com_offset"]] + (
+            foot_x = o[i["com_offset"]] + (
                 self.neutral_point_scale * speed * self.stance_time / 2.0
                 + self.placement_gain * (speed - command)
                 + self._speed_integral
             )
-            leg_length = o[OBS["leg_length"]]
+            leg_length = o[i["leg_length"]]
             leg_angle = -np.arcsin(np.clip(foot_x / leg_length, -0.9, 0.9))  # foot forward: < 0
             hip_target = np.clip(leg_angle - pitch, self._hip_low, self._hip_high)
             # servo the leg's absolute angle: hip rate target cancels the body's rotation
             torque = -self.hip_kp * (hip - hip_target) - self.hip_kv * (hip_rate + pitch_rate)
             # shorten the leg while rising for swing clearance, lengthen it for landing
-            thrust = self._thrust_low if o[OBS["vertical_velocity_estimate"]] > 0.0 else 0.0
-            self._apex_height = max(self._apex_height or -np.inf, o[OBS["height_estimate"]])
+            thrust = self._thrust_low if o[i["vertical_velocity_estimate"]] > 0.0 else 0.0
+            self._apex_height = max(self._apex_height or -np.inf, o[i["height_estimate"]])
         else:
             # eq. (1): attitude servo through the hip; the body feels the reaction -tau
             pitch_target = self.desired_pitch + self.leg_angle_pitch_share * (pitch + hip)
@@ -135,6 +135,7 @@ class RaibertHopperController(Controller):
         return self.ctrl_to_action(ctrl)
 
     def _advance_phase(self, o: np.ndarray, contact: bool) -> None:
+        i = self.obs_index
         if self.phase == FLIGHT:
             if contact:  # touchdown: one stride done
                 self.phase = COMPRESSION
@@ -153,13 +154,13 @@ class RaibertHopperController(Controller):
                 self._flight_clock = 0.0
                 self._apex_height = None
             else:
-                self._speed_sum += o[OBS["forward_velocity_estimate"]]
+                self._speed_sum += o[i["forward_velocity_estimate"]]
                 self._stance_samples += 1
         if self.phase == FLIGHT:
             self._flight_clock += self.dt
-            self._flight_speed = o[OBS["forward_velocity_estimate"]]
+            self._flight_speed = o[i["forward_velocity_estimate"]]
         if self.phase == COMPRESSION:
-            rate = o[OBS["spring_compression_rate"]]
+            rate = o[i["spring_compression_rate"]]
             self._spring_was_compressing |= rate > 0.0
             if self._spring_was_compressing and rate < 0.0:
                 self.phase = THRUST  # bottom of stance: the spring starts to lengthen
@@ -167,11 +168,12 @@ class RaibertHopperController(Controller):
     def _update_speed_integral(self, o: np.ndarray) -> None:
         """Integrate the error of the stride-average speed (stance mean and flight speed,
         weighted by their durations): the mean progress that the command asks for."""
+        i = self.obs_index
         if self._stance_mean_speed is None:
             return
         stride = self.stance_time + self._flight_clock
         mean_speed = (self._stance_mean_speed * self.stance_time + self._flight_speed * self._flight_clock) / stride
-        error = mean_speed - o[OBS["command_forward_speed"]]
+        error = mean_speed - o[i["command_forward_speed"]]
         self._speed_integral = float(np.clip(self._speed_integral + self.speed_integral_gain * error, -0.15, 0.15))
 
     def _adapt_thrust(self) -> None:

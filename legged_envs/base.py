@@ -26,15 +26,16 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
   ``"side"`` (:data:`TRACKING_CAMERA`), which follows the robot (``mode="trackcom"`` on its root
   body); ``default_camera_config`` configures Gymnasium's free camera, which stays put;
 * ``design_constants``: the fixed figures a controller may be designed with (control
-  period, actuator limits, geometry), computed from the model and the constructor
-  keywords, never from the live state.
+  period, actuator limits, geometry, the observation's ``observation_names``), computed from
+  the model and the constructor keywords, never from the live state;
+* :class:`ObservationIndex`: the one way the package reads an observation, by entry name.
 """
 
 from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -80,6 +81,26 @@ def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarra
             f"{list(names)}, i.e. shape {(len(names), 2)}; got {command_range!r}"
         )
     return arr
+
+
+class ObservationIndex(dict):
+    """Position of each named entry of an observation laid out as ``names``:
+    ``index["pitch"]`` is an int, ``index.span("hip_x_1", "hip_x_4")`` the slice of the entries
+    from one name to another, both included. Built from an environment's
+    ``observation_names`` (or its ``design_constants["observation_names"]``)."""
+
+    def __init__(self, names: Iterable[str]):
+        super().__init__((name, i) for i, name in enumerate(names))
+
+    def __missing__(self, name: str) -> int:
+        raise KeyError(f"no observation entry named {name!r}; the entries are {list(self)}")
+
+    def span(self, first: str, last: str) -> slice:
+        """The entries from ``first`` to ``last``, both included."""
+        start, stop = self[first], self[last] + 1
+        if stop <= start:
+            raise ValueError(f"observation entry {last!r} comes before {first!r}")
+        return slice(start, stop)
 
 
 def parse_reward_weights(weights: Mapping[str, Any]) -> dict[str, float]:
@@ -222,10 +243,6 @@ class LeggedMujocoEnv(MujocoEnv):
         nu = self.model.nu
         self.action_space = spaces.Box(-1.0, 1.0, shape=(nu,), dtype=np.float32)
         return self.action_space
-
-    def action_to_ctrl(self, action: np.ndarray) -> np.ndarray:
-        """Map a normalized action in [-1, 1] to actuator controls (ctrlrange units)."""
-        return self._ctrl_mid + self._ctrl_half * action
 
     def _validate_action(self, action: Any) -> np.ndarray:
         return validate_normalized_action(action, self.action_space.shape, "action", self._actuator_names)

@@ -39,8 +39,6 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-SCALED_KEYWORDS = ("mass_scale", "friction_scale", "actuator_scale", "sensor_noise", "push_impulse")
-
 
 def _as_range(name: str, value: Any, minimum: float) -> tuple[float, float]:
     low, high = (value, value) if np.isscalar(value) else tuple(value)

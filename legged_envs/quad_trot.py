@@ -11,7 +11,6 @@ from legged_envs.base import LeggedMujocoEnv, resolve_model_path
 
 #: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
-LEG_NAMES = ("left_front", "left_rear", "right_rear", "right_front")
 PAIR_A = (0, 2)
 PAIR_B = (1, 3)
 
@@ -38,22 +37,14 @@ _ESTIMATE_NAMES = ("forward_velocity_estimate", "lateral_velocity_estimate", "al
 OBSERVATION_NAMES = _BASE_NAMES + _ESTIMATE_NAMES
 #: names of the observation entries without the estimate (``include_velocity_estimate=False``)
 OBSERVATION_NAMES_NO_ESTIMATE = _BASE_NAMES
-OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
-#: start index of each per-leg block of four entries (legs 1..4)
-OBS_BLOCK = {
-    "hip_x": OBS["hip_x_1"],
-    "hip_y": OBS["hip_y_1"],
-    "hip_x_rate": OBS["hip_x_rate_1"],
-    "hip_y_rate": OBS["hip_y_rate_1"],
-    "hydraulic_length": OBS["hydraulic_length_1"],
-    "leg_length": OBS["leg_length_1"],
-    "spring_length": OBS["spring_length_1"],
-    "spring_length_rate": OBS["spring_length_rate_1"],
-    "foot_contact": OBS["foot_contact_1"],
-}
 
 #: contact threshold of the foot switches, N (a closed switch reads the normal force)
 TOUCH_THRESHOLD = 1.0
+
+
+# Leg kinematics (Sec. V), used by the expert. The on-board estimator
+# (QuadTrotEnv._update_estimators) evaluates the same two maps in plain floats, foot by foot,
+# which for four legs is several times cheaper than small numpy operations.
 
 
 def pitch_roll_rotation(pitch: float, roll: float) -> np.ndarray:
@@ -72,6 +63,18 @@ def foot_vectors_body(hip_x: np.ndarray, hip_y: np.ndarray, length: np.ndarray) 
     forward), hip_y sideways (positive left), the second axis carried by the first."""
     chy = np.cos(hip_y)
     return np.stack((length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1)
+
+
+def hip_angles_for_foot(rotation: np.ndarray, x_f: float, y_f: float, length: float) -> tuple[float, float]:
+    """Hip angles ``(hip_x, hip_y)`` that put the foot at ``(x_f, y_f)`` from the hip's projection
+    (heading frame) with leg length ``length``: the inverse of :func:`foot_vectors_body` under
+    ``rotation`` (:func:`pitch_roll_rotation`), the kinematic transformation of Sec. V. The
+    foot stays at least half the leg length below the hip; angles are not clipped to the joint
+    ranges."""
+    horiz2 = x_f * x_f + y_f * y_f
+    h = math.sqrt(max(length * length - horiz2, 0.25 * length * length))
+    d = rotation.T @ np.array([x_f, y_f, -h])  # hip-to-foot vector in the body frame
+    return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / length)))
 
 
 class QuadTrotEnv(LeggedMujocoEnv):
@@ -201,11 +204,12 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._nominal_height = float(nominal_height)
         self._max_tilt = float(max_tilt)
         self._min_height = float(min_height)
-        names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
+        #: this instance's layout (the class attribute is the default one, with the estimate)
+        self.observation_names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
         super().__init__(
             model_path=resolve_model_path(xml_file, "quad_trot.xml"),
             frame_skip=frame_skip,
-            observation_size=len(names),
+            observation_size=len(self.observation_names),
             command_range=command_range,
             command_resample_interval=command_resample_interval,
             reward_weights={
@@ -243,7 +247,6 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._leg_base = -foot_z + self._foot_radius  # 0.439 m
         self._spring_stroke = float(m.jnt_range[m.joint("spring_1").id][1])
         self._hydraulic_min = self._leg_base - self._spring_stroke  # 0.337 m
-        self._n_obs = len(names)
         # views into the simulator state, laid out as [root | (hip_x, hip_y, hydraulic, spring) x 4]
         if (
             not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all()
@@ -294,7 +297,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "hip_y_torque_limit": float(m.actuator("hip_y_1").ctrlrange[1]),
             "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
             "include_velocity_estimate": self._include_estimate,
-            "observation_names": OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE,
+            "observation_names": self.observation_names,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),
         }
@@ -315,7 +318,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._estimate[:] = 0.0
         self._estimate[3] = qpos[2]
         self._prev_contact = [False] * 4
-        self._update_estimate()
+        self._update_estimators()
         return self._get_obs()
 
     # ------------------------------------------------------------- kinematics
@@ -332,7 +335,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         c, s = math.cos(yaw), math.sin(yaw)
         self._heading_v = (c * vx + s * vy, -s * vx + c * vy)
 
-    def _update_estimate(self) -> None:
+    def _update_estimators(self) -> None:
         """On-board velocity and altitude estimate from stance-leg kinematics (see class doc).
 
         Plain Python floats: for four legs this is several times cheaper than small numpy ops."""
@@ -393,11 +396,8 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._prev_feet = feet
         self._prev_contact = contact
 
-    def _update_estimators(self) -> None:
-        self._update_estimate()
-
     def _get_obs(self) -> np.ndarray:
-        # uses the attitude, joint list and contacts cached by _update_estimate this step
+        # uses the attitude, joint list and contacts cached by _update_estimators this step
         pitch, roll, _ = self._attitude
         q = self._q_list
         v = self._leg_v_flat.tolist()
@@ -425,10 +425,6 @@ class QuadTrotEnv(LeggedMujocoEnv):
             e = self._estimate
             values += (float(e[0]), float(e[1]), float(e[3]))
         return np.array(values)
-
-    def _heading_velocity(self) -> tuple[float, float]:
-        """True body velocity in the heading frame (cached per step by _update_attitude)."""
-        return self._heading_v
 
     # ----------------------------------------------------------------- reward
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:

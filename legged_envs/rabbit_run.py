@@ -35,7 +35,6 @@ OBSERVATION_NAMES = (
     "foot_2_contact",
     "command_forward_speed",
 )
-OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
 JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
 _STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
@@ -288,7 +287,6 @@ class RabbitRunEnv(LeggedMujocoEnv):
         self._foot_site = np.array([m.site("foot_1").id, m.site("foot_2").id])
         self._knee_body = np.array([m.body("tibia_1").id, m.body("tibia_2").id])
         self._foot_radius = float(m.geom("foot_1").size[0])
-        self._obs = np.zeros(len(OBSERVATION_NAMES))
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = build_rabbit_model(self.fullpath, **self._model_keywords)
@@ -354,16 +352,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
         return self._get_obs()
 
     def _get_obs(self) -> np.ndarray:
-        d = self.data
-        obs = self._obs
-        obs[0:5] = d.qpos[2:7]
-        obs[5:10] = d.qvel[2:7]
-        obs[10] = d.qpos[1]
-        obs[11] = d.qvel[0]
-        obs[12] = d.qvel[1]
-        obs[13:15] = d.sensordata[self._touch_adr] > CONTACT_THRESHOLD
-        obs[15] = self._command[0]
-        return obs.copy()
+        # in the order of OBSERVATION_NAMES; qpos = (x, z, pitch, hip_1, knee_1, hip_2, knee_2)
+        q = self.data.qpos.tolist()
+        v = self.data.qvel.tolist()
+        contact = (self.data.sensordata[self._touch_adr] > CONTACT_THRESHOLD).tolist()
+        return np.array([*q[2:7], *v[2:7], q[1], v[0], v[1], *contact, self._command[0]], dtype=np.float64)
 
     # ----------------------------------------------------------------- reward
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:

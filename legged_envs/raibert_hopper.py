@@ -28,7 +28,6 @@ OBSERVATION_NAMES = (
     "com_offset",
     "command_forward_speed",
 )
-OBS = {name: i for i, name in enumerate(OBSERVATION_NAMES)}
 
 
 class RaibertHopperEnv(LeggedMujocoEnv):
@@ -185,11 +184,11 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         qvel[:] += self.np_random.uniform(-noise, noise, size=qvel.shape)
         self.set_state(qpos, qvel)
         self._com_offset = self._measure_com_offset()
-        self._update_estimate(force_stance=True)  # it starts standing on its foot
+        self._update_estimators(force_stance=True)  # it starts standing on its foot
         return self._get_obs()
 
     # ------------------------------------------------------------ estimation
-    def _update_estimate(self, force_stance: bool = False) -> None:
+    def _update_estimators(self, force_stance: bool = False) -> None:
         """On-board estimate of hip height and velocity from leg kinematics (foot fixed in
         stance) and ballistic flight, as the machines of seed 000 did."""
         # plain floats: this runs every step, and numpy scalars are slow
@@ -246,9 +245,6 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             ]
         )
 
-    def _update_estimators(self) -> None:
-        self._update_estimate()
-
     # ----------------------------------------------------------------- reward
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
         speed_error = self.data.qvel[0].item() - self._command[0].item()
@@ -261,7 +257,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         }
 
     def _fall_reason(self) -> str | None:
-        x, z, pitch = self.data.qpos[:3].tolist()
+        _, z, pitch = self.data.qpos[:3].tolist()
         if abs(pitch) > self._max_pitch:
             return "body_tipped"
         if z < self._min_hip_height:

@@ -19,8 +19,10 @@ import pytest
 import baselines
 import legged_envs  # noqa: F401  (registers the environments)
 from baselines.quad_trot import QuadTrotController, evaluate_expert
-from legged_envs.base import asset_path
-from legged_envs.quad_trot import OBS, OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, QuadTrotEnv
+from legged_envs.base import ObservationIndex, asset_path
+from legged_envs.quad_trot import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, QuadTrotEnv
+
+OBS = ObservationIndex(OBSERVATION_NAMES)
 
 
 @pytest.fixture(scope="module")
@@ -124,12 +126,12 @@ def test_observation_layout_and_standing_values():
     obs, info = env.reset(seed=0, options={"command": [0.7, -0.2]})
     assert obs.shape == (len(OBSERVATION_NAMES),) == (45,)
     assert "yaw" not in OBSERVATION_NAMES and not any("position" in n for n in OBSERVATION_NAMES)
-    r = obs[OBS["leg_length_1"] : OBS["leg_length_1"] + 4]
-    w = obs[OBS["hydraulic_length_1"] : OBS["hydraulic_length_1"] + 4]
-    rs = obs[OBS["spring_length_1"] : OBS["spring_length_1"] + 4]
+    r = obs[OBS.span("leg_length_1", "leg_length_4")]
+    w = obs[OBS.span("hydraulic_length_1", "hydraulic_length_4")]
+    rs = obs[OBS.span("spring_length_1", "spring_length_4")]
     np.testing.assert_allclose(r, w + rs)  # r = w_l + r_s (eq. (9))
     np.testing.assert_allclose(rs, 0.102)  # standing load is below the air-spring preload
-    np.testing.assert_array_equal(obs[OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4], 1.0)
+    np.testing.assert_array_equal(obs[OBS.span("foot_contact_1", "foot_contact_4")], 1.0)
     np.testing.assert_allclose(obs[[OBS["command_forward_speed"], OBS["command_lateral_speed"]]], [0.7, -0.2])
     assert obs[OBS["altitude_estimate"]] == pytest.approx(info["z_position"], abs=2e-3)
     env2 = QuadTrotEnv(include_velocity_estimate=False)
@@ -173,7 +175,7 @@ def test_diagonal_pairs_touch_down_and_lift_off_together(forward_run):
 
 def test_pairs_alternate(forward_run):
     tr = forward_run["trace"]
-    contact = tr["obs"][:, OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4] > 0.5
+    contact = tr["obs"][:, OBS.span("foot_contact_1", "foot_contact_4")] > 0.5
     late = tr["time"] > 2.0
     a = contact[late][:, [0, 2]].any(axis=1)
     b = contact[late][:, [1, 3]].any(axis=1)
@@ -195,7 +197,7 @@ def test_fsm_visits_states_in_order_and_both_pairs_alternate():
         if not seen or seen[-1] != ctrl.state:
             seen.append(ctrl.state)
         if ctrl.state in (2, 3):  # compression / thrust of pair A: A on the ground, B in the air
-            support_contacts.append(obs[OBS["foot_contact_1"] : OBS["foot_contact_1"] + 4].copy())
+            support_contacts.append(obs[OBS.span("foot_contact_1", "foot_contact_4")].copy())
     steady = seen[3:]  # after the start-up
     assert len(steady) > 50
     for s0, s1 in itertools.pairwise(steady):

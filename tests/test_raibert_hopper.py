@@ -29,7 +29,7 @@ def run_expert(command, seconds, seed=0, **env_kwargs):
         trace["pitch"].append(info["pitch"])
         trace["z"].append(info["z_position"])
         trace["phase"].append(expert.phase)
-        trace["contact"].append(obs[10])
+        trace["contact"].append(obs[env.unwrapped.observation_names.index("foot_contact")])
         assert not terminated, f"fell: {info.get('termination_reason')}"
         if truncated:
             break
