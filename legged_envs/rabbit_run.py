@@ -197,7 +197,10 @@ class RabbitRunEnv(LeggedMujocoEnv):
     3     hip_2                   rad
     4     knee_2                  rad
     5     pitch_rate              rad/s
-    6-9   hip_1_rate..knee_2_rate rad/s
+    6     hip_1_rate              rad/s
+    7     knee_1_rate             rad/s
+    8     hip_2_rate              rad/s
+    9     knee_2_rate             rad/s
     10    hip_height              m, hip above the floor (boom)
     11    hip_forward_velocity    m/s (boom)
     12    hip_vertical_velocity   m/s (boom)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import os
 import pickle
+import re
 import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -184,6 +185,35 @@ def test_reward_terms_are_weighted_by_the_weight_keywords(env_id):
             break
     with pytest.raises(ValueError, match="weight of reward term 'alive'"):
         gym.make(env_id, alive_reward_weight=float("nan"))
+
+
+def observation_table(doc: str) -> dict[int, str]:
+    """Index -> name of every entry of the **Observation** table of an environment's docstring
+    (an RST simple table; a row ``4-7  hip_x_1..4`` stands for ``hip_x_1`` to ``hip_x_4``)."""
+    lines = [line.strip() for line in doc.split("**Observation**", 1)[1].splitlines()]
+    rules = [k for k, line in enumerate(lines) if line and set(line) <= {"=", " "}]
+    table: dict[int, str] = {}
+    for line in filter(None, lines[rules[1] + 1 : rules[2]]):
+        index, name = line.split()[:2]
+        first, _, last = index.partition("-")
+        first, last = int(first), int(last or first)
+        numbered = re.fullmatch(r"(\w*?)(\d+)\.\.(\d+)", name)
+        if numbered:
+            stem, start, stop = numbered.groups()
+            names = [f"{stem}{k}" for k in range(int(start), int(stop) + 1)]
+        else:
+            names = [name]
+        assert len(names) == last - first + 1, f"row {line!r}: {len(names)} names for indices {index}"
+        for k, entry in enumerate(names, start=first):
+            assert k not in table, f"index {k} appears twice in the table"
+            table[k] = entry
+    return table
+
+
+def test_every_observation_name_is_in_the_docstring_table(env_id):
+    env_class = type(gym.make(env_id).unwrapped)
+    names = env_class.observation_names
+    assert observation_table(env_class.__doc__) == dict(enumerate(names))
 
 
 def test_command_option_fixes_the_command(env_id):
