@@ -156,8 +156,9 @@ def test_report_header_command_reparses_to_the_same_arguments(benchmark_run):
     assert words[0] == "legged-benchmark"
     assert benchmark.parse_args(words[1:]) == args
     # quoting survives: a sweep name with a space is one word
-    quoted = benchmark.parse_args(["--sweeps", "push", "body mass", "--levels", "body mass=1.2,1.4"])
-    assert benchmark.parse_args(shlex.split(benchmark.command_line(quoted))[1:]) == quoted
+    for argv in (["--sweeps", "push", "body mass", "--levels", "body mass=1.2,1.4"], ["--sweeps"]):
+        other = benchmark.parse_args(argv)
+        assert benchmark.parse_args(shlex.split(benchmark.command_line(other))[1:]) == other
 
 
 def test_videos_play_at_about_30_fps(benchmark_run):

@@ -405,13 +405,16 @@ def command_line(args: argparse.Namespace) -> str:
         PROGRAM,
         [
             ("--env", args.env),
-            ("--runs", [str(r) for r in args.runs]),
+            ("--runs", [str(r) for r in args.runs] or None),
             ("--which", args.which),
             ("--seeds", args.seeds),
             ("--episodes", args.episodes),
             ("--seconds", args.seconds),
             ("--sweeps", args.sweeps),
-            ("--levels", [f"{name}={','.join(f'{v:g}' for v in values)}" for name, values in args.levels.items()]),
+            (
+                "--levels",
+                [f"{name}={','.join(map(reporting.word, values))}" for name, values in args.levels.items()] or None,
+            ),
             ("--video-seconds", args.video_seconds),
             ("--extra", args.extra),
             ("--output", str(args.output)),

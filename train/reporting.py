@@ -18,13 +18,13 @@ from typing import Any
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from train.usage import UsageError
 
-__all__ = ["RESULTS_FILE", "TRACES_FILE", "command_line", "read_results", "write_report", "write_results"]
+__all__ = ["RESULTS_FILE", "TRACES_FILE", "command_line", "read_results", "word", "write_report", "write_results"]
 
 RESULTS_FILE = "results.json"
 TRACES_FILE = "traces.npz"
 
 
-def _word(value: Any) -> str:
+def word(value: Any) -> str:
     """One command-line word for an option value; floats as short as round-trips allow."""
     if isinstance(value, float):
         short = f"{value:g}"
@@ -35,16 +35,16 @@ def _word(value: Any) -> str:
 def command_line(program: str, options: Iterable[tuple[str, Any]]) -> str:
     """The shell command ``program`` with ``options`` ((flag, value) pairs), quoted to paste.
 
-    A list value gives the flag followed by each item (an empty list leaves the flag out),
-    ``True`` the bare flag, ``False`` or ``None`` nothing."""
+    A list value gives the flag followed by each item (an empty list: the bare flag, for an
+    option of ``nargs="*"``), ``True`` the bare flag, ``False`` or ``None`` nothing."""
     words = [program]
     for flag, value in options:
-        if value is None or value is False or (isinstance(value, list | tuple) and not value):
+        if value is None or value is False:
             continue
         words.append(flag)
         if value is True:
             continue
-        words += [_word(v) for v in value] if isinstance(value, list | tuple) else [_word(value)]
+        words += [word(v) for v in value] if isinstance(value, list | tuple) else [word(value)]
     return shlex.join(words)
 
 
