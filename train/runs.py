@@ -26,7 +26,9 @@ fsynced and ``os.replace``-d); the pointers are updated last, so a run killed at
 leaves its last checkpoint loadable. A checkpoint holds everything a resumed run needs to go on
 *exactly* (:func:`save_checkpoint` / :func:`restore_checkpoint`): the model and its optimizer,
 the VecNormalize statistics and running returns, every sub-env's full state (the suite's envs
-pickle their simulator) and the random generators of torch, NumPy, ``random`` and the action space.
+pickle their simulator) and the random generators of torch, NumPy, ``random`` and the action space;
+its ``meta.json`` has the length of every Monitor CSV, to which a resumed run cuts them back (the
+episodes after the checkpoint are played again, and logged once).
 
 Reading a run (:func:`read_config`, :func:`read_manifest`, :func:`read_evaluations`,
 :func:`run_state`) needs only the core install; the functions that save or load models import
@@ -327,7 +329,7 @@ def save_checkpoint(files: RunFiles, model, venv) -> Path:
         venv,
         env_state=True,
         replay_buffer=off_policy,
-        meta={"num_timesteps": steps, "time": time.time()},
+        meta={"num_timesteps": steps, "time": time.time(), "log_sizes": log_sizes(files)},
     )
     atomic_write_json(files.latest, {"dir": name, "num_timesteps": steps})
     # only the latest checkpoint keeps its (large) replay buffer
@@ -336,6 +338,21 @@ def save_checkpoint(files: RunFiles, model, venv) -> Path:
             old.unlink(missing_ok=True)
     files.update_manifest(latest_checkpoint=name, num_timesteps=steps)
     return directory
+
+
+def log_sizes(files: RunFiles) -> dict[str, int]:
+    """Bytes in each Monitor CSV of the run (SB3's Monitor flushes every row), by path in the run."""
+    return {str(p.relative_to(files.root)): p.stat().st_size for p in sorted(files.monitor.rglob("*.monitor.csv"))}
+
+
+def rewind_logs(ckpt: Path) -> None:
+    """Cut the Monitor CSVs back to their length at checkpoint ``ckpt``: the episodes logged
+    after it are played again by the resumed run and must not be logged twice."""
+    files = RunFiles(ckpt.parents[1])
+    for name, size in read_json(ckpt / META_FILE).get("log_sizes", {}).items():
+        path = files.root / name
+        if path.is_file() and path.stat().st_size > size:
+            os.truncate(path, size)
 
 
 def write_evaluations(files: RunFiles, history: list[dict[str, Any]]) -> None:
@@ -401,6 +418,7 @@ def restore_checkpoint(ckpt: Path, algo_cls: type, venv, *, device: str, tensorb
 
     with open(ckpt / ENV_STATE_FILE, "rb") as f:
         state = pickle.load(f)
+    rewind_logs(ckpt)
     for i, blob in enumerate(state["envs"]):
         venv.env_method("set_snapshot", blob, indices=[i])
     vn = find_vec_normalize(venv)

@@ -11,6 +11,7 @@ env is then wrapped as the RL Zoo does: ``VecFrameStack`` if ``frame_stack`` is 
 from __future__ import annotations
 
 import pickle
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -42,6 +43,7 @@ class SnapshotWrapper(gym.Wrapper):
         if isinstance(inner, Monitor):
             monitor_state = {k: getattr(inner, k) for k in self._monitor_fields}
             monitor_state["total_steps"] = inner.total_steps
+            monitor_state["t_elapsed"] = time.time() - inner.t_start  # the `t` column goes on from here
             inner = inner.env
         return pickle.dumps({"env": inner, "monitor": monitor_state})
 
@@ -51,7 +53,9 @@ class SnapshotWrapper(gym.Wrapper):
         holder.env.close()
         holder.env = state["env"]
         if state["monitor"] is not None and isinstance(self.env, Monitor):
-            for k, v in state["monitor"].items():
+            monitor_state = dict(state["monitor"])
+            self.env.t_start = time.time() - monitor_state.pop("t_elapsed", 0.0)
+            for k, v in monitor_state.items():
                 setattr(self.env, k, v)
 
 
