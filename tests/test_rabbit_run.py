@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -13,7 +16,13 @@ from baselines.rabbit.gait_design import DesignSettings
 from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.base import asset_path
-from legged_envs.rabbit_run import OBSERVATION_NAMES, RabbitRunEnv
+from legged_envs.rabbit_run import (
+    LAUNCH_STATES_FILE,
+    OBSERVATION_NAMES,
+    RabbitRunEnv,
+    StanceFoot,
+    load_launch_states,
+)
 
 
 @pytest.fixture(scope="module")
@@ -104,6 +113,49 @@ def test_observation_and_info(env):
     assert env.dt == pytest.approx(0.002)
 
 
+def test_reset_from_a_given_state(env):
+    env.reset(seed=0, options={"command": 0.8})
+    qpos, qvel = env.data.qpos.copy(), env.data.qvel.copy()
+    qvel[3] += 0.5
+    obs, _ = env.reset(options={"command": 0.8, "state": (qpos, qvel)})
+    np.testing.assert_array_equal(env.data.qpos, qpos)
+    np.testing.assert_array_equal(env.data.qvel, qvel)
+    assert obs[OBSERVATION_NAMES.index("hip_1_rate")] == qvel[3]
+    with pytest.raises(ValueError, match=r"options\['state'\] must be \(qpos, qvel\) of 7 and 7 finite numbers"):
+        env.reset(options={"state": (qpos[:5], qvel)})
+
+
+def test_stance_foot_helper_puts_the_foot_still_on_the_floor(env, gaits):
+    """The one stance-state helper (env reset, controller, gait design, Poincaré analysis)."""
+    stance_foot = StanceFoot(env.model, mujoco.MjData(env.model))
+    q, qd = stance_foot.state(gaits[0].x_s_plus, depth=1e-3)
+    d = mujoco.MjData(env.model)
+    d.qpos[:], d.qvel[:] = q, qd
+    mujoco.mj_forward(env.model, d)
+    site = env.model.site("foot_1").id
+    assert d.site_xpos[site][0] == pytest.approx(0.0, abs=1e-12)
+    assert d.site_xpos[site][2] == pytest.approx(stance_foot.radius - 1e-3, abs=1e-12)
+    jac = np.zeros((3, env.model.nv))
+    mujoco.mj_jacSite(env.model, d, jac, None, site)
+    assert np.abs(jac @ qd).max() < 1e-12  # the stance foot does not move
+
+
+def test_launch_states_are_the_ones_the_gait_design_writes(tmp_path):
+    """assets/rabbit_launch_states.json is regenerated exactly from the shipped gaits."""
+    from baselines.rabbit.gait_design import main
+
+    out = tmp_path / "launch_states.json"
+    assert main(["--write-launch-states", str(out)]) == 0
+    shipped = json.loads(Path(asset_path(LAUNCH_STATES_FILE)).read_text())
+    assert json.loads(out.read_text())["families"] == shipped["families"]
+    assert sorted(load_launch_states(str(out))) == [12.0, 17.0]
+    broken = json.loads(out.read_text())
+    broken["families"][0]["states"][0]["qvel"].pop()
+    out.write_text(json.dumps(broken))
+    with pytest.raises(ValueError, match="expected states with 5 qpos entries"):
+        load_launch_states(str(out))
+
+
 def test_fall_terminates_with_reason(env):
     env.reset(seed=0)
     for _ in range(600):
@@ -150,10 +202,10 @@ def test_virtual_constraints_zeroed_within_stance():
     obs, _ = e.reset(seed=3, options={"command": 1.0})
     ctrl.reset()
     ctrl.act(obs)
-    e.data.qpos[3:7] += [0.03, -0.03, 0.04, 0.04]
-    e.data.qpos[2] -= 0.03  # keep the stance foot roughly in place
-    mujoco.mj_forward(e.model, e.data)
-    obs = e._get_obs()
+    qpos, qvel = e.data.qpos.copy(), e.data.qvel.copy()
+    qpos[3:7] += [0.03, -0.03, 0.04, 0.04]
+    qpos[2] -= 0.03  # keep the stance foot roughly in place
+    obs, _ = e.reset(options={"command": 1.0, "state": (qpos, qvel)})
     y_start = y_end = None
     for _ in range(400):
         action = ctrl.act(obs)
@@ -193,6 +245,22 @@ def test_expert_runs_at_the_ends_of_the_family(gaits, which):
     assert abs(r["speed_error"]) < 0.03
     assert r["flight_fraction"] >= 0.25
     assert r["peak_torque"] <= 100.0 + 1e-9
+
+
+def test_controller_restarts_in_stance_at_a_given_configuration(env, gaits):
+    """The public restart of the Poincaré analysis: stance from a configuration, takeoff at once."""
+    ctrl = RabbitHZDController(env.design_constants)
+    gait = gaits[0]
+    q, qd = ctrl.stance_foot.state(gait.x_s_plus)
+    obs, _ = env.reset(options={"command": gait.speed, "state": (q, qd)})
+    ctrl.start_stance(q, gait)
+    assert ctrl.theta_minus == gait.theta_minus
+    ctrl.act(obs)
+    assert ctrl.phase == "stance" and ctrl.events == []
+    ctrl.start_stance(q, gait, take_off=True)
+    assert ctrl.theta_minus < float(C_THETA @ q)
+    ctrl.act(obs)
+    assert ctrl.phase == "flight" and ctrl.events == [(0.0, "takeoff")]
 
 
 def test_torque_saturation_is_validated(env):

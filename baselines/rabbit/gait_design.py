@@ -69,6 +69,7 @@ from baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
 from baselines.rabbit.gaits import Gait, gaits_path, load_gaits, model_key, store_gait
 from legged_envs.base import asset_path
+from legged_envs.rabbit_run import LAUNCH_STATES_FILE, StanceFoot, save_launch_states
 
 MS = 5  # stance Bézier degree (m_s)
 MF = 4  # flight Bézier degree (m_f)
@@ -123,6 +124,7 @@ class GaitProblem:
             model_path or asset_path("rabbit.xml"), settings.torso_mass, settings.rotor_inertia, settings.joint_friction
         )
         self.r = self.dyn.foot_radius
+        self.stance_foot = StanceFoot(self.dyn.model, self.dyn.data)
         self.n_var = 10 + 4 * (MS - 1) + 1 + 4 * (MF - 1) + 1
         self._cache: dict[bytes, Any] = {}
         self.gain_p, self.gain_d = 400.0, 40.0
@@ -144,21 +146,6 @@ class GaitProblem:
     @staticmethod
     def pack(xs, a_s_free, th_minus, a_f_free, t_f) -> np.ndarray:
         return np.concatenate([xs, np.ravel(a_s_free), [th_minus], np.ravel(a_f_free), [t_f]])
-
-    def stance_state(self, xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Full (q, qd) from the stance-coordinate state with foot 1 on the floor at x = 0."""
-        q = np.zeros(7)
-        q[2:7] = xs[:5]
-        self.dyn.set_position(q)
-        foot = self.dyn.foot_pos(0)
-        q[0] = -foot[0]
-        q[1] = self.r - foot[1]
-        self.dyn.set_position(q)
-        J = self.dyn.foot_jac(0)
-        qd = np.zeros(7)
-        qd[2:7] = xs[5:]
-        qd[0:2] = -J[:, 2:] @ qd[2:]
-        return q, qd
 
     # ------------------------------------------------------------------ phases
     def _stance_rhs(self, q, qd, a_s, th_p, th_m, foot_ref):
@@ -188,7 +175,7 @@ class GaitProblem:
         """One step of the design model from x_s^{+*}: stance, takeoff, flight, landing."""
         p = self.unpack(x)
         st = self.st
-        q, qd = self.stance_state(p["xs"])
+        q, qd = self.stance_foot.state(p["xs"])  # foot 1 on the floor at x = 0
         foot_ref = np.array([0.0, self.r])
         th_p = float(C_THETA @ q)
         th_m = float(p["theta_minus"])
@@ -589,29 +576,25 @@ def design_family(
     return gaits
 
 
-def launch_states_source(path: Path) -> str:
-    """``LAUNCH_STATES`` of legged_envs/rabbit_run.py (Python source) from the gaits in ``path``:
-    the post-impact state of every shipped gait of every rotor-inertia, friction-free family."""
-    data = json.loads(Path(path).read_text())
-    lines = ["LAUNCH_STATES: dict[float, dict[float, tuple[tuple[float, ...], tuple[float, ...]]]] = {"]
-    for key in sorted(data["families"]):
-        gaits = load_gaits(path, key)
-        mass = gaits[0].info["settings"]["torso_mass"]
-        if not (gaits[0].info["settings"]["rotor_inertia"] and not gaits[0].info["settings"]["joint_friction"]):
+def write_launch_states(gaits_file: Path, out: str | Path, command: str) -> None:
+    """Write the launch states of ``RabbitRun-v0`` (``assets/rabbit_launch_states.json``) from the
+    gaits in ``gaits_file``: the post-impact state of every gait of every family with rotor
+    inertia and without joint friction (the env's default model at each torso mass), the
+    stance foot on the floor at x = 0, rounded to 6 decimals (speeds to 3)."""
+    states: dict[float, list[tuple[float, list[float], list[float]]]] = {}
+    for key in sorted(json.loads(Path(gaits_file).read_text())["families"]):
+        gaits = load_gaits(gaits_file, key)
+        settings = gaits[0].info["settings"]
+        if not (settings["rotor_inertia"] and not settings["joint_friction"]):
             continue
-        prob = GaitProblem(1.0, DesignSettings(torso_mass=mass))
-        lines.append(f"    {mass:.1f}: {{")
+        dyn = RabbitDynamics(asset_path("rabbit.xml"), settings["torso_mass"])
+        stance_foot = StanceFoot(dyn.model, dyn.data)
+        rows = []
         for g in gaits:
-            q, qd = prob.stance_state(g.x_s_plus)
-            lines += [
-                f"        {g.speed:.3f}: (",
-                f"            {tuple(round(float(v), 6) for v in q[2:7])},",
-                f"            {tuple(round(float(v), 6) for v in qd)},",
-                "        ),",
-            ]
-        lines.append("    },")
-    lines.append("}")
-    return "\n".join(lines)
+            q, qd = stance_foot.state(g.x_s_plus)
+            rows.append((round(g.speed, 3), [round(float(v), 6) for v in q[2:7]], [round(float(v), 6) for v in qd]))
+        states[float(settings["torso_mass"])] = rows
+    save_launch_states(str(out), states, command)
 
 
 def parse_settings(items: list[str], parser: argparse.ArgumentParser) -> dict[str, float]:
@@ -666,9 +649,13 @@ def main(argv: list[str] | None = None) -> int:
         help="start from a saved design vector (.npy) designed at the first speed",
     )
     ap.add_argument(
-        "--print-launch-states",
-        action="store_true",
-        help="print LAUNCH_STATES for legged_envs/rabbit_run.py from the shipped gaits",
+        "--write-launch-states",
+        nargs="?",
+        const=asset_path(LAUNCH_STATES_FILE),
+        default=None,
+        metavar="PATH",
+        help="write the env's launch states from the gaits of --out (default: the shipped gaits) to PATH "
+        "(default: the packaged assets/rabbit_launch_states.json), then stop",
     )
     args = ap.parse_args(argv)
     overrides = parse_settings(args.setting, ap)
@@ -685,8 +672,10 @@ def main(argv: list[str] | None = None) -> int:
             "joint_friction": settings.joint_friction,
         }
     )
-    if args.print_launch_states:
-        print(launch_states_source(args.out or gaits_path()))
+    command = "python -m baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
+    if args.write_launch_states is not None:
+        write_launch_states(args.out or gaits_path(), args.write_launch_states, command.rstrip())
+        print(f"wrote {args.write_launch_states}")
         return 0
     start = None
     if args.start_from is not None:
@@ -698,7 +687,6 @@ def main(argv: list[str] | None = None) -> int:
     if args.start_vector is not None:
         start = GaitProblem(args.speeds[0], settings).to_gait(np.load(args.start_vector))
     out = args.out or gaits_path()
-    command = "python -m baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
 
     def save(gait: Gait) -> None:
         if gait.info.get("feasible"):

@@ -67,6 +67,7 @@ from baselines.base import Controller
 from baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from baselines.rabbit.dynamics import C_THETA, SWAP_Q, SWAP_U, RabbitDynamics
 from baselines.rabbit.gaits import Gait, interpolate_gait, load_gaits, model_key
+from legged_envs.rabbit_run import StanceFoot
 
 
 def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> np.ndarray:
@@ -85,8 +86,11 @@ class RabbitHZDController(Controller):
 
     Public state for tests and plots: ``phase`` ("stance" or "flight"), ``stance_leg`` (0 for
     leg 1, 1 for leg 2), ``y`` and ``dy`` (the virtual-constraint output of the last step),
-    ``theta`` (theta_s in stance, theta_f in flight), ``gait`` (the gait in use), ``events``
-    (list of (time, event) with event in "takeoff", "landing").
+    ``theta`` (theta_s in stance, theta_f in flight), ``theta_minus`` (theta_s^- of the current
+    or last stance), ``gait`` (the gait in use), ``events`` (list of (time, event) with event in
+    "takeoff", "landing"), ``dyn`` (the model copy) and ``stance_foot`` (the stance-state helper on
+    it). :meth:`start_stance` restarts the controller in stance from a given configuration (the
+    Poincaré analysis, :mod:`baselines.rabbit.poincare`).
     """
 
     def __init__(
@@ -110,6 +114,7 @@ class RabbitHZDController(Controller):
         self.dyn = RabbitDynamics(
             c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
         )
+        self.stance_foot = StanceFoot(self.dyn.model, self.dyn.data)
         self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
         self.eps_stance = float(eps_stance)
         self.eps_flight = float(eps_flight)
@@ -130,8 +135,13 @@ class RabbitHZDController(Controller):
                 f"torque_saturation must lie in (0, {self.torque_limit}] N m (the actuator limit); "
                 f"got {torque_saturation!r}"
             )
-        names = list(c["observation_names"])
-        self._i = {n: names.index(n) for n in names}
+        ix = self.obs_index
+        self._i_posture = ix.span("pitch", "knee_2")
+        self._i_rates = ix.span("pitch_rate", "knee_2_rate")
+        self._i_hip_height = ix["hip_height"]
+        self._i_hip_velocity = ix.span("hip_forward_velocity", "hip_vertical_velocity")
+        self._i_contact = ix.span("foot_1_contact", "foot_2_contact")
+        self._i_command = ix["command_forward_speed"]
         self.reset()
 
     def reset(self) -> None:
@@ -160,20 +170,32 @@ class RabbitHZDController(Controller):
         by the caller (stance) or set to 0 (flight)."""
         q = np.zeros(7)
         qd = np.zeros(7)
-        q[1] = obs[10]
-        q[2:7] = obs[0:5]
-        qd[2:7] = obs[5:10]
+        q[1] = obs[self._i_hip_height]
+        q[2:7] = obs[self._i_posture]
+        qd[2:7] = obs[self._i_rates]
         if self.stance_leg == 1:
             q = q[SWAP_Q]
             qd = qd[SWAP_Q]
         return q, qd
 
-    def _stance_base_velocity(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        self.dyn.set_position(q)
-        J = self.dyn.foot_jac(0)
-        qd = qd.copy()
-        qd[0:2] = -J[:, 2:] @ qd[2:]  # the stance foot does not move (J[:, :2] = I)
-        return qd
+    @property
+    def theta_minus(self) -> float:
+        """theta_s^- of the current (or the last) stance: the takeoff decision of Sec. 3.6."""
+        if self.a_s is None:
+            raise RuntimeError("no stance has begun since reset(); call act() or start_stance() first")
+        return float(self.a_s["theta_minus"])
+
+    def start_stance(self, q: np.ndarray, gait: Gait, take_off: bool = False) -> None:
+        """Forget the episode and begin a stance on leg 1 at the configuration ``q`` (model
+        coordinates) with ``gait``: the landing update of eq. (16) from ``q``.
+
+        ``take_off``: make the takeoff decision at the next :meth:`act` (theta_s^- just below
+        theta_s(q)): the controller restarted on the Poincaré section at takeoff (Sec. 3.8)."""
+        self.reset()
+        self.gait = gait
+        self._begin_stance(q)
+        if take_off:
+            self.a_s["theta_minus"] = float(C_THETA @ q) - 1e-9
 
     # --------------------------------------------------------------- transitions
     def _begin_stance(self, q: np.ndarray, qd: np.ndarray | None = None) -> None:
@@ -247,12 +269,14 @@ class RabbitHZDController(Controller):
     # ----------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
-        contact = obs[13:15] > 0.5
-        self._stride_speed_sum += float(obs[11])  # boom: hip forward velocity
+        contact = obs[self._i_contact] > 0.5
+        hip_velocity = obs[self._i_hip_velocity]  # boom: hip forward and vertical velocity
+        command = float(obs[self._i_command])
+        self._stride_speed_sum += float(hip_velocity[0])
         self._stride_samples += 1
         if self.gait is None:  # first call of an episode: start in stance on the loaded foot
             self.stance_leg = 0 if contact[0] or not contact[1] else 1
-            self._pick_gait(float(obs[15]))
+            self._pick_gait(command)
             q, _ = self._state(obs)
             self._begin_stance(q)
         if self.phase == "flight":
@@ -262,24 +286,23 @@ class RabbitHZDController(Controller):
                 # (soft, few-millisecond) impact is over, from the post-impact configuration
                 self.stance_leg = swing
                 self.events.append((self.time, "landing"))
-                self._stride_speed_update(float(obs[15]))
-                self._pick_gait(float(obs[15]))
+                self._stride_speed_update(command)
+                self._pick_gait(command)
                 self.phase = "stance"
                 self._impact_steps = 0
         q, qd = self._state(obs)
         if self._impact_steps is not None:
             # impact in progress: the rigid model treats it as instantaneous; hold the last
             # torque until the landing foot has stopped (boom hip velocity + leg kinematics)
-            self.dyn.set_position(q)
-            v_foot = obs[11:13] + self.dyn.foot_jac(0)[:, 2:] @ qd[2:]
+            v_foot = hip_velocity + self.stance_foot.jacobian(q)[:, 2:] @ qd[2:]
             if self._impact_steps < self.max_impact_steps and np.hypot(*v_foot) > self.impact_end_speed:
                 self._impact_steps += 1
                 self.time += self.dt
                 return self.ctrl_to_action(self.last_u)
             self._impact_steps = None
-            self._begin_stance(q, self._stance_base_velocity(q, qd))
+            self._begin_stance(q, self.stance_foot.base_velocity(q, qd))
         if self.phase == "stance":
-            qd = self._stance_base_velocity(q, qd)
+            qd = self.stance_foot.base_velocity(q, qd)
             th = float(C_THETA @ q)
             if th >= self.a_s["theta_minus"]:
                 self.events.append((self.time, "takeoff"))

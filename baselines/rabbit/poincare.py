@@ -7,7 +7,7 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
   stance-coordinate state ``x = (pitch, q_b, pitch_rate, q_b_rates)`` (10 numbers, stance leg
   first) at the instant theta_s crosses theta_s^-, linearly interpolated between the two
   control steps around the crossing.
-* :func:`return_map` restarts the simulation at a section point (stance foot on the floor,
+* :meth:`ClosedLoop.return_map` restarts the simulation at a section point (stance foot on the floor,
   base velocity from the fixed foot) with the controller just before its takeoff decision, runs
   one step (flight, landing, stance) and returns the next section point.
 * :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes forward
@@ -35,13 +35,19 @@ import numpy as np
 from baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from baselines.rabbit.gaits import Gait, load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.base import ObservationIndex
 from legged_envs.rabbit_run import RabbitRunEnv
 
 SECTION_PERTURB = np.array([5e-3] * 5 + [2e-2] * 5)
 
 
 class ClosedLoop:
-    """A RabbitRunEnv + RabbitHZDController pair sampled at takeoff."""
+    """A RabbitRunEnv + RabbitHZDController pair sampled at takeoff.
+
+    It goes through public entry points only: the env's ``reset`` (with ``options["state"]``
+    for a restart) and ``step`` and what they return, the controller's ``act``,
+    ``start_stance``, ``theta_minus``, its model copy ``dyn`` and stance-state helper
+    ``stance_foot``."""
 
     def __init__(self, env: Any, controller: RabbitHZDController, command: float):
         self.env = env.unwrapped
@@ -49,19 +55,17 @@ class ClosedLoop:
         self.command = float(command)
         self.dyn = controller.dyn
         self.foot_depth = 0.0  # stance-foot penetration at takeoff, measured on the orbit
+        ix = ObservationIndex(self.env.observation_names)
+        self._i_posture = ix.span("pitch", "knee_2")
+        self._i_rates = ix.span("pitch_rate", "knee_2_rate")
 
     # ------------------------------------------------------------- helpers
-    def _foot_depth(self, leg: int) -> float:
-        m, d = self.env.model, self.env.data
-        site = m.site(f"foot_{leg + 1}").id
-        return float(m.geom(f"foot_{leg + 1}").size[0] - d.site_xpos[site][2])
-
     def _obs_state(self, obs: np.ndarray, leg: int) -> np.ndarray:
         """Stance-coordinate state (10) from an observation, stance leg ``leg`` first."""
         q = np.zeros(7)
         qd = np.zeros(7)
-        q[2:7] = obs[0:5]
-        qd[2:7] = obs[5:10]
+        q[2:7] = obs[self._i_posture]
+        qd[2:7] = obs[self._i_rates]
         if leg == 1:
             q, qd = q[SWAP_Q], qd[SWAP_Q]
         return np.concatenate([q[2:7], qd[2:7]])
@@ -70,20 +74,26 @@ class ClosedLoop:
         """zeta = sigma^2 / 2, sigma = angular momentum about the stance foot (Fig. 2)."""
         q = np.zeros(7)
         q[2:7] = xs[:5]
-        self.dyn.set_position(q)
-        foot = self.dyn.foot_pos(0)
-        J = self.dyn.foot_jac(0)
         qd = np.zeros(7)
         qd[2:7] = xs[5:]
-        qd[0:2] = -J[:, 2:] @ qd[2:]
+        qd = self.ctrl.stance_foot.base_velocity(q, qd)
         self.dyn.forward(q, qd)
-        sigma = self.dyn.angular_momentum_about(foot, qd)
+        sigma = self.dyn.angular_momentum_about(self.dyn.foot_pos(0), qd)
         return 0.5 * sigma * sigma
 
-    def run_until_takeoffs(self, n_takeoffs: int, max_steps: int = 3000, collect: bool = False):
-        """Step the closed loop from the current state; section points at the next takeoffs."""
+    def reset(self, seed: int | None = None, state: tuple[np.ndarray, np.ndarray] | None = None):
+        """Reset the env at the command (from ``state`` = (qpos, qvel) if given); (obs, info)."""
+        options: dict[str, Any] = {"command": self.command}
+        if state is not None:
+            options["state"] = state
+        return self.env.reset(seed=seed, options=options)
+
+    def run_until_takeoffs(
+        self, obs: np.ndarray, info: dict[str, Any], n_takeoffs: int, max_steps: int = 3000, collect: bool = False
+    ):
+        """Step the closed loop from the observation ``obs`` (and ``info``) of the env's current
+        state; section points at the next takeoffs."""
         env, ctrl = self.env, self.ctrl
-        obs = env._get_obs()
         prev = None
         points = []
         for _ in range(max_steps):
@@ -93,71 +103,51 @@ class ClosedLoop:
             action = ctrl.act(obs)
             if phase_before == "stance" and ctrl.phase == "flight":
                 xs_now = th_prev_state
-                th_minus = ctrl.a_s["theta_minus"]
                 if prev is not None:
                     th0 = float(C_THETA[2:7] @ prev[:5])
                     th1 = float(C_THETA[2:7] @ xs_now[:5])
-                    w = (th_minus - th0) / (th1 - th0) if th1 > th0 else 1.0
+                    w = (ctrl.theta_minus - th0) / (th1 - th0) if th1 > th0 else 1.0
                     xs = prev + float(np.clip(w, 0.0, 1.0)) * (xs_now - prev)
                 else:
                     xs = xs_now
                 points.append(xs)
-                if collect:
-                    self.foot_depth = self._foot_depth(leg_before)
+                if collect:  # penetration of the takeoff foot (the env reports its height)
+                    self.foot_depth = -info[f"foot_{leg_before + 1}_height"]
                 if len(points) >= n_takeoffs:
                     return points, False
             prev = self._obs_state(obs, ctrl.stance_leg) if ctrl.phase == "stance" else None
-            obs, _, terminated, truncated, _ = env.step(action)
+            obs, _, terminated, truncated, info = env.step(action)
             if terminated:
                 return points, True
         return points, True
 
-    def set_section_state(self, xs: np.ndarray, gait: Gait) -> None:
-        """Put the robot at section point ``xs`` (stance on leg 1) and the controller at takeoff."""
-        env = self.env
-        q = np.zeros(7)
-        q[2:7] = xs[:5]
-        self.dyn.set_position(q)
-        foot = self.dyn.foot_pos(0)
-        r = self.dyn.foot_radius
-        q[0] = -foot[0]
-        q[1] = r - self.foot_depth - foot[1]
-        self.dyn.set_position(q)
-        J = self.dyn.foot_jac(0)
-        qd = np.zeros(7)
-        qd[2:7] = xs[5:]
-        qd[0:2] = -J[:, 2:] @ qd[2:]
-        env.set_state(q, qd)
-        ctrl = self.ctrl
-        ctrl.reset()
-        ctrl.gait = gait
-        ctrl.stance_leg = 0
-        ctrl._begin_stance(q)
-        ctrl.a_s["theta_minus"] = float(C_THETA @ q) - 1e-9  # takeoff decision at the next act
+    def set_section_state(self, xs: np.ndarray, gait: Gait) -> tuple[np.ndarray, dict[str, Any]]:
+        """Restart the robot at section point ``xs`` (stance on leg 1, the foot sunk as on the
+        orbit) and the controller at takeoff; returns the env's (obs, info)."""
+        q, qd = self.ctrl.stance_foot.state(xs, self.foot_depth)
+        obs, info = self.reset(state=(q, qd))
+        self.ctrl.start_stance(q, gait, take_off=True)
+        return obs, info
 
     def return_map(self, xs: np.ndarray, gait: Gait) -> np.ndarray | None:
-        self.set_section_state(xs, gait)
-        pts, failed = self.run_until_takeoffs(2)
+        obs, info = self.set_section_state(xs, gait)
+        pts, failed = self.run_until_takeoffs(obs, info, 2)
         if failed or len(pts) < 2:
             return None
         return pts[1]
 
 
-def make_closed_loop(env: Any, controller: RabbitHZDController, command: float) -> ClosedLoop:
-    return ClosedLoop(env, controller, command)
-
-
 def fixed_point(loop: ClosedLoop, n_strides: int = 30, seed: int = 0) -> tuple[np.ndarray, list[np.ndarray]]:
     """Run from the launch state; the last takeoff state approximates the fixed point."""
-    loop.env.reset(seed=seed, options={"command": loop.command})
+    obs, info = loop.reset(seed)
     loop.ctrl.reset()
-    pts, failed = loop.run_until_takeoffs(n_strides, collect=True)
+    pts, failed = loop.run_until_takeoffs(obs, info, n_strides, collect=True)
     if failed:
         raise RuntimeError(f"the closed loop fell after {len(pts)} takeoffs")
     return pts[-1], pts
 
 
-def section_coordinates(xs: np.ndarray, theta_minus: float) -> np.ndarray:
+def section_coordinates(xs: np.ndarray) -> np.ndarray:
     """9 coordinates of a section point: q_b and the 5 rates (pitch follows from theta_s)."""
     return np.concatenate([xs[1:5], xs[5:]])
 
@@ -172,10 +162,10 @@ def jacobian(
     loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float, p_star: np.ndarray | None = None
 ) -> np.ndarray:
     """Forward finite-difference Jacobian of the return map on the 9-D section."""
-    z0 = section_coordinates(xs_star, theta_minus)
+    z0 = section_coordinates(xs_star)
     if p_star is None:
         p_star = loop.return_map(xs_star, gait)
-    f0 = section_coordinates(p_star, theta_minus)
+    f0 = section_coordinates(p_star)
     steps = np.concatenate([SECTION_PERTURB[1:5], SECTION_PERTURB[5:]])
     jac = np.zeros((9, 9))
     for k in range(9):
@@ -184,7 +174,7 @@ def jacobian(
         fp = loop.return_map(section_point(zp, theta_minus), gait)
         if fp is None:
             raise RuntimeError(f"perturbation {k} of the section fell")
-        jac[:, k] = (section_coordinates(fp, theta_minus) - f0) / steps[k]
+        jac[:, k] = (section_coordinates(fp) - f0) / steps[k]
     return jac
 
 
@@ -196,10 +186,10 @@ def natural_restricted_map(
     at the end of successive stance phases); no restarts of the simulation in between."""
     z0, z1 = [], []
     for c in scales:
-        loop.env.reset(seed=seed, options={"command": loop.command})
-        loop.env.set_state(loop.env.data.qpos.copy(), loop.env.data.qvel.copy() * c)
+        loop.reset(seed)  # the launch state of this seed, then its velocities scaled
+        obs, info = loop.reset(state=(loop.env.data.qpos.copy(), loop.env.data.qvel.copy() * c))
         loop.ctrl.reset()
-        pts, _ = loop.run_until_takeoffs(n_takeoffs)
+        pts, _ = loop.run_until_takeoffs(obs, info, n_takeoffs)
         zs = [loop.zeta(p) for p in pts]
         z0 += zs[:-1]
         z1 += zs[1:]
@@ -231,7 +221,7 @@ def analyze(
 
     The fixed point is approached by running ``n_strides`` steps from the launch state, then
     refined by one Newton step with the finite-difference Jacobian."""
-    loop = make_closed_loop(env, controller, command)
+    loop = ClosedLoop(env, controller, command)
     x0, pts = fixed_point(loop, n_strides)
     gait = controller.gait
     th_minus = gait.theta_minus
@@ -243,8 +233,8 @@ def analyze(
         if p0 is None:
             raise RuntimeError("the return map from the approximate fixed point fell")
         jac = jacobian(loop, x0, gait, th_minus, p0)
-        z0 = section_coordinates(x0, th_minus)
-        dz = np.linalg.solve(np.eye(9) - jac, section_coordinates(p0, th_minus) - z0)
+        z0 = section_coordinates(x0)
+        dz = np.linalg.solve(np.eye(9) - jac, section_coordinates(p0) - z0)
         x1 = section_point(z0 + dz, th_minus)
         p1 = loop.return_map(x1, gait)
         xs_star, p_star = x0, p0
