@@ -25,7 +25,7 @@ setup() {
   . "$VENV/bin/activate"
   python -m pip install --quiet --upgrade pip
   python -c "import torch" 2>/dev/null || python -m pip install --quiet "torch==$TORCH_VERSION"
-  python -m pip install --quiet -e ".[train,dev]"
+  python -m pip install --quiet -e ".[train,cluster,dev]"
 }
 
 export MUJOCO_GL=${MUJOCO_GL:-egl}

@@ -1,0 +1,153 @@
+"""legged-sweep: a grid of legged-train runs as Ray tasks.
+
+The Ray tests run in a private network namespace (tests/private_network.py): a real two-node
+Ray cluster (``ray.cluster_utils.Cluster``, one CPU per node) on loopback only. The tests of the
+error lines start no Ray and run here.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import private_network
+import pytest
+
+from train import runs, sweep
+from train import train as legged_train
+
+#: 2048 steps of tiny PPO, a checkpoint every 512 steps (what a retried run resumes from)
+TRAIN = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--timesteps", "2048", "--save-freq", "512"]
+TRAIN += ["--eval-freq", "1024", "--eval-episodes", "1", "n_envs=1", "n_steps=256", "batch_size=64", "n_epochs=2"]
+
+
+def sweep_argv(out: Path, *extra: str) -> list[str]:
+    return [*TRAIN, "--scratch", "--seeds", "0", "1", "--output", str(out), *extra]
+
+
+def one_error_line(capsys, argv: list[str]) -> str:
+    assert sweep.main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_the_grid_is_every_env_algo_variant_and_seed(tmp_path):
+    args = sweep.build_parser().parse_args(
+        ["--env", "RaibertHopper-v0", "QuadTrot-v0", "--algo", "ppo", "sac", "--residual", "--bc-init"]
+        + ["--seeds", "0", "1", "--timesteps", "100", "--output", str(tmp_path), "gamma=0.9"]
+    )
+    specs = sweep.grid(args, tmp_path)
+    assert len(specs) == 2 * 2 * 2 * 2
+    assert specs[0].name == "RaibertHopper-v0-ppo-residual-seed0"
+    assert specs[0].run_dir == str(tmp_path / "runs" / specs[0].name)
+    assert {s.name.rsplit("-", 2)[1] for s in specs} == {"residual", "bc"}
+    assert all("--set" in s.train_args and "gamma=0.9" in s.train_args for s in specs)
+
+
+def test_a_missing_ray_says_which_extra_to_install(capsys, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` fails as if it were not installed
+    line = one_error_line(capsys, sweep_argv(tmp_path))
+    assert "Ray is not installed" in line and "legged_envs[cluster]" in line
+
+
+@pytest.mark.parametrize("address", ["head", "head:0", "head:99999", "http://head:6379", "a b:6379"])
+def test_a_bad_address_gives_one_line(capsys, tmp_path, address):
+    line = one_error_line(capsys, sweep_argv(tmp_path, "--address", address))
+    assert f"bad Ray address {address!r}" in line and "HOST:PORT" in line
+
+
+def test_an_unreachable_cluster_gives_one_line(capsys, monkeypatch, tmp_path):
+    with socket.socket() as s:  # a loopback port nothing listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{port}")  # the address can come from RAY_ADDRESS too
+    line = one_error_line(capsys, sweep_argv(tmp_path))
+    assert f"cannot reach a Ray cluster at 127.0.0.1:{port}" in line and "ray start --head" in line
+
+
+if not private_network.inside():
+
+    def test_ray_tests_in_a_private_network(tmp_path):
+        private_network.run_inside(__file__, tmp_path, timeout=480)
+
+else:
+
+    @pytest.fixture(scope="module")
+    def cluster():
+        from ray.cluster_utils import Cluster
+
+        os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
+        c = Cluster(initialize_head=True, head_node_args={"num_cpus": 1, "include_dashboard": False})
+        c.add_node(num_cpus=1)
+        c.wait_for_nodes()
+        yield c
+        c.shutdown()
+
+    def cluster_node_ids(cluster) -> list[str]:
+        import ray
+
+        ray.init(address=cluster.address)
+        try:
+            return [node["NodeID"] for node in ray.nodes() if node["Alive"]]
+        finally:
+            ray.shutdown()
+
+    def monitor_rows(run_dir: Path, kind: str) -> list[list[str]]:
+        """(return, length) of every episode in a run's Monitor CSV (the wall time ``t`` left out)."""
+        lines = Path(f"{runs.RunFiles(run_dir).monitor_prefix(kind)}0.monitor.csv").read_text().splitlines()
+        return [line.split(",")[:2] for line in lines[2:]]
+
+    def kill_after_first_checkpoint(run_dir: Path, driver: subprocess.Popen) -> int:
+        """kill -9 the worker training ``run_dir`` once it has a checkpoint and is still running."""
+        deadline = time.time() + 180
+        while time.time() < deadline and driver.poll() is None:
+            manifest = runs.read_manifest(run_dir)
+            if manifest.get("status") == "running" and 0 < manifest.get("num_timesteps", 0) < 2048:
+                os.kill(manifest["pid"], signal.SIGKILL)
+                return manifest["num_timesteps"]
+            time.sleep(0.02)
+        raise AssertionError(f"{run_dir} never ran past a checkpoint (driver: {driver.poll()})")
+
+    def test_a_sweep_spreads_over_nodes_survives_a_killed_worker_and_reruns_as_skips(cluster, tmp_path):
+        out = tmp_path / "sweep"
+        command = [sys.executable, "-m", "train.sweep", *sweep_argv(out, "--address", cluster.address)]
+        driver = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        victim, other = (out / "runs" / f"RaibertHopper-v0-ppo-scratch-seed{s}" for s in (0, 1))
+        killed_at = kill_after_first_checkpoint(victim, driver)
+        output, _ = driver.communicate(timeout=300)
+        assert driver.returncode == 0, output
+        assert "2 trained, 0 already finished, 0 failed" in output
+
+        manifests = {d: runs.read_manifest(d) for d in (victim, other)}
+        assert all(m["status"] == "finished" and m["num_timesteps"] == 2048 for m in manifests.values())
+        first = {m["placements"][0]["ray_node_id"] for m in manifests.values()}
+        assert len(first) == 2 and first == set(cluster_node_ids(cluster))  # one run on each node
+        assert all(m["host"] == socket.gethostname() for m in manifests.values())
+        assert (manifests[victim]["attempts"], manifests[other]["attempts"]) == (2, 1)
+        assert manifests[victim]["placements"][0]["pid"] != manifests[victim]["pid"]  # a new worker
+        log = (out / "logs" / f"{victim.name}.log").read_text()
+        assert f"--resume {victim}" in log, log  # Ray's retry resumed from the checkpoint
+        resumed_from = 2048 - manifests[victim]["summary"]["steps_this_session"]
+        assert resumed_from in (512, 1024, 1536) and resumed_from >= killed_at
+
+        # no step lost or counted twice: the same episodes as an uninterrupted run of the same spec
+        whole = tmp_path / "whole"
+        args = [*TRAIN, "--seed", "0", "--no-progress-bar", "--output", str(whole)]
+        assert legged_train.main(args) == 0
+        assert monitor_rows(victim, "train") == monitor_rows(whole, "train")
+        assert len(monitor_rows(victim, "eval")) == len(monitor_rows(whole, "eval"))
+        steps = [e["num_timesteps"] for e in runs.read_evaluations(victim)]
+        assert steps == [e["num_timesteps"] for e in runs.read_evaluations(whole)] == [1024, 2048]
+
+        # the same sweep again: both runs finished, nothing trained, nothing counted as an attempt
+        again = subprocess.run(command, capture_output=True, text=True, timeout=120)
+        assert again.returncode == 0, again.stdout + again.stderr
+        assert again.stdout.count("already finished, skipped") == 2
+        assert "0 trained, 2 already finished" in again.stdout
+        assert runs.read_manifest(victim)["attempts"] == 2

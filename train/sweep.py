@@ -1,0 +1,281 @@
+"""legged-sweep: a grid of ``legged-train`` runs as Ray tasks, on this machine or on a Ray cluster.
+
+Examples::
+
+    legged-sweep --env RaibertHopper-v0 QuadTrot-v0 --algo ppo --scratch --residual --seeds 0 1 2 \\
+        --timesteps 100000 --output results/sweep
+    legged-sweep --address HEAD:6379 --env RabbitRun-v0 --algo ppo sac --residual --seeds 0 1 \\
+        --timesteps 300000 --output /shared/sweep --benchmark
+
+The grid is every ``--env`` x ``--algo`` x variant x ``--seeds``; the variants are ``--scratch``
+(plain, the default), ``--residual`` (a residual on the expert), ``--bc-init`` (plain, initialized
+by behaviour cloning of the expert) and ``--residual-bc`` (both). Hyperparameter overrides
+(``key=value``, ``--set``, ``--hyperparams FILE``) apply to every run, as in ``legged-train``.
+
+Each run is one ``legged-train`` run in ``<output>/runs/<env>-<algo>-<variant>-seed<N>/``, in
+exactly its format (so ``load_run``, ``legged-train --resume`` and ``legged-benchmark`` read it),
+with its output in ``<output>/logs/<run>.log``. Runs are Ray tasks of ``--cpus-per-run`` CPUs
+(one by default, one torch thread per CPU), started on a local Ray over this machine's cores, or
+on the cluster at ``--address`` (or ``RAY_ADDRESS``); ``--serial`` runs them one after another in
+this process, without Ray. ``--output`` must be on storage every node reads and writes (a shared
+file system): a run's checkpoints are what lets another node take it over.
+
+Faults: a run whose worker process dies (``kill -9``, out of memory) or whose node is removed is
+started again by Ray (``--max-retries``, default 3), and the new attempt resumes from the run's
+last checkpoint. Rerunning the same command skips finished runs and resumes unfinished ones.
+Each run's ``manifest.json`` records where its last attempt ran (``ray_node_id``, ``host``,
+``pid``), ``attempts`` (how many over all sweeps) and ``placements`` (where each attempt ran, and
+when it started). A line is printed per finished
+run; with ``ray[default]`` installed the Ray dashboard shows the tasks too.
+
+``--benchmark`` ends with ``legged-benchmark`` over the runs in ``<output>/benchmark``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import shlex
+import socket
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import legged_envs
+from train.cluster import RayExecutor, SerialExecutor, connect
+from train.usage import UsageError, report, require_train_extra
+
+PROG = "legged-sweep"
+#: variant (the run name's part) -> (the legged-sweep flag that selects it, its legged-train flags)
+VARIANTS = {
+    "scratch": ("scratch", ()),
+    "residual": ("residual", ("--residual",)),
+    "bc": ("bc_init", ("--bc-init",)),
+    "residual-bc": ("residual_bc", ("--residual", "--bc-init")),
+}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of the grid: where it lives and the ``legged-train`` flags that start it."""
+
+    name: str
+    run_dir: str
+    log: str
+    timesteps: int
+    train_args: tuple[str, ...]
+    threads: int
+
+
+class RunFailed(Exception):
+    """A run ended with an error (reported by name, with its log); the others go on."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Run a grid of legged-train runs as Ray tasks, locally or on a Ray cluster.",
+        epilog="Hyperparameter overrides: positional key=value or --set key=value (values parsed as YAML).",
+    )
+    p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="hyperparameter overrides")
+    p.add_argument("--env", nargs="+", required=True, help=f"environment ids ({', '.join(legged_envs.ENV_IDS)})")
+    p.add_argument("--algo", nargs="+", required=True, help="algorithms (ppo, sac, td3, tqc)")
+    p.add_argument("--scratch", action="store_true", help="variant: plain training (the default variant)")
+    p.add_argument("--residual", action="store_true", help="variant: a residual on the expert's action")
+    p.add_argument("--bc-init", action="store_true", help="variant: plain, initialized by behaviour cloning")
+    p.add_argument("--residual-bc", action="store_true", help="variant: residual, initialized by behaviour cloning")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (default: 0)")
+    p.add_argument("--timesteps", type=int, required=True, help="environment steps per run")
+    p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
+    p.add_argument("--hyperparams", metavar="FILE", help="YAML file in the RL Zoo's format")
+    p.add_argument("--residual-scale", type=float, default=None, help="residual scale of the residual variants")
+    p.add_argument("--n-envs", type=int, default=None, help="environments per run (default: n_envs)")
+    p.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: never)")
+    p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--save-freq", type=int, default=50_000, help="checkpoint every N steps (what a retry resumes)")
+    p.add_argument("--output", required=True, metavar="DIR", help="sweep directory (shared storage on a cluster)")
+    p.add_argument("--address", help="Ray cluster address HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    p.add_argument("--cpus-per-run", type=int, default=1, help="CPUs (and torch threads) per run")
+    p.add_argument("--max-retries", type=int, default=3, help="restarts of a run whose worker or node died")
+    p.add_argument("--serial", action="store_true", help="run one after another in this process, without Ray")
+    p.add_argument("--benchmark", action="store_true", help="end with legged-benchmark over the runs")
+    p.add_argument("--benchmark-args", default="", help="extra legged-benchmark arguments, e.g. '--seeds 3'")
+    return p
+
+
+def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
+    """The runs of the command line, in the order env, algo, variant, seed."""
+    unknown = [e for e in args.env if e not in legged_envs.ENV_IDS]
+    if unknown:
+        raise UsageError(f"unknown env id(s) {', '.join(unknown)}; available: {', '.join(legged_envs.ENV_IDS)}")
+    for name in ("timesteps", "cpus_per_run"):
+        if getattr(args, name) < 1:
+            raise UsageError(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(args, name)}")
+    if args.max_retries < 0:
+        raise UsageError(f"--max-retries must be >= 0, got {args.max_retries}")
+    if len(set(args.seeds)) != len(args.seeds):
+        raise UsageError(f"--seeds has repeated seeds: {args.seeds}")
+    variants = [v for v, (flag, _) in VARIANTS.items() if getattr(args, flag)] or ["scratch"]
+    common = ["--timesteps", str(args.timesteps), "--eval-freq", str(args.eval_freq)]
+    common += ["--eval-episodes", str(args.eval_episodes), "--save-freq", str(args.save_freq)]
+    common += ["--threads", str(args.cpus_per_run), "--no-progress-bar"]
+    if args.hyperparams is not None:
+        common += ["--hyperparams", str(Path(args.hyperparams).resolve())]
+    if args.n_envs is not None:
+        common += ["--n-envs", str(args.n_envs)]
+    for item in [*args.overrides, *args.set]:
+        common += ["--set", item]
+    runs = []
+    for env_id in args.env:
+        for algo in args.algo:
+            for variant in variants:
+                flags = list(VARIANTS[variant][1])
+                if args.residual_scale is not None and "--residual" in flags:
+                    flags += ["--residual-scale", str(args.residual_scale)]
+                for seed in args.seeds:
+                    name = f"{env_id}-{algo.lower()}-{variant}-seed{seed}"
+                    train_args = ("--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common)
+                    runs.append(
+                        RunSpec(
+                            name=name,
+                            run_dir=str(output / "runs" / name),
+                            log=str(output / "logs" / f"{name}.log"),
+                            timesteps=args.timesteps,
+                            train_args=train_args,
+                            threads=args.cpus_per_run,
+                        )
+                    )
+    return runs
+
+
+def where_it_runs() -> dict[str, Any]:
+    """The node (Ray's id, None outside Ray), host name and process of the calling worker."""
+    node_id = None
+    with contextlib.suppress(ImportError):
+        import ray
+
+        if ray.is_initialized():
+            node_id = ray.get_runtime_context().get_node_id()
+    return {"ray_node_id": node_id, "host": socket.gethostname(), "pid": os.getpid()}
+
+
+def train_run(spec: RunSpec) -> dict[str, Any]:
+    """Train one run to ``spec.timesteps`` (a Ray task, or called directly): start it, resume it from
+    its last checkpoint, or leave it if finished. Returns its manifest."""
+    from train import runs
+    from train import train as legged_train
+
+    state = runs.run_state(spec.run_dir, spec.timesteps)
+    if state == "finished":
+        return runs.read_manifest(spec.run_dir)
+    previous = runs.read_manifest(spec.run_dir)
+    where = where_it_runs()
+    placements = [*previous.get("placements", []), {**where, "started": time.time()}]
+    fields = {**where, "attempts": len(placements), "placements": placements}
+    if state == "resumable":
+        argv = ["--resume", spec.run_dir, "--timesteps", str(spec.timesteps)]
+        argv += ["--threads", str(spec.threads), "--no-progress-bar"]
+    else:
+        argv = [*spec.train_args, "--output", spec.run_dir]
+    Path(spec.log).parent.mkdir(parents=True, exist_ok=True)
+    with open(spec.log, "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        where = f"{fields['host']} (node {fields['ray_node_id']}, pid {fields['pid']})"
+        print(f"== attempt {fields['attempts']} on {where}")
+        print(f"$ {shlex.join(['legged-train', *argv])}", flush=True)
+        try:
+            code = legged_train.main(argv, manifest_fields=fields)
+        except Exception as exc:
+            traceback.print_exc()
+            raise RunFailed(f"{spec.name}: {type(exc).__name__}: {exc} (log: {spec.log})") from None
+    if code != 0:
+        raise RunFailed(f"{spec.name}: legged-train exited with {code} (log: {spec.log})")
+    return runs.read_manifest(spec.run_dir)
+
+
+def progress_line(done: int, total: int, spec: RunSpec, manifest: dict[str, Any]) -> str:
+    summary = manifest.get("summary") or {}
+    best = summary.get("best_mean_reward")
+    node = manifest.get("ray_node_id")
+    return (
+        f"{PROG}: [{done}/{total}] {spec.name} finished at {manifest.get('num_timesteps')} steps, "
+        f"{summary.get('steps_per_second')} steps/s, best eval {'n/a' if best is None else f'{best:.1f}'}; "
+        f"on {manifest.get('host')}{'' if node is None else f' (node {node[:8]})'}, "
+        f"attempts {manifest.get('attempts')}"
+    )
+
+
+def run_grid(specs: list[RunSpec], executor) -> tuple[list[RunSpec], list[str]]:
+    """Train the runs that are not finished; print a line per finished run. Returns the runs
+    trained and the failures' lines."""
+    from train import runs
+
+    todo = []
+    for spec in specs:
+        if runs.run_state(spec.run_dir, spec.timesteps) == "finished":
+            print(f"{PROG}: {spec.name} already finished, skipped", flush=True)
+        else:
+            todo.append(spec)
+    failures = []
+    for done, (i, manifest, error) in enumerate(executor.unordered(train_run, todo), start=1):
+        if error is None:
+            print(progress_line(done, len(todo), todo[i], manifest), flush=True)
+        else:
+            failures.append(str(error) if isinstance(error, RunFailed) else f"{todo[i].name}: {error}")
+            print(f"{PROG}: [{done}/{len(todo)}] FAILED {failures[-1]}", flush=True)
+    return todo, failures
+
+
+def run_benchmark(args: argparse.Namespace, specs: list[RunSpec], output: Path) -> int:
+    from train import benchmark
+
+    argv = ["--env", *args.env, "--runs", *(s.run_dir for s in specs), "--output", str(output / "benchmark")]
+    return int(benchmark.main([*argv, *shlex.split(args.benchmark_args)]) or 0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # argparse has printed its message
+        return int(exc.code or 0)
+    output = Path(args.output).resolve()
+    try:
+        require_train_extra(PROG)
+        specs = grid(args, output)
+        if args.serial:
+            if args.address or args.num_cpus is not None:
+                raise UsageError("--serial runs in this process: it takes neither --address nor --num-cpus")
+            executor = SerialExecutor()
+        else:
+            connect(args.address, num_cpus=args.num_cpus)
+            executor = RayExecutor(cpus=args.cpus_per_run, max_retries=args.max_retries, fresh_worker=True)
+    except UsageError as exc:
+        return report(PROG, exc)
+    output.mkdir(parents=True, exist_ok=True)
+    with open(output / "command.txt", "a") as f:
+        f.write(shlex.join([PROG, *argv]) + "\n")
+    print(f"{PROG}: {len(specs)} runs ({executor.name}) -> {output / 'runs'}", flush=True)
+    t0 = time.time()
+    todo, failures = run_grid(specs, executor)
+    wall = time.time() - t0
+    print(
+        f"{PROG}: {len(specs)} runs: {len(todo) - len(failures)} trained, {len(specs) - len(todo)} already "
+        f"finished, {len(failures)} failed; {wall:.1f} s wall time",
+        flush=True,
+    )
+    if failures:
+        for line in failures:
+            print(f"{PROG}: failed: {line}", file=sys.stderr)
+        return 1
+    if args.benchmark:
+        return run_benchmark(args, specs, output)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
