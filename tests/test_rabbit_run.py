@@ -11,7 +11,7 @@ import pytest
 
 from baselines.rabbit.bezier import bezier
 from baselines.rabbit.dynamics import C_THETA, RabbitDynamics
-from baselines.rabbit.evaluate import evaluate_expert, rollout, stride_metrics
+from baselines.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
 from baselines.rabbit.gait_design import DesignSettings
 from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
@@ -176,7 +176,7 @@ def run_1ms(env, gaits):
 
 def test_phase_sequence_and_relabeling(run_1ms):
     trace, _ = run_1ms
-    events = trace["events"]
+    events = controller_events(trace)
     kinds = [e for _, e in events]
     assert len(kinds) >= 6
     assert kinds[0] == "takeoff"
@@ -188,10 +188,10 @@ def test_phase_sequence_and_relabeling(run_1ms):
     phase = trace["phase"]
     assert set(np.unique(phase)) == {0.0, 1.0}
     # in flight neither foot is loaded, in stance (after the impact) the stance foot is
-    obs = trace["obs"]
+    contacts = trace.observation("foot_1_contact") + trace.observation("foot_2_contact")
     flight = phase == 0.0
-    assert obs[flight, 13:15].sum(axis=1).max() <= 1.0  # at most the landing sample
-    assert obs[flight, 13:15].sum(axis=1).mean() < 0.1
+    assert contacts[flight].max() <= 1.0  # at most the landing sample
+    assert contacts[flight].mean() < 0.1
 
 
 def test_virtual_constraints_zeroed_within_stance():
@@ -222,10 +222,10 @@ def test_virtual_constraints_zeroed_within_stance():
 
 def test_closed_loop_keeps_running(run_1ms, env):
     trace, ctrl = run_1ms
-    assert not trace["terminated"], trace["termination_reason"]
+    assert not trace.terminated, trace.termination_reason
     # the landing transient is saturated at the 100 N m design limit, not the 150 N m actuators
-    assert np.abs(trace["torque"]).max() <= ctrl.torque_saturation + 1e-9 == 100.0 + 1e-9
-    m = stride_metrics(trace, env.dt, skip_strides=1)
+    assert np.abs(trace.actuator_force).max() <= ctrl.torque_saturation + 1e-9 == 100.0 + 1e-9
+    m = stride_metrics(trace, skip_strides=1)
     assert m["strides"] >= 2
     assert abs(m["average_speed"] - 1.0) < 0.06
     assert m["flight_fraction"] >= 0.25
@@ -345,17 +345,17 @@ def test_expert_changes_speed_between_strides():
     ctrl.reset()
     i_cmd = OBSERVATION_NAMES.index("command_forward_speed")
     t_switch, t_end = 3.0, 7.0
-    trace = {"time": [], "x_position": [], "events": ctrl.events}
+    times, x = [], []
     while e.data.time < t_end:
         seen = obs.copy()
         if e.data.time >= t_switch:
             seen[i_cmd] = 1.0
         obs, _, term, _, info = e.step(ctrl.act(seen))
         assert not term, info["termination_reason"]
-        trace["time"].append(e.data.time)
-        trace["x_position"].append(info["x_position"])
-    trace = {k: np.asarray(v) if k != "events" else v for k, v in trace.items()}
-    landings, v = stride_speeds(trace)
+        times.append(e.data.time)
+        x.append(info["x_position"])
+    landings = [t for t, kind in ctrl.events if kind == "landing"]
+    landings, v = stride_speeds(landings, np.asarray(times), np.asarray(x))
     before = v[(landings[1:] < t_switch) & (landings[:-1] > 1.0)]
     after = v[landings[:-1] > t_switch + 2.0]
     assert abs(before.mean() - 0.7) < 0.03

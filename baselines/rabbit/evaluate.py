@@ -1,125 +1,105 @@
 """Closed-loop evaluation of RABBIT's HZD expert on ``RabbitRun-v0`` (seed 003, Sec. 4.4).
 
-:func:`rollout` runs the expert and records a trace with the controller's phase, stance leg,
-outputs and the simulator's ground reaction forces; :func:`stride_metrics` measures the
-Sec. 4.4 quantities on it; :func:`evaluate_expert` and :func:`push_recovery` are the runs of
-``python -m baselines.rabbit.evaluate``, whose table is reported in ``reports/rabbit/closed_loop.md``.
+:func:`rollout` plays the expert through the suite's one episode runner
+(:func:`legged_envs.rollout.run_episode`); its per-step hook adds the controller's phase,
+stance leg, outputs and decisions and the simulator's ground reaction forces to the
+:class:`~legged_envs.rollout.Trace`. :func:`stride_metrics` measures the Sec. 4.4 quantities on
+it; :func:`evaluate_expert` and :func:`push_recovery` are the runs of
+``python -m baselines.rabbit.evaluate``, whose table is reported in ``reports/rabbit/closed_loop.md``;
+:func:`report_results` computes the RabbitRun section of the suite's reports.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import mujoco
 import numpy as np
 
 from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
+from baselines.rabbit.poincare import analyze
+from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import RabbitRunEnv
+from legged_envs.rollout import Trace, run_episode
+
+#: the controller's decisions, recorded per step (1.0 in the step whose action followed one)
+EVENTS = ("landing", "takeoff")
 
 
 def rollout(
     env: Any,
     controller: RabbitHZDController,
-    n_steps: int,
+    max_steps: int,
     command: float | None = None,
     seed: int | None = 0,
-    record: bool = True,
     push: tuple[float, float] | None = None,
-    stop_on_termination: bool = True,
-    contact_forces: bool = True,
     max_landings: int | None = None,
-) -> dict[str, Any]:
-    """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) and record a trace.
+) -> Trace:
+    """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) for at most ``max_steps``.
 
-    ``push = (time_s, impulse_Ns)``: a horizontal impulse applied to the torso at that time (as
-    a force over one control period). Returns a dict of equal-length arrays (``time``, ``obs``,
-    ``action``, every scalar info key, controller ``phase`` (1 stance, 0 flight),
-    ``stance_leg``, ``y`` (T x 4), applied ``torque`` (T x 4), stance ``grf`` from the
-    simulator (T x 2 per foot: tangential, normal)) plus ``terminated``, ``steps``.
-    ``max_landings``: stop after that many landings (running steps) of the controller."""
+    ``push = (time_s, impulse_Ns)``: a horizontal impulse on the torso, a force held over the
+    control period that starts at that time (after the first one). ``max_landings``: stop after
+    that many landings (running steps) of the controller. Besides the env's entries the trace's
+    ``info`` holds, per step: ``phase`` (1 stance, 0 flight, after the step's action),
+    ``stance_leg``, ``y`` (T x 4, the virtual-constraint outputs), ``landing`` and ``takeoff``
+    (see :data:`EVENTS`, :func:`controller_events`) and the stance ``grf_1``, ``grf_2`` from
+    the simulator (T x 2 per foot: tangential, normal)."""
     base = env.unwrapped
-    options = None if command is None else {"command": command}
-    obs, info = env.reset(seed=seed, options=options)
-    controller.reset()
-    trace: dict[str, list] = {
-        "time": [],
-        "obs": [],
-        "action": [],
-        "phase": [],
-        "stance_leg": [],
-        "y": [],
-        "torque": [],
-        "grf_1": [],
-        "grf_2": [],
-    }
-    terminated = False
-    torso = base.model.body("torso").id
-    foot_geoms = [base.model.geom("foot_1").id, base.model.geom("foot_2").id]
-    force6 = np.zeros(6)
-    k = 0
-    n_events = landings = 0
-    for k in range(n_steps):
-        action = controller.act(obs)
-        if push is not None:
-            t_push, impulse = push
-            on = abs(k * base.dt - t_push) < 0.5 * base.dt
-            base.data.xfrc_applied[torso, 0] = impulse / base.dt if on else 0.0
-        obs_next, _, terminated, truncated, info = env.step(action)
-        if record:
-            trace["time"].append(base.data.time)
-            trace["obs"].append(obs_next)
-            trace["action"].append(action)
-            trace["phase"].append(1.0 if controller.phase == "stance" else 0.0)
-            trace["stance_leg"].append(float(controller.stance_leg))
-            trace["y"].append(controller.y.copy())
-            trace["torque"].append(base.data.actuator_force.copy())
-            grf = np.zeros((2, 2))
-            d = base.data
-            for c in range(d.ncon if contact_forces else 0):
-                con = d.contact[c]
-                for leg in (0, 1):
-                    if foot_geoms[leg] in (con.geom1, con.geom2):
-                        mujoco.mj_contactForce(base.model, d, c, force6)
-                        # contact frame: normal first; the plane's normal is +z
-                        frame = con.frame.reshape(3, 3)
-                        f_world = frame.T @ force6[:3]
-                        sign = 1.0 if con.geom2 == foot_geoms[leg] else -1.0
-                        grf[leg] += sign * f_world[[0, 2]]
-            trace["grf_1"].append(grf[0])
-            trace["grf_2"].append(grf[1])
-            for key, value in info.items():
-                if np.isscalar(value) and not isinstance(value, str):
-                    trace.setdefault(key, []).append(float(value))
-        obs = obs_next
-        if terminated and stop_on_termination:
-            break
-        if max_landings is not None and len(controller.events) > n_events:
-            n_events = len(controller.events)
-            landings += controller.events[-1][1] == "landing"
-            if landings >= max_landings:
-                break
-        if truncated:
-            break
+    model, data = base.model, base.data
+    torso = model.body("torso").id
+    foot_geoms = [model.geom("foot_1").id, model.geom("foot_2").id]
+    push_step = None
     if push is not None:
-        base.data.xfrc_applied[torso] = 0.0
-    out: dict[str, Any] = {}
-    n = len(trace["time"])
-    for key, values in trace.items():
-        if len(values) == n:
-            out[key] = np.array(values)
-    out["terminated"] = bool(terminated)
-    out["termination_reason"] = info.get("termination_reason")
-    out["steps"] = k + 1
-    out["events"] = list(controller.events)
-    return out
+        push_step = int(round(push[0] / base.dt))
+        if push_step < 1:
+            raise ValueError(f"push time must be at least one control period ({base.dt} s); got {push[0]!r}")
+    force6 = np.zeros(6)
+    seen = {"events": 0, "landings": 0}
+
+    def on_step(step: int, obs: np.ndarray, action: np.ndarray, reward: float, info: dict, env: Any) -> bool:
+        new_events = [kind for _, kind in controller.events[seen["events"] :]]
+        seen["events"] = len(controller.events)
+        seen["landings"] += new_events.count("landing")
+        info["phase"] = 1.0 if controller.phase == "stance" else 0.0
+        info["stance_leg"] = float(controller.stance_leg)
+        info["y"] = controller.y.copy()
+        for kind in EVENTS:
+            info[kind] = float(kind in new_events)
+        grf = np.zeros((2, 2))
+        for c in range(data.ncon):
+            con = data.contact[c]
+            for leg in (0, 1):
+                if foot_geoms[leg] in (con.geom1, con.geom2):
+                    mujoco.mj_contactForce(model, data, c, force6)
+                    # contact frame: normal first; the plane's normal is +z
+                    f_world = con.frame.reshape(3, 3).T @ force6[:3]
+                    sign = 1.0 if con.geom2 == foot_geoms[leg] else -1.0
+                    grf[leg] += sign * f_world[[0, 2]]
+        info["grf_1"], info["grf_2"] = grf[0], grf[1]
+        if push_step is not None:  # the force acts during the next step only
+            data.xfrc_applied[torso, 0] = push[1] / base.dt if step + 1 == push_step else 0.0
+        return max_landings is not None and seen["landings"] >= max_landings
+
+    options = None if command is None else {"command": command}
+    trace = run_episode(env, controller, seed=seed, options=options, max_steps=max_steps, on_step=on_step)
+    data.xfrc_applied[torso] = 0.0
+    return trace
 
 
-def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> dict[str, Any]:
+def controller_events(trace: Trace) -> list[tuple[float, str]]:
+    """(time, "landing" or "takeoff") of the controller's decisions in a :func:`rollout` trace;
+    the time is that of the observation the decision was made on."""
+    times = trace.time - trace.dt
+    return [(float(times[k]), kind) for k in range(len(trace)) for kind in EVENTS if trace[kind][k] > 0.5]
+
+
+def stride_metrics(trace: Trace, skip_strides: int = 2) -> dict[str, Any]:
     """The Sec. 4.4 quantities measured on a closed-loop trace of :func:`rollout`.
 
     Strides are delimited by the controller's landing events; the first ``skip_strides``
@@ -128,9 +108,11 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
     included); swing clearance = lowest swing-foot point during stance, after the impact;
     approach angle = landing-foot velocity direction from vertical in the step before touchdown.
     """
-    t = trace["time"]
-    landings = [tt for tt, ev in trace["events"] if ev == "landing"]
-    takeoffs = [tt for tt, ev in trace["events"] if ev == "takeoff"]
+    t = trace.time
+    dt = trace.dt
+    events = controller_events(trace)
+    landings = [tt for tt, ev in events if ev == "landing"]
+    takeoffs = [tt for tt, ev in events if ev == "takeoff"]
     if len(landings) < skip_strides + 2:
         return {"strides": 0}
     t0, t1 = landings[skip_strides], landings[-1]
@@ -146,7 +128,6 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
     stride = (t1 - t0) / n_str
     phase = trace["phase"][sel]
     leg = trace["stance_leg"][sel].astype(int)
-    obs = trace["obs"][sel]
     grf = np.stack([trace["grf_1"][sel], trace["grf_2"][sel]], axis=1)  # (T, 2 legs, (t, n))
     idx = np.arange(len(leg))
     g_st = grf[idx, leg]
@@ -173,7 +154,10 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
         vx = (xs[k - 1, lg] - xs[k - 2, lg]) / dt
         vz = (hs[k - 1, lg] - hs[k - 2, lg]) / dt
         approach.append(float(np.degrees(np.arctan2(abs(vx), -vz))))
-    torque = trace["torque"][sel]
+    torque = trace.actuator_force[sel]
+    rates = np.stack([trace.observation(f"{n}_rate") for n in ("hip_1", "knee_1", "hip_2", "knee_2")], axis=1)[sel]
+    knees = np.stack([trace.observation("knee_1"), trace.observation("knee_2")], axis=1)[sel]
+    hips = np.stack([trace.observation("hip_1"), trace.observation("hip_2")], axis=1)[sel]
     return {
         "strides": n_str,
         "average_speed": float(speed),
@@ -186,9 +170,9 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
         "max_friction_ratio": friction,
         "min_swing_clearance": clearance,
         "max_approach_angle_deg": float(max(approach)) if approach else float("nan"),
-        "peak_joint_speed": float(np.abs(obs[:, 6:10]).max()),
-        "knee_range": [float(obs[:, [2, 4]].min()), float(obs[:, [2, 4]].max())],
-        "hip_range": [float(obs[:, [1, 3]].min()), float(obs[:, [1, 3]].max())],
+        "peak_joint_speed": float(np.abs(rates).max()),
+        "knee_range": [float(knees.min()), float(knees.max())],
+        "hip_range": [float(hips.min()), float(hips.max())],
         "max_abs_y_end_of_stance": float(
             max(
                 np.abs(trace["y"][max(int(np.searchsorted(t, tt - 1e-9)) - 1, 0)]).max()
@@ -199,18 +183,19 @@ def stride_metrics(trace: dict[str, Any], dt: float, skip_strides: int = 2) -> d
     }
 
 
-def stride_speeds(trace: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """(landing times, average hip speed of each stride between successive landings)."""
-    landings = np.array([tt for tt, ev in trace["events"] if ev == "landing"])
+def stride_speeds(landings: Any, times: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(landing times, average hip speed of each stride between successive landings), from the
+    landing times and the hip position ``x`` sampled at ``times``."""
+    landings = np.asarray(landings, dtype=float)
     if len(landings) < 2:
         return landings, np.zeros(0)
-    x = np.interp(landings, trace["time"], trace["x_position"])
-    return landings, np.diff(x) / np.diff(landings)
+    x_landing = np.interp(landings, times, x)
+    return landings, np.diff(x_landing) / np.diff(landings)
 
 
-def saturated_fraction(trace: dict[str, Any], controller: RabbitHZDController) -> float:
+def saturated_fraction(trace: Trace, controller: RabbitHZDController) -> float:
     """Share of the control periods of a :func:`rollout` trace with a joint at the saturation."""
-    return float(np.mean(np.abs(trace["torque"]).max(axis=1) >= controller.torque_saturation - 1e-6))
+    return float(np.mean(np.abs(trace.actuator_force).max(axis=1) >= controller.torque_saturation - 1e-6))
 
 
 def evaluate_expert(
@@ -233,15 +218,15 @@ def evaluate_expert(
     n_max = int(np.ceil(1.5 * (steps + 3) * stride_time / env.dt))
     trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1)
     env.close()
-    n_landings = sum(ev == "landing" for _, ev in trace["events"])
-    metrics = stride_metrics(trace, env.dt)
+    n_landings = int(trace["landing"].sum())
+    metrics = stride_metrics(trace)
     return {
         "command": float(speed),
         "seed": int(seed),
-        "survived": not trace["terminated"] and n_landings >= steps,
-        "steps": int(n_landings),
-        "termination_reason": trace["termination_reason"],
-        "seconds": float(trace["time"][-1]),
+        "survived": not trace.terminated and n_landings >= steps,
+        "steps": n_landings,
+        "termination_reason": trace.termination_reason,
+        "seconds": trace.duration,
         "speed_error": metrics.get("average_speed", float("nan")) - float(speed),
         "torque_saturated_fraction": saturated_fraction(trace, ctrl),
         **metrics,
@@ -270,11 +255,12 @@ def push_recovery(
         env, ctrl, int(round((push_time + after) / env.dt)), command=speed, seed=seed, push=(push_time, impulse)
     )
     env.close()
-    landings, v = stride_speeds(trace)
+    landings = [t for t, kind in controller_events(trace) if kind == "landing"]
+    landings, v = stride_speeds(landings, trace.time, trace["x_position"])
     before = v[(landings[1:] <= push_time)][-3:]
     after_push = v[landings[:-1] > push_time]
     v_ref = float(np.mean(before)) if len(before) else float("nan")
-    survived = not trace["terminated"]
+    survived = not trace.terminated
     recovered = bool(survived and len(after_push) >= 3 and abs(np.mean(after_push[-3:]) - v_ref) <= tolerance)
     off = np.flatnonzero(np.abs(after_push - v_ref) > 2 * tolerance)
     strides = float(off[-1] + 1) if len(off) else 0.0
@@ -288,7 +274,7 @@ def push_recovery(
         "recovered": recovered,
         "pre_push_speed": v_ref,
         "strides_to_recover": strides,
-        "termination_reason": trace["termination_reason"],
+        "termination_reason": trace.termination_reason,
     }
 
 
@@ -313,6 +299,51 @@ def largest_push(
         best = r
         impulse += step
     return {"largest": best, "first_failure": tried[-1] if not tried[-1]["recovered"] else None}
+
+
+def report_results() -> tuple[dict[str, Any], Trace]:
+    """The RabbitRun-v0 section of the suite's reports (``legged-evaluate``; ``legged-benchmark
+    --extra``), rendered by ``train/gait_plots/rabbit_run.py``: the expert at 0.58 m/s (the
+    seed's gait; the slowest shipped gait if there is none) for 1500 steps from seed 0, its
+    Sec. 4.4 quantities next to the design model's, and the Poincaré analysis (6 strides) of
+    the expert and of the HZD controller alone (speed regulator off, with the 9-D Jacobian).
+
+    Returns the JSON-able results (``speed``, ``closed_loop`` (:func:`stride_metrics`),
+    ``design`` (the gait's design metrics), ``saturated_share``, ``poincare_expert``
+    (``zeta_star``, ``rho_slope``, ``restricted_map``: ``zeta``, ``zeta_next``),
+    ``poincare_hzd`` (``zeta_star``, ``rho_slope``, ``rho_slope_restart``, ``spectral_radius``,
+    ``eigenvalue_magnitudes``), ``seconds``; NaN for a figure not found) and the run's trace."""
+    nan = float("nan")
+    t_start = time.perf_counter()
+    env = gym.make("RabbitRun-v0")
+    constants = env.unwrapped.design_constants
+    ctrl = RabbitHZDController(constants)
+    speed = 0.58 if any(abs(g.speed - 0.58) < 1e-3 for g in ctrl.gaits) else ctrl.gaits[0].speed
+    trace = rollout(env, ctrl, 1500, command=speed, seed=0)
+    design = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info.get("design_metrics", {})
+    expert = analyze(env, RabbitHZDController(constants), speed, n_strides=6, with_jacobian=False)
+    hzd = analyze(env, RabbitHZDController(constants, speed_gain=0.0), speed, n_strides=6)
+    env.close()
+    results = {
+        "speed": float(speed),
+        "closed_loop": stride_metrics(trace),
+        "design": design,
+        "saturated_share": saturated_fraction(trace, ctrl),
+        "poincare_expert": {
+            "zeta_star": expert["zeta_star"],
+            "rho_slope": expert.get("rho_slope", nan),
+            "restricted_map": {k: np.asarray(v).tolist() for k, v in expert["restricted_map"].items()},
+        },
+        "poincare_hzd": {
+            "zeta_star": hzd["zeta_star"],
+            "rho_slope": hzd.get("rho_slope", nan),
+            "rho_slope_restart": hzd.get("rho_slope_restart", nan),
+            "spectral_radius": hzd["spectral_radius"],
+            "eigenvalue_magnitudes": np.abs(hzd["eigenvalues"]).tolist(),
+        },
+        "seconds": time.perf_counter() - t_start,
+    }
+    return results, trace
 
 
 def _evaluate_job(args: tuple) -> dict[str, Any]:
@@ -393,8 +424,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"| {('not recovered' if fail['survived'] else 'fell') if fail else '-'} |"
             )
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(json.dumps(results, indent=1, default=float))
+        atomic_write_json(args.out, results, indent=1, sort_keys=False)
     return 0
 
 

@@ -25,7 +25,6 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
 from __future__ import annotations
 
 import argparse
-import json
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -36,6 +35,7 @@ from baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from baselines.rabbit.gaits import Gait, load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.base import ObservationIndex
+from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import RabbitRunEnv
 
 SECTION_PERTURB = np.array([5e-3] * 5 + [2e-2] * 5)
@@ -339,13 +339,12 @@ def main(argv: list[str] | None = None) -> int:
             args.plots.mkdir(parents=True, exist_ok=True)
             plot_restricted_map(exp, args.plots / f"rabbit_poincare_{v:.2f}.png", title=f"expert, {v} m/s")
     if args.out is not None:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
         keep = ("speed", "torso_mass", "regulator", "error", "zeta_star", "rho_slope", "spectral_radius")
         rows = [
             {k: r.get(k) for k in keep} | {"eigenvalues_abs": np.abs(r.get("eigenvalues", [])).tolist()}
             for r in results
         ]
-        args.out.write_text(json.dumps(rows, indent=1, default=float))
+        atomic_write_json(args.out, rows, indent=1, sort_keys=False)
     return 0
 
 
