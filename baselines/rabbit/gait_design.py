@@ -11,7 +11,12 @@ Run as (each shipped gait stores the command and the settings that produced it):
         --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
 
 Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
-overrides a design margin of :class:`DesignSettings`.
+overrides a design margin of :class:`DesignSettings`. After the gaits change, the env's launch
+states follow them: ``python -m baselines.rabbit.gait_design --write-launch-states`` rewrites
+``assets/rabbit_launch_states.json`` (the post-impact state of every gait).
+
+(One module of about 700 lines on purpose: the design model, its terms J, EQ, INEQ (Table 1)
+and the continuation that solves them are one computation, read in the order of Sec. 4.)
 
 **Shipped families.** 12 kg torso (as built): 0.5, 0.58, 0.7, 0.8, 0.9, 1.0, 1.1, 1.2, 1.3, 1.4,
 1.5 m/s; 17 kg torso (IJRR 2005): 0.5, 0.58, 0.75, 1.0, 1.25, 1.4, 1.5 m/s. Up to 1.2 m/s
