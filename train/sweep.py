@@ -10,7 +10,8 @@ Examples::
 The grid is every ``--env`` x ``--algo`` x variant x ``--seeds``; the variants are ``--scratch``
 (plain, the default), ``--residual`` (a residual on the expert), ``--bc-init`` (plain, initialized
 by behaviour cloning of the expert) and ``--residual-bc`` (both). Hyperparameter overrides
-(``key=value``, ``--set``, ``--hyperparams FILE``) apply to every run, as in ``legged-train``.
+(``key=value``, ``--set``, ``--hyperparams FILE``) apply to every run, as in ``legged-train``
+(a list option takes every word after it: put ``key=value`` before list options, or use ``--set``).
 
 Each run is one ``legged-train`` run in ``<output>/runs/<env>-<algo>-<variant>-seed<N>/``, in
 exactly its format (so ``load_run``, ``legged-train --resume`` and ``legged-benchmark`` read it),
@@ -110,9 +111,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     """The runs of the command line, in the order env, algo, variant, seed."""
-    unknown = [e for e in args.env if e not in legged_envs.ENV_IDS]
-    if unknown:
-        raise UsageError(f"unknown env id(s) {', '.join(unknown)}; available: {', '.join(legged_envs.ENV_IDS)}")
+    from train.hyperparams import algorithms
+
+    for given, known, what in ((args.env, legged_envs.ENV_IDS, "env id"), (args.algo, algorithms(), "algorithm")):
+        unknown = [v for v in given if v.lower() not in [k.lower() for k in known]]
+        if unknown:
+            hint = "; put key=value overrides before list options, or use --set" if "=" in unknown[0] else ""
+            raise UsageError(f"unknown {what}(s) {', '.join(unknown)}; available: {', '.join(known)}{hint}")
     for name in ("timesteps", "cpus_per_run"):
         if getattr(args, name) < 1:
             raise UsageError(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(args, name)}")
