@@ -89,8 +89,9 @@ class RabbitHZDController(Controller):
     ``theta`` (theta_s in stance, theta_f in flight), ``theta_minus`` (theta_s^- of the current
     or last stance), ``gait`` (the gait in use), ``events`` (list of (time, event) with event in
     "takeoff", "landing"), ``dyn`` (the model copy) and ``stance_foot`` (the stance-state helper on
-    it). :meth:`start_stance` restarts the controller in stance from a given configuration (the
-    Poincaré analysis, :mod:`baselines.rabbit.poincare`).
+    it). :meth:`start_stance` restarts the controller in stance from a given configuration and
+    :meth:`relabeled_state` reads an observation in stance coordinates (both for the Poincaré
+    analysis, :mod:`baselines.rabbit.poincare`).
     """
 
     def __init__(
@@ -163,8 +164,9 @@ class RabbitHZDController(Controller):
         self._stride_samples = 0
 
     # ---------------------------------------------------------- observation helpers
-    def _state(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(q, qd) in relabeled model coordinates (stance/first leg = leg 1 of the copy).
+    def relabeled_state(self, obs: np.ndarray, stance_leg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(q, qd) of an observation in relabeled model coordinates (eq. 6): the leg
+        ``stance_leg`` (default: the current stance leg; 0 for leg 1) becomes leg 1 of the copy.
 
         Base x is set to 0 and z to the measured hip height; base velocities are filled in
         by the caller (stance) or set to 0 (flight)."""
@@ -173,7 +175,7 @@ class RabbitHZDController(Controller):
         q[1] = obs[self._i_hip_height]
         q[2:7] = obs[self._i_posture]
         qd[2:7] = obs[self._i_rates]
-        if self.stance_leg == 1:
+        if (self.stance_leg if stance_leg is None else stance_leg) == 1:
             q = q[SWAP_Q]
             qd = qd[SWAP_Q]
         return q, qd
@@ -277,7 +279,7 @@ class RabbitHZDController(Controller):
         if self.gait is None:  # first call of an episode: start in stance on the loaded foot
             self.stance_leg = 0 if contact[0] or not contact[1] else 1
             self._pick_gait(command)
-            q, _ = self._state(obs)
+            q, _ = self.relabeled_state(obs)
             self._begin_stance(q)
         if self.phase == "flight":
             swing = 1 - self.stance_leg
@@ -290,7 +292,7 @@ class RabbitHZDController(Controller):
                 self._pick_gait(command)
                 self.phase = "stance"
                 self._impact_steps = 0
-        q, qd = self._state(obs)
+        q, qd = self.relabeled_state(obs)
         if self._impact_steps is not None:
             # impact in progress: the rigid model treats it as instantaneous; hold the last
             # torque until the landing foot has stopped (boom hip velocity + leg kinematics)

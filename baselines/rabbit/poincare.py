@@ -31,10 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from baselines.rabbit.dynamics import C_THETA, SWAP_Q
+from baselines.rabbit.dynamics import C_THETA
 from baselines.rabbit.gaits import Gait, load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
-from legged_envs.base import ObservationIndex
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import RabbitRunEnv
 
@@ -46,8 +45,8 @@ class ClosedLoop:
 
     It goes through public entry points only: the env's ``reset`` (with ``options["state"]``
     for a restart) and ``step`` and what they return, the controller's ``act``,
-    ``start_stance``, ``theta_minus``, its model copy ``dyn`` and stance-state helper
-    ``stance_foot``."""
+    ``start_stance``, ``relabeled_state``, ``theta_minus``, its model copy ``dyn`` and
+    stance-state helper ``stance_foot``."""
 
     def __init__(self, env: Any, controller: RabbitHZDController, command: float):
         self.env = env.unwrapped
@@ -55,19 +54,11 @@ class ClosedLoop:
         self.command = float(command)
         self.dyn = controller.dyn
         self.foot_depth = 0.0  # stance-foot penetration at takeoff, measured on the orbit
-        ix = ObservationIndex(self.env.observation_names)
-        self._i_posture = ix.span("pitch", "knee_2")
-        self._i_rates = ix.span("pitch_rate", "knee_2_rate")
 
     # ------------------------------------------------------------- helpers
     def _obs_state(self, obs: np.ndarray, leg: int) -> np.ndarray:
         """Stance-coordinate state (10) from an observation, stance leg ``leg`` first."""
-        q = np.zeros(7)
-        qd = np.zeros(7)
-        q[2:7] = obs[self._i_posture]
-        qd[2:7] = obs[self._i_rates]
-        if leg == 1:
-            q, qd = q[SWAP_Q], qd[SWAP_Q]
+        q, qd = self.ctrl.relabeled_state(obs, leg)
         return np.concatenate([q[2:7], qd[2:7]])
 
     def zeta(self, xs: np.ndarray) -> float:
