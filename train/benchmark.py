@@ -49,6 +49,7 @@ from legged_envs.perturbations import PerturbationWrapper
 from legged_envs.rollout import Trace, run_episode, save_traces
 from train import benchmark_report, reporting, stats, usage
 from train.benchmark_report import EXPERT, METRICS
+from train.evaluate import add_extra_section
 from train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
 from train.usage import UsageError
 from train.video import record_video
@@ -351,19 +352,21 @@ def benchmark_environment(env_id: str, args, learned: list[Policy], sweeps: dict
         )
     progress.close()
     out["learning_curves"] = learning_curves(env_id, [Path(d) for d in args.runs]) if args.runs else None
-    out["gaits"] = []
-    for policy in [p for p in policies if p.run_index == 0 and p.group != ZERO_RESIDUAL]:
-        tag = policy.group.replace(" ", "_").replace("+", "")
-        name = f"{env_id}_{tag}"
-        traces[name] = first_traces[policy.group]
-        video = None
-        if args.video_seconds > 0:
-            env, actor = policy.make({}, round(args.video_seconds / dt), render=True)
-            record_video(env, actor, args.output / f"{name}.mp4", args.video_seconds, seed=0)
-            env.close()
-            video = f"{name}.mp4"
-        out["gaits"].append({"group": policy.group, "name": name, "trace": name, "video": video})
+    out["gaits"] = [gait_record(p, first_traces[p.group], args, dt, traces) for p in swept if p.run_index == 0]
     return out
+
+
+def gait_record(policy: Policy, trace: Trace, args, dt: float, traces: dict) -> dict[str, Any]:
+    """A policy's gait for the report: its first nominal episode (into ``traces``) and a video."""
+    name = f"{policy.env_id}_{policy.group.replace(' ', '_').replace('+', '')}"
+    traces[name] = trace
+    video = None
+    if args.video_seconds > 0:
+        env, actor = policy.make({}, round(args.video_seconds / dt), render=True)
+        record_video(env, actor, args.output / f"{name}.mp4", args.video_seconds, seed=0)
+        env.close()
+        video = f"{name}.mp4"
+    return {"group": policy.group, "name": name, "trace": name, "video": video}
 
 
 def benchmark(args) -> dict[str, Any]:
@@ -393,6 +396,8 @@ def benchmark(args) -> dict[str, Any]:
     traces: dict[str, Trace] = {}
     for env_id in args.env:
         results["environments"][env_id] = benchmark_environment(env_id, args, learned, sweeps, traces)
+        if args.extra:
+            add_extra_section(env_id, results["environments"][env_id], traces)
     save_traces(args.output / reporting.TRACES_FILE, traces)
     results["elapsed_minutes"] = (time.time() - started) / 60.0
     return results

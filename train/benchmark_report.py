@@ -196,6 +196,9 @@ def environment_section(env_id: str, env: dict[str, Any], traces: dict, output: 
             lines += [f"Gait of {gait['group']}: ![gait]({gait['name']}_gait.png)", ""]
         if gait["video"] is not None:
             lines += [f"Video of {gait['group']}: [{gait['video']}]({gait['video']})", ""]
+    if env.get("extra") is not None:
+        trace = traces[reporting.extra_trace_name(env_id)]
+        lines += [module.report_section(env["extra"], trace, output), ""]
     return lines
 
 

@@ -110,6 +110,14 @@ def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) 
     return out, gait_trace
 
 
+def add_extra_section(env_id: str, env_result: dict[str, Any], traces: dict[str, Trace]) -> None:
+    """Compute the env's extra report section (RabbitRun: constraints, Poincaré map), if it has one."""
+    extra = reporting.extra_results(env_id)
+    env_result["extra"] = None if extra is None else extra[0]
+    if extra is not None:
+        traces[reporting.extra_trace_name(env_id)] = extra[1]
+
+
 def evaluate(args: argparse.Namespace) -> dict[str, Any]:
     """Run every episode, record the videos, write ``traces.npz``; return the results object."""
     args.output.mkdir(parents=True, exist_ok=True)
@@ -126,6 +134,7 @@ def evaluate(args: argparse.Namespace) -> dict[str, Any]:
     traces = {}
     for env_id in args.env:
         results["environments"][env_id], traces[env_id] = evaluate_environment(env_id, args, progress)
+        add_extra_section(env_id, results["environments"][env_id], traces)
     progress.close()
     save_traces(args.output / reporting.TRACES_FILE, traces)
     return results

@@ -50,6 +50,9 @@ def write(results: dict[str, Any], output: Path) -> Path:
             plot = output / f"{env_id}_gait.png"
             module.plot_gait(traces[env_id], plot)
             report += [f"![gait]({plot.name})", ""]
+        if env_result["extra"] is not None:
+            trace = traces[reporting.extra_trace_name(env_id)]
+            report += [module.report_section(env_result["extra"], trace, output), ""]
         if env_result["video"] is not None:
             report += [f"Video: [{env_result['video']}]({env_result['video']})", ""]
     return reporting.write_report(output, report)

@@ -9,6 +9,7 @@ from saved files.
 
 from __future__ import annotations
 
+import importlib
 import json
 import shlex
 from collections.abc import Iterable
@@ -16,12 +17,41 @@ from pathlib import Path
 from typing import Any
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
+from legged_envs.rollout import Trace
 from train.usage import UsageError
 
-__all__ = ["RESULTS_FILE", "TRACES_FILE", "command_line", "read_results", "word", "write_report", "write_results"]
+__all__ = [
+    "EXTRA_SECTIONS",
+    "RESULTS_FILE",
+    "TRACES_FILE",
+    "command_line",
+    "extra_results",
+    "extra_trace_name",
+    "read_results",
+    "word",
+    "write_report",
+    "write_results",
+]
 
 RESULTS_FILE = "results.json"
 TRACES_FILE = "traces.npz"
+#: per-robot report sections: env id -> "module:function" computing their results, a pair
+#: (JSON-able results, the Trace they draw); the env's gait-plot module renders them with
+#: ``report_section(results, trace, output)``
+EXTRA_SECTIONS = {"RabbitRun-v0": "baselines.rabbit.evaluate:report_results"}
+
+
+def extra_results(env_id: str) -> tuple[dict[str, Any], Trace] | None:
+    """The results of ``env_id``'s extra report section, None if it has none."""
+    if env_id not in EXTRA_SECTIONS:
+        return None
+    module, _, function = EXTRA_SECTIONS[env_id].partition(":")
+    return getattr(importlib.import_module(module), function)()
+
+
+def extra_trace_name(env_id: str) -> str:
+    """Name of the extra section's trace in ``traces.npz``."""
+    return f"{env_id}_extra"
 
 
 def word(value: Any) -> str:

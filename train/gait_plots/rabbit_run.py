@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -79,38 +78,26 @@ def plot_gait(trace: Trace, out_path: Path) -> None:
     plt.close(fig)
 
 
-def report_section(out_dir: Path) -> str:
-    """Markdown: Sec. 4.4 constraints measured on the MuJoCo closed loop + Poincaré results.
+def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
+    """Markdown: Sec. 4.4 constraints measured on the MuJoCo closed loop + Poincaré results,
+    drawn from ``results`` (``baselines.rabbit.evaluate.report_results``) and the closed-loop
+    ``trace``. Writes ``rabbit_gait.png`` and ``rabbit_poincare.png`` into ``out_dir``.
 
-    Writes ``rabbit_poincare.png`` and ``rabbit_gait.png`` into ``out_dir``."""
-    import gymnasium as gym
-
-    import legged_envs  # noqa: F401
-    from baselines.rabbit.evaluate import rollout, saturated_fraction, stride_metrics
-    from baselines.rabbit.hzd import RabbitHZDController
-    from baselines.rabbit.poincare import analyze, plot_restricted_map
+    ``results``: ``speed``; ``closed_loop`` and ``design`` (the Sec. 4.4 quantities of the
+    closed loop and of the gait's design model); ``saturated_share``; ``poincare_expert``
+    (``zeta_star``, ``rho_slope``, ``restricted_map`` with ``zeta`` and ``zeta_next``);
+    ``poincare_hzd`` (``zeta_star``, ``rho_slope``, ``rho_slope_restart``, ``spectral_radius``,
+    ``eigenvalue_magnitudes``); ``seconds`` (time the computation took)."""
+    from baselines.rabbit.poincare import plot_restricted_map
 
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    t_start = time.perf_counter()
-    env = gym.make("RabbitRun-v0")
-    base = env.unwrapped
-    ctrl = RabbitHZDController(base.design_constants)
-    speed = 0.58 if any(abs(g.speed - 0.58) < 1e-3 for g in ctrl.gaits) else ctrl.gaits[0].speed
-    trace = rollout(env, ctrl, 1500, command=speed, seed=0)
-    m = stride_metrics(trace, base.dt)
+    speed, m, design = results["speed"], results["closed_loop"], results["design"]
     plot_gait(trace, out_dir / "rabbit_gait.png")
-    design = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info.get("design_metrics", {})
     rows = [
         ("average speed (m/s)", f"= {speed}", design.get("speed"), m.get("average_speed")),
         ("peak torque (N m)", "< 100", design.get("peak_torque"), m.get("peak_torque")),
         ("peak torque outside 20 ms after landing (N m)", "< 100", None, m.get("peak_torque_outside_impact")),
-        (
-            "share of control periods at the torque saturation",
-            "-",
-            None,
-            saturated_fraction(trace, ctrl),
-        ),
+        ("share of control periods at the torque saturation", "-", None, results["saturated_share"]),
         ("knee range (rad)", "0 .. 1.222", design.get("knee_range"), m.get("knee_range")),
         ("hip range (rad)", "-1.222 .. 0.873", design.get("hip_range"), m.get("hip_range")),
         (
@@ -160,19 +147,20 @@ def report_section(out_dir: Path) -> str:
     # the expert (HZD + stride-to-stride speed regulator): fixed point and restricted map from
     # uninterrupted runs; the paper's HZD controller alone (regulator off): the same plus the
     # finite-difference Jacobian of the 9-D return map
-    res = analyze(env, RabbitHZDController(base.design_constants), speed, n_strides=6, with_jacobian=False)
-    res_hzd = analyze(env, RabbitHZDController(base.design_constants, speed_gain=0.0), speed, n_strides=6)
-    plot_restricted_map(res, out_dir / "rabbit_poincare.png", title=f"expert, {speed} m/s")
-    eig = np.sort(np.abs(res_hzd["eigenvalues"]))[::-1]
+    res, res_hzd = results["poincare_expert"], results["poincare_hzd"]
+    restricted = {k: np.asarray(v) for k, v in res["restricted_map"].items()}
+    plot_restricted_map({**res, "restricted_map": restricted}, out_dir / "rabbit_poincare.png", f"expert, {speed} m/s")
+    eig = np.sort(res_hzd["eigenvalue_magnitudes"])[::-1]
+    nan = float("nan")
     lines += [
         "### Poincaré map of the simulated closed loop (section: takeoff, theta_s = theta_s^-)",
         "",
         "| | expert (HZD + speed regulator) | HZD controller alone |",
         "|---|---|---|",
         f"| zeta* = sigma^2/2 ((kg m^2/s)^2) | {res['zeta_star']:.1f} | {res_hzd['zeta_star']:.1f} |",
-        f"| slope d rho / d zeta at zeta* (uninterrupted runs) | {res.get('rho_slope', float('nan')):.3f} | "
-        f"{res_hzd.get('rho_slope', float('nan')):.3f} |",
-        f"| slope from restarts at section points | - | {res_hzd.get('rho_slope_restart', float('nan')):.3f} |",
+        f"| slope d rho / d zeta at zeta* (uninterrupted runs) | {res.get('rho_slope', nan):.3f} | "
+        f"{res_hzd.get('rho_slope', nan):.3f} |",
+        f"| slope from restarts at section points | - | {res_hzd.get('rho_slope_restart', nan):.3f} |",
         f"| spectral radius of the 9-D Jacobian (finite differences, restarts) | - | "
         f"{res_hzd['spectral_radius']:.3f} |",
         "",
@@ -182,7 +170,6 @@ def report_section(out_dir: Path) -> str:
         "",
         "![restricted Poincaré map](rabbit_poincare.png)",
         "",
-        f"_(computed in {time.perf_counter() - t_start:.0f} s)_",
+        f"_(computed in {results['seconds']:.0f} s)_",
     ]
-    env.close()
     return "\n".join(lines)
