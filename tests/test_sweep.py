@@ -71,6 +71,24 @@ def test_an_unreachable_cluster_gives_one_line(capsys, monkeypatch, tmp_path):
     assert f"cannot reach a Ray cluster at 127.0.0.1:{port}" in line and "ray start --head" in line
 
 
+def test_bad_hyperparameters_stop_the_sweep_before_anything_runs(capsys, tmp_path):
+    line = one_error_line(capsys, sweep_argv(tmp_path / "sweep", "--set", "nonsense=1"))
+    assert "unknown hyperparameter 'nonsense'" in line
+    assert not (tmp_path / "sweep").exists()
+
+
+def test_a_serial_sweep_and_a_changed_rerun(capsys, tmp_path):
+    out = tmp_path / "sweep"
+    argv = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--timesteps", "128", "--eval-freq", "0"]
+    argv += ["--output", str(out), "--serial", "--set", "n_envs=1", "--set", "n_steps=64", "--set", "batch_size=64"]
+    assert sweep.main(argv) == 0
+    manifest = runs.read_manifest(out / "runs" / "RaibertHopper-v0-ppo-scratch-seed0")
+    assert (manifest["status"], manifest["attempts"], manifest["ray_node_id"]) == ("finished", 1, None)
+    assert manifest["pid"] == os.getpid()  # --serial: in this process, without Ray
+    line = one_error_line(capsys, [*argv, "--set", "gamma=0.9"])  # the same directory, another run
+    assert "holds a different run (differs in hyperparams)" in line
+
+
 if not private_network.inside():
 
     def test_ray_tests_in_a_private_network(tmp_path):

@@ -143,6 +143,12 @@ def comparable(cfg: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def config_difference(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
+    """The config keys in which two runs differ (the step budget aside); [] for the same run."""
+    a, b = comparable(a), comparable(b)
+    return sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+
+
 def read_manifest(run_dir: str | os.PathLike) -> dict[str, Any]:
     """The run's manifest (status, checkpoints, ``summary`` once finished); ``{}`` if it has none."""
     files = RunFiles(run_dir)
@@ -188,9 +194,8 @@ def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
         if any(out.iterdir()):
             raise UsageError(f"output dir {str(out)!r} is not empty and holds no legged-train run; refusing")
         return
-    old, new = comparable(read_config(out)), comparable(cfg)
-    if old != new:
-        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+    diff = config_difference(read_config(out), cfg)
+    if diff:
         raise UsageError(f"output dir {str(out)!r} holds a different run (differs in {', '.join(diff)}); refusing")
     if files.final.is_dir():
         raise UsageError(f"output dir {str(out)!r} holds this run, already finished; use another --output")

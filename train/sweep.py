@@ -158,6 +158,22 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     return runs
 
 
+def check_spec(spec: RunSpec) -> None:
+    """Every input of the run checked before anything starts; a run already in its directory must
+    be this very run (resuming keeps a run's own config, whatever the command line says)."""
+    from train import runs
+    from train import train as legged_train
+
+    args = legged_train.build_parser().parse_args([*spec.train_args, "--output", spec.run_dir])
+    cfg = legged_train.build_config(args)
+    if runs.is_run_dir(spec.run_dir):
+        diff = runs.config_difference(runs.read_config(spec.run_dir), cfg)
+        if diff:
+            raise UsageError(
+                f"{spec.run_dir} holds a different run (differs in {', '.join(diff)}): use another --output"
+            )
+
+
 def where_it_runs() -> dict[str, Any]:
     """The node (Ray's id, None outside Ray), host name and process of the calling worker."""
     node_id = None
@@ -252,6 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         require_train_extra(PROG)
         specs = grid(args, output)
+        for spec in specs:
+            check_spec(spec)
         if args.serial:
             if args.address or args.num_cpus is not None:
                 raise UsageError("--serial runs in this process: it takes neither --address nor --num-cpus")
