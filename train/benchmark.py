@@ -506,13 +506,7 @@ def parse_args(argv=None):
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
-        if args.report_from is not None:
-            output = args.report_from.parent
-            results = reporting.read_results(args.report_from, PROGRAM)
-        else:
-            output = args.output
-            path = reporting.write_results(output, benchmark(args))
-            results = reporting.read_results(path, PROGRAM)  # rendered from the file, as --report-from does
+        results, output = reporting.results_for(args, benchmark, PROGRAM)
     except UsageError as exc:
         return usage.report(PROGRAM, exc)
     path = benchmark_report.write(results, output)

@@ -84,6 +84,16 @@ def write_results(output: Path, results: dict[str, Any]) -> Path:
     return path
 
 
+def results_for(args: Any, compute: Any, program: str) -> tuple[dict[str, Any], Path]:
+    """``(results, output folder)`` of a report command: read from ``args.report_from`` when given,
+    else computed by ``compute(args)``, written to ``args.output`` and read back, so that a report is
+    always rendered from the saved file, as ``--report-from`` renders it. Raises ``UsageError``."""
+    if args.report_from is not None:
+        return read_results(args.report_from, program), Path(args.report_from).parent
+    path = write_results(args.output, compute(args))
+    return read_results(path, program), Path(args.output)
+
+
 def read_results(path: str | Path, program: str) -> dict[str, Any]:
     """The results object of ``path``, checked to come from ``program`` (else :class:`UsageError`)."""
     path = Path(path)
