@@ -246,7 +246,8 @@ def run_grid(specs: list[RunSpec], executor) -> tuple[list[RunSpec], list[str]]:
         if error is None:
             print(progress_line(done, len(todo), todo[i], manifest), flush=True)
         else:
-            failures.append(str(error) if isinstance(error, RunFailed) else f"{todo[i].name}: {error}")
+            text = str(error) if isinstance(error, RunFailed) else f"{todo[i].name}: {type(error).__name__}: {error}"
+            failures.append(" ".join(text.split()))
             print(f"{PROG}: [{done}/{len(todo)}] FAILED {failures[-1]}", flush=True)
     return todo, failures
 
