@@ -1,23 +1,28 @@
-"""compare: scratch vs residual (vs BC-init) PPO on one environment, several seeds, vs the expert.
+"""compare: a ``legged-sweep`` preset -- scratch vs residual (vs BC-init) runs of one algorithm on
+one environment, several seeds, against the expert.
 
 ::
 
     python -m train.compare --env RaibertHopper-v0 --timesteps 100000 --seeds 0 1 2
     python -m train.compare --env RaibertHopper-v0 --timesteps 100000 --modes scratch residual bc
+    python -m train.compare --env QuadTrot-v0 --timesteps 300000 --address HEAD:6379 --output /shared/compare
 
-Each (mode, seed) is one ``legged-train`` run under ``<output>/runs/<mode>-seed<N>`` (at most
-two at a time: ``--jobs 1|2``). The recipe is resumable: finished runs are skipped, interrupted
-ones continue from their last checkpoint (``--resume``). Then it evaluates the expert on the
-same evaluation episodes, optionally measures training throughput alone (``--throughput-steps``:
-plain PPO vs PPO with the expert in the loop, one run each, nothing else of this recipe
-running), and writes ``summary.json``, ``summary.md`` and ``curves.png`` (evaluation return vs
-steps, mean and range over seeds, the expert's score as a horizontal line).
+The runs are the ``legged-sweep`` grid of ``--env``, ``--algo``, ``--modes`` and ``--seeds``
+(:mod:`train.sweep`): one ``legged-train`` run directory each in
+``<output>/runs/<env>-<algo>-<mode>-seed<N>``, trained as Ray tasks on a local Ray (``--num-cpus``
+of this machine's cores, all by default), on the cluster at ``--address``, or one after another
+in this process (``--serial``); finished runs are skipped, interrupted ones resume from their last
+checkpoint. Then the expert plays the same evaluation episodes, ``--throughput-steps`` optionally
+measures training throughput alone (plain PPO vs PPO with the expert in the loop, one run each,
+one after the other in this process, nothing else of this recipe running), and ``summary.json``,
+``summary.md`` and ``curves.png`` (evaluation return vs steps, mean and range over seeds, the
+expert's score as a horizontal line) are written.
 
 With ``--benchmark`` it ends with :mod:`train.benchmark`'s report of these runs against the
 expert on common seeds (``<output>/benchmark/report.md``), so one command goes from nothing to
 the report.
 
-Modes: ``scratch`` (plain PPO), ``residual`` (``--residual``), ``bc`` (scratch + ``--bc-init``),
+Modes: ``scratch`` (plain), ``residual`` (``--residual``), ``bc`` (scratch + ``--bc-init``),
 ``residual-bc`` (both).
 """
 
@@ -25,83 +30,41 @@ from __future__ import annotations
 
 import argparse
 import shlex
-import shutil
-import subprocess
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from train import runs
+from train import runs, sweep
+from train.cluster import SerialExecutor
 from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
-MODES = {
-    "scratch": [],
-    "residual": ["--residual"],
-    "bc": ["--bc-init"],
-    "residual-bc": ["--residual", "--bc-init"],
-}
+PROG = "train.compare"
+#: mode -> the legged-sweep flag of that variant (the mode is the variant's name in the run directory)
+MODES = {"scratch": "--scratch", "residual": "--residual", "bc": "--bc-init", "residual-bc": "--residual-bc"}
 
 
-def train_command(args, mode: str, seed: int, run_dir: Path) -> list[str] | None:
-    state = runs.run_state(run_dir, args.timesteps)
-    base = [sys.executable, "-m", "train.train", "--no-progress-bar", "--threads", "1"]
-    if state == "finished":
-        return None
-    if state == "resumable":
-        return [*base, "--resume", str(run_dir), "--timesteps", str(args.timesteps)]
-    if run_dir.exists():  # started but killed before its first checkpoint: start again
-        shutil.rmtree(run_dir)
-    cmd = [
-        *base,
-        "--env",
-        args.env,
-        "--algo",
-        args.algo,
-        "--seed",
-        str(seed),
-        "--timesteps",
-        str(args.timesteps),
-    ]
-    cmd += [
-        "--output",
-        str(run_dir),
-        "--eval-freq",
-        str(args.eval_freq),
-        "--eval-episodes",
-        str(args.eval_episodes),
-    ]
-    cmd += ["--save-freq", str(args.save_freq), *MODES[mode]]
-    if mode.startswith("residual") and args.residual_scale is not None:
-        cmd += ["--residual-scale", str(args.residual_scale)]
-    for item in args.set:
-        cmd += ["--set", item]
-    return cmd
+def sweep_argv(args, output: Path, **changes: Any) -> list[str]:
+    """The ``legged-sweep`` command line of the comparison (``changes``: other modes, seeds,
+    timesteps, eval_freq or save_freq than the command line's)."""
+    a = {**vars(args), **changes}
+    argv = ["--env", a["env"], "--algo", a["algo"], *(MODES[m] for m in a["modes"]), "--timesteps", str(a["timesteps"])]
+    argv += ["--eval-freq", str(a["eval_freq"]), "--eval-episodes", str(a["eval_episodes"])]
+    argv += ["--save-freq", str(a["save_freq"]), "--output", str(output)]
+    if a["residual_scale"] is not None:
+        argv += ["--residual-scale", str(a["residual_scale"])]
+    for item in a["set"]:
+        argv += ["--set", item]
+    return [*argv, "--seeds", *map(str, a["seeds"])]
 
 
-def run_all(jobs: list[tuple[str, list[str], Path]], max_parallel: int) -> None:
-    running: list[tuple[str, subprocess.Popen, Any]] = []
-    pending = list(jobs)
-    while pending or running:
-        while pending and len(running) < max_parallel:
-            name, cmd, log = pending.pop(0)
-            log.parent.mkdir(parents=True, exist_ok=True)
-            fh = open(log, "a")
-            fh.write(f"\n$ {' '.join(cmd)}\n")
-            fh.flush()
-            print(f"[compare] start {name}", flush=True)
-            running.append((name, subprocess.Popen(cmd, stdout=fh, stderr=subprocess.STDOUT), fh))
-        time.sleep(2)
-        for item in list(running):
-            name, proc, fh = item
-            if proc.poll() is not None:
-                fh.close()
-                running.remove(item)
-                status = "done" if proc.returncode == 0 else f"FAILED (exit {proc.returncode}, see log)"
-                print(f"[compare] {name}: {status}", flush=True)
+def run_dirs(args, out: Path) -> dict[tuple[str, int], Path]:
+    """The run directory of every (mode, seed) of the comparison."""
+    specs = {s.name: s for s in sweep.grid(sweep.build_parser().parse_args(sweep_argv(args, out)), out)}
+    names = {(m, seed): sweep.run_name(args.env, args.algo, m, seed) for m in args.modes for seed in args.seeds}
+    return {key: Path(specs[name].run_dir) for key, name in names.items()}
 
 
 def expert_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict | None = None) -> dict[str, float]:
@@ -133,7 +96,7 @@ def load_curve(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
     return np.array([e["num_timesteps"] for e in ev], dtype=int), np.array([e["mean_reward"] for e in ev])
 
 
-def summarize(args, out: Path, expert: dict, throughput: dict | None) -> dict[str, Any]:
+def summarize(args, dirs: dict[tuple[str, int], Path], expert: dict, throughput: dict | None) -> dict[str, Any]:
     result: dict[str, Any] = {
         "env": args.env,
         "algo": args.algo,
@@ -147,7 +110,7 @@ def summarize(args, out: Path, expert: dict, throughput: dict | None) -> dict[st
     for mode in args.modes:
         per_seed = {}
         for seed in args.seeds:
-            run_dir = out / "runs" / f"{mode}-seed{seed}"
+            run_dir = dirs[mode, seed]
             steps, rewards = load_curve(run_dir)
             summary = runs.read_manifest(run_dir).get("summary") or {}
             per_seed[seed] = {
@@ -220,30 +183,20 @@ def markdown(result: dict[str, Any]) -> str:
 
 
 def measure_throughput(args, out: Path) -> dict[str, Any]:
-    """One plain-PPO and one residual-PPO run alone, eval off: steps/s with the expert in the loop."""
-    result = {"steps": args.throughput_steps, "steps_per_second": {}}
-    for mode in ("scratch", "residual"):
-        run_dir = out / "throughput" / mode
-        if runs.run_state(run_dir, args.throughput_steps) != "finished":
-            if run_dir.exists():
-                shutil.rmtree(run_dir)
-            cmd = [
-                sys.executable,
-                "-m",
-                "train.train",
-                "--no-progress-bar",
-                "--threads",
-                "1",
-                "--env",
-                args.env,
-            ]
-            cmd += ["--algo", args.algo, "--timesteps", str(args.throughput_steps), "--eval-freq", "0"]
-            cmd += ["--save-freq", "0", "--output", str(run_dir), *MODES[mode]]
-            for item in args.set:
-                cmd += ["--set", item]
-            run_all([(f"throughput-{mode}", cmd, out / "logs" / f"throughput-{mode}.log")], 1)
-        result["steps_per_second"][mode] = runs.read_manifest(run_dir)["summary"]["steps_per_second"]
-    return result
+    """One plain and one residual run alone, evaluation off: steps/s with the expert in the loop."""
+    out = out / "throughput"
+    argv = sweep_argv(args, out, modes=["scratch", "residual"], seeds=args.seeds[:1], timesteps=args.throughput_steps)
+    specs = sweep.grid(sweep.build_parser().parse_args([*argv, "--eval-freq", "0", "--save-freq", "0"]), out)
+    _, failures = sweep.run_grid(specs, SerialExecutor())
+    if failures:
+        raise UsageError(f"throughput runs failed: {failures[0]}")
+    return {
+        "steps": args.throughput_steps,
+        "steps_per_second": {
+            mode: runs.read_manifest(spec.run_dir)["summary"]["steps_per_second"]
+            for mode, spec in zip(("scratch", "residual"), specs, strict=True)
+        },
+    }
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -261,7 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every N steps")
     p.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
     p.add_argument("--save-freq", type=int, default=20_000, help="checkpoint every N steps")
-    p.add_argument("--jobs", type=int, default=2, choices=(1, 2), help="training processes at once (max 2)")
+    p.add_argument("--address", help="Ray cluster address HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray, runs at once (default: all)")
+    p.add_argument("--serial", action="store_true", help="train one run after another in this process, without Ray")
     p.add_argument("--throughput-steps", type=int, default=0, help="also measure steps/s alone (0: skip)")
     p.add_argument("--expert-episodes", type=int, default=10, help="evaluation episodes of the expert")
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
@@ -280,35 +235,31 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
     try:
-        require_train_extra("train.compare")
+        require_train_extra(PROG)
+        if args.throughput_steps < 0:
+            raise UsageError(f"--throughput-steps must be >= 0, got {args.throughput_steps}")
+        out = Path(args.output or f"results/compare-{args.env}-{args.algo}-{args.timesteps}").resolve()
+        dirs = run_dirs(args, out)
     except UsageError as exc:
-        return report("train.compare", exc)
-    out = Path(args.output or f"results/compare-{args.env}-{args.algo}-{args.timesteps}")
+        return report(PROG, exc)
+    code = 0
+    if not args.report_only:
+        where = ["--serial"] if args.serial else ["--address", args.address] if args.address else []
+        where += [] if args.num_cpus is None else ["--num-cpus", str(args.num_cpus)]
+        code = sweep.main([*where, *sweep_argv(args, out)])
+        if code == 2:  # the sweep has said what was wrong
+            return code
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "command.txt", "a") as f:
-        f.write(shlex.join(["python", "-m", "train.compare", *argv]) + "\n")
-
-    jobs = []
-    for seed in [] if args.report_only else args.seeds:
-        for mode in args.modes:
-            run_dir = out / "runs" / f"{mode}-seed{seed}"
-            cmd = train_command(args, mode, seed, run_dir)
-            if cmd is None:
-                print(f"[compare] {mode}-seed{seed}: finished, skipped")
-            else:
-                jobs.append((f"{mode}-seed{seed}", cmd, out / "logs" / f"{mode}-seed{seed}.log"))
-    run_all(jobs, args.jobs)
+        f.write(shlex.join(["python", "-m", PROG, *argv]) + "\n")
     expert = expert_score(args.env, args.expert_episodes, args.seeds[0])
     throughput = None
-    if args.throughput_steps > 0 and not args.report_only:
-        throughput = measure_throughput(args, out)
-    elif all(runs.run_state(out / "throughput" / m, 1) == "finished" for m in ("scratch", "residual")):
-        throughput = {"steps": None, "steps_per_second": {}}  # measured earlier: report it
-        for m in ("scratch", "residual"):
-            summary = runs.read_manifest(out / "throughput" / m)["summary"]
-            throughput["steps"] = summary["num_timesteps"]
-            throughput["steps_per_second"][m] = summary["steps_per_second"]
-    result = summarize(args, out, expert, throughput)
+    try:
+        if args.throughput_steps > 0 and not args.report_only:
+            throughput = measure_throughput(args, out)
+    except UsageError as exc:
+        return report(PROG, exc)
+    result = summarize(args, dirs, expert, throughput)
     atomic_write_json(out / "summary.json", result, sort_keys=False)
     atomic_write_text(out / "summary.md", markdown(result))
     plot(result, out / "curves.png")
@@ -317,19 +268,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.benchmark:
         from train import benchmark
 
-        run_dirs = sorted(str(d) for d in (out / "runs").iterdir() if runs.is_run_dir(d))
-        benchmark.main(
-            [
-                "--env",
-                args.env,
-                "--runs",
-                *run_dirs,
-                "--output",
-                str(out / "benchmark"),
-                *shlex.split(args.benchmark_args),
-            ]
-        )
-    return 0
+        done = [str(d) for d in dirs.values() if runs.is_run_dir(d)]
+        bench = ["--env", args.env, "--runs", *done, "--output", str(out / "benchmark")]
+        code = max(code, benchmark.main([*bench, *shlex.split(args.benchmark_args)]) or 0)
+    return code
 
 
 if __name__ == "__main__":

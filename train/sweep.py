@@ -109,6 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def run_name(env_id: str, algo: str, variant: str, seed: int) -> str:
+    """The name of a run of the grid (its directory in ``<output>/runs``)."""
+    return f"{env_id}-{algo.lower()}-{variant}-seed{seed}"
+
+
 def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     """The runs of the command line, in the order env, algo, variant, seed."""
     from train.hyperparams import algorithms
@@ -143,7 +148,7 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
                 if args.residual_scale is not None and "--residual" in flags:
                     flags += ["--residual-scale", str(args.residual_scale)]
                 for seed in args.seeds:
-                    name = f"{env_id}-{algo.lower()}-{variant}-seed{seed}"
+                    name = run_name(env_id, algo, variant, seed)
                     train_args = ("--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common)
                     runs.append(
                         RunSpec(
