@@ -7,16 +7,29 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
   with clear errors for malformed actions (wrong shape, NaN, inf) and clipping of
   out-of-range values;
 * a *command* (desired speed) sampled per episode from a configurable range, optionally
-  resampled mid-episode, and fixed with ``reset(options={"command": value})``;
+  resampled mid-episode, and fixed with ``reset(options={"command": value})`` (a value outside
+  ``command_range`` raises ``ValueError``: widen ``command_range`` to allow it);
+* the *tracked velocity*: the velocity the command asks for, in the command's own frame and
+  order (``info["tracked_velocity"]``, one entry per command component; e.g. the heading-frame
+  velocity of the quadruped). The speed-tracking reward and every report compare the command
+  with it and nothing else;
 * reward terms computed unweighted by each robot and multiplied in one place by
   :attr:`~LeggedMujocoEnv.reward_weights` (term name -> weight, built from the constructor
   keywords, like the ``reward_config.scales`` of MuJoCo Playground's joystick tasks); the
   weighted terms appear one by one in ``info`` (``reward_<name>``) and add up exactly to the
   reward. The speed-tracking term of every robot is the one kernel
-  :meth:`~LeggedMujocoEnv._tracking_term`, ``exp(-|v - v_cmd|^2 / sigma^2)``;
+  :meth:`~LeggedMujocoEnv._tracking_term`, ``exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the
+  tracked velocity;
 * fall termination with ``info["termination_reason"]``, and a simulation that becomes
   unstable ends the episode (reason ``"simulation_unstable"``) instead of raising or
   returning NaN;
+* *standing still is not running*: with ``stopped_running_time`` set, an episode in which the
+  robot shows no sign of running (each robot defines the sign, :meth:`~LeggedMujocoEnv._running_event`,
+  e.g. a flight phase) for longer than that many seconds ends with the reason
+  ``"stopped_running"``, as a fall does, so that the alive reward never pays for standing;
+* keywords checked at the door, with one-line messages naming the keyword: finite reward
+  weights and thresholds (:func:`finite_keyword`), positive widths, and a model file that has
+  the robot's named elements (:attr:`~LeggedMujocoEnv.model_elements`);
 * pickling and ``copy.deepcopy`` that keep the full simulator state (``mjSTATE_INTEGRATION``),
   the random generator and the environment's own memory (estimators, command, timers);
 * the rendering keywords of Gymnasium's ``MujocoEnv`` (``render_mode``, ``width``, ``height``,
@@ -67,6 +80,59 @@ def resolve_model_path(xml_file: str | None, default_file: str) -> str:
     return str(path.resolve())
 
 
+def finite_keyword(name: str, value: Any, *, positive: bool = False, optional: bool = False) -> float | None:
+    """``value`` as a float; ``ValueError`` naming the keyword ``name`` unless it is a finite number
+    (and > 0 with ``positive``; ``None`` passes through with ``optional``)."""
+    if optional and value is None:
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not math.isfinite(number) or (positive and number <= 0.0):
+        kind = "a positive finite number" if positive else "a finite number"
+        raise ValueError(f"{name} must be {kind}{' or None' if optional else ''}, got {value!r}")
+    return number
+
+
+def weight_keyword(term: str) -> str:
+    """The constructor keyword that sets the weight of reward term ``term`` (the suite's naming
+    rule: ``energy_cost_weight`` for the energy term, ``<term>_reward_weight`` otherwise)."""
+    return "energy_cost_weight" if term == "energy" else f"{term}_reward_weight"
+
+
+#: MuJoCo object type of each kind of named model element (:attr:`LeggedMujocoEnv.model_elements`)
+_ELEMENT_TYPES = {
+    "body": mujoco.mjtObj.mjOBJ_BODY,
+    "joint": mujoco.mjtObj.mjOBJ_JOINT,
+    "geom": mujoco.mjtObj.mjOBJ_GEOM,
+    "site": mujoco.mjtObj.mjOBJ_SITE,
+    "sensor": mujoco.mjtObj.mjOBJ_SENSOR,
+    "actuator": mujoco.mjtObj.mjOBJ_ACTUATOR,
+}
+
+
+def check_model_elements(
+    model: mujoco.MjModel | mujoco.MjSpec, required: Mapping[str, Iterable[str]], path: str, robot: str
+) -> None:
+    """``ValueError`` naming ``xml_file`` and the first missing elements unless ``model`` (compiled,
+    or a spec before its edits) has every named element of ``required`` (kind -> names, kinds as
+    in :data:`_ELEMENT_TYPES`)."""
+
+    def has(kind: str, name: str) -> bool:
+        if isinstance(model, mujoco.MjSpec):
+            return getattr(model, kind)(name) is not None
+        return mujoco.mj_name2id(model, _ELEMENT_TYPES[kind], name) != -1
+
+    missing = [f"{kind} {name!r}" for kind, names in required.items() for name in names if not has(kind, name)]
+    if missing:
+        shown = ", ".join(missing[:4]) + (f" and {len(missing) - 4} more" if len(missing) > 4 else "")
+        raise ValueError(
+            f"xml_file {path!r} is not a {robot} model: it has no {shown}; pass a model with the robot's "
+            f"named elements, or xml_file=None for the packaged one"
+        )
+
+
 def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarray:
     """Return the command range as an array of shape ``(len(names), 2)`` (low, high)."""
     try:
@@ -105,7 +171,7 @@ class ObservationIndex(dict):
 
 def parse_reward_weights(weights: Mapping[str, Any]) -> dict[str, float]:
     """The reward weights as a dict of floats (term name -> weight); ``ValueError`` naming the
-    term for a weight that is not a finite number."""
+    term and its keyword (:func:`weight_keyword`) for a weight that is not a finite number."""
     parsed = {}
     for name, weight in weights.items():
         try:
@@ -113,7 +179,9 @@ def parse_reward_weights(weights: Mapping[str, Any]) -> dict[str, float]:
         except (TypeError, ValueError):
             value = math.nan
         if not math.isfinite(value):
-            raise ValueError(f"the weight of reward term {name!r} must be a finite number, got {weight!r}")
+            raise ValueError(
+                f"the weight of reward term {name!r} ({weight_keyword(name)}) must be a finite number, got {weight!r}"
+            )
         parsed[name] = value
     return parsed
 
@@ -149,6 +217,9 @@ class LeggedMujocoEnv(MujocoEnv):
     observation_names: tuple[str, ...] = ()
     #: names of the command components, e.g. ``("forward_speed",)``
     command_names: tuple[str, ...] = ()
+    #: named elements the robot's code reads from its model (kind -> names; kinds "body", "joint",
+    #: "geom", "site", "sensor", "actuator"): a model file without them is refused at construction
+    model_elements: Mapping[str, tuple[str, ...]] = {}
     #: attributes holding the environment's own memory, saved by pickle/deepcopy
     _memory_attrs: tuple[str, ...] = ()
 
@@ -163,6 +234,7 @@ class LeggedMujocoEnv(MujocoEnv):
         reward_weights: Mapping[str, float],
         tracking_sigma: float,
         reset_noise_scale: float,
+        stopped_running_time: float | None = None,
         render_mode: str | None = None,
         width: int = DEFAULT_SIZE,
         height: int = DEFAULT_SIZE,
@@ -176,20 +248,23 @@ class LeggedMujocoEnv(MujocoEnv):
             raise ValueError(
                 f"render_mode {render_mode!r} is not supported; use one of {self.metadata['render_modes']} or None"
             )
-        if not (np.isfinite(reset_noise_scale) and reset_noise_scale >= 0):
+        if finite_keyword("reset_noise_scale", reset_noise_scale) < 0:
             raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
-        if command_resample_interval is not None and not command_resample_interval > 0:
+        self._reward_weights = parse_reward_weights(reward_weights)
+        self._tracking_sigma = finite_keyword("tracking_sigma", tracking_sigma, positive=True)
+        self._command_range = parse_command_range(command_range, self.command_names)
+        self._command_resample_interval = command_resample_interval
+        if command_resample_interval is not None and not (
+            isinstance(command_resample_interval, int | float | np.number) and command_resample_interval > 0
+        ):
             raise ValueError(
                 "command_resample_interval must be a positive number of seconds or None, "
                 f"got {command_resample_interval!r}"
             )
-        if not (np.isfinite(tracking_sigma) and tracking_sigma > 0):
-            raise ValueError(f"tracking_sigma must be a positive number of m/s, got {tracking_sigma!r}")
-        self._reward_weights = parse_reward_weights(reward_weights)
-        self._tracking_sigma = float(tracking_sigma)
-        self._command_range = parse_command_range(command_range, self.command_names)
-        self._command_resample_interval = command_resample_interval
         self._reset_noise_scale = float(reset_noise_scale)
+        self._stopped_running_time = finite_keyword(
+            "stopped_running_time", stopped_running_time, positive=True, optional=True
+        )
 
         if camera_id is None and camera_name is None and default_camera_config is None:
             camera_name = TRACKING_CAMERA
@@ -236,7 +311,13 @@ class LeggedMujocoEnv(MujocoEnv):
         self._state_buffer = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
         self._command = self._command_range.mean(axis=1)
         self._time_since_command = 0.0
+        self._time_since_running = 0.0
         self._last_obs: np.ndarray | None = None
+
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        model, data = super()._initialize_simulation()
+        check_model_elements(model, self.model_elements, self.fullpath, type(self).__name__)
+        return model, data
 
     # ----------------------------------------------------------------- spaces
     def _set_action_space(self):
@@ -254,9 +335,14 @@ class LeggedMujocoEnv(MujocoEnv):
         ``reward_weights[name]`` times the unweighted term, and the reward is their sum."""
         return dict(self._reward_weights)
 
-    def _tracking_term(self, squared_error: float) -> float:
-        """The speed-tracking kernel of every robot, ``exp(-|v - v_cmd|^2 / sigma^2)`` for the
-        squared speed error ``|v - v_cmd|^2`` (1 at zero error, 1/e at ``tracking_sigma``)."""
+    def _tracking_term(self) -> float:
+        """The speed-tracking kernel of every robot, ``exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the
+        tracked velocity (:meth:`_tracked_velocity`) and ``v_cmd`` the command (1 at zero error,
+        1/e at ``tracking_sigma``)."""
+        squared_error = 0.0
+        for v, v_cmd in zip(self._tracked_velocity(), self._command.tolist(), strict=True):
+            error = v - v_cmd
+            squared_error += error * error
         return math.exp(-squared_error / self._tracking_sigma**2)
 
     # ---------------------------------------------------------------- command
@@ -275,11 +361,20 @@ class LeggedMujocoEnv(MujocoEnv):
         return self.np_random.uniform(low, high)
 
     def _parse_command_option(self, value: Any) -> np.ndarray:
-        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+        try:
+            arr = np.asarray(value, dtype=np.float64).reshape(-1)
+        except (TypeError, ValueError):
+            arr = np.empty(0)
         if arr.shape != (len(self.command_names),) or not np.isfinite(arr).all():
             raise ValueError(
                 f"options['command'] must be {len(self.command_names)} finite number(s) "
                 f"{list(self.command_names)}; got {value!r}"
+            )
+        low, high = self._command_range.T
+        if ((arr < low) | (arr > high)).any():
+            raise ValueError(
+                f"options['command'] {arr.tolist()} is outside command_range {self._command_range.tolist()} "
+                f"({list(self.command_names)}); pass a wider command_range to the constructor to allow it"
             )
         return arr
 
@@ -302,6 +397,7 @@ class LeggedMujocoEnv(MujocoEnv):
             self._command = self._sample_command()
             self._command_fixed = False
         self._time_since_command = 0.0
+        self._time_since_running = 0.0
         obs = self.reset_model()
         self._last_obs = obs
         if self.render_mode == "human":
@@ -312,7 +408,7 @@ class LeggedMujocoEnv(MujocoEnv):
         return {"command"}
 
     def _reset_info(self) -> dict[str, Any]:
-        return {"command": self.command, **self._state_info()}
+        return {"command": self.command, "tracked_velocity": np.array(self._tracked_velocity()), **self._state_info()}
 
     # -------------------------------------------------------------------- step
     def step(self, action):
@@ -333,19 +429,31 @@ class LeggedMujocoEnv(MujocoEnv):
         weights = self._reward_weights
         info = self._state_info()
         info["command"] = self._command.copy()
+        info["tracked_velocity"] = np.array(self._tracked_velocity())
         info["actuator_work"] = float(work.sum())
         reward = 0.0
         for name, value in terms.items():
             weighted = weights[name] * value
             info["reward_" + name] = weighted
             reward += weighted
-        fall = self._fall_reason()
-        if fall is not None:
-            info["termination_reason"] = fall
+        reason = self._fall_reason() or self._stopped_running()
+        if reason is not None:
+            info["termination_reason"] = reason
         self._last_obs = obs
         if self.render_mode == "human":
             self.render()
-        return obs, reward, fall is not None, False, info
+        return obs, reward, reason is not None, False, info
+
+    def _stopped_running(self) -> str | None:
+        """``"stopped_running"`` once the robot has shown no running event (:meth:`_running_event`)
+        for more than ``stopped_running_time`` seconds (never when that keyword is None)."""
+        if self._stopped_running_time is None:
+            return None
+        if self._running_event():
+            self._time_since_running = 0.0
+            return None
+        self._time_since_running += self.dt
+        return "stopped_running" if self._time_since_running > self._stopped_running_time + 1e-9 else None
 
     def _instability_count(self) -> int:
         return sum(w.number for w in self._bad_state_warnings)
@@ -363,6 +471,7 @@ class LeggedMujocoEnv(MujocoEnv):
         ]
         info = self._state_info()
         info["command"] = self._command.copy()
+        info["tracked_velocity"] = np.array(self._tracked_velocity())
         info["actuator_work"] = 0.0
         info.update({f"reward_{k}": 0.0 for k in self._reward_weights})
         info["termination_reason"] = "simulation_unstable"
@@ -393,6 +502,16 @@ class LeggedMujocoEnv(MujocoEnv):
     def _fall_reason(self) -> str | None:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def _tracked_velocity(self) -> list[float]:  # pragma: no cover - abstract
+        """The velocity the command asks for, in the command's frame: one float per command
+        component, in the order of :attr:`command_names`."""
+        raise NotImplementedError
+
+    def _running_event(self) -> bool:  # pragma: no cover - abstract
+        """Whether this step shows that the robot runs (e.g. no foot on the ground: a flight
+        phase); only called with ``stopped_running_time`` set."""
+        raise NotImplementedError
+
     def _state_info(self) -> dict[str, Any]:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -413,6 +532,7 @@ class LeggedMujocoEnv(MujocoEnv):
             "_command",
             "_command_fixed",
             "_time_since_command",
+            "_time_since_running",
             "_last_obs",
             "_instabilities_seen",
         )

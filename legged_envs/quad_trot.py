@@ -1,4 +1,4 @@
-"""QuadTrot-v0: Raibert, Chepponis and Brown's trotting quadruped (seed 000, Secs. IV-V)."""
+"""QuadTrot-v0: Raibert, Chepponis and Brown's trotting quadruped ([Raibert86], Secs. IV-V)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.base import LeggedMujocoEnv, resolve_model_path
+from legged_envs.base import LeggedMujocoEnv, finite_keyword, resolve_model_path
 
 #: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
@@ -37,6 +37,19 @@ _ESTIMATE_NAMES = ("forward_velocity_estimate", "lateral_velocity_estimate", "al
 OBSERVATION_NAMES = _BASE_NAMES + _ESTIMATE_NAMES
 #: names of the observation entries without the estimate (``include_velocity_estimate=False``)
 OBSERVATION_NAMES_NO_ESTIMATE = _BASE_NAMES
+#: entries that ``turning=True`` appends to either layout: the rate gyro and the yaw-rate command
+TURNING_NAMES = ("yaw_rate", "command_yaw_rate")
+
+#: the command's components and their default range, without and with ``turning=True``
+COMMAND_NAMES = ("forward_speed", "lateral_speed")
+TURNING_COMMAND_NAMES = (*COMMAND_NAMES, "yaw_rate")
+DEFAULT_COMMAND_RANGE = ((0.0, 1.5), (-0.5, 0.5))
+DEFAULT_YAW_RATE_RANGE = (-0.5, 0.5)
+
+#: the model keywords of the paper's machine: the packaged model is already the machine of
+#: [Raibert86] Table II (see the XML), so there are none; the paper's controller is
+#: ``QuadTrotController(..., paper=True)``.
+PAPER_ENV_KWARGS: dict[str, Any] = {}
 
 #: contact threshold of the foot switches, N (a closed switch reads the normal force)
 TOUCH_THRESHOLD = 1.0
@@ -78,8 +91,9 @@ def hip_angles_for_foot(rotation: np.ndarray, x_f: float, y_f: float, length: fl
 
 
 class QuadTrotEnv(LeggedMujocoEnv):
-    r"""The trotting quadruped of seed 000 (Raibert, Chepponis, Brown 1986), commanded with a
-    two-axis joystick to run at a desired forward and lateral speed.
+    r"""The trotting quadruped of [Raibert86] (Raibert, Chepponis, Brown 1986), commanded with a
+    two-axis joystick to run at a desired forward and lateral speed (and, with ``turning=True``,
+    a third axis: the yaw rate).
 
     A 25.2 kg body and four 1.40 kg telescoping legs with two-axis hips (model:
     ``assets/quad_trot.xml``, where every figure of Table II and its source is listed). Each leg
@@ -147,27 +161,48 @@ class QuadTrotEnv(LeggedMujocoEnv):
     (leg kinematics rotated by the measured pitch and roll), averaged over those feet. In flight
     the horizontal estimate is held and the altitude follows a ballistic path.
 
-    *Yaw and heading drift.* The machine measured no yaw, so neither does the observation.
+    *Heading frame.* The machine measured no yaw angle, so neither does the observation.
     Commands, estimates and the tracking reward live in the *heading frame* (horizontal axes
     turned with the body's yaw): the joystick steers relative to where the body points, as an
-    operator's would. A slow yaw drift therefore changes the world direction of travel but not
-    the task; ``info["yaw"]`` reports it (diagnostic only).
+    operator's would; ``info["yaw"]`` reports the heading (diagnostic only).
+
+    **Turning** (``turning=True``): the command gets a third component, ``yaw_rate`` (rad/s,
+    positive turning left: the rate of change of the heading, default range
+    ``DEFAULT_YAW_RATE_RANGE`` = +-0.5 rad/s), and two entries are appended to the observation:
+
+    ====== ============================= ===================================================
+    index  name                          unit / meaning
+    ====== ============================= ===================================================
+    last-1 yaw_rate                      rad/s, body angular velocity about its z axis (rate gyro)
+    last   command_yaw_rate              rad/s, the commanded heading rate
+    ====== ============================= ===================================================
+
+    ``gymnasium.make("QuadTrot-v0")`` keeps the two-axis command and the 45-entry observation;
+    the keyword changes the spaces the way Gymnasium's v5 environments do with theirs (e.g.
+    Ant-v5's ``include_cfrc_ext_in_observation``), so ``gymnasium.make("QuadTrot-v0",
+    turning=True)`` is the turning task.
 
     **Reward** = the sum of the terms below times their weights (``reward_weights``: the
     ``*_reward_weight`` / ``energy_cost_weight`` keywords), each weighted term in
-    ``info["reward_<name>"]``: ``tracking = exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the true
-    body velocity in the heading frame and ``sigma = tracking_sigma``; ``attitude = -(pitch^2 +
+    ``info["reward_<name>"]``: ``tracking = exp(-|v - v_cmd|^2 / sigma^2)`` with ``v`` the
+    tracked velocity ``info["tracked_velocity"]`` (the true body velocity in the heading frame,
+    forward and lateral, then with ``turning=True`` the heading rate) and ``sigma =
+    tracking_sigma``; ``attitude = -(pitch^2 +
     roll^2)``; ``height = -(z - z_nominal)^2`` with ``z`` the body's COM height; ``energy = -sum
     |F dl|`` (actuator work over the step, J); ``alive = 1``.
 
     **Termination**: ``"body_tipped"`` (|pitch| or |roll| > ``max_tilt``), ``"body_too_low"`` (COM
-    below ``min_height``), ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
+    below ``min_height``), ``"stopped_running"`` (no flight phase, all four feet off the ground,
+    for more than ``stopped_running_time`` seconds: standing or walking is not trotting; the
+    expert's figures are in ``tests/test_quad_trot.py``; ``None`` switches the check off),
+    ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
     Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
 
     **Info**: ``x_position``, ``y_position`` (world, m), ``z_position`` (m), ``x_velocity``,
     ``y_velocity`` (true body velocity, world frame, m/s), ``forward_velocity``,
-    ``lateral_velocity`` (true body velocity in the heading frame, m/s: what the command asks
-    for and the tracking reward uses), ``pitch``, ``roll``, ``yaw`` (rad),
+    ``lateral_velocity`` (true body velocity in the heading frame, m/s), ``yaw_rate`` (true
+    heading rate, rad/s), ``tracked_velocity`` (what the command asks for: forward, lateral and,
+    with ``turning=True``, yaw rate), ``pitch``, ``roll``, ``yaw`` (rad),
     ``foot_force`` (4 normal foot forces, N), ``spring_force`` (4 axial air-spring forces, N),
     ``command``, ``actuator_work`` and the reward terms.
 
@@ -177,16 +212,24 @@ class QuadTrotEnv(LeggedMujocoEnv):
     """
 
     observation_names = OBSERVATION_NAMES
-    command_names = ("forward_speed", "lateral_speed")
-    _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude", "_heading_v", "_q_list")
+    command_names = COMMAND_NAMES
+    model_elements = {
+        "body": ("body", *(f"{part}_{i}" for part in ("housing", "rod", "lower") for i in range(1, 5))),
+        "joint": tuple(f"{joint}_{i}" for i in range(1, 5) for joint in ("hip_x", "hip_y", "hydraulic", "spring")),
+        "geom": tuple(f"foot_{i}" for i in range(1, 5)),
+        "sensor": tuple(f"foot_touch_{i}" for i in range(1, 5)),
+        "actuator": tuple(f"{joint}_{i}" for i in range(1, 5) for joint in ("hip_x", "hip_y", "hydraulic")),
+    }
+    _memory_attrs = ("_estimate", "_prev_feet", "_prev_contact", "_attitude", "_heading_v", "_q_list", "_yaw_rate")
 
     def __init__(
         self,
         xml_file: str | None = None,
         frame_skip: int = 10,
-        command_range: Any = ((0.0, 1.5), (-0.5, 0.5)),
+        command_range: Any = None,
         command_resample_interval: float | None = None,
         include_velocity_estimate: bool = True,
+        turning: bool = False,
         tracking_reward_weight: float = 1.0,
         attitude_reward_weight: float = 2.0,
         height_reward_weight: float = 2.0,
@@ -196,16 +239,22 @@ class QuadTrotEnv(LeggedMujocoEnv):
         nominal_height: float = 0.55,
         max_tilt: float = 0.6,
         min_height: float = 0.3,
+        stopped_running_time: float | None = 1.0,
         reset_noise_scale: float = 0.01,
         **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
         self._include_estimate = bool(include_velocity_estimate)
-        self._nominal_height = float(nominal_height)
-        self._max_tilt = float(max_tilt)
-        self._min_height = float(min_height)
-        #: this instance's layout (the class attribute is the default one, with the estimate)
-        self.observation_names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
+        self._turning = bool(turning)
+        self._nominal_height = finite_keyword("nominal_height", nominal_height)
+        self._max_tilt = finite_keyword("max_tilt", max_tilt, positive=True)
+        self._min_height = finite_keyword("min_height", min_height)
+        #: this instance's layout and command (the class attributes are the defaults)
+        names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
+        self.observation_names = names + TURNING_NAMES if self._turning else names
+        self.command_names = TURNING_COMMAND_NAMES if self._turning else COMMAND_NAMES
+        if command_range is None:
+            command_range = (*DEFAULT_COMMAND_RANGE, DEFAULT_YAW_RATE_RANGE) if self._turning else DEFAULT_COMMAND_RANGE
         super().__init__(
             model_path=resolve_model_path(xml_file, "quad_trot.xml"),
             frame_skip=frame_skip,
@@ -221,6 +270,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
+            stopped_running_time=stopped_running_time,
             **render_kwargs,
         )
         m = self.model
@@ -262,6 +312,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         self._q_list = self._leg_q_flat.tolist()
         self._attitude = (0.0, 0.0, 0.0)
         self._heading_v = (0.0, 0.0)
+        self._yaw_rate = 0.0
         self._qvel_xy = self.data.qvel[0:2]
         self._spring_dofs = slice(int(self._v_spr[0]), int(self._v_spr[-1]) + 1, 4)
         self._estimate = np.zeros(4)  # forward, lateral, vertical velocity; altitude
@@ -297,6 +348,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "hip_y_torque_limit": float(m.actuator("hip_y_1").ctrlrange[1]),
             "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
             "include_velocity_estimate": self._include_estimate,
+            "turning": self._turning,
             "observation_names": self.observation_names,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),
@@ -323,7 +375,8 @@ class QuadTrotEnv(LeggedMujocoEnv):
 
     # ------------------------------------------------------------- kinematics
     def _update_attitude(self) -> None:
-        """Pitch, roll (ZYX Euler, as a vertical gyro reads them) and yaw from the root quaternion;
+        """Pitch, roll (ZYX Euler, as a vertical gyro reads them), yaw and the heading rate
+        ``d yaw / dt = (w_y sin roll + w_z cos roll) / cos pitch`` (body rates w) from the root state;
         computed once per step and shared by the observation, reward, info and termination."""
         w, x, y, z = self.data.qpos[3:7]
         s = -2.0 * (x * z - w * y)
@@ -334,6 +387,8 @@ class QuadTrotEnv(LeggedMujocoEnv):
         vx, vy = self._qvel_xy.tolist()
         c, s = math.cos(yaw), math.sin(yaw)
         self._heading_v = (c * vx + s * vy, -s * vx + c * vy)
+        _, rate_y, rate_z = self.data.qvel[3:6].tolist()
+        self._yaw_rate = (rate_y * math.sin(roll) + rate_z * math.cos(roll)) / math.cos(pitch)
 
     def _update_estimators(self) -> None:
         """On-board velocity and altitude estimate from stance-leg kinematics (see class doc).
@@ -419,22 +474,27 @@ class QuadTrotEnv(LeggedMujocoEnv):
             *spring,
             *(-x for x in v[3::4]),
             *(1.0 if c else 0.0 for c in self._prev_contact),
-            *self._command.tolist(),
+            *self._command[:2].tolist(),
         ]
         if self._include_estimate:
             e = self._estimate
             values += (float(e[0]), float(e[1]), float(e[3]))
+        if self._turning:
+            values += (float(w[5]), float(self._command[2]))
         return np.array(values)
 
     # ----------------------------------------------------------------- reward
+    def _tracked_velocity(self) -> list[float]:
+        return [*self._heading_v, self._yaw_rate] if self._turning else list(self._heading_v)
+
+    def _running_event(self) -> bool:
+        return not any(self._prev_contact)  # flight: no foot switch closed (updated this step)
+
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        vx, vy = self._heading_v
-        cx, cy = self._command.tolist()
-        ex, ey = vx - cx, vy - cy
         pitch, roll, _ = self._attitude
         dz = float(self.data.qpos[2]) - self._nominal_height
         return {
-            "tracking": self._tracking_term(ex * ex + ey * ey),
+            "tracking": self._tracking_term(),
             "attitude": -(pitch * pitch + roll * roll),
             "height": -dz * dz,
             "energy": -float(work.sum()),
@@ -462,6 +522,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
             "y_velocity": vy,
             "forward_velocity": forward,
             "lateral_velocity": lateral,
+            "yaw_rate": self._yaw_rate,
             "pitch": pitch,
             "roll": roll,
             "yaw": yaw,

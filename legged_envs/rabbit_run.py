@@ -15,7 +15,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from legged_envs.base import LeggedMujocoEnv, asset_path, resolve_model_path
+from legged_envs.base import LeggedMujocoEnv, asset_path, check_model_elements, finite_keyword, resolve_model_path
 from legged_envs.fileio import atomic_write_json
 
 #: names of the observation entries, in order (see the class docstring for units)
@@ -47,6 +47,15 @@ LAUNCH_STATES_FILE = "rabbit_launch_states.json"
 #: the coordinates a launch state lists: qpos[2:7] (the stance foot fixes qpos[0:2]) and qvel
 LAUNCH_QPOS_NAMES = ("root_pitch", *JOINT_NAMES)
 LAUNCH_QVEL_NAMES = ("root_x", "root_z", "root_pitch", *JOINT_NAMES)
+#: the named elements the code reads from the model (checked before the model keywords apply)
+MODEL_ELEMENTS = {
+    "body": ("torso", "tibia_1", "tibia_2"),
+    "joint": ("root_x", "root_z", "root_pitch", *JOINT_NAMES),
+    "geom": ("torso_geom", "foot_1", "foot_2"),
+    "site": ("foot_1", "foot_2"),
+    "sensor": ("foot_1_touch", "foot_2_touch"),
+    "actuator": ("hip_1",),
+}
 
 
 def build_rabbit_model(
@@ -65,6 +74,7 @@ def build_rabbit_model(
     if not (np.isfinite(torso_mass) and torso_mass > 0):
         raise ValueError(f"torso_mass must be a positive number of kg, got {torso_mass!r}")
     spec = mujoco.MjSpec.from_file(xml_path)
+    check_model_elements(spec, MODEL_ELEMENTS, xml_path, "RABBIT")
     spec.body("torso").mass = float(torso_mass)
     numerics = {n.name: list(n.data) for n in spec.numerics}
     for name in JOINT_NAMES:
@@ -272,6 +282,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
 
     observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed",)
+    model_elements = MODEL_ELEMENTS
 
     def __init__(
         self,
@@ -293,10 +304,10 @@ class RabbitRunEnv(LeggedMujocoEnv):
         **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
-        self._max_pitch = float(max_pitch)
-        self._min_hip_height = float(min_hip_height)
+        self._max_pitch = finite_keyword("max_pitch", max_pitch, positive=True)
+        self._min_hip_height = finite_keyword("min_hip_height", min_hip_height)
         self._model_keywords = {
-            "torso_mass": float(torso_mass),
+            "torso_mass": finite_keyword("torso_mass", torso_mass, positive=True),
             "rotor_inertia": bool(rotor_inertia),
             "joint_friction": bool(joint_friction),
         }
@@ -408,11 +419,13 @@ class RabbitRunEnv(LeggedMujocoEnv):
         return np.array([*q[2:7], *v[2:7], q[1], v[0], v[1], *contact, self._command[0]], dtype=np.float64)
 
     # ----------------------------------------------------------------- reward
+    def _tracked_velocity(self) -> list[float]:
+        return [float(self.data.qvel[0])]
+
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        speed_error = float(self.data.qvel[0] - self._command[0])
         pitch = float(self.data.qpos[2])
         return {
-            "tracking": self._tracking_term(speed_error * speed_error),
+            "tracking": self._tracking_term(),
             "alive": 1.0,
             "upright": -pitch * pitch,
             "energy": -float(work.sum()),

@@ -1,13 +1,14 @@
-"""RaibertHopper-v0: Raibert's planar one-leg hopper (seed 000, Sec. II)."""
+"""RaibertHopper-v0: Raibert's planar one-leg hopper ([Raibert86], Sec. II)."""
 
 from __future__ import annotations
 
 import math
 from typing import Any
 
+import mujoco
 import numpy as np
 
-from legged_envs.base import LeggedMujocoEnv, resolve_model_path
+from legged_envs.base import LeggedMujocoEnv, finite_keyword, resolve_model_path
 
 #: names of the observation entries, in order (see the class docstring for units)
 OBSERVATION_NAMES = (
@@ -28,6 +29,12 @@ OBSERVATION_NAMES = (
     "com_offset",
     "command_forward_speed",
 )
+
+#: the model keywords of the paper's machine: [Raibert86] Sec. II, "the body has its center of
+#: mass located at the hip" (the packaged model follows the simulation parameter set [P3], with
+#: the body's centre of mass 0.4 m above the hip). ``RaibertHopperEnv(**PAPER_ENV_KWARGS)``;
+#: the paper's controller is ``RaibertHopperController(..., paper=True)``.
+PAPER_ENV_KWARGS = {"body_com_height": 0.0}
 
 
 class RaibertHopperEnv(LeggedMujocoEnv):
@@ -81,17 +88,26 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     **Reward** = ``w_tracking tracking + w_alive alive + w_upright upright + w_energy energy``,
     each weighted term also in ``info["reward_<name>"]``; the weights (``reward_weights``) are
     the ``*_reward_weight`` / ``energy_cost_weight`` keywords. ``tracking = exp(-(v_x - v_cmd)^2
-    / sigma^2)`` with ``v_x`` the true hip velocity and ``sigma = tracking_sigma`` (0.25 m/s);
+    / sigma^2)`` with ``v_x`` the true hip velocity (``info["tracked_velocity"]``) and
+    ``sigma = tracking_sigma`` (0.25 m/s);
     ``alive = 1``; ``upright = -pitch^2``; ``energy = -sum |F dl|`` (actuator work over the
     step, J).
 
     **Termination**: the body tips past ``max_pitch`` (``"body_tipped"``) or the hip falls
-    below ``min_hip_height`` (``"body_too_low"``), or the simulation becomes unstable
+    below ``min_hip_height`` (``"body_too_low"``), the foot stays on the ground (no flight phase)
+    for more than ``stopped_running_time`` seconds (``"stopped_running"``: standing is not
+    hopping; the expert's longest contact is measured in ``tests/test_raibert_hopper.py``;
+    ``None`` switches the check off), or the simulation becomes unstable
     (``"simulation_unstable"``); the reason is in ``info["termination_reason"]``.
     Truncation: ``max_episode_steps`` (1000 steps = 10 s by default, via ``gymnasium.make``).
 
     **Info**: ``x_position``, ``x_velocity`` (true hip position / velocity, m, m/s), ``z_position``,
-    ``pitch``, ``command``, ``actuator_work`` and the reward terms.
+    ``pitch``, ``command``, ``tracked_velocity`` (``[x_velocity]``: what the command asks for),
+    ``actuator_work`` and the reward terms.
+
+    **Model keywords**: ``body_com_height`` (m, the body's centre of mass above the hip; ``None``
+    keeps the model file's 0.4 m of [P3]). :data:`PAPER_ENV_KWARGS` sets it to 0, the machine of
+    [Raibert86] Sec. II; the body's drawn capsule moves with it.
 
     **Rendering**: the keywords ``render_kwargs`` of :class:`~legged_envs.base.LeggedMujocoEnv`
     (``render_mode``, ``width``, ``height``, ``camera_id``, ``camera_name``,
@@ -100,6 +116,13 @@ class RaibertHopperEnv(LeggedMujocoEnv):
 
     observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed",)
+    model_elements = {
+        "body": ("body", "leg"),
+        "joint": ("root_x", "root_z", "root_pitch", "hip", "leg_thrust", "leg_spring"),
+        "geom": ("foot", "body_geom"),
+        "sensor": ("foot_touch",),
+        "actuator": ("hip_torque", "leg_thrust"),
+    }
     _memory_attrs = ("_estimate", "_com_offset")
 
     def __init__(
@@ -115,12 +138,15 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         tracking_sigma: float = 0.25,
         max_pitch: float = 0.8,
         min_hip_height: float = 0.45,
+        stopped_running_time: float | None = 1.0,
+        body_com_height: float | None = None,
         reset_noise_scale: float = 0.01,
         **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
-        self._max_pitch = float(max_pitch)
-        self._min_hip_height = float(min_hip_height)
+        self._max_pitch = finite_keyword("max_pitch", max_pitch, positive=True)
+        self._min_hip_height = finite_keyword("min_hip_height", min_hip_height)
+        self._body_com_height = finite_keyword("body_com_height", body_com_height, optional=True)
         super().__init__(
             model_path=resolve_model_path(xml_file, "raibert_hopper.xml"),
             frame_skip=frame_skip,
@@ -135,6 +161,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
+            stopped_running_time=stopped_running_time,
             **render_kwargs,
         )
         m = self.model
@@ -147,6 +174,15 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         self._com_offset = 0.0
 
     # ------------------------------------------------------------------ model
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        model, data = super()._initialize_simulation()
+        if self._body_com_height is not None:  # the model keyword: move the body's centre of mass
+            body, capsule = model.body("body").id, model.geom("body_geom").id
+            model.geom_pos[capsule, 2] += self._body_com_height - model.body_ipos[body, 2]
+            model.body_ipos[body, 2] = self._body_com_height
+            mujoco.mj_setConst(model, data)
+        return model, data
+
     @property
     def design_constants(self) -> dict[str, Any]:
         """Fixed figures a controller may be designed with (from the model and keywords)."""
@@ -246,11 +282,16 @@ class RaibertHopperEnv(LeggedMujocoEnv):
         )
 
     # ----------------------------------------------------------------- reward
+    def _tracked_velocity(self) -> list[float]:
+        return [self.data.qvel[0].item()]
+
+    def _running_event(self) -> bool:
+        return self.data.sensordata[self._touch_adr] <= 1.0  # the foot switch is open: flight
+
     def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        speed_error = self.data.qvel[0].item() - self._command[0].item()
         pitch = self.data.qpos[2].item()
         return {
-            "tracking": self._tracking_term(speed_error * speed_error),
+            "tracking": self._tracking_term(),
             "alive": 1.0,
             "upright": -pitch * pitch,
             "energy": -work.sum().item(),

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import copy
+import inspect
+import math
 import os
 import pickle
 import re
@@ -16,9 +18,12 @@ import numpy as np
 import pytest
 
 import legged_envs
+from legged_envs.base import asset_path
 
 ENV_IDS = legged_envs.ENV_IDS
 N_STEPS = 200
+#: each environment's packaged model file
+MODEL_FILES = {"RaibertHopper-v0": "raibert_hopper.xml", "RabbitRun-v0": "rabbit.xml", "QuadTrot-v0": "quad_trot.xml"}
 
 
 def random_actions(env, n, seed=123):
@@ -161,6 +166,12 @@ def test_reward_is_sum_of_terms_and_info_matches_simulator(env_id):
         assert info["x_position"] == data.qpos[0]
         assert info["x_velocity"] == data.qvel[0]
         np.testing.assert_array_equal(info["command"], env.unwrapped.command)
+        # the tracking term compares the command with the tracked velocity, nothing else
+        tracked = info["tracked_velocity"]
+        assert tracked.shape == info["command"].shape
+        sigma = env.unwrapped._tracking_sigma
+        kernel = math.exp(-float(np.sum((tracked - info["command"]) ** 2)) / sigma**2)
+        assert info["reward_tracking"] == pytest.approx(env.unwrapped.reward_weights["tracking"] * kernel, rel=1e-12)
         if terminated:
             assert isinstance(info["termination_reason"], str) and info["termination_reason"]
             break
@@ -219,7 +230,8 @@ def test_every_observation_name_is_in_the_docstring_table(env_id):
 def test_command_option_fixes_the_command(env_id):
     env = gym.make(env_id)
     n = len(env.unwrapped.command_names)
-    value = np.linspace(0.1, 0.2, n)
+    low, high = env.unwrapped.command_range.T
+    value = low + (high - low) * np.linspace(0.25, 0.75, n)  # inside command_range
     _, info = env.reset(seed=0, options={"command": value})
     np.testing.assert_allclose(info["command"], value)
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
@@ -228,6 +240,61 @@ def test_command_option_fixes_the_command(env_id):
         env.reset(options={"command": [np.nan] * n})
     with pytest.raises(ValueError, match="unknown reset option"):
         env.reset(options={"comand": value})
+
+
+def test_command_outside_its_range_is_refused_with_the_way_to_widen_it(env_id):
+    env = gym.make(env_id)
+    low, high = env.unwrapped.command_range.T
+    for outside in (high + 0.1, low - 0.1, high * 0 + 50.0):
+        with pytest.raises(ValueError, match=r"outside command_range .*wider command_range"):
+            env.reset(options={"command": outside})
+    widened = gym.make(env_id, command_range=np.stack((low, high + 0.1), axis=1))
+    _, info = widened.reset(seed=0, options={"command": high + 0.1})
+    np.testing.assert_allclose(info["command"], high + 0.1)
+
+
+def test_resampled_commands_stay_in_range(env_id):
+    dt = gym.make(env_id).unwrapped.dt
+    env = gym.make(env_id, command_resample_interval=dt)
+    low, high = env.unwrapped.command_range.T
+    _, info = env.reset(seed=3)
+    commands = [info["command"]]
+    for _ in range(30):
+        *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+        commands.append(info["command"])
+        if terminated or truncated:
+            break
+    commands = np.array(commands)
+    assert len({tuple(c) for c in commands}) > 5
+    assert (commands >= low).all() and (commands <= high).all()
+
+
+def float_keywords(env_id) -> list[str]:
+    """The constructor keywords of an environment whose default is a float (weights,
+    thresholds, widths, model figures)."""
+    signature = inspect.signature(type(gym.make(env_id).unwrapped).__init__)
+    return [p.name for p in signature.parameters.values() if isinstance(p.default, float)]
+
+
+def test_non_finite_keywords_are_refused_naming_the_keyword(env_id):
+    names = float_keywords(env_id)
+    assert "tracking_sigma" in names and "alive_reward_weight" in names
+    for name in names:
+        for bad in (float("nan"), float("inf"), "fast"):
+            with pytest.raises(ValueError, match=name):
+                gym.make(env_id, **{name: bad})
+    for width in (0.0, -0.25):
+        with pytest.raises(ValueError, match="tracking_sigma"):
+            gym.make(env_id, tracking_sigma=width)
+    with pytest.raises(ValueError, match="command_resample_interval"):
+        gym.make(env_id, command_resample_interval=float("nan"))
+
+
+def test_another_robots_model_is_refused_naming_xml_file(env_id):
+    for other_id, other_file in MODEL_FILES.items():
+        if other_id != env_id:
+            with pytest.raises(ValueError, match=r"xml_file .* is not a \w+ model: it has no "):
+                gym.make(env_id, xml_file=asset_path(other_file))
 
 
 def test_command_resampled_mid_episode_when_asked(env_id):
