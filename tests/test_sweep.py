@@ -7,6 +7,7 @@ error lines start no Ray and run here.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -18,7 +19,7 @@ from pathlib import Path
 import private_network
 import pytest
 
-from train import runs, sweep
+from train import benchmark, runs, sweep
 from train import train as legged_train
 
 #: 2048 steps of tiny PPO, a checkpoint every 512 steps (what a retried run resumes from)
@@ -169,3 +170,32 @@ else:
         assert again.stdout.count("already finished, skipped") == 2
         assert "0 trained, 2 already finished" in again.stdout
         assert runs.read_manifest(victim)["attempts"] == 2
+
+    def without_timing(value):
+        """A results object without what measures time (policy ms per step: the machine's load)."""
+        if isinstance(value, dict):
+            return {k: without_timing(v) for k, v in value.items() if k not in benchmark.TIMING_KEYS}
+        if isinstance(value, list):
+            return [without_timing(v) for v in value]
+        return value
+
+    def test_the_benchmark_on_ray_gives_the_serial_numbers_bit_for_bit(cluster, tmp_path):
+        run = tmp_path / "run"  # a learned policy too: its model is shipped to the Ray tasks
+        train = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--timesteps", "128", "--eval-freq", "0"]
+        train += ["--no-progress-bar", "n_envs=1", "n_steps=64", "batch_size=64", "--output", str(run)]
+        assert legged_train.main(train) == 0
+        argv = ["--env", "RaibertHopper-v0", "--runs", str(run), "--which", "final", "--seeds", "0", "1"]
+        argv += ["--episodes", "1", "--seconds", "6", "--sweeps", "push", "--levels", "push=1.0"]
+        argv += ["--video-seconds", "0"]
+        assert benchmark.main([*argv, "--output", str(tmp_path / "serial")]) == 0
+        assert benchmark.main([*argv, "--output", str(tmp_path / "ray"), "--ray", cluster.address]) == 0
+        import ray
+
+        assert len(ray.nodes()) == 2
+        ray.shutdown()
+        serial, on_ray = (json.loads((tmp_path / d / "results.json").read_text()) for d in ("serial", "ray"))
+        for results in (serial, on_ray):
+            del results["elapsed_minutes"], results["command"]  # the header names its own --output
+        episodes = serial["environments"]["RaibertHopper-v0"]["episodes"]
+        assert (len(episodes["expert"]), len(episodes["PPO scratch"])) == (2, 1)  # two seed blocks, one run
+        assert without_timing(serial) == without_timing(on_ray)

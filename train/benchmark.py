@@ -6,6 +6,10 @@ Usage (console script ``legged-benchmark``)::
     legged-benchmark --output results/benchmark                      # experts, every env
     legged-benchmark --runs results/compare-*/runs/* --output results/benchmark
     legged-benchmark --report-from results/benchmark/results.json    # re-render, run nothing
+    legged-benchmark --runs results/sweep/runs/* --ray HEAD:6379     # episodes as Ray tasks
+
+Every episode depends only on its policy and seed, so the episodes run one after another here or,
+with ``--ray [ADDRESS]``, as Ray tasks (:mod:`train.cluster`) with the same numbers bit for bit.
 
 Policies per environment: the expert; the expert through the residual wrapper with a zero
 residual (a sanity row that must equal the expert); and every training run given with
@@ -47,7 +51,7 @@ from baselines.residual import ResidualActionWrapper
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.perturbations import PerturbationWrapper
 from legged_envs.rollout import Trace, run_episode, save_traces
-from train import benchmark_report, reporting, stats, usage
+from train import benchmark_report, cluster, reporting, stats, usage
 from train.benchmark_report import EXPERT, METRICS
 from train.evaluate import add_extra_section
 from train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
@@ -196,19 +200,25 @@ def episode_seeds(block: int, episodes: int) -> list[int]:
     return [block * episodes + j for j in range(episodes)]
 
 
-def evaluate_condition(policies, perturbation, episodes, max_steps, progress, label):
+def play_episode(job: tuple[Policy, int, dict[str, Any], int]) -> Trace:
+    """``play(policy, seed, perturbation, max_steps)``: what an executor maps (here, or as Ray tasks)."""
+    return play(*job)
+
+
+def evaluate_condition(policies, perturbation, episodes, max_steps, progress, label, executor):
     """Per-episode records of every policy under one perturbation, grouped by policy group,
-    and the trace of each group's first episode of run 0 (what its gait plot draws)."""
+    and the trace of each group's first episode of run 0 (what its gait plot draws). The
+    episodes are played by ``executor`` (:mod:`train.cluster`: one after another, or as Ray
+    tasks); each depends only on its policy and seed, so both give the same numbers."""
     results: dict[str, list] = {}
     first_traces: dict[str, Trace] = {}
-    for policy in policies:
-        for seed in episode_seeds(policy.block, episodes):
-            progress.set_postfix_str(f"{policy.env_id} {label} {policy.label} seed {seed}")
-            trace = play(policy, seed, perturbation, max_steps)
-            results.setdefault(policy.group, []).append(episode_record(trace, policy))
-            if policy.run_index == 0:
-                first_traces.setdefault(policy.group, trace)
-            progress.update(1)
+    jobs = [(p, seed, perturbation, max_steps) for p in policies for seed in episode_seeds(p.block, episodes)]
+    progress.set_postfix_str(f"{policies[0].env_id} {label}")
+    for (policy, *_), trace in zip(jobs, executor.map(play_episode, jobs), strict=True):
+        results.setdefault(policy.group, []).append(episode_record(trace, policy))
+        if policy.run_index == 0:
+            first_traces.setdefault(policy.group, trace)
+        progress.update(1)
     return results, first_traces
 
 
@@ -267,6 +277,7 @@ def run_sweep(sweep, spec, policies, nominal, mass, args, max_steps, progress) -
             max_steps,
             progress,
             f"{sweep}={level:g}",
+            args.executor,
         )
         for group, eps in condition.items():
             success.setdefault(group, []).append(float(np.mean([e["survived"] for e in eps])))
@@ -329,7 +340,9 @@ def benchmark_environment(env_id: str, args, learned: list[Policy], sweeps: dict
     n_sweep_levels = sum(len(levels) for _, levels, _ in sweeps.values())
     total = (len(policies) + n_sweep_levels * len(swept)) * args.episodes
     progress = tqdm(total=total, desc=f"benchmark {env_id}", unit="episode")
-    nominal, first_traces = evaluate_condition(policies, {}, args.episodes, max_steps, progress, "nominal")
+    nominal, first_traces = evaluate_condition(
+        policies, {}, args.episodes, max_steps, progress, "nominal", args.executor
+    )
     expert_runs = run_scores(nominal[EXPERT], "return")
     out: dict[str, Any] = {
         "mass": mass,
@@ -465,6 +478,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--output", type=Path, default=Path("results/benchmark"), help="output folder")
     parser.add_argument(
+        "--ray",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="ADDRESS",
+        help="play the episodes as Ray tasks (the cluster extra): on the cluster at ADDRESS, else at "
+        "RAY_ADDRESS, else on a local Ray; the numbers are the same as without",
+    )
+    parser.add_argument(
         "--report-from",
         type=Path,
         default=None,
@@ -506,6 +528,7 @@ def parse_args(argv=None):
 def main(argv=None) -> int:
     args = parse_args(argv)
     try:
+        args.executor = cluster.executor(args.ray if args.report_from is None else None)
         results, output = reporting.results_for(args, benchmark, PROGRAM)
     except UsageError as exc:
         return usage.report(PROGRAM, exc)

@@ -9,7 +9,7 @@ minutes). Ray's usage statistics stay off unless ``RAY_USAGE_STATS_ENABLED`` say
 the suite sends nothing anywhere but to the cluster it is given.
 
 Both executors yield ``(index, result, error)`` as items finish (:meth:`~SerialExecutor.unordered`)
-or return the results in order (:meth:`~SerialExecutor.map`); a Ray task whose worker dies
+or the results in order (:meth:`~SerialExecutor.map`, which raises the first error); a Ray task whose worker dies
 (``kill -9``, its node removed) is run again up to ``max_retries`` times, a task that raises is
 not (its error is the answer).
 """
@@ -95,6 +95,16 @@ def connect(address: str | None = None, *, num_cpus: int | None = None, dashboar
     return ray
 
 
+def executor(ray_address: str | None):
+    """The executor of a ``--ray [ADDRESS]`` option: :class:`SerialExecutor` when it is absent (None),
+    else :class:`RayExecutor` on the Ray that :func:`connect` starts for ``ADDRESS`` ("" : RAY_ADDRESS
+    or a local Ray)."""
+    if ray_address is None:
+        return SerialExecutor()
+    connect(ray_address or None)
+    return RayExecutor()
+
+
 class SerialExecutor:
     """Items one after another in this process (no Ray)."""
 
@@ -107,8 +117,8 @@ class SerialExecutor:
             except Exception as exc:  # the item's failure is its answer; the others go on
                 yield i, None, exc
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
-        return [fn(item) for item in items]
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        return (fn(item) for item in items)
 
 
 class RayExecutor:
@@ -142,8 +152,9 @@ class RayExecutor:
             except self.ray.exceptions.RayError as exc:
                 yield index[done], None, task_error(exc)
 
-    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> list[Any]:
-        return self.ray.get(self._submit(fn, items))
+    def map(self, fn: Callable[[Any], Any], items: Iterable[Any]) -> Iterator[Any]:
+        refs = self._submit(fn, items)  # all submitted now, read in order
+        return (self.ray.get(ref) for ref in refs)
 
 
 def task_error(exc: Exception) -> Exception:

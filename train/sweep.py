@@ -29,7 +29,8 @@ Each run's ``manifest.json`` records where its last attempt ran (``ray_node_id``
 when it started). A line is printed per finished
 run; with ``ray[default]`` installed the Ray dashboard shows the tasks too.
 
-``--benchmark`` ends with ``legged-benchmark`` over the runs in ``<output>/benchmark``.
+``--benchmark`` ends with ``legged-benchmark`` over the runs in ``<output>/benchmark``, its
+episodes as Ray tasks as well (the same numbers as one after another).
 """
 
 from __future__ import annotations
@@ -258,9 +259,11 @@ def run_grid(specs: list[RunSpec], executor) -> tuple[list[RunSpec], list[str]]:
 
 
 def run_benchmark(args: argparse.Namespace, specs: list[RunSpec], output: Path) -> int:
+    """``legged-benchmark`` over the runs, its episodes as Ray tasks too unless ``--serial``."""
     from train import benchmark
 
     argv = ["--env", *args.env, "--runs", *(s.run_dir for s in specs), "--output", str(output / "benchmark")]
+    argv += [] if args.serial else ["--ray"]  # the Ray this sweep is connected to
     return int(benchmark.main([*argv, *shlex.split(args.benchmark_args)]) or 0)
 
 
