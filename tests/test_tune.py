@@ -85,3 +85,5 @@ else:
         assert tune.main(argv) == 0
         assert "continuing the search" in capsys.readouterr().out
         assert hyperparams.hyperparams_entry(write, "RaibertHopper-v0", False, allow_default=False)[0] == entry
+        assert tune.main([*argv, "--trials", "3"]) == 2  # not the same search: refused, in one line
+        assert "holds a search with other settings (trials)" in capsys.readouterr().err

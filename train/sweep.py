@@ -49,7 +49,7 @@ from typing import Any
 
 import legged_envs
 from train.cluster import RayExecutor, SerialExecutor, connect
-from train.usage import UsageError, report, require_train_extra
+from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-sweep"
 #: variant (the run name's part) -> (the legged-sweep flag that selects it, its legged-train flags)
@@ -82,6 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Run a grid of legged-train runs as Ray tasks, locally or on a Ray cluster.",
         epilog="Hyperparameter overrides: positional key=value or --set key=value (values parsed as YAML).",
+        formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="hyperparameter overrides")
     p.add_argument("--env", nargs="+", required=True, help=f"environment ids ({', '.join(legged_envs.ENV_IDS)})")
@@ -90,23 +91,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--residual", action="store_true", help="variant: a residual on the expert's action")
     p.add_argument("--bc-init", action="store_true", help="variant: plain, initialized by behaviour cloning")
     p.add_argument("--residual-bc", action="store_true", help="variant: residual, initialized by behaviour cloning")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (default: 0)")
+    p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (a list)")
     p.add_argument("--timesteps", type=int, required=True, help="environment steps per run")
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
     p.add_argument("--hyperparams", metavar="FILE", help="YAML file in the RL Zoo's format")
     p.add_argument("--residual-scale", type=float, default=None, help="residual scale of the residual variants")
-    p.add_argument("--n-envs", type=int, default=None, help="environments per run (default: n_envs)")
+    p.add_argument("--n-envs", type=int, default=None, help="environments per run (default: n_envs of the entry)")
     p.add_argument("--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: never)")
-    p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
     p.add_argument("--save-freq", type=int, default=50_000, help="checkpoint every N steps (what a retry resumes)")
     p.add_argument("--output", required=True, metavar="DIR", help="sweep directory (shared storage on a cluster)")
-    p.add_argument("--address", help="Ray cluster address HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    p.add_argument("--address", help="Ray cluster address HOST:PORT (none: RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (none: all)")
     p.add_argument("--cpus-per-run", type=int, default=1, help="CPUs (and torch threads) per run")
     p.add_argument("--max-retries", type=int, default=3, help="restarts of a run whose worker or node died")
     p.add_argument("--serial", action="store_true", help="run one after another in this process, without Ray")
     p.add_argument("--benchmark", action="store_true", help="end with legged-benchmark over the runs")
-    p.add_argument("--benchmark-args", default="", help="extra legged-benchmark arguments, e.g. '--seeds 3'")
+    p.add_argument("--benchmark-args", default="", help="more legged-benchmark arguments, e.g. '--episodes 2'")
     return p
 
 

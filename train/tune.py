@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import re
 import shlex
 import sys
@@ -51,7 +52,7 @@ import yaml
 import legged_envs
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from train.cluster import RayExecutor, connect
-from train.usage import UsageError, report, require_train_extra
+from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-tune"
 METRIC, TIME_ATTR = "mean_reward", "num_timesteps"
@@ -221,7 +222,8 @@ def train_seeds(setup: Setup, entry: dict[str, Any], directory: Path, on_step=No
         for seed in setup.seeds:
             run_dir = directory / f"seed{seed}"
             train_args = (*flags, "--seed", str(seed), "--timesteps", str(steps))
-            spec = RunSpec(f"seed{seed}", str(run_dir), str(directory / f"seed{seed}.log"), steps, train_args, 1)
+            log = str(directory / f"seed{seed}.log")
+            spec = RunSpec(f"seed{seed}", str(run_dir), log, steps, train_args, setup.threads)
             train_run(spec)
             returns[str(seed)] = float(runs.read_evaluations(run_dir)[-1]["mean_reward"])
         if on_step is not None:
@@ -244,6 +246,25 @@ def baseline(setup: Setup) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------- the search
+def check_same_search(setup: Setup, args: argparse.Namespace) -> None:
+    """Record the settings of a new search in ``<output>/settings.json``; refuse to continue a
+    search there with other settings (its trials, runs and scheduler would not match)."""
+    from dataclasses import asdict
+
+    settings = {**asdict(setup), "seeds": list(setup.seeds), "trials": args.trials, "grace": args.grace}
+    settings.update(reduction=args.reduction, search_seed=args.search_seed, cpus_per_trial=args.cpus_per_trial)
+    path = Path(setup.output) / "settings.json"
+    if path.is_file():
+        old = json.loads(path.read_text())
+        diff = sorted(k for k in set(old) | set(settings) if old.get(k) != settings.get(k))
+        if diff:
+            raise UsageError(
+                f"{setup.output} holds a search with other settings ({', '.join(diff)}): use another --output"
+            )
+        return
+    atomic_write_json(path, settings)
+
+
 def search(setup: Setup, args: argparse.Namespace):
     """Run (or continue) the search; returns Ray Tune's results."""
     import optuna
@@ -332,26 +353,31 @@ def confirm(args, setup: Setup, tuned_file: Path) -> dict[str, Any]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0].replace("\n", " "))
+    p = argparse.ArgumentParser(
+        prog=PROG,
+        description="Hyperparameter search for legged-train on Ray Tune (Optuna's TPE proposes, ASHA stops poor "
+        "trials early); writes the best entry in the RL Zoo's format.",
+        formatter_class=DefaultsHelpFormatter,
+    )
     p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="fixed hyperparameters")
     p.add_argument("--env", required=True, help=f"environment id ({', '.join(legged_envs.ENV_IDS)})")
-    p.add_argument("--algo", required=True, choices=sorted(SPACES))
+    p.add_argument("--algo", required=True, choices=sorted(SPACES), help="algorithm (its search space)")
     p.add_argument("--residual", action="store_true", help="tune the residual runs (key <env id>-residual)")
     p.add_argument("--hyperparams", metavar="FILE", help="base entries (default: the shipped file of --algo)")
-    p.add_argument("--trials", type=int, default=12)
+    p.add_argument("--trials", type=int, default=12, help="trials Optuna proposes")
     p.add_argument("--timesteps", type=int, required=True, help="the budget of every seed of a trial")
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="seeds every trial trains (a list)")
     p.add_argument("--eval-freq", type=int, default=10_000, help="steps between reports (and evaluations)")
-    p.add_argument("--eval-episodes", type=int, default=5)
+    p.add_argument("--eval-episodes", type=int, default=5, help="episodes per evaluation")
     p.add_argument("--grace", type=int, default=None, help="steps before ASHA stops a trial (default: eval-freq)")
     p.add_argument("--reduction", type=float, default=2.0, help="ASHA's reduction factor")
     p.add_argument("--search-seed", type=int, default=0, help="seed of Optuna's sampler")
     p.add_argument("--confirm-seeds", type=int, nargs="*", default=[], help="seeds to train best and default on")
     p.add_argument("--output", required=True, metavar="DIR", help="search directory (shared storage on a cluster)")
     p.add_argument("--write", metavar="FILE", help="Zoo file to put the best entry in (default: <output>/<algo>.yml)")
-    p.add_argument("--address", help="Ray cluster address HOST:PORT (default: RAY_ADDRESS, else a local Ray)")
-    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
-    p.add_argument("--cpus-per-trial", type=int, default=1)
+    p.add_argument("--address", help="Ray cluster address HOST:PORT (none: RAY_ADDRESS, else a local Ray)")
+    p.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (none: all)")
+    p.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial")
     return p
 
 
@@ -394,6 +420,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         require_train_extra(PROG)
         setup = make_setup(args)
+        check_same_search(setup, args)
         connect(args.address, num_cpus=args.num_cpus)
         t0 = time.time()
         summary = summarize(search(setup, args), setup)
