@@ -19,7 +19,8 @@ Objective: the mean over ``--seeds`` of the evaluation return (``--eval-episodes
 deterministic episodes) after ``--timesteps`` steps. A trial trains its seeds in steps of
 ``--eval-freq``, each step a ``legged-train`` run resumed from its checkpoint, and reports the
 mean after each step, so that ASHA compares trials at equal step counts (``num_timesteps``) and,
-from ``--grace`` steps on, stops all but the best ``1/--reduction`` of the trials at each rung.
+from ``--grace`` steps on, stops all but the best ``1/--reduction`` of the trials at each rung
+(a trial reports the steps it has done: PPO ends on a whole rollout, at or just past a step).
 The shipped entry is trained the same way on the same seeds (the baseline); with
 ``--confirm-seeds`` the best entry and the shipped one are trained again on those seeds (as a
 ``legged-sweep``), an estimate of the gain free of the search's choice of the best.
@@ -219,15 +220,17 @@ def train_seeds(setup: Setup, entry: dict[str, Any], directory: Path, on_step=No
     flags += ["--residual"] if setup.residual else []
     returns: dict[str, float] = {}
     for steps in setup.budget_steps():
+        done = 0
         for seed in setup.seeds:
             run_dir = directory / f"seed{seed}"
             train_args = (*flags, "--seed", str(seed), "--timesteps", str(steps))
-            log = str(directory / f"seed{seed}.log")
-            spec = RunSpec(f"seed{seed}", str(run_dir), log, steps, train_args, setup.threads)
-            train_run(spec)
+            spec = RunSpec(
+                f"seed{seed}", str(run_dir), str(directory / f"seed{seed}.log"), steps, train_args, setup.threads
+            )
+            done = train_run(spec)["num_timesteps"]
             returns[str(seed)] = float(runs.read_evaluations(run_dir)[-1]["mean_reward"])
-        if on_step is not None:
-            on_step(steps, float(np.mean(list(returns.values()))))
+        if on_step is not None:  # at the steps done: PPO ends on a whole rollout, at or past `steps`
+            on_step(done, float(np.mean(list(returns.values()))))
     return {"per_seed": returns, "mean": float(np.mean(list(returns.values())))}
 
 
@@ -322,7 +325,7 @@ def summarize(results, setup: Setup) -> dict[str, Any]:
                 "params": r.config,
             }
         )
-    complete = [t for t in trials if t["error"] is None and t["num_timesteps"] == setup.timesteps]
+    complete = [t for t in trials if t["error"] is None and (t["num_timesteps"] or 0) >= setup.timesteps]
     if not complete:
         raise UsageError(f"no trial reached {setup.timesteps} steps; see {Path(setup.output) / 'search'}")
     return {"trials": trials, "best": max(complete, key=lambda t: t["mean_reward"])}
