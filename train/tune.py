@@ -243,6 +243,11 @@ def trial(config: dict[str, Any], setup: Setup) -> None:
     train_seeds(setup, entry, directory, lambda steps, mean: tune.report({TIME_ATTR: steps, METRIC: mean}))
 
 
+def trial_dirname(t) -> str:
+    """Ray Tune's folder of trial ``t``: its id (its runs are in ``trials/<id>``)."""
+    return f"trial_{t.trial_id}"
+
+
 def baseline(setup: Setup) -> dict[str, Any]:
     """The base entry (with the overrides) trained like a trial: what the search must beat."""
     return train_seeds(setup, {**setup.base, **setup.overrides}, Path(setup.output) / "default")
@@ -299,7 +304,12 @@ def search(setup: Setup, args: argparse.Namespace):
     tuner = tune.Tuner(
         trainable,
         tune_config=tune.TuneConfig(
-            metric=METRIC, mode="max", search_alg=searcher, scheduler=scheduler, num_samples=args.trials
+            metric=METRIC,
+            mode="max",
+            search_alg=searcher,
+            scheduler=scheduler,
+            num_samples=args.trials,
+            trial_dirname_creator=trial_dirname,
         ),
         run_config=tune.RunConfig(
             name="search",
