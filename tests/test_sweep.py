@@ -54,7 +54,7 @@ def test_the_grid_is_every_env_algo_variant_and_seed(tmp_path):
 def test_a_missing_ray_says_which_extra_to_install(capsys, monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` fails as if it were not installed
     line = one_error_line(capsys, sweep_argv(tmp_path))
-    assert "Ray is not installed" in line and "legged_envs[cluster]" in line
+    assert "the 'cluster' extra is not installed (missing ray)" in line and "legged_envs[cluster]" in line
 
 
 @pytest.mark.parametrize("address", ["head", "head:0", "head:99999", "http://head:6379", "a b:6379"])

@@ -6,6 +6,8 @@ Ray; the search space and the Zoo file writing are checked here without Ray.
 
 from __future__ import annotations
 
+import sys
+
 import optuna
 import private_network
 import pytest
@@ -46,6 +48,14 @@ def test_an_entry_replaces_its_key_and_keeps_the_others(tmp_path):
     assert hyperparams.hyperparams_entry(path, "B-v0", True, allow_default=False)[0] == {"gamma": 0.8}
     text = path.read_text()
     assert "# third" in text and "# second" in text and "# first" not in text
+
+
+def test_a_missing_optuna_says_which_extra_to_install(capsys, monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "optuna", None)  # as if it were not installed
+    argv = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--timesteps", "100", "--output", str(tmp_path)]
+    assert tune.main(argv) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "the 'cluster' extra is not installed (missing optuna)" in line and "legged_envs[cluster]" in line
 
 
 if not private_network.inside():

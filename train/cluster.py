@@ -16,6 +16,7 @@ not (its error is the answer).
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import re
 import socket
@@ -30,14 +31,18 @@ CONNECT_TIMEOUT = 5.0
 _HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]):(?P<port>[0-9]{1,5})$")
 
 
+def require_cluster_extra(*modules: str) -> None:
+    """:class:`UsageError` naming the ``cluster`` extra if one of ``modules`` is not installed."""
+    missing = [name for name in modules if importlib.util.find_spec(name) is None]
+    if missing:
+        raise UsageError(f"the 'cluster' extra is not installed (missing {', '.join(missing)}): {CLUSTER_EXTRA}")
+
+
 def import_ray():
     """The ``ray`` module, or :class:`UsageError` naming the extra that installs it."""
-    try:
-        import ray
-    except ImportError as exc:
-        if exc.name != "ray":
-            raise
-        raise UsageError(f"Ray is not installed: install the cluster extra, {CLUSTER_EXTRA}") from None
+    require_cluster_extra("ray")
+    import ray
+
     return ray
 
 

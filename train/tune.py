@@ -52,7 +52,7 @@ import yaml
 
 import legged_envs
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from train.cluster import RayExecutor, connect
+from train.cluster import RayExecutor, connect, require_cluster_extra
 from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-tune"
@@ -432,6 +432,7 @@ def main(argv: list[str] | None = None) -> int:
     command = shlex.join([PROG, *argv])
     try:
         require_train_extra(PROG)
+        require_cluster_extra("ray", "optuna", "pyarrow")  # pyarrow: what ray[tune] adds to Ray
         setup = make_setup(args)
         check_same_search(setup, args)
         connect(args.address, num_cpus=args.num_cpus)
