@@ -1,14 +1,14 @@
 <!--
-  Raibert, Chepponis and Brown's trotting quadruped (seed 000, Sec. V, Figs. 9-10, Table II;
+  Raibert, Chepponis and Brown's trotting quadruped ([Raibert86], Sec. V, Figs. 9-10, Table II;
   "Running on Four Legs As Though They Were One", IEEE J. Robotics and Automation, 1986).
   A rigid body and four telescoping legs. Each hip is a two-axis gimbal (fore-aft and sideways
   sweep, each driven by a hydraulic actuator); inside each leg a hydraulic length actuator acts in
   series with an air spring, below which sits the foot.
 
   Every physical figure of the robot lives in this file. Sources:
-    [T2] seed 000, Table II (physical parameters of the four-legged running machine); English
+    [T2] [Raibert86], Table II (physical parameters of the four-legged running machine); English
          column where it disagrees with the metric one (yaw inertia, see the body).
-    [F9] seed 000, Fig. 9 caption (sensors; hip spacing 0.78 m / 0.24 m).
+    [F9] [Raibert86], Fig. 9 caption (sensors; hip spacing 0.78 m / 0.24 m).
     [D]  chosen here (not given by any source); the reason is stated beside it.
 
   Frames: body x forward, y left, z up; the body frame origin is the body's centre of mass, at
@@ -24,7 +24,7 @@
   air-spring compression.
   Leg length (hip to the bottom of the foot) r = 0.439 + hydraulic - spring, so
   r = w_l + r_s with hydraulic length w_l = 0.337 + hydraulic (0.337..0.566 m) and air-spring
-  length r_s = 0.102 - spring (0..0.102 m, 0.102 = fully extended), as in eq. (9) of seed 000.
+  length r_s = 0.102 - spring (0..0.102 m, 0.102 = fully extended), as in eq. (9) of [Raibert86].
   Fully extended, r = 0.668 m = the maximum hip height [T2].
 -->
 <mujoco model="quad_trot">

@@ -1,5 +1,5 @@
 <!--
-  RABBIT, the five-link, four-actuator planar biped of seed 003 (Morris, Westervelt,
+  RABBIT, the five-link, four-actuator planar biped of [Morris06] (Morris, Westervelt,
   Chevallereau, Buche, Grizzle 2006), held to the sagittal (x-z) plane as the boom held it.
 
   Every physical figure of the robot lives in this file. Sources:
@@ -11,7 +11,7 @@
          COM 0.24 m above the hip; rotor inertia reflected to each joint 0.83 kg m^2
          (3.32e-4 x 50^2); identified joint friction viscous 16.5 (hip) / 5.48 (knee) N m s/rad,
          static 15.0 (hip) / 8.84 (knee) N m; peak actuator torque 150 N m.
-    [S3] seed 003, Sec. 4.4: gait design ranges, knee in (0, -70 deg) and hip in (130, 250 deg)
+    [S3] [Morris06], Sec. 4.4: gait design ranges, knee in (0, -70 deg) and hip in (130, 250 deg)
          in the paper's convention, i.e. knee flexion 0..70 deg and femur -70..+50 deg about
          the torso axis in the convention below.
     [D]  chosen here (not given by any source); the reason is stated beside it.
@@ -136,7 +136,7 @@
   </actuator>
 
   <sensor>
-    <!-- force sensitive resistors in the point feet (seed 003, Sec. 5.1) -->
+    <!-- force sensitive resistors in the point feet ([Morris06], Sec. 5.1) -->
     <touch name="foot_1_touch" site="foot_1"/>
     <touch name="foot_2_touch" site="foot_2"/>
   </sensor>

@@ -1,5 +1,5 @@
 <!--
-  Raibert's planar one-leg hopper (seed 000, Sec. II; M. H. Raibert, "Legged Robots That
+  Raibert's planar one-leg hopper ([Raibert86], Sec. II; M. H. Raibert, "Legged Robots That
   Balance", 1986). A body and one telescoping leg joined by an actuated hip hinge, held to the
   sagittal (x-z) plane. The leg's axial spring acts in series with a hydraulic thrust actuator.
 
@@ -90,7 +90,7 @@
     <!-- hip torque limit 150 N m [D]: swings the 1.25 kg m^2 leg through 0.6 rad in a 0.25 s
          flight and holds the 10 kg m^2 body against the stance servo of eq. (1). -->
     <motor name="hip_torque" joint="hip" ctrlrange="-150 150"/>
-    <!-- hydraulic thrust actuator: a position servo (seed 000, eq. (10)) on the leg_thrust
+    <!-- hydraulic thrust actuator: a position servo ([Raibert86], eq. (10)) on the leg_thrust
          stroke; force limit 800 N [D], over three times body weight, enough to hop from rest. -->
     <position name="leg_thrust" joint="leg_thrust" ctrlrange="-0.1 0.2" kp="30000" kv="400"
               forcerange="-800 800"/>

@@ -91,7 +91,7 @@ def hip_angles_for_foot(rotation: np.ndarray, x_f: float, y_f: float, length: fl
 
 
 class QuadTrotEnv(LeggedMujocoEnv):
-    r"""The trotting quadruped of [Raibert86] (Raibert, Chepponis, Brown 1986), commanded with a
+    r"""The trotting quadruped of [Raibert86], commanded with a
     two-axis joystick to run at a desired forward and lateral speed (and, with ``turning=True``,
     a third axis: the yaw rate).
 
@@ -153,7 +153,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
     44     altitude_estimate             m    } (body COM above the floor)
     ====== ============================= ===================================================
 
-    *Estimate* (seed 000, Sec. V): "with the assumption that the feet do not move with respect
+    *Estimate* ([Raibert86], Sec. V): "with the assumption that the feet do not move with respect
     to the ground during stance ... Gyroscope and hip angle measurements are used together with
     kinematics"; "the forward running velocity does not change during flight". Each step, the
     feet that touch the ground now and touched it one step before give the body velocity as

@@ -226,7 +226,7 @@ class RaibertHopperEnv(LeggedMujocoEnv):
     # ------------------------------------------------------------ estimation
     def _update_estimators(self, force_stance: bool = False) -> None:
         """On-board estimate of hip height and velocity from leg kinematics (foot fixed in
-        stance) and ballistic flight, as the machines of seed 000 did."""
+        stance) and ballistic flight, as the machines of [Raibert86] did."""
         # plain floats: this runs every step, and numpy scalars are slow
         _, _, pitch, hip, thrust, spring = self.data.qpos.tolist()
         _, _, pitch_rate, hip_rate, thrust_rate, spring_rate = self.data.qvel.tolist()

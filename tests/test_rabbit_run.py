@@ -1,4 +1,4 @@
-"""Tests of RabbitRun-v0, its HZD expert and the shipped gaits (seed 003)."""
+"""Tests of RabbitRun-v0, its HZD expert and the shipped gaits ([Morris06])."""
 
 from __future__ import annotations
 
@@ -274,11 +274,11 @@ def test_stored_gaits_satisfy_their_constraints(torso_mass):
     gaits = load_gaits(None, model_key({"torso_mass": torso_mass, "rotor_inertia": True, "joint_friction": False}))
     speeds = [g.speed for g in gaits]
     assert min(speeds) <= 0.5 + 1e-6 and max(speeds) >= 1.5 - 1e-6  # the family of the issue
-    assert any(abs(v - 0.58) < 1e-3 for v in speeds)  # the seed's example gait
+    assert any(abs(v - 0.58) < 1e-3 for v in speeds)  # [Morris06]'s example gait
     assert max(np.diff(sorted(speeds))) <= 0.26  # the expert interpolates between neighbours
     for g in gaits:
         assert g.info["settings"]["torso_mass"] == torso_mass
-        # only the joint-speed limit may be relaxed, and only above the seed's speeds (the
+        # only the joint-speed limit may be relaxed, and only above [Morris06]'s speeds (the
         # optimizer found no gait over 1.25 m/s under 5 rad/s; IJRR 2005 runs to 2.75 m/s)
         relaxed = DesignSettings(**g.info["settings"]).relaxed_limits()
         assert g.info["relaxed_limits"] == relaxed and set(relaxed) <= {"joint_speed"}

@@ -1,4 +1,4 @@
-"""RABBIT, the five-link planar biped running (seed 003): the expert of ``RabbitRun-v0``.
+"""RABBIT, the five-link planar biped running ([Morris06]): the expert of ``RabbitRun-v0``.
 
 One module per role, as MuJoCo Playground gives each robot a folder:
 

@@ -1,4 +1,4 @@
-"""Bézier polynomials of the virtual constraints (seed 003, eqs. 10-12).
+"""Bézier polynomials of the virtual constraints ([Morris06], eqs. 10-12).
 
 A Bézier polynomial of degree M with control points alpha_0..alpha_M (one row per output)
 takes the boundary values of eq. (12): ``b(0) = alpha_0``, ``b'(0) = M (alpha_1 - alpha_0)``,

@@ -1,4 +1,4 @@
-"""RABBIT's rigid-body dynamics for the controller and the gait design (seed 003, Sec. 2).
+"""RABBIT's rigid-body dynamics for the controller and the gait design ([Morris06], Sec. 2).
 
 Coordinates (those of ``assets/rabbit.xml``): ``q = (x, z, pitch, hip_1, knee_1, hip_2, knee_2)``
 with the hip as the floating base; q_b = (hip_st, knee_st, hip_sw, knee_sw) are the actuated

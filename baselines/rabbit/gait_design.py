@@ -1,4 +1,4 @@
-"""Design periodic running gaits for RABBIT by constrained optimization (seed 003, Sec. 4).
+"""Design periodic running gaits for RABBIT by constrained optimization ([Morris06], Sec. 4).
 
 Run as (each shipped gait stores the command and the settings that produced it)::
 
@@ -24,7 +24,7 @@ and the continuation that solves them are one computation, read in the order of 
 found no gait with joint speeds under 5 rad/s (from the 1.2/1.25 m/s gaits it stalls with the
 joint-speed, torque and knee-range constraints active); the 1.3 to 1.5 m/s gaits are designed
 with the joint-speed limit raised to 6.5 rad/s, every other limit kept, and carry
-``info["relaxed_limits"] == ["joint_speed"]``. (Sec. 4.4 lists the limits of the seed's
+``info["relaxed_limits"] == ["joint_speed"]``. (Sec. 4.4 lists the limits of [Morris06]'s
 0.58 m/s example; the IJRR 2005 family runs to 2.75 m/s, which no 5 rad/s bound allows.)
 Design margins: 90 N m and 4.5 rad/s for the 12 kg gaits up to 1.0 m/s, 95 N m and 4.8 rad/s
 (6.5 rad/s where relaxed) for the others (the closed loop saturates the torque at 100 N m).

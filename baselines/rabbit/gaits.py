@@ -1,4 +1,4 @@
-"""RABBIT's designed running gaits (seed 003, Sec. 4) and the file that stores them.
+"""RABBIT's designed running gaits ([Morris06], Sec. 4) and the file that stores them.
 
 A gait is the set of design values ``*`` of Sec. 4: the stance and flight Bézier control
 points, the takeoff and landing angles, the landing CoM height and the post-impact state.

@@ -1,4 +1,4 @@
-"""Poincaré return map of RABBIT's simulated closed loop (seed 003, Sec. 3.8, Fig. 2(b)).
+"""Poincaré return map of RABBIT's simulated closed loop ([Morris06], Sec. 3.8, Fig. 2(b)).
 
 Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRunEnv`` driven by
 ``RabbitHZDController``), not on the design model:
@@ -173,7 +173,7 @@ def natural_restricted_map(
     loop: ClosedLoop, scales=(0.88, 1.12), n_takeoffs: int = 7, seed: int = 0
 ) -> dict[str, np.ndarray]:
     """Pairs (zeta_k, zeta_{k+1}) at successive takeoffs of uninterrupted closed-loop runs
-    launched with the launch-state velocities scaled (as Fig. 2(b) of seed 003 is built: zeta
+    launched with the launch-state velocities scaled (as Fig. 2(b) of [Morris06] is built: zeta
     at the end of successive stance phases); no restarts of the simulation in between."""
     z0, z1 = [], []
     for c in scales:
@@ -251,7 +251,7 @@ def analyze(
 
 
 def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "") -> None:
-    """rho against the identity, as in Fig. 2(b) of seed 003."""
+    """rho against the identity, as in Fig. 2(b) of [Morris06]."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -321,7 +321,9 @@ def main(argv: list[str] | None = None) -> int:
             return f"{r[k]:.3f}" if r.get(k) is not None and np.isfinite(r[k]) else (r["error"] or "-")
 
         ref = published.get(round(v, 2))
-        ref_txt = "-" if ref is None else f"{ref} ({'seed 003, 12 kg' if round(v, 2) == 0.58 else 'IJRR 2005, 17 kg'})"
+        ref_txt = (
+            "-" if ref is None else f"{ref} ({'[Morris06], 12 kg' if round(v, 2) == 0.58 else 'IJRR 2005, 17 kg'})"
+        )
         print(
             f"| {v:.2f} | {f(exp, 'zeta_star')} | {f(exp, 'rho_slope')} | {f(hzd, 'rho_slope')} "
             f"| {f(hzd, 'spectral_radius')} | {ref_txt} |"

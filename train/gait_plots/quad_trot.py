@@ -1,4 +1,4 @@
-"""Gait plots for QuadTrot-v0, after Figs. 13-14 of seed 000 (Raibert, Chepponis, Brown 1986).
+"""Gait plots for QuadTrot-v0, after Figs. 13-14 of [Raibert86].
 
 Fig. 13: air-spring compression of the two diagonal pairs (and the equalization of axial forces
 within a pair), body altitude. Fig. 14: desired and actual forward speed, pitch and roll.
@@ -19,7 +19,7 @@ from legged_envs.rollout import Trace
 
 
 def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
-    """Draw Figs. 13-14 of seed 000 from a QuadTrot-v0 trace and save it to ``out_path``.
+    """Draw Figs. 13-14 of [Raibert86] from a QuadTrot-v0 trace and save it to ``out_path``.
 
     Uses the spring lengths and foot contacts of the observation, the info entries
     ``command``, ``forward_velocity``, ``lateral_velocity``, ``z_position`` (true body height),
@@ -61,7 +61,7 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     axes[5].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, lw=0.3)
-    fig.suptitle("QuadTrot-v0 trotting (cf. seed 000, Figs. 13-14)")
+    fig.suptitle("QuadTrot-v0 trotting (cf. [Raibert86], Figs. 13-14)")
     fig.tight_layout()
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_path, dpi=110)

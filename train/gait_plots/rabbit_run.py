@@ -1,4 +1,4 @@
-"""Gait plots and report section for RabbitRun-v0 (seed 003, Figs. 2 and 3); they draw from a trace only."""
+"""Gait plots and report section for RabbitRun-v0 ([Morris06], Figs. 2 and 3); they draw from a trace only."""
 
 from __future__ import annotations
 
@@ -72,7 +72,7 @@ def plot_gait(trace: Trace, out_path: Path) -> None:
     ax2.set_xlabel("time (s)")
     ax2.set_ylabel("foot height (cm)")
     ax2.legend(loc="upper right")
-    ax2.set_title("Foot heights, flight phases shaded (cf. seed 003 Fig. 3)")
+    ax2.set_title("Foot heights, flight phases shaded (cf. [Morris06] Fig. 3)")
     fig.tight_layout()
     fig.savefig(out_path, dpi=110)
     plt.close(fig)
@@ -125,7 +125,7 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
         return f"{float(v):.3f}"
 
     lines = [
-        "## RabbitRun-v0: HZD running (seed 003)",
+        "## RabbitRun-v0: HZD running ([Morris06])",
         "",
         f"Gait designed for {speed} m/s; closed loop = RabbitRun-v0 (MuJoCo, soft contact) with "
         f"RabbitHZDController, {m.get('strides', 0)} strides after 2 start-up strides, seed 0.",
@@ -164,7 +164,7 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
         f"| spectral radius of the 9-D Jacobian (finite differences, restarts) | - | "
         f"{res_hzd['spectral_radius']:.3f} |",
         "",
-        "Comparison: seed 003 reports zeta* = 303 and slope 0.67 at 0.58 m/s (its model); IJRR 2005 "
+        "Comparison: [Morris06] reports zeta* = 303 and slope 0.67 at 0.58 m/s (its model); IJRR 2005 "
         "(17 kg torso, rigid impacts) 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s.",
         "Eigenvalue magnitudes (HZD alone): " + ", ".join(f"{v:.3f}" for v in eig[:5]) + ".",
         "",

@@ -1,4 +1,4 @@
-"""Gait plot for RaibertHopper-v0, in the manner of seed 000, Figs. 13-14 (draws from a trace only)."""
+"""Gait plot for RaibertHopper-v0, in the manner of [Raibert86], Figs. 13-14 (draws from a trace only)."""
 
 from __future__ import annotations
 
