@@ -1,4 +1,4 @@
-"""Expert for QuadTrot-v0: the trotting controller of seed 000 (Raibert, Chepponis, Brown 1986).
+"""Expert for QuadTrot-v0: the trotting controller of [Raibert86] (Raibert, Chepponis, Brown 1986).
 
 The controller treats each diagonal pair of legs as one *virtual leg* (Sec. IV) and runs the
 one-leg algorithms on it (Sec. V), sequenced by the 10-state machine of Table I / Fig. 11:
@@ -16,13 +16,18 @@ state name             entered when (Table I, trigger event)      support / reco
 
 A = legs 1 and 3 (left front, right rear), B = legs 2 and 4 (left rear, right front).
 
-Control functions (equation numbers of seed 000):
+Control functions (equation numbers of [Raibert86]):
 
 * foot placement, eqs. (3)-(4): ``x_fd = xdot Ts/2 + k_x (xdot - xdot_d)`` (and ``y``), from the
   velocity estimated the paper's way (stance feet fixed, hip kinematics and gyro, held in
-  flight), averaged over the last stance, and the measured duration ``Ts`` of the last stance;
-  mapped to both physical feet of the recovery pair, eqs. (7)-(8), and turned
-  into hip angles by the leg kinematics, taking the measured pitch and roll into account;
+  flight) and the measured duration ``Ts`` of the last stance; mapped to both physical feet of
+  the recovery pair, eqs. (7)-(8), and turned into hip angles by the leg kinematics, taking the
+  measured pitch and roll into account. ``xdot`` is the estimate averaged over the thrust phase
+  of the latest support: the velocity the body takes into the flight and the next stance ("the
+  control system assumes that the forward running velocity does not change during flight").
+  (The average over the whole stance, used before, lags the velocity by half a stance; with
+  the recovery legs swinging during that stance the lag made a lightly damped sideways mode:
+  a sideways step overshot by 80-120 %.);
 * attitude servo about the virtual hip during stance, eqs. (5)-(6): the virtual hip torque is
   shared equally by the two hips of the support pair (eq. (23), ``tau = tau_1 + tau_2``). The
   paper's ``k_f f`` term turns a hydraulic valve signal into a torque servo; here the hip
@@ -35,39 +40,78 @@ Control functions (equation numbers of seed 000):
 * actuator servos, eq. (10): hip positions are servoed here (``u = -k_p (w - w_d) - k_v dw/dt``,
   output a torque); the leg lengths by the environment's hydraulic position servo.
 
-Additions to the paper (each documented where it acts; set its gain to zero to remove it):
+Additions to the paper (each documented where it acts; ``paper=True`` turns them all off, see
+:data:`PAPER_OFF`):
 
-* a yaw servo in stance (``k_p_yaw``, ``k_v_yaw``): equal and opposite sideways hip torques on
-  the support pair. The paper controls no yaw, but in simulation a diagonal pair's stance is
-  unstable in yaw (growth rate ~8 rad/s): without it the body spins 100 deg/s within 2 s;
+* a heading servo in stance (``k_p_yaw``, ``k_v_yaw``): equal and opposite sideways hip torques
+  on the support pair. The paper controls no yaw, but in simulation a diagonal pair's stance is
+  unstable in yaw (growth rate ~8 rad/s): without it the body spins 100 deg/s within 2 s and
+  falls within 5-19 s. The servo holds the *heading*, integrated from the yaw rate, at its
+  reference, which turns at the commanded yaw rate (zero without ``turning``). The yaw rate
+  comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else from the
+  stance kinematics (the rotation of the line between the two stance feet, held between
+  stances): the 45-entry observation of ``QuadTrot-v0`` has no yaw sensor. (The servo used
+  before held the antisymmetric sideways hip angle of the pair at zero: a zero-splay reference
+  that is not zero yaw when the legs land splayed, so with a sideways command the body turned
+  steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
+* turning feed-forward (``turn_feedforward``): the recovery feet land rotated by half the
+  stance's commanded turn (the yaw analogue of the neutral point ``xdot Ts/2``), and the
+  velocity of eqs. (3)-(4) is expressed in the heading frame of the coming stance (turned by
+  the commanded yaw rate times the time from the thrust phase to the middle of the next stance);
 * a slow per-step integral of the speed error added to the foot target (``k_i``; 0 recovers
   eqs. (3)-(4)), which removes the steady speed error the paper reports;
 * a start-up from standing: the first state is "thrust A" (A extends, B shortens), held at
-  least 0.12 s, after which the cycle of Table I runs.
+  least ``start_up_time`` (0.12 s), after which the cycle of Table I runs;
+* time-outs of the loading and compression states (``loading_timeout``,
+  ``compression_timeout``) for a sensor event that never comes.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
 from baselines.base import Controller
-from legged_envs.quad_trot import PAIR_A, PAIR_B, foot_vectors_body, hip_angles_for_foot, pitch_roll_rotation
+from legged_envs.quad_trot import (
+    PAIR_A,
+    PAIR_B,
+    QuadTrotEnv,
+    foot_vectors_body,
+    hip_angles_for_foot,
+    pitch_roll_rotation,
+)
+from legged_envs.rollout import run_episode
+
+#: the keyword values that turn every addition to the paper off (``paper=True``): no heading
+#: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs
+PAPER_OFF = {
+    "k_p_yaw": 0.0,
+    "k_v_yaw": 0.0,
+    "turn_feedforward": False,
+    "k_i": 0.0,
+    "start_up_time": 0.0,
+    "loading_timeout": math.inf,
+    "compression_timeout": math.inf,
+}
 
 
 class QuadTrotController(Controller):
-    """The 10-state trotting controller of seed 000 (Table I); see the module docstring.
+    """The 10-state trotting controller of [Raibert86] (Table I); see the module docstring.
 
-    ``state`` (1..10) is the current state of Table I (names in the module docstring).
+    ``state`` (1..10) is the current state of Table I (names in the module docstring);
+    ``heading`` and ``yaw_rate`` are the on-board estimates, ``heading_reference`` the servo's
+    reference. ``paper=True`` sets the keywords of :data:`PAPER_OFF` (the paper's controller).
     """
 
     def __init__(
         self,
         design_constants: dict[str, Any],
         *,
+        paper: bool = False,
         L1: float = 0.345,
         L2: float = 0.46,
         L3: float = 0.468,
@@ -82,21 +126,28 @@ class QuadTrotController(Controller):
         k_v_roll: float = 25.0,
         k_p_yaw: float = 400.0,
         k_v_yaw: float = 35.0,
+        max_heading_error: float = 0.2,
+        turn_feedforward: bool = True,
         k_p_hip: float = 300.0,
         k_v_hip: float | None = None,
         compression_threshold: float = 0.004,
         lengthening_rate: float = 0.02,
         full_length_threshold: float = 0.004,
         initial_stance_time: float = 0.18,
+        start_up_time: float = 0.12,
         loading_timeout: float = 0.05,
         compression_timeout: float = 0.25,
     ):
         super().__init__(design_constants)
         c = self.constants
-        self._has_estimate = "forward_velocity_estimate" in self.obs_index
+        self.paper = bool(paper)
+        i = self.obs_index
+        self._has_estimate = "forward_velocity_estimate" in i
+        self._has_gyro = "yaw_rate" in i
+        self._has_yaw_command = "command_yaw_rate" in i
         #: the four entries (legs 1..4) of each per-leg observation quantity
         self._legs = {
-            q: self.obs_index.span(f"{q}_1", f"{q}_4")
+            q: i.span(f"{q}_1", f"{q}_4")
             for q in (
                 "hip_x",
                 "hip_y",
@@ -130,21 +181,25 @@ class QuadTrotController(Controller):
             "k_v_roll": k_v_roll,
             "k_p_yaw": k_p_yaw,
             "k_v_yaw": k_v_yaw,
+            "max_heading_error": max_heading_error,
+            "turn_feedforward": turn_feedforward,
             "k_p_hip": k_p_hip,
             "k_v_hip": k_v_hip,
             "compression_threshold": compression_threshold,
             "lengthening_rate": lengthening_rate,
             "full_length_threshold": full_length_threshold,
             "initial_stance_time": initial_stance_time,
+            "start_up_time": start_up_time,
             "loading_timeout": loading_timeout,
             "compression_timeout": compression_timeout,
         }
+        if self.paper:
+            self.params.update(PAPER_OFF)
         if k_v_hip is None:
             # 12 N m s/rad at the default 200 Hz; the velocity feedback runs at the control
             # rate, so keep k_v dt / I_leg below ~0.7 on the lightest leg (0.083 kg m^2 when
             # retracted): 5-6 at 100 Hz (measured: 12 at 100 Hz destabilizes lateral motion)
-            k_v_hip = min(12.0, 0.06 / self.dt)
-            self.params["k_v_hip"] = k_v_hip
+            self.params["k_v_hip"] = min(12.0, 0.06 / self.dt)
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
         self.reset()
@@ -158,12 +213,14 @@ class QuadTrotController(Controller):
         self._time_in_state = 0.0
         self._time = 0.0
         self.stance_time = float(self.params["initial_stance_time"])  # T_s, measured each stance
+        self.flight_time = 0.0  # duration of the last flight, measured
         self._touchdown_time = 0.0
+        self._liftoff_time = 0.0
         self.placement_offset = np.zeros(2)  # integral term (addition, see _advance_state)
         self._last_command = np.zeros(2)
-        self.velocity = np.zeros(2)  # stance-average velocity estimate used in eqs. (3)-(4)
-        self._v_sum = np.zeros(2)
-        self._v_n = 0
+        self.velocity = np.zeros(2)  # the estimate used in eqs. (3)-(4), see act()
+        self._stance_sum, self._stance_n = 0.0, 0  # forward estimate over the current stance
+        self._thrust_sum, self._thrust_n = 0.0, 0  # sideways estimate over the current thrust phase
         self.step_velocity = np.zeros(2)  # mean velocity over the last step (lift-off to lift-off)
         self._vstep_sum = np.zeros(2)
         self._vstep_n = 0
@@ -172,6 +229,9 @@ class QuadTrotController(Controller):
         self._est_v = np.zeros(2)
         self._prev_feet: np.ndarray | None = None
         self._prev_contact = np.zeros(4, dtype=bool)
+        self.heading = 0.0  # integral of the yaw-rate estimate (rad)
+        self.yaw_rate = 0.0  # heading rate estimate (rad/s)
+        self.heading_reference = 0.0  # turns at the commanded yaw rate
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -191,6 +251,30 @@ class QuadTrotController(Controller):
             min(max(hy, self._hy_range[0]), self._hy_range[1]),
         )
 
+    def _update_heading(self, o: np.ndarray, feet: np.ndarray, contact: np.ndarray, yaw_command: float) -> None:
+        """Heading estimate (addition): integrate the heading rate, from the rate gyro
+        (``d yaw/dt = (w_y sin roll + w_z cos roll) / cos pitch``) when the observation has one,
+        else from the rotation of the line between the two feet of a pair that stays on the
+        ground (feet fixed in stance, as the velocity estimate assumes), held between stances.
+        The reference turns at the commanded rate and stays within ``max_heading_error``."""
+        i = self.obs_index
+        dt = self.dt
+        if self._has_gyro:
+            pitch, roll = o[i["pitch"]], o[i["roll"]]
+            self.yaw_rate = (o[i["pitch_rate"]] * math.sin(roll) + o[i["yaw_rate"]] * math.cos(roll)) / math.cos(pitch)
+        elif self._prev_feet is not None and (self.state - 1) % 5 + 1 in (2, 3):
+            a, b = self.support_pair
+            if contact[a] and contact[b] and self._prev_contact[a] and self._prev_contact[b]:
+                now = feet[a, :2] - feet[b, :2]
+                before = self._prev_feet[a, :2] - self._prev_feet[b, :2]
+                # the line between the feet turns by minus the body's yaw
+                turn = math.atan2(before[0] * now[1] - before[1] * now[0], before @ now)
+                self.yaw_rate = -turn / dt
+        self.heading += self.yaw_rate * dt
+        limit = self.params["max_heading_error"]
+        reference = self.heading_reference + yaw_command * dt
+        self.heading_reference = self.heading + min(max(reference - self.heading, -limit), limit)
+
     # -------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
         o = np.asarray(observation, dtype=np.float64)
@@ -206,6 +290,7 @@ class QuadTrotController(Controller):
         rs, rs_rate = o[self._legs["spring_length"]], o[self._legs["spring_length_rate"]]
         contact = o[self._legs["foot_contact"]] > 0.5
         cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
+        yaw_command = float(o[i["command_yaw_rate"]]) if self._has_yaw_command else 0.0
         self._last_command = cmd
         rot = pitch_roll_rotation(pitch, roll)
         feet = (self._hips + foot_vectors_body(hx, hy, r)) @ rot.T  # soles from the COM, heading frame
@@ -218,6 +303,7 @@ class QuadTrotController(Controller):
             if self._prev_feet is not None and both.any():
                 self._est_v = -(feet[both, :2] - self._prev_feet[both, :2]).mean(axis=0) / dt
             v_est = self._est_v
+        self._update_heading(o, feet, contact, yaw_command)
         self._prev_feet = feet
         self._prev_contact = contact
 
@@ -230,12 +316,18 @@ class QuadTrotController(Controller):
         s = np.array(support)
         rc = np.array(recovery)
 
-        # stance average of the estimate (eqs. (3)-(4)), and its average over the whole step,
-        # lift-off to lift-off, flight included (held in flight, as the paper assumes): the mean
-        # running speed, which the slow integral term regulates
+        # the velocity of eqs. (3)-(4): forward, the estimate averaged over the last stance; sideways,
+        # averaged over the thrust phase (a running average while it lasts; see the module
+        # docstring); and the average over the whole step, lift-off to lift-off, flight included
+        # (held in flight, as the paper assumes): the mean running speed, which the slow integral
+        # term regulates
         if phase in (1, 2, 3, 4) and contact[s].any():
-            self._v_sum += v_est
-            self._v_n += 1
+            self._stance_sum += v_est[0]
+            self._stance_n += 1
+        if phase == 3 and contact[s].any():
+            self._thrust_sum += v_est[1]
+            self._thrust_n += 1
+            self.velocity[1] = self._thrust_sum / self._thrust_n
         self._vstep_sum += v_est
         self._vstep_n += 1
 
@@ -253,15 +345,17 @@ class QuadTrotController(Controller):
             u_y = p["k_p_roll"] * roll + p["k_v_roll"] * roll_rate
             tau_x[s] = 0.5 * u_x
             tau_y[s] = 0.5 * u_y
-            # Yaw (an addition; the paper controls no yaw): with two feet pinned, the axial leg
-            # forces make yaw unstable (a yawed body splays the legs sideways in opposite
-            # directions, and the leg forces then push the hips further the same way). Servo the
-            # antisymmetric sideways hip angle of the pair, a = sum_i s_i hy_i / 2 (s_i = +1 front,
-            # -1 rear leg), to zero: equal and opposite sideways hip torques, no net roll torque.
+            # Heading (an addition; the paper controls no yaw): with two feet pinned, the axial
+            # leg forces make yaw unstable (a yawed body splays the legs sideways in opposite
+            # directions, and the leg forces then push the hips further the same way). Equal and
+            # opposite sideways hip torques (no net roll torque) servo the heading error; with the
+            # feet pinned, a heading error e splays the pair by the antisymmetric sideways hip
+            # angle a = sum_i s_i hy_i / 2 = -g e (s_i = +1 front, -1 rear leg; g = |x_hip| / r),
+            # and the gains act on that angle.
             sgn = self._front_sign[s]
-            a_yaw = 0.5 * float(sgn @ hy[s])
-            a_rate = 0.5 * float(sgn @ hy_rate[s])
-            tau_y[s] -= sgn * (p["k_p_yaw"] * a_yaw + p["k_v_yaw"] * a_rate)
+            g = float(np.abs(self._hips[s, 0]).mean() / r[s].mean())
+            error = self.heading - self.heading_reference
+            tau_y[s] += sgn * g * (p["k_p_yaw"] * error + p["k_v_yaw"] * (self.yaw_rate - yaw_command))
         elif phase == 5:
             # "don't move hip": hold the angles the legs had when they left the ground
             tau_x[s], tau_y[s] = self._hold(s, hx, hy, hx_rate, hy_rate)
@@ -273,11 +367,20 @@ class QuadTrotController(Controller):
         else:
             # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
             v = self.velocity
+            turn = yaw_command if p["turn_feedforward"] else 0.0
+            if turn:
+                # (addition) the velocity in the heading frame of the coming stance
+                angle = turn * (0.75 * self.stance_time + self.flight_time)
+                ca, sa = math.cos(angle), math.sin(angle)
+                v = np.array([ca * v[0] + sa * v[1], -sa * v[0] + ca * v[1]])
             x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v[0] - cmd[0]) + self.placement_offset[0]
             y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1]) + self.placement_offset[1]
             r_land = p["L2"] + self._stroke
+            # (addition) each foot lands turned by half the stance's commanded turn about the COM
+            half_turn = turn * self.stance_time / 2.0
             for leg in recovery:
-                hx_d, hy_d = self._hip_targets(rot, x_f, y_f, r_land)
+                hip_x, hip_y = self._hips[leg, 0], self._hips[leg, 1]
+                hx_d, hy_d = self._hip_targets(rot, x_f - half_turn * hip_y, y_f + half_turn * hip_x, r_land)
                 # eq. (10): hip position servo
                 tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
                 tau_y[leg] = -p["k_p_hip"] * (hy[leg] - hy_d) - p["k_v_hip"] * hy_rate[leg]
@@ -339,34 +442,35 @@ class QuadTrotController(Controller):
         elif phase == 2:
             if rs_rate[support].mean() > p["lengthening_rate"] or self._time_in_state > p["compression_timeout"]:
                 self._enter(offset + 3)  # "air springs lengthening"
+                self._thrust_sum, self._thrust_n = 0.0, 0  # a new thrust phase: a new average
         elif phase == 3:
-            ready = not self._starting or self._time_in_state > 0.12
+            ready = not self._starting or self._time_in_state > p["start_up_time"]
             if ready and compression.mean() < p["full_length_threshold"]:
                 self._starting = False
                 self._enter(offset + 4)  # "air springs near full length"
         elif phase == 4:
             if not contact[support].any():
                 self._enter(offset + 5)  # "not touching ground"
-                # stance over: record T_s and the stance-average velocity (eqs. (3)-(4))
+                self._liftoff_time = self._time
+                # stance over: record T_s and the forward stance average (eqs. (3)-(4))
                 if self._touchdown_time > 0:
                     self.stance_time = self._time - self._touchdown_time
-                if self._v_n:
-                    self.velocity = self._v_sum / self._v_n
-                    # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
-                    # integral of the speed error shifts the foot target, removing the steady
-                    # speed error that the paper reports ("rather poor" regulation).
-                    self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
-                    error = self.step_velocity - self._last_command
-                    # saturate (not gate) the error: limits wind-up while speeding up without
-                    # biasing the integral when the step speed oscillates about the command
-                    error = np.clip(error, -p["integral_band"], p["integral_band"])
-                    self.placement_offset = np.clip(
-                        self.placement_offset + p["k_i"] * error,
-                        -p["max_offset"],
-                        p["max_offset"],
-                    )
-                self._v_sum = np.zeros(2)
-                self._v_n = 0
+                if self._stance_n:
+                    self.velocity[0] = self._stance_sum / self._stance_n
+                self._stance_sum, self._stance_n = 0.0, 0
+                # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
+                # integral of the speed error shifts the foot target, removing the steady
+                # speed error that the paper reports ("rather poor" regulation).
+                self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
+                error = self.step_velocity - self._last_command
+                # saturate (not gate) the error: limits wind-up while speeding up without
+                # biasing the integral when the step speed oscillates about the command
+                error = np.clip(error, -p["integral_band"], p["integral_band"])
+                self.placement_offset = np.clip(
+                    self.placement_offset + p["k_i"] * error,
+                    -p["max_offset"],
+                    p["max_offset"],
+                )
                 self._vstep_sum = np.zeros(2)
                 self._vstep_n = 0
                 self._hold_valid[support] = False
@@ -375,11 +479,12 @@ class QuadTrotController(Controller):
                 nxt = 6 if self.state == 5 else 1
                 self._enter(nxt)  # the other pair "touches ground": loading
                 self._touchdown_time = self._time
+                self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
 
 
 def evaluate_expert(
-    command: tuple[float, float] = (1.0, 0.0),
+    command: tuple[float, ...] = (1.0, 0.0),
     seconds: float = 60.0,
     seed: int = 0,
     settle: float = 20.0,
@@ -389,18 +494,18 @@ def evaluate_expert(
 ) -> dict[str, Any]:
     """Run the expert on ``QuadTrotEnv`` for ``seconds`` at a fixed command; return metrics.
 
+    ``command`` has two components, or three with ``env_kwargs={"turning": True}``.
     Metrics (over ``t >= settle`` unless noted): ``survived`` (no termination), ``t_end``,
-    ``speed_error`` (mean true heading-frame velocity minus the command, x and y, m/s),
-    ``pitch_rms_deg``, ``roll_rms_deg``, ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean
-    time between the two feet of a pair touching down / lifting off), ``axial_force_difference``
-    (mean |F_i - F_j| of the air-spring forces of the pair in stance, N) and
-    ``axial_force_mean`` (their mean, N). With ``record`` the episode's
+    ``speed_error`` (mean tracked velocity minus the command, one entry per command component:
+    heading-frame x and y in m/s, then the yaw rate in rad/s with turning), ``yaw_drift_deg``
+    (heading at the end minus at the reset, whole run), ``pitch_rms_deg``, ``roll_rms_deg``,
+    ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean time between the two feet of a pair
+    touching down / lifting off), ``axial_force_difference`` (mean |F_i - F_j| of the air-spring
+    forces of the pair in stance, N) and ``axial_force_mean`` (their mean, N). With ``record`` the
+    episode's
     :class:`~legged_envs.rollout.Trace` (for ``plot_gait``; the controller's state per step is
     its info entry ``controller_state``) is returned under ``"trace"``.
     """
-    from legged_envs.quad_trot import PAIR_A, PAIR_B, QuadTrotEnv
-    from legged_envs.rollout import run_episode
-
     env = QuadTrotEnv(**(env_kwargs or {}))
     ctrl = QuadTrotController(env.design_constants, **(controller_kwargs or {}))
 
@@ -427,9 +532,9 @@ def evaluate_expert(
         "survived": not trace.terminated,
         "termination_reason": trace.termination_reason,
         "t_end": trace.duration,
-        "speed_error": (
-            float(trace["forward_velocity"][sel].mean() - command[0]),
-            float(trace["lateral_velocity"][sel].mean() - command[1]),
+        "speed_error": tuple(float(e) for e in (trace["tracked_velocity"][sel] - np.asarray(command)).mean(axis=0)),
+        "yaw_drift_deg": float(
+            np.degrees(np.unwrap(np.r_[trace.initial_info["yaw"], trace["yaw"]])[-1] - trace.initial_info["yaw"])
         ),
         "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["pitch"][sel] ** 2)))),
         "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["roll"][sel] ** 2)))),

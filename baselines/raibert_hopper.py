@@ -1,4 +1,4 @@
-"""Raibert's three-part controller for the planar one-leg hopper (seed 000, Sec. II).
+"""Raibert's three-part controller for the planar one-leg hopper ([Raibert86], Sec. II).
 
 The three parts, sequenced by a phase machine driven by the foot switch and the spring:
 
@@ -12,9 +12,10 @@ The three parts, sequenced by a phase machine driven by the foot switch and the 
   ``x_f = dx T_s / 2 + k_x (dx - dx_d)``, eq. (2), where ``dx T_s / 2`` is the neutral point
   (half the CG-print, with the measured duration of the last stance ``T_s``).
 
-Three refinements, named here because they go beyond the seed's equations (set
-``leg_angle_pitch_share=0, neutral_point_scale=1, speed_integral_gain=0`` for the paper's
-controller exactly):
+Three refinements, named here because they go beyond the paper's equations. ``paper=True``
+is the paper's controller, eqs. (1)-(2) alone, for the paper's machine
+(``RaibertHopperEnv(**PAPER_ENV_KWARGS)``, body centre of mass at the hip): it turns the three
+refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:data:`PAPER`).
 
 * The desired body inclination during stance leans with the leg,
   ``phi_d = phi_0 + c (phi + theta_hip)`` (``leg_angle_pitch_share = c``, 0.2). The leg is
@@ -27,8 +28,13 @@ controller exactly):
   ``dx T_s``; 0.85 is the value that removed the steady error in 60 s runs from 0.3 to
   1.0 m/s (``python -m train.evaluate`` reports the result).
 * A slow integral of the error of the stride-average speed is added to the foot
-  displacement of eq. (2). The seed itself notes that eq. (2) alone leaves a steady speed
+  displacement of eq. (2). The paper itself notes that eq. (2) alone leaves a steady speed
   error ("known limitations of the velocity control algorithm"); the integral removes it.
+
+On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.5 m/s and
+run at about half the commanded speed (the thrust in the second half of stance pushes the body
+forward, which eq. (2)'s neutral point ``dx T_s / 2`` does not know): 0.8 m/s, the speed of
+[Raibert86] Fig. 5, at a command of about 1.6 m/s (``python -m baselines.paper_check`` measures it).
 """
 
 from __future__ import annotations
@@ -39,17 +45,33 @@ from baselines.base import Controller
 
 FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"
 
+#: the keyword values of ``paper=True``: the three refinements off, and the gains of eqs. (1)-(2)
+#: for the paper's machine, whose body (centre of mass at the hip) does not topple about the hip:
+#: a softer, well-damped attitude servo and a larger placement gain (the paper gives no values;
+#: these hop for 60 s from 0 to 1.5 m/s in every run of ``python -m baselines.paper_check``;
+#: with attitude_kp 200 / attitude_kv 20 the speed oscillates from hop to hop and the hopper falls)
+PAPER = {
+    "leg_angle_pitch_share": 0.0,
+    "neutral_point_scale": 1.0,
+    "speed_integral_gain": 0.0,
+    "attitude_kp": 150.0,
+    "attitude_kv": 80.0,
+    "placement_gain": 0.08,
+}
+
 
 class RaibertHopperController(Controller):
     """Three-part hopping controller; acts on the observation of ``RaibertHopper-v0``.
 
     Memory: the phase, the duration of the last stance ``T_s``, the apex height of the
     last flight, the thrust extension adapted for hop height, and the speed-error integral.
+    ``paper=True`` sets the keywords of :data:`PAPER` (the paper's controller), overriding them.
     """
 
     def __init__(
         self,
         design_constants,
+        paper: bool = False,
         desired_apex_height: float = 1.20,
         desired_pitch: float = 0.0,
         attitude_kp: float = 200.0,
@@ -67,13 +89,24 @@ class RaibertHopperController(Controller):
     ):
         super().__init__(design_constants)
         c = self.constants
+        self.paper = bool(paper)
+        gains = {
+            "attitude_kp": attitude_kp,
+            "attitude_kv": attitude_kv,
+            "leg_angle_pitch_share": leg_angle_pitch_share,
+            "placement_gain": placement_gain,
+            "neutral_point_scale": neutral_point_scale,
+            "speed_integral_gain": speed_integral_gain,
+        }
+        if self.paper:
+            gains.update(PAPER)
         self.desired_apex_height = float(desired_apex_height)
         self.desired_pitch = float(desired_pitch)
-        self.attitude_kp, self.attitude_kv = float(attitude_kp), float(attitude_kv)
-        self.leg_angle_pitch_share = float(leg_angle_pitch_share)
-        self.placement_gain = float(placement_gain)
-        self.neutral_point_scale = float(neutral_point_scale)
-        self.speed_integral_gain = float(speed_integral_gain)
+        self.attitude_kp, self.attitude_kv = float(gains["attitude_kp"]), float(gains["attitude_kv"])
+        self.leg_angle_pitch_share = float(gains["leg_angle_pitch_share"])
+        self.placement_gain = float(gains["placement_gain"])
+        self.neutral_point_scale = float(gains["neutral_point_scale"])
+        self.speed_integral_gain = float(gains["speed_integral_gain"])
         self.hip_kp, self.hip_kv = float(hip_kp), float(hip_kv)
         self.initial_thrust = float(initial_thrust)
         self.height_gain = float(height_gain)

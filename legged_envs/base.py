@@ -356,6 +356,13 @@ class LeggedMujocoEnv(MujocoEnv):
         """(low, high) of each command component, shape ``(len(command_names), 2)``."""
         return self._command_range.copy()
 
+    def set_command(self, value: Any) -> None:
+        """Change the command now, mid-episode, as a joystick does (checked as the reset option
+        ``command``; it then stays fixed: no resampling until the next reset without a command)."""
+        self._command = self._parse_command_option(value)
+        self._command_fixed = True
+        self._time_since_command = 0.0
+
     def _sample_command(self) -> np.ndarray:
         low, high = self._command_range.T
         return self.np_random.uniform(low, high)

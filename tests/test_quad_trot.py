@@ -1,8 +1,10 @@
-"""QuadTrot-v0: the model against Table II of seed 000, the 10-state machine of Table I, and the
-expert trotting closed loop.
+"""QuadTrot-v0: the model against Table II of [Raibert86], the 10-state machine of Table I, and the
+expert trotting closed loop: heading hold, turning, sideways steps, the paper's controller.
 
 Tolerances of the closed-loop tests come from measured runs (numbers in the comments), with
-margin; the whole file is a few closed-loop runs of 8-10 s of simulated time.
+margin; the whole file is a few closed-loop runs of 8-10 s of simulated time. The 60 s figures
+over the whole command grid come from ``python -m baselines.quad_trot_heading`` and
+``python -m baselines.paper_check``.
 """
 
 from __future__ import annotations
@@ -18,9 +20,11 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401  (registers the environments)
-from baselines.quad_trot import QuadTrotController, evaluate_expert
+from baselines.quad_trot import PAPER_OFF, QuadTrotController, evaluate_expert
+from baselines.quad_trot_heading import heading_change_deg, overshoot, step_response
 from legged_envs.base import ObservationIndex, asset_path
-from legged_envs.quad_trot import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, QuadTrotEnv
+from legged_envs.quad_trot import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadTrotEnv
+from legged_envs.rollout import run_episode
 
 OBS = ObservationIndex(OBSERVATION_NAMES)
 
@@ -261,3 +265,99 @@ def test_expert_survives_command_resampling():
         commands.add(tuple(info["command"]))
         assert not terminated, info.get("termination_reason")
     assert len(commands) >= 3
+
+
+def test_expert_survives_command_resampling_with_turning():
+    # the three-axis joystick, a new command every 3 s (seed 2: forward, sideways and yaw rate all change)
+    env = QuadTrotEnv(turning=True, command_resample_interval=3.0)
+    trace = run_episode(env, QuadTrotController(env.design_constants), seed=2, max_steps=round(12.0 / env.dt))
+    assert not trace.terminated, trace.termination_reason
+    commands = np.unique(trace["command"], axis=0)
+    assert len(commands) >= 4 and (np.ptp(commands, axis=0) > 0.1).all()
+
+
+# ------------------------------------------------------------ heading, turning
+def test_default_spaces_stay_and_turning_adds_the_yaw_axis():
+    env = gym.make("QuadTrot-v0")
+    assert env.observation_space.shape == (45,) and env.unwrapped.command_names == ("forward_speed", "lateral_speed")
+    turning = gym.make("QuadTrot-v0", turning=True)
+    names = turning.unwrapped.observation_names
+    assert turning.observation_space.shape == (47,) and names[:45] == OBSERVATION_NAMES
+    assert names[45:] == TURNING_NAMES == ("yaw_rate", "command_yaw_rate")
+    assert turning.unwrapped.command_names == ("forward_speed", "lateral_speed", "yaw_rate")
+    np.testing.assert_array_equal(turning.unwrapped.command_range[2], [-0.5, 0.5])
+    obs, info = turning.reset(seed=0, options={"command": [0.5, 0.0, 0.3]})
+    assert obs[-1] == 0.3 and info["tracked_velocity"].shape == (3,)
+    obs, _, _, _, info = turning.step(np.zeros(12))
+    # the gyro reads the body's angular velocity about its z axis; tracked: the heading rate
+    assert obs[-2] == turning.unwrapped.data.qvel[5]
+    assert info["tracked_velocity"][2] == info["yaw_rate"]
+    with pytest.raises(ValueError, match="outside command_range"):
+        turning.unwrapped.set_command([0.5, 0.0, 0.8])
+
+
+@pytest.mark.parametrize(("turning", "limit"), [(False, 2.0), (True, 0.5)])
+def test_expert_holds_its_heading_going_diagonally(turning, limit):
+    # before: -1.5 deg/s at (1.5, 0.5), -15 deg in 10 s. Measured (10 s, seeds 0-1): QuadTrot-v0 (heading
+    # from the stance kinematics) -0.68 / -0.80 deg; turning=True (rate gyro) +0.13 deg. Over 60 s and
+    # the whole grid: reports/quad_trot/heading.md
+    command = [1.5, 0.5, 0.0] if turning else [1.5, 0.5]
+    trace = step_response(command, None, 10.0, 10.0, turning=turning, seed=1)
+    assert not trace.terminated, trace.termination_reason
+    assert abs(heading_change_deg(trace)) < limit
+    error = trace["tracked_velocity"][trace.time > 5.0, :2].mean(axis=0) - command[:2]
+    assert np.abs(error).max() < 0.06
+
+
+@pytest.mark.parametrize("rate", [0.5, -0.3])
+def test_expert_follows_a_yaw_rate_step(rate):
+    # 0 -> rate at 3 s, forward 1 m/s; measured error of the mean yaw rate over 5-8 s (seeds 0-1):
+    # -0.005 / -0.006 rad/s at 0.5, +0.008 / +0.004 at -0.3
+    trace = step_response([1.0, 0.0, 0.0], [1.0, 0.0, rate], 3.0, 8.0, turning=True)
+    assert not trace.terminated, trace.termination_reason
+    late = trace.time > 5.0
+    assert abs(trace["tracked_velocity"][late, 2].mean() - rate) < 0.05
+    assert heading_change_deg(trace) == pytest.approx(np.degrees(rate * 5.0), abs=12.0)
+
+
+def test_sideways_step_overshoots_less_than_20_percent():
+    # (1, 0) -> (1, 0.5) at 3 s; step-by-step means of the sideways velocity: measured overshoot 8 %
+    # (seed 0; before: about 80 %), 9 % for seed 1
+    trace = step_response([1.0, 0.0], [1.0, 0.5], 3.0, 10.0)
+    assert not trace.terminated, trace.termination_reason
+    assert 0.0 < overshoot(trace, 1, 0.5, 3.0) < 0.2
+    assert trace["tracked_velocity"][trace.time > 8.0, 1].mean() == pytest.approx(0.5, abs=0.03)
+
+
+def test_paper_controller_spins_up_in_yaw():
+    # the paper's controller (no heading servo): |heading| > 10 deg after 1.5 s (seed 0; 1.0-1.7 s over
+    # the runs of baselines.paper_check), then about 400 deg/s: it cannot run on this model
+    env = QuadTrotEnv()
+    controller = QuadTrotController(env.design_constants, paper=True)
+    for name, value in PAPER_OFF.items():
+        assert controller.params[name] == value
+    trace = run_episode(env, controller, seed=0, options={"command": [1.0, 0.0]}, max_steps=round(5.0 / env.dt))
+    heading = np.degrees(np.abs(np.unwrap(trace["yaw"]) - trace.initial_info["yaw"]))
+    assert trace.time[np.argmax(heading > 10.0)] < 3.0
+    assert np.degrees(np.abs(trace["yaw_rate"]).max()) > 200.0
+
+
+def test_standing_still_ends_the_episode_and_the_expert_trots_in_place():
+    # holding every leg at mid-stroke, the machine settles onto its four feet (after a bounce with
+    # the feet off the ground) and stands: stopped_running_time (1 s) after the last flight step it ends
+    env = QuadTrotEnv()
+    trace = run_episode(env, lambda obs: np.zeros(12), seed=0, max_steps=400)
+    assert trace.termination_reason == "stopped_running"
+    feet = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1)
+    flight = trace.time[~(feet > 0.5).any(axis=1)]
+    assert trace.duration - (flight[-1] if flight.size else 0.0) == pytest.approx(1.005)
+    # trotting in place has flight phases: longest stretch with a foot down 0.365 s (the start-up;
+    # measured over 20 s at every corner of the command grid, seeds 0-2)
+    trace = step_response([0.0, 0.0], None, 8.0, 8.0)
+    assert not trace.terminated, trace.termination_reason
+    down = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1).any(axis=1)
+    longest = current = 0
+    for d in down:
+        current = current + 1 if d else 0
+        longest = max(longest, current)
+    assert longest * trace.dt < 0.5

@@ -2,7 +2,8 @@
 
 Tolerances come from measured runs (seeds 0-2, 15 s): steady speed error over 8-15 s within
 0.03 m/s at 0.3 m/s and 0.07 m/s at 1.0 m/s (60 s runs settle under 0.01 m/s; the
-evaluation command reports those); |pitch| below 4.5 deg.
+evaluation command reports those); |pitch| below 4.5 deg. The paper's configuration (the
+paper's machine, eqs. (1)-(2) alone): 60 s figures from ``python -m baselines.paper_check``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401
-from baselines.raibert_hopper import COMPRESSION, FLIGHT, THRUST
+from baselines.raibert_hopper import COMPRESSION, FLIGHT, PAPER, THRUST, RaibertHopperController
+from legged_envs.raibert_hopper import PAPER_ENV_KWARGS, RaibertHopperEnv
+from legged_envs.rollout import run_episode
 
 
 def run_expert(command, seconds, seed=0, **env_kwargs):
@@ -103,3 +106,89 @@ def test_expert_reads_design_constants_not_live_state():
 def test_make_expert_rejects_foreign_environments():
     with pytest.raises(ValueError, match="no expert"):
         baselines.make_expert(gym.make("CartPole-v1"))
+
+
+def longest_contact(trace) -> float:
+    """Longest stretch (s) with the foot switch closed: no flight phase."""
+    longest = current = 0
+    for closed in trace.observation("foot_contact") > 0.5:
+        current = current + 1 if closed else 0
+        longest = max(longest, current)
+    return longest * trace.dt
+
+
+def test_standing_still_ends_the_episode_as_stopped_running():
+    # no thrust: the hopper stands on its foot; stopped_running_time (1.0 s) later the episode ends
+    env = gym.make("RaibertHopper-v0").unwrapped
+    trace = run_episode(env, lambda obs: np.zeros(2), seed=0, max_steps=500)
+    assert trace.termination_reason == "stopped_running"
+    assert trace.duration == pytest.approx(1.01)
+    assert longest_contact(trace) == pytest.approx(trace.duration)
+    # switched off, standing goes on until the unpowered body tips over
+    env = gym.make("RaibertHopper-v0", stopped_running_time=None).unwrapped
+    trace = run_episode(env, lambda obs: np.zeros(2), seed=0, max_steps=500)
+    assert trace.termination_reason != "stopped_running" and trace.duration > 1.5
+    with pytest.raises(ValueError, match="stopped_running_time"):
+        gym.make("RaibertHopper-v0", stopped_running_time=0.0)
+
+
+def test_hopping_in_place_is_running():
+    # the expert's longest contact, hopping in place: 0.44 s (the push-off from standing; measured,
+    # seeds 0-2 and 0-1 m/s over 20 s: 0.41-0.44 s), well under stopped_running_time
+    env = gym.make("RaibertHopper-v0").unwrapped
+    trace = run_episode(env, baselines.make_expert(env), seed=2, options={"command": 0.0}, max_steps=800)
+    assert not trace.terminated, trace.termination_reason
+    assert longest_contact(trace) < 0.5
+
+
+def test_expert_survives_command_resampling():
+    # a new command every 2 s (seed 4: 0.94, 0.54, 0.90, 0.48, 0.43 m/s): no fall; 2 s is shorter
+    # than the run-up (about 5 s), so the speed lags (measured 0.31-0.94 m/s, within 0.41 of the command
+    # over the second second of each interval)
+    env = gym.make("RaibertHopper-v0", command_resample_interval=2.0).unwrapped
+    trace = run_episode(env, baselines.make_expert(env), seed=4, max_steps=999)
+    assert not trace.terminated, trace.termination_reason
+    commands = trace["command"][:, 0]
+    assert len(np.unique(commands)) == 5
+    speed = trace["tracked_velocity"][:, 0]
+    assert 0.0 < speed[trace.time > 2.0].mean() < 1.0 and np.abs(speed).max() < 1.5
+
+
+def test_paper_machine_has_its_body_centre_of_mass_at_the_hip():
+    packaged, machine = RaibertHopperEnv(), RaibertHopperEnv(**PAPER_ENV_KWARGS)
+    body = machine.model.body("body").id
+    assert machine.model.body_ipos[body, 2] == 0.0  # [Raibert86] Sec. II
+    assert packaged.model.body_ipos[body, 2] == pytest.approx(0.4)
+    # mass and inertia unchanged; the drawn body moves with its centre of mass
+    assert machine.design_constants["total_mass"] == packaged.design_constants["total_mass"]
+    np.testing.assert_array_equal(machine.model.body_inertia, packaged.model.body_inertia)
+    capsule = machine.model.geom("body_geom").id
+    assert packaged.model.geom_pos[capsule, 2] - machine.model.geom_pos[capsule, 2] == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="body_com_height"):
+        RaibertHopperEnv(body_com_height=float("nan"))
+
+
+def test_paper_switch_turns_the_refinements_off():
+    constants = RaibertHopperEnv().design_constants
+    paper = RaibertHopperController(constants, paper=True)
+    assert paper.paper and not RaibertHopperController(constants).paper
+    for name, value in PAPER.items():
+        assert getattr(paper, name) == value
+    assert paper.leg_angle_pitch_share == paper.speed_integral_gain == 0.0 and paper.neutral_point_scale == 1.0
+    env = gym.make("RaibertHopper-v0")
+    assert baselines.make_expert(env, paper=True).placement_gain == PAPER["placement_gain"]
+
+
+@pytest.mark.parametrize(("command", "low", "high"), [(0.8, 0.3, 0.5), (1.6, 0.75, 1.0)])
+def test_paper_controller_hops_on_the_paper_machine(command, low, high):
+    # eqs. (1)-(2) alone on the paper's machine; measured (15 s, seeds 0-2): mean speed over
+    # 8-15 s 0.37-0.39 m/s at 0.8 m/s and 0.86-0.91 m/s at 1.6 m/s (the steady error of eq. (2)
+    # alone; 60 s: 0.40 and 0.84), |pitch| under 9 deg
+    env = RaibertHopperEnv(command_range=(0.0, 2.0), **PAPER_ENV_KWARGS)
+    trace = run_episode(
+        env, baselines.make_expert(env, paper=True), seed=1, options={"command": command}, max_steps=1500
+    )
+    assert not trace.terminated, trace.termination_reason
+    speed = trace["tracked_velocity"][trace.time > 8.0, 0].mean()
+    assert low < speed < high
+    assert np.degrees(np.abs(trace["pitch"])).max() < 10.0
