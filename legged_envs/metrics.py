@@ -20,8 +20,8 @@ Every figure is a function of one trace (:mod:`legged_envs.rollout`) and the set
 ==========================  ===========================================================
 
 Tracking and attitude figures are NaN when the episode ends before the settling time. The
-velocity compared with the command is :func:`tracked_velocity` (one place, so that a
-command-frame velocity can replace it once).
+velocity compared with the command is :func:`tracked_velocity`: the environment's own
+``info["tracked_velocity"]``, in the command's frame (QuadTrot: the heading frame).
 """
 
 from __future__ import annotations
@@ -43,11 +43,9 @@ MIN_TRAVEL = 0.05
 
 
 def tracked_velocity(trace: Trace) -> np.ndarray:
-    """The velocity compared with the command, (T x n_command): world x, then world y
-    velocity (``x_velocity``, ``y_velocity``), as many components as the command has."""
-    n_command = trace["command"].reshape(len(trace), -1).shape[1]
-    components = [trace["x_velocity"], trace.get("y_velocity", np.zeros(len(trace)))]
-    return np.stack(components[:n_command], axis=1)
+    """The velocity compared with the command, (T x n_command): the environment's
+    ``info["tracked_velocity"]``, in the command's own frame and order."""
+    return trace["tracked_velocity"].reshape(len(trace), -1)
 
 
 def speed_error(trace: Trace) -> np.ndarray:

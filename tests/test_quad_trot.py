@@ -361,3 +361,14 @@ def test_standing_still_ends_the_episode_and_the_expert_trots_in_place():
         current = current + 1 if d else 0
         longest = max(longest, current)
     assert longest * trace.dt < 0.5
+
+
+def test_metrics_compare_the_command_with_the_heading_frame_velocity(forward_run):
+    # the reports' speed error is the heading-frame one (before: world-frame x/y, a false 0.608 m/s at
+    # (1.5, 0.5) once the body had turned)
+    from legged_envs.metrics import speed_error, tracked_velocity
+
+    trace = forward_run["trace"]
+    heading_frame = np.stack((trace["forward_velocity"], trace["lateral_velocity"]), axis=1)
+    np.testing.assert_array_equal(tracked_velocity(trace), heading_frame)
+    np.testing.assert_array_equal(speed_error(trace), heading_frame - trace["command"])
