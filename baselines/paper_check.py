@@ -174,8 +174,8 @@ def render(tables: dict[str, list[dict[str, Any]]], command: str, elapsed: float
             "(baselines.raibert_hopper.PAPER); with the expert's gains (k_p 200, k_v 20, k_x 0.05) the speed",
             "swings from hop to hop. Eq. (2) alone leaves a steady speed error (the thrust in the second half",
             "of stance pushes the body forward, which the neutral point dx Ts/2 does not know): the paper's",
-            "controller runs at about half the command, and at the 0.8 m/s of [Raibert86] Fig. 5 when",
-            "commanded about 1.6 m/s.",
+            "controller runs at about half the command, and at about the 0.8 m/s of [Raibert86] Fig. 5 when",
+            "commanded 1.6 m/s.",
         ],
         "QuadTrot-v0": [
             "The paper controls no yaw. On this model a diagonal pair's stance is unstable in yaw: the two",

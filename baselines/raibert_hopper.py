@@ -33,8 +33,9 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
 
 On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.5 m/s and
 run at about half the commanded speed (the thrust in the second half of stance pushes the body
-forward, which eq. (2)'s neutral point ``dx T_s / 2`` does not know): 0.8 m/s, the speed of
-[Raibert86] Fig. 5, at a command of about 1.6 m/s (``python -m baselines.paper_check`` measures it).
+forward, which eq. (2)'s neutral point ``dx T_s / 2`` does not know): 0.40 m/s at a command of
+0.8 m/s, and 0.84 m/s, about the speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1:
+``python -m baselines.paper_check``).
 """
 
 from __future__ import annotations
