@@ -7,8 +7,9 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
   with clear errors for malformed actions (wrong shape, NaN, inf) and clipping of
   out-of-range values;
 * a *command* (desired speed) sampled per episode from a configurable range, optionally
-  resampled mid-episode, and fixed with ``reset(options={"command": value})`` (a value outside
-  ``command_range`` raises ``ValueError``: widen ``command_range`` to allow it);
+  resampled mid-episode, fixed with ``reset(options={"command": value})`` and changed
+  mid-episode with :meth:`~LeggedMujocoEnv.set_command` (a value outside ``command_range``
+  raises ``ValueError``: widen ``command_range`` to allow it);
 * the *tracked velocity*: the velocity the command asks for, in the command's own frame and
   order (``info["tracked_velocity"]``, one entry per command component; e.g. the heading-frame
   velocity of the quadruped). The speed-tracking reward and every report compare the command
