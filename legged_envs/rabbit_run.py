@@ -1,4 +1,4 @@
-"""RabbitRun-v0: RABBIT, the five-link planar biped, running (seed 003).
+"""RabbitRun-v0: RABBIT, the five-link planar biped, running ([Morris06]).
 
 The robot model is ``assets/rabbit.xml`` (every physical figure and its source is listed
 there). The model keywords of :class:`RabbitRunEnv` (torso mass, reflected rotor inertia,
@@ -41,6 +41,15 @@ JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
 _STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
 CONTACT_THRESHOLD = 5.0
+#: the commands the expert's gait family covers (m/s, 12 and 17 kg torso): ``command_range`` for it
+FAMILY_COMMAND_RANGE = (0.5, 1.5)
+#: s without a flight phase after which an episode ends as ``"stopped_running"``: two step periods
+#: of the slowest shipped gait (0.6 s at 0.5 m/s, 12 and 17 kg)
+STOPPED_RUNNING_TIME = 1.2
+#: s for which neither foot sensor may read contact before it counts as a flight phase: the stiff
+#: contact chatters in stance (measured in the expert's runs: no-contact readings of up to 5 control
+#: periods = 10 ms in stance; flights last 58 periods or more)
+MIN_FLIGHT_TIME = 0.02
 
 #: the launch states' file, next to the model (see :func:`load_launch_states`)
 LAUNCH_STATES_FILE = "rabbit_launch_states.json"
@@ -91,12 +100,12 @@ def build_rabbit_model(
 class StanceFoot:
     """RABBIT standing on foot 1: the stance-state helper of the environment and the expert.
 
-    In stance the stance foot is a pivot fixed on the floor (seed 003, Sec. 2), so the base
+    In stance the stance foot is a pivot fixed on the floor ([Morris06], Sec. 2), so the base
     (hip) position follows from the posture and the base velocity from the joint rates. This
     is the one place that computes both; it works on whichever copy of RABBIT it is given
     (the environment's ``model``/``data``, or a controller's contact-free copy) and overwrites
     that copy's ``qpos`` and kinematics. Foot 1 is the stance leg: callers that relabel the
-    legs (stance coordinates, eq. (6) of seed 003) pass relabeled coordinates.
+    legs (stance coordinates, eq. (6) of [Morris06]) pass relabeled coordinates.
     """
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData):
@@ -142,6 +151,54 @@ class StanceFoot:
         qd = np.zeros(7)
         qd[2:7] = stance_state[5:]
         return q, self.base_velocity(q, qd)
+
+
+class BodyKinematics:
+    """RABBIT's posture seen from its hip: what the joint encoders and the torso angle give.
+
+    :meth:`update` takes the encoder readings (pitch and the four joints, their rates) and
+    computes, on a private copy of the kinematics with the hip at the origin, the lowest point of
+    each (round) foot and the centre of mass relative to the hip, and their velocities relative to
+    the hip (m, m/s; x forward, z up). The lowest point of a foot is the point that touches the
+    floor: a foot rolling without slipping keeps it still, while its centre moves at the foot
+    radius times the shank's angular velocity. The on-board estimate of the hip state
+    (:class:`RabbitRunEnv`) is built on it; no root-state (hip position or velocity) entry of the
+    simulator enters.
+    """
+
+    def __init__(self, model: mujoco.MjModel):
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self._sites = [model.site("foot_1").id, model.site("foot_2").id]
+        self._shanks = [model.body("tibia_1").id, model.body("tibia_2").id]
+        self._radius = float(model.geom("foot_1").size[0])
+        self._torso = model.body("torso").id
+        self._jac = np.zeros((3, model.nv))
+        self._qd = np.zeros(model.nv)
+        #: (x, z) of the lowest point of foot 1 and of foot 2, and of the centre of mass, relative to the hip
+        self.feet = np.zeros((2, 2))
+        self.com = np.zeros(2)
+        #: their (x, z) velocities relative to the hip (the feet's as points of the shanks)
+        self.feet_velocity = np.zeros((2, 2))
+        self.com_velocity = np.zeros(2)
+
+    def update(self, posture: np.ndarray, rates: np.ndarray) -> None:
+        """Kinematics at the encoder readings ``posture`` = (pitch, hip_1, knee_1, hip_2, knee_2)
+        and ``rates`` (their time derivatives)."""
+        m, d = self.model, self.data
+        d.qpos[:2] = 0.0
+        d.qpos[2:7] = posture
+        self._qd[2:7] = rates
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        for leg in (0, 1):
+            point = d.site_xpos[self._sites[leg]] - (0.0, 0.0, self._radius)
+            self.feet[leg] = point[[0, 2]]
+            mujoco.mj_jac(m, d, self._jac, None, point, self._shanks[leg])
+            self.feet_velocity[leg] = self._jac[[0, 2]] @ self._qd
+        self.com[:] = d.subtree_com[self._torso][[0, 2]]
+        mujoco.mj_jacSubtreeCom(m, d, self._jac, self._torso)
+        self.com_velocity[:] = self._jac[[0, 2]] @ self._qd
 
 
 def load_launch_states(path: str | None = None) -> dict[float, tuple[np.ndarray, np.ndarray]]:
@@ -196,7 +253,7 @@ def save_launch_states(
 
 
 class RabbitRunEnv(LeggedMujocoEnv):
-    r"""RABBIT running at a commanded average forward speed (seed 003).
+    r"""RABBIT running at a commanded average forward speed ([Morris06]).
 
     A torso and two legs of femur and tibia (0.4 m each) with point feet, four actuated
     joints (two hips, two knees), held to the sagittal plane by a boom (root joints x, z,
@@ -206,7 +263,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
     torque is held over the control period. The 0.05 ms physics step resolves the stiff,
     overdamped foot contact (see the XML). Measured on the running closed loop at 1 m/s: the
     landing foot sinks < 1 mm and stops within one control period; 2 ms after touchdown the
-    joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of seed 003, from
+    joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of [Morris06], from
     the mass matrix and the foot Jacobian) for velocity jumps of up to 7 rad/s (the remainder is
     the torque and gravity acting over the 2 ms), and the ground impulse is within 2 % of the
     rigid one.
@@ -223,9 +280,10 @@ class RabbitRunEnv(LeggedMujocoEnv):
     3     knee_2    torque on tibia 2 about the knee               -150..150 N m
     ===== ========= =========================================== =============
 
-    **Observation** (float64): the joint encoders, the torso attitude, what the boom's
-    encoders measure of the hip (height, forward and vertical velocity), the feet's force
-    sensors and the command.
+    **Observation** (float64): what RABBIT measured: the joint encoders, the torso angle and
+    rate (the encoder between the boom and the torso), the feet's force sensors, the command,
+    and the on-board estimate of the hip state (below). No entry is read from the simulator's
+    root state (the hip's position and velocity, ``qpos[0:2]``, ``qvel[0:2]``).
 
     ===== ======================= =====================================================
     index name                    unit / meaning
@@ -240,13 +298,26 @@ class RabbitRunEnv(LeggedMujocoEnv):
     7     knee_1_rate             rad/s
     8     hip_2_rate              rad/s
     9     knee_2_rate             rad/s
-    10    hip_height              m, hip above the floor (boom)
-    11    hip_forward_velocity    m/s (boom)
-    12    hip_vertical_velocity   m/s (boom)
+    10    hip_height              m, hip above the floor (on-board estimate)
+    11    hip_forward_velocity    m/s (on-board estimate)
+    12    hip_vertical_velocity   m/s (on-board estimate)
     13    foot_1_contact          1 if foot 1's force sensor reads > 5 N, else 0
     14    foot_2_contact          1 if foot 2's force sensor reads > 5 N, else 0
     15    command_forward_speed   m/s, the commanded average running speed
     ===== ======================= =====================================================
+
+    *Estimate of the hip state.* "When RABBIT is in flight, there is no accurate way to determine
+    hip height ... During the stance phase, this problem is not an issue since the lower foot may
+    always be assumed to be on the floor" ([Morris06] Sec. 5.3). In stance (a foot sensor reads
+    contact) the loaded foot is assumed still on the floor: the hip sits where the leg's
+    kinematics (encoders, :class:`BodyKinematics`) put it above that foot's lowest point and moves
+    at minus that point's velocity relative to the hip. In flight the centre of mass flies
+    ballistically from its last stance estimate (the stance kinematics at takeoff: eq. (7)), its
+    horizontal velocity constant and its vertical one falling at g, and the hip is the centre of
+    mass less its offset given by the encoders. Measured on the expert's runs (0.58-1.5 m/s): in
+    stance, after the control period of the landing impact, within 0.04 m/s (horizontal) and
+    0.08 m/s (vertical) of the simulator's hip; in flight within 0.025 m/s and 0.09 m/s, height
+    within 6 mm. The estimate keeps memory (``deepcopy``/pickle keep it).
 
     **Reward** = ``w_tracking tracking + w_alive alive + w_upright upright + w_energy energy``,
     each weighted term also in ``info["reward_<name>"]``; the weights (``reward_weights``) are
@@ -256,7 +327,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
 
     **Termination**: the hip falls below ``min_hip_height`` (``"hip_too_low"``), the torso
     tips past ``max_pitch`` (``"torso_tipped"``), a knee or hip touches the floor
-    (``"knee_on_ground"``), or the simulation becomes unstable (``"simulation_unstable"``).
+    (``"knee_on_ground"``), the robot stops running (``"stopped_running"``: no flight phase,
+    i.e. no foot sensor reading contact for :data:`MIN_FLIGHT_TIME`, for ``stopped_running_time``
+    s, default :data:`STOPPED_RUNNING_TIME` = two step periods of the slowest gait; ``None``
+    switches it off; standing is not running, and the alive reward never pays for it), or the
+    simulation becomes unstable (``"simulation_unstable"``).
     Truncation: ``max_episode_steps`` (5000 steps = 10 s via ``gymnasium.make``).
 
     **Command**: the average running speed, drawn per episode uniformly from ``command_range``
@@ -271,7 +346,8 @@ class RabbitRunEnv(LeggedMujocoEnv):
     ``reset(options={"state": (qpos, qvel)})`` starts the episode from that simulator state
     instead (7 and 7 numbers, no noise): the restarts of the Poincaré analysis.
 
-    **Info**: ``x_position``, ``z_position``, ``x_velocity`` (true hip position / velocity),
+    **Info** (the simulator's truth, for rewards, metrics and tests; never observed): ``x_position``,
+    ``z_position``, ``x_velocity``, ``z_velocity`` (hip position / velocity),
     ``pitch``, ``foot_1_x``, ``foot_1_height``, ``foot_2_x``, ``foot_2_height`` (m, foot
     centre x and height of the foot's lowest point), ``command``, ``actuator_work``, reward terms.
 
@@ -283,6 +359,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
     observation_names = OBSERVATION_NAMES
     command_names = ("forward_speed",)
     model_elements = MODEL_ELEMENTS
+    _memory_attrs = ("_estimate", "_com_estimate", "_time_in_flight")
 
     def __init__(
         self,
@@ -301,6 +378,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
         max_pitch: float = 0.8,
         min_hip_height: float = 0.5,
         reset_noise_scale: float = 0.005,
+        stopped_running_time: float | None = STOPPED_RUNNING_TIME,
         **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
@@ -326,6 +404,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
+            stopped_running_time=stopped_running_time,
             **render_kwargs,
         )
         m = self.model
@@ -337,6 +416,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
         self._launch_speeds, self._launch_table = launch[min(launch, key=lambda mass: abs(mass - torso_mass))]
         self._stance_foot = StanceFoot(m, self.data)
         self._start_state: Any = None
+        self._kinematics = BodyKinematics(m)
+        self._gravity = float(-m.opt.gravity[2])
+        self._estimate = np.zeros(3)  # hip height, forward and vertical velocity (on board)
+        self._com_estimate = np.zeros(3)  # centre of mass height, forward and vertical velocity
+        self._time_in_flight = 0.0  # s for which neither foot sensor has read contact
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = build_rabbit_model(self.fullpath, **self._model_keywords)
@@ -401,6 +485,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
             qpos, qvel = self._parse_state_option(self._start_state)
             self._start_state = None
             self.set_state(qpos, qvel)
+            self._start_estimate(qpos, qvel)
             return self._get_obs()
         noise = self._reset_noise_scale
         qpos, qvel = self.launch_state(float(self._command[0]))
@@ -408,15 +493,65 @@ class RabbitRunEnv(LeggedMujocoEnv):
         qvel[3:7] += self.np_random.uniform(-noise, noise, size=4)
         # re-place the stance foot after the noise so that it neither floats nor sinks: it rests
         # at the contact's static penetration (~ g tau^2, 0.04 mm)
-        self.set_state(self._stance_foot.place(qpos, _STATIC_PENETRATION), qvel)
+        qpos = self._stance_foot.place(qpos, _STATIC_PENETRATION)
+        self.set_state(qpos, qvel)
+        self._start_estimate(qpos, qvel)
         return self._get_obs()
 
+    # ------------------------------------------------------ on-board estimate
+    def _start_estimate(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """The estimate at reset: from the stance kinematics when a foot is loaded; a state
+        given in flight (``options["state"]``) starts the ballistic estimate from that state, as an
+        operator launching the robot would know it."""
+        self._time_in_flight = 0.0
+        if not self._feet_loaded():
+            self._kinematics.update(qpos[2:7], qvel[2:7])
+            self._com_estimate[:] = (qpos[1] + self._kinematics.com[1], *(qvel[0:2] + self._kinematics.com_velocity))
+        self._update_estimators(propagate=False)
+
+    def _update_estimators(self, propagate: bool = True) -> None:
+        """The hip state from the encoders, the foot sensors and ballistic flight (class docstring).
+
+        Stance (a foot sensor reads contact): the loaded foot stands still on the floor, so the hip
+        is where the leg kinematics put it above that foot and moves at minus the foot's velocity
+        relative to the hip. Flight: the centre of mass flies ballistically from its last stance
+        estimate (horizontal velocity constant, vertical velocity decreasing at g), and the hip is
+        the centre of mass minus its offset from the hip given by the encoders."""
+        d = self.data
+        kin = self._kinematics
+        kin.update(d.qpos[2:7], d.qvel[2:7])  # the encoders: torso angle, joints, their rates
+        touch = d.sensordata[self._touch_adr]
+        est, com = self._estimate, self._com_estimate
+        if touch.max() > CONTACT_THRESHOLD:
+            self._time_in_flight = 0.0
+            leg = int(touch[1] > touch[0])  # the loaded foot
+            est[0] = -kin.feet[leg, 1]
+            est[1:] = -kin.feet_velocity[leg]
+            com[0] = est[0] + kin.com[1]
+            com[1:] = est[1:] + kin.com_velocity
+            return
+        if propagate:
+            self._time_in_flight += self.dt
+            dt, g = self.dt, self._gravity
+            com[0] += com[2] * dt - 0.5 * g * dt * dt
+            com[2] -= g * dt
+        est[0] = com[0] - kin.com[1]
+        est[1:] = com[1:] - kin.com_velocity
+
+    def _feet_loaded(self) -> bool:
+        return bool(self.data.sensordata[self._touch_adr].max() > CONTACT_THRESHOLD)
+
+    def _running_event(self) -> bool:
+        """A flight phase: neither foot sensor has read contact for :data:`MIN_FLIGHT_TIME`."""
+        return self._time_in_flight >= MIN_FLIGHT_TIME - 1e-9
+
     def _get_obs(self) -> np.ndarray:
-        # in the order of OBSERVATION_NAMES; qpos = (x, z, pitch, hip_1, knee_1, hip_2, knee_2)
-        q = self.data.qpos.tolist()
-        v = self.data.qvel.tolist()
+        # in the order of OBSERVATION_NAMES: encoders (qpos/qvel[2:7] = pitch and the four joints),
+        # the on-board hip estimate, the foot sensors, the command; never qpos/qvel[0:2] (the hip)
+        q = self.data.qpos[2:7].tolist()
+        v = self.data.qvel[2:7].tolist()
         contact = (self.data.sensordata[self._touch_adr] > CONTACT_THRESHOLD).tolist()
-        return np.array([*q[2:7], *v[2:7], q[1], v[0], v[1], *contact, self._command[0]], dtype=np.float64)
+        return np.array([*q, *v, *self._estimate.tolist(), *contact, self._command[0]], dtype=np.float64)
 
     # ----------------------------------------------------------------- reward
     def _tracked_velocity(self) -> list[float]:
@@ -448,6 +583,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
             "x_position": float(d.qpos[0]),
             "z_position": float(d.qpos[1]),
             "x_velocity": float(d.qvel[0]),
+            "z_velocity": float(d.qvel[1]),
             "pitch": float(d.qpos[2]),
             "foot_1_x": float(feet[0, 0]),
             "foot_1_height": float(feet[0, 2] - r),

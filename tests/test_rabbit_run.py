@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import json
 from pathlib import Path
 
@@ -14,15 +15,17 @@ from baselines.rabbit.dynamics import C_THETA, RabbitDynamics
 from baselines.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
 from baselines.rabbit.gait_design import DesignSettings
 from baselines.rabbit.gaits import load_gaits, model_key
-from baselines.rabbit.hzd import RabbitHZDController
+from baselines.rabbit.hzd import PAPER_OFF, RabbitHZDController
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
     LAUNCH_STATES_FILE,
     OBSERVATION_NAMES,
+    STOPPED_RUNNING_TIME,
     RabbitRunEnv,
     StanceFoot,
     load_launch_states,
 )
+from legged_envs.rollout import run_episode
 
 
 @pytest.fixture(scope="module")
@@ -370,3 +373,133 @@ def test_expert_evaluation_rejects_too_few_steps(capsys):
         main(["--steps", "2"])
     assert exc.value.code == 2
     assert "--steps must be at least 3" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------- speed changes
+@pytest.mark.parametrize("torso_mass, v0, v1", [(12.0, 0.75, 0.5), (12.0, 0.5, 1.0), (17.0, 1.0, 0.58)])
+def test_speed_step_settles_both_ways(torso_mass, v0, v1):
+    """A step of the command down (0.75 -> 0.5 fell in 2 of 2 seeds before the gait schedule)
+    and up; every later stride within 0.03 m/s of the new command (the whole table:
+    ``python -m baselines.rabbit.transitions``, reports/rabbit/transitions.md)."""
+    from baselines.rabbit.transitions import step_response
+
+    r = step_response(torso_mass, v0, v1, confirm=6, max_strides=30)
+    assert r["outcome"] == "ran"
+    assert r["strides"] is not None, r["stride_speeds"]
+
+
+def test_resampled_commands_run_cleanly():
+    """The command redrawn every second over the whole family (0.5-1.5 m/s): no fall, no stop."""
+    from baselines.rabbit.transitions import resampling_run
+
+    r = resampling_run(12.0, 1.0, (0.5, 1.5), seed=1, seconds=12.0)
+    assert r["outcome"] == "clean", r
+    assert r["commands"] >= 12 and r["landings"] >= 20
+
+
+def test_gait_schedule_never_switches_far_below_the_running_speed(env, gaits):
+    ctrl = RabbitHZDController(env.design_constants)
+    ctrl._stride_speed_sum, ctrl._stride_samples = 1.0 * 100, 100  # a stride run at 1.0 m/s
+    ctrl._pick_gait(0.5)
+    assert ctrl.gait.speed == pytest.approx(1.0 - ctrl.gait_window)
+    ctrl._pick_gait(1.4)  # speeding up: straight to the command
+    assert ctrl.gait.speed == pytest.approx(1.4)
+    with pytest.raises(ValueError, match="gait_window must be a positive number"):
+        RabbitHZDController(env.design_constants, gait_window=0.0)
+
+
+# ------------------------------------------------------------ stopped running
+def test_standing_is_not_running():
+    """No flight phase for stopped_running_time ends the episode with its own reason."""
+    e = RabbitRunEnv(stopped_running_time=0.1)
+    e.reset(seed=0, options={"command": 0.8})
+    for step in range(200):  # noqa: B007 (the step count is checked below)
+        _, _, term, _, info = e.step(np.zeros(4))  # limp: the stance foot stays loaded
+        if term:
+            break
+    assert term and info["termination_reason"] == "stopped_running"
+    assert step + 1 == round(0.1 / e.dt) + 1
+    with pytest.raises(ValueError, match="stopped_running_time must be a positive finite number"):
+        RabbitRunEnv(stopped_running_time=0.0)
+    e.close()
+
+
+def test_stall_of_an_instant_gait_switch_ends_the_episode():
+    """The failure of the issue: switching from 0.8 to the 0.55 m/s gait in one stride (no gait
+    schedule) leaves the robot standing on both feet; the env ends that episode as
+    ``stopped_running`` within two step periods of the last flight."""
+    e = RabbitRunEnv()
+    ctrl = RabbitHZDController(e.design_constants, gait_window=None)
+    from baselines.rabbit.transitions import _hook
+
+    hook = _hook(ctrl, [], switch=(3.0, 0.55))
+    trace = run_episode(e, ctrl, seed=0, options={"command": 0.8}, max_steps=5000, on_step=hook)
+    assert trace.termination_reason == "stopped_running"
+    flights = np.flatnonzero((trace.observation("foot_1_contact") + trace.observation("foot_2_contact")) == 0)
+    assert trace.duration - trace.time[flights[-1]] <= STOPPED_RUNNING_TIME + 0.05
+    e.close()
+
+
+# ------------------------------------------------------------ on-board estimate
+def _state_in_flight(e, ctrl, command=1.0):
+    obs, _ = e.reset(seed=0, options={"command": command})
+    ctrl.reset()
+    for _ in range(3000):
+        obs, _, term, _, _ = e.step(ctrl.act(obs))
+        assert not term
+        if ctrl.phase == "flight" and ctrl.t_flight > 0.04 and len(ctrl.events) > 4:
+            return obs
+    raise AssertionError("no flight phase reached")
+
+
+def test_observation_reads_no_root_state_in_flight():
+    """[Morris06] Sec. 5.3: the machine could not measure the hip in flight. Moving the root
+    (hip position and velocity) of the simulator in flight, joints and contacts unchanged, moves
+    no observation entry, now or after the next steps."""
+    import copy
+
+    e = RabbitRunEnv()
+    ctrl = RabbitHZDController(e.design_constants)
+    obs = _state_in_flight(e, ctrl)
+    moved = copy.deepcopy(e)
+    moved.data.qpos[0:2] += (0.3, 0.02)
+    moved.data.qvel[0:2] += (0.4, -0.2)
+    mujoco.mj_forward(moved.model, moved.data)
+    np.testing.assert_array_equal(moved._get_obs(), e._get_obs())
+    action = ctrl.act(obs)
+    for _ in range(10):  # still in flight: the joints move as without the shift (Galilean invariance)
+        o1, *_ = e.step(action)
+        o2, *_ = moved.step(action)
+        assert o1[OBSERVATION_NAMES.index("foot_1_contact")] + o1[OBSERVATION_NAMES.index("foot_2_contact")] == 0
+        np.testing.assert_allclose(o2, o1, rtol=0, atol=1e-9)
+    e.close()
+
+
+def test_onboard_hip_estimate_follows_the_hip():
+    """The estimate against the simulator's hip over 2.4 s of running at 1 m/s (the control
+    period of each landing impact aside): stance and flight."""
+    e = RabbitRunEnv()
+    ctrl = RabbitHZDController(e.design_constants)
+    trace = rollout(e, ctrl, 1200, command=1.0, seed=0)
+    est = np.stack([trace.observation(n) for n in ("hip_height", "hip_forward_velocity", "hip_vertical_velocity")], 1)
+    true = np.stack([trace["z_position"], trace["x_velocity"], trace["z_velocity"]], 1)
+    contact = trace.observation("foot_1_contact") + trace.observation("foot_2_contact") > 0
+    impact = np.zeros(len(trace), bool)
+    impact[1:] = contact[1:] & ~contact[:-1]
+    error = np.abs(est - true)[~impact]
+    assert error[:, 0].max() < 0.005  # m
+    assert error[:, 1].max() < 0.03  # m/s
+    assert error[:, 2].max() < 0.1  # m/s
+    assert np.abs(est - true)[~contact, 1].mean() < 0.01  # the flight's horizontal velocity
+
+
+# ------------------------------------------------------------ paper configuration
+def test_paper_configuration_runs():
+    """``paper=True``: the controller of [Morris06] as written (every addition off) runs the
+    0.58 m/s gait of the paper for 12 running steps (figures: reports/rabbit/paper.md)."""
+    r = evaluate_expert(0.58, steps=12, seed=0, controller_kwargs={"paper": True})
+    assert r["survived"], r["termination_reason"]
+    ctrl = RabbitHZDController(RabbitRunEnv().design_constants, paper=True, speed_gain=0.3)
+    assert ctrl.paper and ctrl.speed_gain == 0.0 and ctrl.gait_window is None
+    assert ctrl.torque_saturation == ctrl.torque_limit and ctrl.stance_control == "finite_time"
+    assert set(PAPER_OFF) <= set(inspect.signature(RabbitHZDController).parameters)

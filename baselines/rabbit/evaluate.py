@@ -1,4 +1,4 @@
-"""Closed-loop evaluation of RABBIT's HZD expert on ``RabbitRun-v0`` (seed 003, Sec. 4.4).
+"""Closed-loop evaluation of RABBIT's HZD expert on ``RabbitRun-v0`` ([Morris06], Sec. 4.4).
 
 :func:`rollout` plays the expert through the suite's one episode runner
 (:func:`legged_envs.rollout.run_episode`); its per-step hook adds the controller's phase,
@@ -25,7 +25,7 @@ from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from baselines.rabbit.poincare import analyze
 from legged_envs.fileio import atomic_write_json
-from legged_envs.rabbit_run import RabbitRunEnv
+from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
 from legged_envs.rollout import Trace, run_episode
 
 #: the controller's decisions, recorded per step (1.0 in the step whose action followed one)
@@ -198,6 +198,11 @@ def saturated_fraction(trace: Trace, controller: RabbitHZDController) -> float:
     return float(np.mean(np.abs(trace.actuator_force).max(axis=1) >= controller.torque_saturation - 1e-6))
 
 
+def family_env(env_kwargs: dict[str, Any] | None = None) -> RabbitRunEnv:
+    """A RabbitRunEnv whose command range covers the whole gait family (unless ``env_kwargs`` sets one)."""
+    return RabbitRunEnv(**{"command_range": FAMILY_COMMAND_RANGE, **(env_kwargs or {})})
+
+
 def evaluate_expert(
     speed: float,
     steps: int = 201,
@@ -211,7 +216,7 @@ def evaluate_expert(
     :func:`stride_metrics` of the run (Sec. 4.4 quantities measured on the MuJoCo closed loop,
     the first two start-up strides left out), ``speed_error`` (average speed minus command) and
     ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
-    env = RabbitRunEnv(**(env_kwargs or {}))
+    env = family_env(env_kwargs)
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
     nearest = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info["design_metrics"]
     stride_time = nearest["stance_time"] + nearest["flight_time"]
@@ -249,7 +254,7 @@ def push_recovery(
     average within ``tolerance`` m/s of the speed of the three strides before the push;
     ``strides_to_recover``: strides after the push until every later stride speed is within
     2 ``tolerance`` of that pre-push speed (NaN if never)."""
-    env = RabbitRunEnv(**(env_kwargs or {}))
+    env = family_env(env_kwargs)
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
     trace = rollout(
         env, ctrl, int(round((push_time + after) / env.dt)), command=speed, seed=seed, push=(push_time, impulse)
@@ -304,7 +309,7 @@ def largest_push(
 def report_results() -> tuple[dict[str, Any], Trace]:
     """The RabbitRun-v0 section of the suite's reports (``legged-evaluate``; ``legged-benchmark
     --extra``), rendered by ``train/gait_plots/rabbit_run.py``: the expert at 0.58 m/s (the
-    seed's gait; the slowest shipped gait if there is none) for 1500 steps from seed 0, its
+    gait of [Morris06]; the slowest shipped gait if there is none) for 1500 steps from seed 0, its
     Sec. 4.4 quantities next to the design model's, and the Poincaré analysis (6 strides) of
     the expert and of the HZD controller alone (speed regulator off, with the 9-D Jacobian).
 
@@ -370,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steps < 3:
         ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
     env_kwargs = {"torso_mass": args.torso_mass}
-    env = RabbitRunEnv(**(env_kwargs or {}))
+    env = family_env(env_kwargs)
     shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
     env.close()
     speeds = args.speeds or shipped

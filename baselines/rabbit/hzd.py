@@ -1,6 +1,6 @@
-"""HZD running controller for RABBIT (seed 003, Sec. 3), the expert of ``RabbitRun-v0``.
+"""HZD running controller for RABBIT ([Morris06], Sec. 3), the expert of ``RabbitRun-v0``.
 
-Equation numbers refer to seed 003 (Morris, Westervelt, Chevallereau, Buche, Grizzle,
+Equation numbers refer to [Morris06] (Morris, Westervelt, Chevallereau, Buche, Grizzle,
 "Achieving Bipedal Running with RABBIT: Six Steps toward Infinity", 2006).
 
 Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
@@ -15,12 +15,13 @@ Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
   The outputs are zeroed by input-output linearization on the model's dynamics
   (``mj_fullM``/``qfrc_bias`` of the controller's own copy of the MuJoCo model, the stance foot
   held as a holonomic constraint), ``y'' = v`` with a high-gain PD or the finite-time
-  controller of Bhat and Bernstein (ref. [1] of the seed). Takeoff is the control decision
-  ``theta_s = theta_s^-`` (Sec. 3.6).
+  controller of Bhat and Bernstein ([Morris06] ref. [1]; the paper's choice, ``stance_control=
+  "finite_time"``). Takeoff is the control decision ``theta_s = theta_s^-`` (Sec. 3.6).
 * **Flight** (Sec. 3.4): time-scaled virtual constraints (eqs. 10b, 14, 15),
   ``theta_f = t_f / T_f``, with the flight time ``T_f`` estimated at takeoff by eq. (17) from the
   centre of mass height and vertical velocity at takeoff and the design landing height
-  ``y_{cm,f}^{-*}``; input-output linearization of the free-flight dynamics.
+  ``y_{cm,f}^{-*}``; input-output linearization of the free-flight dynamics, ``y'' = v`` with a
+  PD (exponential convergence, as Sec. 3.4 asks).
 * **Takeoff update** (eq. 17, Sec. 3.6): ``a_f`` is set at takeoff; the first two control
   points continue the measured joint positions and velocities (on the periodic orbit these
   equal a_{f,0}^*, a_{f,1}^* of eq. (22)), the others are the design values.
@@ -29,25 +30,33 @@ Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
   post-impact configuration), the remaining coefficients at their design values, so that the
   stance constraints hold at the start of stance.
 
-Additions to the paper's controller, needed in MuJoCo and documented where they act:
+Additions to the paper's controller, needed in MuJoCo and documented where they act
+(``paper=True`` turns every one off, :data:`PAPER_OFF`: the paper's controller as written):
 
-* the (soft, ~2 ms) impact is sampled after it is over: from touchdown until the landing foot
-  has stopped (boom hip velocity + leg kinematics, at most 5 control periods) the last flight
-  torque is held, then eq. (16) is applied to the measured post-impact state;
+* the (soft, ~2 ms) impact is sampled after it is over: for ``impact_hold_steps`` control
+  periods after touchdown (default 1) the last flight torque is held, then eq. (16) is applied
+  to the measured post-impact state;
 * ``landing_velocity_update`` (default on): a_{s,1} is matched to the measured post-impact
   velocity as well, so that ydot = 0 at the start of stance (eq. 16 keeps a_{s,1}^*);
-* past the planned flight time the flight constraints continue along the landing direction;
+* ``flight_overrun`` (default on): past the planned flight time the flight constraints continue
+  along the landing direction (off: theta_f stops at 1 and h_{d,f}(1) is held);
 * a stride-to-stride speed regulator (``speed_gain``): foot placement, the landing hip moved
-  forward in proportion to the last stride's speed excess (at 0.58 m/s the HZD controller
-  alone is slowly unstable in MuJoCo; with the regulator it converges: :mod:`baselines.rabbit.poincare`);
+  forward in proportion to the last stride's speed excess over the gait's speed (at 0.58 m/s the
+  HZD controller alone is slowly unstable in MuJoCo; with the regulator it converges:
+  :mod:`baselines.rabbit.poincare`);
+* a gait schedule for speed changes (``gait_window``): the next stride's gait is never more
+  than ``gait_window`` m/s slower than the stride just run, so a slow-down passes through the
+  gaits in between while the regulator brings the speed down (:meth:`_pick_gait`; measured:
+  ``python -m baselines.rabbit.transitions``);
 * ``torque_saturation`` (default 100 N m, the design limit of Sec. 4.4; the actuators take
   150 N m): the commanded torque is clipped there, which acts only in the landing transient.
 
 The controller reads only the observation (joint encoders, torso angle and rate, foot contact
-switches, command). Its model copy (compiled from the environment's XML with the same
-keywords) supplies the mass matrix, bias forces and kinematics; base velocities are not read:
-in stance they follow from the fixed stance foot, in flight they do not enter the joint
-dynamics (Galilean invariance).
+switches, command, and the on-board estimate of the hip's forward velocity, for the speed
+regulator). Its model copy (compiled from the environment's XML with the same keywords)
+supplies the mass matrix, bias forces and kinematics; base velocities are not read: in stance
+they follow from the fixed stance foot, in flight they do not enter the joint dynamics
+(Galilean invariance).
 
 **Measured** (``python -m baselines.rabbit.evaluate``, 201 running steps per run, seeds 0-2, every
 shipped gait of the 12 kg and the 17 kg families): no falls; average speed within 0.02 m/s of
@@ -69,10 +78,24 @@ from baselines.rabbit.dynamics import C_THETA, SWAP_Q, SWAP_U, RabbitDynamics
 from baselines.rabbit.gaits import Gait, interpolate_gait, load_gaits, model_key
 from legged_envs.rabbit_run import StanceFoot
 
+#: the keyword values of the paper's controller as written (``paper=True``): every addition off
+#: (no impact hold, eq. (16) as written, theta_f ending at 1, no speed regulator, the actuators'
+#: torque limit, no gait schedule) and the finite-time stance law of Sec. 3.3
+PAPER_OFF: dict[str, Any] = {
+    "stance_control": "finite_time",
+    "impact_hold_steps": 0,
+    "landing_velocity_update": False,
+    "flight_overrun": False,
+    "speed_gain": 0.0,
+    "torque_saturation": None,
+    "gait_window": None,
+}
+
 
 def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> np.ndarray:
-    """v for y'' = v: high-gain PD (Kp = 1/eps^2, Kd = 2/eps) or the finite-time controller
-    psi_alpha of Bhat and Bernstein (seed ref. [1]), scaled by eps as in Westervelt et al."""
+    """v for y'' = v: high-gain PD (Kp = 1/eps^2, Kd = 2/eps, ``kind="pd"``) or the finite-time
+    controller psi_alpha of Bhat and Bernstein ([Morris06] ref. [1], ``kind="finite_time"``), scaled by
+    eps as in Westervelt et al."""
     if kind == "pd":
         return -y / eps**2 - 2.0 * dy / eps
     x1, x2 = y, eps * dy
@@ -82,7 +105,7 @@ def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> 
 
 
 class RabbitHZDController(Controller):
-    """The HZD running controller of seed 003 (Sec. 3) for ``RabbitRunEnv``.
+    """The HZD running controller of [Morris06] (Sec. 3) for ``RabbitRunEnv``.
 
     Public state for tests and plots: ``phase`` ("stance" or "flight"), ``stance_leg`` (0 for
     leg 1, 1 for leg 2), ``y`` and ``dy`` (the virtual-constraint output of the last step),
@@ -98,19 +121,36 @@ class RabbitHZDController(Controller):
         self,
         design_constants: dict[str, Any],
         gaits: list[Gait] | None = None,
+        *,
+        paper: bool = False,
         eps_stance: float = 0.04,
         eps_flight: float = 0.04,
-        output_control: str = "pd",
+        stance_control: str = "pd",
         finite_time_alpha: float = 0.9,
         gait_file: str | None = None,
-        max_impact_steps: int = 5,
-        impact_end_speed: float = 0.1,
+        impact_hold_steps: int = 1,
         landing_velocity_update: bool = True,
+        flight_overrun: bool = True,
         speed_gain: float = 0.15,
         max_speed_bias: float = 0.15,
         torque_saturation: float | None = 100.0,
+        gait_window: float | None = 0.15,
     ):
         super().__init__(design_constants)
+        self.paper = bool(paper)
+        if self.paper:
+            stance_control, impact_hold_steps, landing_velocity_update = (
+                PAPER_OFF[k] for k in ("stance_control", "impact_hold_steps", "landing_velocity_update")
+            )
+            flight_overrun, speed_gain, torque_saturation, gait_window = (
+                PAPER_OFF[k] for k in ("flight_overrun", "speed_gain", "torque_saturation", "gait_window")
+            )
+        if stance_control not in ("pd", "finite_time"):
+            raise ValueError(f"stance_control must be 'pd' or 'finite_time'; got {stance_control!r}")
+        if not (isinstance(impact_hold_steps, int | np.integer) and impact_hold_steps >= 0):
+            raise ValueError(
+                f"impact_hold_steps must be a whole number of control periods >= 0; got {impact_hold_steps!r}"
+            )
         c = self.constants
         self.dyn = RabbitDynamics(
             c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
@@ -119,13 +159,16 @@ class RabbitHZDController(Controller):
         self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
         self.eps_stance = float(eps_stance)
         self.eps_flight = float(eps_flight)
-        self.output_control = output_control
+        self.stance_control = stance_control
         self.alpha_ft = float(finite_time_alpha)
-        self.max_impact_steps = int(max_impact_steps)
+        self.impact_hold_steps = int(impact_hold_steps)
         self.landing_velocity_update = bool(landing_velocity_update)
+        self.flight_overrun = bool(flight_overrun)
         self.speed_gain = float(speed_gain)
         self.max_speed_bias = float(max_speed_bias)
-        self.impact_end_speed = float(impact_end_speed)
+        if gait_window is not None and not gait_window > 0:
+            raise ValueError(f"gait_window must be a positive number of m/s or None; got {gait_window!r}")
+        self.gait_window = None if gait_window is None else float(gait_window)
         self.torque_limit = float(c["torque_limit"])
         # the gaits are designed under 100 N m (Sec. 4.4) while the actuators take 150 N m; the
         # landing transient (soft impact, leg exchange) can ask for more than the design limit
@@ -140,7 +183,7 @@ class RabbitHZDController(Controller):
         self._i_posture = ix.span("pitch", "knee_2")
         self._i_rates = ix.span("pitch_rate", "knee_2_rate")
         self._i_hip_height = ix["hip_height"]
-        self._i_hip_velocity = ix.span("hip_forward_velocity", "hip_vertical_velocity")
+        self._i_hip_forward_velocity = ix["hip_forward_velocity"]
         self._i_contact = ix.span("foot_1_contact", "foot_2_contact")
         self._i_command = ix["command_forward_speed"]
         self.reset()
@@ -249,21 +292,40 @@ class RabbitHZDController(Controller):
         self.t_flight = 0.0
         self.phase = "flight"
 
-    def _pick_gait(self, command: float) -> None:
-        """Gait for the next stride: the shipped family interpolated at the command."""
-        self.gait = interpolate_gait(self.gaits, float(command))
+    def _stride_speed(self) -> float | None:
+        """The last stride's speed: the hip's forward velocity (observation) averaged over it."""
+        return self._stride_speed_sum / self._stride_samples if self._stride_samples >= 10 else None
 
-    def _stride_speed_update(self, command: float) -> None:
+    def _pick_gait(self, command: float) -> None:
+        """Gait for the next stride: the shipped family interpolated at the command (the gait
+        schedule of the transitions between gaits, an addition to the paper's controller): with
+        ``gait_window``, never more than ``gait_window`` m/s below the last stride's speed.
+
+        A gait's stance constraints act from the post-impact state of the stride before; a gait
+        much slower than the robot runs asks the torso (unactuated) to turn back further than the
+        saturated torque can in one stance, the outputs are not zeroed by takeoff, and the robot
+        lands short and falls or stops (measured, ``python -m baselines.rabbit.transitions``).
+        Slowing down therefore passes through the gaits in between, one stride after the other,
+        while the speed regulator (:meth:`_stride_speed_update`) brings the speed to each;
+        speeding up needs no such schedule (every step up measured converges)."""
+        target = float(command)
+        v_stride = self._stride_speed()
+        if self.gait_window is not None and v_stride is not None:
+            target = max(target, v_stride - self.gait_window)
+        self.gait = interpolate_gait(self.gaits, target)
+
+    def _stride_speed_update(self) -> None:
         """Stride-to-stride speed correction (an addition to the paper's controller): the
         landing posture of the next flight (the swing hip's final Bézier points, a_{f,M-1},
         a_{f,M}) is moved forward by ``speed_gain`` rad per m/s of the last stride's speed
-        excess (boom hip velocity averaged over the stride), bounded by ``max_speed_bias`` rad:
-        foot placement as in Raibert's speed control. Proportional only: a persistent
-        placement offset already changes the speed stride after stride (the plant integrates)."""
-        if self._stride_samples >= 10:
-            v_stride = self._stride_speed_sum / self._stride_samples
+        excess over the speed of the gait now in use (hip velocity averaged over the stride),
+        bounded by ``max_speed_bias`` rad: foot placement as in Raibert's speed control.
+        Proportional only: a persistent placement offset already changes the speed stride after
+        stride (the plant integrates)."""
+        v_stride = self._stride_speed()
+        if v_stride is not None:
             self.speed_bias = float(
-                np.clip(self.speed_gain * (v_stride - command), -self.max_speed_bias, self.max_speed_bias)
+                np.clip(self.speed_gain * (v_stride - self.gait.speed), -self.max_speed_bias, self.max_speed_bias)
             )
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
@@ -272,9 +334,8 @@ class RabbitHZDController(Controller):
     def act(self, observation: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float64)
         contact = obs[self._i_contact] > 0.5
-        hip_velocity = obs[self._i_hip_velocity]  # boom: hip forward and vertical velocity
         command = float(obs[self._i_command])
-        self._stride_speed_sum += float(hip_velocity[0])
+        self._stride_speed_sum += float(obs[self._i_hip_forward_velocity])  # the on-board estimate
         self._stride_samples += 1
         if self.gait is None:  # first call of an episode: start in stance on the loaded foot
             self.stance_leg = 0 if contact[0] or not contact[1] else 1
@@ -288,16 +349,15 @@ class RabbitHZDController(Controller):
                 # (soft, few-millisecond) impact is over, from the post-impact configuration
                 self.stance_leg = swing
                 self.events.append((self.time, "landing"))
-                self._stride_speed_update(command)
                 self._pick_gait(command)
+                self._stride_speed_update()
                 self.phase = "stance"
                 self._impact_steps = 0
         q, qd = self.relabeled_state(obs)
         if self._impact_steps is not None:
             # impact in progress: the rigid model treats it as instantaneous; hold the last
-            # torque until the landing foot has stopped (boom hip velocity + leg kinematics)
-            v_foot = hip_velocity + self.stance_foot.jacobian(q)[:, 2:] @ qd[2:]
-            if self._impact_steps < self.max_impact_steps and np.hypot(*v_foot) > self.impact_end_speed:
+            # torque for impact_hold_steps control periods, then apply eq. (16)
+            if self._impact_steps < self.impact_hold_steps:
                 self._impact_steps += 1
                 self.time += self.dt
                 return self.ctrl_to_action(self.last_u)
@@ -332,7 +392,7 @@ class RabbitHZDController(Controller):
         self.y = q[3:7] - hd
         self.dy = qd[3:7] - dhd * th_dot
         self.theta = th
-        v = output_feedback(self.y, self.dy, self.eps_stance, self.output_control, self.alpha_ft)
+        v = output_feedback(self.y, self.dy, self.eps_stance, self.stance_control, self.alpha_ft)
         _, u, _ = self.dyn.stance_solve(q, qd, v, hd, dhd, ddhd)
         return u
 
@@ -343,6 +403,8 @@ class RabbitHZDController(Controller):
         if s < 1.0:
             b, db, ddb = bezier_eval(a["coeffs"], s)
             hd, dhd, ddhd = b, db / t_f, ddb / t_f**2
+        elif not self.flight_overrun:  # theta_f = t_f / T_f ends at 1 (eq. 15): hold h_{d,f}(1)
+            hd, dhd, ddhd = a["alpha"][:, -1], np.zeros(4), np.zeros(4)
         else:
             # past the planned landing (the ground is not there yet): continue along the
             # landing direction at the landing rate h'(1), so that the foot keeps approaching
@@ -357,6 +419,6 @@ class RabbitHZDController(Controller):
         self.y = q[3:7] - hd
         self.dy = qd[3:7] - dhd
         self.theta = min(s, 1.0)
-        v = output_feedback(self.y, self.dy, self.eps_flight, self.output_control, self.alpha_ft)
+        v = output_feedback(self.y, self.dy, self.eps_flight)  # exponential in flight (Sec. 3.4)
         _, u = self.dyn.flight_solve(q, qd, ddhd + v)
         return u
