@@ -310,8 +310,9 @@ def report_results() -> tuple[dict[str, Any], Trace]:
     """The RabbitRun-v0 section of the suite's reports (``legged-evaluate``; ``legged-benchmark
     --extra``), rendered by ``train/gait_plots/rabbit_run.py``: the expert at 0.58 m/s (the
     gait of [Morris06]; the slowest shipped gait if there is none) for 1500 steps from seed 0, its
-    Sec. 4.4 quantities next to the design model's, and the Poincaré analysis (6 strides) of
-    the expert and of the HZD controller alone (speed regulator off, with the 9-D Jacobian).
+    Sec. 4.4 quantities next to the design model's, and the Poincaré analysis
+    (:func:`~baselines.rabbit.poincare.analyze`) of the expert and of the paper's controller
+    (``paper=True``: every addition off; with the 9-D Jacobian).
 
     Returns the JSON-able results (``speed``, ``closed_loop`` (:func:`stride_metrics`),
     ``design`` (the gait's design metrics), ``saturated_share``, ``poincare_expert``
@@ -326,8 +327,8 @@ def report_results() -> tuple[dict[str, Any], Trace]:
     speed = 0.58 if any(abs(g.speed - 0.58) < 1e-3 for g in ctrl.gaits) else ctrl.gaits[0].speed
     trace = rollout(env, ctrl, 1500, command=speed, seed=0)
     design = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info.get("design_metrics", {})
-    expert = analyze(env, RabbitHZDController(constants), speed, n_strides=6, with_jacobian=False)
-    hzd = analyze(env, RabbitHZDController(constants, speed_gain=0.0), speed, n_strides=6)
+    expert = analyze(env, RabbitHZDController(constants), speed, with_jacobian=False)
+    hzd = analyze(env, RabbitHZDController(constants, paper=True), speed)
     env.close()
     results = {
         "speed": float(speed),
@@ -352,10 +353,11 @@ def report_results() -> tuple[dict[str, Any], Trace]:
 
 
 def _evaluate_job(args: tuple) -> dict[str, Any]:
-    kind, speed, seed, steps, env_kwargs = args
+    kind, speed, seed, steps, env_kwargs, ctrl_kwargs = args
     if kind == "run":
-        return evaluate_expert(speed, steps=steps, seed=seed, env_kwargs=env_kwargs)
-    return {"command": speed, "seed": seed, "direction": kind, **largest_push(speed, kind, seed, env_kwargs=env_kwargs)}
+        return evaluate_expert(speed, steps=steps, seed=seed, env_kwargs=env_kwargs, controller_kwargs=ctrl_kwargs)
+    push = largest_push(speed, kind, seed, env_kwargs=env_kwargs, controller_kwargs=ctrl_kwargs)
+    return {"command": speed, "seed": seed, "direction": kind, **push}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -369,6 +371,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--push-speeds", type=float, nargs="*", default=[], help="commands at which to find the largest pushes (seed 0)"
     )
+    ap.add_argument("--paper", action="store_true", help="the paper's controller (paper=True: every addition off)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
@@ -379,12 +382,14 @@ def main(argv: list[str] | None = None) -> int:
     shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
     env.close()
     speeds = args.speeds or shipped
-    jobs = [("run", v, s, args.steps, env_kwargs) for v in speeds for s in args.seeds]
-    jobs += [(d, v, 0, 0, env_kwargs) for v in args.push_speeds for d in (1.0, -1.0)]
+    ctrl_kwargs = {"paper": True} if args.paper else {}
+    jobs = [("run", v, s, args.steps, env_kwargs, ctrl_kwargs) for v in speeds for s in args.seeds]
+    jobs += [(d, v, 0, 0, env_kwargs, ctrl_kwargs) for v in args.push_speeds for d in (1.0, -1.0)]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_evaluate_job, jobs))
     runs = [r for r in results if "survived" in r]
-    print(f"RabbitRun-v0 expert, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
+    who = "the paper's controller (paper=True)" if args.paper else "expert"
+    print(f"RabbitRun-v0 {who}, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
     print()
     print(
         "| command (m/s) | runs without fall | steps | speed error (m/s) | flight fraction | peak torque (N m) "

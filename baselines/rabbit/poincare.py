@@ -10,11 +10,15 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
 * :meth:`ClosedLoop.return_map` restarts the simulation at a section point (stance foot on the floor,
   base velocity from the fixed foot) with the controller just before its takeoff decision, runs
   one step (flight, landing, stance) and returns the next section point.
-* :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes forward
-  finite differences in the 9 coordinates of the section (the pitch is solved from
-  ``theta_s = theta_s^-``); its eigenvalues decide local exponential stability.
+* :func:`fixed_point` iterates the map from the running gait; :func:`jacobian` takes central
+  differences in the 9 coordinates of the section (the pitch is solved from
+  ``theta_s = theta_s^-``) at the fixed point refined by Newton steps (:func:`analyze`); its
+  eigenvalues decide local exponential stability. This is the one 9-D figure of the project
+  (``python -m baselines.rabbit.poincare`` and the suite's reports both call :func:`analyze`), for
+  the paper's controller (``paper=True``, whose return map depends on the section point only).
 * :func:`natural_restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma =
-  angular momentum about the stance foot, as in Fig. 2) at successive takeoffs of
+  angular momentum of the whole robot about the stance foot, kg m^2/s, as in Fig. 2; zeta in
+  (kg m^2/s)^2, the kinetic-energy-like coordinate of the zero dynamics) at successive takeoffs of
   uninterrupted runs launched faster and slower than the gait, giving pairs
   ``zeta_{k+1} = rho(zeta_k)`` and the slope at the fixed point (used for the reported slope);
   :func:`restricted_map` does the same by restarting at section points with the fixed
@@ -35,9 +39,19 @@ from baselines.rabbit.dynamics import C_THETA
 from baselines.rabbit.gaits import Gait, load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.fileio import atomic_write_json
-from legged_envs.rabbit_run import RabbitRunEnv
+from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
 
-SECTION_PERTURB = np.array([5e-3] * 5 + [2e-2] * 5)
+#: central-difference steps of the 9-D Jacobian (pitch, q_b; their rates): 0.01 rad, 0.04 rad/s.
+#: The map is sampled at the 2 ms control period (the landing is detected at a control step), so a
+#: restart at a section point reproduces the uninterrupted run only to ~0.01 rad/s; steps of
+#: 0.0025 rad / 0.01 rad/s gave a spectral radius of 1.17 and 0.005 / 0.02 (the old forward
+#: differences' steps) 0.90, steps of 0.01 / 0.04 and 0.015 / 0.06 both 1.103 (paper's controller,
+#: 0.58 m/s, 12 kg): the smallest steps above that jitter
+SECTION_STEP = np.array([1e-2] * 5 + [4e-2] * 5)
+#: strides run from the launch state before the fixed point is refined (every figure of the analysis)
+N_STRIDES = 8
+#: Newton iterations refining the fixed point, each with a fresh Jacobian
+N_NEWTON = 2
 
 
 class ClosedLoop:
@@ -149,23 +163,22 @@ def section_point(z: np.ndarray, theta_minus: float) -> np.ndarray:
     return np.concatenate([[pitch], qb, z[4:]])
 
 
-def jacobian(
-    loop: ClosedLoop, xs_star: np.ndarray, gait: Gait, theta_minus: float, p_star: np.ndarray | None = None
-) -> np.ndarray:
-    """Forward finite-difference Jacobian of the return map on the 9-D section."""
-    z0 = section_coordinates(xs_star)
-    if p_star is None:
-        p_star = loop.return_map(xs_star, gait)
-    f0 = section_coordinates(p_star)
-    steps = np.concatenate([SECTION_PERTURB[1:5], SECTION_PERTURB[5:]])
+def jacobian(loop: ClosedLoop, xs: np.ndarray, gait: Gait, theta_minus: float) -> np.ndarray:
+    """Central-difference Jacobian of the return map on the 9-D section at ``xs``
+    (steps :data:`SECTION_STEP`)."""
+    z0 = section_coordinates(xs)
+    steps = np.concatenate([SECTION_STEP[1:5], SECTION_STEP[5:]])
     jac = np.zeros((9, 9))
     for k in range(9):
-        zp = z0.copy()
-        zp[k] += steps[k]
-        fp = loop.return_map(section_point(zp, theta_minus), gait)
-        if fp is None:
-            raise RuntimeError(f"perturbation {k} of the section fell")
-        jac[:, k] = (section_coordinates(fp) - f0) / steps[k]
+        images = []
+        for sign in (1.0, -1.0):
+            z = z0.copy()
+            z[k] += sign * steps[k]
+            image = loop.return_map(section_point(z, theta_minus), gait)
+            if image is None:
+                raise RuntimeError(f"perturbation {k} of the section fell")
+            images.append(section_coordinates(image))
+        jac[:, k] = (images[0] - images[1]) / (2.0 * steps[k])
     return jac
 
 
@@ -205,33 +218,36 @@ def restricted_map(
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
-def analyze(
-    env: Any, controller: RabbitHZDController, command: float, n_strides: int = 8, with_jacobian: bool = True
-) -> dict[str, Any]:
+def analyze(env: Any, controller: RabbitHZDController, command: float, with_jacobian: bool = True) -> dict[str, Any]:
     """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop.
 
-    The fixed point is approached by running ``n_strides`` steps from the launch state, then
-    refined by one Newton step with the finite-difference Jacobian."""
+    The fixed point is approached by running :data:`N_STRIDES` steps from the launch state; with
+    ``with_jacobian`` it is refined by :data:`N_NEWTON` Newton steps on the 9-D section, each with
+    the central-difference Jacobian (:func:`jacobian`) at the current point, and the eigenvalues
+    are those of the Jacobian at the refined point. The 9-D map is a function of the section point
+    only for a controller without memory across strides: use it with ``paper=True`` (the speed
+    regulator and the gait schedule remember the last stride's speed)."""
     loop = ClosedLoop(env, controller, command)
-    x0, pts = fixed_point(loop, n_strides)
+    x0, pts = fixed_point(loop, N_STRIDES)
     gait = controller.gait
     th_minus = gait.theta_minus
     out: dict[str, Any] = {"convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
     xs_star = x0
     out["fixed_point_residual"] = float(np.abs(pts[-1] - pts[-2]).max())
     if with_jacobian:
-        p0 = loop.return_map(x0, gait)
-        if p0 is None:
-            raise RuntimeError("the return map from the approximate fixed point fell")
-        jac = jacobian(loop, x0, gait, th_minus, p0)
-        z0 = section_coordinates(x0)
-        dz = np.linalg.solve(np.eye(9) - jac, section_coordinates(p0) - z0)
-        x1 = section_point(z0 + dz, th_minus)
-        p1 = loop.return_map(x1, gait)
-        xs_star, p_star = x0, p0
-        if p1 is not None and np.abs(p1 - x1).max() < np.abs(p0 - x0).max():
-            xs_star, p_star = x1, p1
-        out["fixed_point_residual"] = float(np.abs(p_star - xs_star).max())
+        for _ in range(N_NEWTON):
+            image = loop.return_map(xs_star, gait)
+            if image is None:
+                raise RuntimeError("the return map from the approximate fixed point fell")
+            jac = jacobian(loop, xs_star, gait, th_minus)
+            z = section_coordinates(xs_star)
+            z = z + np.linalg.solve(np.eye(9) - jac, section_coordinates(image) - z)
+            xs_star = section_point(z, th_minus)
+        image = loop.return_map(xs_star, gait)
+        if image is None:
+            raise RuntimeError("the return map from the refined fixed point fell")
+        jac = jacobian(loop, xs_star, gait, th_minus)
+        out["fixed_point_residual"] = float(np.abs(image - xs_star).max())
         out["jacobian"] = jac
         out["eigenvalues"] = np.linalg.eigvals(jac)
         out["spectral_radius"] = float(np.abs(out["eigenvalues"]).max())
@@ -276,17 +292,16 @@ def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "")
 
 
 def _analyze_job(args: tuple) -> dict[str, Any]:
-    speed, torso_mass, regulator = args
-    env = RabbitRunEnv(torso_mass=torso_mass)
-    kwargs = {} if regulator else {"speed_gain": 0.0}
-    ctrl = RabbitHZDController(env.design_constants, **kwargs)
+    speed, torso_mass, paper = args
+    env = RabbitRunEnv(torso_mass=torso_mass, command_range=FAMILY_COMMAND_RANGE)
+    ctrl = RabbitHZDController(env.design_constants, paper=paper)
     try:
-        res = analyze(env, ctrl, speed, n_strides=8, with_jacobian=not regulator)
+        res = analyze(env, ctrl, speed, with_jacobian=paper)
         res["error"] = None
     except RuntimeError as exc:  # a closed loop that falls has no fixed point to report
         res = {"error": str(exc)}
     env.close()
-    res.update(speed=speed, torso_mass=torso_mass, regulator=regulator)
+    res.update(speed=speed, torso_mass=torso_mass, paper=paper)
     return res
 
 
@@ -302,20 +317,20 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     key = model_key({"torso_mass": args.torso_mass, "rotor_inertia": True, "joint_friction": False})
     speeds = args.speeds or sorted({round(g.speed, 3) for g in load_gaits(None, key)})
-    jobs = [(v, args.torso_mass, reg) for v in speeds for reg in (True, False)]
+    jobs = [(v, args.torso_mass, paper) for v in speeds for paper in (False, True)]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_analyze_job, jobs))
     published = {0.5: 0.695, 0.58: 0.67, 0.75: 0.708, 1.0: 0.729, 1.25: 0.754, 1.5: 0.785}
     print(f"Poincaré map of the RabbitRun-v0 closed loop, torso {args.torso_mass} kg (section: takeoff)")
     print()
     print(
-        "| speed (m/s) | zeta* | slope, expert | slope, HZD alone | spectral radius, HZD alone (9-D) "
-        "| published slope |"
+        "| speed (m/s) | zeta* ((kg m^2/s)^2) | slope, expert | slope, paper's controller "
+        "| spectral radius, paper's controller (9-D) | published slope |"
     )
     print("|---|---|---|---|---|---|")
     for v in speeds:
-        exp = next(r for r in results if r["speed"] == v and r["regulator"])
-        hzd = next(r for r in results if r["speed"] == v and not r["regulator"])
+        exp = next(r for r in results if r["speed"] == v and not r["paper"])
+        hzd = next(r for r in results if r["speed"] == v and r["paper"])
 
         def f(r, k):
             return f"{r[k]:.3f}" if r.get(k) is not None and np.isfinite(r[k]) else (r["error"] or "-")
@@ -332,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
             args.plots.mkdir(parents=True, exist_ok=True)
             plot_restricted_map(exp, args.plots / f"rabbit_poincare_{v:.2f}.png", title=f"expert, {v} m/s")
     if args.out is not None:
-        keep = ("speed", "torso_mass", "regulator", "error", "zeta_star", "rho_slope", "spectral_radius")
+        keep = ("speed", "torso_mass", "paper", "error", "zeta_star", "rho_slope", "spectral_radius")
         rows = [
             {k: r.get(k) for k in keep} | {"eigenvalues_abs": np.abs(r.get("eigenvalues", [])).tolist()}
             for r in results

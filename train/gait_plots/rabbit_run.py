@@ -145,8 +145,8 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
         "",
     ]
     # the expert (HZD + stride-to-stride speed regulator): fixed point and restricted map from
-    # uninterrupted runs; the paper's HZD controller alone (regulator off): the same plus the
-    # finite-difference Jacobian of the 9-D return map
+    # uninterrupted runs; the paper's controller (paper=True, every addition off): the same plus
+    # the central-difference Jacobian of the 9-D return map at the Newton-refined fixed point
     res, res_hzd = results["poincare_expert"], results["poincare_hzd"]
     restricted = {k: np.asarray(v) for k, v in res["restricted_map"].items()}
     plot_restricted_map({**res, "restricted_map": restricted}, out_dir / "rabbit_poincare.png", f"expert, {speed} m/s")
@@ -155,18 +155,18 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
     lines += [
         "### Poincaré map of the simulated closed loop (section: takeoff, theta_s = theta_s^-)",
         "",
-        "| | expert (HZD + speed regulator) | HZD controller alone |",
+        "| | expert (HZD + additions) | paper's controller (paper=True) |",
         "|---|---|---|",
         f"| zeta* = sigma^2/2 ((kg m^2/s)^2) | {res['zeta_star']:.1f} | {res_hzd['zeta_star']:.1f} |",
         f"| slope d rho / d zeta at zeta* (uninterrupted runs) | {res.get('rho_slope', nan):.3f} | "
         f"{res_hzd.get('rho_slope', nan):.3f} |",
         f"| slope from restarts at section points | - | {res_hzd.get('rho_slope_restart', nan):.3f} |",
-        f"| spectral radius of the 9-D Jacobian (finite differences, restarts) | - | "
+        f"| spectral radius of the 9-D Jacobian (central differences, restarts) | - | "
         f"{res_hzd['spectral_radius']:.3f} |",
         "",
         "Comparison: [Morris06] reports zeta* = 303 and slope 0.67 at 0.58 m/s (its model); IJRR 2005 "
         "(17 kg torso, rigid impacts) 0.695 at 0.5 m/s ... 0.785 at 1.5 m/s.",
-        "Eigenvalue magnitudes (HZD alone): " + ", ".join(f"{v:.3f}" for v in eig[:5]) + ".",
+        "Eigenvalue magnitudes (paper's controller): " + ", ".join(f"{v:.3f}" for v in eig[:5]) + ".",
         "",
         "![restricted Poincaré map](rabbit_poincare.png)",
         "",
