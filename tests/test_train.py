@@ -321,6 +321,20 @@ def test_shipped_hyperparams_are_valid_for_every_env_and_mode():
                 assert isinstance(hyperparams.eval_policy_kwargs(hp["policy_kwargs"]), dict)
 
 
+def test_tuned_ppo_entries_cover_every_env_and_mode_and_are_valid():
+    """train/hyperparams/ppo-tuned.yml (written by legged-tune) holds an exact entry per robot and mode,
+    each valid for PPO and readable with --hyperparams (no fallback to a default entry)."""
+    path = hyperparams.default_hyperparams_file("ppo").with_name("ppo-tuned.yml")
+    cls = hyperparams.algorithms()["ppo"]
+    for env_id in ENV_IDS:
+        for residual in (False, True):
+            hp, key = hyperparams.hyperparams_entry(path, env_id, residual, allow_default=False)
+            assert key == (f"{env_id}-residual" if residual else env_id)
+            hyperparams.validate_hyperparams(hp, "ppo", cls)
+            assert ("residual_scale" in hp) is residual
+            assert isinstance(hyperparams.eval_policy_kwargs(hp["policy_kwargs"]), dict)
+
+
 def test_console_script_is_declared():
     text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
     assert 'legged-train = "train.train:main"' in text
