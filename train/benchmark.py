@@ -486,14 +486,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="play the episodes as Ray tasks (the cluster extra): on the cluster at ADDRESS, else at "
         "RAY_ADDRESS, else on a local Ray; the numbers are the same as without",
     )
-    parser.add_argument(
-        "--report-from",
-        type=Path,
-        default=None,
-        metavar="RESULTS_JSON",
-        help="re-render report.md and plots from a results.json (into its folder) without running "
-        "episodes; the other options are then ignored",
-    )
+    reporting.add_report_from_option(parser)
     return parser
 
 

@@ -172,14 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--video-seconds", type=float, default=3.0, help="video length; 0 disables the video")
     parser.add_argument("--output", type=Path, default=Path("results/experts"), help="output folder")
-    parser.add_argument(
-        "--report-from",
-        type=Path,
-        default=None,
-        metavar="RESULTS_JSON",
-        help="re-render report.md and plots from a results.json (into its folder) without running "
-        "episodes; the other options are then ignored",
-    )
+    reporting.add_report_from_option(parser)
     return parser
 
 

@@ -84,6 +84,18 @@ def write_results(output: Path, results: dict[str, Any]) -> Path:
     return path
 
 
+def add_report_from_option(parser: Any) -> None:
+    """The ``--report-from RESULTS_JSON`` option of the report commands."""
+    parser.add_argument(
+        "--report-from",
+        type=Path,
+        default=None,
+        metavar="RESULTS_JSON",
+        help="re-render report.md and plots from a results.json (into its folder) without running "
+        "episodes; the other options are then ignored",
+    )
+
+
 def results_for(args: Any, compute: Any, program: str) -> tuple[dict[str, Any], Path]:
     """``(results, output folder)`` of a report command: read from ``args.report_from`` when given,
     else computed by ``compute(args)``, written to ``args.output`` and read back, so that a report is
