@@ -38,7 +38,8 @@ OBSERVATION_NAMES = (
     "command_forward_speed",
 )
 JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
-_STATIC_PENETRATION = 4e-5
+#: m, the stance foot's penetration into the floor at rest (~ g tau^2 of the contact)
+STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
 CONTACT_THRESHOLD = 5.0
 #: the commands the expert's gait family covers (m/s, 12 and 17 kg torso): ``command_range`` for it
@@ -493,7 +494,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
         qvel[3:7] += self.np_random.uniform(-noise, noise, size=4)
         # re-place the stance foot after the noise so that it neither floats nor sinks: it rests
         # at the contact's static penetration (~ g tau^2, 0.04 mm)
-        qpos = self._stance_foot.place(qpos, _STATIC_PENETRATION)
+        qpos = self._stance_foot.place(qpos, STATIC_PENETRATION)
         self.set_state(qpos, qvel)
         self._start_estimate(qpos, qvel)
         return self._get_obs()

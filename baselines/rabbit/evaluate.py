@@ -25,7 +25,7 @@ from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from baselines.rabbit.poincare import analyze
 from legged_envs.fileio import atomic_write_json
-from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
+from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, STATIC_PENETRATION, RabbitRunEnv
 from legged_envs.rollout import Trace, run_episode
 
 #: the controller's decisions, recorded per step (1.0 in the step whose action followed one)
@@ -40,8 +40,12 @@ def rollout(
     seed: int | None = 0,
     push: tuple[float, float] | None = None,
     max_landings: int | None = None,
+    start_state: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Trace:
     """Run the expert on ``env`` (a RabbitRunEnv, possibly wrapped) for at most ``max_steps``.
+
+    ``start_state = (qpos, qvel)``: start there instead of the env's launch state (the reset
+    option ``state``).
 
     ``push = (time_s, impulse_Ns)``: a horizontal impulse on the torso, a force held over the
     control period that starts at that time (after the first one). ``max_landings``: stop after
@@ -86,7 +90,9 @@ def rollout(
             data.xfrc_applied[torso, 0] = push[1] / base.dt if step + 1 == push_step else 0.0
         return max_landings is not None and seen["landings"] >= max_landings
 
-    options = None if command is None else {"command": command}
+    options = {} if command is None else {"command": command}
+    if start_state is not None:
+        options["state"] = start_state
     trace = run_episode(env, controller, seed=seed, options=options, max_steps=max_steps, on_step=on_step)
     data.xfrc_applied[torso] = 0.0
     return trace
@@ -141,7 +147,8 @@ def stride_metrics(trace: Trace, skip_strides: int = 2) -> dict[str, Any]:
     after_impact = np.ones_like(in_stance)
     for tl in landings:
         after_impact &= ~((t_sel > tl) & (t_sel < tl + 0.02))
-    clearance = float(swing_h[in_stance & after_impact].min())
+    stance_after_impact = in_stance & after_impact
+    clearance = float(swing_h[stance_after_impact].min()) if stance_after_impact.any() else float("nan")
     approach = []
     xs = np.stack([trace["foot_1_x"], trace["foot_2_x"]], axis=1)
     hs = np.stack([trace["foot_1_height"], trace["foot_2_height"]], axis=1)
@@ -215,13 +222,19 @@ def evaluate_expert(
     Returns ``survived``, ``steps`` (landings reached), ``termination_reason``, the
     :func:`stride_metrics` of the run (Sec. 4.4 quantities measured on the MuJoCo closed loop,
     the first two start-up strides left out), ``speed_error`` (average speed minus command) and
-    ``torque_saturated_fraction`` (share of control periods with a joint at the saturation)."""
+    ``torque_saturated_fraction`` (share of control periods with a joint at the saturation).
+    With a ``gait_file`` among ``controller_kwargs`` the run starts on the orbit of that file's
+    gait nearest ``speed`` (its post-impact state) instead of the env's launch state."""
     env = family_env(env_kwargs)
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
-    nearest = min(ctrl.gaits, key=lambda g: abs(g.speed - speed)).info["design_metrics"]
+    gait = min(ctrl.gaits, key=lambda g: abs(g.speed - speed))
+    nearest = gait.info["design_metrics"]
     stride_time = nearest["stance_time"] + nearest["flight_time"]
+    # a gait file of one's own: start on that gait's orbit (the env launches the shipped gaits)
+    own_gaits = (controller_kwargs or {}).get("gait_file") is not None
+    start = ctrl.stance_foot.state(gait.x_s_plus, STATIC_PENETRATION) if own_gaits else None
     n_max = int(np.ceil(1.5 * (steps + 3) * stride_time / env.dt))
-    trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1)
+    trace = rollout(env, ctrl, n_max, command=speed, seed=seed, max_landings=steps + 1, start_state=start)
     env.close()
     n_landings = int(trace["landing"].sum())
     metrics = stride_metrics(trace)
@@ -372,6 +385,9 @@ def main(argv: list[str] | None = None) -> int:
         "--push-speeds", type=float, nargs="*", default=[], help="commands at which to find the largest pushes (seed 0)"
     )
     ap.add_argument("--paper", action="store_true", help="the paper's controller (paper=True: every addition off)")
+    ap.add_argument(
+        "--gait-file", default=None, help="gaits of one's own (gait_design --out); runs start on their orbits"
+    )
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
@@ -379,10 +395,12 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
     env_kwargs = {"torso_mass": args.torso_mass}
     env = family_env(env_kwargs)
-    shipped = sorted({round(g.speed, 3) for g in load_gaits(None, model_key(env.design_constants))})
+    shipped = sorted({round(g.speed, 3) for g in load_gaits(args.gait_file, model_key(env.design_constants))})
     env.close()
     speeds = args.speeds or shipped
     ctrl_kwargs = {"paper": True} if args.paper else {}
+    if args.gait_file is not None:
+        ctrl_kwargs["gait_file"] = args.gait_file
     jobs = [("run", v, s, args.steps, env_kwargs, ctrl_kwargs) for v in speeds for s in args.seeds]
     jobs += [(d, v, 0, 0, env_kwargs, ctrl_kwargs) for v in args.push_speeds for d in (1.0, -1.0)]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
@@ -392,10 +410,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"RabbitRun-v0 {who}, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
     print()
     print(
-        "| command (m/s) | runs without fall | steps | speed error (m/s) | flight fraction | peak torque (N m) "
-        "| time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
+        "| command (m/s) | runs without fall | steps | speed error (m/s) | step (ms) | flight (ms) | flight fraction "
+        "| peak torque (N m) | time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for v in speeds:
         rs = [r for r in runs if r["command"] == v]
         ok = [r for r in rs if r.get("strides", 0)]
@@ -406,7 +424,8 @@ def main(argv: list[str] | None = None) -> int:
 
         print(
             f"| {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} | {min(r['steps'] for r in rs)} "
-            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {worst('flight_fraction', min):.3f} "
+            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {1e3 * worst('stride_time', np.mean):.0f} "
+            f"| {1e3 * worst('flight_time', np.mean):.0f} | {worst('flight_fraction', min):.3f} "
             f"| {worst('peak_torque'):.1f} | {worst('torque_saturated_fraction'):.4f} "
             f"| {worst('max_friction_ratio'):.3f} | {worst('min_swing_clearance', min):.3f} "
             f"| {worst('max_approach_angle_deg'):.1f} | {worst('peak_joint_speed'):.2f} |"
@@ -414,7 +433,7 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(
         "limits (Sec. 4.4): |error| <= 0.03, flight >= 0.25, torque < 100, friction < 0.7, clearance > 0.07, "
-        "approach < 45, joint speed < 5; worst value over seeds shown"
+        "approach < 45, joint speed < 5; worst value over seeds shown (step, flight: mean over seeds)"
     )
     pushes = [r for r in results if "direction" in r]
     if pushes:

@@ -47,7 +47,15 @@ T_f (eqs. 17, 22).
 torques divided by the step length (copper losses, I ~ torque).
 
 **EQ**: periodicity ``x_s^+ = x_s^{+*}`` after the landing, the landing foot on the ground at
-t = T_f (so that y_{cm,f}^{-*} is the CoM height at landing), the average speed.
+t = T_f (so that y_{cm,f}^{-*} is the CoM height at landing), the average speed, and, with
+``--setting step_time=T``, the step period (none of the shipped gaits sets it).
+The third equality of Sec. 4.4, "continuity of required frictional forces on takeoff and
+landing", is dropped. Read as: the required friction ratio |F_t| / F_n stays continuous (finite)
+where the stance force starts and ends. Here the stance foot stays loaded (F_n >= 30 N, INEQ)
+until the takeoff decision theta_s = theta_s^- (Sec. 3.6) lifts it (>= 3 m/s^2), and the ratio is
+bounded (< 0.7) over the whole stance and in the landing impulse, so the ratio never meets
+F_n -> 0; requiring the forces to vanish at theta_s^- would instead leave the instant the foot
+unloads to the (soft) contact, before or after the decision. ``reports/rabbit/morris06.md``.
 
 **INEQ** (Sec. 4.4, with design margins given in ``DesignSettings``): |torque| < 100 N m,
 knee in 0..70 deg and femur in -70..50 deg about the torso, swing foot > 7 cm above the floor
@@ -101,6 +109,7 @@ class DesignSettings:
     torso_mass: float = 12.0
     rotor_inertia: bool = True
     joint_friction: bool = False
+    step_time: float = 0.0  # s, EQ: the step period (stance + flight); 0 leaves it to the optimizer
 
     def relaxed_limits(self) -> list[str]:
         """The Sec. 4.4 limits these settings go beyond (``--setting`` can relax them)."""
@@ -342,6 +351,7 @@ class GaitProblem:
                 (r["xs_new"] - p["xs"]) * np.array([1, 1, 1, 1, 1, 0.1, 0.1, 0.1, 0.1, 0.1]) * 10,
                 [10 * (r["foot2_landing"][1] - self.r)],
                 [step / t_tot - self.speed],
+                [10 * (t_tot - st.step_time)] if st.step_time > 0 else [],
             ]
         )
         qb_all = np.vstack([stance["q"][:, 3:7], flight["q"][:, 3:7]])

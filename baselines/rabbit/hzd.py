@@ -115,6 +115,9 @@ class RabbitHZDController(Controller):
     it). :meth:`start_stance` restarts the controller in stance from a given configuration and
     :meth:`relabeled_state` reads an observation in stance coordinates (both for the Poincaré
     analysis, :mod:`baselines.rabbit.poincare`).
+
+    ``paper=True``: the controller of [Morris06] as written, the values of :data:`PAPER_OFF`
+    replacing those of the keywords they name (every addition of the module docstring off).
     """
 
     def __init__(
@@ -138,13 +141,19 @@ class RabbitHZDController(Controller):
     ):
         super().__init__(design_constants)
         self.paper = bool(paper)
-        if self.paper:
-            stance_control, impact_hold_steps, landing_velocity_update = (
-                PAPER_OFF[k] for k in ("stance_control", "impact_hold_steps", "landing_velocity_update")
-            )
-            flight_overrun, speed_gain, torque_saturation, gait_window = (
-                PAPER_OFF[k] for k in ("flight_overrun", "speed_gain", "torque_saturation", "gait_window")
-            )
+        additions = {
+            "stance_control": stance_control,
+            "impact_hold_steps": impact_hold_steps,
+            "landing_velocity_update": landing_velocity_update,
+            "flight_overrun": flight_overrun,
+            "speed_gain": speed_gain,
+            "torque_saturation": torque_saturation,
+            "gait_window": gait_window,
+        }
+        if self.paper:  # the paper's values replace those of the keywords
+            additions.update(PAPER_OFF)
+        stance_control, impact_hold_steps = additions["stance_control"], additions["impact_hold_steps"]
+        torque_saturation, gait_window = additions["torque_saturation"], additions["gait_window"]
         if stance_control not in ("pd", "finite_time"):
             raise ValueError(f"stance_control must be 'pd' or 'finite_time'; got {stance_control!r}")
         if not (isinstance(impact_hold_steps, int | np.integer) and impact_hold_steps >= 0):
@@ -162,9 +171,9 @@ class RabbitHZDController(Controller):
         self.stance_control = stance_control
         self.alpha_ft = float(finite_time_alpha)
         self.impact_hold_steps = int(impact_hold_steps)
-        self.landing_velocity_update = bool(landing_velocity_update)
-        self.flight_overrun = bool(flight_overrun)
-        self.speed_gain = float(speed_gain)
+        self.landing_velocity_update = bool(additions["landing_velocity_update"])
+        self.flight_overrun = bool(additions["flight_overrun"])
+        self.speed_gain = float(additions["speed_gain"])
         self.max_speed_bias = float(max_speed_bias)
         if gait_window is not None and not gait_window > 0:
             raise ValueError(f"gait_window must be a positive number of m/s or None; got {gait_window!r}")
@@ -222,6 +231,11 @@ class RabbitHZDController(Controller):
             q = q[SWAP_Q]
             qd = qd[SWAP_Q]
         return q, qd
+
+    @property
+    def impact_in_progress(self) -> bool:
+        """Whether the last action held the flight torque through a landing impact."""
+        return self._impact_steps is not None
 
     @property
     def theta_minus(self) -> float:

@@ -33,16 +33,26 @@ from legged_envs.fileio import atomic_write_json
 from legged_envs.rollout import run_episode
 
 
-def _hook(controller: RabbitHZDController, landings: list[tuple[float, float]], switch=None, stop=None):
+def _hook(
+    controller: RabbitHZDController,
+    landings: list[tuple[float, float]],
+    switch=None,
+    stop=None,
+    stance: list[tuple[float, float, bool]] | None = None,
+):
     """An ``on_step`` hook of :func:`~legged_envs.rollout.run_episode`: appends (time, hip x) at
     each landing of ``controller``; ``switch = (time, command)`` sets the env's command then
-    (``set_command``, as a joystick); ``stop(landings)`` ends the episode when true."""
+    (``set_command``, as a joystick); ``stop(landings)`` ends the episode when true; ``stance``
+    gets (time, max |y|, torque at the saturation) of every stance step after the impact."""
     seen = [0]
 
     def on_step(step, obs, action, reward, info, env) -> bool:
         base = env.unwrapped
         if switch is not None and abs(base.data.time - switch[0]) < 0.5 * base.dt:
             base.set_command(switch[1])
+        if stance is not None and controller.phase == "stance" and not controller.impact_in_progress:
+            saturated = bool(np.abs(controller.last_u).max() >= controller.torque_saturation - 1e-9)
+            stance.append((float(base.data.time), float(np.abs(controller.y).max()), saturated))
         events = controller.events[seen[0] :]
         seen[0] = len(controller.events)
         if any(kind == "landing" for _, kind in events):
@@ -96,10 +106,13 @@ def step_response(
 ) -> dict[str, Any]:
     """The command steps from ``v0`` to ``v1`` after ``settle`` s (see the module docstring);
     ``strides`` (None if not settled within ``max_strides`` strides of the new command), the
-    slowest and fastest stride after the step, and the outcome."""
+    slowest and fastest stride after the step, the outcome, and for the first stance after the
+    step (the first under the new command's gait) the largest virtual-constraint output |y|
+    (rad) and the share of its control periods with a torque at the saturation."""
     env = family_env({"torso_mass": torso_mass})
     ctrl = RabbitHZDController(env.design_constants, **(controller_kwargs or {}))
     landings: list[tuple[float, float]] = []
+    stance: list[tuple[float, float, bool]] = []
 
     def new_strides(marks: list[tuple[float, float]]) -> np.ndarray:
         t, x = np.array(marks).T if marks else (np.zeros(0), np.zeros(0))
@@ -117,13 +130,17 @@ def step_response(
         seed=seed,
         options={"command": v0},
         max_steps=max_steps,
-        on_step=_hook(ctrl, landings, (settle, v1), settled),
+        on_step=_hook(ctrl, landings, (settle, v1), settled, stance),
     )
+    dt = env.dt
     env.close()
     v = new_strides(landings)
     off = np.flatnonzero(np.abs(v - v1) > tolerance)
     first_in = int(off[-1] + 1) if len(off) else 0
     done = trace.termination_reason is None and len(v) - first_in >= confirm
+    # the gait changes at the first landing the expert registers with the new command
+    after = [t for t, _ in landings if t > settle + 0.5 * dt]
+    first = [(y, sat) for t, y, sat in stance if len(after) >= 1 and after[0] < t < (after[1:] or [np.inf])[0]]
     return {
         "torso_mass": float(torso_mass),
         "v0": float(v0),
@@ -133,6 +150,8 @@ def step_response(
         "strides": first_in if done else None,
         "slowest": float(v.min()) if len(v) else float("nan"),
         "fastest": float(v.max()) if len(v) else float("nan"),
+        "first_stance_max_y": max((y for y, _ in first), default=float("nan")),
+        "first_stance_saturated": float(np.mean([sat for _, sat in first])) if first else float("nan"),
         "stride_speeds": v.tolist(),
     }
 
@@ -142,42 +161,107 @@ def _job(args: tuple[str, dict[str, Any]]) -> dict[str, Any]:
     return resampling_run(**kwargs) if kind == "resampling" else step_response(**kwargs)
 
 
-def _range(text: str) -> tuple[float, float]:
+def _pair(text: str) -> tuple[float, float]:
     try:
         low, high = (float(v) for v in text.split(":"))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected LOW:HIGH in m/s, e.g. 0.5:1.5; got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected two speeds A:B in m/s, e.g. 0.5:1.5; got {text!r}") from None
     return low, high
+
+
+def _print_resampling(runs: list[dict[str, Any]], who: str, args: argparse.Namespace) -> None:
+    print(f"RabbitRun-v0, {who}: command resampled every interval, {args.seconds:g} s episodes, seeds {args.seeds}")
+    print()
+    print("| torso (kg) | command range (m/s) | interval (s) | clean | fell | stopped running | commands per run |")
+    print("|---|---|---|---|---|---|---|")
+    for m, r, i in itertools.product(args.torso_masses, args.ranges, args.intervals):
+        rs = [x for x in runs if x["torso_mass"] == m and tuple(x["command_range"]) == r and x["interval"] == i]
+        count = {k: sum(x["outcome"] == k for x in rs) for k in ("clean", "fell", "stopped running")}
+        print(
+            f"| {m:g} | {r[0]:g}-{r[1]:g} | {i:g} | {count['clean']}/{len(rs)} | {count['fell']} "
+            f"| {count['stopped running']} | {min(x['commands'] for x in rs)}-{max(x['commands'] for x in rs)} |"
+        )
+    print()
+    bad = [x for x in runs if x["outcome"] != "clean"]
+    failures = "".join(
+        f"; {x['torso_mass']:g} kg {x['command_range']} every {x['interval']:g} s seed {x['seed']}: "
+        f"{x['termination_reason']} after {x['seconds']:.1f} s"
+        for x in bad
+    )
+    print(f"clean: {len(runs) - len(bad)} of {len(runs)}{failures}")
+
+
+def _cell(x: dict[str, Any]) -> str:
+    if x["outcome"] == "stopped_running":
+        return "S"
+    if x["outcome"] != "ran":
+        return "F"
+    return "-" if x["strides"] is None else str(x["strides"])
+
+
+def _print_step_table(steps: list[dict[str, Any]], speeds: list[float], mass: float, who: str) -> None:
+    rs = {(x["v0"], x["v1"]): x for x in steps if x["torso_mass"] == mass}
+    print()
+    print(
+        f"Speed steps, torso {mass:g} kg, {who}: strides (running steps) after the step until every later stride "
+        f"is within 0.03 m/s of the new command (rows: from, columns: to; F = fell, S = stopped running, "
+        f"- = not settled in 80 strides)"
+    )
+    print()
+    print("| from \\ to | " + " | ".join(f"{v:.2f}" for v in speeds) + " |")
+    print("|---" * (len(speeds) + 1) + "|")
+    for a in speeds:
+        print(f"| {a:.2f} | " + " | ".join("" if (a, b) not in rs else _cell(rs[(a, b)]) for b in speeds) + " |")
+    done = [x["strides"] for x in rs.values() if x["strides"] is not None]
+    print()
+    if done:
+        print(
+            f"{len(done)} of {len(rs)} steps settled; strides: median {np.median(done):.0f}, max {max(done)}; "
+            f"slowest stride after a step down {min(x['slowest'] for x in rs.values()):.3f} m/s"
+        )
+    else:
+        print(f"0 of {len(rs)} steps settled")
+
+
+def _print_pairs(steps: list[dict[str, Any]], who: str) -> None:
+    print(f"Speed steps, {who}: the first stance under the new command's gait, and the outcome")
+    print()
+    print(
+        "| torso (kg) | step (m/s) | outcome | strides to settle | max abs(y) in the first stance (rad) "
+        "| share of it at the torque saturation | slowest stride (m/s) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    for x in steps:
+        print(
+            f"| {x['torso_mass']:g} | {x['v0']:g} -> {x['v1']:g} | {x['outcome']} | {_cell(x)} "
+            f"| {x['first_stance_max_y']:.3f} | {x['first_stance_saturated']:.2f} | {x['slowest']:.3f} |"
+        )
 
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m baselines.rabbit.transitions``: the expert under resampled commands and under
-    a step between every ordered pair of shipped gait speeds, for each torso mass."""
+    a step between every ordered pair of shipped gait speeds (or the ``--pairs`` given), for
+    each torso mass."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--torso-masses", type=float, nargs="+", default=[12.0, 17.0])
     ap.add_argument("--intervals", type=float, nargs="*", default=[1.0, 2.0, 4.0], help="resampling intervals (s)")
-    ap.add_argument("--ranges", type=_range, nargs="*", default=[(0.5, 1.0), (0.5, 1.5)], help="LOW:HIGH (m/s)")
+    ap.add_argument("--ranges", type=_pair, nargs="*", default=[(0.5, 1.0), (0.5, 1.5)], help="LOW:HIGH (m/s)")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2, 3])
     ap.add_argument("--seconds", type=float, default=60.0, help="length of a resampling episode")
     ap.add_argument("--steps", action=argparse.BooleanOptionalAction, default=True, help="the speed steps")
+    ap.add_argument("--pairs", type=_pair, nargs="*", default=None, help="V0:V1 steps instead of every shipped pair")
     ap.add_argument("--step-seed", type=int, default=0)
     ap.add_argument("--paper", action="store_true", help="the paper's controller (every addition off)")
+    ap.add_argument("--no-gait-schedule", action="store_true", help="the expert with gait_window=None")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
-    ctrl_kwargs = {"paper": True} if args.paper else {}
+    ctrl_kwargs: dict[str, Any] = {"paper": True} if args.paper else {}
+    if args.no_gait_schedule:
+        ctrl_kwargs["gait_window"] = None
+    who = "the paper's controller" if args.paper else "the expert" + (" without gait schedule" * args.no_gait_schedule)
     jobs = [
-        (
-            "resampling",
-            {
-                "torso_mass": m,
-                "interval": i,
-                "command_range": r,
-                "seed": s,
-                "seconds": args.seconds,
-                "controller_kwargs": ctrl_kwargs,
-            },
-        )
+        ("resampling", {"torso_mass": m, "interval": i, "command_range": r, "seed": s, "seconds": args.seconds})
         for m, r, i, s in itertools.product(args.torso_masses, args.ranges, args.intervals, args.seeds)
     ]
     shipped = {
@@ -186,71 +270,23 @@ def main(argv: list[str] | None = None) -> int:
     }
     if args.steps:
         jobs += [
-            ("step", {"torso_mass": m, "v0": a, "v1": b, "seed": args.step_seed, "controller_kwargs": ctrl_kwargs})
+            ("step", {"torso_mass": m, "v0": a, "v1": b, "seed": args.step_seed})
             for m in args.torso_masses
-            for a, b in itertools.permutations(shipped[m], 2)
+            for a, b in (args.pairs if args.pairs is not None else itertools.permutations(shipped[m], 2))
         ]
+    for _, kwargs in jobs:
+        kwargs["controller_kwargs"] = ctrl_kwargs
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_job, jobs))
     runs = [r for r in results if "interval" in r]
     steps = [r for r in results if "v0" in r]
-    who = "the paper's controller" if args.paper else "the expert"
     if runs:
-        print(f"RabbitRun-v0, {who}: command resampled every interval, {args.seconds:g} s episodes, seeds {args.seeds}")
-        print()
-        print("| torso (kg) | command range (m/s) | interval (s) | clean | fell | stopped running | commands per run |")
-        print("|---|---|---|---|---|---|---|")
-        for m, r, i in itertools.product(args.torso_masses, args.ranges, args.intervals):
-            rs = [x for x in runs if x["torso_mass"] == m and tuple(x["command_range"]) == r and x["interval"] == i]
-            count = {k: sum(x["outcome"] == k for x in rs) for k in ("clean", "fell", "stopped running")}
-            print(
-                f"| {m:g} | {r[0]:g}-{r[1]:g} | {i:g} | {count['clean']}/{len(rs)} | {count['fell']} "
-                f"| {count['stopped running']} | {min(x['commands'] for x in rs)}-{max(x['commands'] for x in rs)} |"
-            )
-        print()
-        bad = [x for x in runs if x["outcome"] != "clean"]
-        total = len(runs) - len(bad)
-        print(
-            f"clean: {total} of {len(runs)}"
-            + "".join(
-                f"; {x['torso_mass']:g} kg {x['command_range']} every {x['interval']:g} s seed {x['seed']}: "
-                f"{x['termination_reason']} after {x['seconds']:.1f} s"
-                for x in bad
-            )
-        )
-    for m in args.torso_masses if steps else []:
-        speeds = shipped[m]
-        rs = {(x["v0"], x["v1"]): x for x in steps if x["torso_mass"] == m}
-        print()
-        print(
-            f"Speed steps, torso {m:g} kg, {who}: strides (running steps) after the step until every later stride "
-            f"is within 0.03 m/s of the new command (rows: from, columns: to; F = fell, S = stopped running, "
-            f"- = not settled in 80 strides)"
-        )
-        print()
-        print("| from \\ to | " + " | ".join(f"{v:.2f}" for v in speeds) + " |")
-        print("|---" * (len(speeds) + 1) + "|")
-        for a in speeds:
-            cells = []
-            for b in speeds:
-                x = rs.get((a, b))
-                if x is None:
-                    cells.append("")
-                elif x["outcome"] == "stopped_running":
-                    cells.append("S")
-                elif x["outcome"] != "ran":
-                    cells.append("F")
-                else:
-                    cells.append("-" if x["strides"] is None else str(x["strides"]))
-            print(f"| {a:.2f} | " + " | ".join(cells) + " |")
-        done = [x["strides"] for x in rs.values() if x["strides"] is not None]
-        print()
-        print(
-            f"{len(done)} of {len(rs)} steps settled; strides: median {np.median(done):.0f}, max {max(done)}; "
-            f"slowest stride after a step down {min(x['slowest'] for x in rs.values()):.3f} m/s"
-            if done
-            else f"0 of {len(rs)} steps settled"
-        )
+        _print_resampling(runs, who, args)
+    if steps and args.pairs is not None:
+        _print_pairs(steps, who)
+    elif steps:
+        for m in args.torso_masses:
+            _print_step_table(steps, shipped[m], m, who)
     if args.out is not None:
         atomic_write_json(args.out, results, indent=1, sort_keys=False)
     return 0
