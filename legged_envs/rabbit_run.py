@@ -315,10 +315,13 @@ class RabbitRunEnv(LeggedMujocoEnv):
     at minus that point's velocity relative to the hip. In flight the centre of mass flies
     ballistically from its last stance estimate (the stance kinematics at takeoff: eq. (7)), its
     horizontal velocity constant and its vertical one falling at g, and the hip is the centre of
-    mass less its offset given by the encoders. Measured on the expert's runs (0.58-1.5 m/s): in
-    stance, after the control period of the landing impact, within 0.04 m/s (horizontal) and
-    0.08 m/s (vertical) of the simulator's hip; in flight within 0.025 m/s and 0.09 m/s, height
-    within 6 mm. The estimate keeps memory (``deepcopy``/pickle keep it).
+    mass less its offset given by the encoders. Measured against the simulator's hip on the
+    expert's runs (6 s at 0.58, 1.0 and 1.5 m/s, 12 and 17 kg; the comparison of
+    ``tests/test_rabbit_run.py::test_onboard_hip_estimate_follows_the_hip``): in stance, the
+    control period of the landing impact aside, height within 1 mm, forward velocity within
+    0.021 m/s, vertical within 0.083 m/s; in flight height within 13 mm, forward velocity within
+    0.041 m/s (0.004 m/s on average), vertical within 0.12 m/s. The estimate is memory of the
+    environment (``deepcopy`` and pickle keep it).
 
     **Reward** = ``w_tracking tracking + w_alive alive + w_upright upright + w_energy energy``,
     each weighted term also in ``info["reward_<name>"]``; the weights (``reward_weights``) are
