@@ -218,48 +218,62 @@ def restricted_map(
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
+def linearize(loop: ClosedLoop, x0: np.ndarray, gait: Gait) -> dict[str, Any]:
+    """The fixed point near ``x0`` refined by :data:`N_NEWTON` Newton steps on the 9-D section,
+    each with the central-difference Jacobian (:func:`jacobian`) at the current point, and the
+    Jacobian and eigenvalues at the refined point (``RuntimeError`` if a restart falls)."""
+    th_minus = gait.theta_minus
+    xs = x0
+    for _ in range(N_NEWTON):
+        image = loop.return_map(xs, gait)
+        if image is None:
+            raise RuntimeError("the return map from the approximate fixed point fell")
+        jac = jacobian(loop, xs, gait, th_minus)
+        z = section_coordinates(xs)
+        xs = section_point(z + np.linalg.solve(np.eye(9) - jac, section_coordinates(image) - z), th_minus)
+    image = loop.return_map(xs, gait)
+    if image is None:
+        raise RuntimeError("the return map from the refined fixed point fell")
+    jac = jacobian(loop, xs, gait, th_minus)
+    eigenvalues = np.linalg.eigvals(jac)
+    return {
+        "xs_star": xs,
+        "fixed_point_residual": float(np.abs(image - xs).max()),
+        "jacobian": jac,
+        "eigenvalues": eigenvalues,
+        "spectral_radius": float(np.abs(eigenvalues).max()),
+    }
+
+
 def analyze(env: Any, controller: RabbitHZDController, command: float, with_jacobian: bool = True) -> dict[str, Any]:
     """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop.
 
     The fixed point is approached by running :data:`N_STRIDES` steps from the launch state; with
-    ``with_jacobian`` it is refined by :data:`N_NEWTON` Newton steps on the 9-D section, each with
-    the central-difference Jacobian (:func:`jacobian`) at the current point, and the eigenvalues
-    are those of the Jacobian at the refined point. The 9-D map is a function of the section point
-    only for a controller without memory across strides: use it with ``paper=True`` (the speed
-    regulator and the gait schedule remember the last stride's speed)."""
+    ``with_jacobian`` it is refined and the map linearized there (:func:`linearize`; if a restart
+    falls, ``jacobian_error`` says so, ``spectral_radius`` is NaN and ``eigenvalues`` empty). The
+    9-D map is a function of the section point only for a controller without memory across
+    strides: use it with ``paper=True`` (the speed regulator and the gait schedule remember the
+    last stride's speed). The restricted-map slope ``rho_slope`` comes from uninterrupted runs."""
     loop = ClosedLoop(env, controller, command)
     x0, pts = fixed_point(loop, N_STRIDES)
     gait = controller.gait
-    th_minus = gait.theta_minus
-    out: dict[str, Any] = {"convergence": [float(np.abs(p - pts[-1]).max()) for p in pts]}
-    xs_star = x0
-    out["fixed_point_residual"] = float(np.abs(pts[-1] - pts[-2]).max())
+    out: dict[str, Any] = {
+        "convergence": [float(np.abs(p - pts[-1]).max()) for p in pts],
+        "xs_star": x0,
+        "fixed_point_residual": float(np.abs(pts[-1] - pts[-2]).max()),
+    }
     if with_jacobian:
-        for _ in range(N_NEWTON):
-            image = loop.return_map(xs_star, gait)
-            if image is None:
-                raise RuntimeError("the return map from the approximate fixed point fell")
-            jac = jacobian(loop, xs_star, gait, th_minus)
-            z = section_coordinates(xs_star)
-            z = z + np.linalg.solve(np.eye(9) - jac, section_coordinates(image) - z)
-            xs_star = section_point(z, th_minus)
-        image = loop.return_map(xs_star, gait)
-        if image is None:
-            raise RuntimeError("the return map from the refined fixed point fell")
-        jac = jacobian(loop, xs_star, gait, th_minus)
-        out["fixed_point_residual"] = float(np.abs(image - xs_star).max())
-        out["jacobian"] = jac
-        out["eigenvalues"] = np.linalg.eigvals(jac)
-        out["spectral_radius"] = float(np.abs(out["eigenvalues"]).max())
-        rm = restricted_map(loop, xs_star, gait)
+        try:
+            out.update(linearize(loop, x0, gait))
+        except RuntimeError as exc:
+            out.update(jacobian_error=str(exc), spectral_radius=float("nan"), eigenvalues=np.zeros(0))
+        rm = restricted_map(loop, out["xs_star"], gait)
         out["restricted_map_restart"] = rm
         if len(rm["zeta"]) >= 3:
             out["rho_slope_restart"] = float(np.polyfit(rm["zeta"], rm["zeta_next"], 1)[0])
-    out["xs_star"] = xs_star
-    out["zeta_star"] = loop.zeta(xs_star)
+    out["zeta_star"] = z_star = loop.zeta(out["xs_star"])
     nat = natural_restricted_map(loop)
     out["restricted_map"] = nat
-    z_star = out["zeta_star"]
     near = np.abs(nat["zeta"] - z_star) < 0.25 * z_star
     if near.sum() >= 3:
         out["rho_slope"] = float(np.polyfit(nat["zeta"][near], nat["zeta_next"][near], 1)[0])
@@ -333,7 +347,7 @@ def main(argv: list[str] | None = None) -> int:
         hzd = next(r for r in results if r["speed"] == v and r["paper"])
 
         def f(r, k):
-            return f"{r[k]:.3f}" if r.get(k) is not None and np.isfinite(r[k]) else (r["error"] or "-")
+            return f"{r[k]:.3f}" if r.get(k) is not None and np.isfinite(r[k]) else "-"
 
         ref = published.get(round(v, 2))
         ref_txt = (
@@ -346,6 +360,14 @@ def main(argv: list[str] | None = None) -> int:
         if args.plots is not None and exp.get("error") is None:
             args.plots.mkdir(parents=True, exist_ok=True)
             plot_restricted_map(exp, args.plots / f"rabbit_poincare_{v:.2f}.png", title=f"expert, {v} m/s")
+    notes = [
+        f"{r['speed']:.2f} m/s, {'paper' if r['paper'] else 'expert'}: {r.get('error') or r['jacobian_error']}"
+        for r in results
+        if r.get("error") or r.get("jacobian_error")
+    ]
+    if notes:
+        print()
+        print("- (not computed): " + "; ".join(notes))
     if args.out is not None:
         keep = ("speed", "torso_mass", "paper", "error", "zeta_star", "rho_slope", "spectral_radius")
         rows = [
