@@ -42,6 +42,10 @@ JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
 STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
 CONTACT_THRESHOLD = 5.0
+#: the model keywords of [Morris06]'s machine: none, the packaged model is RABBIT as built (12 kg
+#: torso; not modelled: the shock absorbers of the running experiments, which lengthened the shanks
+#: by about 5 cm, Sec. 5.1); the paper's controller is ``RabbitHZDController(..., paper=True)``
+PAPER_ENV_KWARGS: dict[str, Any] = {}
 #: the commands the expert's gait family covers (m/s, 12 and 17 kg torso): ``command_range`` for it
 FAMILY_COMMAND_RANGE = (0.5, 1.5)
 #: s without a flight phase after which an episode ends as ``"stopped_running"``: two step periods

@@ -20,6 +20,7 @@ from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
     LAUNCH_STATES_FILE,
     OBSERVATION_NAMES,
+    PAPER_ENV_KWARGS,
     STOPPED_RUNNING_TIME,
     RabbitRunEnv,
     StanceFoot,
@@ -496,10 +497,10 @@ def test_onboard_hip_estimate_follows_the_hip():
 # ------------------------------------------------------------ paper configuration
 def test_paper_configuration_runs():
     """``paper=True``: the controller of [Morris06] as written (every addition off) runs the
-    0.58 m/s gait of the paper for 12 running steps (figures: reports/rabbit/paper.md)."""
-    r = evaluate_expert(0.58, steps=12, seed=0, controller_kwargs={"paper": True})
+    0.58 m/s gait of the paper for 12 running steps (figures: reports/rabbit/closed_loop.md)."""
+    r = evaluate_expert(0.58, steps=12, seed=0, env_kwargs=PAPER_ENV_KWARGS, controller_kwargs={"paper": True})
     assert r["survived"], r["termination_reason"]
-    ctrl = RabbitHZDController(RabbitRunEnv().design_constants, paper=True, speed_gain=0.3)
+    ctrl = RabbitHZDController(RabbitRunEnv(**PAPER_ENV_KWARGS).design_constants, paper=True, speed_gain=0.3)
     assert ctrl.paper and ctrl.speed_gain == 0.0 and ctrl.gait_window is None
     assert ctrl.torque_saturation == ctrl.torque_limit and ctrl.stance_control == "finite_time"
     assert set(PAPER_OFF) <= set(inspect.signature(RabbitHZDController).parameters)

@@ -59,11 +59,14 @@ they follow from the fixed stance foot, in flight they do not enter the joint dy
 (Galilean invariance).
 
 **Measured** (``python -m baselines.rabbit.evaluate``, 201 running steps per run, seeds 0-2, every
-shipped gait of the 12 kg and the 17 kg families): no falls; average speed within 0.02 m/s of
-the command; flight 27-41 % of the stride; the Sec. 4.4 quantities of the running robot are
-tabled next to their limits (the landing approach reaches 45.9 deg against 45 deg, joint
-speeds 5.1 rad/s against 5 rad/s, and 6.8 rad/s on the 1.3-1.5 m/s gaits designed with that
-limit relaxed).
+shipped gait of the 12 kg and the 17 kg families, ``reports/rabbit/closed_loop.md``): no falls;
+average speed within 0.024 m/s of the command (12 kg; 0.010 m/s for 17 kg); flight 27-41 % of
+the stride; the Sec. 4.4 quantities of the running robot are tabled next to their limits (the
+landing approach reaches 46.3 deg against 45 deg, joint speeds 5.1 rad/s against 5 rad/s, and
+6.9 rad/s on the 1.3-1.5 m/s gaits designed with that limit relaxed). Changing speed
+(``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``): 48 of 48 runs of
+60 s with the command resampled every 1, 2 or 4 s clean; a step between any two shipped
+speeds settles within 0.03 m/s. ``paper=True``: ``reports/rabbit/closed_loop.md``.
 """
 
 from __future__ import annotations

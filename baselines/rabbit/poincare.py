@@ -43,10 +43,8 @@ from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
 
 #: central-difference steps of the 9-D Jacobian (pitch, q_b; their rates): 0.01 rad, 0.04 rad/s.
 #: The map is sampled at the 2 ms control period (the landing is detected at a control step), so a
-#: restart at a section point reproduces the uninterrupted run only to ~0.01 rad/s; steps of
-#: 0.0025 rad / 0.01 rad/s gave a spectral radius of 1.17 and 0.005 / 0.02 (the old forward
-#: differences' steps) 0.90, steps of 0.01 / 0.04 and 0.015 / 0.06 both 1.103 (paper's controller,
-#: 0.58 m/s, 12 kg): the smallest steps above that jitter
+#: restart at a section point reproduces the uninterrupted run only to ~0.01 rad/s; these are the
+#: smallest steps above that jitter (``--step-scales``, ``reports/rabbit/morris06.md``)
 SECTION_STEP = np.array([1e-2] * 5 + [4e-2] * 5)
 #: strides run from the launch state before the fixed point is refined (every figure of the analysis)
 N_STRIDES = 8
@@ -163,11 +161,11 @@ def section_point(z: np.ndarray, theta_minus: float) -> np.ndarray:
     return np.concatenate([[pitch], qb, z[4:]])
 
 
-def jacobian(loop: ClosedLoop, xs: np.ndarray, gait: Gait, theta_minus: float) -> np.ndarray:
+def jacobian(loop: ClosedLoop, xs: np.ndarray, gait: Gait, theta_minus: float, scale: float = 1.0) -> np.ndarray:
     """Central-difference Jacobian of the return map on the 9-D section at ``xs``
-    (steps :data:`SECTION_STEP`)."""
+    (steps ``scale`` times :data:`SECTION_STEP`)."""
     z0 = section_coordinates(xs)
-    steps = np.concatenate([SECTION_STEP[1:5], SECTION_STEP[5:]])
+    steps = scale * np.concatenate([SECTION_STEP[1:5], SECTION_STEP[5:]])
     jac = np.zeros((9, 9))
     for k in range(9):
         images = []
@@ -218,10 +216,11 @@ def restricted_map(
     return {"zeta": np.array(z0), "zeta_next": np.array(z1)}
 
 
-def linearize(loop: ClosedLoop, x0: np.ndarray, gait: Gait) -> dict[str, Any]:
+def linearize(loop: ClosedLoop, x0: np.ndarray, gait: Gait, scales: tuple[float, ...] = ()) -> dict[str, Any]:
     """The fixed point near ``x0`` refined by :data:`N_NEWTON` Newton steps on the 9-D section,
     each with the central-difference Jacobian (:func:`jacobian`) at the current point, and the
-    Jacobian and eigenvalues at the refined point (``RuntimeError`` if a restart falls)."""
+    Jacobian and eigenvalues at the refined point (``RuntimeError`` if a restart falls);
+    ``scales``: also the spectral radius there with the steps scaled by each (``radius_by_scale``)."""
     th_minus = gait.theta_minus
     xs = x0
     for _ in range(N_NEWTON):
@@ -236,7 +235,14 @@ def linearize(loop: ClosedLoop, x0: np.ndarray, gait: Gait) -> dict[str, Any]:
         raise RuntimeError("the return map from the refined fixed point fell")
     jac = jacobian(loop, xs, gait, th_minus)
     eigenvalues = np.linalg.eigvals(jac)
+    by_scale = {}
+    for scale in scales:
+        try:
+            by_scale[float(scale)] = float(np.abs(np.linalg.eigvals(jacobian(loop, xs, gait, th_minus, scale))).max())
+        except RuntimeError:
+            by_scale[float(scale)] = float("nan")
     return {
+        "radius_by_scale": by_scale,
         "xs_star": xs,
         "fixed_point_residual": float(np.abs(image - xs).max()),
         "jacobian": jac,
@@ -245,7 +251,9 @@ def linearize(loop: ClosedLoop, x0: np.ndarray, gait: Gait) -> dict[str, Any]:
     }
 
 
-def analyze(env: Any, controller: RabbitHZDController, command: float, with_jacobian: bool = True) -> dict[str, Any]:
+def analyze(
+    env: Any, controller: RabbitHZDController, command: float, with_jacobian: bool = True, scales: tuple = ()
+) -> dict[str, Any]:
     """Fixed point, Jacobian eigenvalues and the restricted map of the MuJoCo closed loop.
 
     The fixed point is approached by running :data:`N_STRIDES` steps from the launch state; with
@@ -264,7 +272,7 @@ def analyze(env: Any, controller: RabbitHZDController, command: float, with_jaco
     }
     if with_jacobian:
         try:
-            out.update(linearize(loop, x0, gait))
+            out.update(linearize(loop, x0, gait, scales))
         except RuntimeError as exc:
             out.update(jacobian_error=str(exc), spectral_radius=float("nan"), eigenvalues=np.zeros(0))
         rm = restricted_map(loop, out["xs_star"], gait)
@@ -306,11 +314,11 @@ def plot_restricted_map(result: dict[str, Any], out_path: Path, title: str = "")
 
 
 def _analyze_job(args: tuple) -> dict[str, Any]:
-    speed, torso_mass, paper = args
+    speed, torso_mass, paper, scales = args
     env = RabbitRunEnv(torso_mass=torso_mass, command_range=FAMILY_COMMAND_RANGE)
     ctrl = RabbitHZDController(env.design_constants, paper=paper)
     try:
-        res = analyze(env, ctrl, speed, with_jacobian=paper)
+        res = analyze(env, ctrl, speed, with_jacobian=paper, scales=scales)
         res["error"] = None
     except RuntimeError as exc:  # a closed loop that falls has no fixed point to report
         res = {"error": str(exc)}
@@ -325,13 +333,20 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
     ap.add_argument("--torso-mass", type=float, default=12.0)
+    ap.add_argument(
+        "--step-scales",
+        type=float,
+        nargs="*",
+        default=[],
+        help="also print the spectral radius with the Jacobian's steps scaled by each (the method's check)",
+    )
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--plots", type=Path, default=None, help="folder for one Fig. 2(b)-style plot per speed")
     ap.add_argument("--out", type=Path, default=None, help="JSON file for the figures")
     args = ap.parse_args(argv)
     key = model_key({"torso_mass": args.torso_mass, "rotor_inertia": True, "joint_friction": False})
     speeds = args.speeds or sorted({round(g.speed, 3) for g in load_gaits(None, key)})
-    jobs = [(v, args.torso_mass, paper) for v in speeds for paper in (False, True)]
+    jobs = [(v, args.torso_mass, paper, tuple(args.step_scales)) for v in speeds for paper in (False, True)]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_analyze_job, jobs))
     published = {0.5: 0.695, 0.58: 0.67, 0.75: 0.708, 1.0: 0.729, 1.25: 0.754, 1.5: 0.785}
@@ -368,6 +383,22 @@ def main(argv: list[str] | None = None) -> int:
     if notes:
         print()
         print("- (not computed): " + "; ".join(notes))
+    if args.step_scales:
+        print()
+        print("| speed (m/s) | " + " | ".join(f"steps x {c:g}" for c in args.step_scales) + " |")
+        print("|---" * (len(args.step_scales) + 1) + "|")
+        for r in (r for r in results if r["paper"]):
+            radii = r.get("radius_by_scale", {})
+            print(
+                f"| {r['speed']:.2f} | "
+                + " | ".join(f"{radii.get(c, float('nan')):.3f}" for c in args.step_scales)
+                + " |"
+            )
+        print()
+        print(
+            f"spectral radius of the paper's controller with the steps scaled (x 1 = {SECTION_STEP[0]:g} rad, "
+            f"{SECTION_STEP[5]:g} rad/s)"
+        )
     if args.out is not None:
         keep = ("speed", "torso_mass", "paper", "error", "zeta_star", "rho_slope", "spectral_radius")
         rows = [
