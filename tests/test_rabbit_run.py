@@ -476,6 +476,29 @@ def test_observation_reads_no_root_state_in_flight():
     e.close()
 
 
+def test_observation_reads_no_horizontal_position_in_stance():
+    """In stance the hip height and velocity follow from the stance leg: moving the whole robot
+    along the floor moves no observation entry over the next steps."""
+    import copy
+
+    e = RabbitRunEnv()
+    ctrl = RabbitHZDController(e.design_constants)
+    obs, _ = e.reset(seed=0, options={"command": 1.0})
+    ctrl.reset()
+    for _ in range(30):
+        obs, *_ = e.step(ctrl.act(obs))
+    assert ctrl.phase == "stance"
+    moved = copy.deepcopy(e)
+    moved.data.qpos[0] += 0.3
+    mujoco.mj_forward(moved.model, moved.data)
+    action = ctrl.act(obs)
+    for _ in range(10):
+        o1, *_ = e.step(action)
+        o2, *_ = moved.step(action)
+        np.testing.assert_allclose(o2, o1, rtol=0, atol=1e-9)
+    e.close()
+
+
 def test_onboard_hip_estimate_follows_the_hip():
     """The estimate against the simulator's hip over 2.4 s of running at 1 m/s (the control
     period of each landing impact aside): stance and flight."""
