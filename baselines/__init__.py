@@ -21,7 +21,7 @@ from baselines.base import Controller
 EXPERTS = {
     "RaibertHopperEnv": "baselines.raibert_hopper:RaibertHopperController",
     "RabbitRunEnv": "baselines.rabbit.hzd:RabbitHZDController",
-    "QuadTrotEnv": "baselines.quad_trot:QuadTrotController",
+    "QuadrupedEnv": "baselines.quadruped.virtual_leg:QuadrupedController",
 }
 
 

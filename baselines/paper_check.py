@@ -33,7 +33,7 @@ import numpy as np
 import baselines
 import legged_envs  # noqa: F401  (registers the environments)
 from legged_envs.fileio import atomic_write_text
-from legged_envs.quad_trot import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
+from legged_envs.quadruped import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS as HOPPER_PAPER_ENV_KWARGS
 from legged_envs.rollout import run_episode
 

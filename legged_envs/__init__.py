@@ -16,7 +16,7 @@ __version__ = "0.1.0"
 ENVIRONMENTS = (
     ("RaibertHopper-v0", "legged_envs.raibert_hopper:RaibertHopperEnv", 1000),
     ("RabbitRun-v0", "legged_envs.rabbit_run:RabbitRunEnv", 5000),
-    ("QuadTrot-v0", "legged_envs.quad_trot:QuadTrotEnv", 2000),
+    ("QuadTrot-v0", "legged_envs.quadruped:QuadrupedEnv", 2000),
 )
 
 ENV_IDS = tuple(env_id for env_id, _, _ in ENVIRONMENTS)

@@ -23,7 +23,7 @@ from legged_envs.base import asset_path
 ENV_IDS = legged_envs.ENV_IDS
 N_STEPS = 200
 #: each environment's packaged model file
-MODEL_FILES = {"RaibertHopper-v0": "raibert_hopper.xml", "RabbitRun-v0": "rabbit.xml", "QuadTrot-v0": "quad_trot.xml"}
+MODEL_FILES = {"RaibertHopper-v0": "raibert_hopper.xml", "RabbitRun-v0": "rabbit.xml", "QuadTrot-v0": "quadruped.xml"}
 
 
 def random_actions(env, n, seed=123):

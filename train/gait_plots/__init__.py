@@ -1,5 +1,5 @@
-"""Gait plots, one module per environment module, named after it (``train.gait_plots.quad_trot``
-for ``legged_envs.quad_trot``). Each defines ``plot_gait(trace, path)``, which only draws from a
+"""Gait plots, one module per environment module, named after it (``train.gait_plots.quadruped``
+for ``legged_envs.quadruped``). Each defines ``plot_gait(trace, path)``, which only draws from a
 :class:`~legged_envs.rollout.Trace` (geometry from the trace's design constants)."""
 
 from __future__ import annotations

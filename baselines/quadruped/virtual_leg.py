@@ -76,15 +76,13 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Controller
-from legged_envs.quad_trot import (
+from legged_envs.quadruped import (
     PAIR_A,
     PAIR_B,
-    QuadTrotEnv,
     foot_vectors_body,
     hip_angles_for_foot,
     pitch_roll_rotation,
 )
-from legged_envs.rollout import run_episode
 
 #: the keyword values that turn every addition to the paper off (``paper=True``): no heading
 #: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs
@@ -99,7 +97,7 @@ PAPER_OFF = {
 }
 
 
-class QuadTrotController(Controller):
+class QuadrupedController(Controller):
     """The 10-state trotting controller of [Raibert86] (Table I); see the module docstring.
 
     ``state`` (1..10) is the current state of Table I (names in the module docstring);
@@ -481,86 +479,3 @@ class QuadTrotController(Controller):
                 self._touchdown_time = self._time
                 self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
-
-
-def evaluate_expert(
-    command: tuple[float, ...] = (1.0, 0.0),
-    seconds: float = 60.0,
-    seed: int = 0,
-    settle: float = 20.0,
-    env_kwargs: dict[str, Any] | None = None,
-    controller_kwargs: dict[str, Any] | None = None,
-    record: bool = False,
-) -> dict[str, Any]:
-    """Run the expert on ``QuadTrotEnv`` for ``seconds`` at a fixed command; return metrics.
-
-    ``command`` has two components, or three with ``env_kwargs={"turning": True}``.
-    Metrics (over ``t >= settle`` unless noted): ``survived`` (no termination), ``t_end``,
-    ``speed_error`` (mean tracked velocity minus the command, one entry per command component:
-    heading-frame x and y in m/s, then the yaw rate in rad/s with turning), ``yaw_drift_deg``
-    (heading at the end minus at the reset, whole run), ``pitch_rms_deg``, ``roll_rms_deg``,
-    ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean time between the two feet of a pair
-    touching down / lifting off), ``axial_force_difference`` (mean |F_i - F_j| of the air-spring
-    forces of the pair in stance, N) and ``axial_force_mean`` (their mean, N). With ``record`` the
-    episode's
-    :class:`~legged_envs.rollout.Trace` (for ``plot_gait``; the controller's state per step is
-    its info entry ``controller_state``) is returned under ``"trace"``.
-    """
-    env = QuadTrotEnv(**(env_kwargs or {}))
-    ctrl = QuadTrotController(env.design_constants, **(controller_kwargs or {}))
-
-    def record_state(step, obs, action, reward, info, env) -> None:
-        info["controller_state"] = ctrl.state
-
-    trace = run_episode(
-        env,
-        ctrl,
-        seed=seed,
-        options={"command": list(command)},
-        max_steps=round(seconds / env.dt),
-        on_step=record_state,
-    )
-    env.close()
-    dt = env.dt
-    t = trace.time
-    sel = t >= settle
-    if not sel.any():
-        sel = t >= 0
-    out: dict[str, Any] = {
-        "command": tuple(float(v) for v in command),
-        "seed": seed,
-        "survived": not trace.terminated,
-        "termination_reason": trace.termination_reason,
-        "t_end": trace.duration,
-        "speed_error": tuple(float(e) for e in (trace["tracked_velocity"][sel] - np.asarray(command)).mean(axis=0)),
-        "yaw_drift_deg": float(
-            np.degrees(np.unwrap(np.r_[trace.initial_info["yaw"], trace["yaw"]])[-1] - trace.initial_info["yaw"])
-        ),
-        "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["pitch"][sel] ** 2)))),
-        "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["roll"][sel] ** 2)))),
-    }
-    td, lo, fdiff, fmean = [], [], [], []
-    c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
-    forces = trace["spring_force"]
-    for a, b in (PAIR_A, PAIR_B):
-        for edge, store in ((1, td), (-1, lo)):
-            ea = np.flatnonzero(np.diff(c[:, a].astype(int)) == edge)
-            eb = np.flatnonzero(np.diff(c[:, b].astype(int)) == edge)
-            for ia in ea:
-                if t[ia] < settle or eb.size == 0:
-                    continue
-                j = eb[np.argmin(np.abs(eb - ia))]
-                if abs(j - ia) * dt < 0.1:
-                    store.append(abs(j - ia) * dt)
-        both = c[:, a] & c[:, b] & sel
-        if both.any():
-            fdiff.append(np.abs(forces[both, a] - forces[both, b]).mean())
-            fmean.append(0.5 * (forces[both, a] + forces[both, b]).mean())
-    out["touchdown_spread_ms"] = float(1000 * np.mean(td)) if td else float("nan")
-    out["liftoff_spread_ms"] = float(1000 * np.mean(lo)) if lo else float("nan")
-    out["axial_force_difference"] = float(np.mean(fdiff)) if fdiff else float("nan")
-    out["axial_force_mean"] = float(np.mean(fmean)) if fmean else float("nan")
-    out["states_visited"] = sorted({int(s) for s in trace["controller_state"]})
-    if record:
-        out["trace"] = trace
-    return out

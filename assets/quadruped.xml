@@ -27,7 +27,7 @@
   length r_s = 0.102 - spring (0..0.102 m, 0.102 = fully extended), as in eq. (9) of [Raibert86].
   Fully extended, r = 0.668 m = the maximum hip height [T2].
 -->
-<mujoco model="quad_trot">
+<mujoco model="quadruped">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <!-- 0.5 ms steps resolve the foot impacts and the stiff end of the air spring (about
        32 kN/m on the 0.286 kg unsprung mass); implicitfast integrates the servo damping. -->

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from legged_envs.quad_trot import PAIR_A, PAIR_B
+from legged_envs.quadruped import PAIR_A, PAIR_B
 from legged_envs.rollout import Trace
 
 

@@ -3,7 +3,7 @@ expert trotting closed loop: heading hold, turning, sideways steps, the paper's 
 
 Tolerances of the closed-loop tests come from measured runs (numbers in the comments), with
 margin; the whole file is a few closed-loop runs of 8-10 s of simulated time. The 60 s figures
-over the whole command grid come from ``python -m baselines.quad_trot_heading`` and
+over the whole command grid come from ``python -m baselines.quadruped.heading`` and
 ``python -m baselines.paper_check``.
 """
 
@@ -20,10 +20,10 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401  (registers the environments)
-from baselines.quad_trot import PAPER_OFF, QuadTrotController, evaluate_expert
-from baselines.quad_trot_heading import heading_change_deg, overshoot, step_response
+from baselines.quadruped import PAPER_OFF, QuadrupedController, evaluate_expert
+from baselines.quadruped.heading import heading_change_deg, overshoot, step_response
 from legged_envs.base import ObservationIndex, asset_path
-from legged_envs.quad_trot import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadTrotEnv
+from legged_envs.quadruped import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadrupedEnv
 from legged_envs.rollout import run_episode
 
 OBS = ObservationIndex(OBSERVATION_NAMES)
@@ -31,7 +31,7 @@ OBS = ObservationIndex(OBSERVATION_NAMES)
 
 @pytest.fixture(scope="module")
 def model():
-    return mujoco.MjModel.from_xml_path(asset_path("quad_trot.xml"))
+    return mujoco.MjModel.from_xml_path(asset_path("quadruped.xml"))
 
 
 # ------------------------------------------------------------------- Table II
@@ -126,7 +126,7 @@ def test_air_spring_is_2100_n_per_m_at_full_extension_and_stiffens(model):
 
 # --------------------------------------------------------------- environment
 def test_observation_layout_and_standing_values():
-    env = QuadTrotEnv(reset_noise_scale=0.0)
+    env = QuadrupedEnv(reset_noise_scale=0.0)
     obs, info = env.reset(seed=0, options={"command": [0.7, -0.2]})
     assert obs.shape == (len(OBSERVATION_NAMES),) == (45,)
     assert "yaw" not in OBSERVATION_NAMES and not any("position" in n for n in OBSERVATION_NAMES)
@@ -138,14 +138,14 @@ def test_observation_layout_and_standing_values():
     np.testing.assert_array_equal(obs[OBS.span("foot_contact_1", "foot_contact_4")], 1.0)
     np.testing.assert_allclose(obs[[OBS["command_forward_speed"], OBS["command_lateral_speed"]]], [0.7, -0.2])
     assert obs[OBS["altitude_estimate"]] == pytest.approx(info["z_position"], abs=2e-3)
-    env2 = QuadTrotEnv(include_velocity_estimate=False)
+    env2 = QuadrupedEnv(include_velocity_estimate=False)
     assert env2.reset(seed=0)[0].shape == (len(OBSERVATION_NAMES_NO_ESTIMATE),)
 
 
 def test_registered_env_and_expert():
     env = gym.make("QuadTrot-v0")
     assert env.spec.max_episode_steps * env.unwrapped.dt == pytest.approx(10.0)
-    assert isinstance(baselines.make_expert(env), QuadTrotController)
+    assert isinstance(baselines.make_expert(env), QuadrupedController)
     cmds = np.array([env.reset(seed=s)[1]["command"] for s in range(20)])
     assert (cmds[:, 0] >= 0).all() and (cmds[:, 0] <= 1.5).all()
     assert (np.abs(cmds[:, 1]) <= 0.5).all() and cmds[:, 1].min() < 0 < cmds[:, 1].max()
@@ -191,9 +191,9 @@ def test_pairs_alternate(forward_run):
 
 
 def test_fsm_visits_states_in_order_and_both_pairs_alternate():
-    env = QuadTrotEnv()
+    env = QuadrupedEnv()
     obs, _ = env.reset(seed=1, options={"command": [0.8, 0.0]})
-    ctrl = QuadTrotController(env.design_constants)
+    ctrl = QuadrupedController(env.design_constants)
     seen = []
     support_contacts = []
     for _ in range(int(5.0 / env.dt)):
@@ -239,9 +239,9 @@ def test_velocity_estimate_follows_the_true_velocity(forward_run):
 
 
 def test_controller_state_survives_deepcopy_mid_trot():
-    env = QuadTrotEnv()
+    env = QuadrupedEnv()
     obs, _ = env.reset(seed=4, options={"command": [1.0, 0.0]})
-    ctrl = QuadTrotController(env.design_constants)
+    ctrl = QuadrupedController(env.design_constants)
     for _ in range(300):
         obs, *_ = env.step(ctrl.act(obs))
     env2, ctrl2 = pickle.loads(pickle.dumps(env)), copy.deepcopy(ctrl)
@@ -256,9 +256,9 @@ def test_controller_state_survives_deepcopy_mid_trot():
 def test_expert_survives_command_resampling():
     # piecewise-constant joystick, new command every 4 s; seed 7 jumps from (0.02, -0.31) to
     # (1.04, -0.30) at 8 s, which tipped the body over at 9.4 s before the loading time-out
-    env = QuadTrotEnv(command_resample_interval=4.0)
+    env = QuadrupedEnv(command_resample_interval=4.0)
     obs, info = env.reset(seed=7)
-    ctrl = QuadTrotController(env.design_constants)
+    ctrl = QuadrupedController(env.design_constants)
     commands = set()
     for _ in range(int(12.0 / env.dt)):
         obs, _, terminated, _, info = env.step(ctrl.act(obs))
@@ -269,8 +269,8 @@ def test_expert_survives_command_resampling():
 
 def test_expert_survives_command_resampling_with_turning():
     # the three-axis joystick, a new command every 3 s (seed 2: forward, sideways and yaw rate all change)
-    env = QuadTrotEnv(turning=True, command_resample_interval=3.0)
-    trace = run_episode(env, QuadTrotController(env.design_constants), seed=2, max_steps=round(12.0 / env.dt))
+    env = QuadrupedEnv(turning=True, command_resample_interval=3.0)
+    trace = run_episode(env, QuadrupedController(env.design_constants), seed=2, max_steps=round(12.0 / env.dt))
     assert not trace.terminated, trace.termination_reason
     commands = np.unique(trace["command"], axis=0)
     assert len(commands) >= 4 and (np.ptp(commands, axis=0) > 0.1).all()
@@ -300,7 +300,7 @@ def test_default_spaces_stay_and_turning_adds_the_yaw_axis():
 def test_expert_holds_its_heading_going_diagonally(turning, limit):
     # before: -1.5 deg/s at (1.5, 0.5), -15 deg in 10 s. Measured (10 s, seeds 0-1): QuadTrot-v0 (heading
     # from the stance kinematics) -0.68 / -0.80 deg; turning=True (rate gyro) +0.13 deg. Over 60 s and
-    # the whole grid: reports/quad_trot/heading.md
+    # the whole grid: reports/quadruped/heading.md
     command = [1.5, 0.5, 0.0] if turning else [1.5, 0.5]
     trace = step_response(command, None, 10.0, 10.0, turning=turning, seed=1)
     assert not trace.terminated, trace.termination_reason
@@ -332,8 +332,8 @@ def test_sideways_step_overshoots_less_than_20_percent():
 def test_paper_controller_spins_up_in_yaw():
     # the paper's controller (no heading servo): |heading| > 10 deg after 1.5 s (seed 0; 1.0-1.7 s over
     # the runs of baselines.paper_check), then about 400 deg/s: it cannot run on this model
-    env = QuadTrotEnv()
-    controller = QuadTrotController(env.design_constants, paper=True)
+    env = QuadrupedEnv()
+    controller = QuadrupedController(env.design_constants, paper=True)
     for name, value in PAPER_OFF.items():
         assert controller.params[name] == value
     trace = run_episode(env, controller, seed=0, options={"command": [1.0, 0.0]}, max_steps=round(5.0 / env.dt))
@@ -345,7 +345,7 @@ def test_paper_controller_spins_up_in_yaw():
 def test_standing_still_ends_the_episode_and_the_expert_trots_in_place():
     # holding every leg at mid-stroke, the machine settles onto its four feet (after a bounce with
     # the feet off the ground) and stands: stopped_running_time (1 s) after the last flight step it ends
-    env = QuadTrotEnv()
+    env = QuadrupedEnv()
     trace = run_episode(env, lambda obs: np.zeros(12), seed=0, max_steps=400)
     assert trace.termination_reason == "stopped_running"
     feet = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1)

@@ -48,7 +48,7 @@ DEFAULT_YAW_RATE_RANGE = (-0.5, 0.5)
 
 #: the model keywords of the paper's machine: the packaged model is already the machine of
 #: [Raibert86] Table II (see the XML), so there are none; the paper's controller is
-#: ``QuadTrotController(..., paper=True)``.
+#: ``QuadrupedController(..., paper=True)``.
 PAPER_ENV_KWARGS: dict[str, Any] = {}
 
 #: contact threshold of the foot switches, N (a closed switch reads the normal force)
@@ -56,7 +56,7 @@ TOUCH_THRESHOLD = 1.0
 
 
 # Leg kinematics (Sec. V), used by the expert. The on-board estimator
-# (QuadTrotEnv._update_estimators) evaluates the same two maps in plain floats, foot by foot,
+# (QuadrupedEnv._update_estimators) evaluates the same two maps in plain floats, foot by foot,
 # which for four legs is several times cheaper than small numpy operations.
 
 
@@ -90,13 +90,13 @@ def hip_angles_for_foot(rotation: np.ndarray, x_f: float, y_f: float, length: fl
     return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / length)))
 
 
-class QuadTrotEnv(LeggedMujocoEnv):
+class QuadrupedEnv(LeggedMujocoEnv):
     r"""The trotting quadruped of [Raibert86], commanded with a
     two-axis joystick to run at a desired forward and lateral speed (and, with ``turning=True``,
     a third axis: the yaw rate).
 
     A 25.2 kg body and four 1.40 kg telescoping legs with two-axis hips (model:
-    ``assets/quad_trot.xml``, where every figure of Table II and its source is listed). Each leg
+    ``assets/quadruped.xml``, where every figure of Table II and its source is listed). Each leg
     has a hydraulic length actuator (a position servo, eq. (10)) in series with an air spring
     that stiffens as it compresses (cubic fit to the gas law, 2100 N/m at full extension).
     Legs are numbered as the paper: 1 left front, 2 left rear, 3 right rear, 4 right front;
@@ -194,7 +194,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
     **Termination**: ``"body_tipped"`` (|pitch| or |roll| > ``max_tilt``), ``"body_too_low"`` (COM
     below ``min_height``), ``"stopped_running"`` (no flight phase, all four feet off the ground,
     for more than ``stopped_running_time`` seconds: standing or walking is not trotting; the
-    expert's figures are in ``tests/test_quad_trot.py``; ``None`` switches the check off),
+    expert's figures are in ``tests/test_quadruped.py``; ``None`` switches the check off),
     ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
     Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
 
@@ -256,7 +256,7 @@ class QuadTrotEnv(LeggedMujocoEnv):
         if command_range is None:
             command_range = (*DEFAULT_COMMAND_RANGE, DEFAULT_YAW_RATE_RANGE) if self._turning else DEFAULT_COMMAND_RANGE
         super().__init__(
-            model_path=resolve_model_path(xml_file, "quad_trot.xml"),
+            model_path=resolve_model_path(xml_file, "quadruped.xml"),
             frame_skip=frame_skip,
             observation_size=len(self.observation_names),
             command_range=command_range,
@@ -302,10 +302,10 @@ class QuadTrotEnv(LeggedMujocoEnv):
             not (np.diff(self._qsel.reshape(4, 4).T.ravel()) == 1).all()
             or not (np.diff(self._vsel.reshape(4, 4).T.ravel()) == 1).all()
         ):
-            raise ValueError("quad_trot model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order")
+            raise ValueError("quadruped model: each leg's joints must be hip_x, hip_y, hydraulic, spring in order")
         self._touch = self.data.sensordata[self._touch_adr[0] : self._touch_adr[0] + 4]
         if not (np.diff(self._touch_adr) == 1).all():
-            raise ValueError("quad_trot model: the four foot touch sensors must be consecutive")
+            raise ValueError("quadruped model: the four foot touch sensors must be consecutive")
         self._leg_q_flat = self.data.qpos[self._q_hx[0] : self._q_hx[0] + 16]
         self._hips_list = self._hips.tolist()
         self._leg_v_flat = self.data.qvel[self._v_hx[0] : self._v_hx[0] + 16]

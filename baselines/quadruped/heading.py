@@ -1,6 +1,6 @@
 """Heading, turning and sideways steps of the QuadTrot expert, measured on long runs.
 
-``python -m baselines.quad_trot_heading`` writes ``reports/quad_trot/heading.md`` (the command
+``python -m baselines.quadruped.heading`` writes ``reports/quadruped/heading.md`` (the command
 that made it heads the file; about 6 minutes on two cores):
 
 * **heading hold**: the heading change over ``--seconds`` (60 s) in each cell of the 25-cell grid
@@ -28,9 +28,9 @@ from typing import Any
 
 import numpy as np
 
-from baselines.quad_trot import QuadTrotController
+from baselines.quadruped import QuadrupedController
 from legged_envs.fileio import atomic_write_text
-from legged_envs.quad_trot import QuadTrotEnv
+from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
 
 FORWARD = (0.0, 0.5, 1.0, 1.25, 1.5)
@@ -54,8 +54,8 @@ def step_response(
     """The expert's episode with the command ``first`` until ``at`` seconds, then ``second``
     (``env.set_command``, as a joystick; ``None``: no change); the controller's state is the info
     entry ``controller_state``."""
-    env = QuadTrotEnv(turning=turning)
-    ctrl = QuadTrotController(env.design_constants)
+    env = QuadrupedEnv(turning=turning)
+    ctrl = QuadrupedController(env.design_constants)
     switch = round(at / env.dt)
 
     def on_step(step, obs, action, reward, info, env) -> None:
@@ -205,17 +205,17 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.quad_trot_heading", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.quadruped.heading", description=__doc__.split("\n")[0])
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the heading-hold runs (s)")
     parser.add_argument("--step-seconds", type=float, default=15.0, help="length of the step runs (s)")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
-    parser.add_argument("--output", type=Path, default=Path("reports/quad_trot/heading.md"))
+    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/heading.md"))
     args = parser.parse_args(argv)
     if not (args.seconds > 0 and args.step_seconds > STEP_TIME + YAW_SETTLE + 2.0 and args.processes >= 1):
         parser.error(f"--seconds must be > 0, --step-seconds > {STEP_TIME + YAW_SETTLE + 2.0:g}, --processes >= 1")
     start = time.perf_counter()
     results = measure(args.seconds, args.step_seconds, args.processes)
-    command = shlex.join(["python", "-m", "baselines.quad_trot_heading", *(argv if argv is not None else sys.argv[1:])])
+    command = shlex.join(["python", "-m", "baselines.quadruped.heading", *(argv if argv is not None else sys.argv[1:])])
     args.output.parent.mkdir(parents=True, exist_ok=True)
     text = render(results, command, args.seconds, args.step_seconds, time.perf_counter() - start)
     atomic_write_text(args.output, text)
