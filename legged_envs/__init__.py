@@ -12,21 +12,24 @@ from gymnasium.envs.registration import register, registry
 
 __version__ = "0.1.0"
 
-#: (id, entry point, max_episode_steps) of every environment in the suite
+#: (id, entry point, max_episode_steps, constructor keywords) of every environment in the suite;
+#: the quadruped's three gaits are one environment class with its ``gait`` keyword
 ENVIRONMENTS = (
-    ("RaibertHopper-v0", "legged_envs.raibert_hopper:RaibertHopperEnv", 1000),
-    ("RabbitRun-v0", "legged_envs.rabbit_run:RabbitRunEnv", 5000),
-    ("QuadTrot-v0", "legged_envs.quadruped:QuadrupedEnv", 2000),
+    ("RaibertHopper-v0", "legged_envs.raibert_hopper:RaibertHopperEnv", 1000, {}),
+    ("RabbitRun-v0", "legged_envs.rabbit_run:RabbitRunEnv", 5000, {}),
+    ("QuadTrot-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {}),
+    ("QuadPace-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "pace"}),
+    ("QuadBound-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "bound"}),
 )
 
-ENV_IDS = tuple(env_id for env_id, _, _ in ENVIRONMENTS)
+ENV_IDS = tuple(env_id for env_id, *_ in ENVIRONMENTS)
 
 
 def register_envs() -> None:
     """Register the suite's environments (idempotent)."""
-    for env_id, entry_point, max_steps in ENVIRONMENTS:
+    for env_id, entry_point, max_steps, kwargs in ENVIRONMENTS:
         if env_id not in registry:
-            register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps)
+            register(id=env_id, entry_point=entry_point, max_episode_steps=max_steps, kwargs=kwargs)
 
 
 register_envs()

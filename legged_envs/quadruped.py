@@ -1,4 +1,5 @@
-"""QuadTrot-v0: Raibert, Chepponis and Brown's trotting quadruped ([Raibert86], Secs. IV-V)."""
+"""The quadruped of Raibert, Chepponis and Brown ([Raibert86], Secs. IV-V): QuadTrot-v0,
+QuadPace-v0 and QuadBound-v0 are one robot and one model, run in the three virtual-leg gaits."""
 
 from __future__ import annotations
 
@@ -13,6 +14,16 @@ from legged_envs.base import LeggedMujocoEnv, finite_keyword, resolve_model_path
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
 PAIR_A = (0, 2)
 PAIR_B = (1, 3)
+
+#: the pairs (A, B) of each virtual-leg gait, 0-based leg indices: "Diagonal legs form pairs in
+#: the trot, lateral legs form pairs in the pace, and the front legs and rear legs each form a
+#: pair in the bound" ([Raibert86] Sec. IV, Fig. 8). Pace: A = left legs 1, 2, B = right legs
+#: 4, 3; bound: A = front legs 1, 4, B = rear legs 2, 3 (front leg first where a pair has one).
+GAITS: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
+    "trot": (PAIR_A, PAIR_B),
+    "pace": ((0, 1), (3, 2)),
+    "bound": ((0, 3), (1, 2)),
+}
 
 _BASE_NAMES = (
     "pitch",
@@ -44,6 +55,13 @@ TURNING_NAMES = ("yaw_rate", "command_yaw_rate")
 COMMAND_NAMES = ("forward_speed", "lateral_speed")
 TURNING_COMMAND_NAMES = (*COMMAND_NAMES, "yaw_rate")
 DEFAULT_COMMAND_RANGE = ((0.0, 1.5), (-0.5, 0.5))
+#: the default command range of each gait (forward, lateral; m/s): the bound is commanded in
+#: forward speed only (its lateral command is fixed at zero)
+GAIT_COMMAND_RANGE = {
+    "trot": DEFAULT_COMMAND_RANGE,
+    "pace": ((0.0, 1.0), (-0.3, 0.3)),
+    "bound": ((0.5, 1.2), (0.0, 0.0)),
+}
 DEFAULT_YAW_RATE_RANGE = (-0.5, 0.5)
 
 #: the model keywords of the paper's machine: the packaged model is already the machine of
@@ -230,6 +248,7 @@ class QuadrupedEnv(LeggedMujocoEnv):
         command_resample_interval: float | None = None,
         include_velocity_estimate: bool = True,
         turning: bool = False,
+        gait: str = "trot",
         tracking_reward_weight: float = 1.0,
         attitude_reward_weight: float = 2.0,
         height_reward_weight: float = 2.0,
@@ -244,6 +263,9 @@ class QuadrupedEnv(LeggedMujocoEnv):
         **render_kwargs: Any,
     ):
         self._store_init_kwargs(locals())
+        if gait not in GAITS:
+            raise ValueError(f"gait must be one of {sorted(GAITS)}, got {gait!r}")
+        self._gait = gait
         self._include_estimate = bool(include_velocity_estimate)
         self._turning = bool(turning)
         self._nominal_height = finite_keyword("nominal_height", nominal_height)
@@ -254,7 +276,8 @@ class QuadrupedEnv(LeggedMujocoEnv):
         self.observation_names = names + TURNING_NAMES if self._turning else names
         self.command_names = TURNING_COMMAND_NAMES if self._turning else COMMAND_NAMES
         if command_range is None:
-            command_range = (*DEFAULT_COMMAND_RANGE, DEFAULT_YAW_RATE_RANGE) if self._turning else DEFAULT_COMMAND_RANGE
+            base_range = GAIT_COMMAND_RANGE[gait]
+            command_range = (*base_range, DEFAULT_YAW_RATE_RANGE) if self._turning else base_range
         super().__init__(
             model_path=resolve_model_path(xml_file, "quadruped.xml"),
             frame_skip=frame_skip,
@@ -349,6 +372,8 @@ class QuadrupedEnv(LeggedMujocoEnv):
             "leg_thrust_limit": float(m.actuator("hydraulic_1").forcerange[1]),
             "include_velocity_estimate": self._include_estimate,
             "turning": self._turning,
+            "gait": self._gait,
+            "pairs": GAITS[self._gait],
             "observation_names": self.observation_names,
             "ctrl_mid": self._ctrl_mid.copy(),
             "ctrl_half": self._ctrl_half.copy(),

@@ -63,7 +63,7 @@ def test_push_changes_centre_of_mass_velocity_by_impulse_over_mass(env_id):
     base = env.unwrapped
     model, data = base.model, base.data
     model.opt.gravity[:] = 0.0  # no gravity and lifted clear of the floor: only the push acts
-    data.qpos[1 if env_id != "QuadTrot-v0" else 2] += 2.0
+    data.qpos[2 if model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE else 1] += 2.0  # lift clear of the floor
     data.qvel[:] = 0.0
     mujoco.mj_forward(model, data)
     _, _, _, _, info = env.step(np.zeros(env.action_space.shape))
@@ -174,7 +174,7 @@ def test_videos_play_at_about_30_fps(benchmark_run):
 
 
 def test_default_episode_length_is_the_registered_one():
-    for env_id, _, max_steps in legged_envs.ENVIRONMENTS:
+    for env_id, _, max_steps, _ in legged_envs.ENVIRONMENTS:
         assert benchmark.DEFAULT_SECONDS >= max_steps * gym.make(env_id).unwrapped.dt - 1e-9
     assert benchmark.parse_args([]).seconds == benchmark.DEFAULT_SECONDS
     assert benchmark.DEFAULT_SECONDS > SETTLING_TIME

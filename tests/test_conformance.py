@@ -23,7 +23,11 @@ from legged_envs.base import asset_path
 ENV_IDS = legged_envs.ENV_IDS
 N_STEPS = 200
 #: each environment's packaged model file
-MODEL_FILES = {"RaibertHopper-v0": "raibert_hopper.xml", "RabbitRun-v0": "rabbit.xml", "QuadTrot-v0": "quadruped.xml"}
+MODEL_FILES = {
+    "RaibertHopper-v0": "raibert_hopper.xml",
+    "RabbitRun-v0": "rabbit.xml",
+    **{env_id: "quadruped.xml" for env_id in ("QuadTrot-v0", "QuadPace-v0", "QuadBound-v0")},
+}
 
 
 def random_actions(env, n, seed=123):
@@ -291,8 +295,8 @@ def test_non_finite_keywords_are_refused_naming_the_keyword(env_id):
 
 
 def test_another_robots_model_is_refused_naming_xml_file(env_id):
-    for other_id, other_file in MODEL_FILES.items():
-        if other_id != env_id:
+    for other_file in set(MODEL_FILES.values()):
+        if other_file != MODEL_FILES[env_id]:
             with pytest.raises(ValueError, match=r"xml_file .* is not a \w+ model: it has no "):
                 gym.make(env_id, xml_file=asset_path(other_file))
 

@@ -323,10 +323,11 @@ def test_shipped_hyperparams_are_valid_for_every_env_and_mode():
 
 def test_tuned_ppo_entries_cover_every_env_and_mode_and_are_valid():
     """train/hyperparams/ppo-tuned.yml (written by legged-tune) holds an exact entry per robot and mode,
-    each valid for PPO and readable with --hyperparams (no fallback to a default entry)."""
+    each valid for PPO and readable with --hyperparams (no fallback to a default entry). The
+    quadruped is tuned on its trot; its pace and bound use ppo.yml's entries."""
     path = hyperparams.default_hyperparams_file("ppo").with_name("ppo-tuned.yml")
     cls = hyperparams.algorithms()["ppo"]
-    for env_id in ENV_IDS:
+    for env_id in ("RaibertHopper-v0", "RabbitRun-v0", "QuadTrot-v0"):
         for residual in (False, True):
             hp, key = hyperparams.hyperparams_entry(path, env_id, residual, allow_default=False)
             assert key == (f"{env_id}-residual" if residual else env_id)

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from baselines.quadruped.virtual_leg import QuadrupedController
-from legged_envs.quadruped import PAIR_A, PAIR_B, QuadrupedEnv
+from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import run_episode
 
 
@@ -70,7 +70,7 @@ def evaluate_expert(
     td, lo, fdiff, fmean = [], [], [], []
     c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
     forces = trace["spring_force"]
-    for a, b in (PAIR_A, PAIR_B):
+    for a, b in ctrl.pairs:
         for edge, store in ((1, td), (-1, lo)):
             ea = np.flatnonzero(np.diff(c[:, a].astype(int)) == edge)
             eb = np.flatnonzero(np.diff(c[:, b].astype(int)) == edge)

@@ -77,8 +77,6 @@ import numpy as np
 
 from baselines.base import Controller
 from legged_envs.quadruped import (
-    PAIR_A,
-    PAIR_B,
     foot_vectors_body,
     hip_angles_for_foot,
     pitch_roll_rotation,
@@ -158,6 +156,9 @@ class QuadrupedController(Controller):
                 "foot_contact",
             )
         }
+        #: the gait's pairs (A, B) of 0-based leg indices (``legged_envs.quadruped.GAITS``)
+        self.gait = str(c.get("gait", "trot"))
+        self.pairs = tuple(tuple(int(leg) for leg in pair) for pair in c["pairs"])
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
         self._front_sign = np.sign(self._hips[:, 0])
         self._stroke = float(c["spring_stroke"])
@@ -233,11 +234,11 @@ class QuadrupedController(Controller):
 
     @property
     def support_pair(self) -> tuple[int, int]:
-        return PAIR_A if self.state <= 5 else PAIR_B
+        return self.pairs[0] if self.state <= 5 else self.pairs[1]
 
     @property
     def recovery_pair(self) -> tuple[int, int]:
-        return PAIR_B if self.state <= 5 else PAIR_A
+        return self.pairs[1] if self.state <= 5 else self.pairs[0]
 
     # ------------------------------------------------------------- kinematics
     def _hip_targets(self, rot: np.ndarray, x_f: float, y_f: float, r: float) -> tuple[float, float]:

@@ -1,6 +1,7 @@
-"""Gait plots for QuadTrot-v0, after Figs. 13-14 of [Raibert86].
+"""Gait plots for the quadruped (QuadTrot-v0, QuadPace-v0, QuadBound-v0), after Figs. 13-14 of
+[Raibert86].
 
-Fig. 13: air-spring compression of the two diagonal pairs (and the equalization of axial forces
+Fig. 13: air-spring compression of the two pairs of the gait (and the equalization of axial forces
 within a pair), body altitude. Fig. 14: desired and actual forward speed, pitch and roll.
 """
 
@@ -14,7 +15,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from legged_envs.quadruped import PAIR_A, PAIR_B
 from legged_envs.rollout import Trace
 
 
@@ -35,7 +35,9 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     command = trace["command"].reshape(len(t), -1)
 
     fig, axes = plt.subplots(6, 1, figsize=(9, 11), sharex=True)
-    for ax, pair, name in ((axes[0], PAIR_A, "A (legs 1, 3)"), (axes[1], PAIR_B, "B (legs 2, 4)")):
+    pairs = trace.constants["pairs"]
+    labels = [f"{name} (legs {pair[0] + 1}, {pair[1] + 1})" for name, pair in zip("AB", pairs, strict=True)]
+    for ax, pair, name in zip(axes[:2], pairs, labels, strict=True):
         for leg, style in zip(pair, ("-", "--"), strict=True):
             ax.plot(t, compression[:, leg], style, lw=1.2, label=f"leg {leg + 1}")
         stance = contact[:, pair[0]] | contact[:, pair[1]]
@@ -61,7 +63,8 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     axes[5].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, lw=0.3)
-    fig.suptitle("QuadTrot-v0 trotting (cf. [Raibert86], Figs. 13-14)")
+    gait = {"trot": "trotting", "pace": "pacing", "bound": "bounding"}.get(trace.constants.get("gait"), "running")
+    fig.suptitle(f"the quadruped {gait} (cf. [Raibert86], Figs. 13-14)")
     fig.tight_layout()
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_path, dpi=110)

@@ -24,5 +24,9 @@ RaibertHopper-v0: *default
 RaibertHopper-v0-residual: *default-residual
 QuadTrot-v0: *default
 QuadTrot-v0-residual: *default-residual
+QuadPace-v0: *default
+QuadPace-v0-residual: *default-residual
+QuadBound-v0: *default
+QuadBound-v0-residual: *default-residual
 RabbitRun-v0: *default
 RabbitRun-v0-residual: *default-residual
