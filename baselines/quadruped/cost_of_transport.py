@@ -1,0 +1,357 @@
+"""Cost of transport against speed for the trot, the pace and the bound of the quadruped expert.
+
+``python -m baselines.quadruped.cost_of_transport`` runs the current expert
+(:func:`baselines.make_expert`, i.e. ``QuadrupedController`` with the gait's pairs) in each gait
+of ``QuadrupedEnv`` at a fixed forward command, for each speed of the gait's command range
+(``GAIT_COMMAND_RANGE``; ``--step`` apart, zero left out), ``--seeds`` seeds each, and measures
+the cost of transport after ``--settle`` seconds: the suite's one definition,
+``episode_metrics(trace)["cost_of_transport"]`` = actuator work / (m g |distance|)
+(:mod:`legged_envs.metrics`), evaluated on the settled part of the episode
+(:func:`settled_part`). It writes ``reports/quadruped/cost_of_transport.md`` (the command in its
+header, one row per gait and speed) and ``reports/quadruped/cost_of_transport.png``: energy per
+distance against speed, one curve per gait over the speeds it runs, each gait's minimum marked,
+in the manner of the animal data of Hoyt and Taylor (Nature 292, 1981, Fig. 2). A gait *runs*
+at a speed when every seed runs the whole episode without a fall and its mean speed over the
+settled part is within ``RUN_TOLERANCE`` of the command; other speeds are marked on the figure
+(x: fell, o: did not reach the speed) and left out of the curve.
+
+The report also gives the cost-minimising gait at each speed and the switch speeds that follow
+from the curves (:func:`cheapest_schedule`), the figures behind
+``legged_envs.quadruped.QUAD_RUN_GAIT_SCHEDULE``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import shlex
+import sys
+import time
+from multiprocessing import Pool
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import baselines
+from legged_envs.fileio import atomic_write_json, atomic_write_text
+from legged_envs.metrics import episode_metrics
+from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
+from legged_envs.rollout import Trace, run_episode
+
+#: a gait runs at a speed when its mean settled speed is within this of the command (m/s)
+RUN_TOLERANCE = 0.1
+#: the gaits in the order of the figure
+GAIT_ORDER = ("trot", "pace", "bound")
+COLORS = {"trot": "tab:blue", "pace": "tab:green", "bound": "tab:red"}
+#: top of the figure's cost axis (the slowest trots cost far more: see the table)
+Y_TOP = 4.0
+
+
+def trace_segment(trace: Trace, start: float, end: float | None = None) -> Trace:
+    """The rows of ``trace`` with ``start < time <= end`` (``end`` None: to the end), as a trace
+    of its own (time restarting at zero, its reset state the state at ``start``), so that
+    :func:`episode_metrics` gives the figures (work and distance, hence the cost of transport)
+    of that part alone."""
+    k = int(np.searchsorted(trace.time, start + 1e-9))
+    stop = len(trace) if end is None else int(np.searchsorted(trace.time, end + 1e-9))
+    if stop <= k:
+        raise ValueError(f"the segment ({start!r}, {end!r}] s holds no row of a {trace.duration:g} s episode")
+    if k == 0:
+        t0, initial_obs, initial_info = 0.0, trace.initial_obs, trace.initial_info
+    else:
+        t0, initial_obs = trace.time[k - 1], trace.obs[k - 1]
+        initial_info = {**trace.initial_info, **{key: v[k - 1] for key, v in trace.info.items()}}
+    rows = slice(k, stop)
+    return dataclasses.replace(
+        trace,
+        time=trace.time[rows] - t0,
+        obs=trace.obs[rows],
+        action=trace.action[rows],
+        reward=trace.reward[rows],
+        actuator_force=trace.actuator_force[rows],
+        info={key: v[rows] for key, v in trace.info.items()},
+        initial_obs=initial_obs,
+        initial_info=initial_info,
+    )
+
+
+def settled_part(trace: Trace, settle: float) -> Trace:
+    """The rows of ``trace`` after ``settle`` seconds (:func:`trace_segment`)."""
+    return trace_segment(trace, settle)
+
+
+def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: float) -> dict[str, Any]:
+    """One episode of the current expert in ``gait`` at forward speed ``speed``: survival, the
+    settled mean speed and the cost of transport of the settled part."""
+    env = QuadrupedEnv(gait=gait)
+    expert = baselines.make_expert(env)
+    trace = run_episode(env, expert, seed=seed, options={"command": [speed, 0.0]}, max_steps=round(seconds / env.dt))
+    env.close()
+    out: dict[str, Any] = {
+        "gait": gait,
+        "speed": speed,
+        "seed": seed,
+        "survived": not trace.terminated,
+        "termination_reason": trace.termination_reason,
+        "t_end": trace.duration,
+        "mean_speed": float("nan"),
+        "cost_of_transport": float("nan"),
+        "work_per_distance": float("nan"),
+    }
+    if trace.duration > settle + 1.0:
+        part = settled_part(trace, settle)
+        metrics = episode_metrics(part, settling_time=0.0)
+        out["mean_speed"] = metrics["distance"] / part.duration
+        out["cost_of_transport"] = metrics["cost_of_transport"]
+        out["work_per_distance"] = metrics["cost_of_transport"] * part.mass * part.gravity
+        out["pitch_rms_deg"] = metrics["pitch_rms_deg"]
+        out["roll_rms_deg"] = metrics["roll_rms_deg"]
+    return out
+
+
+def _measure_args(args: tuple) -> dict[str, Any]:
+    return measure_one(*args)
+
+
+def gait_speeds(gait: str, step: float) -> list[float]:
+    """The forward speeds measured for ``gait``: its command range in ``step`` steps, zero left out
+    (no cost of transport without travel)."""
+    low, high = GAIT_COMMAND_RANGE[gait][0]
+    speeds = np.arange(max(low, step), high + 1e-9, step)
+    return [round(float(s), 6) for s in speeds]
+
+
+def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per (gait, speed): whether the gait runs there (every seed, see the module
+    docstring), and the mean over the seeds of the speed and the cost of transport."""
+    rows = []
+    keys = sorted({(r["gait"], r["speed"]) for r in runs}, key=lambda k: (GAIT_ORDER.index(k[0]), k[1]))
+    for gait, speed in keys:
+        group = [r for r in runs if r["gait"] == gait and r["speed"] == speed]
+        survived = all(r["survived"] for r in group)
+        mean_speed = float(np.mean([r["mean_speed"] for r in group]))
+        cot = float(np.mean([r["cost_of_transport"] for r in group]))
+        reached = survived and abs(mean_speed - speed) <= RUN_TOLERANCE
+        rows.append(
+            {
+                "gait": gait,
+                "speed": speed,
+                "runs": bool(reached),
+                "survived": survived,
+                "falls": sum(not r["survived"] for r in group),
+                "seeds": len(group),
+                "reasons": sorted({r["termination_reason"] for r in group if r["termination_reason"]}),
+                "first_fall_s": min((r["t_end"] for r in group if not r["survived"]), default=None),
+                "mean_speed": mean_speed,
+                "cost_of_transport": cot,
+                "cot_spread": float(np.ptp([r["cost_of_transport"] for r in group])),
+                "work_per_distance": float(np.mean([r["work_per_distance"] for r in group])),
+                "pitch_rms_deg": float(np.mean([r.get("pitch_rms_deg", np.nan) for r in group])),
+                "roll_rms_deg": float(np.mean([r.get("roll_rms_deg", np.nan) for r in group])),
+            }
+        )
+    return rows
+
+
+def cheapest_schedule(rows: list[dict[str, Any]]) -> tuple[list[tuple[float, str]], list[tuple[str, float]]]:
+    """The cheapest running gait at each measured speed, and the schedule that follows:
+    ``[(gait, from_speed), ...]`` with the first gait from 0 and each switch speed halfway
+    between the last speed of one gait and the first of the next (the form of
+    ``QuadRunEnv``'s ``gait_schedule``). A gait that is cheapest only at isolated speeds between
+    two stretches of another is dropped (one switch per crossing, no chattering)."""
+    speeds = sorted({r["speed"] for r in rows})
+    best: list[tuple[float, str]] = []
+    for s in speeds:
+        running = [r for r in rows if r["speed"] == s and r["runs"]]
+        if running:
+            best.append((s, min(running, key=lambda r: r["cost_of_transport"])["gait"]))
+    # merge runs of one gait, dropping one-speed islands inside another gait's stretch
+    segments: list[list] = []
+    for s, g in best:
+        if segments and segments[-1][0] == g:
+            segments[-1][2] = s
+        else:
+            segments.append([g, s, s])
+    changed = True
+    while changed and len(segments) > 2:
+        changed = False
+        for k in range(1, len(segments) - 1):
+            if segments[k][1] == segments[k][2] and segments[k - 1][0] == segments[k + 1][0]:
+                segments[k - 1][2] = segments[k + 1][2]
+                del segments[k : k + 2]
+                changed = True
+                break
+    schedule: list[tuple[str, float]] = []
+    for k, (g, first, _) in enumerate(segments):
+        start = 0.0 if k == 0 else round(0.5 * (segments[k - 1][2] + first), 3)
+        schedule.append((g, start))
+    return best, schedule
+
+
+def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
+    """Energy per distance (J/m, left axis; cost of transport on the right) against speed: one
+    curve per gait over the speeds where it runs, its minimum marked; falls as x."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.transforms import blended_transform_factory
+
+    fig, ax = plt.subplots(figsize=(7.0, 4.6))
+    strip = blended_transform_factory(ax.transData, ax.transAxes)  # x: speed, y: share of the axes
+    ok_cots = [r["cost_of_transport"] for r in rows if r["runs"]]
+    top = min(1.08 * max(ok_cots), Y_TOP) if ok_cots else 1.0
+    for k, gait in enumerate(GAIT_ORDER):
+        group = [r for r in rows if r["gait"] == gait]
+        if not group:
+            continue
+        ok = [r for r in group if r["runs"]]
+        color = COLORS[gait]
+        if ok:
+            v = np.array([r["mean_speed"] for r in ok])
+            cot = np.array([r["cost_of_transport"] for r in ok])
+            ax.plot(v, cot, "-o", color=color, ms=4, label=gait)
+            i = int(np.argmin(cot))
+            ax.plot(v[i], cot[i], "*", color=color, ms=16, mec="k")
+            ax.annotate(
+                f"min {cot[i]:.2f} at {v[i]:.2f} m/s",
+                (v[i], cot[i]),
+                textcoords="offset points",
+                xytext=(6, 8),
+                color=color,
+                fontsize=8,
+            )
+        else:
+            ax.plot([], [], "-o", color=color, label=f"{gait} (runs at no speed)")
+        # commands where the gait does not run: a strip above the speed axis, one row per gait
+        y = 0.03 + 0.035 * k
+        fell = [r["speed"] for r in group if not r["survived"]]
+        slow = [r["speed"] for r in group if r["survived"] and not r["runs"]]
+        ax.plot(fell, [y] * len(fell), "x", color=color, ms=7, mew=2, transform=strip)
+        ax.plot(slow, [y] * len(slow), "o", color=color, mfc="none", ms=6, transform=strip)
+    ax.set_xlabel("speed (m/s, mean over the settled run)")
+    ax.set_ylabel("cost of transport  (actuator work / (m g distance))")
+    ax.set_title(title, fontsize=9)
+    ax.set_ylim(0.0, top)
+    ax.grid(alpha=0.3)
+    ax.legend(
+        title=f"x: fell at that command; o: missed it (strip at the bottom)\nCoT above {top:.1f}: off the scale",
+        fontsize=8,
+        title_fontsize=7,
+    )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str:
+    best, schedule = cheapest_schedule(rows)
+    lines = [
+        "# Quadruped: cost of transport against speed, trot / pace / bound",
+        "",
+        f"Written by `{command}` ({elapsed:.0f} s wall clock).",
+        "",
+        f"Each gait of `QuadrupedEnv(gait=...)` with the current expert (`baselines.make_expert`) at a fixed forward "
+        f"command (lateral 0), {args.seconds:g} s per run, seeds {', '.join(map(str, range(args.seeds)))}; the cost "
+        f"of transport is `episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), "
+        f"`legged_envs.metrics`, the suite's one definition) on the part after {args.settle:g} s. A gait *runs* at a "
+        f"speed when no seed falls and the settled mean speed is within {RUN_TOLERANCE:g} m/s of the command.",
+        "",
+        f"![cost of transport]({png_name})",
+        "",
+        "## Minimum of each gait",
+        "",
+        "| gait | speeds where it runs (m/s) | minimum CoT | at speed (m/s) |",
+        "|---|---|---|---|",
+    ]
+    for gait in GAIT_ORDER:
+        ok = [r for r in rows if r["gait"] == gait and r["runs"]]
+        if not ok:
+            lines.append(f"| {gait} | none | - | - |")
+            continue
+        k = min(ok, key=lambda r: r["cost_of_transport"])
+        span = ", ".join(f"{r['speed']:g}" for r in ok)
+        lines.append(f"| {gait} | {span} | {k['cost_of_transport']:.3f} | {k['mean_speed']:.2f} |")
+    lines += ["", "## Cheapest gait at each speed", ""]
+    if best:
+        lines.append("| command (m/s) | " + " | ".join(f"{s:g}" for s, _ in best) + " |")
+        lines.append("|---|" + "---|" * len(best))
+        lines.append("| gait | " + " | ".join(g for _, g in best) + " |")
+        sched = ", ".join(f"({g!r}, {s:g})" for g, s in schedule)
+        lines += [
+            "",
+            f"Schedule that follows (gait from speed, switch halfway between the measured speeds): `({sched})` "
+            "(compare `legged_envs.quadruped.QUAD_RUN_GAIT_SCHEDULE`).",
+        ]
+    else:
+        lines.append("No gait runs at any measured speed.")
+    lines += [
+        "",
+        "## All runs (mean over the seeds)",
+        "",
+        "| gait | command (m/s) | runs | falls / seeds | mean speed (m/s) | CoT | CoT spread | work per metre (J/m) "
+        "| pitch rms (deg) | roll rms (deg) | note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        note = ""
+        if r["falls"]:
+            note = f"{'/'.join(r['reasons'])}, first at {r['first_fall_s']:.1f} s"
+        elif not r["runs"]:
+            note = "did not reach the speed"
+        jpm = r["work_per_distance"]
+        lines.append(
+            f"| {r['gait']} | {r['speed']:g} | {'yes' if r['runs'] else 'no'} | {r['falls']} / {r['seeds']} "
+            f"| {r['mean_speed']:.3f} | {r['cost_of_transport']:.3f} | {r['cot_spread']:.3f} | {jpm:.1f} "
+            f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {note} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m baselines.quadruped.cost_of_transport", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("--gaits", nargs="+", default=list(GAIT_ORDER), choices=sorted(GAITS))
+    parser.add_argument("--step", type=float, default=0.1, help="speed step (m/s)")
+    parser.add_argument("--seconds", type=float, default=25.0, help="length of each run (s)")
+    parser.add_argument("--settle", type=float, default=5.0, help="seconds left out at the start of each run")
+    parser.add_argument("--seeds", type=int, default=2, help="seeds 0..N-1 per speed")
+    parser.add_argument("--processes", type=int, default=1, help="worker processes (at most 2)")
+    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/cost_of_transport.md"))
+    args = parser.parse_args(argv)
+    if not (args.step > 0 and args.seconds > args.settle + 1.0 and args.settle >= 0 and args.seeds >= 1):
+        parser.error("--step must be > 0, --seconds > --settle + 1, --settle >= 0, --seeds >= 1")
+    if not 1 <= args.processes <= 2:
+        parser.error("--processes must be 1 or 2")
+    jobs = [
+        (g, s, seed, args.seconds, args.settle)
+        for g in GAIT_ORDER
+        if g in args.gaits
+        for s in gait_speeds(g, args.step)
+        for seed in range(args.seeds)
+    ]
+    start = time.perf_counter()
+    if args.processes > 1:
+        with Pool(args.processes) as pool:
+            runs = pool.map(_measure_args, jobs)
+    else:
+        runs = [measure_one(*job) for job in jobs]
+    rows = summarize(runs)
+    command = shlex.join(
+        ["python", "-m", "baselines.quadruped.cost_of_transport", *(argv if argv is not None else sys.argv[1:])]
+    )
+    png = args.output.with_suffix(".png")
+    plot(rows, png, f"Quadruped expert, cost of transport vs speed ({command.split(' -m ')[1]})")
+    text = render(rows, runs, command, args, time.perf_counter() - start, png.name)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.output, text)
+    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "rows": rows, "runs": runs})
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,448 @@
+"""Expert for QuadRun-v0: the virtual-leg controller of [Raibert86] that changes its gait while running.
+
+[Raibert86] ran the trot, the pace and the bound with one algorithm and different pairings of
+the legs (Sec. IV), and was "silent on the issue of choosing which gait to use" (Sec. VI).
+``QuadRun-v0`` asks for the gait of least cost of transport at the commanded speed (its gait
+schedule, measured by ``python -m baselines.quadruped.cost_of_transport``), and says which in the
+observation (one-hot ``gait_trot``, ``gait_pace``, ``gait_bound``). :class:`GaitChoiceController`
+holds one :class:`~baselines.quadruped.virtual_leg.QuadrupedController` per gait (each built with
+that gait's pairs, so with that gait's own defaults) and runs the one of the *active* gait.
+
+**Changing gait** (an addition; the paper changes no gait while running). Going from one pairing
+to another shifts two legs by half a cycle against the other two (trot -> bound: the right legs;
+trot -> pace: the rear legs), so at any moment each new pair holds one leg that is ready to land
+and one that is not. The change is made at a flight phase of the active gait (state 5 or 10 of
+Table I, ``switch_phase``): on its first step the new gait's controller takes over in its own
+flight state, its landing pair the one that holds the leg of the old recovery pair that is
+``landing_leg`` ("front": the front one; "rear": the rear one), with the memory the two share
+handed over (clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading
+estimate and its reference, the last feet); the speed integral ``placement_offset`` of the new
+gait starts from zero. In that flight the new recovery pair's placement servo (eqs. (3)-(4),
+(7)-(8), (10)) swings its not-ready leg forward; the leg that was ready and is now in the support
+pair is shortened and held, as Table I does in flight. A change is asked for only after
+``min_gait_time`` seconds in a gait (the env's hysteresis already spaces them in speed).
+
+``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
+active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
+
+``python -m baselines.quadruped.gait_choice`` runs ``QuadRun-v0`` on a speed ramp, 0 to the top of
+its command range and back over ``--seconds`` (60 s), for ``--seeds`` seeds, and each single gait
+on the same ramp within the speeds where it runs (``reports/quadruped/cost_of_transport.json``),
+and writes ``reports/quadruped/gait_choice.md`` (where it switches, falls, the cost of transport
+over the ramp against each single gait) and ``reports/quadruped/gait_choice.png`` (speed, command,
+active gait, pitch and roll over the ramp).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Controller
+from baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.fileio import atomic_write_json, atomic_write_text
+from legged_envs.metrics import episode_metrics
+from legged_envs.quadruped import RUN_GAITS, QuadRunEnv, QuadrupedEnv
+from legged_envs.rollout import Trace, run_episode
+
+#: the memory every gait's controller keeps the same way, handed over at a change of gait
+SHARED_MEMORY = (
+    "_time",
+    "stance_time",
+    "flight_time",
+    "_touchdown_time",
+    "_liftoff_time",
+    "velocity",
+    "_last_command",
+    "step_velocity",
+    "_vstep_sum",
+    "_vstep_n",
+    "_est_v",
+    "_prev_feet",
+    "_prev_contact",
+    "heading",
+    "yaw_rate",
+    "heading_reference",
+)
+
+
+class GaitChoiceController(Controller):
+    """The expert of ``QuadRun-v0``: one virtual-leg controller per gait, changing gait at a
+    flight phase when the observation's one-hot gait asks for another (module docstring).
+
+    ``gait_kwargs`` maps a gait name to the keywords of its ``QuadrupedController``
+    (default: each gait's own defaults); ``controller_kwargs`` go to every gait's controller.
+    """
+
+    def __init__(
+        self,
+        design_constants: dict[str, Any],
+        *,
+        landing_leg: str = "front",
+        min_gait_time: float = 0.5,
+        gait_kwargs: dict[str, dict[str, Any]] | None = None,
+        **controller_kwargs: Any,
+    ):
+        super().__init__(design_constants)
+        c = self.constants
+        if "gait_pairs" not in c:
+            raise ValueError("GaitChoiceController needs design constants with 'gait_pairs' (QuadRunEnv)")
+        if landing_leg not in ("front", "rear"):
+            raise ValueError(f"landing_leg must be 'front' or 'rear', got {landing_leg!r}")
+        if not (isinstance(min_gait_time, int | float) and np.isfinite(min_gait_time) and min_gait_time >= 0):
+            raise ValueError(f"min_gait_time must be a finite number of seconds >= 0, got {min_gait_time!r}")
+        self.landing_leg = landing_leg
+        self.min_gait_time = float(min_gait_time)
+        self.gait_names = tuple(c["gait_names"])
+        self._one_hot = [self.obs_index[f"gait_{g}"] for g in self.gait_names]
+        gait_kwargs = dict(gait_kwargs or {})
+        unknown = set(gait_kwargs) - set(self.gait_names)
+        if unknown:
+            raise ValueError(f"gait_kwargs: unknown gait(s) {sorted(unknown)}; gaits are {list(self.gait_names)}")
+        self.controllers = {
+            g: QuadrupedController(
+                {**c, "gait": g, "pairs": c["gait_pairs"][g]}, **{**controller_kwargs, **gait_kwargs.get(g, {})}
+            )
+            for g in self.gait_names
+        }
+        self._front = np.asarray(c["hip_positions"])[:, 0] > 0
+        self.reset()
+
+    def reset(self) -> None:
+        for ctrl in self.controllers.values():
+            ctrl.reset()
+        self.gait: str | None = None
+        self.requested_gait: str | None = None
+        self._time_in_gait = 0.0
+        self._time = 0.0
+        self.changes: list[tuple[float, str, str]] = []
+
+    @property
+    def active(self) -> QuadrupedController:
+        return self.controllers[self.gait]
+
+    @property
+    def state(self) -> int:
+        return self.active.state if self.gait is not None else 3
+
+    def _requested(self, o: np.ndarray) -> str:
+        return self.gait_names[int(np.argmax(o[self._one_hot]))]
+
+    def _change_gait(self, new_gait: str) -> None:
+        """Hand over from the active controller (in its flight state) to ``new_gait``'s, in its
+        own flight state (see the module docstring)."""
+        old, new = self.active, self.controllers[new_gait]
+        for name in SHARED_MEMORY:
+            value = getattr(old, name)
+            setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
+        new.placement_offset = np.zeros(2)
+        new._starting = False
+        new._stance_sum, new._stance_n = 0.0, 0
+        new._thrust_sum, new._thrust_n = 0.0, 0
+        new._hold_valid[:] = False
+        ready = [leg for leg in old.recovery_pair if self._front[leg] == (self.landing_leg == "front")]
+        leg = ready[0] if ready else old.recovery_pair[0]
+        lands_a = leg in new.pairs[0]
+        new.state = 10 if lands_a else 5  # flight of the pair that does not land next
+        new._time_in_state = 0.0
+        self.changes.append((self._time, self.gait, new_gait))
+        self.gait = new_gait
+        self._time_in_gait = 0.0
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        o = np.asarray(observation, dtype=np.float64)
+        self.requested_gait = self._requested(o)
+        if self.gait is None:
+            self.gait = self.requested_gait
+        elif (
+            self.requested_gait != self.gait
+            and self._time_in_gait >= self.min_gait_time
+            and self.active.state in (5, 10)
+            and self.active._time_in_state == 0.0
+        ):
+            self._change_gait(self.requested_gait)
+        self._time += self.dt
+        self._time_in_gait += self.dt
+        return self.active.act(o)
+
+
+# ------------------------------------------------------------------------------ the ramp
+#: where the single-gait speed ranges are read from (written by baselines.quadruped.cost_of_transport)
+COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
+
+
+def ramp_command(t: float, seconds: float, top: float) -> float:
+    """The forward command of the ramp: 0 to ``top`` over the first half of ``seconds``, back to 0
+    over the second half (m/s)."""
+    half = 0.5 * seconds
+    return top * max(0.0, min(t / half, (seconds - t) / half, 1.0))
+
+
+def run_ramp(
+    seconds: float,
+    top: float,
+    seed: int,
+    gait: str | None = None,
+    speed_range: tuple[float, float] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+) -> Trace:
+    """One ramp episode. ``gait`` None: ``QuadRunEnv`` with its expert (:class:`GaitChoiceController`);
+    else ``QuadrupedEnv(gait=gait)`` with its expert, the ramp command clipped to ``speed_range``.
+    The info entries ``controller_gait`` (index in ``RUN_GAITS`` of the gait the controller runs),
+    ``controller_state`` (Table I) and ``ramp_command`` are recorded each step."""
+    if gait is None:
+        env = QuadRunEnv(command_range=((0.0, top), (0.0, 0.0)), **(env_kwargs or {}))
+        ctrl: Any = GaitChoiceController(env.design_constants)
+    else:
+        env = QuadrupedEnv(gait=gait, command_range=((0.0, top), (0.0, 0.0)), **(env_kwargs or {}))
+        ctrl = QuadrupedController(env.design_constants)
+    low, high = speed_range if speed_range is not None else (0.0, top)
+    dt = env.dt
+
+    def command(t: float) -> float:
+        return min(max(ramp_command(t, seconds, top), low), high)
+
+    def hook(step, obs, action, reward, info, env) -> None:
+        info["ramp_command"] = ramp_command((step + 1) * dt, seconds, top)
+        info["controller_state"] = ctrl.state
+        info["controller_gait"] = RUN_GAITS.index(ctrl.gait if gait is None else gait)
+        env.unwrapped.set_command([command((step + 1) * dt), 0.0])
+
+    trace = run_episode(env, ctrl, seed=seed, options={"command": [command(0.0), 0.0]}, max_steps=round(seconds / dt))
+    env.close()
+    if gait is None:
+        trace.text["gait_changes"] = json.dumps(ctrl.changes)
+    return trace
+
+
+def _window_cot(trace: Trace, mask: np.ndarray) -> float:
+    """Cost of transport (``episode_metrics``, the suite's definition) over the rows of ``mask``:
+    each stretch of consecutive rows is a :func:`trace_segment`; the stretches' work and distance
+    add up (work = CoT x m g |distance|)."""
+    from baselines.quadruped.cost_of_transport import trace_segment
+
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    work = distance = 0.0
+    for first, last in zip(edges[::2], edges[1::2], strict=True):
+        if last - first < 2:
+            continue
+        start = trace.time[first - 1] if first > 0 else 0.0
+        part = trace_segment(trace, start, trace.time[last - 1])
+        m = episode_metrics(part, settling_time=0.0)
+        if np.isfinite(m["cost_of_transport"]):
+            work += m["cost_of_transport"] * part.mass * part.gravity * abs(m["distance"])
+            distance += abs(m["distance"])
+    return work / (trace.mass * trace.gravity * distance) if distance > 0 else float("nan")
+
+
+def gait_ranges(path: Path = COT_RESULTS) -> dict[str, tuple[float, float] | None]:
+    """The lowest and highest command at which each gait runs, from the cost-of-transport results
+    (None where it runs at no speed, or the file is missing)."""
+    if not path.is_file():
+        return {g: None for g in RUN_GAITS}
+    rows = json.loads(path.read_text())["rows"]
+    out: dict[str, tuple[float, float] | None] = {}
+    for g in RUN_GAITS:
+        speeds = [r["speed"] for r in rows if r["gait"] == g and r["runs"]]
+        out[g] = (min(speeds), max(speeds)) if speeds else None
+    return out
+
+
+def summarize_ramp(trace: Trace) -> dict[str, Any]:
+    m = episode_metrics(trace, settling_time=0.0)
+    changes = []
+    for t, old, new in json.loads(trace.text.get("gait_changes", "[]")):
+        k = min(int(round(t / trace.dt)), len(trace) - 1)
+        changes.append(
+            {
+                "time": t,
+                "from": old,
+                "to": new,
+                "command": float(trace["command"][k, 0]),
+                "speed": float(np.mean(trace["forward_velocity"][max(0, k - 100) : k + 1])),
+                "up": bool(t < 0.5 * trace.duration) if not trace.terminated else None,
+            }
+        )
+    return {
+        "seed": trace.seed,
+        "survived": not trace.terminated,
+        "termination_reason": trace.termination_reason,
+        "t_end": trace.duration,
+        "cost_of_transport": m["cost_of_transport"],
+        "distance": m["distance"],
+        "pitch_max_deg": float(np.degrees(np.abs(trace["pitch"]).max())),
+        "roll_max_deg": float(np.degrees(np.abs(trace["roll"]).max())),
+        "speed_error_rms": float(np.sqrt(np.mean((trace["forward_velocity"] - trace["command"][:, 0]) ** 2))),
+        "changes": changes,
+    }
+
+
+def plot_ramp(trace: Trace, path: Path, title: str) -> None:
+    """Speed and command, requested and active gait, pitch and roll over the ramp."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    t = trace.time
+    n = max(1, int(round(0.5 / trace.dt)))
+    speed = np.convolve(trace["forward_velocity"], np.ones(n) / n, mode="same")
+    fig, axes = plt.subplots(3, 1, figsize=(8.0, 7.0), sharex=True)
+    ax = axes[0]
+    ax.plot(t, trace["forward_velocity"], color="0.8", lw=0.5, label="forward velocity")
+    ax.plot(t, speed, color="k", lw=1.2, label="forward velocity, 0.5 s mean")
+    ax.plot(t, trace["ramp_command"], "--", color="tab:orange", label="command")
+    ax.set_ylabel("m/s")
+    ax.legend(fontsize=8, loc="upper left")
+    ax.set_title(title, fontsize=9)
+    ax = axes[1]
+    ax.step(t, trace["gait_index"], where="post", color="tab:gray", lw=3, alpha=0.5, label="asked for (env)")
+    ax.step(t, trace["controller_gait"], where="post", color="tab:blue", label="run (controller)")
+    ax.set_yticks(range(len(RUN_GAITS)), RUN_GAITS)
+    ax.set_ylim(-0.5, len(RUN_GAITS) - 0.5)
+    ax.legend(fontsize=8, loc="upper left")
+    ax = axes[2]
+    ax.plot(t, np.degrees(trace["pitch"]), lw=0.7, label="pitch")
+    ax.plot(t, np.degrees(trace["roll"]), lw=0.7, label="roll")
+    ax.set_ylabel("deg")
+    ax.set_xlabel("time (s)")
+    ax.legend(fontsize=8, loc="upper left")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        prog="python -m baselines.quadruped.gait_choice", description=__doc__.split("\n")[0]
+    )
+    parser.add_argument("--seconds", type=float, default=60.0, help="length of the ramp, 0 -> top -> 0 (s)")
+    parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
+    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/gait_choice.md"))
+    parser.add_argument("--cot-results", type=Path, default=COT_RESULTS, help="single-gait speed ranges")
+    args = parser.parse_args(argv)
+    if not (args.seconds > 2.0 and args.seeds >= 1):
+        parser.error("--seconds must be > 2 and --seeds >= 1")
+    start = time.perf_counter()
+    env = QuadRunEnv()
+    top = float(env.command_range[0, 1])
+    schedule, hysteresis = env.gait_schedule, float(env.design_constants["gait_hysteresis"])
+    env.close()
+    ranges = gait_ranges(args.cot_results)
+    runs = []
+    traces = {}
+    for seed in range(args.seeds):
+        trace = run_ramp(args.seconds, top, seed)
+        traces[("run", seed)] = trace
+        runs.append(summarize_ramp(trace))
+    singles: dict[str, list[dict[str, Any]]] = {}
+    for g in RUN_GAITS:
+        if ranges[g] is None:
+            continue
+        singles[g] = []
+        for seed in range(args.seeds):
+            trace = run_ramp(args.seconds, top, seed, gait=g, speed_range=ranges[g])
+            traces[(g, seed)] = trace
+            row = summarize_ramp(trace)
+            row["speed_range"] = ranges[g]
+            # the same rows for both: where the ramp command is inside the gait's range
+            cmd = trace["ramp_command"]
+            window = (cmd >= ranges[g][0] - 1e-9) & (cmd <= ranges[g][1] + 1e-9)
+            run_trace = traces[("run", seed)]
+            n = min(len(run_trace), len(trace))
+            both = np.zeros(n, dtype=bool)
+            if trace.terminated or run_trace.terminated:
+                # compare up to the first fall only
+                both[: n - 1] = window[: n - 1]
+            else:
+                both = window[:n]
+            row["window_cot"] = _window_cot(trace, np.r_[both, np.zeros(len(trace) - n, dtype=bool)])
+            row["window_cot_run"] = _window_cot(run_trace, np.r_[both, np.zeros(len(run_trace) - n, dtype=bool)])
+            singles[g].append(row)
+    command = shlex.join(
+        ["python", "-m", "baselines.quadruped.gait_choice", *(argv if argv is not None else sys.argv[1:])]
+    )
+    png = args.output.with_suffix(".png")
+    plot_ramp(traces[("run", 0)], png, f"QuadRun-v0, expert on the ramp 0 -> {top:g} -> 0 m/s, seed 0")
+    text = render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges, time.perf_counter() - start)
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.output, text)
+    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "runs": runs, "singles": singles})
+    print(text)
+    return 0
+
+
+def _fmt(x: float, spec: str = ".3f") -> str:
+    return "-" if x is None or not np.isfinite(x) else format(x, spec)
+
+
+def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges, elapsed) -> str:
+    sched = ", ".join(f"{g} from {s:g}" for g, s in schedule)
+    lines = [
+        "# QuadRun-v0: gait choice by cost of transport on a speed ramp",
+        "",
+        f"Written by `{command}` ({elapsed:.0f} s wall clock).",
+        "",
+        f"`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp 0 -> {top:g} -> 0 m/s over "
+        f"{args.seconds:g} s (lateral 0), seeds {', '.join(str(r['seed']) for r in runs)}. Gait schedule "
+        f"(`QUAD_RUN_GAIT_SCHEDULE`): {sched}; hysteresis {hysteresis:g} m/s. Cost of transport: "
+        "`episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), the suite's one "
+        "definition).",
+        "",
+        f"![ramp]({args.output.with_suffix('.png').name})",
+        "",
+        "## QuadRun-v0 on the ramp",
+        "",
+        "| seed | fell | CoT over the ramp | distance (m) | speed error rms (m/s) | max pitch (deg) | max roll (deg) "
+        "| gait changes (time s: from -> to at command / speed m/s) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in runs:
+        fell = f"{r['termination_reason']} at {r['t_end']:.1f} s" if not r["survived"] else "no"
+        ch = "; ".join(
+            f"{c['time']:.2f}: {c['from']} -> {c['to']} at {c['command']:.2f} / {c['speed']:.2f}" for c in r["changes"]
+        )
+        lines.append(
+            f"| {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} | {r['distance']:.1f} "
+            f"| {r['speed_error_rms']:.3f} | {r['pitch_max_deg']:.1f} | {r['roll_max_deg']:.1f} | {ch or 'none'} |"
+        )
+    lines += [
+        "",
+        "## Against each single gait on the same ramp",
+        "",
+        "Each gait alone (`QuadrupedEnv(gait=...)` and its expert) on the same ramp, the command clipped to the "
+        "speeds where it runs in `reports/quadruped/cost_of_transport.md`. *Window*: the rows where the ramp "
+        "command is inside that gait's range, the same rows for both (up to the first fall); *saving* = 1 - "
+        "CoT(QuadRun) / CoT(gait) on the window.",
+        "",
+        "| gait | its speeds (m/s) | seed | fell | CoT over its clipped ramp | CoT on the window | QuadRun-v0 on the "
+        "window | saving |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for g in RUN_GAITS:
+        if g not in singles:
+            lines.append(f"| {g} | runs at no speed | - | - | - | - | - | - |")
+            continue
+        for r in singles[g]:
+            fell = f"{r['termination_reason']} at {r['t_end']:.1f} s" if not r["survived"] else "no"
+            saving = 1.0 - r["window_cot_run"] / r["window_cot"] if r["window_cot"] else float("nan")
+            lo, hi = r["speed_range"]
+            lines.append(
+                f"| {g} | {lo:g}-{hi:g} | {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} "
+                f"| {_fmt(r['window_cot'])} | {_fmt(r['window_cot_run'])} | {_fmt(100 * saving, '+.1f')} % |"
+            )
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
