@@ -22,6 +22,7 @@ EXPERTS = {
     "RaibertHopperEnv": "baselines.raibert_hopper:RaibertHopperController",
     "RabbitRunEnv": "baselines.rabbit.hzd:RabbitHZDController",
     "QuadrupedEnv": "baselines.quadruped.virtual_leg:QuadrupedController",
+    "QuadRunEnv": "baselines.quadruped.gait_choice:GaitChoiceController",
 }
 
 

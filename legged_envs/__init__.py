@@ -20,6 +20,7 @@ ENVIRONMENTS = (
     ("QuadTrot-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {}),
     ("QuadPace-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "pace"}),
     ("QuadBound-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "bound"}),
+    ("QuadRun-v0", "legged_envs.quadruped:QuadRunEnv", 2000, {}),
 )
 
 ENV_IDS = tuple(env_id for env_id, *_ in ENVIRONMENTS)

@@ -554,3 +554,225 @@ class QuadrupedEnv(LeggedMujocoEnv):
             "foot_force": self._touch.copy(),
             "spring_force": -self.data.qfrc_spring[self._spring_dofs],
         }
+
+
+# ----------------------------------------------------------------------------- QuadRun-v0
+#: the gaits of ``QuadRun-v0`` in the order of its one-hot observation entries
+RUN_GAITS = ("trot", "pace", "bound")
+#: the default gait schedule of ``QuadRun-v0``: ``(gait, from_speed)`` pairs, the first from 0,
+#: the forward-speed command (m/s) from which each gait is asked for, going up. These are the
+#: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport``
+#: (``reports/quadruped/cost_of_transport.md``: the cheapest *running* gait of the expert at each
+#: measured speed, switched halfway between the measured speeds; a gait is only scheduled at
+#: speeds where the expert runs it without a fall).
+QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0),)
+#: the default hysteresis of the schedule (m/s): going down, gait ``k`` is left for gait ``k - 1``
+#: when the command falls below its from-speed minus this
+QUAD_RUN_GAIT_HYSTERESIS = 0.1
+#: the names of the one-hot gait entries appended to the observation
+GAIT_NAMES = tuple(f"gait_{g}" for g in RUN_GAITS)
+
+
+def parse_gait_schedule(schedule: Any, hysteresis: Any) -> tuple[tuple[tuple[str, float], ...], float]:
+    """Check a ``gait_schedule`` (see :class:`QuadRunEnv`) and its ``gait_hysteresis``; return
+    them as a tuple of ``(gait, from_speed)`` and a float. Bad values raise a one-line
+    ``ValueError`` naming the keyword."""
+    h = finite_keyword("gait_hysteresis", hysteresis)
+    if h < 0:
+        raise ValueError(f"gait_hysteresis must be >= 0 m/s, got {hysteresis!r}")
+    try:
+        entries = [(str(g), float(s)) for g, s in schedule]
+    except (TypeError, ValueError):
+        entries = []
+    if not entries or any(not math.isfinite(s) for _, s in entries):
+        raise ValueError(
+            f"gait_schedule must be a non-empty sequence of (gait, from_speed) pairs, speeds finite; got {schedule!r}"
+        )
+    for g, _ in entries:
+        if g not in RUN_GAITS:
+            raise ValueError(f"gait_schedule: gait {g!r} is not one of {list(RUN_GAITS)}")
+    if entries[0][1] != 0.0:
+        raise ValueError(f"gait_schedule must start with a gait from speed 0, got {schedule!r}")
+    for (g0, s0), (g1, s1) in zip(entries, entries[1:], strict=False):
+        if g1 == g0:
+            raise ValueError(f"gait_schedule names {g0!r} twice in a row: {schedule!r}")
+        if s1 - h <= s0:
+            raise ValueError(
+                f"gait_schedule speeds must increase by more than gait_hysteresis ({h:g} m/s); got {schedule!r}"
+            )
+    return tuple(entries), h
+
+
+class QuadRunEnv(QuadrupedEnv):
+    r"""``QuadRun-v0``: the quadruped of :class:`QuadrupedEnv` commanded in forward speed only, in
+    the gait a *gait schedule* asks for at that speed (trot, pace or bound, the virtual-leg gaits
+    of [Raibert86] Sec. IV; the paper is "silent on the issue of choosing which gait to use",
+    Sec. VI). The default schedule picks the gait of least cost of transport at each speed, as
+    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`).
+
+    **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
+    increasing; ``gait_hysteresis``, m/s): going up, gait ``k`` is asked for once the forward
+    command reaches its from-speed; going down, it is left for gait ``k - 1`` once the command
+    falls below its from-speed minus the hysteresis. At reset the gait is the one the reset
+    command falls in, going up. The active gait is ``info["gait"]`` (its name),
+    ``info["gait_index"]`` (its index in :data:`RUN_GAITS`) and a one-hot part of the
+    observation; the env asks for the gait, the controller chooses when to change its pairing
+    (the expert at the next flight phase). The reward and termination are those of
+    :class:`QuadrupedEnv`, whatever the gait run.
+
+    **Command**: forward speed and lateral speed (heading frame, m/s); default range forward 0 to
+    the top of the schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot),
+    lateral fixed at 0.
+
+    **Action**, **reward**, **termination**, **rendering**: as :class:`QuadrupedEnv`.
+
+    **Observation**: the 45 entries of ``QuadTrot-v0`` (with
+    ``include_velocity_estimate=False``: the first 42), then the active gait, one-hot:
+
+    ====== ============================= ===================================================
+    index  name                          unit / meaning
+    ====== ============================= ===================================================
+    0      pitch                         rad, positive nose down (vertical gyro)
+    1      roll                          rad, positive left side up
+    2      pitch_rate                    rad/s
+    3      roll_rate                     rad/s
+    4-7    hip_x_1..4                    rad, fore-aft hip angle, positive foot forward
+    8-11   hip_y_1..4                    rad, sideways hip angle, positive foot left
+    12-15  hip_x_rate_1..4               rad/s
+    16-19  hip_y_rate_1..4               rad/s
+    20-23  hydraulic_length_1..4         m
+    24-27  leg_length_1..4               m
+    28-31  spring_length_1..4            m
+    32-35  spring_length_rate_1..4       m/s
+    36-39  foot_contact_1..4             1 if the foot switch is closed, else 0
+    40     command_forward_speed         m/s
+    41     command_lateral_speed         m/s
+    42     forward_velocity_estimate     m/s (on-board estimate)
+    43     lateral_velocity_estimate     m/s (on-board estimate)
+    44     altitude_estimate             m (on-board estimate)
+    45     gait_trot                     1 if the schedule asks for the trot, else 0
+    46     gait_pace                     1 if it asks for the pace, else 0
+    47     gait_bound                    1 if it asks for the bound, else 0
+    ====== ============================= ===================================================
+
+    **Design constants**: those of :class:`QuadrupedEnv` for the schedule's first gait, plus
+    ``gait_pairs`` (the pairs of every gait, :data:`GAITS`), ``gait_names``
+    (:data:`RUN_GAITS`), ``gait_schedule`` and ``gait_hysteresis``.
+    """
+
+    observation_names = OBSERVATION_NAMES + GAIT_NAMES
+    _memory_attrs = (*QuadrupedEnv._memory_attrs, "_gait_index", "_level")
+
+    def __init__(
+        self,
+        xml_file: str | None = None,
+        frame_skip: int = 10,
+        command_range: Any = None,
+        command_resample_interval: float | None = None,
+        include_velocity_estimate: bool = True,
+        gait_schedule: Any = None,
+        gait_hysteresis: float = QUAD_RUN_GAIT_HYSTERESIS,
+        tracking_reward_weight: float = 1.0,
+        attitude_reward_weight: float = 2.0,
+        height_reward_weight: float = 2.0,
+        energy_cost_weight: float = 0.002,
+        alive_reward_weight: float = 0.5,
+        tracking_sigma: float = 0.25,
+        nominal_height: float = 0.55,
+        max_tilt: float = 0.6,
+        min_height: float = 0.3,
+        stopped_running_time: float | None = 1.0,
+        reset_noise_scale: float = 0.01,
+        **render_kwargs: Any,
+    ):
+        init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__", "render_kwargs")}
+        schedule, hysteresis = parse_gait_schedule(
+            QUAD_RUN_GAIT_SCHEDULE if gait_schedule is None else gait_schedule, gait_hysteresis
+        )
+        self._schedule = schedule
+        self._schedule_gaits = tuple(RUN_GAITS.index(g) for g, _ in schedule)
+        self._schedule_speeds = tuple(s for _, s in schedule)
+        self._hysteresis = hysteresis
+        self._level = 0  # position in the schedule
+        self._gait_index = self._schedule_gaits[0]
+        if command_range is None:
+            command_range = ((0.0, GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]), (0.0, 0.0))
+        super().__init__(
+            xml_file=xml_file,
+            frame_skip=frame_skip,
+            command_range=command_range,
+            command_resample_interval=command_resample_interval,
+            include_velocity_estimate=include_velocity_estimate,
+            gait=schedule[0][0],
+            tracking_reward_weight=tracking_reward_weight,
+            attitude_reward_weight=attitude_reward_weight,
+            height_reward_weight=height_reward_weight,
+            energy_cost_weight=energy_cost_weight,
+            alive_reward_weight=alive_reward_weight,
+            tracking_sigma=tracking_sigma,
+            nominal_height=nominal_height,
+            max_tilt=max_tilt,
+            min_height=min_height,
+            stopped_running_time=stopped_running_time,
+            reset_noise_scale=reset_noise_scale,
+            **render_kwargs,
+        )
+        self.observation_names = self.observation_names + GAIT_NAMES
+        self.observation_space = type(self.observation_space)(
+            -np.inf, np.inf, shape=(len(self.observation_names),), dtype=np.float64
+        )
+        self._init_kwargs = {**init_kwargs, **render_kwargs}
+
+    # ------------------------------------------------------------------- gait
+    @property
+    def gait(self) -> str:
+        """The gait the schedule asks for now."""
+        return RUN_GAITS[self._gait_index]
+
+    @property
+    def gait_schedule(self) -> tuple[tuple[str, float], ...]:
+        return self._schedule
+
+    def _schedule_level(self, speed: float, level: int | None) -> int:
+        """The schedule entry for forward command ``speed`` from entry ``level`` (None: from
+        the bottom, going up): up at a from-speed, down below a from-speed minus the hysteresis."""
+        speeds = self._schedule_speeds
+        k = 0 if level is None else level
+        while k + 1 < len(speeds) and speed >= speeds[k + 1]:
+            k += 1
+        if level is not None:
+            while k > 0 and speed < speeds[k] - self._hysteresis:
+                k -= 1
+        return k
+
+    def _update_gait(self, level: int | None) -> None:
+        self._level = self._schedule_level(float(self._command[0]), level)
+        self._gait_index = self._schedule_gaits[self._level]
+
+    def _advance_command(self) -> None:
+        super()._advance_command()
+        self._update_gait(self._level)
+
+    def reset_model(self) -> np.ndarray:
+        self._update_gait(None)
+        return super().reset_model()
+
+    def _get_obs(self) -> np.ndarray:
+        one_hot = np.zeros(len(RUN_GAITS))
+        one_hot[self._gait_index] = 1.0
+        return np.concatenate((super()._get_obs(), one_hot))
+
+    def _state_info(self) -> dict[str, Any]:
+        info = super()._state_info()
+        info["gait"] = self.gait
+        info["gait_index"] = self._gait_index
+        return info
+
+    @property
+    def design_constants(self) -> dict[str, Any]:
+        constants = super().design_constants
+        constants["gait_pairs"] = {g: GAITS[g] for g in RUN_GAITS}
+        constants["gait_names"] = RUN_GAITS
+        constants["gait_schedule"] = self._schedule
+        constants["gait_hysteresis"] = self._hysteresis
+        return constants

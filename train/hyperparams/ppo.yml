@@ -31,5 +31,7 @@ QuadPace-v0: *default
 QuadPace-v0-residual: *default-residual
 QuadBound-v0: *default
 QuadBound-v0-residual: *default-residual
+QuadRun-v0: *default
+QuadRun-v0-residual: *default-residual
 RabbitRun-v0: *default
 RabbitRun-v0-residual: *default-residual
