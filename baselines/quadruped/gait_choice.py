@@ -49,7 +49,7 @@ from baselines.base import Controller
 from baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
-from legged_envs.quadruped import RUN_GAITS, QuadRunEnv, QuadrupedEnv
+from legged_envs.quadruped import GAIT_COMMAND_RANGE, RUN_GAITS, QuadRunEnv, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
 
 #: the memory every gait's controller keeps the same way, handed over at a change of gait
@@ -176,6 +176,9 @@ class GaitChoiceController(Controller):
 # ------------------------------------------------------------------------------ the ramp
 #: where the single-gait speed ranges are read from (written by baselines.quadruped.cost_of_transport)
 COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
+#: the comparison window reaches this far beyond a gait's measured speeds (half the speed step of
+#: the cost-of-transport sweep, m/s)
+WINDOW_MARGIN = 0.05
 
 
 def ramp_command(t: float, seconds: float, top: float) -> float:
@@ -215,7 +218,9 @@ def run_ramp(
         info["controller_gait"] = RUN_GAITS.index(ctrl.gait if gait is None else gait)
         env.unwrapped.set_command([command((step + 1) * dt), 0.0])
 
-    trace = run_episode(env, ctrl, seed=seed, options={"command": [command(0.0), 0.0]}, max_steps=round(seconds / dt))
+    trace = run_episode(
+        env, ctrl, seed=seed, options={"command": [command(0.0), 0.0]}, max_steps=round(seconds / dt), on_step=hook
+    )
     env.close()
     if gait is None:
         trace.text["gait_changes"] = json.dumps(ctrl.changes)
@@ -244,14 +249,21 @@ def _window_cot(trace: Trace, mask: np.ndarray) -> float:
 
 def gait_ranges(path: Path = COT_RESULTS) -> dict[str, tuple[float, float] | None]:
     """The lowest and highest command at which each gait runs, from the cost-of-transport results
-    (None where it runs at no speed, or the file is missing)."""
+    (None where it runs at no speed, or the file is missing). A gait that runs from the first
+    speed measured for it runs from the bottom of its ``GAIT_COMMAND_RANGE`` (0 for the trot)."""
     if not path.is_file():
         return {g: None for g in RUN_GAITS}
     rows = json.loads(path.read_text())["rows"]
     out: dict[str, tuple[float, float] | None] = {}
     for g in RUN_GAITS:
         speeds = [r["speed"] for r in rows if r["gait"] == g and r["runs"]]
-        out[g] = (min(speeds), max(speeds)) if speeds else None
+        if not speeds:
+            out[g] = None
+            continue
+        low = min(speeds)
+        if low == min(r["speed"] for r in rows if r["gait"] == g):
+            low = min(low, GAIT_COMMAND_RANGE[g][0][0])
+        out[g] = (low, max(speeds))
     return out
 
 
@@ -357,7 +369,7 @@ def main(argv: list[str] | None = None) -> int:
             row["speed_range"] = ranges[g]
             # the same rows for both: where the ramp command is inside the gait's range
             cmd = trace["ramp_command"]
-            window = (cmd >= ranges[g][0] - 1e-9) & (cmd <= ranges[g][1] + 1e-9)
+            window = (cmd >= ranges[g][0] - WINDOW_MARGIN) & (cmd <= ranges[g][1] + WINDOW_MARGIN)
             run_trace = traces[("run", seed)]
             n = min(len(run_trace), len(trace))
             both = np.zeros(n, dtype=bool)
@@ -422,8 +434,8 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
         "",
         "Each gait alone (`QuadrupedEnv(gait=...)` and its expert) on the same ramp, the command clipped to the "
         "speeds where it runs in `reports/quadruped/cost_of_transport.md`. *Window*: the rows where the ramp "
-        "command is inside that gait's range, the same rows for both (up to the first fall); *saving* = 1 - "
-        "CoT(QuadRun) / CoT(gait) on the window.",
+        f"command is inside that gait's range (+-{WINDOW_MARGIN:g} m/s), the same rows for both (up to the first "
+        "fall); *saving* = 1 - CoT(QuadRun) / CoT(gait) on the window.",
         "",
         "| gait | its speeds (m/s) | seed | fell | CoT over its clipped ramp | CoT on the window | QuadRun-v0 on the "
         "window | saving |",

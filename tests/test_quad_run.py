@@ -1,0 +1,126 @@
+"""QuadRun-v0: the gait schedule, the one-hot gait of the observation and the gait-choosing expert.
+
+Short runs only (each test well under 20 s on one core); the 60 s ramp is
+``python -m baselines.quadruped.gait_choice`` (reports/quadruped/gait_choice.md).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import baselines
+import legged_envs  # noqa: F401
+from baselines.quadruped.gait_choice import GaitChoiceController, ramp_command
+from legged_envs.quadruped import (
+    GAIT_NAMES,
+    GAITS,
+    QUAD_RUN_GAIT_SCHEDULE,
+    RUN_GAITS,
+    QuadRunEnv,
+)
+from legged_envs.rollout import run_episode
+
+SCHEDULE = (("trot", 0.0), ("pace", 0.5), ("bound", 0.9))
+
+
+def one_hot(obs: np.ndarray) -> np.ndarray:
+    return obs[-len(GAIT_NAMES) :]
+
+
+def test_observation_names_and_design_constants():
+    env = gym.make("QuadRun-v0").unwrapped
+    assert env.observation_names[-3:] == ("gait_trot", "gait_pace", "gait_bound")
+    assert env.observation_space.shape == (len(env.observation_names),) == (48,)
+    c = env.design_constants
+    assert c["gait_pairs"] == GAITS and c["gait_names"] == RUN_GAITS
+    assert c["gait_schedule"] == QUAD_RUN_GAIT_SCHEDULE
+    np.testing.assert_array_equal(env.command_range[1], (0.0, 0.0))  # lateral fixed
+    assert env.command_range[0, 0] == 0.0
+    short = QuadRunEnv(include_velocity_estimate=False)
+    assert short.observation_space.shape == (45,) and short.observation_names[-3:] == GAIT_NAMES
+
+
+def test_schedule_with_hysteresis_sets_the_one_hot_and_info_gait():
+    """Up at a from-speed, down below it minus the hysteresis (0.1 m/s), several levels at once."""
+    env = QuadRunEnv(gait_schedule=SCHEDULE, command_range=((0.0, 1.5), (0.0, 0.0)))
+    obs, info = env.reset(seed=0, options={"command": [0.7, 0.0]})
+    assert info["gait"] == "pace" and one_hot(obs).tolist() == [0.0, 1.0, 0.0]
+    expected = [
+        (0.2, "trot"),
+        (0.45, "trot"),
+        (0.5, "pace"),
+        (0.45, "pace"),  # hysteresis: stays until below 0.4
+        (0.39, "trot"),
+        (1.0, "bound"),  # two levels up at once
+        (0.85, "bound"),
+        (0.79, "pace"),
+        (0.1, "trot"),  # two levels down at once
+        (0.9, "bound"),
+    ]
+    zero = np.zeros(env.action_space.shape)
+    for speed, gait in expected:
+        env.set_command([speed, 0.0])
+        obs, _, _, _, info = env.step(zero)
+        assert info["gait"] == gait, speed
+        assert info["gait_index"] == RUN_GAITS.index(gait)
+        assert one_hot(obs).tolist() == [float(g == gait) for g in RUN_GAITS]
+    twin = pickle.loads(pickle.dumps(env))  # the schedule's memory travels
+    env.set_command([0.85, 0.0])
+    twin.set_command([0.85, 0.0])
+    assert env.step(zero)[4]["gait"] == twin.step(zero)[4]["gait"] == "bound"
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        (),
+        "trot",
+        (("trot", 0.0), ("gallop", 1.0)),
+        (("trot", 0.2), ("pace", 0.8)),  # does not start from 0
+        (("trot", 0.0), ("pace", 0.8), ("bound", 0.7)),  # not increasing
+        (("trot", 0.0), ("pace", 0.05)),  # closer than the hysteresis
+        (("trot", 0.0), ("trot", 0.8)),
+        (("trot", 0.0), ("pace", float("nan"))),
+        (("trot",),),
+    ],
+)
+def test_bad_gait_schedule_is_refused_in_one_line_naming_the_keyword(bad):
+    with pytest.raises(ValueError, match="gait_schedule") as error:
+        gym.make("QuadRun-v0", gait_schedule=bad)
+    assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("bad", [-0.1, float("nan"), float("inf"), "wide"])
+def test_bad_gait_hysteresis_is_refused_naming_the_keyword(bad):
+    with pytest.raises(ValueError, match="gait_hysteresis") as error:
+        gym.make("QuadRun-v0", gait_hysteresis=bad)
+    assert "\n" not in str(error.value)
+
+
+def test_expert_is_the_gait_choice_controller_and_runs_and_tracks():
+    """Default schedule, 8 s at 1.0 m/s: no fall, the mean forward speed over the last 3 s within
+    0.1 m/s of the command (measured: trot, within 0.03 m/s, seeds 0-2)."""
+    env = gym.make("QuadRun-v0", max_episode_steps=1600)
+    expert = baselines.make_expert(env)
+    assert isinstance(expert, GaitChoiceController)
+    trace = run_episode(env, expert, seed=0, options={"command": [1.0, 0.0]})
+    assert not trace.terminated and trace.duration == pytest.approx(8.0)
+    last = trace.time > 5.0
+    assert abs(trace["forward_velocity"][last].mean() - 1.0) < 0.1
+    gait = RUN_GAITS[int(trace["gait_index"][-1])]
+    assert expert.gait == gait
+
+
+def test_ramp_command_shape():
+    assert ramp_command(0.0, 60.0, 1.5) == 0.0
+    assert ramp_command(15.0, 60.0, 1.5) == pytest.approx(0.75)
+    assert ramp_command(30.0, 60.0, 1.5) == pytest.approx(1.5)
+    assert ramp_command(45.0, 60.0, 1.5) == pytest.approx(0.75)
+    assert ramp_command(60.0, 60.0, 1.5) == 0.0
