@@ -124,3 +124,43 @@ def test_ramp_command_shape():
     assert ramp_command(30.0, 60.0, 1.5) == pytest.approx(1.5)
     assert ramp_command(45.0, 60.0, 1.5) == pytest.approx(0.75)
     assert ramp_command(60.0, 60.0, 1.5) == 0.0
+
+
+#: the gait change the test runs: to ``CHANGE_GAIT`` at ``CHANGE_SPEED`` m/s and back to the trot
+#: below it (a speed where the expert runs that gait: reports/quadruped/cost_of_transport.md)
+CHANGE_GAIT, CHANGE_SPEED = "pace", 0.6
+
+
+def test_expert_changes_gait_at_a_flight_and_back_without_falling():
+    """Trot at 0.5 m/s, at 3 s the command 0.6 m/s asks for the pace, at 8 s 0.4 m/s the trot
+    again (schedule trot, then the pace from 0.55 m/s). Measured (seeds 0-2): each change 0.02-0.6 s
+    after the command step, at a flight of the gait left (state 5 or 10), largest |roll| in the
+    second after a change 11-13 deg, no fall; bounds asserted: 1.0 s and 25 deg."""
+    schedule = (("trot", 0.0), (CHANGE_GAIT, CHANGE_SPEED - 0.05))
+    env = gym.make("QuadRun-v0", gait_schedule=schedule, max_episode_steps=2200)
+    expert = baselines.make_expert(env)
+    dt = env.unwrapped.dt
+    steps = ((0.0, 0.5), (3.0, CHANGE_SPEED), (8.0, 0.4))
+    states_at_change = []
+
+    def hook(step, obs, action, reward, info, env):
+        t = (step + 1) * dt
+        env.unwrapped.set_command([[v for t0, v in steps if t >= t0 - 1e-9][-1], 0.0])
+        info["controller_gait"] = RUN_GAITS.index(expert.gait)
+        if expert.changes and len(states_at_change) < len(expert.changes):
+            states_at_change.append(expert.controllers[expert.changes[-1][1]].state)
+
+    trace = run_episode(env, expert, seed=0, options={"command": [0.5, 0.0]}, on_step=hook)
+    assert not trace.terminated and trace.duration == pytest.approx(11.0)
+    assert [(a, b) for _, a, b in expert.changes] == [("trot", CHANGE_GAIT), (CHANGE_GAIT, "trot")]
+    for (t, _, _), t_command in zip(expert.changes, (3.0, 8.0), strict=True):
+        assert t_command < t < t_command + 1.0
+        after = (trace.time > t) & (trace.time < t + 1.0)
+        assert np.degrees(np.abs(trace["roll"][after]).max()) < 25.0
+    assert all(s in (5, 10) for s in states_at_change)
+    # the controller runs what the observation asks for once the change is made
+    asked, run = trace["gait_index"], trace["controller_gait"]
+    settled = np.ones(len(trace), dtype=bool)
+    for t, _, _ in expert.changes:
+        settled &= ~((trace.time > t - 1.0) & (trace.time < t + 0.01))
+    np.testing.assert_array_equal(asked[settled], run[settled])

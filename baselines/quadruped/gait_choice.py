@@ -179,6 +179,8 @@ COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
 #: the comparison window reaches this far beyond a gait's measured speeds (half the speed step of
 #: the cost-of-transport sweep, m/s)
 WINDOW_MARGIN = 0.05
+#: the transition figures of a gait change are taken over this long after it (s)
+TRANSITION_TIME = 1.0
 
 
 def ramp_command(t: float, seconds: float, top: float) -> float:
@@ -272,6 +274,7 @@ def summarize_ramp(trace: Trace) -> dict[str, Any]:
     changes = []
     for t, old, new in json.loads(trace.text.get("gait_changes", "[]")):
         k = min(int(round(t / trace.dt)), len(trace) - 1)
+        after = slice(k, min(len(trace), k + int(round(TRANSITION_TIME / trace.dt))))
         changes.append(
             {
                 "time": t,
@@ -279,7 +282,9 @@ def summarize_ramp(trace: Trace) -> dict[str, Any]:
                 "to": new,
                 "command": float(trace["command"][k, 0]),
                 "speed": float(np.mean(trace["forward_velocity"][max(0, k - 100) : k + 1])),
-                "up": bool(t < 0.5 * trace.duration) if not trace.terminated else None,
+                "pitch_max_deg": float(np.degrees(np.abs(trace["pitch"][after]).max())),
+                "roll_max_deg": float(np.degrees(np.abs(trace["roll"][after]).max())),
+                "height_min": float(trace["z_position"][after].min()),
             }
         )
     return {
@@ -416,18 +421,29 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
         "## QuadRun-v0 on the ramp",
         "",
         "| seed | fell | CoT over the ramp | distance (m) | speed error rms (m/s) | max pitch (deg) | max roll (deg) "
-        "| gait changes (time s: from -> to at command / speed m/s) |",
+        "| gait changes (time s: from -> to at command m/s) |",
         "|---|---|---|---|---|---|---|---|",
     ]
     for r in runs:
         fell = f"{r['termination_reason']} at {r['t_end']:.1f} s" if not r["survived"] else "no"
-        ch = "; ".join(
-            f"{c['time']:.2f}: {c['from']} -> {c['to']} at {c['command']:.2f} / {c['speed']:.2f}" for c in r["changes"]
-        )
+        ch = "; ".join(f"{c['time']:.1f}: {c['from']} -> {c['to']} at {c['command']:.2f}" for c in r["changes"])
         lines.append(
             f"| {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} | {r['distance']:.1f} "
             f"| {r['speed_error_rms']:.3f} | {r['pitch_max_deg']:.1f} | {r['roll_max_deg']:.1f} | {ch or 'none'} |"
         )
+    lines += [
+        "",
+        f"Each gait change, the {TRANSITION_TIME:g} s after it (largest |pitch|, |roll|, lowest body height):",
+        "",
+        "| seed | time (s) | change | command (m/s) | speed (m/s) | max pitch (deg) | max roll (deg) | min z (m) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in runs:
+        for c in r["changes"]:
+            lines.append(
+                f"| {r['seed']} | {c['time']:.2f} | {c['from']} -> {c['to']} | {c['command']:.2f} | {c['speed']:.2f} "
+                f"| {c['pitch_max_deg']:.1f} | {c['roll_max_deg']:.1f} | {c['height_min']:.3f} |"
+            )
     lines += [
         "",
         "## Against each single gait on the same ramp",
