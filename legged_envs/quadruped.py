@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.base import LeggedMujocoEnv, finite_keyword, resolve_model_path
+from legged_envs.base import LeggedMujocoEnv, finite_keyword, parse_reward_weights, resolve_model_path
 
 #: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
 #: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
@@ -617,14 +617,17 @@ class QuadRunEnv(QuadrupedEnv):
     command falls in, going up. The active gait is ``info["gait"]`` (its name),
     ``info["gait_index"]`` (its index in :data:`RUN_GAITS`) and a one-hot part of the
     observation; the env asks for the gait, the controller chooses when to change its pairing
-    (the expert at the next flight phase). The reward and termination are those of
-    :class:`QuadrupedEnv`, whatever the gait run.
+    (the expert at the next flight phase). The reward is that of :class:`QuadrupedEnv` plus one
+    term, ``gait`` (weight ``gait_reward_weight``): the share of the active gait's two pairs
+    whose two foot switches agree this step (both closed or both open), 1 when the legs move in
+    the pairs asked for (the trot expert at 1 m/s: 0.99 when the trot is asked for, 0.31 when
+    the pace or the bound is).
 
     **Command**: forward speed and lateral speed (heading frame, m/s); default range forward 0 to
     the top of the schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot),
     lateral fixed at 0.
 
-    **Action**, **reward**, **termination**, **rendering**: as :class:`QuadrupedEnv`.
+    **Action**, **termination**, **rendering**: as :class:`QuadrupedEnv`.
 
     **Observation**: the 45 entries of ``QuadTrot-v0`` (with
     ``include_velocity_estimate=False``: the first 42), then the active gait, one-hot:
@@ -677,6 +680,7 @@ class QuadRunEnv(QuadrupedEnv):
         height_reward_weight: float = 2.0,
         energy_cost_weight: float = 0.002,
         alive_reward_weight: float = 0.5,
+        gait_reward_weight: float = 0.5,
         tracking_sigma: float = 0.25,
         nominal_height: float = 0.55,
         max_tilt: float = 0.6,
@@ -721,6 +725,8 @@ class QuadRunEnv(QuadrupedEnv):
         self.observation_space = type(self.observation_space)(
             -np.inf, np.inf, shape=(len(self.observation_names),), dtype=np.float64
         )
+        self._reward_weights = parse_reward_weights({**self._reward_weights, "gait": gait_reward_weight})
+        self._pairs = {k: GAITS[g] for k, g in enumerate(RUN_GAITS)}
         self._init_kwargs = {**init_kwargs, **render_kwargs}
 
     # ------------------------------------------------------------------- gait
@@ -761,6 +767,12 @@ class QuadRunEnv(QuadrupedEnv):
         one_hot = np.zeros(len(RUN_GAITS))
         one_hot[self._gait_index] = 1.0
         return np.concatenate((super()._get_obs(), one_hot))
+
+    def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
+        terms = super()._reward_terms(action, work)
+        c = self._prev_contact
+        terms["gait"] = 0.5 * sum(c[a] == c[b] for a, b in self._pairs[self._gait_index])
+        return terms
 
     def _state_info(self) -> dict[str, Any]:
         info = super()._state_info()

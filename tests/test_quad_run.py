@@ -164,3 +164,18 @@ def test_expert_changes_gait_at_a_flight_and_back_without_falling():
     for t, _, _ in expert.changes:
         settled &= ~((trace.time > t - 1.0) & (trace.time < t + 0.01))
     np.testing.assert_array_equal(asked[settled], run[settled])
+
+
+@pytest.mark.parametrize("asked", RUN_GAITS)
+def test_gait_reward_term_rewards_the_pairs_asked_for(asked):
+    """The trot expert (trot pairs) at 1 m/s for 5 s on a schedule of one gait: the mean unweighted
+    gait term after 1 s is 0.99 when the trot is asked for, 0.31 for the pace or the bound
+    (measured, seed 0); asserted > 0.9 and < 0.5."""
+    from baselines.quadruped.virtual_leg import QuadrupedController
+
+    env = QuadRunEnv(gait_schedule=((asked, 0.0),), gait_reward_weight=1.0)
+    trot = QuadrupedController({**env.design_constants, "gait": "trot", "pairs": GAITS["trot"]})
+    trace = run_episode(env, trot, seed=0, options={"command": [1.0, 0.0]}, max_steps=1000)
+    assert not trace.terminated
+    share = trace["reward_gait"][trace.time > 1.0].mean()
+    assert share > 0.9 if asked == "trot" else share < 0.5
