@@ -12,15 +12,16 @@ that gait's pairs, so with that gait's own defaults) and runs the one of the *ac
 to another shifts two legs by half a cycle against the other two (trot -> bound: the right legs;
 trot -> pace: the rear legs), so at any moment each new pair holds one leg that is ready to land
 and one that is not. The change is made at a flight phase of the active gait (state 5 or 10 of
-Table I, ``switch_phase``): on its first step the new gait's controller takes over in its own
-flight state, its landing pair the one that holds the leg of the old recovery pair that is
-``landing_leg`` ("front": the front one; "rear": the rear one), with the memory the two share
-handed over (clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading
-estimate and its reference, the last feet); the speed integral ``placement_offset`` of the new
-gait starts from zero. In that flight the new recovery pair's placement servo (eqs. (3)-(4),
-(7)-(8), (10)) swings its not-ready leg forward; the leg that was ready and is now in the support
-pair is shortened and held, as Table I does in flight. A change is asked for only after
-``min_gait_time`` seconds in a gait (the env's hysteresis already spaces them in speed).
+Table I): on its first step the new gait's controller takes over in its own flight state, its
+landing pair the one that holds the leg of the old recovery pair that is ``landing_leg``
+("front": the front one; "rear": the rear one), with the memory the two share handed over
+(clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading estimate and its
+reference, the last feet: :data:`SHARED_MEMORY`); the rest of the new gait's memory starts
+afresh, as at a reset (the speed integral ``placement_offset`` from zero). In that flight the
+new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
+forward; the leg that was ready and is now in the support pair is shortened and held, as Table I
+does in flight. A change is made only after ``min_gait_time`` seconds in a gait (the env's
+hysteresis already spaces the requests in speed).
 
 ``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
 active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
@@ -139,14 +140,11 @@ class GaitChoiceController(Controller):
         """Hand over from the active controller (in its flight state) to ``new_gait``'s, in its
         own flight state (see the module docstring)."""
         old, new = self.active, self.controllers[new_gait]
+        new.reset()  # the new gait's own memory starts afresh (not from an earlier stint in it)
         for name in SHARED_MEMORY:
             value = getattr(old, name)
             setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
-        new.placement_offset = np.zeros(2)
         new._starting = False
-        new._stance_sum, new._stance_n = 0.0, 0
-        new._thrust_sum, new._thrust_n = 0.0, 0
-        new._hold_valid[:] = False
         ready = [leg for leg in old.recovery_pair if self._front[leg] == (self.landing_leg == "front")]
         leg = ready[0] if ready else old.recovery_pair[0]
         lands_a = leg in new.pairs[0]
