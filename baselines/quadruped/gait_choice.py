@@ -345,11 +345,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
     parser.add_argument("--output", type=Path, default=Path("reports/quadruped/gait_choice.md"))
     parser.add_argument("--cot-results", type=Path, default=COT_RESULTS, help="single-gait speed ranges")
+    parser.add_argument(
+        "--schedule",
+        type=parse_schedule_option,
+        default=None,
+        help="gait schedule of QuadRun-v0 as gait:from_speed,... (default: QUAD_RUN_GAIT_SCHEDULE)",
+    )
     args = parser.parse_args(argv)
     if not (args.seconds > 2.0 and args.seeds >= 1):
         parser.error("--seconds must be > 2 and --seeds >= 1")
     start = time.perf_counter()
-    env = QuadRunEnv()
+    env_kwargs = {} if args.schedule is None else {"gait_schedule": args.schedule}
+    try:
+        env = QuadRunEnv(**env_kwargs)
+    except ValueError as error:
+        parser.error(str(error))
     top = float(env.command_range[0, 1])
     schedule, hysteresis = env.gait_schedule, float(env.design_constants["gait_hysteresis"])
     env.close()
@@ -357,7 +367,7 @@ def main(argv: list[str] | None = None) -> int:
     runs = []
     traces = {}
     for seed in range(args.seeds):
-        trace = run_ramp(args.seconds, top, seed)
+        trace = run_ramp(args.seconds, top, seed, env_kwargs=env_kwargs)
         traces[("run", seed)] = trace
         runs.append(summarize_ramp(trace))
     singles: dict[str, list[dict[str, Any]]] = {}
@@ -397,6 +407,14 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def parse_schedule_option(text: str) -> tuple[tuple[str, float], ...]:
+    """``"trot:0,bound:0.85"`` -> ``(("trot", 0.0), ("bound", 0.85))`` (checked by the env)."""
+    try:
+        return tuple((g.strip(), float(v)) for g, v in (item.split(":") for item in text.split(",")))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--schedule must be gait:from_speed,..., got {text!r}") from None
+
+
 def _fmt(x: float, spec: str = ".3f") -> str:
     return "-" if x is None or not np.isfinite(x) else format(x, spec)
 
@@ -410,7 +428,8 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
         "",
         f"`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp 0 -> {top:g} -> 0 m/s over "
         f"{args.seconds:g} s (lateral 0), seeds {', '.join(str(r['seed']) for r in runs)}. Gait schedule "
-        f"(`QUAD_RUN_GAIT_SCHEDULE`): {sched}; hysteresis {hysteresis:g} m/s. Cost of transport: "
+        f"({'`--schedule`' if args.schedule else 'the default, `QUAD_RUN_GAIT_SCHEDULE`'}): {sched}; hysteresis "
+        f"{hysteresis:g} m/s. Cost of transport: "
         "`episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), the suite's one "
         "definition).",
         "",
