@@ -40,10 +40,12 @@ Additions to the paper's controller, needed in MuJoCo and documented where they 
   velocity as well, so that ydot = 0 at the start of stance (eq. 16 keeps a_{s,1}^*);
 * ``flight_overrun`` (default on): past the planned flight time the flight constraints continue
   along the landing direction (off: theta_f stops at 1 and h_{d,f}(1) is held);
-* a stride-to-stride speed regulator (``speed_gain``): foot placement, the landing hip moved
-  forward in proportion to the last stride's speed excess over the gait's speed (at 0.58 m/s the
-  HZD controller alone is slowly unstable in MuJoCo; with the regulator it converges:
-  :mod:`baselines.rabbit.poincare`);
+* a stride-to-stride speed regulator (``speed_gain``, ``speed_integral_gain``): foot placement,
+  the landing hip moved forward in proportion to the last stride's speed excess over the gait's
+  speed, plus the sum of the past excesses, kept for each shipped gait (at 0.58 m/s the HZD
+  controller alone is slowly unstable in MuJoCo; with the regulator it converges:
+  :mod:`baselines.rabbit.poincare`; the sum removes the steady speed error that the
+  proportional term alone left, +0.024 m/s on the 1.0 m/s gait of the 12 kg family);
 * a gait schedule for speed changes (``gait_window``): the next stride's gait is never more
   than ``gait_window`` m/s slower than the stride just run, so a slow-down passes through the
   gaits in between while the regulator brings the speed down (:meth:`_pick_gait`; measured:
@@ -90,6 +92,7 @@ PAPER_OFF: dict[str, Any] = {
     "landing_velocity_update": False,
     "flight_overrun": False,
     "speed_gain": 0.0,
+    "speed_integral_gain": 0.0,
     "torque_saturation": None,
     "gait_window": None,
 }
@@ -138,6 +141,8 @@ class RabbitHZDController(Controller):
         landing_velocity_update: bool = True,
         flight_overrun: bool = True,
         speed_gain: float = 0.15,
+        speed_integral_gain: float = 0.01,
+        integral_band: float = 0.05,
         max_speed_bias: float = 0.15,
         torque_saturation: float | None = 100.0,
         gait_window: float | None = 0.15,
@@ -150,6 +155,7 @@ class RabbitHZDController(Controller):
             "landing_velocity_update": landing_velocity_update,
             "flight_overrun": flight_overrun,
             "speed_gain": speed_gain,
+            "speed_integral_gain": speed_integral_gain,
             "torque_saturation": torque_saturation,
             "gait_window": gait_window,
         }
@@ -177,6 +183,12 @@ class RabbitHZDController(Controller):
         self.landing_velocity_update = bool(additions["landing_velocity_update"])
         self.flight_overrun = bool(additions["flight_overrun"])
         self.speed_gain = float(additions["speed_gain"])
+        self.speed_integral_gain = float(additions["speed_integral_gain"])
+        self.integral_band = float(integral_band)
+        if not self.speed_integral_gain >= 0.0:
+            raise ValueError(f"speed_integral_gain must be >= 0 rad per m/s; got {speed_integral_gain!r}")
+        if not self.integral_band > 0.0:
+            raise ValueError(f"integral_band must be a positive number of m/s; got {integral_band!r}")
         self.max_speed_bias = float(max_speed_bias)
         if gait_window is not None and not gait_window > 0:
             raise ValueError(f"gait_window must be a positive number of m/s or None; got {gait_window!r}")
@@ -215,6 +227,9 @@ class RabbitHZDController(Controller):
         self.t_flight = 0.0
         self._impact_steps: int | None = None
         self.speed_bias = 0.0
+        self._gait_speeds = np.array([g.speed for g in self.gaits])
+        self.speed_integral = np.zeros(len(self.gaits))  # per shipped gait (rad)
+        self._scheduled = False
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
 
@@ -329,21 +344,47 @@ class RabbitHZDController(Controller):
         v_stride = self._stride_speed()
         if self.gait_window is not None and v_stride is not None:
             target = max(target, v_stride - self.gait_window)
+        self._scheduled = target != float(command)
         self.gait = interpolate_gait(self.gaits, target)
+
+    def _gait_weights(self, speed: float) -> np.ndarray:
+        """Weights of the shipped gaits in the gait interpolated at ``speed`` (as
+        :func:`~baselines.rabbit.gaits.interpolate_gait`: linear between the two nearest, the
+        end gait beyond the family)."""
+        eye = np.eye(len(self._gait_speeds))
+        return np.array([np.interp(speed, self._gait_speeds, row) for row in eye])
 
     def _stride_speed_update(self) -> None:
         """Stride-to-stride speed correction (an addition to the paper's controller): the
         landing posture of the next flight (the swing hip's final Bézier points, a_{f,M-1},
         a_{f,M}) is moved forward by ``speed_gain`` rad per m/s of the last stride's speed
-        excess over the speed of the gait now in use (hip velocity averaged over the stride),
-        bounded by ``max_speed_bias`` rad: foot placement as in Raibert's speed control.
-        Proportional only: a persistent placement offset already changes the speed stride after
-        stride (the plant integrates)."""
+        excess e over the speed of the gait now in use (hip velocity averaged over the stride),
+        plus an integral term, the whole bounded by ``max_speed_bias`` rad: foot placement as
+        in Raibert's speed control.
+
+        The integral term removes the steady-state error of the proportional term (each gait's
+        MuJoCo orbit runs a little off its design speed; 1.0 m/s, 12 kg: +0.024 m/s on the
+        proportional term alone). It is kept for each shipped gait (``speed_integral``, rad)
+        and read and updated with the interpolation weights of the gait in use
+        (:meth:`_gait_weights`), ``+= speed_integral_gain * e * w`` per stride, so that a gait
+        left and taken again keeps its correction. It integrates only at the command's own
+        gait (not while the gait schedule holds a slower one) and only for |e| <=
+        ``integral_band`` m/s (no wind-up during speed changes), each entry bounded by
+        ``max_speed_bias``. The gain: with the proportional term alone the stride-to-stride
+        slope of the speed is about 0.78 and without it about 0.99 (``reports/rabbit/
+        closed_loop.md``, Poincaré), so the speed moves about 1.4 m/s per rad of placement;
+        0.01 rad per m/s per stride then puts the two closed-loop poles near 0.89, about
+        critically damped (measured: 0.05 sets a growing oscillation of period ~10 strides at
+        0.58 m/s, 0.02 a slow wander of +-0.02 m/s at 1.0 m/s). ``speed_integral_gain=0``:
+        proportional only."""
         v_stride = self._stride_speed()
         if v_stride is not None:
-            self.speed_bias = float(
-                np.clip(self.speed_gain * (v_stride - self.gait.speed), -self.max_speed_bias, self.max_speed_bias)
-            )
+            error = v_stride - self.gait.speed
+            lim = self.max_speed_bias
+            w = self._gait_weights(self.gait.speed)
+            if self.speed_integral_gain and not self._scheduled and abs(error) <= self.integral_band:
+                self.speed_integral = np.clip(self.speed_integral + self.speed_integral_gain * error * w, -lim, lim)
+            self.speed_bias = float(np.clip(self.speed_gain * error + w @ self.speed_integral, -lim, lim))
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
 
