@@ -31,11 +31,16 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
   displacement of eq. (2). The paper itself notes that eq. (2) alone leaves a steady speed
   error ("known limitations of the velocity control algorithm"); the integral removes it.
 
-On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.5 m/s and
-run at about half the commanded speed (the thrust in the second half of stance pushes the body
-forward, which eq. (2)'s neutral point ``dx T_s / 2`` does not know): 0.40 m/s at a command of
-0.8 m/s, and 0.84 m/s, about the speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1:
-``python -m baselines.paper_check``).
+On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.6 m/s and
+run at about half the commanded speed: 0.40 m/s at a command of 0.8 m/s, and 0.84 m/s, about the
+speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1: ``python -m baselines.paper_check``).
+Why, measured there (``baselines.paper_check.hopper_neutral_point``): eq. (2)'s ``T_s`` and speed
+estimate are right (the last stance's 0.398 s against 0.398 s; 0.43 against 0.43 m/s), but the
+neutral point this model needs is 0.73 ``dx T_s / 2`` (the centre of mass slows in stance and
+passes over the foot before mid-stance), so eq. (2) settles where ``k_x (dx_d - dx)`` makes up
+for the difference, ``dx / dx_d = k_x / (k_x + 0.27 T_s / 2)``; a ``k_x`` that closes the gap
+makes the stride unstable (largest stable about 0.14; 0.16 falls). That is what
+``neutral_point_scale`` and the speed integral of the expert are for.
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 Tolerances come from measured runs (seeds 0-2, 15 s): steady speed error over 8-15 s within
 0.03 m/s at 0.3 m/s and 0.07 m/s at 1.0 m/s (60 s runs settle under 0.01 m/s; the
 evaluation command reports those); |pitch| below 4.5 deg. The paper's configuration (the
-paper's machine, eqs. (1)-(2) alone): 60 s figures from ``python -m baselines.paper_check``.
+paper's machine, eqs. (1)-(2) alone): 60 s figures and the neutral-point measurement from
+``python -m baselines.paper_check``.
 """
 
 from __future__ import annotations
@@ -179,7 +180,7 @@ def test_paper_switch_turns_the_refinements_off():
     assert baselines.make_expert(env, paper=True).placement_gain == PAPER["placement_gain"]
 
 
-@pytest.mark.parametrize(("command", "low", "high"), [(0.8, 0.3, 0.5), (1.6, 0.75, 1.0)])
+@pytest.mark.parametrize(("command", "low", "high"), [(0.8, 0.33, 0.45), (1.6, 0.8, 0.97)])
 def test_paper_controller_hops_on_the_paper_machine(command, low, high):
     # eqs. (1)-(2) alone on the paper's machine; measured (15 s, seeds 0-2): mean speed over
     # 8-15 s 0.37-0.39 m/s at 0.8 m/s and 0.86-0.91 m/s at 1.6 m/s (the steady error of eq. (2)
@@ -192,3 +193,24 @@ def test_paper_controller_hops_on_the_paper_machine(command, low, high):
     speed = trace["tracked_velocity"][trace.time > 8.0, 0].mean()
     assert low < speed < high
     assert np.degrees(np.abs(trace["pitch"])).max() < 10.0
+
+
+def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward():
+    # baselines.paper_check.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2): T_s of eq. (2)
+    # within 5 ms of the stance, speed estimate 1.7 % above the true speed, foot 2.5-3 mm further from
+    # the hip than from the centre of mass, neutral point needed alpha = 0.72-0.73 of dx T_s / 2
+    # (r^2 0.84-0.92), predicted steady speed ratio 0.58-0.60 (the run's 0.47-0.48), largest stable
+    # k_x 0.137-0.140 (60 s, seed 0: alpha 0.734)
+    from baselines.paper_check import hopper_neutral_point
+
+    m = hopper_neutral_point(20.0, seed=0)
+    assert not m["failed"] and m["strides"] >= 10
+    assert m["Ts_controller"] == pytest.approx(m["Ts_true"], abs=0.01)
+    assert m["speed_estimate"] == pytest.approx(m["speed_true"], rel=0.03)
+    assert abs(m["xf_hip"] - m["xf_com"]) < 0.005
+    assert 0.65 < m["alpha"] < 0.8 and m["r2"] > 0.7
+    assert 0.5 < m["speed_ratio_predicted"] < 0.65 and 0.4 < m["speed_ratio"] < 0.55
+    # even at the largest stable placement gain eq. (2) would not reach the command
+    gap = (1.0 - m["alpha"]) * m["Ts_controller"] / 2.0
+    limit = m["placement_gain_limit"]
+    assert 0.1 < limit < 0.2 and limit / (limit + gap) < 0.8
