@@ -92,7 +92,7 @@ PAPER_CONFIGURATIONS = {
         "paper (Table I, eqs. 3-10)",
         dict(QUAD_PAPER_ENV_KWARGS),
         limitation=(
-            "the paper controls no yaw; on this model a diagonal pair's stance is unstable in yaw: the body "
+            "the paper controls no yaw, and a diagonal pair's stance is unstable in yaw here: the body "
             "spins up within 1-2 s to about 400 deg/s (heading note), the trot turns on the spot and the "
             "heading-frame speed means nothing; runs may tip over (reports/paper_check.md)"
         ),
@@ -160,9 +160,11 @@ def _map(jobs: list[tuple], processes: int) -> list[dict[str, Any]]:
         return pool.map(run, jobs)
 
 
-def _heading_note(runs: list[dict[str, Any]]) -> str:
-    times = [r["heading_10deg_s"] for r in runs if r["heading_10deg_s"] is not None]
-    return (f"|heading| > 10 deg after {min(times):.1f}-{max(times):.1f} s; " if times else "heading held; ") + (
+def heading_note(runs: list[dict[str, Any]]) -> str:
+    """The quadruped runs' heading figures in words: when |heading| first passed 10 deg, the peak yaw rate."""
+    times = [f"{t:.1f}" for t in sorted(r["heading_10deg_s"] for r in runs if r["heading_10deg_s"] is not None)]
+    span = "-".join(dict.fromkeys([times[0], times[-1]])) if times else ""
+    return (f"|heading| > 10 deg after {span} s; " if times else "heading held; ") + (
         f"peak |yaw rate| {max(r['peak_yaw_rate_deg_s'] for r in runs):.0f} deg/s"
     )
 
@@ -196,7 +198,7 @@ def _rows(
                 "falls": sorted({r["termination_reason"] for r in runs if not r["survived"]}),
             }
             if "heading_10deg_s" in runs[0]:
-                row["note"] = _heading_note(runs)
+                row["note"] = heading_note(runs)
             rows.append(row)
     return rows
 
@@ -274,7 +276,8 @@ def paper_figures(env_id: str, commands: list[list[float]], seconds: float, seed
     (its label, None where the paper ran no such robot or gait), ``limitation`` or ``reason`` (why it
     cannot give the paper's figures on this model / why there are none) and ``episodes`` (each with
     ``command``, ``seed``, ``metrics`` of :func:`legged_envs.metrics.episode_metrics` and, for the
-    quadruped, ``note``: the heading figures)."""
+    quadruped, the heading figures ``heading_10deg_s`` and ``peak_yaw_rate_deg_s``, which
+    :func:`heading_note` puts in words)."""
     config = PAPER_CONFIGURATIONS.get(env_id)
     if config is None:
         reason = NO_PAPER_FIGURES.get(env_id, f"no paper configuration for {env_id}")
@@ -285,8 +288,9 @@ def paper_figures(env_id: str, commands: list[list[float]], seconds: float, seed
             job = (env_id, config.env_kwargs, config.controller_kwargs, [float(c) for c in command], seconds, seed)
             result = run(job)
             episode = {"command": job[3], "seed": seed, "metrics": result["metrics"]}
-            if "heading_10deg_s" in result:
-                episode["note"] = _heading_note([result])
+            for key in ("heading_10deg_s", "peak_yaw_rate_deg_s"):
+                if key in result:
+                    episode[key] = result[key]
             episodes.append(episode)
     return {"configuration": config.label, "limitation": config.limitation, "episodes": episodes}
 

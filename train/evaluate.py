@@ -13,6 +13,12 @@ error after the settling time, steady-state speed error, RMS body pitch). The ou
 gets ``results.json`` (every episode's figures), ``traces.npz`` (the episodes the plots draw),
 a short video per environment, and ``report.md`` with a gait plot per environment in the
 manner of the papers' figures, rendered from those files by :mod:`train.evaluate_report`.
+
+Beside each expert's table the report shows the paper's controller alone on the paper's machine,
+at the same commands, seeds and length (``--no-paper`` leaves it out): the configurations are
+those of :mod:`baselines.paper_check` (``PAPER_CONFIGURATIONS``; its ``paper_figures`` runs
+them), with what keeps each from the paper's figures on this model; robots and gaits the papers
+did not run (the quadruped's pace, bound and gait choice) say so instead.
 """
 
 from __future__ import annotations
@@ -31,6 +37,7 @@ from tqdm import tqdm
 
 import baselines
 import legged_envs
+from baselines import paper_check
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
 from train import evaluate_report, reporting, usage
@@ -73,6 +80,25 @@ def summarize(episodes: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def command_label(command: Any) -> str:
+    return ", ".join(f"{c:.2f}" for c in command)
+
+
+def paper_results(env_id: str, commands: list[np.ndarray], args: argparse.Namespace) -> dict[str, Any]:
+    """The paper's controller alone at the expert's commands (:func:`baselines.paper_check.paper_figures`):
+    its configuration, why it cannot give the paper's figures here (``limitation``) or why there are
+    none (``reason``), its episodes and their per-command summary (with the quadruped's heading note)."""
+    figures = paper_check.paper_figures(env_id, [c.tolist() for c in commands], args.seconds, list(args.seeds))
+    for episode in figures["episodes"]:
+        episode["command_label"] = command_label(episode["command"])
+    figures["summary"] = summarize(figures["episodes"]) if figures["episodes"] else []
+    for row in figures["summary"]:
+        group = [e for e in figures["episodes"] if e["command_label"] == row["command"]]
+        if "heading_10deg_s" in group[0]:
+            row["note"] = paper_check.heading_note(group)
+    return figures
+
+
 def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) -> tuple[dict[str, Any], Trace]:
     """The results of one environment, and the trace its gait plot draws (the fastest command's
     first seed)."""
@@ -86,7 +112,7 @@ def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) 
                 {
                     "seed": seed,
                     "command": command.tolist(),
-                    "command_label": ", ".join(f"{c:.2f}" for c in command),
+                    "command_label": command_label(command),
                     "metrics": episode_metrics(trace),
                 }
             )
@@ -97,8 +123,12 @@ def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) 
         "command_names": list(gym.make(env_id).unwrapped.command_names),
         "episodes": episodes,
         "summary": summarize(episodes),
+        "paper": None,
         "video": None,
     }
+    if not args.no_paper:
+        progress.set_postfix_str(f"{env_id} the paper's controller alone")
+        out["paper"] = paper_results(env_id, commands, args)
     if args.video_seconds > 0:
         video = args.output / f"{env_id}_expert.mp4"
         env = gym.make(env_id, render_mode="rgb_array", width=320, height=240).unwrapped
@@ -150,6 +180,7 @@ def command_line(args: argparse.Namespace) -> str:
             ("--commands", args.commands),
             ("--seconds", args.seconds),
             ("--video-seconds", args.video_seconds),
+            ("--no-paper", args.no_paper),
             ("--output", str(args.output)),
         ],
     )
@@ -172,6 +203,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--video-seconds", type=float, default=3.0, help="video length; 0 disables the video")
     parser.add_argument("--output", type=Path, default=Path("results/experts"), help="output folder")
+    parser.add_argument(
+        "--no-paper",
+        action="store_true",
+        help="leave out the paper's controller alone (baselines.paper_check), run beside each expert",
+    )
     reporting.add_report_from_option(parser)
     return parser
 
@@ -197,7 +233,7 @@ def main(argv=None) -> int:
         return usage.report(PROGRAM, exc)
     report = evaluate_report.write(results, output)
     for env_id, env_result in results["environments"].items():
-        print(f"\n{env_id}\n" + evaluate_report.format_table(env_result["summary"]))
+        print(f"\n{env_id}\n" + evaluate_report.format_table(env_result["summary"], env_result.get("paper")))
     print(f"\nreport: {report}\nraw figures: {output / reporting.RESULTS_FILE}")
     return 0
 
