@@ -389,6 +389,51 @@ def test_speed_step_settles_both_ways(torso_mass, v0, v1):
     assert r["strides"] is not None, r["stride_speeds"]
 
 
+def test_speed_regulator_holds_the_gait_speed_without_steady_error():
+    """Fixed command 1.0 m/s (12 kg), the gait that ran fast on the proportional regulator
+    alone: the strides 10-50 average +0.0077 m/s off the command with the integral term and
+    +0.0195 m/s with ``speed_integral_gain=0`` (measured, seed 0); the bound 0.012 m/s lies
+    between the two (every gait over 201 steps: reports/rabbit/closed_loop.md)."""
+    from baselines.rabbit.transitions import step_response
+
+    r = step_response(12.0, 1.0, 1.0, settle=1.0, confirm=10**6, max_strides=50)
+    assert r["outcome"] == "ran"
+    error = np.asarray(r["stride_speeds"]) - 1.0
+    assert len(error) == 50
+    assert abs(error[10:].mean()) < 0.012, error.round(3)
+
+
+def test_speed_integral_acts_only_at_the_command_gait_and_near_its_speed(env, gaits):
+    """The integral term of the stride regulator, stride by stride: it sums the speed excess
+    per shipped gait, not while the gait schedule holds a slower gait, not for excesses beyond
+    ``integral_band``; bad gains are refused."""
+    ctrl = RabbitHZDController(env.design_constants)
+    k = ctrl.speed_integral_gain
+
+    def stride(v_stride, command):
+        ctrl._stride_speed_sum, ctrl._stride_samples = v_stride * 100, 100
+        ctrl._pick_gait(command)
+        ctrl._stride_speed_sum, ctrl._stride_samples = v_stride * 100, 100
+        ctrl._stride_speed_update()
+
+    i = int(np.argmin([abs(g.speed - 1.0) for g in gaits]))
+    for _ in range(3):
+        stride(1.02, 1.0)  # 0.02 m/s fast at the 1.0 m/s gait
+    assert ctrl.speed_integral[i] == pytest.approx(3 * k * 0.02)
+    assert np.count_nonzero(np.abs(ctrl.speed_integral) > 1e-9) == 1  # the 1.0 m/s gait's entry
+    assert ctrl.speed_bias == pytest.approx(ctrl.speed_gain * 0.02 + 3 * k * 0.02)
+    before = ctrl.speed_integral.copy()
+    stride(1.0, 0.5)  # slowing down: the schedule holds the 0.85 m/s gait
+    assert ctrl.gait.speed == pytest.approx(1.0 - ctrl.gait_window)
+    stride(1.2, 1.0)  # 0.2 m/s fast: beyond the band
+    np.testing.assert_array_equal(ctrl.speed_integral, before)
+    ctrl.reset()
+    assert not ctrl.speed_integral.any()
+    for keyword, value in (("speed_integral_gain", -0.01), ("integral_band", 0.0)):
+        with pytest.raises(ValueError, match=keyword):
+            RabbitHZDController(env.design_constants, **{keyword: value})
+
+
 def test_resampled_commands_run_cleanly():
     """The command redrawn every second over the whole family (0.5-1.5 m/s): no fall, no stop."""
     from baselines.rabbit.transitions import resampling_run
