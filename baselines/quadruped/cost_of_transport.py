@@ -12,7 +12,8 @@ header, one row per gait and speed) and ``reports/quadruped/cost_of_transport.pn
 distance against speed, one curve per gait over the speeds it runs, each gait's minimum marked,
 in the manner of the animal data of Hoyt and Taylor (Nature 292, 1981, Fig. 2). A gait *runs*
 at a speed when every seed runs the whole episode without a fall and its mean speed over the
-settled part is within ``RUN_TOLERANCE`` of the command; other speeds are marked on the figure
+settled part is within ``RUN_TOLERANCE`` (0.04 m/s) or ``RUN_TOLERANCE_SHARE`` (15 %) of the
+command, whichever is larger; other speeds are marked on the figure
 (x: fell, o: did not reach the speed) and left out of the curve.
 
 The report also gives the cost-minimising gait at each speed and the switch speeds that follow
@@ -39,8 +40,10 @@ from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
 
-#: a gait runs at a speed when its mean settled speed is within this of the command (m/s)
-RUN_TOLERANCE = 0.1
+#: a gait runs at a speed when its mean settled speed is within RUN_TOLERANCE m/s or
+#: RUN_TOLERANCE_SHARE of the command, whichever is larger
+RUN_TOLERANCE = 0.04
+RUN_TOLERANCE_SHARE = 0.15
 #: the gaits in the order of the figure
 GAIT_ORDER = ("trot", "pace", "bound")
 COLORS = {"trot": "tab:blue", "pace": "tab:green", "bound": "tab:red"}
@@ -132,7 +135,7 @@ def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
         survived = all(r["survived"] for r in group)
         mean_speed = float(np.mean([r["mean_speed"] for r in group]))
         cot = float(np.mean([r["cost_of_transport"] for r in group]))
-        reached = survived and abs(mean_speed - speed) <= RUN_TOLERANCE
+        reached = survived and abs(mean_speed - speed) <= max(RUN_TOLERANCE, RUN_TOLERANCE_SHARE * speed)
         rows.append(
             {
                 "gait": gait,
@@ -257,7 +260,8 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         f"command (lateral 0), {args.seconds:g} s per run, seeds {', '.join(map(str, range(args.seeds)))}; the cost "
         f"of transport is `episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), "
         f"`legged_envs.metrics`, the suite's one definition) on the part after {args.settle:g} s. A gait *runs* at a "
-        f"speed when no seed falls and the settled mean speed is within {RUN_TOLERANCE:g} m/s of the command.",
+        f"speed when no seed falls and the settled mean speed is within {RUN_TOLERANCE:g} m/s or "
+        f"{100 * RUN_TOLERANCE_SHARE:g} % of the command, whichever is larger.",
         "",
         f"![cost of transport]({png_name})",
         "",
