@@ -17,7 +17,8 @@ landing pair the one that holds the leg of the old recovery pair that is ``landi
 ("front": the front one; "rear": the rear one), with the memory the two share handed over
 (clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading estimate and its
 reference, the last feet: :data:`SHARED_MEMORY`); the rest of the new gait's memory starts
-afresh, as at a reset (the speed integral ``placement_offset`` from zero). In that flight the
+afresh, as at a reset (the speed integral ``placement_offset`` from zero), except that a
+slew-limited command (the pace's ``command_slew``) starts from the speed being run. In that flight the
 new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
 forward; the leg that was ready and is now in the support pair is shortened and held, as Table I
 does in flight. A change is made only after ``min_gait_time`` seconds in a gait (the env's
@@ -145,6 +146,10 @@ class GaitChoiceController(Controller):
             value = getattr(old, name)
             setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
         new._starting = False
+        if hasattr(new, "_slewed_command"):
+            # a gait that follows a slew-limited command (the pace's ``command_slew``) starts
+            # from the speed being run, not from standing (zero): from zero it brakes to a stop
+            new._slewed_command = np.array(old.step_velocity, dtype=np.float64)
         ready = [leg for leg in old.recovery_pair if self._front[leg] == (self.landing_leg == "front")]
         leg = ready[0] if ready else old.recovery_pair[0]
         lands_a = leg in new.pairs[0]
