@@ -65,6 +65,53 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
 * time-outs of the loading and compression states (``loading_timeout``,
   ``compression_timeout``) for a sensor event that never comes.
 
+**The pace** (``QuadPace-v0``, ``gait="pace"``: A = left legs 1, 2, B = right legs 4, 3). The
+same state machine and eqs. (3)-(10) run on the lateral pairs. A lateral pair supports the body
+half the hip spacing (0.12 m) to the side of the COM, so every stance pushes the body's roll
+toward the other side; the roll servo of eq. (6) holds it at about +-7 deg (its droop), and the
+lateral force it takes makes the body sway sideways, one way over a left stance and back over a
+right one (about +-0.4 m/s): the rhythmic roll and the alternate-step variation of velocity of the
+Discussion. The gait's additions are keywords whose default ``None`` takes the gait's value in
+:data:`GAIT_DEFAULTS` (else the :data:`PAPER_OFF` value, which is how the trot runs them: off, so
+``QuadTrot-v0`` is bit-identical); ``paper=True`` turns them all off. Measured figures (runs of
+10-12 s at the commands (0, +-0.3), (0.5, +-0.3), (1.0, 0.3), (0.25, 0), seeds 0, 1; the 60 s
+figures, one addition switched off at a time, are in ``reports/quadruped/pace.md``):
+
+* ``start_up_both_pairs`` (pace: on): the start-up thrust of state 3 on all four legs, the recovery
+  pair extending with the support pair and holding its hips, so the first flight is a vertical hop.
+  Standing on a lateral pair alone, the start-up tips the body toward the other pair and the roll
+  servo drives it sideways at 1.2-1.4 m/s before the first flight; without it 3 of 10 runs lasted
+  10 s, with it 8 of 10;
+* ``servo_whole_stance`` (pace: on): the attitude servo, eqs. (5)-(6), also in the loading and
+  unloading states while the pair touches the ground (Table I: zero hip torque there). With the
+  support to the side, the body rolls fast while the torque is off (-1.4 to -8 deg in the 25 ms
+  of loading after the first touchdown); 8 of 10 -> 10 of 10 runs lasted 10 s;
+* ``command_slew`` (m/s per s; pace: 0.2): the speed command the controller follows moves toward
+  the joystick's at no more than this rate. A step of the lateral command from standing asks the
+  pair for one big sideways step on top of the sway, which overshoots to 1.3 m/s and falls within
+  2 s at (0, 0.3); with 0.2 m/s^2, 12 of 12 runs of 12 s survived (command (0, -0.3) added);
+* ``roll_rocking`` (rad; pace: 0, off) -- the attitude servo that "lets the rhythmic roll happen":
+  the desired roll of eq. (6) follows the rocking, from the roll at touchdown (support side down)
+  to its mirror image at lift-off, ``phi_d = phi_td cos(pi t / T_s)``, amplitude clipped to this
+  value. Measured worse, so off: 5 of 10 runs lasted 12 s at 0.1 rad, 3 of 10 at 0.2 rad (10 of 10
+  with the fixed upright reference); a desired roll with the support side up by 0.05 rad (tried
+  first) also lost runs (5 of 10 with ``servo_whole_stance``). The body's roll inertia (about
+  0.5 kg m^2 with the legs) is small for the offset support (30 N m mean, 0.12 m x the weight):
+  unchecked, the roll rate would reverse by ~10 rad/s per stance, so the servo must take nearly
+  all of it, and the +-7 deg its gain leaves is all the rocking this machine tolerates;
+* ``stride_velocity`` (pace: off) -- the "velocity handling that accounts for the alternate-step
+  variation": the feedback terms ``k (xdot - xdot_d)`` of eqs. (3)-(4) and the speed integral use
+  the mean velocity of the last whole stride (two steps) instead of the last step's; the neutral
+  point ``xdot Ts/2`` keeps the last step's, sway included (with the stride mean there too, the
+  sway is no longer caught by the placement: 3 of 10 runs lasted 12 s). Measured no better than
+  off (11 of 12 runs of 12 s against 12 of 12 with ``command_slew``), so off; the steady error is
+  measured over whole strides instead (``evaluate.stride_metrics``).
+
+Placing the pair's feet inward, under the COM, so that the virtual foot of eqs. (3)-(4) is placed
+relative to the COM rather than to the virtual hip ("the lines connecting the feet may pass under
+the center of mass if the legs are angled inward", Sec. IV), was tried and dropped: it uses 13.5
+of the 22 deg sideways hip range and the forward speed then wandered by +-0.5 m/s.
+
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
 
@@ -83,7 +130,8 @@ from legged_envs.quadruped import (
 )
 
 #: the keyword values that turn every addition to the paper off (``paper=True``): no heading
-#: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs
+#: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs, and
+#: none of the pace additions (module docstring)
 PAPER_OFF = {
     "k_p_yaw": 0.0,
     "k_v_yaw": 0.0,
@@ -92,6 +140,17 @@ PAPER_OFF = {
     "start_up_time": 0.0,
     "loading_timeout": math.inf,
     "compression_timeout": math.inf,
+    "start_up_both_pairs": False,
+    "roll_rocking": 0.0,
+    "stride_velocity": False,
+    "servo_whole_stance": False,
+    "command_slew": math.inf,
+}
+
+#: gait-dependent defaults of the gait keywords (a keyword left at ``None`` takes its gait's value
+#: here, else its PAPER_OFF value, which leaves the trot as it was); see the module docstring
+GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
+    "pace": {"start_up_both_pairs": True, "servo_whole_stance": True, "command_slew": 0.2},
 }
 
 
@@ -133,6 +192,11 @@ class QuadrupedController(Controller):
         start_up_time: float = 0.12,
         loading_timeout: float = 0.05,
         compression_timeout: float = 0.25,
+        start_up_both_pairs: bool | None = None,
+        roll_rocking: float | None = None,
+        stride_velocity: bool | None = None,
+        servo_whole_stance: bool | None = None,
+        command_slew: float | None = None,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -192,6 +256,16 @@ class QuadrupedController(Controller):
             "loading_timeout": loading_timeout,
             "compression_timeout": compression_timeout,
         }
+        gait_keywords = {
+            "start_up_both_pairs": start_up_both_pairs,
+            "roll_rocking": roll_rocking,
+            "stride_velocity": stride_velocity,
+            "servo_whole_stance": servo_whole_stance,
+            "command_slew": command_slew,
+        }
+        defaults = GAIT_DEFAULTS.get(self.gait, {})
+        for name, value in gait_keywords.items():
+            self.params[name] = defaults.get(name, PAPER_OFF[name]) if value is None else value
         if self.paper:
             self.params.update(PAPER_OFF)
         if k_v_hip is None:
@@ -199,6 +273,10 @@ class QuadrupedController(Controller):
             # rate, so keep k_v dt / I_leg below ~0.7 on the lightest leg (0.083 kg m^2 when
             # retracted): 5-6 at 100 Hz (measured: 12 at 100 Hz destabilizes lateral motion)
             self.params["k_v_hip"] = min(12.0, 0.06 / self.dt)
+        if not self.params["command_slew"] > 0:
+            raise ValueError(f"command_slew must be > 0 (m/s per s; inf: off), got {self.params['command_slew']}")
+        if not 0 <= self.params["roll_rocking"] < math.inf:
+            raise ValueError(f"roll_rocking must be finite and >= 0 (rad), got {self.params['roll_rocking']}")
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
         self.reset()
@@ -214,13 +292,18 @@ class QuadrupedController(Controller):
         self.stance_time = float(self.params["initial_stance_time"])  # T_s, measured each stance
         self.flight_time = 0.0  # duration of the last flight, measured
         self._touchdown_time = 0.0
+        self._roll = 0.0
+        self.touchdown_roll = 0.0  # roll when the support pair landed (rocking servo)
         self._liftoff_time = 0.0
         self.placement_offset = np.zeros(2)  # integral term (addition, see _advance_state)
         self._last_command = np.zeros(2)
+        self._slewed_command = np.zeros(2)  # the command after the slew limit (command_slew)
         self.velocity = np.zeros(2)  # the estimate used in eqs. (3)-(4), see act()
         self._stance_sum, self._stance_n = 0.0, 0  # forward estimate over the current stance
         self._thrust_sum, self._thrust_n = 0.0, 0  # sideways estimate over the current thrust phase
         self.step_velocity = np.zeros(2)  # mean velocity over the last step (lift-off to lift-off)
+        self.stride_mean_velocity = np.zeros(2)  # mean of the last two steps (a whole stride)
+        self._previous_step_velocity: np.ndarray | None = None
         self._vstep_sum = np.zeros(2)
         self._vstep_n = 0
         self._held_hips = np.zeros((4, 2))
@@ -290,6 +373,13 @@ class QuadrupedController(Controller):
         contact = o[self._legs["foot_contact"]] > 0.5
         cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
         yaw_command = float(o[i["command_yaw_rate"]]) if self._has_yaw_command else 0.0
+        if p["command_slew"] < math.inf:
+            # (addition, pace) the speed command the controller follows moves toward the
+            # joystick's at no more than command_slew (m/s per s): a step in the command asks a
+            # lateral pair for one big sideways step, on top of the sway, which it cannot catch
+            step = p["command_slew"] * dt
+            self._slewed_command = self._slewed_command + np.clip(cmd - self._slewed_command, -step, step)
+            cmd = self._slewed_command
         self._last_command = cmd
         rot = pitch_roll_rotation(pitch, roll)
         feet = (self._hips + foot_vectors_body(hx, hy, r)) @ rot.T  # soles from the COM, heading frame
@@ -309,6 +399,7 @@ class QuadrupedController(Controller):
         # ---- Table I: state transitions, triggered by events of the support pair
         self._time += dt
         self._time_in_state += dt
+        self._roll = roll
         self._advance_state(contact, rs, rs_rate, w)
         support, recovery = self.support_pair, self.recovery_pair
         phase = (self.state - 1) % 5 + 1
@@ -336,12 +427,30 @@ class QuadrupedController(Controller):
         w_d = np.full(4, p["L1"])
 
         # ---- hip of the support pair
-        if phase in (2, 3):
+        # (addition, pace) servo_whole_stance: the attitude servo also in loading and unloading
+        # while the pair touches the ground (Table I: zero hip torque); a lateral pair supports
+        # the body half the hip spacing to the side, which rolls it fast while the torque is off
+        whole = p["servo_whole_stance"] and phase in (1, 4) and bool(contact[s].any())
+        if phase in (2, 3) or whole:
             # eqs. (5)-(6): erect the body about the virtual hip; shared by the pair (eq. (23)).
             # hip_x > 0 pitches the body nose down, hip_y > 0 rolls it right side up (negative
             # roll), hence the sign of the roll servo relative to eq. (6).
             u_x = -p["k_p_pitch"] * pitch - p["k_v_pitch"] * pitch_rate
-            u_y = p["k_p_roll"] * roll + p["k_v_roll"] * roll_rate
+            roll_d = roll_rate_d = 0.0
+            if p["roll_rocking"]:
+                # (addition, pace) eq. (6) with a rhythmic desired roll instead of a fixed upright
+                # one (Discussion: "it does not seem wise to servo the body to a fixed upright
+                # posture during stance"): from the roll at touchdown to its mirror image at
+                # lift-off, phi_d = phi_td cos(pi t / T_s), so each stance rocks the body as the
+                # last one did the other way; phi_td is taken only with the support side down
+                # and clipped to roll_rocking (rad)
+                side = float(np.sign(self._hips[s, 1].mean()))
+                amplitude = min(max(-side * self.touchdown_roll, 0.0), p["roll_rocking"])
+                omega = math.pi / max(self.stance_time, dt)
+                tau = min(self._time - self._touchdown_time, self.stance_time)
+                roll_d = -side * amplitude * math.cos(omega * tau)
+                roll_rate_d = side * amplitude * omega * math.sin(omega * tau)
+            u_y = p["k_p_roll"] * (roll - roll_d) + p["k_v_roll"] * (roll_rate - roll_rate_d)
             tau_x[s] = 0.5 * u_x
             tau_y[s] = 0.5 * u_y
             # Heading (an addition; the paper controls no yaw): with two feet pinned, the axial
@@ -361,7 +470,8 @@ class QuadrupedController(Controller):
         # phases 1 and 4: zero hip torque on the support pair
 
         # ---- hip of the recovery pair
-        if phase == 1:
+        both_start = self._starting and p["start_up_both_pairs"]
+        if phase == 1 or both_start:
             tau_x[rc], tau_y[rc] = self._hold(rc, hx, hy, hx_rate, hy_rate)  # "don't move hip B"
         else:
             # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
@@ -372,8 +482,15 @@ class QuadrupedController(Controller):
                 angle = turn * (0.75 * self.stance_time + self.flight_time)
                 ca, sa = math.cos(angle), math.sin(angle)
                 v = np.array([ca * v[0] + sa * v[1], -sa * v[0] + ca * v[1]])
-            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v[0] - cmd[0]) + self.placement_offset[0]
-            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v[1] - cmd[1]) + self.placement_offset[1]
+            v_err = v
+            if p["stride_velocity"]:
+                # (addition, pace) the feedback terms of eqs. (3)-(4) act on the mean velocity of
+                # the last whole stride: the lateral velocity sways from step to step by design
+                # ("running velocities ... would normally vary on alternate steps"); the neutral
+                # point keeps the last step's velocity, sway included
+                v_err = self.stride_mean_velocity
+            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v_err[0] - cmd[0]) + self.placement_offset[0]
+            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v_err[1] - cmd[1]) + self.placement_offset[1]
             r_land = p["L2"] + self._stroke
             # (addition) each foot lands turned by half the stance's commanded turn about the COM
             half_turn = turn * self.stance_time / 2.0
@@ -395,6 +512,10 @@ class QuadrupedController(Controller):
             w_d[a] = mean + diff
             w_d[b] = mean - diff
             w_d[rc] = p["L1"]  # "shorten B" / "keep B short"
+            if both_start:
+                # (addition, pace) the start-up thrust on all four legs: standing on a lateral
+                # pair alone the body tips sideways before the first flight
+                w_d[rc] = mean
         else:  # phase 5: support pair shortens, recovery pair lengthens for landing, in sync
             w_d[s] = p["L1"]
             c_, d_ = recovery
@@ -462,6 +583,14 @@ class QuadrupedController(Controller):
                 # speed error that the paper reports ("rather poor" regulation).
                 self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
                 error = self.step_velocity - self._last_command
+                if p["stride_velocity"]:
+                    # (addition, pace) the integral sees the whole-stride mean, not alternate steps
+                    last = self._previous_step_velocity
+                    self.stride_mean_velocity = (
+                        self.step_velocity if last is None else 0.5 * (last + self.step_velocity)
+                    )
+                    self._previous_step_velocity = self.step_velocity
+                    error = self.stride_mean_velocity - self._last_command
                 # saturate (not gate) the error: limits wind-up while speeding up without
                 # biasing the integral when the step speed oscillates about the command
                 error = np.clip(error, -p["integral_band"], p["integral_band"])
@@ -478,5 +607,6 @@ class QuadrupedController(Controller):
                 nxt = 6 if self.state == 5 else 1
                 self._enter(nxt)  # the other pair "touches ground": loading
                 self._touchdown_time = self._time
+                self.touchdown_roll = self._roll
                 self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
