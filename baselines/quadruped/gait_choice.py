@@ -342,6 +342,42 @@ def plot_ramp(trace: Trace, path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def _singles(seconds, top, seeds, ranges, cache) -> dict[str, list[tuple[Trace, dict[str, Any]]]]:
+    """Each single gait on the ramp to ``top`` (clipped to its speeds), per seed (cached by top)."""
+    if top not in cache:
+        cache[top] = {}
+        for g in RUN_GAITS:
+            if ranges[g] is None:
+                continue
+            cache[top][g] = []
+            for seed in range(seeds):
+                trace = run_ramp(seconds, top, seed, gait=g, speed_range=ranges[g])
+                row = summarize_ramp(trace)
+                row["speed_range"] = ranges[g]
+                cache[top][g].append((trace, row))
+    return cache[top]
+
+
+def compare_singles(run_traces, singles, ranges) -> dict[str, list[dict[str, Any]]]:
+    """For each single gait and seed: its CoT and QuadRun-v0's on the same window (the rows where
+    the ramp command is inside the gait's speeds, up to the first fall of either)."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    for g, pairs in singles.items():
+        out[g] = []
+        for (trace, row), run_trace in zip(pairs, run_traces, strict=True):
+            row = dict(row)
+            cmd = trace["ramp_command"]
+            window = (cmd >= ranges[g][0] - WINDOW_MARGIN) & (cmd <= ranges[g][1] + WINDOW_MARGIN)
+            n = min(len(run_trace), len(trace))
+            both = window[:n].copy()
+            if trace.terminated or run_trace.terminated:
+                both[n - 1 :] = False  # up to the first fall only
+            row["window_cot"] = _window_cot(trace, np.r_[both, np.zeros(len(trace) - n, dtype=bool)])
+            row["window_cot_run"] = _window_cot(run_trace, np.r_[both, np.zeros(len(run_trace) - n, dtype=bool)])
+            out[g].append(row)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m baselines.quadruped.gait_choice", description=__doc__.split("\n")[0]
@@ -353,61 +389,46 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--schedule",
         type=parse_schedule_option,
-        default=None,
-        help="gait schedule of QuadRun-v0 as gait:from_speed,... (default: QUAD_RUN_GAIT_SCHEDULE)",
+        action="append",
+        default=[],
+        help="another gait schedule to run after the default (QUAD_RUN_GAIT_SCHEDULE), as gait:from_speed,... "
+        "(repeatable)",
     )
     args = parser.parse_args(argv)
     if not (args.seconds > 2.0 and args.seeds >= 1):
         parser.error("--seconds must be > 2 and --seeds >= 1")
     start = time.perf_counter()
-    env_kwargs = {} if args.schedule is None else {"gait_schedule": args.schedule}
-    try:
-        env = QuadRunEnv(**env_kwargs)
-    except ValueError as error:
-        parser.error(str(error))
-    top = float(env.command_range[0, 1])
-    schedule, hysteresis = env.gait_schedule, float(env.design_constants["gait_hysteresis"])
-    env.close()
     ranges = gait_ranges(args.cot_results)
-    runs = []
-    traces = {}
-    for seed in range(args.seeds):
-        trace = run_ramp(args.seconds, top, seed, env_kwargs=env_kwargs)
-        traces[("run", seed)] = trace
-        runs.append(summarize_ramp(trace))
-    singles: dict[str, list[dict[str, Any]]] = {}
-    for g in RUN_GAITS:
-        if ranges[g] is None:
-            continue
-        singles[g] = []
-        for seed in range(args.seeds):
-            trace = run_ramp(args.seconds, top, seed, gait=g, speed_range=ranges[g])
-            traces[(g, seed)] = trace
-            row = summarize_ramp(trace)
-            row["speed_range"] = ranges[g]
-            # the same rows for both: where the ramp command is inside the gait's range
-            cmd = trace["ramp_command"]
-            window = (cmd >= ranges[g][0] - WINDOW_MARGIN) & (cmd <= ranges[g][1] + WINDOW_MARGIN)
-            run_trace = traces[("run", seed)]
-            n = min(len(run_trace), len(trace))
-            both = np.zeros(n, dtype=bool)
-            if trace.terminated or run_trace.terminated:
-                # compare up to the first fall only
-                both[: n - 1] = window[: n - 1]
-            else:
-                both = window[:n]
-            row["window_cot"] = _window_cot(trace, np.r_[both, np.zeros(len(trace) - n, dtype=bool)])
-            row["window_cot_run"] = _window_cot(run_trace, np.r_[both, np.zeros(len(run_trace) - n, dtype=bool)])
-            singles[g].append(row)
+    cache: dict[float, Any] = {}
+    sections = []
+    for k, schedule in enumerate([None, *args.schedule]):
+        env_kwargs = {} if schedule is None else {"gait_schedule": schedule}
+        try:
+            env = QuadRunEnv(**env_kwargs)
+        except ValueError as error:
+            parser.error(str(error))
+        top = float(env.command_range[0, 1])
+        section = {
+            "schedule": env.gait_schedule,
+            "default": schedule is None,
+            "hysteresis": float(env.design_constants["gait_hysteresis"]),
+            "top": top,
+            "png": args.output.with_name(f"{args.output.stem}{'' if k == 0 else f'_{k + 1}'}.png"),
+        }
+        env.close()
+        run_traces = [run_ramp(args.seconds, top, seed, env_kwargs=env_kwargs) for seed in range(args.seeds)]
+        section["runs"] = [summarize_ramp(trace) for trace in run_traces]
+        section["singles"] = compare_singles(run_traces, _singles(args.seconds, top, args.seeds, ranges, cache), ranges)
+        sched = ", ".join(f"{g} from {s:g}" for g, s in section["schedule"])
+        plot_ramp(run_traces[0], section["png"], f"QuadRun-v0 expert, ramp 0 -> {top:g} -> 0 m/s, seed 0 ({sched})")
+        sections.append(section)
     command = shlex.join(
         ["python", "-m", "baselines.quadruped.gait_choice", *(argv if argv is not None else sys.argv[1:])]
     )
-    png = args.output.with_suffix(".png")
-    plot_ramp(traces[("run", 0)], png, f"QuadRun-v0, expert on the ramp 0 -> {top:g} -> 0 m/s, seed 0")
-    text = render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges, time.perf_counter() - start)
+    text = render_report(sections, command, args, time.perf_counter() - start)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.output, text)
-    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "runs": runs, "singles": singles})
+    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "sections": sections})
     print(text)
     return 0
 
@@ -424,23 +445,35 @@ def _fmt(x: float, spec: str = ".3f") -> str:
     return "-" if x is None or not np.isfinite(x) else format(x, spec)
 
 
-def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges, elapsed) -> str:
-    sched = ", ".join(f"{g} from {s:g}" for g, s in schedule)
+def render_report(sections, command, args, elapsed) -> str:
     lines = [
         "# QuadRun-v0: gait choice by cost of transport on a speed ramp",
         "",
         f"Written by `{command}` ({elapsed:.0f} s wall clock).",
         "",
-        f"`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp 0 -> {top:g} -> 0 m/s over "
-        f"{args.seconds:g} s (lateral 0), seeds {', '.join(str(r['seed']) for r in runs)}. Gait schedule "
-        f"({'`--schedule`' if args.schedule else 'the default, `QUAD_RUN_GAIT_SCHEDULE`'}): {sched}; hysteresis "
-        f"{hysteresis:g} m/s. Cost of transport: "
-        "`episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), the suite's one "
-        "definition).",
+        "`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp from 0 to the top of its "
+        f"command range and back over {args.seconds:g} s (lateral 0), seeds {', '.join(map(str, range(args.seeds)))}, "
+        "and each single gait on the same ramp. Cost of transport: `episode_metrics(trace)['cost_of_transport']` "
+        "(actuator work / (m g |distance|), the suite's one definition).",
+    ]
+    for k, section in enumerate(sections):
+        lines += ["", *render_section(section, k + 1)]
+    return "\n".join(lines) + "\n"
+
+
+def render_section(section, number) -> list[str]:
+    runs, singles, top = section["runs"], section["singles"], section["top"]
+    sched = ", ".join(f"{g} from {s:g} m/s" for g, s in section["schedule"])
+    which = "the default, `QUAD_RUN_GAIT_SCHEDULE`" if section["default"] else "`--schedule`"
+    mean_cot = float(np.mean([r["cost_of_transport"] for r in runs]))
+    lines = [
+        f"## {number}. Schedule {which}: {sched}",
         "",
-        f"![ramp]({args.output.with_suffix('.png').name})",
+        f"Hysteresis {section['hysteresis']:g} m/s; ramp 0 -> {top:g} -> 0 m/s. Falls: "
+        f"{sum(not r['survived'] for r in runs)} of {len(runs)}; gait changes: "
+        f"{sum(len(r['changes']) for r in runs)}; mean CoT over the ramp {mean_cot:.3f}.",
         "",
-        "## QuadRun-v0 on the ramp",
+        f"![ramp]({section['png'].name})",
         "",
         "| seed | fell | CoT over the ramp | distance (m) | speed error rms (m/s) | max pitch (deg) | max roll (deg) "
         "| gait changes (time s: from -> to at command m/s) |",
@@ -460,6 +493,8 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
         "| seed | time (s) | change | command (m/s) | speed (m/s) | max pitch (deg) | max roll (deg) | min z (m) |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    if not any(r["changes"] for r in runs):
+        lines.append("| - | - | none | - | - | - | - | - |")
     for r in runs:
         for c in r["changes"]:
             lines.append(
@@ -468,7 +503,7 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
             )
     lines += [
         "",
-        "## Against each single gait on the same ramp",
+        "Against each single gait on the same ramp:",
         "",
         "Each gait alone (`QuadrupedEnv(gait=...)` and its expert) on the same ramp, the command clipped to the "
         "speeds where it runs in `reports/quadruped/cost_of_transport.md`. *Window*: the rows where the ramp "
@@ -491,7 +526,20 @@ def render_ramp(runs, singles, command, args, top, schedule, hysteresis, ranges,
                 f"| {g} | {lo:g}-{hi:g} | {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} "
                 f"| {_fmt(r['window_cot'])} | {_fmt(r['window_cot_run'])} | {_fmt(100 * saving, '+.1f')} % |"
             )
-    return "\n".join(lines) + "\n"
+    # the best single gait that runs the whole ramp
+    whole = [
+        (float(np.mean([r["cost_of_transport"] for r in rows])), g)
+        for g, rows in singles.items()
+        if rows[0]["speed_range"][0] <= 0.0 and rows[0]["speed_range"][1] >= top and all(r["survived"] for r in rows)
+    ]
+    if whole:
+        best, g = min(whole)
+        lines += [
+            "",
+            f"Best single gait over the whole ramp: **{g}**, mean CoT {best:.3f}; QuadRun-v0 {mean_cot:.3f} "
+            f"(saving {100 * (1 - mean_cot / best):+.1f} %).",
+        ]
+    return lines
 
 
 if __name__ == "__main__":
