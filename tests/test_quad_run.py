@@ -106,7 +106,7 @@ def test_bad_gait_hysteresis_is_refused_naming_the_keyword(bad):
 
 def test_expert_is_the_gait_choice_controller_and_runs_and_tracks():
     """Default schedule, 8 s at 1.0 m/s: no fall, the mean forward speed over the last 3 s within
-    0.1 m/s of the command (measured: trot, within 0.03 m/s, seeds 0-2)."""
+    0.1 m/s of the command (measured: trot, within 0.008 m/s, seeds 0-2)."""
     env = gym.make("QuadRun-v0", max_episode_steps=1600)
     expert = baselines.make_expert(env)
     assert isinstance(expert, GaitChoiceController)
