@@ -1,0 +1,154 @@
+"""QuadPace-v0: the virtual-leg expert on the lateral pairs (A = left legs 1, 2; B = right legs 4, 3).
+
+Short closed-loop runs (10 s of simulated time each). Tolerances come from measured runs (the
+figures are in the comments: seed 0, whole strides from 5 s, ``evaluate.stride_metrics``), with
+margin. The lateral speed integral converges in 20-30 s, so at 10 s the sideways error is still
+0.11-0.23 m/s; the 60 s figures over the whole grid are in ``reports/quadruped/pace.md``
+(``python -m baselines.quadruped.gaits_report --gait pace``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import baselines
+import legged_envs  # noqa: F401  (registers the environments)
+from baselines.quadruped import PAPER_OFF, QuadrupedController, evaluate_expert
+from baselines.quadruped.evaluate import stride_boundaries
+from baselines.quadruped.virtual_leg import GAIT_DEFAULTS
+from legged_envs.quadruped import QuadrupedEnv
+
+PACE = {"gait": "pace"}
+
+
+def _run(command, seconds=10.0, seed=0, **controller_kwargs):
+    return evaluate_expert(
+        command, seconds=seconds, seed=seed, settle=5.0, env_kwargs=PACE, controller_kwargs=controller_kwargs
+    )
+
+
+@pytest.fixture(scope="module")
+def forward_run():
+    return evaluate_expert((0.75, 0.0), seconds=10.0, seed=0, settle=5.0, env_kwargs=PACE, record=True)
+
+
+def test_pace_pairs_are_the_lateral_legs():
+    ctrl = QuadrupedController(QuadrupedEnv(gait="pace").design_constants)
+    assert ctrl.pairs == ((0, 1), (3, 2))
+
+
+def test_expert_paces_without_falling_and_tracks_forward_speed(forward_run):
+    r = forward_run
+    assert r["survived"], r["termination_reason"]
+    # measured: 9 whole strides from 5 s (period 0.50 s), stride speed error (+0.003, +0.005)
+    assert r["strides"] >= 7
+    assert abs(r["stride_speed_error"][0]) < 0.03
+    assert abs(r["stride_speed_error"][1]) < 0.03
+
+
+def test_lateral_pairs_touch_down_together_and_alternate(forward_run):
+    trace = forward_run["trace"]
+    c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
+    sel = trace.time > 5.0
+    left, right = c[sel][:, :2].any(axis=1), c[sel][:, 2:].any(axis=1)
+    # a pace: the left legs and the right legs alternate, never a diagonal pair alone
+    assert left.mean() > 0.3 and right.mean() > 0.3
+    assert (left & right).mean() < 0.05
+    assert forward_run["touchdown_spread_ms"] < 10.0
+    assert forward_run["states_visited"] == list(range(1, 11))
+
+
+@pytest.mark.parametrize(
+    "command, lateral_tolerance",
+    [
+        ((0.0, 0.0), 0.08),  # measured lateral stride error +0.046
+        ((1.0, 0.0), 0.05),  # +0.008
+        ((0.5, 0.3), 0.22),  # -0.146
+        ((0.5, -0.3), 0.22),  # +0.152
+    ],
+)
+def test_expert_runs_and_tracks_over_whole_strides(command, lateral_tolerance):
+    r = _run(command)
+    assert r["survived"], r["termination_reason"]
+    forward_error, lateral_error = r["stride_speed_error"]
+    assert abs(forward_error) < 0.04  # measured |error| <= 0.009
+    assert abs(lateral_error) < lateral_tolerance
+    if command[1]:
+        # the body goes the commanded way sideways, at least a third of the command at 10 s
+        # (measured: 0.154 and -0.148 m/s for +-0.3)
+        lateral_speed = command[1] + lateral_error
+        assert lateral_speed * np.sign(command[1]) > 0.1
+
+
+def test_rolling_is_not_terminated_as_a_fall(forward_run):
+    r = forward_run
+    # the body rolls by design in the pace (measured stride amplitude 7.4 deg, peak |roll| 9.9
+    # deg over 10 s; the trot's amplitude at the same command is under 0.5 deg), and the episode
+    # runs on: the roll limit max_tilt (0.6 rad = 34 deg) leaves a margin of more than 3x
+    assert r["roll_amplitude_deg"] > 5.0
+    peak = np.degrees(np.abs(r["trace"]["roll"]).max())
+    assert peak < math.degrees(QuadrupedEnv(gait="pace")._max_tilt) / 3.0
+    assert r["survived"]
+    trot = evaluate_expert((0.75, 0.0), seconds=6.0, seed=0, settle=3.0)
+    assert trot["roll_amplitude_deg"] < 0.2 * r["roll_amplitude_deg"]
+
+
+def test_pace_survives_command_resampling():
+    # gymnasium.make's default command range for the pace, resampled every 2 s (measured: 2000
+    # steps without termination for seeds 0-2, peak roll 9.9 deg)
+    env = gym.make("QuadPace-v0", command_resample_interval=2.0)
+    expert = baselines.make_expert(env)
+    obs, _ = env.reset(seed=1)
+    expert.reset()
+    for _ in range(2000):
+        obs, _, terminated, truncated, info = env.step(expert.act(obs))
+        assert not terminated, info.get("termination_reason")
+        if truncated:
+            break
+    env.close()
+
+
+def test_stride_boundaries_are_lift_offs_of_pair_a(forward_run):
+    trace = forward_run["trace"]
+    edges = stride_boundaries(trace, ((0, 1), (3, 2)))
+    c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in (1, 2)], axis=1) > 0.5
+    on = c.any(axis=1)
+    assert len(edges) > 10
+    assert (~on[edges]).all() and on[edges - 1].all()
+    period = np.diff(trace.time[edges])
+    assert abs(period[-5:].mean() - forward_run["stride_period"]) < 0.05
+
+
+def test_paper_switch_turns_the_pace_additions_off():
+    constants = QuadrupedEnv(gait="pace").design_constants
+    default = QuadrupedController(constants)
+    paper = QuadrupedController(constants, paper=True)
+    trot = QuadrupedController(QuadrupedEnv().design_constants)
+    additions = GAIT_DEFAULTS["pace"]
+    assert additions, "the pace has additions"
+    for name, value in additions.items():
+        assert name in PAPER_OFF
+        assert default.params[name] == value != PAPER_OFF[name]
+        assert paper.params[name] == PAPER_OFF[name]
+        assert trot.params[name] == PAPER_OFF[name]  # the trot runs none of them
+    # an explicit keyword wins over the gait default
+    assert QuadrupedController(constants, command_slew=math.inf).params["command_slew"] == math.inf
+    # in behaviour: the default start-up thrusts on all four legs; the paper's shortens pair B
+    env = QuadrupedEnv(gait="pace")
+    obs, _ = env.reset(seed=0)
+    lo, hi = constants["hydraulic_length_range"]
+    for ctrl, expected in ((default, default.params["L3"]), (paper, paper.params["L1"])):
+        ctrl.reset()
+        w_b = ctrl.act(obs)[3 * 3 + 2] * env.unwrapped._ctrl_half[11] + env.unwrapped._ctrl_mid[11] + lo
+        assert w_b == pytest.approx(expected, abs=1e-6)
+    assert hi > paper.params["L3"]
+
+
+@pytest.mark.parametrize("name, value", [("command_slew", 0.0), ("command_slew", -1.0), ("roll_rocking", -0.1)])
+def test_bad_pace_keywords_raise(name, value):
+    with pytest.raises(ValueError, match=name):
+        QuadrupedController(QuadrupedEnv(gait="pace").design_constants, **{name: value})
