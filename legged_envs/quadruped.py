@@ -214,6 +214,11 @@ class QuadrupedEnv(LeggedMujocoEnv):
     for more than ``stopped_running_time`` seconds: standing or walking is not trotting; the
     expert's figures are in ``tests/test_quadruped.py``; ``None`` switches the check off),
     ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
+    The thresholds and reward terms are the same for every gait. In the pace the body rolls by
+    design (a lateral pair supports it 0.12 m to the side; the expert rocks +-7-8 deg per stride,
+    peak |roll| about 10 deg, ``tests/test_quad_pace.py``), well inside ``max_tilt`` = 0.6 rad
+    (34 deg), so rolling is not called a fall; its attitude cost, about -0.02 per step (roll RMS
+    5.8 deg), is small beside the alive bonus.
     Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
 
     **Info**: ``x_position``, ``y_position`` (world, m), ``z_position`` (m), ``x_velocity``,
