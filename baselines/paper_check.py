@@ -101,9 +101,10 @@ PAPER_CONFIGURATIONS = {
         "paper ([Morris06] Sec. 3, every addition off)",
         dict(RABBIT_PAPER_ENV_KWARGS),
         limitation=(
-            "the paper has no speed regulator: the speed drifts from the command (0.25-0.35 m/s faster at "
-            "0.5-0.7 and 1.0 m/s over 201 steps) and the 9-D return map is slowly unstable at 0.58 m/s "
-            "(spectral radius 1.10) (reports/rabbit/closed_loop.md)"
+            "the paper has no speed regulator: the speed is set by the gait's orbit, not by the command (20 s "
+            "runs, seeds 0-1: 0.78, 0.85 and 1.19 m/s at commands 0.5, 0.75 and 1.0 m/s, reports/paper_check.md), "
+            "and its 9-D return map is slowly unstable at 0.58 m/s (spectral radius 1.10, "
+            "reports/rabbit/closed_loop.md)"
         ),
     ),
 }
