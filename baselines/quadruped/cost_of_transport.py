@@ -90,6 +90,7 @@ def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: floa
     env = QuadrupedEnv(gait=gait)
     expert = baselines.make_expert(env)
     trace = run_episode(env, expert, seed=seed, options={"command": [speed, 0.0]}, max_steps=round(seconds / env.dt))
+    gear = env._actuator_gear.copy()
     env.close()
     out: dict[str, Any] = {
         "gait": gait,
@@ -110,7 +111,29 @@ def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: floa
         out["work_per_distance"] = metrics["cost_of_transport"] * part.mass * part.gravity
         out["pitch_rms_deg"] = metrics["pitch_rms_deg"]
         out["roll_rms_deg"] = metrics["roll_rms_deg"]
+        out["work_shares"] = work_shares(part, gear)
     return out
+
+
+#: the actuator groups of the work breakdown, and the observation entry each one moves
+WORK_GROUPS = {"hip_x": "hip_x", "hip_y": "hip_y", "hydraulic": "hydraulic_length"}
+
+
+def work_shares(trace: Trace, gear: np.ndarray) -> dict[str, float]:
+    """The share of the actuator work (the step sum of ``|F dl|`` that ``info["actuator_work"]``
+    totals) done by the fore-aft hips, the sideways hips and the hydraulic leg actuators: each
+    actuator's force after a step times the change of its joint over the step, from the
+    observation (hip angles, hydraulic lengths), over the trace."""
+    names = list(trace.constants["observation_names"])
+    obs = np.vstack((trace.initial_obs, trace.obs))
+    force = trace.actuator_force * gear
+    out = {}
+    for group, entry in WORK_GROUPS.items():
+        k = ["hip_x", "hip_y", "hydraulic"].index(group)
+        columns = [names.index(f"{entry}_{leg}") for leg in range(1, 5)]
+        out[group] = float(np.abs(force[:, k::3] * np.diff(obs[:, columns], axis=0)).sum())
+    total = sum(out.values())
+    return {g: w / total for g, w in out.items()} if total > 0 else out
 
 
 def _measure_args(args: tuple) -> dict[str, Any]:
@@ -150,6 +173,10 @@ def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "cost_of_transport": cot,
                 "cot_spread": float(np.ptp([r["cost_of_transport"] for r in group])),
                 "work_per_distance": float(np.mean([r["work_per_distance"] for r in group])),
+                "work_shares": {
+                    g: float(np.mean([r["work_shares"][g] for r in group if "work_shares" in r] or [np.nan]))
+                    for g in WORK_GROUPS
+                },
                 "pitch_rms_deg": float(np.mean([r.get("pitch_rms_deg", np.nan) for r in group])),
                 "roll_rms_deg": float(np.mean([r.get("roll_rms_deg", np.nan) for r in group])),
             }
@@ -295,9 +322,12 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         "",
         "## All runs (mean over the seeds)",
         "",
+        "*Work shares*: the part of the actuator work done by the fore-aft hips, the sideways hips and the "
+        "hydraulic leg actuators (`work_shares`; they add up to the work the cost of transport divides).",
+        "",
         "| gait | command (m/s) | runs | falls / seeds | mean speed (m/s) | CoT | CoT spread | work per metre (J/m) "
-        "| pitch rms (deg) | roll rms (deg) | note |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| pitch rms (deg) | roll rms (deg) | work shares hip x / hip y / hydraulic (%) | note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         note = ""
@@ -306,10 +336,12 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         elif not r["runs"]:
             note = "did not reach the speed"
         jpm = r["work_per_distance"]
+        w = r.get("work_shares", {})
+        shares = " / ".join(f"{100 * w[g]:.0f}" if np.isfinite(w.get(g, np.nan)) else "-" for g in WORK_GROUPS)
         lines.append(
             f"| {r['gait']} | {r['speed']:g} | {'yes' if r['runs'] else 'no'} | {r['falls']} / {r['seeds']} "
             f"| {r['mean_speed']:.3f} | {r['cost_of_transport']:.3f} | {r['cot_spread']:.3f} | {jpm:.1f} "
-            f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {note} |"
+            f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {shares} | {note} |"
         )
     return "\n".join(lines) + "\n"
 
