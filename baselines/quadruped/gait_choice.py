@@ -75,6 +75,12 @@ SHARED_MEMORY = (
 )
 
 
+#: memory of the same meaning in every gait that some versions of the controller keep (the
+#: heading estimate's foot contact times, mass points and momentum; the last roll): handed over
+#: where both controllers have it
+OPTIONAL_SHARED_MEMORY = ("_contact_time", "_prev_mass_points", "_yaw_momentum", "_roll")
+
+
 class GaitChoiceController(Controller):
     """The expert of ``QuadRun-v0``: one virtual-leg controller per gait, changing gait at a
     flight phase when the observation's one-hot gait asks for another (module docstring).
@@ -145,11 +151,19 @@ class GaitChoiceController(Controller):
         for name in SHARED_MEMORY:
             value = getattr(old, name)
             setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
+        for name in OPTIONAL_SHARED_MEMORY:
+            if hasattr(old, name) and hasattr(new, name):
+                value = getattr(old, name)
+                setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
+        if hasattr(new, "pair_stance_time"):  # T_s of each pair (the bound's): both from the last stance
+            new.pair_stance_time = [old.stance_time, old.stance_time]
         new._starting = False
         if hasattr(new, "_slewed_command"):
             # a gait that follows a slew-limited command (the pace's ``command_slew``) starts
-            # from the speed being run, not from standing (zero): from zero it brakes to a stop
-            new._slewed_command = np.array(old.step_velocity, dtype=np.float64)
+            # from the old gait's slewed command, or the speed being run, not from standing
+            # (zero): from zero it brakes to a stop
+            slewing = getattr(old, "_slewed_command", None) is not None and old.params.get("command_slew", 0) < np.inf
+            new._slewed_command = np.array(old._slewed_command if slewing else old.step_velocity, dtype=np.float64)
         ready = [leg for leg in old.recovery_pair if self._front[leg] == (self.landing_leg == "front")]
         leg = ready[0] if ready else old.recovery_pair[0]
         lands_a = leg in new.pairs[0]
