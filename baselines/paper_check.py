@@ -309,6 +309,8 @@ def hopper_neutral_point(
       stance that follows (s); ``speed_estimate`` / ``speed_true``: the held flight-speed estimate and
       the true centre-of-mass speed before touchdown (m/s);
     * ``xf_com`` / ``xf_hip``: the foot ahead of the centre of mass / of the hip at touchdown (m);
+      ``target_hip`` / ``placed_hip``: eq. (2)'s foot target ahead of the hip and where the hip servo
+      had put the foot, in the last control period before touchdown (m);
       ``neutral_eq2``: eq. (2)'s neutral point ``dx T_s / 2`` (m);
     * ``sensitivity`` (1/s) and ``alpha``: the least-squares fit of the stance's speed change
       ``dv = -sensitivity (x_f - alpha dx T_s / 2)``; ``alpha`` is the neutral point this model
@@ -316,8 +318,11 @@ def hopper_neutral_point(
     * ``cg_print_ratio``: the distance the centre of mass travels in stance over ``dx T_s`` (the
       paper's CG-print assumes the speed does not change in stance: 1);
     * ``pitch_touchdown_deg``: the body's pitch at touchdown (the leg sweep's reaction in flight);
-    * ``speed_ratio_predicted``: eq. (2)'s steady speed over the command, ``k_x / (k_x + (1 - alpha)
-      T_s / 2)``, and ``speed_ratio``: the run's (mean tracked velocity over its second half);
+    * ``placement_error``: ``placed_hip - target_hip`` (m);
+    * ``speed_ratio_predicted``: eq. (2)'s steady flight speed over the command, from its steady state
+      ``k_x (dx_d - dx) = (1 - alpha) dx T_s / 2 + placement_error``; ``speed_ratio_flight``: the
+      measured one (the held estimate before touchdown), ``speed_ratio``: the run's mean tracked
+      velocity over its second half, over the command (lower: the body slows in stance);
     * ``placement_gain_limit``: the largest ``k_x`` for which the fit's stride map ``e' = e (1 -
       sensitivity (k_x + (1 - alpha) T_s / 2))`` is stable (its steady speed ratio is still
       ``k_x / (k_x + (1 - alpha) T_s / 2)`` below 1);
@@ -334,6 +339,7 @@ def hopper_neutral_point(
     controller = baselines.make_expert(env, **config.controller_kwargs)
     foot, names = model.geom("foot").id, env.observation_names
     contact_index, speed_index = names.index("foot_contact"), names.index("forward_velocity_estimate")
+    offset_index, command_index = names.index("com_offset"), names.index("command_forward_speed")
     strides: list[dict[str, float]] = []
     state: dict[str, Any] = {"contact": True, "stance": None}
 
@@ -349,6 +355,8 @@ def hopper_neutral_point(
                 "Ts_controller": state["Ts"],
                 "xf_com": data.geom_xpos[foot, 0].item() - com_x,
                 "xf_hip": data.geom_xpos[foot, 0].item() - data.qpos[0].item(),
+                "target_hip": state["target"],
+                "placed_hip": state["foot"],
                 "pitch": data.qpos[2].item(),
                 "com_x": state["com_x"],
                 "steps": 0,
@@ -363,6 +371,14 @@ def hopper_neutral_point(
                 state["stance"] = None
         state.update(contact=contact, speed=speed, com_x=com_x, estimate=obs[speed_index].item())
         state["Ts"] = controller.stance_time
+        if not contact:  # eq. (2)'s foot target ahead of the hip, as the controller computes it, and the foot
+            estimate, command_now = obs[speed_index].item(), obs[command_index].item()
+            state["target"] = obs[offset_index].item() + (
+                controller.neutral_point_scale * estimate * controller.stance_time / 2.0
+                + controller.placement_gain * (estimate - command_now)
+                + controller._speed_integral
+            )
+            state["foot"] = data.geom_xpos[foot, 0].item() - data.qpos[0].item()
 
     trace = run_episode(
         env, controller, seed=seed, options={"command": [command]}, max_steps=round(seconds / env.dt), on_step=on_step
@@ -380,6 +396,7 @@ def hopper_neutral_point(
     k_x, half_ts = controller.placement_gain, float(a["Ts_controller"].mean()) / 2.0
     half = trace.time > trace.time[-1] / 2.0
     return {
+        "command": command,
         "strides": len(steady),
         "Ts_controller": float(a["Ts_controller"].mean()),
         "Ts_true": float(a["Ts_true"].mean()),
@@ -387,6 +404,8 @@ def hopper_neutral_point(
         "speed_true": float(a["speed_true"].mean()),
         "xf_com": float(a["xf_com"].mean()),
         "xf_hip": float(a["xf_hip"].mean()),
+        "target_hip": float(a["target_hip"].mean()),
+        "placed_hip": float(a["placed_hip"].mean()),
         "neutral_eq2": float(neutral.mean()),
         "sensitivity": float(-c_xf),
         "alpha": alpha,
@@ -394,7 +413,12 @@ def hopper_neutral_point(
         "cg_print_ratio": float(a["travel"].sum() / (a["speed_true"] * a["Ts_true"]).sum()),
         "pitch_touchdown_deg": float(np.degrees(a["pitch"].mean())),
         "placement_gain": k_x,
-        "speed_ratio_predicted": k_x / (k_x + (1.0 - alpha) * half_ts),
+        # the steady state of eq. (2): k_x (dx_d - dx) = (1 - alpha) dx T_s / 2 + placement error
+        "placement_error": float((a["placed_hip"] - a["target_hip"]).mean()),
+        "speed_ratio_predicted": float(
+            (k_x - (a["placed_hip"] - a["target_hip"]).mean() / command) / (k_x + (1.0 - alpha) * half_ts)
+        ),
+        "speed_ratio_flight": float(a["speed_estimate"].mean() / command),
         # the stride's speed error is multiplied by 1 - sensitivity (k_x + (1 - alpha) T_s / 2): stable below
         "placement_gain_limit": float(2.0 / -c_xf - (1.0 - alpha) * half_ts),
         "speed_ratio": float(trace["tracked_velocity"][half, 0].mean() / command),
@@ -421,6 +445,10 @@ def _neutral_point_lines(m: dict[str, Any], command: str) -> list[str]:
             f"{m['speed_estimate']:.3f} / {m['speed_true']:.3f} m/s",
         ),
         ("foot ahead of the centre of mass / of the hip at touchdown", f"{m['xf_com']:.4f} / {m['xf_hip']:.4f} m"),
+        (
+            "foot ahead of the hip before touchdown: eq. (2)'s target / where the hip servo put it",
+            f"{m['target_hip']:.4f} / {m['placed_hip']:.4f} m",
+        ),
         ("eq. (2)'s neutral point dx T_s / 2", f"{m['neutral_eq2']:.4f} m"),
         ("neutral point needed / dx T_s / 2 (alpha, fit of the stance's dv)", f"{m['alpha']:.3f} (r^2 {m['r2']:.2f})"),
         ("CG-print / (dx T_s) (1 if the speed did not change in stance)", f"{m['cg_print_ratio']:.3f}"),
@@ -428,18 +456,21 @@ def _neutral_point_lines(m: dict[str, Any], command: str) -> list[str]:
         ("body pitch at touchdown (leg sweep's reaction in flight)", f"{m['pitch_touchdown_deg']:.2f} deg"),
         ("spread of the touchdown speed, stride to stride", f"{m['speed_sd']:.3f} m/s"),
         (
-            f"steady speed / command: k_x/(k_x + (1-alpha) T_s/2) at k_x {m['placement_gain']:g} / the run's",
-            f"{m['speed_ratio_predicted']:.2f} / {m['speed_ratio']:.2f}",
+            f"flight speed / command at k_x {m['placement_gain']:g}: eq. (2)'s steady state / measured",
+            f"{m['speed_ratio_predicted']:.2f} / {m['speed_ratio_flight']:.2f}",
         ),
+        ("mean tracked velocity / command (the body slows in stance)", f"{m['speed_ratio']:.2f}"),
         ("largest stable k_x of the fit's stride map", f"{m['placement_gain_limit']:.3f}"),
     ]
     limit = m["placement_gain_limit"]
     gap = (1.0 - m["alpha"]) * m["Ts_controller"] / 2.0
+    error_mm, gap_mm = 1000.0 * m["placement_error"], 1000.0 * gap * m["speed_estimate"]
+    at_limit = (limit - m["placement_error"] / m["command"]) / (limit + gap)
     return [
         "### Why eq. (2) alone runs at about half the command",
         "",
-        f"Measured on the paper's configuration, command 0.8 m/s ({m['strides']} strides after 10 s of one run,",
-        f"`hopper_neutral_point()` of `baselines.paper_check`, run by `{command}`):",
+        f"Measured on the paper's configuration, command {m['command']:g} m/s ({m['strides']} strides after 10 s of",
+        f"one run, `hopper_neutral_point()` of `baselines.paper_check`, run by `{command}`):",
         "",
         "| quantity | measured |",
         "|---|---|",
@@ -447,16 +478,18 @@ def _neutral_point_lines(m: dict[str, Any], command: str) -> list[str]:
         "",
         "Eq. (2)'s quantities are measured right: its T_s is the stance's duration, its speed estimate is",
         "within 2 % of the true speed, and on the paper's machine the foot's place relative to the hip and",
-        "to the centre of mass differ by 3 mm. What is wrong is the neutral point dx T_s / 2 itself, the",
-        "centre of a CG-print travelled at constant speed, with the foot under the centre of mass half way",
-        f"through a symmetric stance (Fig. 2). Here the foot must land at {m['alpha']:.2f} of it: the centre of mass",
-        f"slows in stance (it travels {m['cg_print_ratio']:.2f} dx T_s) and passes over the foot before mid-stance",
-        "(the thrust lengthens the second half; the 3 cm foot rolls forward). Eq. (2) therefore places the",
-        f"foot too far forward by (1 - alpha) T_s / 2 dx = {gap:.3f} s x dx and settles where k_x (dx_d - dx)",
-        f"makes up for it: dx / dx_d = k_x / (k_x + {gap:.3f} s). Closing the gap needs k_x far above the largest",
-        f"stable one ({limit:.2f}; even there the ratio is {limit / (limit + gap):.2f}): the table's rows with",
-        "k_x 0.12 and 0.16 swing from hop to hop and fall. A lighter leg or a stiffer spring (shorter stance) move",
-        "alpha little (same measurement, same run length and seed):",
+        "to the centre of mass differ by 3 mm. Two things put the foot too far forward. The smaller: the",
+        f"hip servo leaves it e = {error_mm:.1f} mm beyond eq. (2)'s target at touchdown. The larger: the",
+        "neutral point dx T_s / 2 itself, the centre of a CG-print travelled at constant speed with the foot",
+        "under the centre of mass half way through a symmetric stance (Fig. 2). Here the foot must land at",
+        f"{m['alpha']:.2f} of it: the centre of mass slows in stance (it travels {m['cg_print_ratio']:.2f} dx T_s) and",
+        "passes over the foot before mid-stance (the thrust lengthens the second half; the 3 cm foot rolls",
+        f"forward): (1 - alpha) T_s / 2 = {gap:.3f} s, {gap_mm:.0f} mm at this speed. Eq. (2) settles where",
+        f"k_x (dx_d - dx) makes up for both, k_x (dx_d - dx) = {gap:.3f} s dx + e, which predicts the measured",
+        f"flight speed. Closing the gap needs k_x far above the largest stable one ({limit:.2f}; even there",
+        f"dx / dx_d would be {at_limit:.2f}): the table's rows with k_x 0.12 and 0.16 swing from hop to hop and",
+        "fall. A lighter leg or a stiffer spring (shorter stance) move alpha little (same measurement, same",
+        "run length and seed):",
         *[f"- {label}: alpha {v['alpha']:.3f}, stance {v['Ts_true']:.3f} s" for label, v in variants.items()],
         "",
         "The paper gives no k_x, no spring and no stance time for its machine (only the centre of mass at",

@@ -37,9 +37,10 @@ speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1: ``python -m basel
 Why, measured there (``baselines.paper_check.hopper_neutral_point``): eq. (2)'s ``T_s`` and speed
 estimate are right (the last stance's 0.398 s against 0.398 s; 0.43 against 0.43 m/s), but the
 neutral point this model needs is 0.73 ``dx T_s / 2`` (the centre of mass slows in stance and
-passes over the foot before mid-stance), so eq. (2) settles where ``k_x (dx_d - dx)`` makes up
-for the difference, ``dx / dx_d = k_x / (k_x + 0.27 T_s / 2)``; a ``k_x`` that closes the gap
-makes the stride unstable (largest stable about 0.14; 0.16 falls). That is what
+passes over the foot before mid-stance), and the hip servo lands the foot 7 mm beyond eq. (2)'s
+target; eq. (2) settles where ``k_x (dx_d - dx)`` makes up for both, ``k_x (dx_d - dx) = 0.27
+dx T_s / 2 + 7 mm`` (flight speed 0.54 of the command, as measured); a ``k_x`` that closes the
+gap makes the stride unstable (largest stable about 0.14; 0.12 and 0.16 fall). That is what
 ``neutral_point_scale`` and the speed integral of the expert are for.
 """
 

@@ -198,9 +198,10 @@ def test_paper_controller_hops_on_the_paper_machine(command, low, high):
 def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward():
     # baselines.paper_check.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2): T_s of eq. (2)
     # within 5 ms of the stance, speed estimate 1.7 % above the true speed, foot 2.5-3 mm further from
-    # the hip than from the centre of mass, neutral point needed alpha = 0.72-0.73 of dx T_s / 2
-    # (r^2 0.84-0.92), predicted steady speed ratio 0.58-0.60 (the run's 0.47-0.48), largest stable
-    # k_x 0.137-0.140 (60 s, seed 0: alpha 0.734)
+    # the hip than from the centre of mass, the hip servo 6.5-6.8 mm beyond eq. (2)'s target, neutral
+    # point needed alpha = 0.72-0.73 of dx T_s / 2 (r^2 0.84-0.92), eq. (2)'s steady flight speed
+    # 0.52-0.54 of the command against 0.52-0.55 measured (mean tracked velocity 0.47-0.48), largest
+    # stable k_x 0.137-0.140 (60 s, seed 0: alpha 0.734)
     from baselines.paper_check import hopper_neutral_point
 
     m = hopper_neutral_point(20.0, seed=0)
@@ -209,7 +210,9 @@ def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward()
     assert m["speed_estimate"] == pytest.approx(m["speed_true"], rel=0.03)
     assert abs(m["xf_hip"] - m["xf_com"]) < 0.005
     assert 0.65 < m["alpha"] < 0.8 and m["r2"] > 0.7
-    assert 0.5 < m["speed_ratio_predicted"] < 0.65 and 0.4 < m["speed_ratio"] < 0.55
+    assert 0.004 < m["placement_error"] < 0.01
+    assert m["speed_ratio_predicted"] == pytest.approx(m["speed_ratio_flight"], abs=0.04)
+    assert 0.45 < m["speed_ratio_predicted"] < 0.62 and 0.4 < m["speed_ratio"] < 0.55
     # even at the largest stable placement gain eq. (2) would not reach the command
     gap = (1.0 - m["alpha"]) * m["Ts_controller"] / 2.0
     limit = m["placement_gain_limit"]
