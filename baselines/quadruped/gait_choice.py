@@ -468,7 +468,10 @@ def render_report(sections, command, args, elapsed) -> str:
         "`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp from 0 to the top of its "
         f"command range and back over {args.seconds:g} s (lateral 0), seeds {', '.join(map(str, range(args.seeds)))}, "
         "and each single gait on the same ramp. Cost of transport: `episode_metrics(trace)['cost_of_transport']` "
-        "(actuator work / (m g |distance|), the suite's one definition).",
+        "(actuator work / (m g |distance|), the suite's one definition). Section 1 runs the default schedule, the "
+        "cost-minimising one measured by `python -m baselines.quadruped.cost_of_transport`; a `--schedule` section "
+        "runs another one (e.g. through every gait that runs, to show the gait changes on the ramp), whose saving "
+        "is negative where it runs a costlier gait.",
     ]
     for k, section in enumerate(sections):
         lines += ["", *render_section(section, k + 1)]
