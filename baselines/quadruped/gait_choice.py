@@ -21,8 +21,12 @@ afresh, as at a reset (the speed integral ``placement_offset`` from zero), excep
 slew-limited command (the pace's ``command_slew``) starts from the speed being run. In that flight the
 new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
 forward; the leg that was ready and is now in the support pair is shortened and held, as Table I
-does in flight. A change is made only after ``min_gait_time`` seconds in a gait (the env's
-hysteresis already spaces the requests in speed).
+does in flight. Over the first stance of that landing pair its late leg follows its partner until
+it touches down (hips servoed to the partner's angles, the partner's hydraulic set point:
+``_guide_late_leg``); Table I would give it the attitude torques in the air and keep its length
+difference, and it flailed and did not land. In the bound the change waits for the flight whose
+landing pair holds a leg of the side :data:`LANDING_LEG` names. A change is made only after
+``min_gait_time`` seconds in a gait (the env's hysteresis already spaces the requests in speed).
 
 ``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
 active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
@@ -81,6 +85,14 @@ SHARED_MEMORY = (
 OPTIONAL_SHARED_MEMORY = ("_contact_time", "_prev_mass_points", "_yaw_momentum", "_roll")
 
 
+#: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
+#: ``(from, to)``; "front" for any change not listed. Leaving the bound, the flight after the
+#: front stance (rear pair landing) is used: measured at 0.9 -> 0.7 m/s, the largest roll in the
+#: second after bound -> trot was 20 deg this way and 23.5 deg with "front" (the bound helper's
+#: expert of 07:40); into the bound "rear" fell (body_tipped) and "front" did not.
+LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", "pace"): "rear"}
+
+
 class GaitChoiceController(Controller):
     """The expert of ``QuadRun-v0``: one virtual-leg controller per gait, changing gait at a
     flight phase when the observation's one-hot gait asks for another (module docstring).
@@ -93,7 +105,7 @@ class GaitChoiceController(Controller):
         self,
         design_constants: dict[str, Any],
         *,
-        landing_leg: str = "front",
+        landing_leg: str | dict[tuple[str, str], str] | None = None,
         min_gait_time: float = 0.5,
         gait_kwargs: dict[str, dict[str, Any]] | None = None,
         **controller_kwargs: Any,
@@ -102,8 +114,11 @@ class GaitChoiceController(Controller):
         c = self.constants
         if "gait_pairs" not in c:
             raise ValueError("GaitChoiceController needs design constants with 'gait_pairs' (QuadRunEnv)")
-        if landing_leg not in ("front", "rear"):
-            raise ValueError(f"landing_leg must be 'front' or 'rear', got {landing_leg!r}")
+        if landing_leg is None:
+            landing_leg = dict(LANDING_LEG)
+        choices = landing_leg.values() if isinstance(landing_leg, dict) else [landing_leg]
+        if not all(c in ("front", "rear") for c in choices):
+            raise ValueError(f"landing_leg must be 'front' or 'rear' (or a dict of them), got {landing_leg!r}")
         if not (isinstance(min_gait_time, int | float) and np.isfinite(min_gait_time) and min_gait_time >= 0):
             raise ValueError(f"min_gait_time must be a finite number of seconds >= 0, got {min_gait_time!r}")
         self.landing_leg = landing_leg
@@ -131,6 +146,8 @@ class GaitChoiceController(Controller):
         self._time_in_gait = 0.0
         self._time = 0.0
         self.changes: list[tuple[float, str, str]] = []
+        self._late_leg: tuple[int, int] | None = None
+        self._late_stance_seen = False
 
     @property
     def active(self) -> QuadrupedController:
@@ -164,14 +181,31 @@ class GaitChoiceController(Controller):
             # (zero): from zero it brakes to a stop
             slewing = getattr(old, "_slewed_command", None) is not None and old.params.get("command_slew", 0) < np.inf
             new._slewed_command = np.array(old._slewed_command if slewing else old.step_velocity, dtype=np.float64)
-        ready = [leg for leg in old.recovery_pair if self._front[leg] == (self.landing_leg == "front")]
+        front = self._landing_side(new_gait) == "front"
+        ready = [leg for leg in old.recovery_pair if self._front[leg] == front]
         leg = ready[0] if ready else old.recovery_pair[0]
         lands_a = leg in new.pairs[0]
         new.state = 10 if lands_a else 5  # flight of the pair that does not land next
         new._time_in_state = 0.0
+        # the landing pair's leg that has just left the ground (not ready to land), and its partner
+        landing = new.pairs[0] if lands_a else new.pairs[1]
+        late = [x for x in landing if x not in old.recovery_pair]
+        self._late_leg = (late[0], landing[1] if landing[0] == late[0] else landing[0]) if late else None
+        self._late_stance_seen = False
         self.changes.append((self._time, self.gait, new_gait))
         self.gait = new_gait
         self._time_in_gait = 0.0
+
+    def _landing_ready(self) -> bool:
+        """Whether the pair about to land holds a ``landing_leg`` leg (front or rear): in the bound
+        that is one flight in two (after the rear stance for "front")."""
+        front = self._landing_side(self.requested_gait) == "front"
+        return any(self._front[leg] == front for leg in self.active.recovery_pair)
+
+    def _landing_side(self, new_gait: str) -> str:
+        if isinstance(self.landing_leg, dict):
+            return self.landing_leg.get((self.gait, new_gait), "front")
+        return self.landing_leg
 
     def act(self, observation: np.ndarray) -> np.ndarray:
         o = np.asarray(observation, dtype=np.float64)
@@ -183,11 +217,47 @@ class GaitChoiceController(Controller):
             and self._time_in_gait >= self.min_gait_time
             and self.active.state in (5, 10)
             and self.active._time_in_state == 0.0
+            and self._landing_ready()
         ):
             self._change_gait(self.requested_gait)
         self._time += self.dt
         self._time_in_gait += self.dt
-        return self.active.act(o)
+        action = self.active.act(o)
+        if self._late_leg is not None:
+            action = self._guide_late_leg(o, action)
+        return action
+
+    def _guide_late_leg(self, o: np.ndarray, action: np.ndarray) -> np.ndarray:
+        """Over the first stance of the new gait's landing pair, the pair's late leg (the one that
+        left the ground at the change) follows its partner until it touches down: its hips are
+        servoed to the partner's angles and its hydraulic set point is the partner's. (Table I
+        gives a support leg in the air the attitude torques and keeps its leg-length difference,
+        eq. (9) with one foot down, so it flails and never lands.)"""
+        ctrl = self.active
+        leg, partner = self._late_leg
+        phase = (ctrl.state - 1) % 5 + 1
+        in_stance = phase in (1, 2, 3, 4) and leg in ctrl.support_pair
+        if in_stance:
+            self._late_stance_seen = True
+        elif self._late_stance_seen:  # that stance is over
+            self._late_leg = None
+            return action
+        contact = o[ctrl._legs["foot_contact"]] > 0.5
+        if not in_stance or contact[leg]:
+            if in_stance and contact[leg]:
+                self._late_leg = None
+            return action
+        p = ctrl.params
+        hx, hy = o[ctrl._legs["hip_x"]], o[ctrl._legs["hip_y"]]
+        hx_rate, hy_rate = o[ctrl._legs["hip_x_rate"]], o[ctrl._legs["hip_y_rate"]]
+        out = np.array(action, dtype=np.float64)
+        mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
+        torque_x = -p["k_p_hip"] * (hx[leg] - hx[partner]) - p["k_v_hip"] * hx_rate[leg]
+        torque_y = -p["k_p_hip"] * (hy[leg] - hy[partner]) - p["k_v_hip"] * hy_rate[leg]
+        for k, value in ((3 * leg, torque_x), (3 * leg + 1, torque_y)):
+            out[k] = np.clip((value - mid[k]) / half[k], -1.0, 1.0)
+        out[3 * leg + 2] = out[3 * partner + 2]
+        return out
 
 
 # ------------------------------------------------------------------------------ the ramp
