@@ -180,3 +180,16 @@ def test_gait_reward_term_rewards_the_pairs_asked_for(asked):
     assert not trace.terminated
     share = trace["reward_gait"][trace.time > 1.0].mean()
     assert share > 0.9 if asked == "trot" else share < 0.5
+
+
+def test_gait_choice_controller_refuses_bad_keywords_and_other_envs():
+    constants = QuadRunEnv().design_constants
+    for bad in ("middle", {("bound", "trot"): "side"}):
+        with pytest.raises(ValueError, match="landing_leg"):
+            GaitChoiceController(constants, landing_leg=bad)
+    with pytest.raises(ValueError, match="min_gait_time"):
+        GaitChoiceController(constants, min_gait_time=-1.0)
+    with pytest.raises(ValueError, match="gait_kwargs"):
+        GaitChoiceController(constants, gait_kwargs={"gallop": {}})
+    with pytest.raises(ValueError, match="gait_pairs"):
+        GaitChoiceController(gym.make("QuadTrot-v0").unwrapped.design_constants)
