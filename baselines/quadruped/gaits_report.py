@@ -34,6 +34,7 @@ from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
 #: the command grid of each gait: forward speeds x lateral speeds (m/s)
 GRIDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
     "pace": ((0.0, 0.25, 0.5, 0.75, 1.0), (-0.3, 0.0, 0.3)),
+    "bound": ((0.5, 0.7, 0.9, 1.0, 1.2), (0.0,)),
 }
 #: forward speeds of the grid at which the trot is run for comparison (every lateral speed)
 TROT_FORWARD = (0.0, 0.5, 1.0)
@@ -42,6 +43,7 @@ TARGET_ERROR = 0.05
 #: commands of the ablation runs (a subset of the grid), their length and seeds
 ABLATION_COMMANDS = {
     "pace": ((0.0, 0.3), (0.0, -0.3), (0.5, 0.3), (0.5, 0.0), (1.0, -0.3), (1.0, 0.0)),
+    "bound": ((0.5, 0.0), (0.7, 0.0), (0.9, 0.0), (1.0, 0.0), (1.2, 0.0)),
 }
 #: the command that draws the gait plot of the report (train/gait_plots; not run from here)
 PLOT_COMMAND = (
@@ -51,6 +53,7 @@ PLOT_COMMAND = (
 )
 #: variants of the paper-named additions that are off by default (keyword values)
 VARIANTS = {
+    "bound": ({"hip_rate_feedforward": True},),
     "pace": (
         {"roll_rocking": 0.1},
         {"stride_velocity": True},
@@ -63,6 +66,11 @@ def _run(gait: str, command, seconds: float, seed: int, settle: float, ctrl: dic
         tuple(command), seconds=seconds, seed=seed, settle=settle, env_kwargs={"gait": gait}, controller_kwargs=ctrl
     )
     r.pop("trace", None)
+    err = ", ".join(f"{e:+.3f}" for e in r["stride_speed_error"])
+    print(
+        f"  {gait} {tuple(command)} seed {seed} {ctrl or ''}: t_end {r['t_end']:.1f} s, stride error ({err})",
+        flush=True,
+    )
     return r
 
 
@@ -151,6 +159,11 @@ def main(argv: list[str] | None = None) -> int:
             for s in args.ablation_seeds
         }
     print(f"ablation done ({time.time() - start:.0f} s)", flush=True)
+    extra: list[str] = []
+    if gait == "bound":
+        from baselines.quadruped.bound_check import failure_section  # the bound's failure diagnostics
+
+        extra = failure_section(GRIDS[gait][0], tuple(args.seeds), args.seconds)
 
     ok = [r for r in expert.values() if r["survived"]]
     falls = len(expert) - len(ok)
@@ -229,6 +242,7 @@ def main(argv: list[str] | None = None) -> int:
         f"`{PLOT_COMMAND.format(gait=gait)}`.",
         "",
     ]
+    lines += extra
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text("\n".join(lines))
     print(f"wrote {out} ({time.time() - start:.0f} s)")
