@@ -405,7 +405,7 @@ def test_speed_regulator_holds_the_gait_speed_without_steady_error():
 
 def test_speed_integral_acts_only_at_the_command_gait_and_near_its_speed(env, gaits):
     """The integral term of the stride regulator, stride by stride: it sums the speed excess
-    per shipped gait, not while the gait schedule holds a slower gait, not for excesses beyond
+    per shipped gait (never below 0), not while the gait schedule holds a slower gait, not for excesses beyond
     ``integral_band``; bad gains are refused."""
     ctrl = RabbitHZDController(env.design_constants)
     k = ctrl.speed_integral_gain
@@ -429,6 +429,9 @@ def test_speed_integral_acts_only_at_the_command_gait_and_near_its_speed(env, ga
     np.testing.assert_array_equal(ctrl.speed_integral, before)
     ctrl.reset()
     assert not ctrl.speed_integral.any()
+    stride(0.98, 1.0)  # slow: one-sided, the integral only slows a gait that runs fast
+    assert not ctrl.speed_integral.any()
+    assert ctrl.speed_bias == pytest.approx(-ctrl.speed_gain * 0.02)
     for keyword, value in (("speed_integral_gain", -0.01), ("integral_band", 0.0)):
         with pytest.raises(ValueError, match=keyword):
             RabbitHZDController(env.design_constants, **{keyword: value})

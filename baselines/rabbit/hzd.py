@@ -369,8 +369,14 @@ class RabbitHZDController(Controller):
         (:meth:`_gait_weights`), ``+= speed_integral_gain * e * w`` per stride, so that a gait
         left and taken again keeps its correction. It integrates only at the command's own
         gait (not while the gait schedule holds a slower one) and only for |e| <=
-        ``integral_band`` m/s (no wind-up during speed changes), each entry bounded by
-        ``max_speed_bias``. The gain: with the proportional term alone the stride-to-stride
+        ``integral_band`` m/s (no wind-up during speed changes), each entry within
+        [0, ``max_speed_bias``]: one-sided, it only slows a gait that runs fast (the landing
+        hip further forward). Measured on the 17 kg 1.5 m/s gait, which runs 0.008-0.010 m/s
+        slow on the proportional term and has the least torque margin of the family: a
+        two-sided integral sped it up to -0.004 m/s but raised its share of control periods at
+        the torque saturation from 0.29-0.30 to 0.35-0.36 and its peak friction ratio from
+        0.62-0.63 to 0.67-0.79 (limit 0.7; seeds 0 and 1, 61 steps); the slow errors of the family
+        are all within 0.010 m/s. The gain: with the proportional term alone the stride-to-stride
         slope of the speed is about 0.78 and without it about 0.99 (``reports/rabbit/
         closed_loop.md``, Poincaré), so the speed moves about 1.4 m/s per rad of placement;
         0.01 rad per m/s per stride then puts the two closed-loop poles near 0.89, about
@@ -383,7 +389,7 @@ class RabbitHZDController(Controller):
             lim = self.max_speed_bias
             w = self._gait_weights(self.gait.speed)
             if self.speed_integral_gain and not self._scheduled and abs(error) <= self.integral_band:
-                self.speed_integral = np.clip(self.speed_integral + self.speed_integral_gain * error * w, -lim, lim)
+                self.speed_integral = np.clip(self.speed_integral + self.speed_integral_gain * error * w, 0.0, lim)
             self.speed_bias = float(np.clip(self.speed_gain * error + w @ self.speed_integral, -lim, lim))
         self._stride_speed_sum = 0.0
         self._stride_samples = 0
