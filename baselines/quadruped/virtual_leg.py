@@ -112,6 +112,58 @@ relative to the COM rather than to the virtual hip ("the lines connecting the fe
 the center of mass if the legs are angled inward", Sec. IV), was tried and dropped: it uses 13.5
 of the 22 deg sideways hip range and the forward speed then wandered by +-0.5 m/s.
 
+**The bound** (``QuadBound-v0``, ``gait="bound"``: A = front legs 1, 4, B = rear legs 2, 3; the
+command is forward speed only). The same state machine and eqs. (3)-(10) run on the front and
+rear pairs. "In the bound, the virtual legs do not provide support under the center of mass"
+(Sec. IV): the hips sit 0.388 m ahead of and behind the COM, and a foot under the COM would need a
+fore-aft sweep of 0.77 rad (0.56 m leg) against the +-0.565 rad hip range, so each stance's axial
+leg forces pitch the body (front stance nose up, rear stance nose down; measured about 160-200
+N m mean in stance, ``baselines/quadruped/bound_check.py``), more than the hips can cancel without
+pushing the body fore and aft by ~1 m/s a step. The additions let the body pitch and keep the
+pitching regular ("the control system might be extended to tolerate the pitching motions",
+Sec. IV; Discussion: "it does not seem wise to servo the body to a fixed upright posture"). Each
+is a keyword with the bound's value in :data:`GAIT_DEFAULTS` (off for the trot and the pace,
+off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_pitch`` 20
+(:data:`GAIT_TUNING`; the trot's 300, 30). Measured on 20 s runs at 0.5, 0.7, 0.9, 1.0, 1.2 m/s
+(seeds 0-3 unless said; the 60 s figures are in ``reports/quadruped/bound.md``): with the defaults
+16 of 20 runs lasted 20 s (mean 17.4 s), the paper's controller alone none (mean 2.6 s):
+
+* ``pitch_rhythm`` (rad/s; bound: 4) -- the attitude servo that lets the rhythmic pitch happen:
+  eq. (5) about a reference that takes the pitch rate of each stance from ``s w_b`` to ``-s w_b``
+  (``s`` = +1 front pair, -1 rear pair) over the pair's last stance time, the pitch starting and
+  ending at ``s w_b T_f / 2``, so the flight after it carries the body to the mirror image and
+  the oscillation stays centred on level (``_rhythmic_pitch_servo``). Level reference
+  (``pitch_rhythm=0``): 6 of 20 runs lasted 20 s at 3 rad/s, none at 0 (mean 6.0 s); 15 of 20 at
+  5 rad/s;
+* ``pitch_torque_limit`` (N m; bound: 100) -- the virtual-hip pitch torque of that servo is
+  clipped: a stance hip torque pushes the body fore and aft by torque / leg length, and at the
+  hips' full 2 x 111 N m the rear stance accelerated the body by 1-1.5 m/s in one step; ABL_LIMIT;
+* ``stride_velocity`` (bound: on; the pace's keyword, see above) -- the velocity handling for the
+  alternate-step variation: the feedback terms of eqs. (3)-(4) and the speed integral use the
+  mean of the last whole stride (the front stance slows the body and the rear stance speeds it
+  up). Survival the same as without (16 of 20 runs either way), pitch RMS 7.0 against 7.8 deg;
+* ``heading_fore_aft`` (bound: on) -- the heading servo with equal and opposite fore-aft hip
+  torques of the left and right leg of the support pair, ``-/+ (k_p_yaw e + k_v_yaw de/dt) / 2``:
+  both legs of a bound pair sit at the same end of the body, so the trot's equal sideways torques
+  would roll the body and push that end sideways; ABL_YAW;
+* ``roll_by_length`` (m/rad; bound: 0.3) -- roll is servoed by the support pair's differential
+  leg length on top of eq. (9)'s equalization (left leg shorter when the left side is up, plus 0.1 s
+  of roll rate), and the sideways hip torques of eq. (6) are off in stance: for a pair standing
+  side by side a sideways torque on both legs is a lateral force at one end of the body, which
+  yaws it; ABL_ROLL;
+* ``early_exchange`` (bound: on) -- foot placement that tolerates the pitching: when the recovery
+  pair lands while the support pair is still in thrust or unloading (the pitched body brings the
+  other end down first), the support pair's stance ends there and the exchange of Table I
+  proceeds, instead of the landing legs being held short by the recovery servo; ABL_EXCHANGE;
+* ``hip_rate_feedforward`` (bound: off) -- the recovery hip servo's damping acts on the rate of the
+  error rather than the hip rate, so the foot target, fixed in the heading frame, is tracked as
+  the body pitches in flight: measured worse, so off (3 of 20 runs lasted 20 s with it, 16 of 20
+  without).
+
+What is left: the falls (``reports/quadruped/bound.md``) come within a stride, not from a pitch
+oscillation that grows stride by stride: a flight of 0.3-0.4 s (median 45 ms) after an irregular
+exchange carries the body past 0.6 rad of pitch, and the hips' range leaves no sweep to catch it.
+
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
 
@@ -140,6 +192,12 @@ PAPER_OFF = {
     "start_up_time": 0.0,
     "loading_timeout": math.inf,
     "compression_timeout": math.inf,
+    "pitch_rhythm": 0.0,
+    "pitch_torque_limit": math.inf,
+    "hip_rate_feedforward": False,
+    "heading_fore_aft": False,
+    "roll_by_length": 0.0,
+    "early_exchange": False,
     "start_up_both_pairs": False,
     "roll_rocking": 0.0,
     "stride_velocity": False,
@@ -150,7 +208,23 @@ PAPER_OFF = {
 #: gait-dependent defaults of the gait keywords (a keyword left at ``None`` takes its gait's value
 #: here, else its PAPER_OFF value, which leaves the trot as it was); see the module docstring
 GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
+    "bound": {
+        "pitch_rhythm": 4.0,
+        "pitch_torque_limit": 100.0,
+        "stride_velocity": True,
+        "heading_fore_aft": True,
+        "roll_by_length": 0.3,
+        "early_exchange": True,
+    },
     "pace": {"start_up_both_pairs": True, "servo_whole_stance": True, "command_slew": 0.2},
+}
+
+
+#: gait-dependent values of tuned keywords (not additions: ``paper=True`` keeps them); a keyword
+#: left at ``None`` takes its gait's value here, else the trot's (the first entry)
+GAIT_TUNING: dict[str, dict[str, float]] = {
+    "trot": {"k_p_pitch": 300.0, "k_v_pitch": 30.0},
+    "bound": {"k_p_pitch": 200.0, "k_v_pitch": 20.0},
 }
 
 
@@ -175,8 +249,8 @@ class QuadrupedController(Controller):
         k_i: float = 0.005,
         integral_band: float = 0.1,
         max_offset: float = 0.06,
-        k_p_pitch: float = 300.0,
-        k_v_pitch: float = 30.0,
+        k_p_pitch: float | None = None,
+        k_v_pitch: float | None = None,
         k_p_roll: float = 300.0,
         k_v_roll: float = 25.0,
         k_p_yaw: float = 400.0,
@@ -192,6 +266,12 @@ class QuadrupedController(Controller):
         start_up_time: float = 0.12,
         loading_timeout: float = 0.05,
         compression_timeout: float = 0.25,
+        pitch_rhythm: float | None = None,
+        pitch_torque_limit: float | None = None,
+        hip_rate_feedforward: bool | None = None,
+        heading_fore_aft: bool | None = None,
+        roll_by_length: float | None = None,
+        early_exchange: bool | None = None,
         start_up_both_pairs: bool | None = None,
         roll_rocking: float | None = None,
         stride_velocity: bool | None = None,
@@ -222,6 +302,9 @@ class QuadrupedController(Controller):
         }
         #: the gait's pairs (A, B) of 0-based leg indices (``legged_envs.quadruped.GAITS``)
         self.gait = str(c.get("gait", "trot"))
+        tuning = GAIT_TUNING.get(self.gait, GAIT_TUNING["trot"])
+        k_p_pitch = tuning["k_p_pitch"] if k_p_pitch is None else k_p_pitch
+        k_v_pitch = tuning["k_v_pitch"] if k_v_pitch is None else k_v_pitch
         self.pairs = tuple(tuple(int(leg) for leg in pair) for pair in c["pairs"])
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
         self._front_sign = np.sign(self._hips[:, 0])
@@ -266,6 +349,16 @@ class QuadrupedController(Controller):
         defaults = GAIT_DEFAULTS.get(self.gait, {})
         for name, value in gait_keywords.items():
             self.params[name] = defaults.get(name, PAPER_OFF[name]) if value is None else value
+        bound_keywords = {
+            "pitch_rhythm": pitch_rhythm,
+            "pitch_torque_limit": pitch_torque_limit,
+            "hip_rate_feedforward": hip_rate_feedforward,
+            "heading_fore_aft": heading_fore_aft,
+            "roll_by_length": roll_by_length,
+            "early_exchange": early_exchange,
+        }
+        for name, value in bound_keywords.items():
+            self.params[name] = GAIT_DEFAULTS.get(self.gait, {}).get(name, PAPER_OFF[name]) if value is None else value
         if self.paper:
             self.params.update(PAPER_OFF)
         if k_v_hip is None:
@@ -314,6 +407,9 @@ class QuadrupedController(Controller):
         self.heading = 0.0  # integral of the yaw-rate estimate (rad)
         self.yaw_rate = 0.0  # heading rate estimate (rad/s)
         self.heading_reference = 0.0  # turns at the commanded yaw rate
+        #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
+        self.pair_stance_time = [self.stance_time, self.stance_time]
+        self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -435,7 +531,11 @@ class QuadrupedController(Controller):
             # eqs. (5)-(6): erect the body about the virtual hip; shared by the pair (eq. (23)).
             # hip_x > 0 pitches the body nose down, hip_y > 0 rolls it right side up (negative
             # roll), hence the sign of the roll servo relative to eq. (6).
-            u_x = -p["k_p_pitch"] * pitch - p["k_v_pitch"] * pitch_rate
+            if (p["pitch_rhythm"] or p["pitch_torque_limit"] < math.inf) and contact[s].any():
+                # (addition, bound) on the ground only: the start-up thrust keeps eq. (5)
+                u_x = self._rhythmic_pitch_servo(pitch, pitch_rate)
+            else:
+                u_x = -p["k_p_pitch"] * pitch - p["k_v_pitch"] * pitch_rate
             roll_d = roll_rate_d = 0.0
             if p["roll_rocking"]:
                 # (addition, pace) eq. (6) with a rhythmic desired roll instead of a fixed upright
@@ -453,6 +553,8 @@ class QuadrupedController(Controller):
             u_y = p["k_p_roll"] * (roll - roll_d) + p["k_v_roll"] * (roll_rate - roll_rate_d)
             tau_x[s] = 0.5 * u_x
             tau_y[s] = 0.5 * u_y
+            if p["roll_by_length"]:
+                tau_y[s] = 0.0  # (addition, bound) roll by the legs' lengths instead, see below
             # Heading (an addition; the paper controls no yaw): with two feet pinned, the axial
             # leg forces make yaw unstable (a yawed body splays the legs sideways in opposite
             # directions, and the leg forces then push the hips further the same way). Equal and
@@ -463,7 +565,15 @@ class QuadrupedController(Controller):
             sgn = self._front_sign[s]
             g = float(np.abs(self._hips[s, 0]).mean() / r[s].mean())
             error = self.heading - self.heading_reference
-            tau_y[s] += sgn * g * (p["k_p_yaw"] * error + p["k_v_yaw"] * (self.yaw_rate - yaw_command))
+            u_yaw = p["k_p_yaw"] * error + p["k_v_yaw"] * (self.yaw_rate - yaw_command)
+            if p["heading_fore_aft"]:
+                # (addition, bound) both legs of a bound pair sit at the same end of the body, so
+                # equal sideways torques would roll it (and push that end sideways); equal and
+                # opposite fore-aft torques of the left and right leg give the yaw torque instead
+                # (a positive hip_x torque pushes its foot's end of the body back)
+                tau_x[s] -= 0.5 * np.sign(self._hips[s, 1]) * u_yaw
+            else:
+                tau_y[s] += sgn * g * u_yaw
         elif phase == 5:
             # "don't move hip": hold the angles the legs had when they left the ground
             tau_x[s], tau_y[s] = self._hold(s, hx, hy, hx_rate, hy_rate)
@@ -498,7 +608,11 @@ class QuadrupedController(Controller):
                 hip_x, hip_y = self._hips[leg, 0], self._hips[leg, 1]
                 hx_d, hy_d = self._hip_targets(rot, x_f - half_turn * hip_y, y_f + half_turn * hip_x, r_land)
                 # eq. (10): hip position servo
-                tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
+                if p["hip_rate_feedforward"]:
+                    rate_d = self._hip_target_rate(leg, hx_d)
+                    tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * (hx_rate[leg] - rate_d)
+                else:
+                    tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
                 tau_y[leg] = -p["k_p_hip"] * (hy[leg] - hy_d) - p["k_v_hip"] * hy_rate[leg]
             self._hold_valid[rc] = False
 
@@ -509,6 +623,11 @@ class QuadrupedController(Controller):
             # eq. (9): servo the differential hydraulic length so both air springs (and so
             # the axial forces) become equal; the schedule sets the mean.
             diff = 0.5 * (r[a] - r[b]) if contact[a] and contact[b] else 0.5 * (w[a] - w[b])
+            if p["roll_by_length"] and contact[a] and contact[b] and self._hips[a, 1] != self._hips[b, 1]:
+                # (addition, bound) roll servo by the pair's differential leg length (the legs of
+                # a bound pair stand side by side): the left leg shortens when the left side is up
+                left = 1.0 if self._hips[a, 1] > self._hips[b, 1] else -1.0
+                diff -= left * p["roll_by_length"] * (roll + 0.1 * roll_rate)
             w_d[a] = mean + diff
             w_d[b] = mean - diff
             w_d[rc] = p["L1"]  # "shorten B" / "keep B short"
@@ -531,7 +650,39 @@ class QuadrupedController(Controller):
         ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
         return self.ctrl_to_action(ctrl)
 
+    def _rhythmic_pitch_servo(self, pitch: float, pitch_rate: float) -> float:
+        """Eq. (5) about a rhythmic reference (addition, bound; ``pitch_rhythm`` = w_b rad/s, 0 gives
+        the level reference of eq. (5)), the virtual-hip torque clipped to ``pitch_torque_limit``.
+
+        In the bound each stance reverses the pitch rate: the front pair lands rotating nose down
+        and leaves rotating nose up, the rear pair the other way. The reference lets a stance of
+        pair sign ``s`` (+1 front, -1 rear) take the rate from ``s w_b`` to ``-s w_b`` linearly over
+        the pair's last stance time ``T_s``; its integral gives the pitch reference, which starts
+        and ends at ``s w_b T_f / 2`` (``T_f``: last flight), so that the flight that follows takes
+        the body to the mirror image and the oscillation is centred on level."""
+        p = self.params
+        support = list(self.support_pair)
+        sign = float(self._front_sign[support].mean())
+        omega = p["pitch_rhythm"]
+        t_s = max(self.pair_stance_time[0 if self.state <= 5 else 1], self.dt)
+        x = min((self._time - self._touchdown_time) / t_s, 1.0)
+        rate_d = sign * omega * (1.0 - 2.0 * x)
+        pitch_d = sign * omega * (0.5 * self.flight_time + t_s * (x - x * x))
+        u = -p["k_p_pitch"] * (pitch - pitch_d) - p["k_v_pitch"] * (pitch_rate - rate_d)
+        limit = p["pitch_torque_limit"]
+        return min(max(u, -limit), limit)
+
+    def _hip_target_rate(self, leg: int, target: float) -> float:
+        """Rate of a recovery leg's fore-aft hip target (addition, bound: ``hip_rate_feedforward``):
+        the target is fixed in the heading frame, so in the body frame it turns with the body's
+        pitch; the hip servo's damping acts on the error rate, not on the hip rate, and the foot
+        keeps up with a pitching body."""
+        last = self._previous_hip_target[leg]
+        self._previous_hip_target[leg] = target
+        return 0.0 if math.isnan(last) else (target - last) / self.dt
+
     def _hold(self, legs, hx, hy, hx_rate, hy_rate):
+        self._previous_hip_target[legs] = np.nan
         for leg in legs:
             if not self._hold_valid[leg]:
                 self._held_hips[leg] = (hx[leg], hy[leg])
@@ -565,16 +716,20 @@ class QuadrupedController(Controller):
                 self._thrust_sum, self._thrust_n = 0.0, 0  # a new thrust phase: a new average
         elif phase == 3:
             ready = not self._starting or self._time_in_state > p["start_up_time"]
-            if ready and compression.mean() < p["full_length_threshold"]:
+            # (addition, bound) the recovery pair landing during thrust ends the thrust: a pitched
+            # body puts the other pair on the ground before this one has left it
+            early = p["early_exchange"] and not self._starting and bool(contact[recovery].any())
+            if ready and (compression.mean() < p["full_length_threshold"] or early):
                 self._starting = False
                 self._enter(offset + 4)  # "air springs near full length"
         elif phase == 4:
-            if not contact[support].any():
-                self._enter(offset + 5)  # "not touching ground"
+            if not contact[support].any() or (p["early_exchange"] and contact[recovery].any()):
+                self._enter(offset + 5)  # "not touching ground" (or, early_exchange, the other pair down)
                 self._liftoff_time = self._time
                 # stance over: record T_s and the forward stance average (eqs. (3)-(4))
                 if self._touchdown_time > 0:
                     self.stance_time = self._time - self._touchdown_time
+                    self.pair_stance_time[0 if self.state <= 5 else 1] = self.stance_time
                 if self._stance_n:
                     self.velocity[0] = self._stance_sum / self._stance_n
                 self._stance_sum, self._stance_n = 0.0, 0
