@@ -154,10 +154,10 @@ def test_registered_env_and_expert():
 # --------------------------------------------------------------- closed loop
 @pytest.fixture(scope="module")
 def forward_run():
-    # measured (seed 0, 10 s): speed error over 5-10 s -0.006 m/s (y -0.001); pitch RMS 1.39 deg
-    # (max 2.48), roll RMS 0.15 deg (max 0.43); touchdown spread within a pair 4.3 ms (about one
-    # 5 ms control step), lift-off spread 0 ms; axial-force difference 9.6 N against 223 N (4 %);
-    # forward-velocity estimate minus truth, mean over 3-10 s: +0.024 m/s
+    # measured (seed 0, 10 s): speed error over 5-10 s -0.005 m/s (y -0.001); pitch RMS 1.54 deg
+    # (max 2.62), roll RMS 0.15 deg (max 0.29); touchdown spread within a pair 3.9 ms (about one
+    # 5 ms control step), lift-off spread 0.4 ms; axial-force difference 10.7 N against 237 N (5 %);
+    # forward-velocity estimate minus truth, mean over 3-10 s: +0.026 m/s
     return evaluate_expert((1.0, 0.0), seconds=10.0, seed=0, settle=5.0, record=True)
 
 
@@ -212,8 +212,8 @@ def test_fsm_visits_states_in_order_and_both_pairs_alternate():
 
 def test_expert_tracks_lateral_command():
     # measured (seed 2, 10 s, command (0.5, 0.4)): survived; speed error over 5-10 s
-    # (+0.005, +0.054) m/s (10 s is short for the slow lateral integral); pitch RMS 0.74 deg,
-    # roll RMS 1.74 deg (max 5.5)
+    # (-0.001, +0.008) m/s (+0.054 with the heading estimate used before, which let the body turn
+    # away from the command); pitch RMS 0.64 deg, roll RMS 1.36 deg
     r = evaluate_expert((0.5, 0.4), seconds=10.0, seed=2, settle=5.0)
     assert r["survived"], r["termination_reason"]
     assert abs(r["speed_error"][0]) < 0.1 and abs(r["speed_error"][1]) < 0.12
@@ -222,7 +222,7 @@ def test_expert_tracks_lateral_command():
 
 def test_expert_works_without_the_env_estimate():
     # the controller then runs the same stance-kinematics estimate on its own; measured
-    # (seed 3, 8 s): speed error over 4-8 s +0.012 m/s
+    # (seed 3, 8 s): speed error over 4-8 s +0.011 m/s
     r = evaluate_expert((0.6, 0.0), seconds=8.0, seed=3, settle=4.0, env_kwargs={"include_velocity_estimate": False})
     assert r["survived"], r["termination_reason"]
     assert abs(r["speed_error"][0]) < 0.15
@@ -296,17 +296,36 @@ def test_default_spaces_stay_and_turning_adds_the_yaw_axis():
         turning.unwrapped.set_command([0.5, 0.0, 0.8])
 
 
-@pytest.mark.parametrize(("turning", "limit"), [(False, 2.0), (True, 0.5)])
+@pytest.mark.parametrize(("turning", "limit"), [(False, 0.5), (True, 0.5)])
 def test_expert_holds_its_heading_going_diagonally(turning, limit):
-    # before: -1.5 deg/s at (1.5, 0.5), -15 deg in 10 s. Measured (10 s, seeds 0-1): QuadTrot-v0 (heading
-    # from the stance kinematics) -0.68 / -0.80 deg; turning=True (rate gyro) +0.13 deg. Over 60 s and
-    # the whole grid: reports/quadruped/heading.md
+    # before: -1.5 deg/s at (1.5, 0.5), -15 deg in 10 s. Measured (10 s, seeds 0 / 1): QuadTrot-v0
+    # (heading from the settled stance feet and, in flight, the angular momentum) +0.03 / +0.19 deg
+    # (the support pair's line in states 2-3, held otherwise, as before: -0.80 / -0.68 deg);
+    # turning=True (rate gyro) +0.13 deg. Over 60 s and the whole grid: reports/quadruped/heading.md
     command = [1.5, 0.5, 0.0] if turning else [1.5, 0.5]
     trace = step_response(command, None, 10.0, 10.0, turning=turning, seed=1)
     assert not trace.terminated, trace.termination_reason
     assert abs(heading_change_deg(trace)) < limit
     error = trace["tracked_velocity"][trace.time > 5.0, :2].mean(axis=0) - command[:2]
     assert np.abs(error).max() < 0.06
+
+
+def test_heading_estimate_without_a_gyro_follows_the_heading():
+    # QuadTrot-v0 has no yaw sensor. At (1.25, -0.5) m/s over 10 s, the estimate minus the true
+    # heading change, measured (seeds 0 / 1): -0.21 / -0.28 deg; with heading_estimator="stance" (the
+    # estimate used before) -0.80 / -0.83 deg; the heading itself changed +0.13 / +0.22 deg
+    # (+0.76 / +0.77 before)
+    env = QuadrupedEnv()
+    controller = QuadrupedController(env.design_constants)
+    assert controller.params["heading_estimator"] == "settled"
+    trace = run_episode(env, controller, seed=0, options={"command": [1.25, -0.5]}, max_steps=round(10.0 / env.dt))
+    assert not trace.terminated, trace.termination_reason
+    assert abs(np.degrees(controller.heading) - heading_change_deg(trace)) < 0.45
+    assert abs(heading_change_deg(trace)) < 0.5
+    with pytest.raises(ValueError, match="heading_estimator"):
+        QuadrupedController(env.design_constants, heading_estimator="gyro")
+    with pytest.raises(ValueError, match="heading_settle_time"):
+        QuadrupedController(env.design_constants, heading_settle_time=-0.01)
 
 
 @pytest.mark.parametrize("rate", [0.5, -0.3])
@@ -321,8 +340,8 @@ def test_expert_follows_a_yaw_rate_step(rate):
 
 
 def test_sideways_step_overshoots_less_than_20_percent():
-    # (1, 0) -> (1, 0.5) at 3 s; step-by-step means of the sideways velocity: measured overshoot 8 %
-    # (seed 0; before: about 80 %), 9 % for seed 1
+    # (1, 0) -> (1, 0.5) at 3 s; step-by-step means of the sideways velocity: measured overshoot 6.6 %
+    # (seed 0; before: about 80 %), 7.7 % for seed 1
     trace = step_response([1.0, 0.0], [1.0, 0.5], 3.0, 10.0)
     assert not trace.terminated, trace.termination_reason
     assert 0.0 < overshoot(trace, 1, 0.5, 3.0) < 0.2

@@ -1,7 +1,7 @@
 """Heading, turning and sideways steps of the QuadTrot expert, measured on long runs.
 
 ``python -m baselines.quadruped.heading`` writes ``reports/quadruped/heading.md`` (the command
-that made it heads the file; about 6 minutes on two cores):
+that made it heads the file; about 17 minutes on two shared cores):
 
 * **heading hold**: the heading change over ``--seconds`` (60 s) in each cell of the 25-cell grid
   forward {0, 0.5, 1.0, 1.25, 1.5} x sideways {-0.5, -0.25, 0, 0.25, 0.5} m/s, for
@@ -155,9 +155,11 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
         f"## Heading change over {seconds:g} s (deg) and heading-frame speed error over the second half (m/s)",
         "",
         "`QuadTrot-v0` has no yaw sensor: its expert integrates the heading from the stance kinematics",
-        "(the line between the two stance feet, held between stances); the feet creep a few cm/s in",
-        "stance, which that estimate cannot see. `turning=True` adds the rate gyro (and the yaw-rate",
-        "command, here 0).",
+        "(the turn of the feet that have been on the ground for 35 ms; in flight, the yaw rate that",
+        "conserves the angular momentum about the vertical as the legs swing; held while a landing",
+        "foot settles; see `QuadrupedController._update_heading`). What it cannot see: the yaw",
+        "impulse of a landing, the feet's creep of a few mm/s under load, so the momentum taken into",
+        "a flight is measured low. `turning=True` adds the rate gyro (and the yaw-rate command, here 0).",
         "",
         "| forward | sideways | QuadTrot-v0 heading | error (x, y) | turning=True heading | error (x, y) |",
         "|---|---|---|---|---|---|",

@@ -48,12 +48,23 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
   unstable in yaw (growth rate ~8 rad/s): without it the body spins 100 deg/s within 2 s and
   falls within 5-19 s. The servo holds the *heading*, integrated from the yaw rate, at its
   reference, which turns at the commanded yaw rate (zero without ``turning``). The yaw rate
-  comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else from the
-  stance kinematics (the rotation of the line between the two stance feet, held between
-  stances): the 45-entry observation of ``QuadTrot-v0`` has no yaw sensor. (The servo used
-  before held the antisymmetric sideways hip angle of the pair at zero: a zero-splay reference
-  that is not zero yaw when the legs land splayed, so with a sideways command the body turned
-  steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
+  comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else (the 45-entry
+  observation of ``QuadTrot-v0`` has no yaw sensor) from the stance kinematics and, in flight,
+  the angular momentum (``heading_estimator="settled"``, see ``_update_heading``): the turn of
+  the feet that have been on the ground for ``heading_settle_time`` (35 ms: a landing foot
+  slides for ~25 ms), and in flight the yaw rate that keeps the angular momentum about the
+  vertical as the legs swing, held while a landing foot settles. Heading change over 60 s on
+  the 25-cell grid (forward 0-1.5 m/s x sideways +-0.5 m/s, seed 0,
+  ``reports/quadruped/heading.md``): under 2 deg in 23 cells, at most 2.67 deg (at (1.0, 0.5)
+  m/s; 2.59 at (1.0, -0.5)); with the estimate used before (the line between the support
+  pair's feet in states 2-3, held otherwise: ``heading_estimator="stance"``, still the pace's
+  and the bound's) 14 cells were over 2 deg, at most 5.42 deg; with the gyro 0.32 deg. What the
+  kinematics cannot see: the yaw impulse of a landing (the body turns ~0.006 deg per landing
+  more than the held rate says) and the feet's creep of a few mm/s under load, which makes the
+  momentum taken into a flight measured low; both grow with the product of the forward and
+  sideways speeds. (The servo used before held the antisymmetric sideways hip angle of the pair
+  at zero: a zero-splay reference that is not zero yaw when the legs land splayed, so with a
+  sideways command the body turned steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
 * turning feed-forward (``turn_feedforward``): the recovery feet land rotated by half the
   stance's commanded turn (the yaw analogue of the neutral point ``xdot Ts/2``), and the
   velocity of eqs. (3)-(4) is expressed in the heading frame of the coming stance (turned by
@@ -68,7 +79,7 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
 **The pace** (``QuadPace-v0``, ``gait="pace"``: A = left legs 1, 2, B = right legs 4, 3). The
 same state machine and eqs. (3)-(10) run on the lateral pairs. A lateral pair supports the body
 half the hip spacing (0.12 m) to the side of the COM, so every stance pushes the body's roll
-toward the other side; the roll servo of eq. (6) holds it at about +-7 deg (its droop), and the
+toward the other side; the roll servo of eq. (6) holds it at about +-5.5 deg (its droop), and the
 lateral force it takes makes the body sway sideways, one way over a left stance and back over a
 right one (about +-0.4 m/s): the rhythmic roll and the alternate-step variation of velocity of the
 Discussion. The gait's additions are keywords whose default ``None`` takes the gait's value in
@@ -81,7 +92,8 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   pair extending with the support pair and holding its hips, so the first flight is a vertical hop.
   Standing on a lateral pair alone, the start-up tips the body toward the other pair and the roll
   servo drives it sideways at 1.2-1.4 m/s before the first flight; without it 3 of 10 runs lasted
-  10 s, with it 8 of 10;
+  10 s, with it 8 of 10 (both without ``servo_whole_stance``, which later made it less important:
+  see the report's ablation);
 * ``servo_whole_stance`` (pace: on): the attitude servo, eqs. (5)-(6), also in the loading and
   unloading states while the pair touches the ground (Table I: zero hip torque there). With the
   support to the side, the body rolls fast while the torque is off (-1.4 to -8 deg in the 25 ms
@@ -89,7 +101,14 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
 * ``command_slew`` (m/s per s; pace: 0.2): the speed command the controller follows moves toward
   the joystick's at no more than this rate. A step of the lateral command from standing asks the
   pair for one big sideways step on top of the sway, which overshoots to 1.3 m/s and falls within
-  2 s at (0, 0.3); with 0.2 m/s^2, 12 of 12 runs of 12 s survived (command (0, -0.3) added);
+  2 s at (0, 0.3); with 0.2 m/s^2, 12 of 12 runs of 12 s survived (command (0, -0.3) added); a
+  larger speed integral (``k_i`` 0.01-0.015) lost one of those 12;
+* ``roll_gain_scale`` (pace: 1.5): the roll servo's output, eq. (6), times this factor (``k_p_roll``
+  300 -> 450, ``k_v_roll`` 25 -> 37.5 N m/rad(/s) for the pace; the trot keeps its gains). At low
+  forward speed with a sideways command the pace at the trot's gains is marginal: the sway grows to
+  -0.75..+0.9 m/s, the forward speed wanders by +-0.3 m/s, strides alternate 0.5 / 0.6 s, and 11 of
+  the 12 runs of 60 s at (0-0.25, +-0.3) m/s fell (at 14-43 s); with 450 / 35, 9 of those 12 lasted
+  60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg);
 * ``roll_rocking`` (rad; pace: 0, off) -- the attitude servo that "lets the rhythmic roll happen":
   the desired roll of eq. (6) follows the rocking, from the roll at touchdown (support side down)
   to its mirror image at lift-off, ``phi_d = phi_td cos(pi t / T_s)``, amplitude clipped to this
@@ -98,7 +117,7 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   first) also lost runs (5 of 10 with ``servo_whole_stance``). The body's roll inertia (about
   0.5 kg m^2 with the legs) is small for the offset support (30 N m mean, 0.12 m x the weight):
   unchecked, the roll rate would reverse by ~10 rad/s per stance, so the servo must take nearly
-  all of it, and the +-7 deg its gain leaves is all the rocking this machine tolerates;
+  all of it, and here less rocking is better (``roll_gain_scale``);
 * ``stride_velocity`` (pace: off) -- the "velocity handling that accounts for the alternate-step
   variation": the feedback terms ``k (xdot - xdot_d)`` of eqs. (3)-(4) and the speed integral use
   the mean velocity of the last whole stride (two steps) instead of the last step's; the neutral
@@ -181,6 +200,12 @@ from legged_envs.quadruped import (
     pitch_roll_rotation,
 )
 
+#: the leg's mass points for the heading estimate's flight model (``assets/quadruped.xml``; 1.40 kg
+#: a leg [T2]): (mass kg, a, b, c), at ``a + b w + c r`` from the hip along the leg (w hydraulic,
+#: r overall leg length): housing 0.70 kg at 0.12 m, rod 0.414 kg at w - 0.087 m, the unsprung
+#: foot 0.286 kg at r - 0.069 m
+LEG_MASS_POINTS = ((0.70, 0.12, 0.0, 0.0), (0.414, -0.087, 1.0, 0.0), (0.286, -0.069, 0.0, 1.0))
+
 #: the keyword values that turn every addition to the paper off (``paper=True``): no heading
 #: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs, and
 #: none of the pace additions (module docstring)
@@ -203,6 +228,7 @@ PAPER_OFF = {
     "stride_velocity": False,
     "servo_whole_stance": False,
     "command_slew": math.inf,
+    "roll_gain_scale": 1.0,
 }
 
 #: gait-dependent defaults of the gait keywords (a keyword left at ``None`` takes its gait's value
@@ -216,7 +242,7 @@ GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
         "roll_by_length": 0.3,
         "early_exchange": True,
     },
-    "pace": {"start_up_both_pairs": True, "servo_whole_stance": True, "command_slew": 0.2},
+    "pace": {"start_up_both_pairs": True, "servo_whole_stance": True, "command_slew": 0.2, "roll_gain_scale": 1.5},
 }
 
 
@@ -277,6 +303,9 @@ class QuadrupedController(Controller):
         stride_velocity: bool | None = None,
         servo_whole_stance: bool | None = None,
         command_slew: float | None = None,
+        roll_gain_scale: float | None = None,
+        heading_estimator: str | None = None,
+        heading_settle_time: float = 0.035,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -345,6 +374,7 @@ class QuadrupedController(Controller):
             "stride_velocity": stride_velocity,
             "servo_whole_stance": servo_whole_stance,
             "command_slew": command_slew,
+            "roll_gain_scale": roll_gain_scale,
         }
         defaults = GAIT_DEFAULTS.get(self.gait, {})
         for name, value in gait_keywords.items():
@@ -368,10 +398,22 @@ class QuadrupedController(Controller):
             self.params["k_v_hip"] = min(12.0, 0.06 / self.dt)
         if not self.params["command_slew"] > 0:
             raise ValueError(f"command_slew must be > 0 (m/s per s; inf: off), got {self.params['command_slew']}")
+        if not 0 < self.params["roll_gain_scale"] < math.inf:
+            raise ValueError(f"roll_gain_scale must be finite and > 0, got {self.params['roll_gain_scale']}")
         if not 0 <= self.params["roll_rocking"] < math.inf:
             raise ValueError(f"roll_rocking must be finite and >= 0 (rad), got {self.params['roll_rocking']}")
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
+        # the heading estimate without a gyro (see _update_heading): "settled" (the trot's default)
+        # or "stance" (the support pair's line in states 2-3, held otherwise: the other gaits')
+        if heading_estimator is None:
+            heading_estimator = "settled" if self.gait == "trot" else "stance"
+        if heading_estimator not in ("settled", "stance"):
+            raise ValueError(f"heading_estimator must be 'settled' or 'stance', got {heading_estimator!r}")
+        if not 0 <= heading_settle_time < math.inf:
+            raise ValueError(f"heading_settle_time must be finite and >= 0 (s), got {heading_settle_time}")
+        self.params["heading_estimator"] = heading_estimator
+        self.params["heading_settle_time"] = float(heading_settle_time)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -407,6 +449,9 @@ class QuadrupedController(Controller):
         self.heading = 0.0  # integral of the yaw-rate estimate (rad)
         self.yaw_rate = 0.0  # heading rate estimate (rad/s)
         self.heading_reference = 0.0  # turns at the commanded yaw rate
+        self._contact_time = np.zeros(4)  # how long each foot has been on the ground (heading estimate)
+        self._prev_mass_points: np.ndarray | None = None  # the legs' mass points one step before
+        self._yaw_momentum: float | None = None  # angular momentum about the vertical, last measured
         #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
         self.pair_stance_time = [self.stance_time, self.stance_time]
         self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
@@ -430,24 +475,93 @@ class QuadrupedController(Controller):
         )
 
     def _update_heading(self, o: np.ndarray, feet: np.ndarray, contact: np.ndarray, yaw_command: float) -> None:
-        """Heading estimate (addition): integrate the heading rate, from the rate gyro
-        (``d yaw/dt = (w_y sin roll + w_z cos roll) / cos pitch``) when the observation has one,
-        else from the rotation of the line between the two feet of a pair that stays on the
-        ground (feet fixed in stance, as the velocity estimate assumes), held between stances.
-        The reference turns at the commanded rate and stays within ``max_heading_error``."""
+        """Heading estimate (addition): integrate the heading rate ``yaw_rate``. With the rate gyro:
+        ``d yaw/dt = (w_y sin roll + w_z cos roll) / cos pitch``. Without it (``QuadTrot-v0``), from
+        the stance kinematics: the feet stay where they are on the ground, so the line between
+        two of them turns by minus the body's yaw ("settled", the trot's default):
+
+        * *stance*: in every step in which at least two feet have been on the ground for
+          ``heading_settle_time`` (0.035 s, 7 steps; the support pair, or all four feet in a
+          double support), the rate is minus the rotation of those feet (a least-squares rigid
+          turn about their centroid; for two feet, the turn of the line between them). A foot
+          slides for ~25 ms after it lands: summed over the 70 landings of 20 s at (1.25, -0.5)
+          m/s, the line turns 2.2, 1.0, 0.45, 0.23, 0.09, 0.02 deg in the first six steps after
+          touchdown, so measured from touchdown the stance steps alone made a heading error of
+          -3.9 deg in those 20 s, from the 7th step on +0.05 deg;
+        * *flight* (no foot down): the angular momentum about the vertical is conserved,
+          ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs'
+          swing (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from
+          the hip angles and lengths, and the body's pitch and roll rates, which carry part of
+          ``L`` when the body is tilted); ``L`` is taken from the last measured stance step and
+          ``yaw_rate = (L - B) / A`` follows the swinging legs. In the same 20 s the body turned
+          3.1 deg in flight; holding the last stance rate missed 0.68 deg of it, the momentum
+          model 0.51 deg (the rest: the feet creep a few mm/s under load in the last stance
+          steps, so ``L`` at lift-off is measured low);
+        * in between (a foot down but not yet settled) the last rate is held.
+
+        ``heading_estimator="stance"`` (the other gaits' default) is the estimate used before:
+        the line between the support pair's feet in states 2-3, held otherwise. The reference
+        turns at the commanded rate and stays within ``max_heading_error``."""
         i = self.obs_index
         dt = self.dt
         if self._has_gyro:
             pitch, roll = o[i["pitch"]], o[i["roll"]]
             self.yaw_rate = (o[i["pitch_rate"]] * math.sin(roll) + o[i["yaw_rate"]] * math.cos(roll)) / math.cos(pitch)
-        elif self._prev_feet is not None and (self.state - 1) % 5 + 1 in (2, 3):
-            a, b = self.support_pair
-            if contact[a] and contact[b] and self._prev_contact[a] and self._prev_contact[b]:
-                now = feet[a, :2] - feet[b, :2]
-                before = self._prev_feet[a, :2] - self._prev_feet[b, :2]
-                # the line between the feet turns by minus the body's yaw
-                turn = math.atan2(before[0] * now[1] - before[1] * now[0], before @ now)
+        elif self.params["heading_estimator"] == "stance":
+            if self._prev_feet is not None and (self.state - 1) % 5 + 1 in (2, 3):
+                a, b = self.support_pair
+                if contact[a] and contact[b] and self._prev_contact[a] and self._prev_contact[b]:
+                    now = feet[a, :2] - feet[b, :2]
+                    before = self._prev_feet[a, :2] - self._prev_feet[b, :2]
+                    # the line between the feet turns by minus the body's yaw
+                    turn = math.atan2(before[0] * now[1] - before[1] * now[0], before @ now)
+                    self.yaw_rate = -turn / dt
+        else:
+            self._contact_time = np.where(contact, self._contact_time + dt, 0.0)
+            # the legs' mass points in the heading frame (from the body's COM), and the angular
+            # momentum about the vertical through the system's COM: L = A yaw_rate + B
+            pitch, roll = o[i["pitch"]], o[i["roll"]]
+            rot = pitch_roll_rotation(pitch, roll)
+            axis = foot_vectors_body(o[self._legs["hip_x"]], o[self._legs["hip_y"]], np.ones(4))
+            w, r = o[self._legs["hydraulic_length"]], o[self._legs["leg_length"]]
+            dist = np.stack([a + b * w + c * r for _, a, b, c in LEG_MASS_POINTS], axis=1)
+            points = (self._hips[:, None, :] + axis[:, None, :] * dist[:, :, None]).reshape(-1, 3) @ rot.T
+            momentum = None
+            if self._prev_mass_points is not None:
+                m = np.tile([point[0] for point in LEG_MASS_POINTS], 4)
+                total = float(self.constants["total_mass"])
+                m_body = total - m.sum()
+                v = (points - self._prev_mass_points) / dt  # relative to the body, heading frame
+                com = m @ points / total  # system COM from the body's
+                com_v = m @ v / total
+                rho, rho_v = points - com, v - com_v
+                A = m @ (rho[:, 0] ** 2 + rho[:, 1] ** 2) + m_body * (com[0] ** 2 + com[1] ** 2)
+                B = m @ (rho[:, 0] * rho_v[:, 1] - rho[:, 1] * rho_v[:, 0]) + m_body * (
+                    com[0] * com_v[1] - com[1] * com_v[0]
+                )
+                # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
+                # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
+                inertia = np.asarray(self.constants["body_inertia"], dtype=np.float64)
+                e = rot[2]
+                q = o[i["pitch_rate"]]
+                A += e[2] * inertia[2] * math.cos(pitch) / math.cos(roll)
+                B += e[0] * inertia[0] * o[i["roll_rate"]] + e[1] * inertia[1] * q
+                B -= e[2] * inertia[2] * q * math.sin(roll) / math.cos(roll)
+                momentum = (A, B)
+            self._prev_mass_points = points
+            settled = contact & self._prev_contact & (self._contact_time >= self.params["heading_settle_time"] - 1e-9)
+            if self._prev_feet is not None and settled.sum() >= 2:
+                before = self._prev_feet[settled, :2] - self._prev_feet[settled, :2].mean(axis=0)
+                now = feet[settled, :2] - feet[settled, :2].mean(axis=0)
+                # the feet turn by minus the body's yaw (least-squares turn about their centroid)
+                turn = math.atan2(
+                    float((before[:, 0] * now[:, 1] - before[:, 1] * now[:, 0]).sum()), float((before * now).sum())
+                )
                 self.yaw_rate = -turn / dt
+                if momentum is not None:
+                    self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
+            elif not contact.any() and momentum is not None and self._yaw_momentum is not None:
+                self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
         self.heading += self.yaw_rate * dt
         limit = self.params["max_heading_error"]
         reference = self.heading_reference + yaw_command * dt
@@ -551,6 +665,8 @@ class QuadrupedController(Controller):
                 roll_d = -side * amplitude * math.cos(omega * tau)
                 roll_rate_d = side * amplitude * omega * math.sin(omega * tau)
             u_y = p["k_p_roll"] * (roll - roll_d) + p["k_v_roll"] * (roll_rate - roll_rate_d)
+            if p["roll_gain_scale"] != 1.0:
+                u_y *= p["roll_gain_scale"]  # (addition, pace) a stiffer roll servo (module docstring)
             tau_x[s] = 0.5 * u_x
             tau_y[s] = 0.5 * u_y
             if p["roll_by_length"]:
