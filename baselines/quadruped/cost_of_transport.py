@@ -248,7 +248,7 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
                 f"min {cot[i]:.2f} at {v[i]:.2f} m/s",
                 (v[i], cot[i]),
                 textcoords="offset points",
-                xytext=(6, 8),
+                xytext=(-40, 12 + 14 * k),
                 color=color,
                 fontsize=8,
             )
