@@ -569,7 +569,12 @@ RUN_GAITS = ("trot", "pace", "bound")
 #: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport``
 #: (``reports/quadruped/cost_of_transport.md``: the cheapest *running* gait of the expert at each
 #: measured speed, switched halfway between the measured speeds; a gait is only scheduled at
-#: speeds where the expert runs it without a fall).
+#: speeds where the expert runs it without a fall). Measured (2026-12-18, 25 s runs, seeds 0-1):
+#: the trot is the cheapest at every speed it was run, 0.1-1.5 m/s (cost of transport 1.06 at its
+#: minimum, 1.08 m/s; the pace 1.4-1.7 times it over 0.1-1.0 m/s, minimum 1.90 at 1.0 m/s; the
+#: bound 1.7-2.3 times it over 0.6-1.2 m/s, minimum 1.89 at 1.17 m/s), so the schedule is the
+#: trot alone: this machine's actuator work, unlike the animals' oxygen uptake, shows no speed at
+#: which another gait pays. Other schedules are the ``gait_schedule`` keyword.
 QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0),)
 #: the default hysteresis of the schedule (m/s): going down, gait ``k`` is left for gait ``k - 1``
 #: when the command falls below its from-speed minus this
@@ -613,7 +618,9 @@ class QuadRunEnv(QuadrupedEnv):
     the gait a *gait schedule* asks for at that speed (trot, pace or bound, the virtual-leg gaits
     of [Raibert86] Sec. IV; the paper is "silent on the issue of choosing which gait to use",
     Sec. VI). The default schedule picks the gait of least cost of transport at each speed, as
-    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`).
+    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`): measured, that is the trot at every
+    speed, so ``gymnasium.make("QuadRun-v0")`` asks for the trot throughout and another schedule
+    is ``gymnasium.make("QuadRun-v0", gait_schedule=(("trot", 0.0), ("pace", 0.35), ...))``.
 
     **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
     increasing; ``gait_hysteresis``, m/s): going up, gait ``k`` is asked for once the forward
