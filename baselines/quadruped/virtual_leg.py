@@ -145,7 +145,8 @@ is a keyword with the bound's value in :data:`GAIT_DEFAULTS` (off for the trot a
 off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_pitch`` 20
 (:data:`GAIT_TUNING`; the trot's 300, 30). Measured on 20 s runs at 0.5, 0.7, 0.9, 1.0, 1.2 m/s
 (seeds 0-3 unless said; the 60 s figures are in ``reports/quadruped/bound.md``): with the defaults
-16 of 20 runs lasted 20 s (mean 17.4 s), the paper's controller alone none (mean 2.6 s):
+16 of 20 runs lasted 20 s (mean 17.4 s), the paper's controller alone none (mean 2.6 s). Where a
+figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s):
 
 * ``pitch_rhythm`` (rad/s; bound: 4) -- the attitude servo that lets the rhythmic pitch happen:
   eq. (5) about a reference that takes the pitch rate of each stance from ``s w_b`` to ``-s w_b``
@@ -156,7 +157,10 @@ off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_p
   5 rad/s;
 * ``pitch_torque_limit`` (N m; bound: 100) -- the virtual-hip pitch torque of that servo is
   clipped: a stance hip torque pushes the body fore and aft by torque / leg length, and at the
-  hips' full 2 x 111 N m the rear stance accelerated the body by 1-1.5 m/s in one step; ABL_LIMIT;
+  hips' full 2 x 111 N m the rear stance accelerated the body by 1-1.5 m/s in one step;
+  unclipped, 8 of 10 runs (seeds 0, 1) lasted 20 s against 9 of 10, pitch RMS 8.7 against 6.5 deg
+  (with ``hip_rate_feedforward`` on, before it was turned off: 2 against 3 of 20, mean 10.1
+  against 12.2 s);
 * ``stride_velocity`` (bound: on; the pace's keyword, see above) -- the velocity handling for the
   alternate-step variation: the feedback terms of eqs. (3)-(4) and the speed integral use the
   mean of the last whole stride (the front stance slows the body and the rear stance speeds it
@@ -164,16 +168,22 @@ off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_p
 * ``heading_fore_aft`` (bound: on) -- the heading servo with equal and opposite fore-aft hip
   torques of the left and right leg of the support pair, ``-/+ (k_p_yaw e + k_v_yaw de/dt) / 2``:
   both legs of a bound pair sit at the same end of the body, so the trot's equal sideways torques
-  would roll the body and push that end sideways; ABL_YAW;
+  would roll the body and push that end sideways; off, 6 of 10 runs (seeds 0, 1) lasted 20 s
+  against 9 of 10 (mean 12.3 against 18.5 s);
 * ``roll_by_length`` (m/rad; bound: 0.3) -- roll is servoed by the support pair's differential
   leg length on top of eq. (9)'s equalization (left leg shorter when the left side is up, plus 0.1 s
   of roll rate), and the sideways hip torques of eq. (6) are off in stance: for a pair standing
   side by side a sideways torque on both legs is a lateral force at one end of the body, which
-  yaws it; ABL_ROLL;
+  yaws it; no measurable effect on survival with the other defaults (9 of 10 runs of 20 s,
+  seeds 0, 1, either way; pitch RMS 6.3 against 6.5 deg), and with ``hip_rate_feedforward`` on the
+  runs lasted longer without it (mean 14.3 against 12.2 s): on for the reason given, not for a
+  measured gain;
 * ``early_exchange`` (bound: on) -- foot placement that tolerates the pitching: when the recovery
   pair lands while the support pair is still in thrust or unloading (the pitched body brings the
   other end down first), the support pair's stance ends there and the exchange of Table I
-  proceeds, instead of the landing legs being held short by the recovery servo; ABL_EXCHANGE;
+  proceeds, instead of the landing legs being held short by the recovery servo; 9 of 10 runs of
+  20 s either way with the other defaults; with ``hip_rate_feedforward`` on, off: mean 8.4
+  against 12.2 s (2 against 3 of 20);
 * ``hip_rate_feedforward`` (bound: off) -- the recovery hip servo's damping acts on the rate of the
   error rather than the hip rate, so the foot target, fixed in the heading frame, is tracked as
   the body pitches in flight: measured worse, so off (3 of 20 runs lasted 20 s with it, 16 of 20
