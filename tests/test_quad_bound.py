@@ -2,12 +2,12 @@
 
 Short runs (10 s) of ``QuadrupedController`` on ``QuadrupedEnv(gait="bound")``. The tolerances
 were measured on 10 s runs at 0.5, 0.7, 0.9, 1.0 and 1.2 m/s, seeds 0-3 (whole strides after
-4 s, ``evaluate.stride_metrics``): 17 of the 20 runs lasted 10 s (the three falls came at 2.8-5.1 s,
-from a flight of 0.3-0.4 s after the start-up: ``reports/quadruped/bound.md``); the surviving runs'
+4 s, ``evaluate.stride_metrics``): 17 of the 20 runs lasted 10 s (the three falls came at 2.8-5.1 s;
+in the report's runs each fall follows flights of 0.2-0.4 s, median flight 45 ms); the surviving runs'
 stride speed error was -0.046 to +0.137 m/s (-0.046 to -0.013 at 0.7-1.2 m/s, where the speed
 integral has settled by 4 s), the per-stride pitch amplitude 8.0-9.6 deg and the peak pitch 15-19
-deg. The runs below are seeds and speeds measured to last 10 s; the 60 s figures over all seeds are
-in the report.
+deg. The runs below are seeds and speeds measured to last 10 s; the 60 s figures over all seeds
+(12 of 15 runs of 60 s; falls at 0.5 and 1.2 m/s) are in ``reports/quadruped/bound.md``.
 """
 
 from __future__ import annotations

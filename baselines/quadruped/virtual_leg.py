@@ -189,9 +189,13 @@ figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s):
   the body pitches in flight: measured worse, so off (3 of 20 runs lasted 20 s with it, 16 of 20
   without).
 
-What is left: the falls (``reports/quadruped/bound.md``) come within a stride, not from a pitch
-oscillation that grows stride by stride: a flight of 0.3-0.4 s (median 45 ms) after an irregular
-exchange carries the body past 0.6 rad of pitch, and the hips' range leaves no sweep to catch it.
+What is left (``reports/quadruped/bound.md``: 12 of 15 runs of 60 s at 0.5-1.2 m/s; the steady
+stride speed error of the survivors at most 0.026 m/s; pitch amplitude 8.5 deg per stride, the
+trot's 0.5-0.9 deg): the falls (at 0.5 and 1.2 m/s) come within a stride, not from a pitch
+oscillation that grows stride by stride: after an irregular exchange a flight of 0.2-0.4 s
+(median 45 ms) carries the body past 0.6 rad of pitch, and the hips' range leaves no sweep to
+catch it. The hips carry 10-50 N m of the 155-220 N m pitch moment of the legs' axial forces
+(mean in stance); the rest is the pitching.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
