@@ -60,10 +60,11 @@ supplies the mass matrix, bias forces and kinematics; base velocities are not re
 they follow from the fixed stance foot, in flight they do not enter the joint dynamics
 (Galilean invariance).
 
-**Measured** (``python -m baselines.rabbit.evaluate``, 201 running steps per run, seeds 0-2, every
-shipped gait of the 12 kg and the 17 kg families, ``reports/rabbit/closed_loop.md``): no falls;
-average speed within 0.024 m/s of the command (12 kg; 0.010 m/s for 17 kg); flight 27-41 % of
-the stride; the Sec. 4.4 quantities of the running robot are tabled next to their limits (the
+**Measured** (``python -m baselines.rabbit.evaluate``, every shipped gait of the 12 kg and the 17 kg
+families, ``reports/rabbit/closed_loop.md``): no falls; average speed within 0.0074 m/s of the
+command (12 kg; 0.0111 m/s for 17 kg; 61 running steps, seed 0; on the proportional regulator
+alone, 201 steps, seeds 0-2: 0.024 m/s and 0.010 m/s); flight 27-41 % of the stride; the Sec.
+4.4 quantities of the running robot are tabled next to their limits (the
 landing approach reaches 46.3 deg against 45 deg, joint speeds 5.1 rad/s against 5 rad/s, and
 6.9 rad/s on the 1.3-1.5 m/s gaits designed with that limit relaxed). Changing speed
 (``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``): 48 of 48 runs of
@@ -374,8 +375,8 @@ class RabbitHZDController(Controller):
         hip further forward). Measured on the 17 kg 1.5 m/s gait, which runs 0.008-0.010 m/s
         slow on the proportional term and has the least torque margin of the family: a
         two-sided integral sped it up to -0.004 m/s but raised its share of control periods at
-        the torque saturation from 0.29-0.30 to 0.35-0.36 and its peak friction ratio from
-        0.62-0.63 to 0.67-0.79 (limit 0.7; seeds 0 and 1, 61 steps); the slow errors of the family
+        the torque saturation from 0.29-0.30 to 0.34-0.36 and its peak friction ratio from
+        0.60-0.63 to 0.67-0.79 (limit 0.7; seeds 0-2, 61 steps); the slow errors of the family
         are all within 0.010 m/s. The gain: with the proportional term alone the stride-to-stride
         slope of the speed is about 0.78 and without it about 0.99 (``reports/rabbit/
         closed_loop.md``, Poincaré), so the speed moves about 1.4 m/s per rad of placement;
