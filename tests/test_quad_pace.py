@@ -3,7 +3,7 @@
 Short closed-loop runs (10 s of simulated time each). Tolerances come from measured runs (the
 figures are in the comments: seed 0, whole strides from 5 s, ``evaluate.stride_metrics``), with
 margin. The lateral speed integral converges in 20-30 s, so at 10 s the sideways error is still
-0.11-0.23 m/s; the 60 s figures over the whole grid are in ``reports/quadruped/pace.md``
+0.09-0.19 m/s; the 60 s figures over the whole grid are in ``reports/quadruped/pace.md``
 (``python -m baselines.quadruped.gaits_report --gait pace``).
 """
 
@@ -44,9 +44,9 @@ def test_pace_pairs_are_the_lateral_legs():
 def test_expert_paces_without_falling_and_tracks_forward_speed(forward_run):
     r = forward_run
     assert r["survived"], r["termination_reason"]
-    # measured: 9 whole strides from 5 s (period 0.50 s), stride speed error (+0.003, +0.005)
-    assert r["strides"] >= 7
-    assert abs(r["stride_speed_error"][0]) < 0.03
+    # measured: 8 whole strides from 5 s (period 0.5 s), stride speed error (-0.016, -0.006)
+    assert r["strides"] >= 6
+    assert abs(r["stride_speed_error"][0]) < 0.04
     assert abs(r["stride_speed_error"][1]) < 0.03
 
 
@@ -65,31 +65,31 @@ def test_lateral_pairs_touch_down_together_and_alternate(forward_run):
 @pytest.mark.parametrize(
     "command, lateral_tolerance",
     [
-        ((0.0, 0.0), 0.08),  # measured lateral stride error +0.046
-        ((1.0, 0.0), 0.05),  # +0.008
-        ((0.5, 0.3), 0.22),  # -0.146
-        ((0.5, -0.3), 0.22),  # +0.152
+        ((0.0, 0.0), 0.05),  # measured lateral stride error +0.006
+        ((1.0, 0.0), 0.05),  # -0.003
+        ((0.5, 0.3), 0.2),  # -0.112
+        ((0.5, -0.3), 0.2),  # +0.093
     ],
 )
 def test_expert_runs_and_tracks_over_whole_strides(command, lateral_tolerance):
     r = _run(command)
     assert r["survived"], r["termination_reason"]
     forward_error, lateral_error = r["stride_speed_error"]
-    assert abs(forward_error) < 0.04  # measured |error| <= 0.009
+    assert abs(forward_error) < 0.05  # measured |error| <= 0.031 (at (0, 0))
     assert abs(lateral_error) < lateral_tolerance
     if command[1]:
         # the body goes the commanded way sideways, at least a third of the command at 10 s
-        # (measured: 0.154 and -0.148 m/s for +-0.3)
+        # (measured: 0.188 and -0.207 m/s for +-0.3)
         lateral_speed = command[1] + lateral_error
         assert lateral_speed * np.sign(command[1]) > 0.1
 
 
 def test_rolling_is_not_terminated_as_a_fall(forward_run):
     r = forward_run
-    # the body rolls by design in the pace (measured stride amplitude 7.4 deg, peak |roll| 9.9
+    # the body rolls by design in the pace (measured stride amplitude 5.3 deg, peak |roll| 6.6
     # deg over 10 s; the trot's amplitude at the same command is under 0.5 deg), and the episode
     # runs on: the roll limit max_tilt (0.6 rad = 34 deg) leaves a margin of more than 3x
-    assert r["roll_amplitude_deg"] > 5.0
+    assert r["roll_amplitude_deg"] > 4.0
     peak = np.degrees(np.abs(r["trace"]["roll"]).max())
     assert peak < math.degrees(QuadrupedEnv(gait="pace")._max_tilt) / 3.0
     assert r["survived"]
@@ -99,7 +99,7 @@ def test_rolling_is_not_terminated_as_a_fall(forward_run):
 
 def test_pace_survives_command_resampling():
     # gymnasium.make's default command range for the pace, resampled every 2 s (measured: 2000
-    # steps without termination for seeds 0-2, peak roll 9.9 deg)
+    # steps without termination for seeds 0-2, peak roll 6.8 deg)
     env = gym.make("QuadPace-v0", command_resample_interval=2.0)
     expert = baselines.make_expert(env)
     obs, _ = env.reset(seed=1)
@@ -148,7 +148,9 @@ def test_paper_switch_turns_the_pace_additions_off():
     assert hi > paper.params["L3"]
 
 
-@pytest.mark.parametrize("name, value", [("command_slew", 0.0), ("command_slew", -1.0), ("roll_rocking", -0.1)])
+@pytest.mark.parametrize(
+    "name, value", [("command_slew", 0.0), ("command_slew", -1.0), ("roll_rocking", -0.1), ("roll_gain_scale", 0.0)]
+)
 def test_bad_pace_keywords_raise(name, value):
     with pytest.raises(ValueError, match=name):
         QuadrupedController(QuadrupedEnv(gait="pace").design_constants, **{name: value})

@@ -108,7 +108,10 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   forward speed with a sideways command the pace at the trot's gains is marginal: the sway grows to
   -0.75..+0.9 m/s, the forward speed wanders by +-0.3 m/s, strides alternate 0.5 / 0.6 s, and 11 of
   the 12 runs of 60 s at (0-0.25, +-0.3) m/s fell (at 14-43 s); with 450 / 35, 9 of those 12 lasted
-  60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg);
+  60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg). The price, on the 60 s grid
+  of the report (seeds 0-2): 1 of 45 runs fell (11 of 45 at the trot's gains), but the steady
+  sideways error at +-0.3 m/s grew from under 0.015 m/s (trot's gains, where they survived) to
+  0.04-0.13 m/s, and the forward error at 0.75-1.0 m/s with a sideways command to 0.03 m/s;
 * ``roll_rocking`` (rad; pace: 0, off) -- the attitude servo that "lets the rhythmic roll happen":
   the desired roll of eq. (6) follows the rocking, from the roll at touchdown (support side down)
   to its mirror image at lift-off, ``phi_d = phi_td cos(pi t / T_s)``, amplitude clipped to this
