@@ -70,7 +70,7 @@ landing approach reaches 46.3 deg against 45 deg, joint speeds 5.1 rad/s against
 (``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``): every run of
 60 s with the command resampled every 1, 2 or 4 s clean (12 of 12, seed 0, both masses; 48 of
 48, seeds 0-3, on the proportional regulator alone); a step between any two shipped speeds
-settles within 0.03 m/s (12 kg: at most 27 strides, 56 on the proportional regulator alone).
+settles within 0.03 m/s (12 kg: at most 25 strides, 56 on the proportional regulator alone).
 ``paper=True``: ``reports/rabbit/closed_loop.md``.
 """
 
