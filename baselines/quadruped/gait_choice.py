@@ -88,8 +88,8 @@ OPTIONAL_SHARED_MEMORY = ("_contact_time", "_prev_mass_points", "_yaw_momentum",
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
 #: ``(from, to)``; "front" for any change not listed. Leaving the bound, the flight after the
 #: front stance (rear pair landing) is used: measured at 0.9 -> 0.7 m/s, the largest roll in the
-#: second after bound -> trot was 20 deg this way and 23.5 deg with "front" (the bound helper's
-#: expert of 07:40); into the bound "rear" fell (body_tipped) and "front" did not.
+#: second after bound -> trot was 20 deg this way and 23.5 deg with "front" (with an earlier
+#: version of the bound expert); into the bound "rear" fell (body_tipped) and "front" did not.
 LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", "pace"): "rear"}
 
 
