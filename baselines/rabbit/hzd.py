@@ -68,8 +68,8 @@ alone, 201 steps, seeds 0-2: 0.024 m/s and 0.010 m/s); flight 27-41 % of the str
 landing approach reaches 46.3 deg against 45 deg, joint speeds 5.1 rad/s against 5 rad/s, and
 6.9 rad/s on the 1.3-1.5 m/s gaits designed with that limit relaxed). Changing speed
 (``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``): every run of
-60 s with the command resampled every 1, 2 or 4 s clean (12 of 12, seed 0, both masses; 48 of
-48, seeds 0-3, on the proportional regulator alone); a step between any two shipped speeds
+60 s with the command resampled every 1, 2 or 4 s clean (48 of 48: both masses, two ranges,
+seeds 0-3); a step between any two shipped speeds
 settles within 0.03 m/s (12 kg: at most 25 strides, 56 on the proportional regulator alone).
 ``paper=True``: ``reports/rabbit/closed_loop.md``.
 """
