@@ -353,6 +353,11 @@ class QuadrupedController(Controller):
         k_v_pitch = tuning["k_v_pitch"] if k_v_pitch is None else k_v_pitch
         self.pairs = tuple(tuple(int(leg) for leg in pair) for pair in c["pairs"])
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
+        # the momentum model of the heading estimate (_update_heading): fixed per controller
+        self._leg_point_mass = np.tile([point[0] for point in LEG_MASS_POINTS], 4)
+        self._total_mass = float(c["total_mass"])
+        self._body_only_mass = self._total_mass - self._leg_point_mass.sum()
+        self._body_inertia = np.asarray(c["body_inertia"], dtype=np.float64)
         self._front_sign = np.sign(self._hips[:, 0])
         self._stroke = float(c["spring_stroke"])
         self._w_range = tuple(float(v) for v in c["hydraulic_length_range"])
@@ -545,9 +550,9 @@ class QuadrupedController(Controller):
             points = (self._hips[:, None, :] + axis[:, None, :] * dist[:, :, None]).reshape(-1, 3) @ rot.T
             momentum = None
             if self._prev_mass_points is not None:
-                m = np.tile([point[0] for point in LEG_MASS_POINTS], 4)
-                total = float(self.constants["total_mass"])
-                m_body = total - m.sum()
+                m = self._leg_point_mass
+                total = self._total_mass
+                m_body = self._body_only_mass
                 v = (points - self._prev_mass_points) / dt  # relative to the body, heading frame
                 com = m @ points / total  # system COM from the body's
                 com_v = m @ v / total
@@ -558,7 +563,7 @@ class QuadrupedController(Controller):
                 )
                 # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
                 # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
-                inertia = np.asarray(self.constants["body_inertia"], dtype=np.float64)
+                inertia = self._body_inertia
                 e = rot[2]
                 q = o[i["pitch_rate"]]
                 A += e[2] * inertia[2] * math.cos(pitch) / math.cos(roll)
