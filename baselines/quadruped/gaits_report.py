@@ -48,9 +48,11 @@ ABLATION_COMMANDS = {
 #: the command that draws the gait plot of the report (train/gait_plots; not run from here)
 PLOT_COMMAND = (
     'python -c "from baselines.quadruped import evaluate_expert; from train.gait_plots.quadruped import plot_gait; '
-    "plot_gait(evaluate_expert((0.5, 0.3), seconds=8.0, seed=0, settle=0.0, env_kwargs={{'gait': '{gait}'}}, "
+    "plot_gait(evaluate_expert({command}, seconds=8.0, seed=0, settle=0.0, env_kwargs={{'gait': '{gait}'}}, "
     "record=True)['trace'], 'reports/quadruped/{gait}_gait.png')\""
 )
+#: the command of each gait's plot (inside the gait's command range: the bound's lateral speed is 0)
+PLOT_COMMANDS = {"pace": (0.5, 0.3), "bound": (0.7, 0.0)}
 #: variants of the paper-named additions that are off by default (keyword values)
 VARIANTS = {
     "bound": ({"hip_rate_feedforward": True},),
@@ -238,8 +240,8 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {name} | {len(ok_r)}/{len(rs)}{' (' + fails + ')' if fails else ''} | {werr:.3f} | {ra:.2f} |")
     lines += ["", f"Ablation commands: {list(ABLATION_COMMANDS[gait])}.", ""]
     lines += [
-        f"Gait plot after Figs. 13-14 (command (0.5, 0.3), seed 0, 8 s): `{gait}_gait.png`, drawn by",
-        f"`{PLOT_COMMAND.format(gait=gait)}`.",
+        f"Gait plot after Figs. 13-14 (command {PLOT_COMMANDS[gait]}, seed 0, 8 s): `{gait}_gait.png`, drawn by",
+        f"`{PLOT_COMMAND.format(gait=gait, command=PLOT_COMMANDS[gait])}`.",
         "",
     ]
     lines += extra
