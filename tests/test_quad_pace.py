@@ -2,8 +2,9 @@
 
 Short closed-loop runs (10 s of simulated time each). Tolerances come from measured runs (the
 figures are in the comments: seed 0, whole strides from 5 s, ``evaluate.stride_metrics``), with
-margin. The lateral speed integral converges in 20-30 s, so at 10 s the sideways error is still
-0.09-0.19 m/s; the 60 s figures over the whole grid are in ``reports/quadruped/pace.md``
+margin. At 10 s the sideways error is at most 0.031 m/s (with the roll servo at 1.5 times the
+trot's gains and the per-step speed integral, before, it was still 0.09-0.19 m/s); the 60 s
+figures over the whole grid are in ``reports/quadruped/pace.md``
 (``python -m baselines.quadruped.gaits_report --gait pace``).
 """
 
@@ -44,7 +45,7 @@ def test_pace_pairs_are_the_lateral_legs():
 def test_expert_paces_without_falling_and_tracks_forward_speed(forward_run):
     r = forward_run
     assert r["survived"], r["termination_reason"]
-    # measured: 8 whole strides from 5 s (period 0.5 s), stride speed error (-0.016, -0.006)
+    # measured: 8 whole strides from 5 s (period 0.6 s), stride speed error (+0.021, -0.008)
     assert r["strides"] >= 6
     assert abs(r["stride_speed_error"][0]) < 0.04
     assert abs(r["stride_speed_error"][1]) < 0.03
@@ -65,31 +66,31 @@ def test_lateral_pairs_touch_down_together_and_alternate(forward_run):
 @pytest.mark.parametrize(
     "command, lateral_tolerance",
     [
-        ((0.0, 0.0), 0.05),  # measured lateral stride error +0.006
-        ((1.0, 0.0), 0.05),  # -0.003
-        ((0.5, 0.3), 0.2),  # -0.112
-        ((0.5, -0.3), 0.2),  # +0.093
+        ((0.0, 0.0), 0.05),  # measured lateral stride error -0.008
+        ((1.0, 0.0), 0.05),  # -0.004
+        ((0.5, 0.3), 0.08),  # -0.031
+        ((0.5, -0.3), 0.08),  # +0.009
     ],
 )
 def test_expert_runs_and_tracks_over_whole_strides(command, lateral_tolerance):
     r = _run(command)
     assert r["survived"], r["termination_reason"]
     forward_error, lateral_error = r["stride_speed_error"]
-    assert abs(forward_error) < 0.05  # measured |error| <= 0.031 (at (0, 0))
+    assert abs(forward_error) < 0.05  # measured |error| <= 0.013 (at (0.5, 0.3))
     assert abs(lateral_error) < lateral_tolerance
     if command[1]:
-        # the body goes the commanded way sideways, at least a third of the command at 10 s
-        # (measured: 0.188 and -0.207 m/s for +-0.3)
+        # the body goes the commanded way sideways, at least two thirds of the command at 10 s
+        # (measured: 0.269 and -0.291 m/s for +-0.3)
         lateral_speed = command[1] + lateral_error
-        assert lateral_speed * np.sign(command[1]) > 0.1
+        assert lateral_speed * np.sign(command[1]) > 0.2
 
 
 def test_rolling_is_not_terminated_as_a_fall(forward_run):
     r = forward_run
-    # the body rolls by design in the pace (measured stride amplitude 5.3 deg, peak |roll| 6.6
-    # deg over 10 s; the trot's amplitude at the same command is under 0.5 deg), and the episode
-    # runs on: the roll limit max_tilt (0.6 rad = 34 deg) leaves a margin of more than 3x
-    assert r["roll_amplitude_deg"] > 4.0
+    # the body rolls by design in the pace (measured stride amplitude 3.5 deg, peak |roll| 4.5
+    # deg over 10 s; the trot's amplitude at the same command 0.22 deg), and the episode runs
+    # on: the roll limit max_tilt (0.6 rad = 34 deg) leaves a margin of more than 3x
+    assert r["roll_amplitude_deg"] > 2.5
     peak = np.degrees(np.abs(r["trace"]["roll"]).max())
     assert peak < math.degrees(QuadrupedEnv(gait="pace")._max_tilt) / 3.0
     assert r["survived"]
@@ -99,7 +100,7 @@ def test_rolling_is_not_terminated_as_a_fall(forward_run):
 
 def test_pace_survives_command_resampling():
     # gymnasium.make's default command range for the pace, resampled every 2 s (measured: 2000
-    # steps without termination for seeds 0-2, peak roll 6.8 deg)
+    # steps without termination for seeds 0-2)
     env = gym.make("QuadPace-v0", command_resample_interval=2.0)
     expert = baselines.make_expert(env)
     obs, _ = env.reset(seed=1)
@@ -149,8 +150,59 @@ def test_paper_switch_turns_the_pace_additions_off():
 
 
 @pytest.mark.parametrize(
-    "name, value", [("command_slew", 0.0), ("command_slew", -1.0), ("roll_rocking", -0.1), ("roll_gain_scale", 0.0)]
+    "name, value",
+    [
+        ("command_slew", 0.0),
+        ("command_slew", -1.0),
+        ("roll_rocking", -0.1),
+        ("roll_gain_scale", 0.0),
+        ("stride_integral", -0.01),
+        ("stride_integral", math.inf),
+    ],
 )
 def test_bad_pace_keywords_raise(name, value):
     with pytest.raises(ValueError, match=name):
         QuadrupedController(QuadrupedEnv(gait="pace").design_constants, **{name: value})
+
+
+def _controller_trace(command, seconds, **controller_kwargs):
+    """Step the pace expert for ``seconds``; per step the state, the integral and the velocity of eq. (3)."""
+    env = QuadrupedEnv(gait="pace")
+    ctrl = QuadrupedController(env.design_constants, **controller_kwargs)
+    obs, _ = env.reset(seed=0, options={"command": list(command)})
+    ctrl.reset()
+    states, offsets, forward = [], [], []
+    for _ in range(round(seconds / env.dt)):
+        obs, _, terminated, _, _ = env.step(ctrl.act(obs))
+        assert not terminated
+        states.append(ctrl.state)
+        offsets.append(ctrl.placement_offset.copy())
+        forward.append(ctrl.velocity[0])
+    env.close()
+    return np.array(states), np.array(offsets), np.array(forward)
+
+
+def test_stride_integral_updates_once_per_whole_stride():
+    states, offsets, _ = _controller_trace((0.5, 0.3), 6.0)
+    changed = np.flatnonzero(np.any(np.diff(offsets, axis=0) != 0, axis=1)) + 1
+    lift_off_a = np.flatnonzero((states[1:] == 5) & (states[:-1] != 5)) + 1
+    lift_off_b = np.flatnonzero((states[1:] == 10) & (states[:-1] != 10)) + 1
+    # the integral moves at lift-offs of pair A only (one update a stride, two steps)
+    assert set(changed) <= set(lift_off_a)
+    assert len(changed) >= len(lift_off_a) - 1 and len(lift_off_b) >= len(lift_off_a) - 1
+    # stride_integral=0: the per-step integral (k_i) of the trot, at the lift-offs of both pairs
+    states, offsets, _ = _controller_trace((0.5, 0.3), 6.0, stride_integral=0.0)
+    changed = set(np.flatnonzero(np.any(np.diff(offsets, axis=0) != 0, axis=1)) + 1)
+    lift_off_b = set(np.flatnonzero((states[1:] == 10) & (states[:-1] != 10)) + 1)
+    assert changed & lift_off_b
+
+
+def test_thrust_velocity_takes_the_forward_speed_of_the_thrust():
+    states, _, forward = _controller_trace((0.25, 0.0), 3.0)
+    moved = np.flatnonzero(np.diff(forward) != 0) + 1
+    # the forward velocity of eq. (3) moves in the thrust states (3, 8) only
+    assert len(moved) > 20 and np.isin(states[moved], (3, 8)).all()
+    states, _, forward = _controller_trace((0.25, 0.0), 3.0, thrust_velocity=False)
+    moved = np.flatnonzero(np.diff(forward) != 0) + 1
+    # the trot's: the stance average, set at lift-off (states 5, 10)
+    assert len(moved) > 4 and np.isin(states[moved], (5, 10)).all()

@@ -79,14 +79,17 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
 **The pace** (``QuadPace-v0``, ``gait="pace"``: A = left legs 1, 2, B = right legs 4, 3). The
 same state machine and eqs. (3)-(10) run on the lateral pairs. A lateral pair supports the body
 half the hip spacing (0.12 m) to the side of the COM, so every stance pushes the body's roll
-toward the other side; the roll servo of eq. (6) holds it at about +-5.5 deg (its droop), and the
-lateral force it takes makes the body sway sideways, one way over a left stance and back over a
-right one (about +-0.4 m/s): the rhythmic roll and the alternate-step variation of velocity of the
+toward the other side; the roll servo of eq. (6) holds it at about +-3.6 deg (its droop; +-5.5 deg
+at the gains used before, ``roll_gain_scale`` 1.5), and the lateral force it takes makes the body
+sway sideways, one way over a left stance and back over a right one (about +-0.4 m/s): the
+rhythmic roll and the alternate-step variation of velocity of the
 Discussion. The gait's additions are keywords whose default ``None`` takes the gait's value in
 :data:`GAIT_DEFAULTS` (else the :data:`PAPER_OFF` value, which is how the trot runs them: off, so
 ``QuadTrot-v0`` is bit-identical); ``paper=True`` turns them all off. Measured figures (runs of
-10-12 s at the commands (0, +-0.3), (0.5, +-0.3), (1.0, 0.3), (0.25, 0), seeds 0, 1; the 60 s
-figures, one addition switched off at a time, are in ``reports/quadruped/pace.md``):
+10-12 s at the commands (0, +-0.3), (0.5, +-0.3), (1.0, 0.3), (0.25, 0), seeds 0, 1, unless said;
+"the hard cells": runs of 40 s at (0, +-0.3), (0.25, +-0.3), (0.5, +-0.3), (0.75, 0.3), (1.0, -0.3),
+(0.25, 0), stride errors after 20 s; the 60 s figures, one addition switched off at a time, are in
+``reports/quadruped/pace.md``):
 
 * ``start_up_both_pairs`` (pace: on): the start-up thrust of state 3 on all four legs, the recovery
   pair extending with the support pair and holding its hips, so the first flight is a vertical hop.
@@ -103,15 +106,43 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   pair for one big sideways step on top of the sway, which overshoots to 1.3 m/s and falls within
   2 s at (0, 0.3); with 0.2 m/s^2, 12 of 12 runs of 12 s survived (command (0, -0.3) added); a
   larger speed integral (``k_i`` 0.01-0.015) lost one of those 12;
-* ``roll_gain_scale`` (pace: 1.5): the roll servo's output, eq. (6), times this factor (``k_p_roll``
-  300 -> 450, ``k_v_roll`` 25 -> 37.5 N m/rad(/s) for the pace; the trot keeps its gains). At low
+* ``roll_gain_scale`` (pace: 2.5): the roll servo's output, eq. (6), times this factor (``k_p_roll``
+  300 -> 750, ``k_v_roll`` 25 -> 62.5 N m/rad(/s) for the pace; the trot keeps its gains). At low
   forward speed with a sideways command the pace at the trot's gains is marginal: the sway grows to
   -0.75..+0.9 m/s, the forward speed wanders by +-0.3 m/s, strides alternate 0.5 / 0.6 s, and 11 of
   the 12 runs of 60 s at (0-0.25, +-0.3) m/s fell (at 14-43 s); with 450 / 35, 9 of those 12 lasted
-  60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg). The price, on the 60 s grid
-  of the report (seeds 0-2): 1 of 45 runs fell (11 of 45 at the trot's gains), but the steady
-  sideways error at +-0.3 m/s grew from under 0.015 m/s (trot's gains, where they survived) to
-  0.04-0.13 m/s, and the forward error at 0.75-1.0 m/s with a sideways command to 0.03 m/s;
+  60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg). With 1.5 (the value before),
+  on the 60 s grid of the report (seeds 0-2): 1 of 45 runs fell (11 of 45 at the trot's gains), and
+  the steady sideways error at +-0.3 m/s was 0.04-0.12 m/s (slower sideways than commanded), the
+  forward error at 0.75-1.0 m/s with a sideways command 0.03 m/s. A stiffer servo rocks less and
+  tracks better (the hard cells, seed 1, with ``stride_integral`` and ``thrust_velocity``): at 1.5,
+  1 of 9 fell and the worst error was 0.123 m/s (roll amplitude 5.5-7.1 deg); 1.75: 0.103; 2.5:
+  0.010 (3.5-3.7 deg); seed 2: 3.0: 0.007 (3.0-3.2 deg); 4.0: 1 of 9 fell, the survivors' worst
+  0.29 m/s (the damping, 100 N m s/rad acting every 5 ms on about 0.5 kg m^2 of roll inertia, nears
+  the discrete-time limit). 2.5 sits between the two ends;
+* ``stride_integral`` (m per m/s and stride; pace: 0.01) -- the speed integral added to the foot
+  placement of eqs. (3)-(4) is updated once per whole stride (two steps, from a lift-off of pair A
+  to the next) from the stride's mean velocity estimate, the error clipped to :data:`STRIDE_BAND`
+  (0.3 m/s), instead of once per step with ``k_i`` (Discussion: the velocities "vary on alternate
+  steps, so the control system should accommodate those variations in a systematic way"). The
+  sideways velocity of a pace step swings by 0.3 m/s (standard deviation over the steps at
+  (0.5, 0.3) m/s), so the per-step error clipped to ``integral_band`` (0.1 m/s) averaged to about
+  zero while the stride mean was 0.09 m/s slow: the integral stayed at -0.012 m from 12 to 40 s.
+  Measured on the hard cells (seed 0) at ``roll_gain_scale`` 2.0: worst error 0.057 -> 0.041 m/s
+  without ``thrust_velocity``, 0.043 -> 0.024 with it (the 0.024 on the same cells of the 60 s
+  grid, seeds 0-2, where none of the 45 runs fell and no error reached 0.025 m/s); at 1.5 it lost 2
+  of the 9 runs (0.005: 1 of 9); 0.02 was worse than 0.01 (0.060 m/s, seed 1); at 3.0 the stiffer
+  servo leaves it nothing to do (0.007 m/s with or without it, seed 2; see the report's ablation);
+* ``thrust_velocity`` (pace: on) -- the forward velocity of eq. (3) is the estimate averaged over
+  the thrust phase of the latest support, as the sideways one already is (the trot's forward
+  velocity is the whole-stance average). The forward speed changes within a pace stance by up to
+  0.45 m/s, and the whole-stance average lags the lift-off velocity by half a stance: at (0.25, 0)
+  m/s the forward speed ran a slow oscillation of the placement loop, period 3.7 s (about 12
+  steps), between -0.5 and +0.8 m/s, stride error -0.04 to -0.08 m/s (-0.052 m/s in the report
+  before; at ``roll_gain_scale`` 2.0 -0.057, -0.041 with ``stride_integral``). With it, no
+  oscillation: 0.000-0.001 m/s at (0.25, 0) (60 s grid, seeds 0-2, ``roll_gain_scale`` 2.0); at 3.0
+  the hard cells' worst error 0.016 -> 0.007 m/s (seed 2). (The forward error of 0.03 m/s at
+  0.75-1.0 m/s with a sideways command went with the stiffer roll servo: 0.004-0.008 at 2.0.)
 * ``roll_rocking`` (rad; pace: 0, off) -- the attitude servo that "lets the rhythmic roll happen":
   the desired roll of eq. (6) follows the rocking, from the roll at touchdown (support side down)
   to its mirror image at lift-off, ``phi_d = phi_td cos(pi t / T_s)``, amplitude clipped to this
@@ -246,7 +277,13 @@ PAPER_OFF = {
     "servo_whole_stance": False,
     "command_slew": math.inf,
     "roll_gain_scale": 1.0,
+    "stride_integral": 0.0,
+    "thrust_velocity": False,
 }
+
+#: the stride-mean speed error that ``stride_integral`` integrates is clipped to this (m/s): wind-up
+#: while speeding up is limited, and a stride mean varies far less than a step's (pace module text)
+STRIDE_BAND = 0.3
 
 #: gait-dependent defaults of the gait keywords (a keyword left at ``None`` takes its gait's value
 #: here, else its PAPER_OFF value, which leaves the trot as it was); see the module docstring
@@ -259,7 +296,14 @@ GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
         "roll_by_length": 0.3,
         "early_exchange": True,
     },
-    "pace": {"start_up_both_pairs": True, "servo_whole_stance": True, "command_slew": 0.2, "roll_gain_scale": 1.5},
+    "pace": {
+        "start_up_both_pairs": True,
+        "servo_whole_stance": True,
+        "command_slew": 0.2,
+        "roll_gain_scale": 2.5,
+        "stride_integral": 0.01,
+        "thrust_velocity": True,
+    },
 }
 
 
@@ -321,6 +365,8 @@ class QuadrupedController(Controller):
         servo_whole_stance: bool | None = None,
         command_slew: float | None = None,
         roll_gain_scale: float | None = None,
+        stride_integral: float | None = None,
+        thrust_velocity: bool | None = None,
         heading_estimator: str | None = None,
         heading_settle_time: float = 0.035,
     ):
@@ -397,6 +443,8 @@ class QuadrupedController(Controller):
             "servo_whole_stance": servo_whole_stance,
             "command_slew": command_slew,
             "roll_gain_scale": roll_gain_scale,
+            "stride_integral": stride_integral,
+            "thrust_velocity": thrust_velocity,
         }
         defaults = GAIT_DEFAULTS.get(self.gait, {})
         for name, value in gait_keywords.items():
@@ -422,6 +470,9 @@ class QuadrupedController(Controller):
             raise ValueError(f"command_slew must be > 0 (m/s per s; inf: off), got {self.params['command_slew']}")
         if not 0 < self.params["roll_gain_scale"] < math.inf:
             raise ValueError(f"roll_gain_scale must be finite and > 0, got {self.params['roll_gain_scale']}")
+        stride_gain = self.params["stride_integral"]
+        if not 0 <= stride_gain < math.inf:
+            raise ValueError(f"stride_integral must be finite and >= 0 (m per m/s), got {stride_gain}")
         if not 0 <= self.params["roll_rocking"] < math.inf:
             raise ValueError(f"roll_rocking must be finite and >= 0 (rad), got {self.params['roll_rocking']}")
         if not L1 < L2 < L3:
@@ -458,11 +509,14 @@ class QuadrupedController(Controller):
         self.velocity = np.zeros(2)  # the estimate used in eqs. (3)-(4), see act()
         self._stance_sum, self._stance_n = 0.0, 0  # forward estimate over the current stance
         self._thrust_sum, self._thrust_n = 0.0, 0  # sideways estimate over the current thrust phase
+        self._thrust_forward_sum = 0.0  # forward, the same (thrust_velocity)
         self.step_velocity = np.zeros(2)  # mean velocity over the last step (lift-off to lift-off)
         self.stride_mean_velocity = np.zeros(2)  # mean of the last two steps (a whole stride)
         self._previous_step_velocity: np.ndarray | None = None
         self._vstep_sum = np.zeros(2)
         self._vstep_n = 0
+        self._stride_sum = np.zeros(2)  # estimate summed over the current stride (stride_integral)
+        self._stride_n = 0
         self._held_hips = np.zeros((4, 2))
         self._hold_valid = np.zeros(4, dtype=bool)
         self._est_v = np.zeros(2)
@@ -650,6 +704,10 @@ class QuadrupedController(Controller):
             self._thrust_sum += v_est[1]
             self._thrust_n += 1
             self.velocity[1] = self._thrust_sum / self._thrust_n
+            if p["thrust_velocity"]:
+                # (addition, pace) the forward velocity of eq. (3) also averaged over the thrust
+                self._thrust_forward_sum += v_est[0]
+                self.velocity[0] = self._thrust_forward_sum / self._thrust_n
         self._vstep_sum += v_est
         self._vstep_n += 1
 
@@ -852,6 +910,7 @@ class QuadrupedController(Controller):
             if rs_rate[support].mean() > p["lengthening_rate"] or self._time_in_state > p["compression_timeout"]:
                 self._enter(offset + 3)  # "air springs lengthening"
                 self._thrust_sum, self._thrust_n = 0.0, 0  # a new thrust phase: a new average
+                self._thrust_forward_sum = 0.0
         elif phase == 3:
             ready = not self._starting or self._time_in_state > p["start_up_time"]
             # (addition, bound) the recovery pair landing during thrust ends the thrust: a pitched
@@ -868,7 +927,7 @@ class QuadrupedController(Controller):
                 if self._touchdown_time > 0:
                     self.stance_time = self._time - self._touchdown_time
                     self.pair_stance_time[0 if self.state <= 5 else 1] = self.stance_time
-                if self._stance_n:
+                if self._stance_n and not p["thrust_velocity"]:
                     self.velocity[0] = self._stance_sum / self._stance_n
                 self._stance_sum, self._stance_n = 0.0, 0
                 # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
@@ -887,8 +946,25 @@ class QuadrupedController(Controller):
                 # saturate (not gate) the error: limits wind-up while speeding up without
                 # biasing the integral when the step speed oscillates about the command
                 error = np.clip(error, -p["integral_band"], p["integral_band"])
+                gain = p["k_i"]
+                if p["stride_integral"]:
+                    # (addition, pace) the integral of the speed error is updated once per whole
+                    # stride (two steps, lift-off of pair A to the next) from the stride's mean
+                    # velocity, with its own gain, instead of per step: [Raibert86] Discussion, the
+                    # velocities "vary on alternate steps, so the control system should accommodate
+                    # those variations in a systematic way"; a per-step error of a pace swings by
+                    # +-0.3 m/s sideways, and clipped to integral_band its mean is biased to zero
+                    self._stride_sum += self._vstep_sum
+                    self._stride_n += self._vstep_n
+                    gain = 0.0
+                    if self.state == 5 and self._stride_n:
+                        error = self._stride_sum / self._stride_n - self._last_command
+                        error = np.clip(error, -STRIDE_BAND, STRIDE_BAND)
+                        gain = p["stride_integral"]
+                        self._stride_sum = np.zeros(2)
+                        self._stride_n = 0
                 self.placement_offset = np.clip(
-                    self.placement_offset + p["k_i"] * error,
+                    self.placement_offset + gain * error,
                     -p["max_offset"],
                     p["max_offset"],
                 )
