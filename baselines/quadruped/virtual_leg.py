@@ -76,20 +76,20 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
 * time-outs of the loading and compression states (``loading_timeout``,
   ``compression_timeout``) for a sensor event that never comes.
 
-**The pace** (``QuadPace-v0``, ``gait="pace"``: A = left legs 1, 2, B = right legs 4, 3). The
-same state machine and eqs. (3)-(10) run on the lateral pairs. A lateral pair supports the body
-half the hip spacing (0.12 m) to the side of the COM, so every stance pushes the body's roll
-toward the other side; the roll servo of eq. (6) holds it at about +-3.6 deg (its droop; +-5.5 deg
-at the gains used before, ``roll_gain_scale`` 1.5), and the lateral force it takes makes the body
-sway sideways, one way over a left stance and back over a right one (about +-0.4 m/s): the
-rhythmic roll and the alternate-step variation of velocity of the
-Discussion. The gait's additions are keywords whose default ``None`` takes the gait's value in
-:data:`GAIT_DEFAULTS` (else the :data:`PAPER_OFF` value, which is how the trot runs them: off, so
-``QuadTrot-v0`` is bit-identical); ``paper=True`` turns them all off. Measured figures (runs of
-10-12 s at the commands (0, +-0.3), (0.5, +-0.3), (1.0, 0.3), (0.25, 0), seeds 0, 1, unless said;
-"the hard cells": runs of 40 s at (0, +-0.3), (0.25, +-0.3), (0.5, +-0.3), (0.75, 0.3), (1.0, -0.3),
-(0.25, 0), stride errors after 20 s; the 60 s figures, one addition switched off at a time, are in
-``reports/quadruped/pace.md``):
+**The pace** (``QuadPace-v0``, ``gait="pace"``: A = left legs 1, 2, B = right legs 4, 3). The same
+state machine and eqs. (3)-(10) run on the lateral pairs. A lateral pair supports the body half the
+hip spacing (0.12 m) to the side of the COM, so every stance pushes the body's roll toward the
+other side; the roll servo of eq. (6) holds it at about +-3.6 deg (its droop; +-5.5 deg at the
+gains used before, ``roll_gain_scale`` 1.5), and the lateral force it takes makes the body sway
+sideways, one way over a left stance and back over a right one (about +-0.6 m/s, half the range of
+the lateral velocity over a stride at (0.5, 0) m/s; +-0.54 at 1.5): the rhythmic roll and the
+alternate-step variation of velocity of the Discussion. The gait's additions are keywords whose
+default ``None`` takes the gait's value in :data:`GAIT_DEFAULTS` (else the :data:`PAPER_OFF` value,
+which is how the trot runs them: off, so ``QuadTrot-v0`` is bit-identical); ``paper=True`` turns
+them all off. Measured figures (runs of 10-12 s at the commands (0, +-0.3), (0.5, +-0.3), (1.0,
+0.3), (0.25, 0), seeds 0, 1, unless said; "the hard cells": runs of 40 s at (0, +-0.3), (0.25,
++-0.3), (0.5, +-0.3), (0.75, 0.3), (1.0, -0.3), (0.25, 0), stride errors after 20 s; the 60 s
+figures, one addition switched off at a time, are in ``reports/quadruped/pace.md``):
 
 * ``start_up_both_pairs`` (pace: on): the start-up thrust of state 3 on all four legs, the recovery
   pair extending with the support pair and holding its hips, so the first flight is a vertical hop.
