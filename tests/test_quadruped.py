@@ -22,6 +22,7 @@ import baselines
 import legged_envs  # noqa: F401  (registers the environments)
 from baselines.quadruped import PAPER_OFF, QuadrupedController, evaluate_expert
 from baselines.quadruped.heading import heading_change_deg, overshoot, step_response
+from baselines.quadruped.virtual_leg import pitch_roll_rotation
 from legged_envs.base import ObservationIndex, asset_path
 from legged_envs.quadruped import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadrupedEnv
 from legged_envs.rollout import run_episode
@@ -310,6 +311,51 @@ def test_expert_holds_its_heading_going_diagonally(turning, limit):
     assert np.abs(error).max() < 0.06
 
 
+def test_foot_creep_of_the_heading_estimate_is_the_models():
+    # The feet creep under their tangential ground force (the model's soft friction): the heading
+    # estimate removes v = -foot_creep G from the turn of the settled feet, with G from the legs
+    # (_foot_creep_turn). Calibration check on the simulator's own contact forces and contact-point
+    # velocities (trot at (1.0, 0.5) m/s, 2 s from 1 s, feet down >= 35 ms): slope measured
+    # 1.65e-3 fore-aft, 1.58e-3 sideways (m/s per N), r = -0.99; the legs' estimate of G against the
+    # contact force r = 0.999 (fore-aft, sideways).
+    env = QuadrupedEnv()
+    controller = QuadrupedController(env.design_constants)
+    model, data = env.unwrapped.model, env.unwrapped.data
+    feet = [model.geom(f"foot_{leg}").id for leg in range(1, 5)]
+    obs, _ = env.reset(seed=0, options={"command": [1.0, 0.5]})
+    controller.reset()
+    force6, velocity6 = np.zeros(6), np.zeros(6)
+    forces, velocities, estimates = [], [], []
+    for step in range(600):
+        obs, _, _, _, info = env.step(controller.act(obs))
+        if step < 200:
+            continue
+        o = np.asarray(obs, dtype=np.float64)
+        rot = pitch_roll_rotation(o[controller.obs_index["pitch"]], o[controller.obs_index["roll"]])
+        c, s = np.cos(info["yaw"]), np.sin(info["yaw"])
+        to_world = np.array([[c, -s], [s, c]])
+        for j in range(data.ncon):
+            contact = data.contact[j]
+            if contact.geom2 not in feet or controller._contact_time[feet.index(contact.geom2)] < 0.035:
+                continue
+            leg = feet.index(contact.geom2)
+            mujoco.mj_contactForce(model, data, j, force6)
+            world = force6[:3] @ contact.frame.reshape(3, 3)  # on the foot (geom2), world frame
+            mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_GEOM, contact.geom2, velocity6, 0)
+            point = velocity6[3:] + np.cross(velocity6[:3], contact.pos - data.geom_xpos[contact.geom2])
+            forces.append(world[:2])
+            velocities.append(point[:2])
+            estimates.append(to_world @ controller._leg_ground_force(o, rot, leg)[:2])
+    forces, velocities, estimates = map(np.asarray, (forces, velocities, estimates))
+    assert len(forces) > 300
+    for axis in (0, 1):
+        slope = np.polyfit(forces[:, axis], velocities[:, axis], 1)[0]
+        assert -slope == pytest.approx(controller.params["foot_creep"], rel=0.1)
+        assert np.corrcoef(forces[:, axis], estimates[:, axis])[0, 1] > 0.99
+    with pytest.raises(ValueError, match="foot_creep"):
+        QuadrupedController(env.design_constants, foot_creep=-1e-3)
+
+
 def test_heading_estimate_without_a_gyro_follows_the_heading():
     # QuadTrot-v0 has no yaw sensor. At (1.25, -0.5) m/s over 10 s, the estimate minus the true
     # heading change, measured (seeds 0 / 1): -0.21 / -0.28 deg; with heading_estimator="stance" (the
@@ -324,8 +370,8 @@ def test_heading_estimate_without_a_gyro_follows_the_heading():
     assert abs(heading_change_deg(trace)) < 0.5
     with pytest.raises(ValueError, match="heading_estimator"):
         QuadrupedController(env.design_constants, heading_estimator="gyro")
-    with pytest.raises(ValueError, match="heading_settle_time"):
-        QuadrupedController(env.design_constants, heading_settle_time=-0.01)
+    with pytest.raises(ValueError, match="heading_settle_fraction"):
+        QuadrupedController(env.design_constants, heading_settle_fraction=-0.1)
 
 
 @pytest.mark.parametrize("rate", [0.5, -0.3])

@@ -51,18 +51,19 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
   comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else (the 45-entry
   observation of ``QuadTrot-v0`` has no yaw sensor) from the stance kinematics and, in flight,
   the angular momentum (``heading_estimator="settled"``, see ``_update_heading``): the turn of
-  the feet that have been on the ground for ``heading_settle_time`` (35 ms: a landing foot
-  slides for ~25 ms), and in flight the yaw rate that keeps the angular momentum about the
-  vertical as the legs swing, held while a landing foot settles. Heading change over 60 s on
-  the 25-cell grid (forward 0-1.5 m/s x sideways +-0.5 m/s, seed 0,
-  ``reports/quadruped/heading.md``): under 2 deg in 23 cells, at most 2.67 deg (at (1.0, 0.5)
-  m/s; 2.59 at (1.0, -0.5)); with the estimate used before (the line between the support
-  pair's feet in states 2-3, held otherwise: ``heading_estimator="stance"``, still the pace's
-  and the bound's) 14 cells were over 2 deg, at most 5.42 deg; with the gyro 0.32 deg. What the
-  kinematics cannot see: the yaw impulse of a landing (the body turns ~0.006 deg per landing
-  more than the held rate says) and the feet's creep of a few mm/s under load, which makes the
-  momentum taken into a flight measured low; both grow with the product of the forward and
-  sideways speeds. (The servo used before held the antisymmetric sideways hip angle of the pair
+  the feet that have been on the ground for ``heading_settle_fraction`` (0.19) of the last
+  stance time (a landing foot slides first), less the turn that is the feet's own creep under
+  their ground forces (``foot_creep``, see ``_foot_creep_turn``), and in flight the yaw rate
+  that keeps the angular momentum about the vertical as the legs swing, held while a landing
+  foot settles. Heading change over 60 s on the 25-cell grid (forward 0-1.5 m/s x sideways
+  +-0.5 m/s, seed 0): see ``reports/quadruped/heading.md``; with a fixed 35 ms settling time and
+  no creep model (the estimate of the previous release) it was under 2 deg in 23 cells and at
+  most 2.67 deg (at (1.0, 0.5) m/s); with the estimate used before that (the line between the
+  support pair's feet in states 2-3, held otherwise: ``heading_estimator="stance"``, still the
+  pace's and the bound's) 14 cells were over 2 deg, at most 5.42 deg; with the gyro 0.32 deg.
+  What the kinematics still cannot see: the yaw impulse of a landing (held-rate window) and the
+  part of the feet's creep that is not linear in the estimated force (late in stance, as the
+  leg unloads). (The servo used before held the antisymmetric sideways hip angle of the pair
   at zero: a zero-splay reference that is not zero yaw when the legs land splayed, so with a
   sideways command the body turned steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
 * turning feed-forward (``turn_feedforward``): the recovery feet land rotated by half the
@@ -271,6 +272,7 @@ PAPER_OFF = {
     "heading_fore_aft": False,
     "roll_by_length": 0.0,
     "early_exchange": False,
+    "exchange_on_touchdown": False,
     "start_up_both_pairs": False,
     "roll_rocking": 0.0,
     "stride_velocity": False,
@@ -285,6 +287,9 @@ PAPER_OFF = {
 #: while speeding up is limited, and a stride mean varies far less than a step's (pace module text)
 STRIDE_BAND = 0.3
 
+#: the start-up hold (s) of "thrust A" from standing (module docstring), unless the gait sets its own
+START_UP_TIME = 0.12
+
 #: gait-dependent defaults of the gait keywords (a keyword left at ``None`` takes its gait's value
 #: here, else its PAPER_OFF value, which leaves the trot as it was); see the module docstring
 GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
@@ -295,6 +300,7 @@ GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
         "heading_fore_aft": True,
         "roll_by_length": 0.3,
         "early_exchange": True,
+        "start_up_time": 0.2,
     },
     "pace": {
         "start_up_both_pairs": True,
@@ -350,7 +356,7 @@ class QuadrupedController(Controller):
         lengthening_rate: float = 0.02,
         full_length_threshold: float = 0.004,
         initial_stance_time: float = 0.18,
-        start_up_time: float = 0.12,
+        start_up_time: float | None = None,
         loading_timeout: float = 0.05,
         compression_timeout: float = 0.25,
         pitch_rhythm: float | None = None,
@@ -359,6 +365,7 @@ class QuadrupedController(Controller):
         heading_fore_aft: bool | None = None,
         roll_by_length: float | None = None,
         early_exchange: bool | None = None,
+        exchange_on_touchdown: bool | None = None,
         start_up_both_pairs: bool | None = None,
         roll_rocking: float | None = None,
         stride_velocity: bool | None = None,
@@ -368,7 +375,8 @@ class QuadrupedController(Controller):
         stride_integral: float | None = None,
         thrust_velocity: bool | None = None,
         heading_estimator: str | None = None,
-        heading_settle_time: float = 0.035,
+        heading_settle_fraction: float = 0.19,
+        foot_creep: float = 1.6e-3,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -432,7 +440,12 @@ class QuadrupedController(Controller):
             "lengthening_rate": lengthening_rate,
             "full_length_threshold": full_length_threshold,
             "initial_stance_time": initial_stance_time,
-            "start_up_time": start_up_time,
+            # the start-up hold: the gait's value in GAIT_DEFAULTS (bound), else START_UP_TIME
+            "start_up_time": (
+                GAIT_DEFAULTS.get(self.gait, {}).get("start_up_time", START_UP_TIME)
+                if start_up_time is None
+                else start_up_time
+            ),
             "loading_timeout": loading_timeout,
             "compression_timeout": compression_timeout,
         }
@@ -456,6 +469,7 @@ class QuadrupedController(Controller):
             "heading_fore_aft": heading_fore_aft,
             "roll_by_length": roll_by_length,
             "early_exchange": early_exchange,
+            "exchange_on_touchdown": exchange_on_touchdown,
         }
         for name, value in bound_keywords.items():
             self.params[name] = GAIT_DEFAULTS.get(self.gait, {}).get(name, PAPER_OFF[name]) if value is None else value
@@ -483,10 +497,18 @@ class QuadrupedController(Controller):
             heading_estimator = "settled" if self.gait == "trot" else "stance"
         if heading_estimator not in ("settled", "stance"):
             raise ValueError(f"heading_estimator must be 'settled' or 'stance', got {heading_estimator!r}")
-        if not 0 <= heading_settle_time < math.inf:
-            raise ValueError(f"heading_settle_time must be finite and >= 0 (s), got {heading_settle_time}")
+        if not 0 <= heading_settle_fraction < math.inf:
+            raise ValueError(
+                f"heading_settle_fraction must be finite and >= 0 (of the stance time), got {heading_settle_fraction}"
+            )
         self.params["heading_estimator"] = heading_estimator
-        self.params["heading_settle_time"] = float(heading_settle_time)
+        self.params["heading_settle_fraction"] = float(heading_settle_fraction)
+        if not 0 <= foot_creep < math.inf:
+            raise ValueError(f"foot_creep must be finite and >= 0 (m/s per N; 0: off), got {foot_creep}")
+        self.params["foot_creep"] = float(foot_creep)
+        # the air spring's force law (model constants), for the feet's ground forces (_foot_creep_turn)
+        self._spring_coefficients = tuple(float(v) for v in c["spring_coefficients"])
+        self._spring_ref = float(c["spring_ref"])
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -528,9 +550,11 @@ class QuadrupedController(Controller):
         self._contact_time = np.zeros(4)  # how long each foot has been on the ground (heading estimate)
         self._prev_mass_points: np.ndarray | None = None  # the legs' mass points one step before
         self._yaw_momentum: float | None = None  # angular momentum about the vertical, last measured
+        self._applied_hip_torques: np.ndarray | None = None  # (4, 2) the last command's hip torques (N m)
         #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
         self.pair_stance_time = [self.stance_time, self.stance_time]
         self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
+        self._recovery_airborne = False  # the recovery pair has left the ground since the exchange
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -557,13 +581,21 @@ class QuadrupedController(Controller):
         two of them turns by minus the body's yaw ("settled", the trot's default):
 
         * *stance*: in every step in which at least two feet have been on the ground for
-          ``heading_settle_time`` (0.035 s, 7 steps; the support pair, or all four feet in a
-          double support), the rate is minus the rotation of those feet (a least-squares rigid
-          turn about their centroid; for two feet, the turn of the line between them). A foot
-          slides for ~25 ms after it lands: summed over the 70 landings of 20 s at (1.25, -0.5)
-          m/s, the line turns 2.2, 1.0, 0.45, 0.23, 0.09, 0.02 deg in the first six steps after
-          touchdown, so measured from touchdown the stance steps alone made a heading error of
-          -3.9 deg in those 20 s, from the 7th step on +0.05 deg;
+          ``heading_settle_fraction`` (0.19) of the last stance time ``T_s`` (46 ms at 1.0 m/s,
+          41 ms at 1.5 m/s; the support pair, or all four feet in a double support), the rate is
+          minus the rotation of those feet (a least-squares rigid turn about their centroid;
+          for two feet, the turn of the line between them), plus the turn of the feet's own
+          creep (``foot_creep``, :meth:`_foot_creep_turn`). A foot slides after it lands:
+          summed over the 70 landings of 20 s at (1.25, -0.5) m/s, the line turns 2.2, 1.0,
+          0.45, 0.23, 0.09, 0.02 deg in the first six steps after touchdown. Loaded, the feet
+          still creep (24 / 18 mm/s mean fore-aft / sideways at (1.0, 0.5) m/s), most in
+          compression, 45-90 ms after touchdown: at (1.0, 0.5) m/s, 20 s, that creep turned the
+          support line by 0.6 deg; the creep model takes out 0.5 of it. A fixed settling time
+          was right at one speed only (heading change over 20 s with the creep model at
+          (1.0, +-0.5) / (1.5, +-0.5) m/s: 35 ms -0.90, +0.83 / -0.83, +0.87 deg; 45 ms
+          -0.10, +0.11 / +0.49, -0.48; 50 ms +0.33, -0.49 / +1.21, -1.27), the best one scaling
+          with ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s); over 60 s, seed 1, at (1.5, 0.5)
+          m/s: 45 ms 2.26 deg, 0.19 T_s 1.40 deg;
         * *flight* (no foot down): the angular momentum about the vertical is conserved,
           ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs'
           swing (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from
@@ -625,7 +657,9 @@ class QuadrupedController(Controller):
                 B -= e[2] * inertia[2] * q * math.sin(roll) / math.cos(roll)
                 momentum = (A, B)
             self._prev_mass_points = points
-            settled = contact & self._prev_contact & (self._contact_time >= self.params["heading_settle_time"] - 1e-9)
+            # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
+            settle_time = self.params["heading_settle_fraction"] * self.stance_time
+            settled = contact & self._prev_contact & (self._contact_time >= settle_time - 1e-9)
             if self._prev_feet is not None and settled.sum() >= 2:
                 before = self._prev_feet[settled, :2] - self._prev_feet[settled, :2].mean(axis=0)
                 now = feet[settled, :2] - feet[settled, :2].mean(axis=0)
@@ -634,6 +668,10 @@ class QuadrupedController(Controller):
                     float((before[:, 0] * now[:, 1] - before[:, 1] * now[:, 0]).sum()), float((before * now).sum())
                 )
                 self.yaw_rate = -turn / dt
+                if self.params["foot_creep"] > 0 and self._applied_hip_torques is not None:
+                    # the feet creep under their tangential load: the part of the turn that is
+                    # theirs, not the body's (see _foot_creep_turn)
+                    self.yaw_rate += self._foot_creep_turn(o, rot, settled, now)
                 if momentum is not None:
                     self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
             elif not contact.any() and momentum is not None and self._yaw_momentum is not None:
@@ -844,7 +882,48 @@ class QuadrupedController(Controller):
         ctrl[0::3] = tau_x
         ctrl[1::3] = tau_y
         ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
-        return self.ctrl_to_action(ctrl)
+        action = self.ctrl_to_action(ctrl)
+        # the hip torques this command applies until the next step (heading estimate, foot creep)
+        mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
+        self._applied_hip_torques = (mid + half * action).reshape(4, 3)[:, :2]
+        return action
+
+    def _foot_creep_turn(self, o: np.ndarray, rot: np.ndarray, feet: np.ndarray, rho: np.ndarray) -> float:
+        """The turn rate (rad/s) of the ``feet`` (a mask) about their centroid that is their creep,
+        not the body's yaw (addition, heading estimate without a gyro; ``foot_creep``).
+
+        A foot on the ground is not fixed: under a tangential ground force ``G`` it creeps at
+        ``v = -foot_creep G`` (the model's friction is a soft constraint; measured on the trot at
+        (1.0, 0.5) m/s, feet down for 35 ms or more: 24 / 18 mm/s mean fore-aft / sideways, linear
+        in the force with slope 1.65 / 1.58 mm/s per N, r = 0.99; ``tests/test_quadruped.py``
+        checks it). ``G`` from :meth:`_leg_ground_force`; ``rho``: the feet's positions about
+        their centroid (heading frame)."""
+        creep = self.params["foot_creep"]
+        cross = square = 0.0
+        for k, leg in enumerate(np.flatnonzero(feet)):
+            force = self._leg_ground_force(o, rot, int(leg))
+            cross -= creep * (rho[k, 0] * force[1] - rho[k, 1] * force[0])
+            square += rho[k, 0] ** 2 + rho[k, 1] ** 2
+        return cross / square if square > 0 else 0.0
+
+    def _leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> np.ndarray:
+        """The ground's force on the foot of ``leg`` (N, heading frame), the leg taken as a massless
+        strut: ``J^T G = -(tau_x, tau_y, F_s)``, ``J`` the foot's Jacobian in the hip angles and the
+        leg length, ``tau`` the hip torques of the last command, ``F_s`` the air spring's force at
+        its measured length (the machine measured the spring pressure). Against the simulator's
+        contact forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways, 0.994 vertical."""
+        hx, hy = float(o[self._legs["hip_x"]][leg]), float(o[self._legs["hip_y"]][leg])
+        rl = float(o[self._legs["leg_length"]][leg])
+        a, b, c = self._spring_coefficients
+        x = self._stroke - float(o[self._legs["spring_length"]][leg]) - self._spring_ref
+        spring = a * x + b * x * x + c * x * x * x
+        tau_x, tau_y = self._applied_hip_torques[leg]
+        sx, cx, sy, cy = math.sin(hx), math.cos(hx), math.sin(hy), math.cos(hy)
+        # columns: d foot / d (hip_x, hip_y, r), foot = r (cos hy sin hx, sin hy, -cos hy cos hx)
+        jac = np.array(
+            [[rl * cx * cy, -rl * sx * sy, sx * cy], [0.0, rl * cy, sy], [rl * sx * cy, rl * cx * sy, -cx * cy]]
+        )
+        return rot @ np.linalg.solve(jac.T, -np.array([tau_x, tau_y, spring]))
 
     def _rhythmic_pitch_servo(self, pitch: float, pitch_rate: float) -> float:
         """Eq. (5) about a rhythmic reference (addition, bound; ``pitch_rhythm`` = w_b rad/s, 0 gives
@@ -898,6 +977,11 @@ class QuadrupedController(Controller):
         recovery = list(self.recovery_pair)
         phase = (self.state - 1) % 5 + 1
         compression = self._stroke - rs[support]
+        if p["exchange_on_touchdown"] and not contact[recovery].any():
+            # (addition, bound) early_exchange on a touchdown of the recovery pair only, not while
+            # the pair that just left is still on the ground: with all four feet down, the state
+            # test of contact cycled Table I through both stances within a few steps
+            self._recovery_airborne = True
         offset = 0 if self.state <= 5 else 5
         # Safeguard (not in Table I): if a sensor event never comes (e.g. a light, late
         # landing after a sudden command change leaves the springs unloaded), move on after
@@ -916,11 +1000,14 @@ class QuadrupedController(Controller):
             # (addition, bound) the recovery pair landing during thrust ends the thrust: a pitched
             # body puts the other pair on the ground before this one has left it
             early = p["early_exchange"] and not self._starting and bool(contact[recovery].any())
+            if p["exchange_on_touchdown"] and not self._recovery_airborne:
+                early = False  # (addition, bound) only a landing of the recovery pair, see above
             if ready and (compression.mean() < p["full_length_threshold"] or early):
                 self._starting = False
                 self._enter(offset + 4)  # "air springs near full length"
         elif phase == 4:
-            if not contact[support].any() or (p["early_exchange"] and contact[recovery].any()):
+            landed = contact[recovery].any() and (self._recovery_airborne or not p["exchange_on_touchdown"])
+            if not contact[support].any() or (p["early_exchange"] and landed):
                 self._enter(offset + 5)  # "not touching ground" (or, early_exchange, the other pair down)
                 self._liftoff_time = self._time
                 # stance over: record T_s and the forward stance average (eqs. (3)-(4))
@@ -979,3 +1066,4 @@ class QuadrupedController(Controller):
                 self.touchdown_roll = self._roll
                 self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
+                self._recovery_airborne = False  # the new recovery pair: the one that just left
