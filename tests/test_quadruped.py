@@ -300,9 +300,10 @@ def test_default_spaces_stay_and_turning_adds_the_yaw_axis():
 @pytest.mark.parametrize(("turning", "limit"), [(False, 0.5), (True, 0.5)])
 def test_expert_holds_its_heading_going_diagonally(turning, limit):
     # before: -1.5 deg/s at (1.5, 0.5), -15 deg in 10 s. Measured (10 s, seeds 0 / 1): QuadTrot-v0
-    # (heading from the settled stance feet and, in flight, the angular momentum) +0.03 / +0.19 deg
-    # (the support pair's line in states 2-3, held otherwise, as before: -0.80 / -0.68 deg);
-    # turning=True (rate gyro) +0.13 deg. Over 60 s and the whole grid: reports/quadruped/heading.md
+    # (heading from the settled stance feet less their creep and, in flight, the angular momentum)
+    # +0.07 / +0.20 deg (the support pair's line in states 2-3, held otherwise, as before: -0.80 /
+    # -0.68 deg); turning=True (rate gyro) +0.13 / +0.13 deg; speed error at most 0.037 m/s.
+    # Over 60 s and the whole grid: reports/quadruped/heading.md
     command = [1.5, 0.5, 0.0] if turning else [1.5, 0.5]
     trace = step_response(command, None, 10.0, 10.0, turning=turning, seed=1)
     assert not trace.terminated, trace.termination_reason
@@ -345,7 +346,7 @@ def test_foot_creep_of_the_heading_estimate_is_the_models():
             point = velocity6[3:] + np.cross(velocity6[:3], contact.pos - data.geom_xpos[contact.geom2])
             forces.append(world[:2])
             velocities.append(point[:2])
-            estimates.append(to_world @ controller._leg_ground_force(o, rot, leg)[:2])
+            estimates.append(to_world @ np.asarray(controller._leg_ground_force(o, rot, leg)))
     forces, velocities, estimates = map(np.asarray, (forces, velocities, estimates))
     assert len(forces) > 300
     for axis in (0, 1):
@@ -358,15 +359,16 @@ def test_foot_creep_of_the_heading_estimate_is_the_models():
 
 def test_heading_estimate_without_a_gyro_follows_the_heading():
     # QuadTrot-v0 has no yaw sensor. At (1.25, -0.5) m/s over 10 s, the estimate minus the true
-    # heading change, measured (seeds 0 / 1): -0.21 / -0.28 deg; with heading_estimator="stance" (the
-    # estimate used before) -0.80 / -0.83 deg; the heading itself changed +0.13 / +0.22 deg
-    # (+0.76 / +0.77 before)
+    # heading change, measured (seeds 0 / 1): +0.14 / +0.09 deg; without the creep model
+    # (foot_creep=0) +0.34 / +0.36, and with a fixed 35 ms settling time too -0.21 / -0.26; with
+    # heading_estimator="stance" (the estimate used before) -0.80 / -0.83 deg. The heading itself
+    # changed -0.22 / -0.18 deg (+0.76 / +0.77 with "stance")
     env = QuadrupedEnv()
     controller = QuadrupedController(env.design_constants)
     assert controller.params["heading_estimator"] == "settled"
     trace = run_episode(env, controller, seed=0, options={"command": [1.25, -0.5]}, max_steps=round(10.0 / env.dt))
     assert not trace.terminated, trace.termination_reason
-    assert abs(np.degrees(controller.heading) - heading_change_deg(trace)) < 0.45
+    assert abs(np.degrees(controller.heading) - heading_change_deg(trace)) < 0.3
     assert abs(heading_change_deg(trace)) < 0.5
     with pytest.raises(ValueError, match="heading_estimator"):
         QuadrupedController(env.design_constants, heading_estimator="gyro")

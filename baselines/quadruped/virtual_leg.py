@@ -906,12 +906,14 @@ class QuadrupedController(Controller):
             square += rho[k, 0] ** 2 + rho[k, 1] ** 2
         return cross / square if square > 0 else 0.0
 
-    def _leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> np.ndarray:
-        """The ground's force on the foot of ``leg`` (N, heading frame), the leg taken as a massless
-        strut: ``J^T G = -(tau_x, tau_y, F_s)``, ``J`` the foot's Jacobian in the hip angles and the
-        leg length, ``tau`` the hip torques of the last command, ``F_s`` the air spring's force at
-        its measured length (the machine measured the spring pressure). Against the simulator's
-        contact forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways, 0.994 vertical."""
+    def _leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> tuple[float, float]:
+        """The ground's horizontal force on the foot of ``leg`` (N, heading frame), the leg taken as
+        a massless strut: ``J^T G = -(tau_x, tau_y, F_s)``, ``J`` the foot's Jacobian in the hip
+        angles and the leg length, ``tau`` the hip torques of the last command, ``F_s`` the air
+        spring's force at its measured length (the machine measured the spring pressure). The
+        columns of ``J`` are orthogonal (``r e_x``, ``r e_y``, ``u``, with ``|e_x| = cos hy``), so
+        ``G = -tau_x / (r cos^2 hy) e_x - tau_y / r e_y - F_s u``. Against the simulator's contact
+        forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways."""
         hx, hy = float(o[self._legs["hip_x"]][leg]), float(o[self._legs["hip_y"]][leg])
         rl = float(o[self._legs["leg_length"]][leg])
         a, b, c = self._spring_coefficients
@@ -919,11 +921,18 @@ class QuadrupedController(Controller):
         spring = a * x + b * x * x + c * x * x * x
         tau_x, tau_y = self._applied_hip_torques[leg]
         sx, cx, sy, cy = math.sin(hx), math.cos(hx), math.sin(hy), math.cos(hy)
-        # columns: d foot / d (hip_x, hip_y, r), foot = r (cos hy sin hx, sin hy, -cos hy cos hx)
-        jac = np.array(
-            [[rl * cx * cy, -rl * sx * sy, sx * cy], [0.0, rl * cy, sy], [rl * sx * cy, rl * cx * sy, -cx * cy]]
+        # foot = r u, u = (cos hy sin hx, sin hy, -cos hy cos hx); e_x = du/d hx, e_y = du/d hy
+        g_x = -tau_x / (rl * cy * cy)
+        g_y = -tau_y / rl
+        force = (
+            g_x * cx * cy - g_y * sx * sy - spring * sx * cy,
+            g_y * cy - spring * sy,
+            g_x * sx * cy + g_y * cx * sy + spring * cx * cy,
         )
-        return rot @ np.linalg.solve(jac.T, -np.array([tau_x, tau_y, spring]))
+        return (
+            rot[0, 0] * force[0] + rot[0, 1] * force[1] + rot[0, 2] * force[2],
+            rot[1, 0] * force[0] + rot[1, 1] * force[1] + rot[1, 2] * force[2],
+        )
 
     def _rhythmic_pitch_servo(self, pitch: float, pitch_rate: float) -> float:
         """Eq. (5) about a rhythmic reference (addition, bound; ``pitch_rhythm`` = w_b rad/s, 0 gives
