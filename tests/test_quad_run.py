@@ -193,3 +193,31 @@ def test_gait_choice_controller_refuses_bad_keywords_and_other_envs():
         GaitChoiceController(constants, gait_kwargs={"gallop": {}})
     with pytest.raises(ValueError, match="gait_pairs"):
         GaitChoiceController(gym.make("QuadTrot-v0").unwrapped.design_constants)
+
+
+def test_cheapest_schedule_follows_the_chosen_cost_and_positive_work_is_measured():
+    # rows of the cost report: the schedule follows the cheaper gait per speed under either cost
+    from baselines.quadruped.cost_of_transport import cheapest_schedule, measure_one
+
+    def row(gait, speed, cot, positive):
+        return {
+            "gait": gait,
+            "speed": speed,
+            "runs": True,
+            "cost_of_transport": cot,
+            "positive_cost_of_transport": positive,
+        }
+
+    rows = [
+        row("trot", 0.5, 1.0, 0.6),
+        row("pace", 0.5, 1.5, 0.9),
+        row("trot", 1.0, 1.2, 0.9),
+        row("pace", 1.0, 1.4, 0.7),
+    ]
+    assert cheapest_schedule(rows)[1] == [("trot", 0.0)]
+    assert cheapest_schedule(rows, key="positive_cost_of_transport")[1] == [("trot", 0.0), ("pace", 0.75)]
+    # a short trot: the positive work is a part of the |work| the suite's cost of transport counts
+    # (measured, 0.5 m/s, 3 s from 1 s, seed 0: 0.48 of it; the bound at 1.0 m/s 0.39)
+    run = measure_one("trot", 0.5, 0, 3.0, 1.0)
+    share = run["positive_cost_of_transport"] / run["cost_of_transport"]
+    assert 0.3 < share < 0.7

@@ -112,6 +112,9 @@ def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: floa
         out["pitch_rms_deg"] = metrics["pitch_rms_deg"]
         out["roll_rms_deg"] = metrics["roll_rms_deg"]
         out["work_shares"] = work_shares(part, gear)
+        out["positive_cost_of_transport"] = positive_work(part, gear) / (
+            part.mass * part.gravity * abs(metrics["distance"])
+        )
     return out
 
 
@@ -134,6 +137,21 @@ def work_shares(trace: Trace, gear: np.ndarray) -> dict[str, float]:
         out[group] = float(np.abs(force[:, k::3] * np.diff(obs[:, columns], axis=0)).sum())
     total = sum(out.values())
     return {g: w / total for g, w in out.items()} if total > 0 else out
+
+
+def positive_work(trace: Trace, gear: np.ndarray) -> float:
+    """The actuators' positive work over the trace (J): the step sum of ``max(F dl, 0)`` with the
+    force and joint change of :func:`work_shares`. Not the suite's cost of transport (which counts
+    ``|F dl|``, negative work too): the report shows the ranking of the gaits under this one as
+    well, since the two common definitions of mechanical cost differ in it."""
+    names = list(trace.constants["observation_names"])
+    obs = np.vstack((trace.initial_obs, trace.obs))
+    force = trace.actuator_force * gear
+    total = 0.0
+    for k, entry in enumerate(WORK_GROUPS.values()):
+        columns = [names.index(f"{entry}_{leg}") for leg in range(1, 5)]
+        total += float(np.maximum(force[:, k::3] * np.diff(obs[:, columns], axis=0), 0.0).sum())
+    return total
 
 
 def _measure_args(args: tuple) -> dict[str, Any]:
@@ -172,6 +190,9 @@ def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 "mean_speed": mean_speed,
                 "cost_of_transport": cot,
                 "cot_spread": float(np.ptp([r["cost_of_transport"] for r in group])),
+                "positive_cost_of_transport": float(
+                    np.mean([r.get("positive_cost_of_transport", np.nan) for r in group])
+                ),
                 "work_per_distance": float(np.mean([r["work_per_distance"] for r in group])),
                 "work_shares": {
                     g: float(np.mean([r["work_shares"][g] for r in group if "work_shares" in r] or [np.nan]))
@@ -184,7 +205,9 @@ def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def cheapest_schedule(rows: list[dict[str, Any]]) -> tuple[list[tuple[float, str]], list[tuple[str, float]]]:
+def cheapest_schedule(
+    rows: list[dict[str, Any]], key: str = "cost_of_transport"
+) -> tuple[list[tuple[float, str]], list[tuple[str, float]]]:
     """The cheapest running gait at each measured speed, and the schedule that follows:
     ``[(gait, from_speed), ...]`` with the first gait from 0 and each switch speed halfway
     between the last speed of one gait and the first of the next (the form of
@@ -195,7 +218,7 @@ def cheapest_schedule(rows: list[dict[str, Any]]) -> tuple[list[tuple[float, str
     for s in speeds:
         running = [r for r in rows if r["speed"] == s and r["runs"]]
         if running:
-            best.append((s, min(running, key=lambda r: r["cost_of_transport"])["gait"]))
+            best.append((s, min(running, key=lambda r: r[key])["gait"]))
     # merge runs of one gait, dropping one-speed islands inside another gait's stretch
     segments: list[list] = []
     for s, g in best:
@@ -316,6 +339,14 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
             f"Schedule that follows (gait from speed, switch halfway between the measured speeds): `({sched})` "
             "(compare `legged_envs.quadruped.QUAD_RUN_GAIT_SCHEDULE`).",
         ]
+        positive, _ = cheapest_schedule(rows, key="positive_cost_of_transport")
+        lines += [
+            "",
+            "Counting the actuators' positive work only (`positive_work`, the other common definition of "
+            "mechanical cost; not the suite's): cheapest gait at each speed "
+            + ", ".join(f"{s:g} {g}" for s, g in positive)
+            + ("; the same ranking." if positive == best else "."),
+        ]
     else:
         lines.append("No gait runs at any measured speed.")
     lines += [
@@ -325,9 +356,10 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         "*Work shares*: the part of the actuator work done by the fore-aft hips, the sideways hips and the "
         "hydraulic leg actuators (`work_shares`; they add up to the work the cost of transport divides).",
         "",
-        "| gait | command (m/s) | runs | falls / seeds | mean speed (m/s) | CoT | CoT spread | work per metre (J/m) "
-        "| pitch rms (deg) | roll rms (deg) | work shares hip x / hip y / hydraulic (%) | note |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| gait | command (m/s) | runs | falls / seeds | mean speed (m/s) | CoT | CoT spread | CoT, positive work "
+        "| work per metre (J/m) | pitch rms (deg) | roll rms (deg) | work shares hip x / hip y / hydraulic (%) "
+        "| note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         note = ""
@@ -340,7 +372,8 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         shares = " / ".join(f"{100 * w[g]:.0f}" if np.isfinite(w.get(g, np.nan)) else "-" for g in WORK_GROUPS)
         lines.append(
             f"| {r['gait']} | {r['speed']:g} | {'yes' if r['runs'] else 'no'} | {r['falls']} / {r['seeds']} "
-            f"| {r['mean_speed']:.3f} | {r['cost_of_transport']:.3f} | {r['cot_spread']:.3f} | {jpm:.1f} "
+            f"| {r['mean_speed']:.3f} | {r['cost_of_transport']:.3f} | {r['cot_spread']:.3f} "
+            f"| {r['positive_cost_of_transport']:.3f} | {jpm:.1f} "
             f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {shares} | {note} |"
         )
     return "\n".join(lines) + "\n"
