@@ -55,7 +55,7 @@ PLOT_COMMAND = (
 PLOT_COMMANDS = {"pace": (0.5, 0.3), "bound": (0.7, 0.0)}
 #: variants of the paper-named additions that are off by default (keyword values)
 VARIANTS = {
-    "bound": ({"hip_rate_feedforward": True},),
+    "bound": ({"hip_rate_feedforward": True}, {"start_up_time": 0.12}),
     "pace": (
         {"roll_rocking": 0.1},
         {"stride_velocity": True},

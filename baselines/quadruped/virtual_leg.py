@@ -73,7 +73,8 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
 * a slow per-step integral of the speed error added to the foot target (``k_i``; 0 recovers
   eqs. (3)-(4)), which removes the steady speed error the paper reports;
 * a start-up from standing: the first state is "thrust A" (A extends, B shortens), held at
-  least ``start_up_time`` (0.12 s), after which the cycle of Table I runs;
+  least ``start_up_time`` (0.12 s; the bound's 0.2 s, see below), after which the cycle of Table I
+  runs;
 * time-outs of the loading and compression states (``loading_timeout``,
   ``compression_timeout``) for a sensor event that never comes.
 
@@ -181,7 +182,8 @@ off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_p
 (:data:`GAIT_TUNING`; the trot's 300, 30). Measured on 20 s runs at 0.5, 0.7, 0.9, 1.0, 1.2 m/s
 (seeds 0-3 unless said; the 60 s figures are in ``reports/quadruped/bound.md``): with the defaults
 16 of 20 runs lasted 20 s (mean 17.4 s), the paper's controller alone none (mean 2.6 s). Where a
-figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s):
+figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s). (These figures were
+taken with the start-up hold of 0.12 s, before ``start_up_time`` below.):
 
 * ``pitch_rhythm`` (rad/s; bound: 4) -- the attitude servo that lets the rhythmic pitch happen:
   eq. (5) about a reference that takes the pitch rate of each stance from ``s w_b`` to ``-s w_b``
@@ -222,15 +224,41 @@ figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s):
 * ``hip_rate_feedforward`` (bound: off) -- the recovery hip servo's damping acts on the rate of the
   error rather than the hip rate, so the foot target, fixed in the heading frame, is tracked as
   the body pitches in flight: measured worse, so off (3 of 20 runs lasted 20 s with it, 16 of 20
-  without).
+  without);
+* ``start_up_time`` (s; bound: 0.2, the trot and the pace :data:`START_UP_TIME` 0.12; the paper: 0)
+  -- the start-up from standing holds "thrust A" (the front pair extends to ``L3``, the rear pair
+  shortens) this long before the cycle of Table I runs. Runs of 60 s at 0.5-1.2 m/s: seeds 0-2,
+  13 of 15 lasted 60 s against 12 of 15 at 0.12 s; seeds 3-5, 14 of 15 against 9 of 15; every fall
+  in the first 10 s at 0.12 s (2.8-6.2 s, 5 of the 30 runs) is gone. Not a smoother start: the first
+  flight is as long as before or longer (0.36 against 0.25 s at 1.2 m/s) and the value is not a
+  plateau (0.5 and 1.2 m/s, seeds 0-5, 30 s: 11 of 12 at 0.2 s, 10 at 0.12, 8 at 0.16, 9 at 0.25,
+  8 at 0.3, 2 at 0.06).
 
-What is left (``reports/quadruped/bound.md``: 12 of 15 runs of 60 s at 0.5-1.2 m/s; the steady
-stride speed error of the survivors at most 0.026 m/s; pitch amplitude 8.5 deg per stride, the
-trot's 0.5-0.9 deg): the falls (at 0.5 and 1.2 m/s) come within a stride, not from a pitch
-oscillation that grows stride by stride: after an irregular exchange a flight of 0.2-0.4 s
-(median 45 ms) carries the body past 0.6 rad of pitch, and the hips' range leaves no sweep to
-catch it. The hips carry 10-50 N m of the 155-220 N m pitch moment of the legs' axial forces
-(mean in stance); the rest is the pitching.
+Tried for the falls and dropped (0.5 and 1.2 m/s, seeds 0-5, 30 s, "the hard set", where the
+defaults of the time gave 10 of 12): ``command_slew`` (the pace's keyword; 60 s grid, seeds 0-2:
+12 of 15 at 0.2 m/s^2, 10 at 0.5, 7 at 1.0, 9 at 2.0; the slewed command starts from standing, so
+the bound runs below its 0.5 m/s range for the first seconds; 3 of 12 at 0.1 on the hard set);
+``start_up_both_pairs`` 4 of 12; ``pitch_torque_limit`` 80: 7, 130: 9; ``pitch_rhythm`` 3.5: 7,
+4.5: 10, 5: 8; ``k_v_pitch`` 30: 2; at 0.5 m/s, seeds 0-5, 60 s (with the 0.2 s hold: 3 of 6):
+``k_x`` 0.03: 2, 0.08: 4, ``k_i`` 0.01: 5 (13 of 15 on the grid, falls moved to 0.5 and 0.7 m/s),
+``L3`` 0.464 or 0.476: none. Guards of the exchange and the flight, each worse: the early exchange
+only on a landing of the recovery pair (not while the pair that just left is still down, which can
+cycle Table I through both stances in a few steps): 10 of 12 either way, 11 of 15 on the grid (12
+without); a thrust shortened after a long flight (``L3`` less 0.3-1.0 m per s of flight over 60
+ms): 1 of 4 runs that fell lasted, as without; the landing legs reaching further in a long flight
+(0.3-1.0 m/s over 60 ms): 0 of 12; the flight time in the pitch reference clipped to 60 ms: 6 of
+12; the reference's peak capped (0.2-0.25 rad, lowering ``w_b`` after a long flight): 0 of 12.
+
+What is left (``reports/quadruped/bound.md``: 13 of 15 runs of 60 s at 0.5-1.2 m/s, the falls at
+0.5 m/s after 20-41 s; the steady stride speed error of the survivors within 0.05 m/s; pitch
+amplitude about 8.5 deg per stride, the trot's 0.5-0.9 deg): the falls come within a stride, not
+from a pitch oscillation that grows stride by stride, but they end a regime of long flights: the
+normal bound flies 40-45 ms (median) at a height of 0.57 m; now and then (the first flight after
+the start-up, 0.22-0.37 s in every run looked at, and at 0.5 m/s again for seconds at a time:
+13-20.8 s at seed 1) the flights last 0.15-0.36 s with apexes of 0.63-0.82 m, and in one of them
+a lift-off pitch rate of the usual 1-3 rad/s carries the body past 0.6 rad before the other pair
+lands, the hips' range leaving no sweep to catch it. The hips carry 10-50 N m of the 155-220 N m
+pitch moment of the legs' axial forces (mean in stance); the rest is the pitching.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
@@ -272,7 +300,6 @@ PAPER_OFF = {
     "heading_fore_aft": False,
     "roll_by_length": 0.0,
     "early_exchange": False,
-    "exchange_on_touchdown": False,
     "start_up_both_pairs": False,
     "roll_rocking": 0.0,
     "stride_velocity": False,
@@ -365,7 +392,6 @@ class QuadrupedController(Controller):
         heading_fore_aft: bool | None = None,
         roll_by_length: float | None = None,
         early_exchange: bool | None = None,
-        exchange_on_touchdown: bool | None = None,
         start_up_both_pairs: bool | None = None,
         roll_rocking: float | None = None,
         stride_velocity: bool | None = None,
@@ -469,7 +495,6 @@ class QuadrupedController(Controller):
             "heading_fore_aft": heading_fore_aft,
             "roll_by_length": roll_by_length,
             "early_exchange": early_exchange,
-            "exchange_on_touchdown": exchange_on_touchdown,
         }
         for name, value in bound_keywords.items():
             self.params[name] = GAIT_DEFAULTS.get(self.gait, {}).get(name, PAPER_OFF[name]) if value is None else value
@@ -554,7 +579,6 @@ class QuadrupedController(Controller):
         #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
         self.pair_stance_time = [self.stance_time, self.stance_time]
         self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
-        self._recovery_airborne = False  # the recovery pair has left the ground since the exchange
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -986,11 +1010,6 @@ class QuadrupedController(Controller):
         recovery = list(self.recovery_pair)
         phase = (self.state - 1) % 5 + 1
         compression = self._stroke - rs[support]
-        if p["exchange_on_touchdown"] and not contact[recovery].any():
-            # (addition, bound) early_exchange on a touchdown of the recovery pair only, not while
-            # the pair that just left is still on the ground: with all four feet down, the state
-            # test of contact cycled Table I through both stances within a few steps
-            self._recovery_airborne = True
         offset = 0 if self.state <= 5 else 5
         # Safeguard (not in Table I): if a sensor event never comes (e.g. a light, late
         # landing after a sudden command change leaves the springs unloaded), move on after
@@ -1009,14 +1028,11 @@ class QuadrupedController(Controller):
             # (addition, bound) the recovery pair landing during thrust ends the thrust: a pitched
             # body puts the other pair on the ground before this one has left it
             early = p["early_exchange"] and not self._starting and bool(contact[recovery].any())
-            if p["exchange_on_touchdown"] and not self._recovery_airborne:
-                early = False  # (addition, bound) only a landing of the recovery pair, see above
             if ready and (compression.mean() < p["full_length_threshold"] or early):
                 self._starting = False
                 self._enter(offset + 4)  # "air springs near full length"
         elif phase == 4:
-            landed = contact[recovery].any() and (self._recovery_airborne or not p["exchange_on_touchdown"])
-            if not contact[support].any() or (p["early_exchange"] and landed):
+            if not contact[support].any() or (p["early_exchange"] and contact[recovery].any()):
                 self._enter(offset + 5)  # "not touching ground" (or, early_exchange, the other pair down)
                 self._liftoff_time = self._time
                 # stance over: record T_s and the forward stance average (eqs. (3)-(4))
@@ -1075,4 +1091,3 @@ class QuadrupedController(Controller):
                 self.touchdown_roll = self._roll
                 self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
-                self._recovery_airborne = False  # the new recovery pair: the one that just left
