@@ -112,7 +112,7 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   300 -> 750, ``k_v_roll`` 25 -> 62.5 N m/rad(/s) for the pace; the trot keeps its gains). At low
   forward speed with a sideways command the pace at the trot's gains is marginal: the sway grows to
   -0.75..+0.9 m/s, the forward speed wanders by +-0.3 m/s, strides alternate 0.5 / 0.6 s, and 11 of
-  the 12 runs of 60 s at (0-0.25, +-0.3) m/s fell (at 14-43 s); with 450 / 35, 9 of those 12 lasted
+  the 12 runs of 60 s at (0-0.25, +-0.3) m/s fell (at 14-43 s); with 450 / 37.5, 9 of those 12 lasted
   60 s, and the rocking is smaller (stride amplitude 7.3 -> 5.5 deg). With 1.5 (the value before),
   on the 60 s grid of the report (seeds 0-2): 1 of 45 runs fell (11 of 45 at the trot's gains), and
   the steady sideways error at +-0.3 m/s was 0.04-0.12 m/s (slower sideways than commanded), the
@@ -121,7 +121,8 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   1 of 9 fell and the worst error was 0.123 m/s (roll amplitude 5.5-7.1 deg); 1.75: 0.103; 2.5:
   0.010 (3.5-3.7 deg); seed 2: 3.0: 0.007 (3.0-3.2 deg); 4.0: 1 of 9 fell, the survivors' worst
   0.29 m/s (the damping, 100 N m s/rad acting every 5 ms on about 0.5 kg m^2 of roll inertia, nears
-  the discrete-time limit). 2.5 sits between the two ends;
+  the discrete-time limit). 2.5 sits between the two ends; with it, the report's 60 s grid (seeds
+  0-2): none of 45 runs fell, worst stride error 0.010 m/s, roll amplitude 3.5-3.7 deg;
 * ``stride_integral`` (m per m/s and stride; pace: 0.01) -- the speed integral added to the foot
   placement of eqs. (3)-(4) is updated once per whole stride (two steps, from a lift-off of pair A
   to the next) from the stride's mean velocity estimate, the error clipped to :data:`STRIDE_BAND`
@@ -133,8 +134,10 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   Measured on the hard cells (seed 0) at ``roll_gain_scale`` 2.0: worst error 0.057 -> 0.041 m/s
   without ``thrust_velocity``, 0.043 -> 0.024 with it (the 0.024 on the same cells of the 60 s
   grid, seeds 0-2, where none of the 45 runs fell and no error reached 0.025 m/s); at 1.5 it lost 2
-  of the 9 runs (0.005: 1 of 9); 0.02 was worse than 0.01 (0.060 m/s, seed 1); at 3.0 the stiffer
-  servo leaves it nothing to do (0.007 m/s with or without it, seed 2; see the report's ablation);
+  of the 9 runs (0.005: 1 of 9); 0.02 was worse than 0.01 (0.060 m/s, seed 1). With the stiffer
+  servo it does less: at 2.5 (the default) the hard cells' worst error without it was 0.012 m/s
+  (seed 0; with it at most 0.010 on the report's grid), at 3.0 0.007 m/s with or without it (seed
+  2; see also the report's ablation);
 * ``thrust_velocity`` (pace: on) -- the forward velocity of eq. (3) is the estimate averaged over
   the thrust phase of the latest support, as the sideways one already is (the trot's forward
   velocity is the whole-stance average). The forward speed changes within a pace stance by up to
@@ -143,7 +146,9 @@ figures, one addition switched off at a time, are in ``reports/quadruped/pace.md
   steps), between -0.5 and +0.8 m/s, stride error -0.04 to -0.08 m/s (-0.052 m/s in the report
   before; at ``roll_gain_scale`` 2.0 -0.057, -0.041 with ``stride_integral``). With it, no
   oscillation: 0.000-0.001 m/s at (0.25, 0) (60 s grid, seeds 0-2, ``roll_gain_scale`` 2.0); at 3.0
-  the hard cells' worst error 0.016 -> 0.007 m/s (seed 2). (The forward error of 0.03 m/s at
+  the hard cells' worst error 0.016 -> 0.007 m/s (seed 2); at 2.5 (the default), without it
+  (0.25, 0) misses the target again, -0.054 m/s (seed 0), with it at most 0.002 (the report's grid;
+  (0.25, 0) is not among the report's ablation commands). (The forward error of 0.03 m/s at
   0.75-1.0 m/s with a sideways command went with the stiffer roll servo: 0.004-0.008 at 2.0.)
 * ``roll_rocking`` (rad; pace: 0, off) -- the attitude servo that "lets the rhythmic roll happen":
   the desired roll of eq. (6) follows the rocking, from the roll at touchdown (support side down)
