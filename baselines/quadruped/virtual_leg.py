@@ -255,7 +255,7 @@ ms): 1 of 4 runs that fell lasted, as without; the landing legs reaching further
 12; the reference's peak capped (0.2-0.25 rad, lowering ``w_b`` after a long flight): 0 of 12.
 
 What is left (``reports/quadruped/bound.md``: 13 of 15 runs of 60 s at 0.5-1.2 m/s, the falls at
-0.5 m/s after 20-41 s; the steady stride speed error of the survivors within 0.05 m/s; pitch
+0.5 m/s at 20.8 and 40.5 s; the steady stride speed error of the survivors at most 0.018 m/s; pitch
 amplitude about 8.5 deg per stride, the trot's 0.5-0.9 deg): the falls come within a stride, not
 from a pitch oscillation that grows stride by stride, but they end a regime of long flights: the
 normal bound flies 40-45 ms (median) at a height of 0.57 m; now and then (the first flight after
