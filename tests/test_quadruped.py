@@ -155,9 +155,9 @@ def test_registered_env_and_expert():
 # --------------------------------------------------------------- closed loop
 @pytest.fixture(scope="module")
 def forward_run():
-    # measured (seed 0, 10 s): speed error over 5-10 s -0.005 m/s (y -0.001); pitch RMS 1.54 deg
-    # (max 2.62), roll RMS 0.15 deg (max 0.29); touchdown spread within a pair 3.9 ms (about one
-    # 5 ms control step), lift-off spread 0.4 ms; axial-force difference 10.7 N against 237 N (5 %);
+    # measured (seed 0, 10 s): speed error over 5-10 s +0.002 m/s (y -0.001); pitch RMS 1.54 deg
+    # (max 2.68), roll RMS 0.16 deg (max 0.30); touchdown spread within a pair 3.9 ms (about one
+    # 5 ms control step), lift-off spread 0.0 ms; axial-force difference 10.7 N against 234 N (5 %);
     # forward-velocity estimate minus truth, mean over 3-10 s: +0.026 m/s
     return evaluate_expert((1.0, 0.0), seconds=10.0, seed=0, settle=5.0, record=True)
 
@@ -213,8 +213,8 @@ def test_fsm_visits_states_in_order_and_both_pairs_alternate():
 
 def test_expert_tracks_lateral_command():
     # measured (seed 2, 10 s, command (0.5, 0.4)): survived; speed error over 5-10 s
-    # (-0.001, +0.008) m/s (+0.054 with the heading estimate used before, which let the body turn
-    # away from the command); pitch RMS 0.64 deg, roll RMS 1.36 deg
+    # (-0.002, +0.005) m/s (+0.054 with the heading estimate used before, which let the body turn
+    # away from the command); pitch RMS 0.63 deg, roll RMS 1.34 deg
     r = evaluate_expert((0.5, 0.4), seconds=10.0, seed=2, settle=5.0)
     assert r["survived"], r["termination_reason"]
     assert abs(r["speed_error"][0]) < 0.1 and abs(r["speed_error"][1]) < 0.12
@@ -388,8 +388,8 @@ def test_expert_follows_a_yaw_rate_step(rate):
 
 
 def test_sideways_step_overshoots_less_than_20_percent():
-    # (1, 0) -> (1, 0.5) at 3 s; step-by-step means of the sideways velocity: measured overshoot 6.6 %
-    # (seed 0; before: about 80 %), 7.7 % for seed 1
+    # (1, 0) -> (1, 0.5) at 3 s; step-by-step means of the sideways velocity: measured overshoot 7.4 %
+    # (seed 0; before: about 80 %), 7.1 % for seed 1; mean after 8 s 0.488 / 0.489 m/s
     trace = step_response([1.0, 0.0], [1.0, 0.5], 3.0, 10.0)
     assert not trace.terminated, trace.termination_reason
     assert 0.0 < overshoot(trace, 1, 0.5, 3.0) < 0.2
