@@ -478,6 +478,12 @@ def main(argv: list[str] | None = None) -> int:
         help="another gait schedule to run after the default (QUAD_RUN_GAIT_SCHEDULE), as gait:from_speed,... "
         "(repeatable)",
     )
+    parser.add_argument(
+        "--hysteresis",
+        type=float,
+        default=None,
+        help="gait_hysteresis (m/s) of the --schedule runs (default: QuadRunEnv's)",
+    )
     args = parser.parse_args(argv)
     if not (args.seconds > 2.0 and args.seeds >= 1):
         parser.error("--seconds must be > 2 and --seeds >= 1")
@@ -487,6 +493,8 @@ def main(argv: list[str] | None = None) -> int:
     sections = []
     for k, schedule in enumerate([None, *args.schedule]):
         env_kwargs = {} if schedule is None else {"gait_schedule": schedule}
+        if schedule is not None and args.hysteresis is not None:
+            env_kwargs["gait_hysteresis"] = args.hysteresis
         try:
             env = QuadRunEnv(**env_kwargs)
         except ValueError as error:
