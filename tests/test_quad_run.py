@@ -133,10 +133,10 @@ CHANGE_GAIT, CHANGE_SPEED = "pace", 0.6
 
 def test_expert_changes_gait_at_a_flight_and_back_without_falling():
     """Trot at 0.5 m/s, at 3 s the command 0.6 m/s asks for the pace, at 8 s 0.4 m/s the trot
-    again (schedule trot, then the pace from 0.55 m/s). Measured (seeds 0-2, the pace expert of
-    2026-12-18 08:10): each change 0.08-0.22 s after the command step, at a flight of the gait
-    left (state 5 or 10); largest |roll| in the second after the change 9.2-9.4 deg (to the pace)
-    and 5.1-5.9 deg (back to the trot); no fall. Bounds asserted: 1.0 s and 25 deg."""
+    again (schedule trot, then the pace from 0.55 m/s). Measured (seeds 0-2, the pace expert with
+    roll_gain_scale 2.5): each change 0.015-0.31 s after the command step, at a flight of the gait
+    left (state 5 or 10); largest |roll| in the second after the change 5.9-6.1 deg (to the pace)
+    and 4.8-5.0 deg (back to the trot); no fall. Bounds asserted: 1.0 s and 25 deg."""
     schedule = (("trot", 0.0), (CHANGE_GAIT, CHANGE_SPEED - 0.05))
     env = gym.make("QuadRun-v0", gait_schedule=schedule, max_episode_steps=2200)
     expert = baselines.make_expert(env)
