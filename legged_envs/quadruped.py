@@ -574,13 +574,13 @@ RUN_GAITS = ("trot", "pace", "bound")
 #: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport``
 #: (``reports/quadruped/cost_of_transport.md``: the cheapest *running* gait of the expert at each
 #: measured speed, switched halfway between the measured speeds; a gait is only scheduled at
-#: speeds where the expert runs it without a fall). Measured (2026-12-18, 25 s runs, seeds 0-1):
-#: the trot is the cheapest at every speed it was run, 0.1-1.5 m/s (cost of transport 1.06 at its
-#: minimum, 1.08 m/s; the pace 1.5-1.8 times it where it runs, 0.1 and 0.4-1.0 m/s, minimum
-#: 1.72 at 0.99 m/s; the bound 1.7-2.3 times it over 0.6-1.2 m/s, minimum 1.89 at 1.17 m/s; pace
-#: and bound experts of commits f9e8536 / 620ce3b and their successors), so the schedule is the
-#: trot alone: this machine's actuator work, unlike the animals' oxygen uptake, shows no speed at
-#: which another gait pays. Other schedules are the ``gait_schedule`` keyword.
+#: speeds where the expert runs it without a fall). Measured (2026-12-18, 25 s runs, seeds 0-1,
+#: the experts of commit a23b0f6): the trot is the cheapest at every speed it was run, 0.1-1.5 m/s
+#: (cost of transport 1.08 at its minimum, 1.08 m/s; the pace 1.34-1.46 times it over 0.1-1.0
+#: m/s, minimum 1.62 at 1.00 m/s; the bound 1.7-2.3 times it over 0.6-1.2 m/s, minimum 1.90 at
+#: 1.17 m/s), and so also counting positive work only, so the schedule is the trot alone: this
+#: machine's actuator work, unlike the animals' oxygen uptake, shows no speed at which another
+#: gait pays. Other schedules are the ``gait_schedule`` keyword.
 QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0),)
 #: the default hysteresis of the schedule (m/s): going down, gait ``k`` is left for gait ``k - 1``
 #: when the command falls below its from-speed minus this
