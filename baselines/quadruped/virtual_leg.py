@@ -624,7 +624,7 @@ class QuadrupedController(Controller):
           (1.0, +-0.5) / (1.5, +-0.5) m/s: 35 ms -0.90, +0.83 / -0.83, +0.87 deg; 45 ms
           -0.10, +0.11 / +0.49, -0.48; 50 ms +0.33, -0.49 / +1.21, -1.27), the best one scaling
           with ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s); over 60 s, seed 1, at (1.5, 0.5)
-          m/s: 45 ms 2.26 deg, 0.19 T_s 1.40 deg;
+          m/s: 45 ms 2.26 deg, 0.19 T_s 1.46 deg;
         * *flight* (no foot down): the angular momentum about the vertical is conserved,
           ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs'
           swing (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from
