@@ -536,6 +536,8 @@ class QuadrupedController(Controller):
         if not 0 <= foot_creep < math.inf:
             raise ValueError(f"foot_creep must be finite and >= 0 (m/s per N; 0: off), got {foot_creep}")
         self.params["foot_creep"] = float(foot_creep)
+        # the creep model runs only in the heading estimate without a gyro ("settled")
+        self._models_creep = foot_creep > 0 and heading_estimator == "settled" and not self._has_gyro
         # the air spring's force law (model constants), for the feet's ground forces (_foot_creep_turn)
         self._spring_coefficients = tuple(float(v) for v in c["spring_coefficients"])
         self._spring_ref = float(c["spring_ref"])
@@ -697,7 +699,7 @@ class QuadrupedController(Controller):
                     float((before[:, 0] * now[:, 1] - before[:, 1] * now[:, 0]).sum()), float((before * now).sum())
                 )
                 self.yaw_rate = -turn / dt
-                if self.params["foot_creep"] > 0 and self._applied_hip_torques is not None:
+                if self._models_creep and self._applied_hip_torques is not None:
                     # the feet creep under their tangential load: the part of the turn that is
                     # theirs, not the body's (see _foot_creep_turn)
                     self.yaw_rate += self._foot_creep_turn(o, rot, settled, now)
@@ -912,9 +914,10 @@ class QuadrupedController(Controller):
         ctrl[1::3] = tau_y
         ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
         action = self.ctrl_to_action(ctrl)
-        # the hip torques this command applies until the next step (heading estimate, foot creep)
-        mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
-        self._applied_hip_torques = (mid + half * action).reshape(4, 3)[:, :2]
+        if self._models_creep:
+            # the hip torques this command applies until the next step (heading estimate, foot creep)
+            mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
+            self._applied_hip_torques = (mid + half * action).reshape(4, 3)[:, :2]
         return action
 
     def _foot_creep_turn(self, o: np.ndarray, rot: np.ndarray, feet: np.ndarray, rho: np.ndarray) -> float:
