@@ -1,7 +1,7 @@
 """QuadRun-v0: the gait schedule, the one-hot gait of the observation and the gait-choosing expert.
 
 Short runs only (each test well under 20 s on one core); the 60 s ramp is
-``python -m baselines.quadruped.gait_choice`` (reports/quadruped/gait_choice.md).
+``python -m baselines.quadruped.gait_choice_report`` (reports/quadruped/gait_choice.md).
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401
-from baselines.quadruped.gait_choice import GaitChoiceController, ramp_command
+from baselines.quadruped.gait_choice import GaitChoiceController
+from baselines.quadruped.gait_choice_report import ramp_command
 from legged_envs.quadruped import (
     GAIT_NAMES,
     GAITS,
