@@ -222,3 +222,24 @@ def test_cheapest_schedule_follows_the_chosen_cost_and_positive_work_is_measured
     run = measure_one("trot", 0.5, 0, 3.0, 1.0)
     share = run["positive_cost_of_transport"] / run["cost_of_transport"]
     assert 0.3 < share < 0.7
+
+
+def test_gait_plot_pairs_follow_the_gait_run(tmp_path):
+    """The Figs. 13-14 plot of a QuadRun-v0 episode draws each pair of the gait being run. On an 8 s
+    ramp 0 -> 0.6 -> 0 m/s with the pace from 0.3 m/s (trot -> pace -> trot), the two legs of the
+    plotted pair A are in the same contact state in 99.5 % of the trot's steps and 99.5 % of the
+    pace's (measured); with the trot's pairing kept through the pace, 12 %. The test asks for more than 95 %."""
+    from baselines.quadruped.gait_choice_report import run_ramp
+    from train.gait_plots.quadruped import plot_gait, step_pairs
+
+    trace = run_ramp(8.0, 0.6, 0, env_kwargs={"gait_schedule": (("trot", 0.0), ("pace", 0.3))})
+    pairs, gaits = step_pairs(trace)
+    assert list(gaits) == ["trot", "pace"]
+    contact = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5
+    rows = np.arange(len(trace))
+    together = contact[rows, pairs[:, 0, 0]] == contact[rows, pairs[:, 0, 1]]
+    for gait, steps in gaits.items():
+        assert np.all(pairs[steps] == np.asarray(GAITS[gait])), gait
+        assert together[steps].mean() > 0.95, gait
+    plot_gait(trace, tmp_path / "run.png")
+    assert (tmp_path / "run.png").stat().st_size > 10_000

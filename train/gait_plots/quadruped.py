@@ -1,4 +1,4 @@
-"""Gait plots for the quadruped (QuadTrot-v0, QuadPace-v0, QuadBound-v0), after Figs. 13-14 of
+"""Gait plots for the quadruped (QuadTrot-v0, QuadPace-v0, QuadBound-v0, QuadRun-v0), after Figs. 13-14 of
 [Raibert86].
 
 Fig. 13: air-spring compression of the two pairs of the gait (and the equalization of axial forces
@@ -18,6 +18,24 @@ import numpy as np
 from legged_envs.rollout import Trace
 
 
+def step_pairs(trace: Trace) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The leg pairs of the gait run at each step, ``(steps, 2, 2)`` (0-based legs), and the gaits
+    run, each with its boolean step mask, in the order first run. One gait: the env's ``pairs``.
+    ``QuadRun-v0`` (``gait_pairs`` in the constants): the gait the controller ran where the trace
+    recorded it (``controller_gait``, the gait-choice report), else the one the env asked for
+    (``gait_index``)."""
+    c = trace.constants
+    steps = len(trace.time)
+    key = "controller_gait" if "controller_gait" in trace else "gait_index"
+    if "gait_pairs" not in c or key not in trace:
+        return np.broadcast_to(np.asarray(c["pairs"]), (steps, 2, 2)), {c.get("gait", "trot"): np.ones(steps, bool)}
+    names = list(c["gait_names"])
+    index = trace[key].astype(int)
+    pairs = np.asarray([c["gait_pairs"][names[i]] for i in index]).reshape(steps, 2, 2)
+    order = dict.fromkeys(names[i] for i in index)
+    return pairs, {g: index == names.index(g) for g in order}
+
+
 def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     """Draw Figs. 13-14 of [Raibert86] from a QuadTrot-v0 trace and save it to ``out_path``.
 
@@ -35,15 +53,23 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     command = trace["command"].reshape(len(t), -1)
 
     fig, axes = plt.subplots(6, 1, figsize=(9, 11), sharex=True)
-    pairs = trace.constants["pairs"]
-    labels = [f"{name} (legs {pair[0] + 1}, {pair[1] + 1})" for name, pair in zip("AB", pairs, strict=True)]
-    for ax, pair, name in zip(axes[:2], pairs, labels, strict=True):
-        for leg, style in zip(pair, ("-", "--"), strict=True):
-            ax.plot(t, compression[:, leg], style, lw=1.2, label=f"leg {leg + 1}")
-        stance = contact[:, pair[0]] | contact[:, pair[1]]
+    pairs, gaits = step_pairs(trace)  # (steps, pair A/B, two legs), the gaits run
+    rows = np.arange(len(t))
+    for k, (ax, name) in enumerate(zip(axes[:2], "AB", strict=True)):
+        legs = pairs[:, k]
+        if len(gaits) == 1:
+            title, names = f"pair {name} (legs {legs[0, 0] + 1}, {legs[0, 1] + 1})", [f"leg {i + 1}" for i in legs[0]]
+        else:  # QuadRun-v0: the pair of the gait being run at each step
+            which = ", ".join(
+                f"{g} {legs[np.argmax(gi)][0] + 1}, {legs[np.argmax(gi)][1] + 1}" for g, gi in gaits.items()
+            )
+            title, names = f"pair {name} of the gait run (legs: {which})", ["its first leg", "its second leg"]
+        for j, style in enumerate(("-", "--")):
+            ax.plot(t, compression[rows, legs[:, j]], style, lw=1.2, label=names[j])
+        stance = contact[rows, legs[:, 0]] | contact[rows, legs[:, 1]]
         ax.fill_between(t, 0, 1, where=stance, transform=ax.get_xaxis_transform(), color="0.9", lw=0)
         ax.set_ylabel("spring\ncompression (cm)")
-        ax.set_title(f"(a/b) air-spring compression, pair {name}; shaded: stance", fontsize=9, loc="left")
+        ax.set_title(f"(a/b) air-spring compression, {title}; shaded: stance", fontsize=9, loc="left")
         ax.legend(loc="upper right", fontsize=8)
     axes[2].plot(t, altitude, color="k", lw=1.2)
     axes[2].set_ylabel("body altitude\nz (m)")
@@ -63,7 +89,8 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
     axes[5].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(True, lw=0.3)
-    gait = {"trot": "trotting", "pace": "pacing", "bound": "bounding"}.get(trace.constants.get("gait"), "running")
+    words = {"trot": "trotting", "pace": "pacing", "bound": "bounding"}
+    gait = words[next(iter(gaits))] if len(gaits) == 1 else f"running ({', '.join(gaits)})"
     fig.suptitle(f"the quadruped {gait} (cf. [Raibert86], Figs. 13-14)")
     fig.tight_layout()
     out_path.parent.mkdir(parents=True, exist_ok=True)
