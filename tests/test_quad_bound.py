@@ -2,11 +2,11 @@
 
 Short runs (10 s) of ``QuadrupedController`` on ``QuadrupedEnv(gait="bound")``. The tolerances
 were measured on 10 s runs at 0.5, 0.7, 0.9, 1.0 and 1.2 m/s, seeds 0-3 (whole strides after
-4 s, ``evaluate.stride_metrics``), with the bound's start-up hold of 0.2 s (``start_up_time``):
-all 20 runs lasted 10 s (17 of 20 with the 0.12 s hold of the trot and the pace, the three falls
-at 2.8-5.1 s); the stride speed error was -0.077 to -0.030 m/s (the speed integral is still
-settling at 4-10 s; the 60 s figures are within 0.05 m/s), the per-stride pitch amplitude 8.0-9.0
-deg and the peak pitch 19-26 deg. The 60 s figures over all seeds are in
+4 s, ``evaluate.stride_metrics``), with the bound's defaults (start-up hold of 0.2 s,
+``landing_extension`` 0.02 m): all 20 runs lasted 10 s; the stride speed error was -0.029 to +0.043
+m/s (before ``landing_extension``: -0.077 to -0.030; the 60 s figures are within 0.02 m/s), the
+per-stride pitch amplitude 8.1-9.0 deg and the peak pitch after the first second 8.9-11.8 deg
+(19-26 deg before, over the whole run). The 60 s figures over all seeds are in
 ``reports/quadruped/bound.md``.
 """
 
@@ -36,18 +36,19 @@ def _constants(gait: str) -> dict:
 
 @pytest.mark.parametrize(("speed", "seed"), [(0.7, 0), (0.9, 1), (1.2, 0)])
 def test_bound_runs_and_tracks_over_whole_strides(speed, seed):
-    """10 s without a fall; the mean forward speed over the whole strides after 4 s within 0.09 m/s
-    of the command (measured -0.077 to -0.030 m/s over 20 runs, seeds 0-3 at 0.5-1.2 m/s)."""
+    """10 s without a fall; the mean forward speed over the whole strides after 4 s within 0.06 m/s
+    of the command (measured -0.029 to +0.043 m/s over 20 runs, seeds 0-3 at 0.5-1.2 m/s)."""
     r = evaluate_expert((speed, 0.0), seconds=10.0, seed=seed, settle=4.0, env_kwargs=BOUND)
     assert r["survived"], (r["t_end"], r["termination_reason"])
     assert r["strides"] >= 15  # stride period ~0.32 s: 18-19 strides in 6 s
-    assert abs(r["stride_speed_error"][0]) < 0.09
+    assert abs(r["stride_speed_error"][0]) < 0.06
     assert abs(r["stride_speed_error"][1]) < 0.01  # commanded zero sideways
 
 
 def test_pitching_is_not_a_fall():
-    """The body pitches by design in the bound (per-stride amplitude 8-9 deg, peak 19-26 deg over the
-    20 runs of the module docstring; here 8.8 and 20.5 deg, measured), which the termination rule
+    """The body pitches by design in the bound (per-stride amplitude 8-9 deg, peak 9-12 deg after the
+    first second over the 20 runs of the module docstring; here 8.7 deg and, over the whole run with
+    the start-up, 10.5 deg, measured), which the termination rule
     (|pitch| > max_tilt = 0.6 rad) does not call a fall; the trot at the same speed pitches far less
     (its amplitude measured below 2 deg)."""
     bound = evaluate_expert((0.9, 0.0), seconds=8.0, seed=0, settle=3.0, env_kwargs=BOUND, record=True)
@@ -55,7 +56,7 @@ def test_pitching_is_not_a_fall():
     peak = float(np.abs(bound.pop("trace")["pitch"]).max())
     assert bound["survived"]
     assert bound["pitch_amplitude_deg"] > 5.0
-    assert math.degrees(peak) > 10.0
+    assert math.degrees(peak) > 7.0
     assert peak < QuadrupedEnv(gait="bound")._max_tilt
     assert trot["survived"]
     assert bound["pitch_amplitude_deg"] > 3.0 * trot["pitch_amplitude_deg"]
@@ -96,16 +97,69 @@ def test_paper_controller_alone_falls_in_the_bound():
 @pytest.mark.parametrize(("speed", "seed", "t_fall"), [(0.5, 0, 5.1), (1.2, 2, 2.8)])
 def test_start_up_hold_of_the_bound(speed, seed, t_fall):
     """The bound holds the start-up thrust of pair A for 0.2 s (``GAIT_DEFAULTS["bound"]``), the trot
-    and the pace for ``START_UP_TIME`` (0.12 s); with 0.12 s these two runs fell (measured at 5.12 s
-    and 2.78 s, body_tipped), with 0.2 s they last the 10 s (20 of 20 runs of 10 s, seeds 0-3)."""
+    and the pace for ``START_UP_TIME`` (0.12 s); with 0.12 s and without ``landing_extension`` these two
+    runs fell (measured at 5.12 s and 2.77 s, body_tipped; 5 of 30 runs of 10 s at 0.5-1.2 m/s, seeds
+    0-5), with 0.2 s they last the 10 s (20 of 20 runs of 10 s, seeds 0-3). (With ``landing_extension``
+    the 0.12 s hold fell in none of those 30 runs.)"""
     bound = _constants("bound")
     assert QuadrupedController(bound).params["start_up_time"] == 0.2
     assert QuadrupedController(bound, paper=True).params["start_up_time"] == 0.0
     for gait in ("trot", "pace"):
         assert QuadrupedController(_constants(gait)).params["start_up_time"] == START_UP_TIME == 0.12
     short = evaluate_expert(
-        (speed, 0.0), seconds=10.0, seed=seed, env_kwargs=BOUND, controller_kwargs={"start_up_time": 0.12}
+        (speed, 0.0),
+        seconds=10.0,
+        seed=seed,
+        env_kwargs=BOUND,
+        controller_kwargs={"start_up_time": 0.12, "landing_extension": math.inf},
     )
     assert not short["survived"]
     assert abs(short["t_end"] - t_fall) < 0.1
     assert evaluate_expert((speed, 0.0), seconds=10.0, seed=seed, env_kwargs=BOUND)["survived"]
+
+
+def _hydraulic_targets(ctrl: QuadrupedController, action: np.ndarray) -> np.ndarray:
+    """The four hydraulic-length set points (m) of an action (``ctrl[2::3] = w_d - w_min``)."""
+    c = ctrl.constants
+    return (c["ctrl_mid"] + c["ctrl_half"] * action)[2::3] + c["hydraulic_length_range"][0]
+
+
+@pytest.mark.parametrize("extension", [0.02, math.inf])
+def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
+    """``landing_extension`` (bound: 0.02 m; off: inf, PAPER_OFF): a pair that landed with its
+    hydraulic length short of L2 is lengthened in loading and compression to at most its touchdown
+    length plus ``landing_extension``, in thrust to that plus L3 - L2; off, the Table I schedule
+    (L2, L3). The run-level effect (module docstring): at 0.5 m/s the short landings (down to 0.351 m)
+    took 40-95 J of hydraulic work in one stance and started the spells of long flights that ended
+    in the falls; with it, at most 12.7 J and no flight over 0.07 s (60 s runs, seeds 0, 1)."""
+    env = QuadrupedEnv(gait="bound")
+    ctrl = QuadrupedController(env.design_constants, landing_extension=extension)
+    p = ctrl.params
+    assert QuadrupedController(env.design_constants).params["landing_extension"] == 0.02
+    obs, _ = env.reset(seed=0, options={"command": [0.7, 0.0]})
+    ctrl.reset()
+    seen = set()
+    for _ in range(600):  # 3 s: every phase of both pairs' stances
+        before = (ctrl.state - 1) % 5 + 1
+        if not ctrl._starting and before in (1, 2, 3) and ctrl.touchdown_length < math.inf:
+            ctrl.touchdown_length = 0.38  # as if the support pair had landed short of L2
+        pair = ctrl.support_pair
+        action = ctrl.act(obs)
+        phase = (ctrl.state - 1) % 5 + 1
+        if not ctrl._starting and before in (1, 2, 3) and phase in (1, 2, 3) and ctrl.support_pair == pair:
+            support = list(ctrl.support_pair)
+            targets = _hydraulic_targets(ctrl, action)[support]
+            low, high = ctrl.constants["hydraulic_length_range"]
+            # (where eq. (9)'s differential takes a leg to its stop the mean is not the schedule's)
+            if low + 1e-9 < targets.min() and targets.max() < high - 1e-9:
+                top = 0.38 + extension + (p["L3"] - p["L2"] if phase == 3 else 0.0)
+                expected = min({1: p["L2"], 2: p["L2"], 3: p["L3"]}[phase], top)
+                assert abs(float(targets.mean()) - expected) < 1e-9, (phase, targets, expected)
+                seen.add(phase)
+        obs, _, terminated, _, _ = env.step(action)
+        if terminated:
+            break
+    env.close()
+    assert seen == {1, 2, 3}
+    with pytest.raises(ValueError, match="landing_extension"):
+        QuadrupedController(_constants("bound"), landing_extension=-0.01)

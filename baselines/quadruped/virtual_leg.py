@@ -188,7 +188,8 @@ off with ``paper=True``); the bound's pitch gains are ``k_p_pitch`` 200, ``k_v_p
 (seeds 0-3 unless said; the 60 s figures are in ``reports/quadruped/bound.md``): with the defaults
 16 of 20 runs lasted 20 s (mean 17.4 s), the paper's controller alone none (mean 2.6 s). Where a
 figure compares 10 runs (seeds 0, 1) the defaults gave 9 of 10 (mean 18.5 s). (These figures were
-taken with the start-up hold of 0.12 s, before ``start_up_time`` below.):
+taken with the start-up hold of 0.12 s, before ``start_up_time`` and ``landing_extension`` below;
+with all the defaults of today, 20 of 20 runs last 20 s.):
 
 * ``pitch_rhythm`` (rad/s; bound: 4) -- the attitude servo that lets the rhythmic pitch happen:
   eq. (5) about a reference that takes the pitch rate of each stance from ``s w_b`` to ``-s w_b``
@@ -226,6 +227,34 @@ taken with the start-up hold of 0.12 s, before ``start_up_time`` below.):
   proceeds, instead of the landing legs being held short by the recovery servo; 9 of 10 runs of
   20 s either way with the other defaults; with ``hip_rate_feedforward`` on, off: mean 8.4
   against 12.2 s (2 against 3 of 20);
+* ``landing_extension`` (m; bound: 0.02) -- hopping height: a pair that lands before it has been
+  lengthened for landing is not lengthened under load. Table I lengthens the recovery pair to ``L2``
+  only in the flight state ("lengthen B for landing", state 5/10) and keeps it at ``L1`` through the
+  other pair's stance; when the pitched body brings it down during that stance, or after a flight of
+  5-20 ms, it lands with its hydraulic length still near ``L1`` (0.35-0.40 m), and the schedule of
+  Sec. V (``L2`` in loading and compression, ``L3`` in thrust) then lengthens it by up to 0.115 m
+  against the loaded air springs: 40-95 J of hydraulic work in that one stance, where a normal stance
+  takes 6-13 J (the thrust ``L3 - L2``). That is what starts a spell of long flights: 0.5 m/s, seed
+  1, at 14.16 s, the front pair landed at 0.345 m as the rear pair left, took 61 J, compressed its
+  springs to 0.095 of 0.102 m and left at 1.1 m/s upward; flights of 0.1-0.4 s, apexes up to 0.8 m
+  followed, each exchange landing short again, until one fell at 20.8 s. The one-leg algorithm
+  regulates the hopping height by the thrust ([Raibert86] Sec. II, "Hopping Height": "a vertical
+  thrust with the leg during each support period to sustain the oscillation and to regulate its
+  amplitude"); here the stance's target ``L2`` is at most
+  ``touchdown length + landing_extension``, the thrust target ``L3`` at most that plus ``L3 - L2``
+  (the normal thrust stroke kept), so a short landing delivers the normal thrust from where it
+  landed (``touchdown_length``, the landing pair's mean hydraulic length; Table I / Sec. V leg-length
+  schedule, eq. (9)'s equalization unchanged). Measured after 3 s, 0.5 m/s: without it, seeds 1 / 0
+  (20 / 40 s, before the falls), 26 of 100 / 54 of 224 touchdowns below ``L2 - 0.02``, the lowest at
+  0.355 / 0.351 m, 9 / 16 flights over 0.15 s, the longest 0.30 / 0.45 s, apex up to 0.79 / 0.87 m,
+  stance hydraulic work up to 70 / 95 J, peak pitch 33-34 deg; with it (60 s, seeds 1 and 0), no
+  flight over 0.07 s, apex at most 0.59 m, peak pitch 9.3 deg, stance hydraulic work at most 12.7 J,
+  as at 0.9 and 1.2 m/s without it (13.2, 12.6 J, seed 0), where short landings reach only 0.428 m.
+  The value is not critical: the screening set (0.5 m/s seeds 0-5, 0.7 and 1.2 m/s seeds 0-2, 60 s)
+  lasted 12 of 12 at 0, 0.01, 0.02, 0.03, 0.05 and 0.08 m (9 of 12 without), worst stride speed error
+  0.022, 0.017, 0.016, 0.018, 0.031, 0.032 m/s, pitch amplitude at 0.5 m/s 6.6, 7.8, 8.1-8.2, 8.4,
+  8.4-9.7, 8.4-10.7 deg. At 0.02 m the 60 s grid (0.5-1.2 m/s) lasts 15 of 15 at seeds 0-2 and 15 of
+  15 at seeds 3-5, worst stride speed error 0.016 m/s both, pitch amplitude 8.1-8.6 deg per stride;
 * ``hip_rate_feedforward`` (bound: off) -- the recovery hip servo's damping acts on the rate of the
   error rather than the hip rate, so the foot target, fixed in the heading frame, is tracked as
   the body pitches in flight: measured worse, so off (3 of 20 runs lasted 20 s with it, 16 of 20
@@ -237,7 +266,8 @@ taken with the start-up hold of 0.12 s, before ``start_up_time`` below.):
   in the first 10 s at 0.12 s (2.8-6.2 s, 5 of the 30 runs) is gone. Not a smoother start: the first
   flight is as long as before or longer (0.36 against 0.25 s at 1.2 m/s) and the value is not a
   plateau (0.5 and 1.2 m/s, seeds 0-5, 30 s: 11 of 12 at 0.2 s, 10 at 0.12, 8 at 0.16, 9 at 0.25,
-  8 at 0.3, 2 at 0.06).
+  8 at 0.3, 2 at 0.06). (All before ``landing_extension``; with it, the 0.12 s hold fell in none of
+  30 runs of 10 s at 0.5-1.2 m/s, seeds 0-5, against 5 of 30 without it, at 2.8-6.2 s.)
 
 Tried for the falls and dropped (0.5 and 1.2 m/s, seeds 0-5, 30 s, "the hard set", where the
 defaults of the time gave 10 of 12): ``command_slew`` (the pace's keyword; 60 s grid, seeds 0-2:
@@ -253,17 +283,26 @@ without); a thrust shortened after a long flight (``L3`` less 0.3-1.0 m per s of
 ms): 1 of 4 runs that fell lasted, as without; the landing legs reaching further in a long flight
 (0.3-1.0 m/s over 60 ms): 0 of 12; the flight time in the pitch reference clipped to 60 ms: 6 of
 12; the reference's peak capped (0.2-0.25 rad, lowering ``w_b`` after a long flight): 0 of 12.
+Cutting the thrust (``L1`` instead of ``L3``) while the stance feet's kinematics measured the body
+rising faster than a limit (on the screening set of ``landing_extension``, 9 of 12 without: 8 of 12
+at 0.5 m/s, 10 at 0.7, 10 at 0.9, 12 at 1.1 m/s, the last with stride errors up to 0.114 m/s at 0.5
+m/s), or while the apex predicted from the altitude and that rate, ``z + v_z^2 / 2g``, exceeded a
+limit (0.59-0.60 m in the normal bound, up to 0.80 m in a spell; 0 of 12 at 0.62 m, 1 at 0.65 with
+``L1``; 8 at 0.62 and 8 at 0.66 with ``L2``): the energy came from the stance's lengthening to
+``L2``, not from the thrust, and a cut thrust also cut the pitch reversal of that stance.
 
-What is left (``reports/quadruped/bound.md``: 13 of 15 runs of 60 s at 0.5-1.2 m/s, the falls at
-0.5 m/s at 20.8 and 40.5 s; the steady stride speed error of the survivors at most 0.018 m/s; pitch
-amplitude about 8.5 deg per stride, the trot's 0.5-0.9 deg): the falls come within a stride, not
-from a pitch oscillation that grows stride by stride, but they end a regime of long flights: the
-normal bound flies 40-45 ms (median) at a height of 0.57 m; now and then (the first flight after
-the start-up, 0.22-0.37 s in every run looked at, and at 0.5 m/s again for seconds at a time:
-13-20.8 s at seed 1) the flights last 0.15-0.36 s with apexes of 0.63-0.82 m, and in one of them
-a lift-off pitch rate of the usual 1-3 rad/s carries the body past 0.6 rad before the other pair
-lands, the hips' range leaving no sweep to catch it. The hips carry 10-50 N m of the 155-220 N m
-pitch moment of the legs' axial forces (mean in stance); the rest is the pitching.
+What is left (``reports/quadruped/bound.md``; the 60 s grid at 0.5-1.2 m/s, seeds 0-2 and 3-5: 30
+of 30 runs, steady stride speed error at most 0.016 m/s, pitch amplitude 8.1-8.6 deg per stride,
+the trot's 0.5-0.9 deg): the bound flies 40-45 ms (median) at a height of 0.57 m, the longest
+flight 0.07-0.09 s (60 s, seeds 0, 1 at 0.5, 0.9, 1.2 m/s). Before ``landing_extension`` the first
+flight after the start-up was long (0.36-0.37 s at 0.5 and 1.2 m/s, seeds 0-2: the rear pair lands
+short as the front pair leaves; with it 0.065-0.075 s), and the falls (0.5 m/s seeds 0, 1 at 40.5,
+20.8 s) ended a spell of such flights (0.15-0.45 s, apexes 0.63-0.87 m), in which a lift-off pitch
+rate of the usual 1-3 rad/s carried the body past 0.6 rad before the other pair landed, the hips'
+range leaving no sweep to catch it. The other additions were measured before ``landing_extension``
+and some may no longer be needed (the 0.2 s start-up hold, above; the report's ablation switches
+each off for 20 s). The hips carry 10-50 N m of the 155-220 N m pitch moment of the legs' axial
+forces (mean in stance); the rest is the pitching.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
 """
@@ -305,6 +344,7 @@ PAPER_OFF = {
     "heading_fore_aft": False,
     "roll_by_length": 0.0,
     "early_exchange": False,
+    "landing_extension": math.inf,
     "start_up_both_pairs": False,
     "roll_rocking": 0.0,
     "stride_velocity": False,
@@ -332,6 +372,7 @@ GAIT_DEFAULTS: dict[str, dict[str, Any]] = {
         "heading_fore_aft": True,
         "roll_by_length": 0.3,
         "early_exchange": True,
+        "landing_extension": 0.02,
         "start_up_time": 0.2,
     },
     "pace": {
@@ -397,6 +438,7 @@ class QuadrupedController(Controller):
         heading_fore_aft: bool | None = None,
         roll_by_length: float | None = None,
         early_exchange: bool | None = None,
+        landing_extension: float | None = None,
         start_up_both_pairs: bool | None = None,
         roll_rocking: float | None = None,
         stride_velocity: bool | None = None,
@@ -500,6 +542,7 @@ class QuadrupedController(Controller):
             "heading_fore_aft": heading_fore_aft,
             "roll_by_length": roll_by_length,
             "early_exchange": early_exchange,
+            "landing_extension": landing_extension,
         }
         for name, value in bound_keywords.items():
             self.params[name] = GAIT_DEFAULTS.get(self.gait, {}).get(name, PAPER_OFF[name]) if value is None else value
@@ -519,6 +562,8 @@ class QuadrupedController(Controller):
             raise ValueError(f"stride_integral must be finite and >= 0 (m per m/s), got {stride_gain}")
         if not 0 <= self.params["roll_rocking"] < math.inf:
             raise ValueError(f"roll_rocking must be finite and >= 0 (rad), got {self.params['roll_rocking']}")
+        if not self.params["landing_extension"] >= 0:
+            raise ValueError(f"landing_extension must be >= 0 (m; inf: off), got {self.params['landing_extension']}")
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
         # the heading estimate without a gyro (see _update_heading): "settled" (the trot's default)
@@ -554,6 +599,7 @@ class QuadrupedController(Controller):
         self.stance_time = float(self.params["initial_stance_time"])  # T_s, measured each stance
         self.flight_time = 0.0  # duration of the last flight, measured
         self._touchdown_time = 0.0
+        self.touchdown_length = math.inf  # support pair's mean hydraulic length at touchdown
         self._roll = 0.0
         self.touchdown_roll = 0.0  # roll when the support pair landed (rocking servo)
         self._liftoff_time = 0.0
@@ -885,6 +931,13 @@ class QuadrupedController(Controller):
         a, b = support
         if phase in (1, 2, 3, 4):
             mean = {1: p["L2"], 2: p["L2"], 3: p["L3"], 4: p["L1"]}[phase]
+            if phase in (1, 2, 3) and p["landing_extension"] < math.inf and not self._starting:
+                # (addition, bound) a pair that landed before it was lengthened for landing (Table I
+                # state 5) is not lengthened under load: L2 at most landing_extension above its
+                # length at touchdown, and the thrust L3 - L2 on top of that (Sec. V schedule; Sec. II
+                # hopping height)
+                top = self.touchdown_length + p["landing_extension"]
+                mean = min(mean, top + (p["L3"] - p["L2"] if phase == 3 else 0.0))
             # eq. (9): servo the differential hydraulic length so both air springs (and so
             # the axial forces) become equal; the schedule sets the mean.
             diff = 0.5 * (r[a] - r[b]) if contact[a] and contact[b] else 0.5 * (w[a] - w[b])
@@ -1096,6 +1149,7 @@ class QuadrupedController(Controller):
                 nxt = 6 if self.state == 5 else 1
                 self._enter(nxt)  # the other pair "touches ground": loading
                 self._touchdown_time = self._time
+                self.touchdown_length = float(w[recovery].mean())  # the landing pair's (landing_extension)
                 self.touchdown_roll = self._roll
                 self.flight_time = self._time - self._liftoff_time
                 self._hold_valid[support] = False
