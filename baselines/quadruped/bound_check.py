@@ -13,7 +13,11 @@ runs of the expert (``evaluate_expert(..., env_kwargs={"gait": "bound"}, record=
   ``z_hip F_x - x_hip F_z``), against the stance hip torques and their limit;
 * **pitch growth per stride**: the per-stride pitch amplitude ((max - min) / 2, between lift-offs
   of the front pair, as :func:`~baselines.quadruped.evaluate.stride_metrics`), its steady median,
-  and how the last strides before a fall grow.
+  and how the last strides before a fall grow;
+* **landing length and stance energy**: the hydraulic length each pair lands with, against the
+  ``L2`` it is lengthened to for landing, and the hydraulic work of each stance (a pair that lands
+  short is lengthened under load), beside the longest flight and the highest body; the slowest speed
+  also with ``landing_extension`` off (``virtual_leg`` module docstring).
 
 ``python -m baselines.quadruped.bound_check`` prints the section that
 ``python -m baselines.quadruped.gaits_report --gait bound`` writes into
@@ -29,10 +33,13 @@ from typing import Any
 import numpy as np
 
 from baselines.quadruped.evaluate import evaluate_expert, stride_boundaries
+from baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
 
 #: the speeds and seeds of the diagnostic runs (the bound's command range, GAIT_COMMAND_RANGE)
 SPEEDS = (0.5, 0.7, 0.9, 1.0, 1.2)
+#: landings are counted after this time (s): the start-up thrust from standing lengthens the legs under load
+START_UP_SECONDS = 1.0
 
 
 def stride_diagnostics(trace) -> dict[str, Any]:
@@ -89,7 +96,25 @@ def stride_diagnostics(trace) -> dict[str, Any]:
         b = int(b[0]) if len(b) else n
         flights.append((b - a) * float(c["dt"]))
         rates.append(abs(float(obs[a, names.index("pitch_rate")])))
+    # landings of each pair (a foot of it down after none was) with the pair's mean hydraulic length
+    # then, and the hydraulic work F w' of that stance (to the pair's lift-off): a pair that lands
+    # short of L2 and is lengthened under load pumps energy into the bounce (landing_extension)
+    w = block("hydraulic_length")
+    power = np.asarray(trace.actuator_force)[:, 2::3] * np.gradient(w, float(c["dt"]), axis=0)
+    landing_lengths, stance_work = [], []
+    for pair in pairs:
+        down = contact[:, list(pair)].any(axis=1)
+        edges_down = np.flatnonzero(np.diff(down.astype(int)) == 1) + 1
+        edges_up = np.flatnonzero(np.diff(down.astype(int)) == -1) + 1
+        for a in edges_down[trace.time[edges_down] > START_UP_SECONDS]:
+            b = edges_up[edges_up > a]
+            b = int(b[0]) if len(b) else n
+            landing_lengths.append(float(w[a, list(pair)].mean()))
+            stance_work.append(float(power[a:b, list(pair)].sum() * float(c["dt"])))
     out: dict[str, Any] = {
+        "landing_lengths": landing_lengths,
+        "stance_work": stance_work,
+        "apex": float(np.max(trace["z_position"])) if n else math.nan,
         "strides": len(amplitudes),
         "amplitudes": amplitudes,
         "final_peak_pitch_deg": float(np.abs(p_deg[edges[-1] :]).max()) if len(edges) else math.nan,
@@ -118,13 +143,21 @@ def reach_limit(constants: dict[str, Any], leg_length: float) -> dict[str, float
     }
 
 
-def run_diagnostics(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0, settle: float = 5.0) -> list[dict]:
+def run_diagnostics(
+    speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0, settle: float = 5.0, controller_kwargs=None
+) -> list[dict]:
     """One recorded expert run per (speed, seed): its metrics and :func:`stride_diagnostics`."""
     rows = []
     for v in speeds:
         for seed in seeds:
             r = evaluate_expert(
-                (v, 0.0), seconds=seconds, seed=seed, settle=settle, env_kwargs={"gait": "bound"}, record=True
+                (v, 0.0),
+                seconds=seconds,
+                seed=seed,
+                settle=settle,
+                env_kwargs={"gait": "bound"},
+                controller_kwargs=controller_kwargs,
+                record=True,
             )
             trace = r.pop("trace")
             d = stride_diagnostics(trace)
@@ -188,6 +221,33 @@ def failure_section(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> li
             f"| {row['command'][0]:.1f} | {row['seed']} | {end} | {row['strides']} | {med:.1f} | {last} "
             f"| {row['final_peak_pitch_deg']:.1f} | {fls} | {rts} |"
         )
+    # the landing lengths: the defaults against landing_extension off, at the slowest speed
+    off = run_diagnostics(speeds[:1], seeds, seconds, controller_kwargs={"landing_extension": math.inf})
+    l2 = QuadrupedController(c).params["L2"]
+    lines += [
+        "",
+        "**Landing length and stance energy.** Table I lengthens a pair for landing (to L2) only in the "
+        "flight after the other pair's stance; when the pitched body brings it down earlier, it lands "
+        "short and the L2 / L3 schedule lengthens it under load. Per run: the landings (a foot of the "
+        f"pair down after none was, after the first {START_UP_SECONDS:.0f} s) whose mean hydraulic length was "
+        "more than 0.02 m short of "
+        f"L2 = {l2:.3f} m, the shortest landing length, the largest hydraulic work of one stance "
+        "(sum of F dw/dt over the pair, touchdown to lift-off), the longest flight and the highest "
+        "body (centre of mass) height of the run:",
+        "",
+        "| speed (m/s) | seed | controller | end | landings short / all | shortest landing (m) "
+        "| stance hydraulic work: median / max (J) | longest flight (ms) | highest body (m) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, group in (("defaults", rows), ("landing_extension=inf", off)):
+        for row in group:
+            ll, sw = np.asarray(row["landing_lengths"]), np.asarray(row["stance_work"])
+            end = f"{row['t_end']:.1f} s {row['termination_reason'] or 'survived'}"
+            lines.append(
+                f"| {row['command'][0]:.1f} | {row['seed']} | {name} | {end} | {int((ll < l2 - 0.02).sum())} / "
+                f"{len(ll)} | {ll.min():.3f} | {np.median(sw):.1f} / {sw.max():.1f} "
+                f"| {1000 * max(row['flights'], default=math.nan):.0f} | {row['apex']:.3f} |"
+            )
     lines.append("")
     return lines
 
