@@ -315,7 +315,7 @@ def test_expert_holds_its_heading_going_diagonally(turning, limit):
 def test_foot_creep_of_the_heading_estimate_is_the_models():
     # The feet creep under their tangential ground force (the model's soft friction): the heading
     # estimate removes v = -foot_creep G from the turn of the settled feet, with G from the legs
-    # (_foot_creep_turn). Calibration check on the simulator's own contact forces and contact-point
+    # (HeadingEstimate.foot_creep_turn). Calibration check on the simulator's own contact forces and contact-point
     # velocities (trot at (1.0, 0.5) m/s, 2 s from 1 s, feet down >= 35 ms): slope measured
     # 1.65e-3 fore-aft, 1.58e-3 sideways (m/s per N), r = -0.99; the legs' estimate of G against the
     # contact force r = 0.999 (fore-aft, sideways).
@@ -337,7 +337,7 @@ def test_foot_creep_of_the_heading_estimate_is_the_models():
         to_world = np.array([[c, -s], [s, c]])
         for j in range(data.ncon):
             contact = data.contact[j]
-            if contact.geom2 not in feet or controller._contact_time[feet.index(contact.geom2)] < 0.035:
+            if contact.geom2 not in feet or controller.heading_estimate.contact_time[feet.index(contact.geom2)] < 0.035:
                 continue
             leg = feet.index(contact.geom2)
             mujoco.mj_contactForce(model, data, j, force6)
@@ -346,7 +346,7 @@ def test_foot_creep_of_the_heading_estimate_is_the_models():
             point = velocity6[3:] + np.cross(velocity6[:3], contact.pos - data.geom_xpos[contact.geom2])
             forces.append(world[:2])
             velocities.append(point[:2])
-            estimates.append(to_world @ np.asarray(controller._leg_ground_force(o, rot, leg)))
+            estimates.append(to_world @ np.asarray(controller.heading_estimate.leg_ground_force(o, rot, leg)))
     forces, velocities, estimates = map(np.asarray, (forces, velocities, estimates))
     assert len(forces) > 300
     for axis in (0, 1):

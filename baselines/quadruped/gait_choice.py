@@ -58,16 +58,13 @@ SHARED_MEMORY = (
     "_est_v",
     "_prev_feet",
     "_prev_contact",
-    "heading",
-    "yaw_rate",
-    "heading_reference",
 )
 
 
-#: memory of the same meaning in every gait that some versions of the controller keep (the
-#: heading estimate's foot contact times, mass points and momentum; the last roll): handed over
-#: where both controllers have it
-OPTIONAL_SHARED_MEMORY = ("_contact_time", "_prev_mass_points", "_yaw_momentum", "_roll")
+#: memory of the same meaning in every gait that some versions of the controller keep (the last
+#: roll): handed over where both controllers have it; the heading estimate is handed over whole
+#: (``HeadingEstimate.take_over``)
+OPTIONAL_SHARED_MEMORY = ("_roll",)
 
 
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
@@ -157,6 +154,7 @@ class GaitChoiceController(Controller):
             if hasattr(old, name) and hasattr(new, name):
                 value = getattr(old, name)
                 setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
+        new.heading_estimate.take_over(old.heading_estimate)
         if hasattr(new, "pair_stance_time"):  # T_s of each pair (the bound's): both from the last stance
             new.pair_stance_time = [old.stance_time, old.stance_time]
         new._starting = False

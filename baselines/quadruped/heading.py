@@ -158,7 +158,7 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
         "(the turn of the feet that have been on the ground for 0.19 of the stance time, less the turn",
         "of their creep under the ground forces that the legs' statics give; in flight, the yaw rate",
         "that conserves the angular momentum about the vertical as the legs swing; held while a landing",
-        "foot settles; see `QuadrupedController._update_heading`). What it cannot see: the yaw impulse",
+        "foot settles; see `baselines.quadruped.heading_estimate`). What it cannot see: the yaw impulse",
         "of a landing, and the creep that is not linear in the force, late in stance as the leg unloads.",
         "`turning=True` adds the rate gyro (and the yaw-rate command, here 0).",
         "",

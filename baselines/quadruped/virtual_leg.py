@@ -50,22 +50,13 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
   reference, which turns at the commanded yaw rate (zero without ``turning``). The yaw rate
   comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else (the 45-entry
   observation of ``QuadTrot-v0`` has no yaw sensor) from the stance kinematics and, in flight,
-  the angular momentum (``heading_estimator="settled"``, see ``_update_heading``): the turn of
-  the feet that have been on the ground for ``heading_settle_fraction`` (0.19) of the last
-  stance time (a landing foot slides first), less the turn that is the feet's own creep under
-  their ground forces (``foot_creep``, see ``_foot_creep_turn``), and in flight the yaw rate
-  that keeps the angular momentum about the vertical as the legs swing, held while a landing
-  foot settles. Heading change over 60 s on the 25-cell grid (forward 0-1.5 m/s x sideways
-  +-0.5 m/s, seed 0): see ``reports/quadruped/heading.md``; with a fixed 35 ms settling time and
-  no creep model (the estimate of the previous release) it was under 2 deg in 23 cells and at
-  most 2.67 deg (at (1.0, 0.5) m/s); with the estimate used before that (the line between the
-  support pair's feet in states 2-3, held otherwise: ``heading_estimator="stance"``, still the
-  pace's and the bound's) 14 cells were over 2 deg, at most 5.42 deg; with the gyro 0.32 deg.
-  What the kinematics still cannot see: the yaw impulse of a landing (held-rate window) and the
-  part of the feet's creep that is not linear in the estimated force (late in stance, as the
-  leg unloads). (The servo used before held the antisymmetric sideways hip angle of the pair
-  at zero: a zero-splay reference that is not zero yaw when the legs land splayed, so with a
-  sideways command the body turned steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
+  the angular momentum: :class:`~baselines.quadruped.heading_estimate.HeadingEstimate`
+  (``heading_estimator``, ``heading_settle_fraction``, ``foot_creep``; its module docstring has
+  the measured figures; ``reports/quadruped/heading.md``). The heading changes less than 2 deg
+  over 60 s in every cell of the 25-cell grid without a gyro, 0.32 deg with it. (The servo used
+  before held the antisymmetric sideways hip angle of the pair at zero: a zero-splay reference
+  that is not zero yaw when the legs land splayed, so with a sideways command the body turned
+  steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
 * turning feed-forward (``turn_feedforward``): the recovery feet land rotated by half the
   stance's commanded turn (the yaw analogue of the neutral point ``xdot Ts/2``), and the
   velocity of eqs. (3)-(4) is expressed in the heading frame of the coming stance (turned by
@@ -315,17 +306,12 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Controller
+from baselines.quadruped.heading_estimate import HeadingEstimate
 from legged_envs.quadruped import (
     foot_vectors_body,
     hip_angles_for_foot,
     pitch_roll_rotation,
 )
-
-#: the leg's mass points for the heading estimate's flight model (``assets/quadruped.xml``; 1.40 kg
-#: a leg [T2]): (mass kg, a, b, c), at ``a + b w + c r`` from the hip along the leg (w hydraulic,
-#: r overall leg length): housing 0.70 kg at 0.12 m, rod 0.414 kg at w - 0.087 m, the unsprung
-#: foot 0.286 kg at r - 0.069 m
-LEG_MASS_POINTS = ((0.70, 0.12, 0.0, 0.0), (0.414, -0.087, 1.0, 0.0), (0.286, -0.069, 0.0, 1.0))
 
 #: the keyword values that turn every addition to the paper off (``paper=True``): no heading
 #: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs, and
@@ -480,11 +466,6 @@ class QuadrupedController(Controller):
         k_v_pitch = tuning["k_v_pitch"] if k_v_pitch is None else k_v_pitch
         self.pairs = tuple(tuple(int(leg) for leg in pair) for pair in c["pairs"])
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
-        # the momentum model of the heading estimate (_update_heading): fixed per controller
-        self._leg_point_mass = np.tile([point[0] for point in LEG_MASS_POINTS], 4)
-        self._total_mass = float(c["total_mass"])
-        self._body_only_mass = self._total_mass - self._leg_point_mass.sum()
-        self._body_inertia = np.asarray(c["body_inertia"], dtype=np.float64)
         self._front_sign = np.sign(self._hips[:, 0])
         self._stroke = float(c["spring_stroke"])
         self._w_range = tuple(float(v) for v in c["hydraulic_length_range"])
@@ -566,26 +547,23 @@ class QuadrupedController(Controller):
             raise ValueError(f"landing_extension must be >= 0 (m; inf: off), got {self.params['landing_extension']}")
         if not L1 < L2 < L3:
             raise ValueError(f"leg lengths must satisfy L1 < L2 < L3, got {L1}, {L2}, {L3}")
-        # the heading estimate without a gyro (see _update_heading): "settled" (the trot's default)
-        # or "stance" (the support pair's line in states 2-3, held otherwise: the other gaits')
+        # the heading estimate (heading_estimate.HeadingEstimate): "settled" without a gyro (the
+        # trot's default) or "stance" (the support pair's line in states 2-3: the other gaits')
         if heading_estimator is None:
             heading_estimator = "settled" if self.gait == "trot" else "stance"
-        if heading_estimator not in ("settled", "stance"):
-            raise ValueError(f"heading_estimator must be 'settled' or 'stance', got {heading_estimator!r}")
-        if not 0 <= heading_settle_fraction < math.inf:
-            raise ValueError(
-                f"heading_settle_fraction must be finite and >= 0 (of the stance time), got {heading_settle_fraction}"
-            )
+        self.heading_estimate = HeadingEstimate(
+            c,
+            i,
+            self._legs,
+            self.dt,
+            estimator=heading_estimator,
+            settle_fraction=heading_settle_fraction,
+            foot_creep=foot_creep,
+            max_heading_error=self.params["max_heading_error"],
+        )
         self.params["heading_estimator"] = heading_estimator
         self.params["heading_settle_fraction"] = float(heading_settle_fraction)
-        if not 0 <= foot_creep < math.inf:
-            raise ValueError(f"foot_creep must be finite and >= 0 (m/s per N; 0: off), got {foot_creep}")
         self.params["foot_creep"] = float(foot_creep)
-        # the creep model runs only in the heading estimate without a gyro ("settled")
-        self._models_creep = foot_creep > 0 and heading_estimator == "settled" and not self._has_gyro
-        # the air spring's force law (model constants), for the feet's ground forces (_foot_creep_turn)
-        self._spring_coefficients = tuple(float(v) for v in c["spring_coefficients"])
-        self._spring_ref = float(c["spring_ref"])
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -622,13 +600,7 @@ class QuadrupedController(Controller):
         self._est_v = np.zeros(2)
         self._prev_feet: np.ndarray | None = None
         self._prev_contact = np.zeros(4, dtype=bool)
-        self.heading = 0.0  # integral of the yaw-rate estimate (rad)
-        self.yaw_rate = 0.0  # heading rate estimate (rad/s)
-        self.heading_reference = 0.0  # turns at the commanded yaw rate
-        self._contact_time = np.zeros(4)  # how long each foot has been on the ground (heading estimate)
-        self._prev_mass_points: np.ndarray | None = None  # the legs' mass points one step before
-        self._yaw_momentum: float | None = None  # angular momentum about the vertical, last measured
-        self._applied_hip_torques: np.ndarray | None = None  # (4, 2) the last command's hip torques (N m)
+        self.heading_estimate.reset()
         #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
         self.pair_stance_time = [self.stance_time, self.stance_time]
         self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
@@ -641,6 +613,21 @@ class QuadrupedController(Controller):
     def recovery_pair(self) -> tuple[int, int]:
         return self.pairs[1] if self.state <= 5 else self.pairs[0]
 
+    @property
+    def heading(self) -> float:
+        """The heading estimate (rad; :class:`HeadingEstimate`)."""
+        return self.heading_estimate.heading
+
+    @property
+    def yaw_rate(self) -> float:
+        """The heading-rate estimate (rad/s)."""
+        return self.heading_estimate.yaw_rate
+
+    @property
+    def heading_reference(self) -> float:
+        """The heading servo's reference (rad): turns at the commanded yaw rate."""
+        return self.heading_estimate.heading_reference
+
     # ------------------------------------------------------------- kinematics
     def _hip_targets(self, rot: np.ndarray, x_f: float, y_f: float, r: float) -> tuple[float, float]:
         """Hip angles that put a foot at (x_f, y_f) from its hip's projection (heading frame) with
@@ -650,113 +637,6 @@ class QuadrupedController(Controller):
             min(max(hx, self._hx_range[0]), self._hx_range[1]),
             min(max(hy, self._hy_range[0]), self._hy_range[1]),
         )
-
-    def _update_heading(self, o: np.ndarray, feet: np.ndarray, contact: np.ndarray, yaw_command: float) -> None:
-        """Heading estimate (addition): integrate the heading rate ``yaw_rate``. With the rate gyro:
-        ``d yaw/dt = (w_y sin roll + w_z cos roll) / cos pitch``. Without it (``QuadTrot-v0``), from
-        the stance kinematics: the feet stay where they are on the ground, so the line between
-        two of them turns by minus the body's yaw ("settled", the trot's default):
-
-        * *stance*: in every step in which at least two feet have been on the ground for
-          ``heading_settle_fraction`` (0.19) of the last stance time ``T_s`` (46 ms at 1.0 m/s,
-          41 ms at 1.5 m/s; the support pair, or all four feet in a double support), the rate is
-          minus the rotation of those feet (a least-squares rigid turn about their centroid;
-          for two feet, the turn of the line between them), plus the turn of the feet's own
-          creep (``foot_creep``, :meth:`_foot_creep_turn`). A foot slides after it lands:
-          summed over the 70 landings of 20 s at (1.25, -0.5) m/s, the line turns 2.2, 1.0,
-          0.45, 0.23, 0.09, 0.02 deg in the first six steps after touchdown. Loaded, the feet
-          still creep (24 / 18 mm/s mean fore-aft / sideways at (1.0, 0.5) m/s), most in
-          compression, 45-90 ms after touchdown: at (1.0, 0.5) m/s, 20 s, that creep turned the
-          support line by 0.6 deg; the creep model takes out 0.5 of it. A fixed settling time
-          was right at one speed only (heading change over 20 s with the creep model at
-          (1.0, +-0.5) / (1.5, +-0.5) m/s: 35 ms -0.90, +0.83 / -0.83, +0.87 deg; 45 ms
-          -0.10, +0.11 / +0.49, -0.48; 50 ms +0.33, -0.49 / +1.21, -1.27), the best one scaling
-          with ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s); over 60 s, seed 1, at (1.5, 0.5)
-          m/s: 45 ms 2.26 deg, 0.19 T_s 1.46 deg;
-        * *flight* (no foot down): the angular momentum about the vertical is conserved,
-          ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs'
-          swing (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from
-          the hip angles and lengths, and the body's pitch and roll rates, which carry part of
-          ``L`` when the body is tilted); ``L`` is taken from the last measured stance step and
-          ``yaw_rate = (L - B) / A`` follows the swinging legs. In the same 20 s the body turned
-          3.1 deg in flight; holding the last stance rate missed 0.68 deg of it, the momentum
-          model 0.51 deg (the rest: the feet creep a few mm/s under load in the last stance
-          steps, so ``L`` at lift-off is measured low);
-        * in between (a foot down but not yet settled) the last rate is held.
-
-        ``heading_estimator="stance"`` (the other gaits' default) is the estimate used before:
-        the line between the support pair's feet in states 2-3, held otherwise. The reference
-        turns at the commanded rate and stays within ``max_heading_error``."""
-        i = self.obs_index
-        dt = self.dt
-        if self._has_gyro:
-            pitch, roll = o[i["pitch"]], o[i["roll"]]
-            self.yaw_rate = (o[i["pitch_rate"]] * math.sin(roll) + o[i["yaw_rate"]] * math.cos(roll)) / math.cos(pitch)
-        elif self.params["heading_estimator"] == "stance":
-            if self._prev_feet is not None and (self.state - 1) % 5 + 1 in (2, 3):
-                a, b = self.support_pair
-                if contact[a] and contact[b] and self._prev_contact[a] and self._prev_contact[b]:
-                    now = feet[a, :2] - feet[b, :2]
-                    before = self._prev_feet[a, :2] - self._prev_feet[b, :2]
-                    # the line between the feet turns by minus the body's yaw
-                    turn = math.atan2(before[0] * now[1] - before[1] * now[0], before @ now)
-                    self.yaw_rate = -turn / dt
-        else:
-            self._contact_time = np.where(contact, self._contact_time + dt, 0.0)
-            # the legs' mass points in the heading frame (from the body's COM), and the angular
-            # momentum about the vertical through the system's COM: L = A yaw_rate + B
-            pitch, roll = o[i["pitch"]], o[i["roll"]]
-            rot = pitch_roll_rotation(pitch, roll)
-            axis = foot_vectors_body(o[self._legs["hip_x"]], o[self._legs["hip_y"]], np.ones(4))
-            w, r = o[self._legs["hydraulic_length"]], o[self._legs["leg_length"]]
-            dist = np.stack([a + b * w + c * r for _, a, b, c in LEG_MASS_POINTS], axis=1)
-            points = (self._hips[:, None, :] + axis[:, None, :] * dist[:, :, None]).reshape(-1, 3) @ rot.T
-            momentum = None
-            if self._prev_mass_points is not None:
-                m = self._leg_point_mass
-                total = self._total_mass
-                m_body = self._body_only_mass
-                v = (points - self._prev_mass_points) / dt  # relative to the body, heading frame
-                com = m @ points / total  # system COM from the body's
-                com_v = m @ v / total
-                rho, rho_v = points - com, v - com_v
-                A = m @ (rho[:, 0] ** 2 + rho[:, 1] ** 2) + m_body * (com[0] ** 2 + com[1] ** 2)
-                B = m @ (rho[:, 0] * rho_v[:, 1] - rho[:, 1] * rho_v[:, 0]) + m_body * (
-                    com[0] * com_v[1] - com[1] * com_v[0]
-                )
-                # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
-                # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
-                inertia = self._body_inertia
-                e = rot[2]
-                q = o[i["pitch_rate"]]
-                A += e[2] * inertia[2] * math.cos(pitch) / math.cos(roll)
-                B += e[0] * inertia[0] * o[i["roll_rate"]] + e[1] * inertia[1] * q
-                B -= e[2] * inertia[2] * q * math.sin(roll) / math.cos(roll)
-                momentum = (A, B)
-            self._prev_mass_points = points
-            # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
-            settle_time = self.params["heading_settle_fraction"] * self.stance_time
-            settled = contact & self._prev_contact & (self._contact_time >= settle_time - 1e-9)
-            if self._prev_feet is not None and settled.sum() >= 2:
-                before = self._prev_feet[settled, :2] - self._prev_feet[settled, :2].mean(axis=0)
-                now = feet[settled, :2] - feet[settled, :2].mean(axis=0)
-                # the feet turn by minus the body's yaw (least-squares turn about their centroid)
-                turn = math.atan2(
-                    float((before[:, 0] * now[:, 1] - before[:, 1] * now[:, 0]).sum()), float((before * now).sum())
-                )
-                self.yaw_rate = -turn / dt
-                if self._models_creep and self._applied_hip_torques is not None:
-                    # the feet creep under their tangential load: the part of the turn that is
-                    # theirs, not the body's (see _foot_creep_turn)
-                    self.yaw_rate += self._foot_creep_turn(o, rot, settled, now)
-                if momentum is not None:
-                    self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
-            elif not contact.any() and momentum is not None and self._yaw_momentum is not None:
-                self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
-        self.heading += self.yaw_rate * dt
-        limit = self.params["max_heading_error"]
-        reference = self.heading_reference + yaw_command * dt
-        self.heading_reference = self.heading + min(max(reference - self.heading, -limit), limit)
 
     # -------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
@@ -793,7 +673,17 @@ class QuadrupedController(Controller):
             if self._prev_feet is not None and both.any():
                 self._est_v = -(feet[both, :2] - self._prev_feet[both, :2]).mean(axis=0) / dt
             v_est = self._est_v
-        self._update_heading(o, feet, contact, yaw_command)
+        self.heading_estimate.update(
+            o,
+            feet,
+            self._prev_feet,
+            contact,
+            self._prev_contact,
+            yaw_command,
+            self.stance_time,
+            self.support_pair,
+            (self.state - 1) % 5 + 1 in (2, 3),
+        )
         self._prev_feet = feet
         self._prev_contact = contact
 
@@ -967,57 +857,8 @@ class QuadrupedController(Controller):
         ctrl[1::3] = tau_y
         ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
         action = self.ctrl_to_action(ctrl)
-        if self._models_creep:
-            # the hip torques this command applies until the next step (heading estimate, foot creep)
-            mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
-            self._applied_hip_torques = (mid + half * action).reshape(4, 3)[:, :2]
+        self.heading_estimate.record_command(action)  # the creep model's hip torques
         return action
-
-    def _foot_creep_turn(self, o: np.ndarray, rot: np.ndarray, feet: np.ndarray, rho: np.ndarray) -> float:
-        """The turn rate (rad/s) of the ``feet`` (a mask) about their centroid that is their creep,
-        not the body's yaw (addition, heading estimate without a gyro; ``foot_creep``).
-
-        A foot on the ground is not fixed: under a tangential ground force ``G`` it creeps at
-        ``v = -foot_creep G`` (the model's friction is a soft constraint; measured on the trot at
-        (1.0, 0.5) m/s, feet down for 35 ms or more: 24 / 18 mm/s mean fore-aft / sideways, linear
-        in the force with slope 1.65 / 1.58 mm/s per N, r = 0.99; ``tests/test_quadruped.py``
-        checks it). ``G`` from :meth:`_leg_ground_force`; ``rho``: the feet's positions about
-        their centroid (heading frame)."""
-        creep = self.params["foot_creep"]
-        cross = square = 0.0
-        for k, leg in enumerate(np.flatnonzero(feet)):
-            force = self._leg_ground_force(o, rot, int(leg))
-            cross -= creep * (rho[k, 0] * force[1] - rho[k, 1] * force[0])
-            square += rho[k, 0] ** 2 + rho[k, 1] ** 2
-        return cross / square if square > 0 else 0.0
-
-    def _leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> tuple[float, float]:
-        """The ground's horizontal force on the foot of ``leg`` (N, heading frame), the leg taken as
-        a massless strut: ``J^T G = -(tau_x, tau_y, F_s)``, ``J`` the foot's Jacobian in the hip
-        angles and the leg length, ``tau`` the hip torques of the last command, ``F_s`` the air
-        spring's force at its measured length (the machine measured the spring pressure). The
-        columns of ``J`` are orthogonal (``r e_x``, ``r e_y``, ``u``, with ``|e_x| = cos hy``), so
-        ``G = -tau_x / (r cos^2 hy) e_x - tau_y / r e_y - F_s u``. Against the simulator's contact
-        forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways."""
-        hx, hy = float(o[self._legs["hip_x"]][leg]), float(o[self._legs["hip_y"]][leg])
-        rl = float(o[self._legs["leg_length"]][leg])
-        a, b, c = self._spring_coefficients
-        x = self._stroke - float(o[self._legs["spring_length"]][leg]) - self._spring_ref
-        spring = a * x + b * x * x + c * x * x * x
-        tau_x, tau_y = self._applied_hip_torques[leg]
-        sx, cx, sy, cy = math.sin(hx), math.cos(hx), math.sin(hy), math.cos(hy)
-        # foot = r u, u = (cos hy sin hx, sin hy, -cos hy cos hx); e_x = du/d hx, e_y = du/d hy
-        g_x = -tau_x / (rl * cy * cy)
-        g_y = -tau_y / rl
-        force = (
-            g_x * cx * cy - g_y * sx * sy - spring * sx * cy,
-            g_y * cy - spring * sy,
-            g_x * sx * cy + g_y * cx * sy + spring * cx * cy,
-        )
-        return (
-            rot[0, 0] * force[0] + rot[0, 1] * force[1] + rot[0, 2] * force[2],
-            rot[1, 0] * force[0] + rot[1, 1] * force[1] + rot[1, 2] * force[2],
-        )
 
     def _rhythmic_pitch_servo(self, pitch: float, pitch_rate: float) -> float:
         """Eq. (5) about a rhythmic reference (addition, bound; ``pitch_rhythm`` = w_b rad/s, 0 gives
