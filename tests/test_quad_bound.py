@@ -129,9 +129,10 @@ def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
     """``landing_extension`` (bound: 0.02 m; off: inf, PAPER_OFF): a pair that landed with its
     hydraulic length short of L2 is lengthened in loading and compression to at most its touchdown
     length plus ``landing_extension``, in thrust to that plus L3 - L2; off, the Table I schedule
-    (L2, L3). The run-level effect (module docstring): at 0.5 m/s the short landings (down to 0.351 m)
-    took 40-95 J of hydraulic work in one stance and started the spells of long flights that ended
-    in the falls; with it, at most 12.7 J and no flight over 0.07 s (60 s runs, seeds 0, 1)."""
+    (L2, L3). The run-level effect (module docstring; the landing table of reports/quadruped/bound.md):
+    at 0.5 m/s the short landings (down to 0.344 m) took up to 91-121 J of hydraulic work in one
+    stance and started the spells of long flights that ended in the falls; with it, at most 9.5 J and
+    the longest flight 70-105 ms (60 s runs, 0.5-1.2 m/s, seeds 0-2)."""
     env = QuadrupedEnv(gait="bound")
     ctrl = QuadrupedController(env.design_constants, landing_extension=extension)
     p = ctrl.params

@@ -224,10 +224,11 @@ with all the defaults of today, 20 of 20 runs last 20 s.):
   other pair's stance; when the pitched body brings it down during that stance, or after a flight of
   5-20 ms, it lands with its hydraulic length still near ``L1`` (0.35-0.40 m), and the schedule of
   Sec. V (``L2`` in loading and compression, ``L3`` in thrust) then lengthens it by up to 0.115 m
-  against the loaded air springs: 40-95 J of hydraulic work in that one stance, where a normal stance
-  takes 6-13 J (the thrust ``L3 - L2``). That is what starts a spell of long flights: 0.5 m/s, seed
-  1, at 14.16 s, the front pair landed at 0.345 m as the rear pair left, took 61 J, compressed its
-  springs to 0.095 of 0.102 m and left at 1.1 m/s upward; flights of 0.1-0.4 s, apexes up to 0.8 m
+  against the loaded air springs: up to 91-121 J of hydraulic work in one stance (touchdown to
+  lift-off, ``bound_check``), where a stance takes 3 J (median; the thrust ``L3 - L2``). That is
+  what starts a spell of long flights: 0.5 m/s, seed 1, at 14.16 s, the front pair landed at 0.345
+  m as the rear pair left, was lengthened under load, compressed its springs to 0.095 of 0.102 m
+  and left at 1.1 m/s upward; flights of 0.1-0.4 s, apexes up to 0.8 m
   followed, each exchange landing short again, until one fell at 20.8 s. The one-leg algorithm
   regulates the hopping height by the thrust ([Raibert86] Sec. II, "Hopping Height": "a vertical
   thrust with the leg during each support period to sustain the oscillation and to regulate its
@@ -235,12 +236,14 @@ with all the defaults of today, 20 of 20 runs last 20 s.):
   ``touchdown length + landing_extension``, the thrust target ``L3`` at most that plus ``L3 - L2``
   (the normal thrust stroke kept), so a short landing delivers the normal thrust from where it
   landed (``touchdown_length``, the landing pair's mean hydraulic length; Table I / Sec. V leg-length
-  schedule, eq. (9)'s equalization unchanged). Measured after 3 s, 0.5 m/s: without it, seeds 1 / 0
-  (20 / 40 s, before the falls), 26 of 100 / 54 of 224 touchdowns below ``L2 - 0.02``, the lowest at
-  0.355 / 0.351 m, 9 / 16 flights over 0.15 s, the longest 0.30 / 0.45 s, apex up to 0.79 / 0.87 m,
-  stance hydraulic work up to 70 / 95 J, peak pitch 33-34 deg; with it (60 s, seeds 1 and 0), no
-  flight over 0.07 s, apex at most 0.59 m, peak pitch 9.3 deg, stance hydraulic work at most 12.7 J,
-  as at 0.9 and 1.2 m/s without it (13.2, 12.6 J, seed 0), where short landings reach only 0.428 m.
+  schedule, eq. (9)'s equalization unchanged). Measured (``reports/quadruped/bound.md``, landing
+  table of ``bound_check``, 60 s runs): without it, 0.5 m/s seeds 0 / 1 / 2, 53 of 234 / 28 of 115 /
+  45 of 377 landings more than 0.02 m short of ``L2`` (0.344 m the shortest), stance hydraulic work
+  at most 121 / 91 / 11 J, the longest flight 445 / 370 / 365 ms (the first after the start-up, and
+  at seeds 0, 1 a spell ending in the fall at 40.5 / 20.8 s), the body up to 0.87 / 0.84 / 0.84 m,
+  peak pitch 33-34 deg before the falls; with it, all 15 runs of the grid (0.5-1.2 m/s, seeds 0-2),
+  the shortest landing 0.39-0.43 m, the work at most 8.8-9.5 J, the longest flight 70-105 ms, the
+  body at most 0.61 m, peak pitch 9.2-9.3 deg (0.5 m/s, seeds 0, 1).
   The value is not critical: the screening set (0.5 m/s seeds 0-5, 0.7 and 1.2 m/s seeds 0-2, 60 s)
   lasted 12 of 12 at 0, 0.01, 0.02, 0.03, 0.05 and 0.08 m (9 of 12 without), worst stride speed error
   0.022, 0.017, 0.016, 0.018, 0.031, 0.032 m/s, pitch amplitude at 0.5 m/s 6.6, 7.8, 8.1-8.2, 8.4,
@@ -285,14 +288,16 @@ limit (0.59-0.60 m in the normal bound, up to 0.80 m in a spell; 0 of 12 at 0.62
 What is left (``reports/quadruped/bound.md``; the 60 s grid at 0.5-1.2 m/s, seeds 0-2 and 3-5: 30
 of 30 runs, steady stride speed error at most 0.016 m/s, pitch amplitude 8.1-8.6 deg per stride,
 the trot's 0.5-0.9 deg): the bound flies 40-45 ms (median) at a height of 0.57 m, the longest
-flight 0.07-0.09 s (60 s, seeds 0, 1 at 0.5, 0.9, 1.2 m/s). Before ``landing_extension`` the first
+flight 70-105 ms. Before ``landing_extension`` the first
 flight after the start-up was long (0.36-0.37 s at 0.5 and 1.2 m/s, seeds 0-2: the rear pair lands
 short as the front pair leaves; with it 0.065-0.075 s), and the falls (0.5 m/s seeds 0, 1 at 40.5,
 20.8 s) ended a spell of such flights (0.15-0.45 s, apexes 0.63-0.87 m), in which a lift-off pitch
 rate of the usual 1-3 rad/s carried the body past 0.6 rad before the other pair landed, the hips'
 range leaving no sweep to catch it. The other additions were measured before ``landing_extension``
-and some may no longer be needed (the 0.2 s start-up hold, above; the report's ablation switches
-each off for 20 s). The hips carry 10-50 N m of the 155-220 N m pitch moment of the legs' axial
+and some may no longer be needed: in the report's ablation (20 s, seed 0, 0.5-1.2 m/s) every one of
+them but ``heading_fore_aft`` (2 of 5) can now be switched off alone with 5 of 5 runs lasting,
+``pitch_rhythm`` and the start-up hold included (before: 0 of 5 and 2 of 5); not yet measured on
+the 60 s grid. The hips carry 10-50 N m of the 155-220 N m pitch moment of the legs' axial
 forces (mean in stance); the rest is the pitching.
 
 The controller reads only the observation (plus its own memory) and acts at the env's rate.
