@@ -571,20 +571,31 @@ class QuadrupedEnv(LeggedMujocoEnv):
 RUN_GAITS = ("trot", "pace", "bound")
 #: the default gait schedule of ``QuadRun-v0``: ``(gait, from_speed)`` pairs, the first from 0,
 #: the forward-speed command (m/s) from which each gait is asked for, going up. These are the
-#: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport``
-#: (``reports/quadruped/cost_of_transport.md``: the cheapest *running* gait of the expert at each
-#: measured speed, switched halfway between the measured speeds; a gait is only scheduled at
-#: speeds where the expert runs it without a fall). Measured (2026-12-18, 25 s runs, seeds 0-1,
-#: the experts of commit a23b0f6): the trot is the cheapest at every speed it was run, 0.1-1.5 m/s
-#: (cost of transport 1.08 at its minimum, 1.08 m/s; the pace 1.34-1.46 times it over 0.1-1.0
-#: m/s, minimum 1.62 at 1.00 m/s; the bound 1.7-2.3 times it over 0.6-1.2 m/s, minimum 1.90 at
-#: 1.17 m/s), and so also counting positive work only, so the schedule is the trot alone: this
-#: machine's actuator work, unlike the animals' oxygen uptake, shows no speed at which another
-#: gait pays. Other schedules are the ``gait_schedule`` keyword.
-QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0),)
-#: the default hysteresis of the schedule (m/s): going down, gait ``k`` is left for gait ``k - 1``
-#: when the command falls below its from-speed minus this
-QUAD_RUN_GAIT_HYSTERESIS = 0.1
+#: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport
+#: --beyond 3.5 --processes 2`` (``reports/quadruped/cost_of_transport.md``: the cheapest *running*
+#: gait of the expert at each measured speed, switched halfway between the measured speeds; a
+#: gait is only scheduled at speeds where the expert runs it without a fall). Measured
+#: (2026-12-18, 25 s runs, seeds 0-1, each gait also above its own command range): the trot is
+#: the cheapest from 0.1 to 2.2 m/s (cost of transport 0.98-1.08 from 1 m/s up), the bound from
+#: 2.3 to 2.6 m/s (0.93 at 2.3 against the trot's 0.98, 0.87 / 0.87 / 0.79 at 2.4 / 2.5 / 2.6
+#: against 0.98 / 1.00 / 0.99), the trot again from 2.7 m/s (the bound's top speed); the pace is
+#: never the cheapest. :data:`QUAD_RUN_TOP_SPEED` ends the default command range at 2.6 m/s, so
+#: the schedule is the trot, then the bound from 2.25 m/s. Other schedules are the
+#: ``gait_schedule`` keyword.
+QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0), ("bound", 2.25))
+#: the top forward command of ``QuadRun-v0`` with the default schedule (m/s): the highest speed
+#: at which the bound is the cheapest gait (cost-of-transport sweep above)
+QUAD_RUN_TOP_SPEED = 2.6
+#: the default hysteresis of the default schedule (m/s): going down, gait ``k`` is left for gait
+#: ``k - 1`` when the command falls below its from-speed minus this. 1.15 m/s: the default schedule leaves
+#: the bound at 1.1 m/s on the way down, because the expert's change from the bound to the trot
+#: falls at higher speeds (60 s ramps 0 -> 2.6 -> 0 m/s, seeds 0-4, the bound from 2.25 m/s;
+#: leaving it at 2.15 m/s 2 of 5 fell, at 1.75 m/s 4 of 5, at 1.1 m/s none, largest roll in the
+#: second after the change 8.9-10.2 deg); the change into the bound at 2.25 m/s did not fall in
+#: any of these runs (roll at most 1.3 deg)
+QUAD_RUN_GAIT_HYSTERESIS = 1.15
+#: the default hysteresis of any other schedule (m/s)
+GAIT_HYSTERESIS = 0.1
 #: the names of the one-hot gait entries appended to the observation
 GAIT_NAMES = tuple(f"gait_{g}" for g in RUN_GAITS)
 
@@ -624,12 +635,15 @@ class QuadRunEnv(QuadrupedEnv):
     the gait a *gait schedule* asks for at that speed (trot, pace or bound, the virtual-leg gaits
     of [Raibert86] Sec. IV; the paper is "silent on the issue of choosing which gait to use",
     Sec. VI). The default schedule picks the gait of least cost of transport at each speed, as
-    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`): measured, that is the trot at every
-    speed, so ``gymnasium.make("QuadRun-v0")`` asks for the trot throughout and another schedule
-    is ``gymnasium.make("QuadRun-v0", gait_schedule=(("trot", 0.0), ("pace", 0.35), ...))``.
+    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`): measured, that is the trot up to
+    2.25 m/s and the bound above, so ``gymnasium.make("QuadRun-v0")`` trots and changes to the
+    bound at 2.25 m/s going up, back to the trot at 1.1 m/s going down (the hysteresis,
+    :data:`QUAD_RUN_GAIT_HYSTERESIS`); another schedule is ``gymnasium.make("QuadRun-v0",
+    gait_schedule=(("trot", 0.0), ("pace", 0.35), ...), gait_hysteresis=0.05)``.
 
     **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
-    increasing; ``gait_hysteresis``, m/s): going up, gait ``k`` is asked for once the forward
+    increasing; ``gait_hysteresis``, m/s, default :data:`QUAD_RUN_GAIT_HYSTERESIS` with the
+    default schedule, :data:`GAIT_HYSTERESIS` with any other): going up, gait ``k`` is asked for once the forward
     command reaches its from-speed; going down, it is left for gait ``k - 1`` once the command
     falls below its from-speed minus the hysteresis. At reset the gait is the one the reset
     command falls in, going up. The active gait is ``info["gait"]`` (its name),
@@ -642,8 +656,9 @@ class QuadRunEnv(QuadrupedEnv):
     the pace or the bound is).
 
     **Command**: forward speed and lateral speed (heading frame, m/s); default range forward 0 to
-    the top of the schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot),
-    lateral fixed at 0.
+    :data:`QUAD_RUN_TOP_SPEED` (2.6 m/s) with the default schedule, else to the top of the
+    schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot, 1.2 m/s for the
+    bound); lateral fixed at 0.
 
     **Action**, **termination**, **rendering**: as :class:`QuadrupedEnv`.
 
@@ -692,7 +707,7 @@ class QuadRunEnv(QuadrupedEnv):
         command_resample_interval: float | None = None,
         include_velocity_estimate: bool = True,
         gait_schedule: Any = None,
-        gait_hysteresis: float = QUAD_RUN_GAIT_HYSTERESIS,
+        gait_hysteresis: float | None = None,
         tracking_reward_weight: float = 1.0,
         attitude_reward_weight: float = 2.0,
         height_reward_weight: float = 2.0,
@@ -708,9 +723,15 @@ class QuadRunEnv(QuadrupedEnv):
         **render_kwargs: Any,
     ):
         init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__", "render_kwargs")}
-        schedule, hysteresis = parse_gait_schedule(
-            QUAD_RUN_GAIT_SCHEDULE if gait_schedule is None else gait_schedule, gait_hysteresis
-        )
+        if gait_schedule is None:
+            gait_schedule = QUAD_RUN_GAIT_SCHEDULE
+        if gait_hysteresis is None:
+            try:
+                default = tuple((str(g), float(s)) for g, s in gait_schedule) == QUAD_RUN_GAIT_SCHEDULE
+            except (TypeError, ValueError):  # a bad schedule: parse_gait_schedule says what is wrong
+                default = False
+            gait_hysteresis = QUAD_RUN_GAIT_HYSTERESIS if default else GAIT_HYSTERESIS
+        schedule, hysteresis = parse_gait_schedule(gait_schedule, gait_hysteresis)
         self._schedule = schedule
         self._schedule_gaits = tuple(RUN_GAITS.index(g) for g, _ in schedule)
         self._schedule_speeds = tuple(s for _, s in schedule)
@@ -718,7 +739,10 @@ class QuadRunEnv(QuadrupedEnv):
         self._level = 0  # position in the schedule
         self._gait_index = self._schedule_gaits[0]
         if command_range is None:
-            command_range = ((0.0, GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]), (0.0, 0.0))
+            top = (
+                QUAD_RUN_TOP_SPEED if schedule == QUAD_RUN_GAIT_SCHEDULE else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
+            )
+            command_range = ((0.0, top), (0.0, 0.0))
         super().__init__(
             xml_file=xml_file,
             frame_skip=frame_skip,

@@ -22,7 +22,9 @@ from baselines.quadruped.gait_choice_report import ramp_command
 from legged_envs.quadruped import (
     GAIT_NAMES,
     GAITS,
+    QUAD_RUN_GAIT_HYSTERESIS,
     QUAD_RUN_GAIT_SCHEDULE,
+    QUAD_RUN_TOP_SPEED,
     RUN_GAITS,
     QuadRunEnv,
 )
@@ -42,8 +44,12 @@ def test_observation_names_and_design_constants():
     c = env.design_constants
     assert c["gait_pairs"] == GAITS and c["gait_names"] == RUN_GAITS
     assert c["gait_schedule"] == QUAD_RUN_GAIT_SCHEDULE
+    assert c["gait_hysteresis"] == QUAD_RUN_GAIT_HYSTERESIS
     np.testing.assert_array_equal(env.command_range[1], (0.0, 0.0))  # lateral fixed
-    assert env.command_range[0, 0] == 0.0
+    np.testing.assert_array_equal(env.command_range[0], (0.0, QUAD_RUN_TOP_SPEED))
+    # another schedule: the top of its last gait's command range and the plain hysteresis
+    other = QuadRunEnv(gait_schedule=SCHEDULE)
+    assert other.command_range[0, 1] == 1.2 and other.design_constants["gait_hysteresis"] == 0.1
     short = QuadRunEnv(include_velocity_estimate=False)
     assert short.observation_space.shape == (45,) and short.observation_names[-3:] == GAIT_NAMES
 
@@ -243,3 +249,25 @@ def test_gait_plot_pairs_follow_the_gait_run(tmp_path):
         assert together[steps].mean() > 0.95, gait
     plot_gait(trace, tmp_path / "run.png")
     assert (tmp_path / "run.png").stat().st_size > 10_000
+
+
+def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falling():
+    """``QuadRun-v0`` as registered, its expert on a 30 s ramp 0 -> 2.6 -> 0 m/s (twice as steep as
+    the report's 60 s ramp): the trot, the bound from 2.25 m/s going up, the trot again below
+    1.1 m/s going down (the default hysteresis). Measured (seeds 0-2): changes at 13.1 s (command
+    2.27 m/s) and 23.7-24.0 s (1.05-1.10 m/s), no fall, largest roll in the second after the change
+    into the bound 1.1-1.2 deg, after the change back 21.6-28.4 deg (the fall limit is 34 deg).
+    Asserted: the two changes in that order within 0.5 s of the command crossing the switch
+    speeds, no fall, roll after the change into the bound under 5 deg."""
+    from baselines.quadruped.gait_choice_report import ramp_command, run_ramp, summarize_ramp
+
+    trace = run_ramp(30.0, QUAD_RUN_TOP_SPEED, 0)
+    summary = summarize_ramp(trace)
+    assert summary["survived"]
+    changes = summary["changes"]
+    assert [(c["from"], c["to"]) for c in changes] == [("trot", "bound"), ("bound", "trot")]
+    up = next(t for t in trace.time if ramp_command(t, 30.0, QUAD_RUN_TOP_SPEED) >= 2.25)
+    down = next(t for t in trace.time if t > 15.0 and ramp_command(t, 30.0, QUAD_RUN_TOP_SPEED) < 2.25 - 1.15)
+    assert up <= changes[0]["time"] < up + 0.5
+    assert down <= changes[1]["time"] < down + 0.5
+    assert changes[0]["roll_max_deg"] < 5.0

@@ -14,7 +14,11 @@ in the manner of the animal data of Hoyt and Taylor (Nature 292, 1981, Fig. 2). 
 at a speed when every seed runs the whole episode without a fall and its mean speed over the
 settled part is within ``RUN_TOLERANCE`` (0.04 m/s) or ``RUN_TOLERANCE_SHARE`` (15 %) of the
 command, whichever is larger; other speeds are marked on the figure
-(x: fell, o: did not reach the speed) and left out of the curve.
+(x: fell, o: did not reach the speed) and left out of the curve. ``--beyond SPEED`` also runs each
+gait above its command range, ``--step`` apart up to ``SPEED``, until it fails to run at
+:data:`BEYOND_STOP` speeds in a row, so that the curves cover the speeds each gait runs, not only
+the ones its env asks for. Each row also gives the stride period and the work per stride (work
+per metre = work per stride / stride length).
 
 The report also gives the cost-minimising gait at each speed and the switch speeds that follow
 from the curves (:func:`cheapest_schedule`), the figures behind
@@ -35,6 +39,7 @@ from typing import Any
 import numpy as np
 
 import baselines
+from baselines.quadruped.evaluate import stride_metrics
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
@@ -44,6 +49,8 @@ from legged_envs.rollout import Trace, run_episode
 #: RUN_TOLERANCE_SHARE of the command, whichever is larger
 RUN_TOLERANCE = 0.04
 RUN_TOLERANCE_SHARE = 0.15
+#: ``--beyond`` stops a gait after this many speeds in a row where it does not run
+BEYOND_STOP = 2
 #: the gaits in the order of the figure
 GAIT_ORDER = ("trot", "pace", "bound")
 COLORS = {"trot": "tab:blue", "pace": "tab:green", "bound": "tab:red"}
@@ -86,8 +93,11 @@ def settled_part(trace: Trace, settle: float) -> Trace:
 
 def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: float) -> dict[str, Any]:
     """One episode of the current expert in ``gait`` at forward speed ``speed``: survival, the
-    settled mean speed and the cost of transport of the settled part."""
-    env = QuadrupedEnv(gait=gait)
+    settled mean speed and the cost of transport of the settled part, and the stride period. A
+    speed above the gait's ``GAIT_COMMAND_RANGE`` (``--beyond``) widens the env's forward range
+    to it."""
+    (low, high), lateral = GAIT_COMMAND_RANGE[gait]
+    env = QuadrupedEnv(gait=gait, command_range=((low, max(high, speed)), lateral))
     expert = baselines.make_expert(env)
     trace = run_episode(env, expert, seed=seed, options={"command": [speed, 0.0]}, max_steps=round(seconds / env.dt))
     gear = env._actuator_gear.copy()
@@ -102,6 +112,8 @@ def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: floa
         "mean_speed": float("nan"),
         "cost_of_transport": float("nan"),
         "work_per_distance": float("nan"),
+        "stride_period": float("nan"),
+        "in_range": speed <= high + 1e-9,
     }
     if trace.duration > settle + 1.0:
         part = settled_part(trace, settle)
@@ -115,6 +127,7 @@ def measure_one(gait: str, speed: float, seed: int, seconds: float, settle: floa
         out["positive_cost_of_transport"] = positive_work(part, gear) / (
             part.mass * part.gravity * abs(metrics["distance"])
         )
+        out["stride_period"] = stride_metrics(part, GAITS[gait], [speed, 0.0])["stride_period"]
     return out
 
 
@@ -166,6 +179,23 @@ def gait_speeds(gait: str, step: float) -> list[float]:
     return [round(float(s), 6) for s in speeds]
 
 
+def measure_beyond(gaits: list[str], args) -> list[dict[str, Any]]:
+    """Each gait above its command range (``--beyond``): ``--step`` apart from the top of its
+    range up to ``args.beyond``, all seeds at each speed, until it fails to run (every seed the
+    whole run, within the speed tolerance) at :data:`BEYOND_STOP` speeds in a row."""
+    runs: list[dict[str, Any]] = []
+    for gait in gaits:
+        speed, misses = GAIT_COMMAND_RANGE[gait][0][1], 0
+        while misses < BEYOND_STOP:
+            speed = round(speed + args.step, 6)
+            if speed > args.beyond + 1e-9:
+                break
+            group = [measure_one(gait, speed, seed, args.seconds, args.settle) for seed in range(args.seeds)]
+            runs += group
+            misses = 0 if summarize(group)[0]["runs"] else misses + 1
+    return runs
+
+
 def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per (gait, speed): whether the gait runs there (every seed, see the module
     docstring), and the mean over the seeds of the speed and the cost of transport."""
@@ -198,6 +228,8 @@ def summarize(runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
                     g: float(np.mean([r["work_shares"][g] for r in group if "work_shares" in r] or [np.nan]))
                     for g in WORK_GROUPS
                 },
+                "stride_period": float(np.mean([r.get("stride_period", np.nan) for r in group])),
+                "in_range": all(r.get("in_range", True) for r in group),
                 "pitch_rms_deg": float(np.mean([r.get("pitch_rms_deg", np.nan) for r in group])),
                 "roll_rms_deg": float(np.mean([r.get("roll_rms_deg", np.nan) for r in group])),
             }
@@ -299,8 +331,43 @@ def plot(rows: list[dict[str, Any]], path: Path, title: str) -> None:
     plt.close(fig)
 
 
+def why_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """Work per metre = work per stride / stride length, per gait, at the fastest speed where
+    two gaits or more run: which of the two makes a gait dear."""
+    common = [s for s in sorted({r["speed"] for r in rows}) if sum(r["runs"] for r in rows if r["speed"] == s) >= 2]
+    if not common:
+        return []
+    s = common[-1]
+    parts = []
+    for r in rows:
+        if r["speed"] == s and r["runs"]:
+            length = r["mean_speed"] * r["stride_period"]
+            parts.append(
+                f"{r['gait']} {r['work_per_distance']:.0f} J/m = {stride_work(r):.0f} J per stride / "
+                f"{length:.2f} m per stride ({r['stride_period']:.3f} s)"
+            )
+    return [
+        "",
+        f"Work per metre as work per stride over stride length, at {s:g} m/s (the fastest speed where two gaits "
+        "or more run): " + "; ".join(parts) + ".",
+    ]
+
+
+def stride_work(row: dict[str, Any]) -> float:
+    """Actuator work per stride (J): work per metre times the stride length (settled mean speed
+    times the stride period)."""
+    return row["work_per_distance"] * row["mean_speed"] * row["stride_period"]
+
+
 def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str:
     best, schedule = cheapest_schedule(rows)
+    beyond = (
+        f" With `--beyond {args.beyond:g}` each gait is also run above its command range, {args.step:g} m/s apart, "
+        f"until it fails to run at {BEYOND_STOP} speeds in a row (rows marked *beyond its range*): the "
+        "speeds each gait runs, all of which the cost-minimising schedule below may use."
+        if getattr(args, "beyond", None) is not None
+        else ""
+    )
     lines = [
         "# Quadruped: cost of transport against speed, trot / pace / bound",
         "",
@@ -311,23 +378,24 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         f"of transport is `episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), "
         f"`legged_envs.metrics`, the suite's one definition) on the part after {args.settle:g} s. A gait *runs* at a "
         f"speed when no seed falls and the settled mean speed is within {RUN_TOLERANCE:g} m/s or "
-        f"{100 * RUN_TOLERANCE_SHARE:g} % of the command, whichever is larger.",
+        f"{100 * RUN_TOLERANCE_SHARE:g} % of the command, whichever is larger.{beyond}",
         "",
         f"![cost of transport]({png_name})",
         "",
         "## Minimum of each gait",
         "",
-        "| gait | speeds where it runs (m/s) | minimum CoT | at speed (m/s) |",
-        "|---|---|---|---|",
+        "| gait | speeds where it runs (m/s) | top speed where it runs (m/s) | minimum CoT | at speed (m/s) |",
+        "|---|---|---|---|---|",
     ]
     for gait in GAIT_ORDER:
         ok = [r for r in rows if r["gait"] == gait and r["runs"]]
         if not ok:
-            lines.append(f"| {gait} | none | - | - |")
+            lines.append(f"| {gait} | none | - | - | - |")
             continue
         k = min(ok, key=lambda r: r["cost_of_transport"])
         span = ", ".join(f"{r['speed']:g}" for r in ok)
-        lines.append(f"| {gait} | {span} | {k['cost_of_transport']:.3f} | {k['mean_speed']:.2f} |")
+        top = max(r["speed"] for r in ok)
+        lines.append(f"| {gait} | {span} | {top:g} | {k['cost_of_transport']:.3f} | {k['mean_speed']:.2f} |")
     lines += ["", "## Cheapest gait at each speed", ""]
     if best:
         lines.append("| command (m/s) | " + " | ".join(f"{s:g}" for s, _ in best) + " |")
@@ -347,6 +415,7 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
             + ", ".join(f"{s:g} {g}" for s, g in positive)
             + ("; the same ranking." if positive == best else "."),
         ]
+        lines += why_lines(rows)
     else:
         lines.append("No gait runs at any measured speed.")
     lines += [
@@ -357,9 +426,9 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         "hydraulic leg actuators (`work_shares`; they add up to the work the cost of transport divides).",
         "",
         "| gait | command (m/s) | runs | falls / seeds | mean speed (m/s) | CoT | CoT spread | CoT, positive work "
-        "| work per metre (J/m) | pitch rms (deg) | roll rms (deg) | work shares hip x / hip y / hydraulic (%) "
-        "| note |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| work per metre (J/m) | stride (s) | work per stride (J) | pitch rms (deg) | roll rms (deg) "
+        "| work shares hip x / hip y / hydraulic (%) | note |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         note = ""
@@ -367,13 +436,15 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
             note = f"{'/'.join(r['reasons'])}, first at {r['first_fall_s']:.1f} s"
         elif not r["runs"]:
             note = "did not reach the speed"
+        if not r["in_range"]:
+            note = "; ".join(filter(None, ["beyond its range", note]))
         jpm = r["work_per_distance"]
         w = r.get("work_shares", {})
         shares = " / ".join(f"{100 * w[g]:.0f}" if np.isfinite(w.get(g, np.nan)) else "-" for g in WORK_GROUPS)
         lines.append(
             f"| {r['gait']} | {r['speed']:g} | {'yes' if r['runs'] else 'no'} | {r['falls']} / {r['seeds']} "
             f"| {r['mean_speed']:.3f} | {r['cost_of_transport']:.3f} | {r['cot_spread']:.3f} "
-            f"| {r['positive_cost_of_transport']:.3f} | {jpm:.1f} "
+            f"| {r['positive_cost_of_transport']:.3f} | {jpm:.1f} | {r['stride_period']:.3f} | {stride_work(r):.0f} "
             f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {shares} | {note} |"
         )
     return "\n".join(lines) + "\n"
@@ -390,11 +461,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, default=2, help="seeds 0..N-1 per speed")
     parser.add_argument("--processes", type=int, default=1, help="worker processes (at most 2)")
     parser.add_argument("--output", type=Path, default=Path("reports/quadruped/cost_of_transport.md"))
+    parser.add_argument(
+        "--beyond",
+        type=float,
+        default=None,
+        help="also measure each gait above its command range, --step apart up to this speed (m/s), until it "
+        f"fails to run at {BEYOND_STOP} speeds in a row (its top speed)",
+    )
     args = parser.parse_args(argv)
     if not (args.step > 0 and args.seconds > args.settle + 1.0 and args.settle >= 0 and args.seeds >= 1):
         parser.error("--step must be > 0, --seconds > --settle + 1, --settle >= 0, --seeds >= 1")
     if not 1 <= args.processes <= 2:
         parser.error("--processes must be 1 or 2")
+    if args.beyond is not None and not 0 < args.beyond < 10:
+        parser.error("--beyond must be a speed in (0, 10) m/s")
     jobs = [
         (g, s, seed, args.seconds, args.settle)
         for g in GAIT_ORDER
@@ -408,6 +488,8 @@ def main(argv: list[str] | None = None) -> int:
             runs = pool.map(_measure_args, jobs)
     else:
         runs = [measure_one(*job) for job in jobs]
+    if args.beyond is not None:
+        runs += measure_beyond([g for g in GAIT_ORDER if g in args.gaits], args)
     rows = summarize(runs)
     command = shlex.join(
         ["python", "-m", "baselines.quadruped.cost_of_transport", *(argv if argv is not None else sys.argv[1:])]
