@@ -228,6 +228,25 @@ def test_cheapest_schedule_follows_the_chosen_cost_and_positive_work_is_measured
     run = measure_one("trot", 0.5, 0, 3.0, 1.0)
     share = run["positive_cost_of_transport"] / run["cost_of_transport"]
     assert 0.3 < share < 0.7
+    assert run["in_range"] and 0.6 < run["stride_period"] < 0.9  # measured 0.78 s (60 s, gaits_report)
+
+
+def test_cost_of_transport_beyond_a_gaits_range_widens_the_command_and_stops_where_it_stops_running():
+    """``--beyond``: a speed above the bound's 1.2 m/s range is commanded (the env's range widened)
+    and marked; the sweep above the range stops after two speeds in a row where the gait does not
+    run. Measured (3 s runs from 1 s, seed 0): the bound runs at 1.6 m/s (mean 1.59) and 2.2 m/s
+    (1.90, inside the 15 % tolerance); at 3.2 m/s it runs 2.44 m/s (missed); at 4.2 m/s it falls at
+    1.4 s; 5.2 m/s, after two misses in a row, is not run."""
+    import argparse
+
+    from baselines.quadruped.cost_of_transport import measure_beyond, measure_one, summarize
+
+    run = measure_one("bound", 1.6, 0, 3.0, 1.0)
+    assert run["survived"] and not run["in_range"] and abs(run["mean_speed"] - 1.6) < 0.15
+    runs = measure_beyond(["bound"], argparse.Namespace(step=1.0, beyond=5.5, seeds=1, seconds=3.0, settle=1.0))
+    assert [r["speed"] for r in runs] == [2.2, 3.2, 4.2]
+    assert [row["runs"] for row in summarize(runs)] == [True, False, False]
+    assert not runs[2]["survived"]
 
 
 def test_gait_plot_pairs_follow_the_gait_run(tmp_path):

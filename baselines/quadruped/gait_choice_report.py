@@ -229,6 +229,47 @@ def compare_singles(run_traces, singles, ranges) -> dict[str, list[dict[str, Any
     return out
 
 
+def compare_stints(run_traces, singles, schedule, hysteresis) -> list[dict[str, Any]]:
+    """Where QuadRun-v0 runs a gait other than the schedule's first, against the first gait alone
+    on the same rows of the same ramp (same seed, same command at each row; up to the first fall
+    of either): per seed and gait, the CoT of both over the rows where the controller runs that
+    gait and the command is at or above its from-speed (*asked for by the cost*), and over the
+    rows below it (*the hysteresis band*, going down)."""
+    first = schedule[0][0]
+    if first not in singles:
+        return []
+    out = []
+    for run_trace, (trace, _) in zip(run_traces, singles[first], strict=True):
+        n = min(len(run_trace), len(trace))
+        for g, from_speed in schedule[1:]:
+            if g == first:
+                continue
+            runs_g = np.zeros(len(run_trace), dtype=bool)
+            runs_g[:n] = run_trace["controller_gait"][:n] == RUN_GAITS.index(g)
+            command = run_trace["ramp_command"]
+            for part, mask in (
+                ("asked for by the cost", runs_g & (command >= from_speed)),
+                ("the hysteresis band", runs_g & (command < from_speed)),
+            ):
+                if mask.sum() < 2:
+                    continue
+                cot_run = _window_cot(run_trace, mask)
+                cot_first = _window_cot(trace, np.r_[mask[:n], np.zeros(len(trace) - n, dtype=bool)])
+                out.append(
+                    {
+                        "seed": run_trace.seed,
+                        "gait": g,
+                        "part": part,
+                        "seconds": float(mask.sum() * run_trace.dt),
+                        "commands": (float(command[mask].min()), float(command[mask].max())),
+                        "cot_run": cot_run,
+                        "cot_first": cot_first,
+                        "first": first,
+                    }
+                )
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m baselines.quadruped.gait_choice_report", description=__doc__.split("\n")[0]
@@ -277,7 +318,9 @@ def main(argv: list[str] | None = None) -> int:
         env.close()
         run_traces = [run_ramp(args.seconds, top, seed, env_kwargs=env_kwargs) for seed in range(args.seeds)]
         section["runs"] = [summarize_ramp(trace) for trace in run_traces]
-        section["singles"] = compare_singles(run_traces, _singles(args.seconds, top, args.seeds, ranges, cache), ranges)
+        singles = _singles(args.seconds, top, args.seeds, ranges, cache)
+        section["singles"] = compare_singles(run_traces, singles, ranges)
+        section["stints"] = compare_stints(run_traces, singles, section["schedule"], section["hysteresis"])
         sched = ", ".join(f"{g} from {s:g}" for g, s in section["schedule"])
         plot_ramp(run_traces[0], section["png"], f"QuadRun-v0 expert, ramp 0 -> {top:g} -> 0 m/s, seed 0 ({sched})")
         sections.append(section)
@@ -387,6 +430,27 @@ def render_section(section, number) -> list[str]:
             lines.append(
                 f"| {g} | {lo:g}-{hi:g} | {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} "
                 f"| {_fmt(r['window_cot'])} | {_fmt(r['window_cot_run'])} | {_fmt(100 * saving, '+.1f')} % |"
+            )
+    stints = section.get("stints", [])
+    if stints:
+        first = stints[0]["first"]
+        lines += [
+            "",
+            f"Where QuadRun-v0 runs another gait than the {first}, against the {first} alone on the same rows of "
+            "the same ramp (*asked for by the cost*: the command at or above the gait's from-speed; *the "
+            "hysteresis band*: below it, going down, where the schedule keeps the gait; *saving* = 1 - "
+            f"CoT(QuadRun) / CoT({first})):",
+            "",
+            "| seed | gait | part of the ramp | seconds | commands (m/s) | CoT QuadRun-v0 "
+            f"| CoT {first} alone | saving |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        for s in stints:
+            saving = 1.0 - s["cot_run"] / s["cot_first"] if s["cot_first"] else float("nan")
+            lo, hi = s["commands"]
+            lines.append(
+                f"| {s['seed']} | {s['gait']} | {s['part']} | {s['seconds']:.1f} | {lo:.2f}-{hi:.2f} "
+                f"| {_fmt(s['cot_run'])} | {_fmt(s['cot_first'])} | {_fmt(100 * saving, '+.1f')} % |"
             )
     # the best single gait that runs the whole ramp
     whole = [
