@@ -26,7 +26,10 @@ it touches down (hips servoed to the partner's angles, the partner's hydraulic s
 ``_guide_late_leg``); Table I would give it the attitude torques in the air and keep its length
 difference, and it flailed and did not land. In the bound the change waits for the flight whose
 landing pair holds a leg of the side :data:`LANDING_LEG` names. A change is made only after
-``min_gait_time`` seconds in a gait (the env's hysteresis already spaces the requests in speed).
+``min_gait_time`` seconds in a gait (the env's hysteresis already spaces the requests in speed),
+and only while the speed run is within ``change_speed_error`` (:data:`CHANGE_SPEED_ERROR`) of the
+command and, out of the bound, at most 1.2 m/s (:data:`MAX_LEAVING_SPEED`): until then the old
+gait runs on, and the observation asks for the new one.
 
 ``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
 active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
@@ -75,6 +78,22 @@ OPTIONAL_SHARED_MEMORY = ("_roll",)
 LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", "pace"): "rear"}
 
 
+#: a change of gait waits until the speed run (the forward velocity over the last step, the
+#: estimate of eqs. (3)-(4)) is within this of the forward command (m/s). A command that jumps
+#: across a switch speed (``command_resample_interval``) otherwise asks for the new gait at the
+#: old speed: into the bound at 1.3 m/s with 2.4 m/s asked, it fell within 0.5 s (see
+#: ``tests/test_quad_run.py``); with this, the old gait first runs up (or down) to about the
+#: command. On the ramps of ``gait_choice_report`` (speed within 0.2 m/s of the command at each
+#: change) it never delays a change.
+CHANGE_SPEED_ERROR = 0.3
+#: the highest speed run (m/s, as above) at which a change out of a gait is made, per gait left:
+#: out of the bound at most 1.2 m/s. Measured on 60 s ramps 0 -> 2.6 -> 0 m/s, seeds 0-4
+#: (``reports/quadruped/gait_choice_hysteresis.md`` and one-off runs): bound -> trot at 2.14 m/s
+#: fell in 2 of 5, at 1.75 m/s in 4 of 5, at 1.1 m/s in none; with commands resampled every 2 s
+#: a change at 1.47 m/s fell (roll 26 deg within 0.3 s)
+MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
+
+
 class GaitChoiceController(Controller):
     """The expert of ``QuadRun-v0``: one virtual-leg controller per gait, changing gait at a
     flight phase when the observation's one-hot gait asks for another (module docstring).
@@ -89,6 +108,7 @@ class GaitChoiceController(Controller):
         *,
         landing_leg: str | dict[tuple[str, str], str] | None = None,
         min_gait_time: float = 0.5,
+        change_speed_error: float = CHANGE_SPEED_ERROR,
         gait_kwargs: dict[str, dict[str, Any]] | None = None,
         **controller_kwargs: Any,
     ):
@@ -103,8 +123,11 @@ class GaitChoiceController(Controller):
             raise ValueError(f"landing_leg must be 'front' or 'rear' (or a dict of them), got {landing_leg!r}")
         if not (isinstance(min_gait_time, int | float) and np.isfinite(min_gait_time) and min_gait_time >= 0):
             raise ValueError(f"min_gait_time must be a finite number of seconds >= 0, got {min_gait_time!r}")
+        if not (isinstance(change_speed_error, int | float) and change_speed_error > 0):
+            raise ValueError(f"change_speed_error must be a speed > 0 m/s (inf: off), got {change_speed_error!r}")
         self.landing_leg = landing_leg
         self.min_gait_time = float(min_gait_time)
+        self.change_speed_error = float(change_speed_error)
         self.gait_names = tuple(c["gait_names"])
         self._one_hot = [self.obs_index[f"gait_{g}"] for g in self.gait_names]
         gait_kwargs = dict(gait_kwargs or {})
@@ -185,6 +208,13 @@ class GaitChoiceController(Controller):
         front = self._landing_side(self.requested_gait) == "front"
         return any(self._front[leg] == front for leg in self.active.recovery_pair)
 
+    def _near_command(self, o: np.ndarray) -> bool:
+        """Whether the speed run is within ``change_speed_error`` of the forward command, and at
+        most the :data:`MAX_LEAVING_SPEED` of the gait left."""
+        command = o[self.obs_index["command_forward_speed"]]
+        speed = float(self.active.step_velocity[0])
+        return abs(speed - command) <= self.change_speed_error and speed <= MAX_LEAVING_SPEED.get(self.gait, np.inf)
+
     def _landing_side(self, new_gait: str) -> str:
         if isinstance(self.landing_leg, dict):
             return self.landing_leg.get((self.gait, new_gait), "front")
@@ -201,6 +231,7 @@ class GaitChoiceController(Controller):
             and self.active.state in (5, 10)
             and self.active._time_in_state == 0.0
             and self._landing_ready()
+            and self._near_command(o)
         ):
             self._change_gait(self.requested_gait)
         self._time += self.dt
