@@ -17,7 +17,7 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401
-from baselines.quadruped.gait_choice import GaitChoiceController
+from baselines.quadruped.gait_choice import CHANGE_SPEED_ERROR, GaitChoiceController
 from baselines.quadruped.gait_choice_report import ramp_command
 from legged_envs.quadruped import (
     GAIT_NAMES,
@@ -273,11 +273,15 @@ def test_gait_plot_pairs_follow_the_gait_run(tmp_path):
 def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falling():
     """``QuadRun-v0`` as registered, its expert on a 30 s ramp 0 -> 2.6 -> 0 m/s (twice as steep as
     the report's 60 s ramp): the trot, the bound from 2.25 m/s going up, the trot again below
-    1.1 m/s going down (the default hysteresis). Measured (seeds 0-2): changes at 13.1 s (command
-    2.27 m/s) and 23.7-24.0 s (1.05-1.10 m/s), no fall, largest roll in the second after the change
-    into the bound 1.1-1.2 deg, after the change back 21.6-28.4 deg (the fall limit is 34 deg).
-    Asserted: the two changes in that order within 0.5 s of the command crossing the switch
-    speeds, no fall, roll after the change into the bound under 5 deg."""
+    1.1 m/s going down (the default hysteresis), once the bound has slowed to 1.2 m/s
+    (``MAX_LEAVING_SPEED``; on this steep ramp it lags the command). Measured (seeds 0-2): changes
+    at 13.1 s (command 2.27 m/s, speed 2.15-2.17) and 24.7-25.3 s (command 0.81-0.92, speed run
+    1.10-1.21 m/s; the command fell below 1.1 m/s at 23.7 s), no fall, largest roll in the second
+    after the change into the bound 1.1-1.2 deg, after the change back 19.0-20.8 deg (the fall
+    limit is 34 deg; 21.6-28.4 deg when the change did not wait for the speed). Asserted: the two
+    changes in that order, the first within 0.5 s of the command crossing 2.25 m/s, the second
+    within 2.5 s of its falling below 1.1 m/s, no fall, roll after the change into the bound
+    under 5 deg and after the change back under 25 deg."""
     from baselines.quadruped.gait_choice_report import ramp_command, run_ramp, summarize_ramp
 
     trace = run_ramp(30.0, QUAD_RUN_TOP_SPEED, 0)
@@ -288,5 +292,32 @@ def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falli
     up = next(t for t in trace.time if ramp_command(t, 30.0, QUAD_RUN_TOP_SPEED) >= 2.25)
     down = next(t for t in trace.time if t > 15.0 and ramp_command(t, 30.0, QUAD_RUN_TOP_SPEED) < 2.25 - 1.15)
     assert up <= changes[0]["time"] < up + 0.5
-    assert down <= changes[1]["time"] < down + 0.5
-    assert changes[0]["roll_max_deg"] < 5.0
+    assert down <= changes[1]["time"] < down + 2.5
+    assert changes[0]["roll_max_deg"] < 5.0 and changes[1]["roll_max_deg"] < 25.0
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_gait_change_waits_for_the_speed_of_the_command(seed):
+    """A command that jumps across a switch speed (1.3 -> 2.4 m/s at 3 s, the bound asked for at
+    once): the expert trots on up to about the command and changes once its step speed is within
+    ``CHANGE_SPEED_ERROR`` (0.3 m/s) of it. Measured (seeds 0-2): the change at 4.79-5.0 s at a step
+    speed of 2.10-2.15 m/s, no fall in 10 s; with ``change_speed_error=inf`` it changes at 3.25 s
+    at 1.41-1.44 m/s. Asserted: the change after 4 s at a speed within 0.3 m/s of 2.4, none
+    before, no fall; and a bad ``change_speed_error`` is refused in one line."""
+    env = gym.make("QuadRun-v0", max_episode_steps=2000)
+    expert = baselines.make_expert(env)
+    dt = env.unwrapped.dt
+
+    def hook(step, obs, action, reward, info, env):
+        env.unwrapped.set_command([1.3 if (step + 1) * dt < 3.0 else 2.4, 0.0])
+        info["step_speed"] = float(expert.active.step_velocity[0])
+
+    trace = run_episode(env, expert, seed=seed, options={"command": [1.3, 0.0]}, on_step=hook)
+    assert not trace.terminated
+    assert [(a, b) for _, a, b in expert.changes] == [("trot", "bound")]
+    t_change = expert.changes[0][0]
+    assert t_change > 4.0
+    assert abs(trace["step_speed"][int(round(t_change / dt))] - 2.4) <= CHANGE_SPEED_ERROR
+    with pytest.raises(ValueError, match="change_speed_error") as error:
+        GaitChoiceController(env.unwrapped.design_constants, change_speed_error=0.0)
+    assert "\n" not in str(error.value)
