@@ -233,7 +233,7 @@ def compare_stints(run_traces, singles, schedule, hysteresis) -> list[dict[str, 
     """Where QuadRun-v0 runs a gait other than the schedule's first, against the first gait alone
     on the same rows of the same ramp (same seed, same command at each row; up to the first fall
     of either): per seed and gait, the CoT of both over the rows where the controller runs that
-    gait and the command is at or above its from-speed (*asked for by the cost*), and over the
+    gait and the command is at or above its from-speed (*asked for by the schedule*), and over the
     rows below it (*the hysteresis band*, going down)."""
     first = schedule[0][0]
     if first not in singles:
@@ -248,7 +248,7 @@ def compare_stints(run_traces, singles, schedule, hysteresis) -> list[dict[str, 
             runs_g[:n] = run_trace["controller_gait"][:n] == RUN_GAITS.index(g)
             command = run_trace["ramp_command"]
             for part, mask in (
-                ("asked for by the cost", runs_g & (command >= from_speed)),
+                ("asked for by the schedule", runs_g & (command >= from_speed)),
                 ("the hysteresis band", runs_g & (command < from_speed)),
             ):
                 if mask.sum() < 2:
@@ -437,7 +437,8 @@ def render_section(section, number) -> list[str]:
         lines += [
             "",
             f"Where QuadRun-v0 runs another gait than the {first}, against the {first} alone on the same rows of "
-            "the same ramp (*asked for by the cost*: the command at or above the gait's from-speed; *the "
+            "the same ramp (*asked for by the schedule*: the command at or above the gait's from-speed, where the "
+            "default schedule asks for the cheapest gait; *the "
             "hysteresis band*: below it, going down, where the schedule keeps the gait; *saving* = 1 - "
             f"CoT(QuadRun) / CoT({first})):",
             "",
