@@ -587,12 +587,13 @@ QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0), ("bound"
 #: at which the bound is the cheapest gait (cost-of-transport sweep above)
 QUAD_RUN_TOP_SPEED = 2.6
 #: the default hysteresis of the default schedule (m/s): going down, gait ``k`` is left for gait
-#: ``k - 1`` when the command falls below its from-speed minus this. 1.15 m/s: the default schedule leaves
-#: the bound at 1.1 m/s on the way down, because the expert's change from the bound to the trot
-#: falls at higher speeds (60 s ramps 0 -> 2.6 -> 0 m/s, seeds 0-4, the bound from 2.25 m/s;
-#: leaving it at 2.15 m/s 2 of 5 fell, at 1.75 m/s 4 of 5, at 1.1 m/s none, largest roll in the
-#: second after the change 8.9-10.2 deg); the change into the bound at 2.25 m/s did not fall in
-#: any of these runs (roll at most 1.3 deg)
+#: ``k - 1`` when the command falls below its from-speed minus this. 1.15 m/s: the default
+#: schedule asks for the trot again at 1.1 m/s going down, the speed at which its expert can
+#: leave the bound (it leaves it at 1.2 m/s or less: ``MAX_LEAVING_SPEED`` of
+#: ``baselines.quadruped.gait_choice``), so the one-hot gait of the observation is the gait run.
+#: With 0.1 m/s the trot is asked for from 2.15 m/s while the bound runs on for 8-10 s (ramps
+#: 0 -> 2.6 -> 0 m/s, seeds 0-4, ``reports/quadruped/gait_choice_hysteresis.md``; before the
+#: expert waited for 1.2 m/s, 2 of those 5 fell)
 QUAD_RUN_GAIT_HYSTERESIS = 1.15
 #: the default hysteresis of any other schedule (m/s)
 GAIT_HYSTERESIS = 0.1
