@@ -87,10 +87,11 @@ LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", 
 #: change) it never delays a change.
 CHANGE_SPEED_ERROR = 0.3
 #: the highest speed run (m/s, as above) at which a change out of a gait is made, per gait left:
-#: out of the bound at most 1.2 m/s. Measured on 60 s ramps 0 -> 2.6 -> 0 m/s, seeds 0-4
-#: (``reports/quadruped/gait_choice_hysteresis.md`` and one-off runs): bound -> trot at 2.14 m/s
-#: fell in 2 of 5, at 1.75 m/s in 4 of 5, at 1.1 m/s in none; with commands resampled every 2 s
-#: a change at 1.47 m/s fell (roll 26 deg within 0.3 s)
+#: out of the bound at most 1.2 m/s. Measured with the expert before this wait, on 60 s ramps
+#: 0 -> 2.6 -> 0 m/s, seeds 0-4 (the command of ``reports/quadruped/gait_choice_hysteresis.md``
+#: and one-off runs): bound -> trot at 2.14 m/s fell in 2 of 5, at 1.75 m/s in 4 of 5, at 1.1 m/s
+#: in none; with commands resampled every 2 s a change at 1.47 m/s fell (roll 26 deg within
+#: 0.3 s). With it, that report's 0.1 m/s hysteresis runs 5 of 5 without a fall
 MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
 
 
