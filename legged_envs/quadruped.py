@@ -644,9 +644,9 @@ class QuadRunEnv(QuadrupedEnv):
 
     **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
     increasing; ``gait_hysteresis``, m/s, default :data:`QUAD_RUN_GAIT_HYSTERESIS` with the
-    default schedule, :data:`GAIT_HYSTERESIS` with any other): going up, gait ``k`` is asked for once the forward
-    command reaches its from-speed; going down, it is left for gait ``k - 1`` once the command
-    falls below its from-speed minus the hysteresis. At reset the gait is the one the reset
+    default schedule, :data:`GAIT_HYSTERESIS` with any other): going up, gait ``k`` is asked for
+    once the forward command reaches its from-speed; going down, it is left for gait ``k - 1``
+    once the command falls below its from-speed minus the hysteresis. At reset the gait is the one the reset
     command falls in, going up. The active gait is ``info["gait"]`` (its name),
     ``info["gait_index"]`` (its index in :data:`RUN_GAITS`) and a one-hot part of the
     observation; the env asks for the gait, the controller chooses when to change its pairing
@@ -726,11 +726,10 @@ class QuadRunEnv(QuadrupedEnv):
         init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__", "render_kwargs")}
         if gait_schedule is None:
             gait_schedule = QUAD_RUN_GAIT_SCHEDULE
+        # the schedule's form first (its spacing against the hysteresis is checked next): the
+        # default schedule brings its own hysteresis and top speed
+        default = parse_gait_schedule(gait_schedule, 0.0)[0] == QUAD_RUN_GAIT_SCHEDULE
         if gait_hysteresis is None:
-            try:
-                default = tuple((str(g), float(s)) for g, s in gait_schedule) == QUAD_RUN_GAIT_SCHEDULE
-            except (TypeError, ValueError):  # a bad schedule: parse_gait_schedule says what is wrong
-                default = False
             gait_hysteresis = QUAD_RUN_GAIT_HYSTERESIS if default else GAIT_HYSTERESIS
         schedule, hysteresis = parse_gait_schedule(gait_schedule, gait_hysteresis)
         self._schedule = schedule
@@ -740,9 +739,7 @@ class QuadRunEnv(QuadrupedEnv):
         self._level = 0  # position in the schedule
         self._gait_index = self._schedule_gaits[0]
         if command_range is None:
-            top = (
-                QUAD_RUN_TOP_SPEED if schedule == QUAD_RUN_GAIT_SCHEDULE else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
-            )
+            top = QUAD_RUN_TOP_SPEED if default else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
             command_range = ((0.0, top), (0.0, 0.0))
         super().__init__(
             xml_file=xml_file,

@@ -46,7 +46,8 @@ import numpy as np
 from baselines.base import Controller
 from baselines.quadruped.virtual_leg import QuadrupedController
 
-#: the memory every gait's controller keeps the same way, handed over at a change of gait
+#: the memory every gait's controller keeps the same way, handed over at a change of gait (the
+#: heading estimate is handed over whole: ``HeadingEstimate.take_over``)
 SHARED_MEMORY = (
     "_time",
     "stance_time",
@@ -61,13 +62,8 @@ SHARED_MEMORY = (
     "_est_v",
     "_prev_feet",
     "_prev_contact",
+    "_roll",
 )
-
-
-#: memory of the same meaning in every gait that some versions of the controller keep (the last
-#: roll): handed over where both controllers have it; the heading estimate is handed over whole
-#: (``HeadingEstimate.take_over``)
-OPTIONAL_SHARED_MEMORY = ("_roll",)
 
 
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
@@ -174,20 +170,14 @@ class GaitChoiceController(Controller):
         for name in SHARED_MEMORY:
             value = getattr(old, name)
             setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
-        for name in OPTIONAL_SHARED_MEMORY:
-            if hasattr(old, name) and hasattr(new, name):
-                value = getattr(old, name)
-                setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
         new.heading_estimate.take_over(old.heading_estimate)
-        if hasattr(new, "pair_stance_time"):  # T_s of each pair (the bound's): both from the last stance
-            new.pair_stance_time = [old.stance_time, old.stance_time]
+        new.pair_stance_time = [old.stance_time, old.stance_time]  # T_s of each pair: the last stance
         new._starting = False
-        if hasattr(new, "_slewed_command"):
-            # a gait that follows a slew-limited command (the pace's ``command_slew``) starts
-            # from the old gait's slewed command, or the speed being run, not from standing
-            # (zero): from zero it brakes to a stop
-            slewing = getattr(old, "_slewed_command", None) is not None and old.params.get("command_slew", 0) < np.inf
-            new._slewed_command = np.array(old._slewed_command if slewing else old.step_velocity, dtype=np.float64)
+        # a gait that follows a slew-limited command (the pace's ``command_slew``) starts from the
+        # old gait's slewed command, or the speed being run, not from standing (zero): from zero
+        # it brakes to a stop
+        slewing = old.params["command_slew"] < np.inf
+        new._slewed_command = np.array(old._slewed_command if slewing else old.step_velocity, dtype=np.float64)
         front = self._landing_side(new_gait) == "front"
         ready = [leg for leg in old.recovery_pair if self._front[leg] == front]
         leg = ready[0] if ready else old.recovery_pair[0]

@@ -447,7 +447,6 @@ class QuadrupedController(Controller):
         self.paper = bool(paper)
         i = self.obs_index
         self._has_estimate = "forward_velocity_estimate" in i
-        self._has_gyro = "yaw_rate" in i
         self._has_yaw_command = "command_yaw_rate" in i
         #: the four entries (legs 1..4) of each per-leg observation quantity
         self._legs = {
