@@ -1,31 +1,70 @@
 #!/usr/bin/env bash
-# Set-up and main tasks of legged_envs, from a fresh clone with nothing but Python 3.10+.
+# Set-up and main tasks of legged_envs, from a fresh clone with nothing but Python 3.11+.
 #
-#   ./tasks.sh test       create .venv if needed, install, lint, run the test suite
-#   ./tasks.sh evaluate   create .venv if needed, install, evaluate every expert (long runs, gait
-#                         plots, videos -> results/experts) and run the benchmark (experts, the
-#                         zero-residual sanity row, and any training runs under results/*/runs
-#                         -> results/benchmark)
-#   ./tasks.sh benchmark  create .venv if needed, install, run the speed benchmark
+#   ./tasks.sh test       create .venv from requirements.lock if needed, lint, run the test suite
+#   ./tasks.sh range      the physics-sensitive tests at both ends of the declared ranges: the
+#                         locked stack (the newest versions allowed) and .venv-low (the lowest
+#                         mujoco, gymnasium and numpy pyproject.toml allows, the rest locked)
+#   ./tasks.sh lock       refresh requirements.lock from pyproject.toml (the newest versions the
+#                         ranges allow, with the CPU build of torch); then run test and range
+#   ./tasks.sh evaluate   evaluate every expert (long runs, gait plots, videos -> results/experts)
+#                         and run the benchmark (experts, the zero-residual sanity row, and any
+#                         training runs under results/*/runs -> results/benchmark)
+#   ./tasks.sh benchmark  the speed benchmark
 #
-# PYTHON selects the interpreter (default python3). The CPU build of PyTorch is installed
-# first; on a machine with a GPU, install the CUDA build of torch into .venv instead.
+# The venv is installed from requirements.lock, every package at its exact tested version, and
+# installed again only when the lock or pyproject.toml changed (.venv/.installed holds their hash).
+# PYTHON selects the interpreter (default python3). On a machine with a GPU, install the CUDA
+# build of torch into .venv after set-up.
 set -euo pipefail
 cd "$(dirname "$0")"
 
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv}
-TORCH_VERSION=${TORCH_VERSION:-2.13.0}
+LOCK=requirements.lock
+EXTRAS=(train cluster dev)
+#: the lowest versions pyproject.toml allows, for `range` (keep in step with its dependencies)
+LOW_PINS=(mujoco==4.0.1 gymnasium==1.0.0 numpy==2.0.2)
+#: the packages LOW_PINS replace in the lock (mujoco's own parts included)
+LOW_REPLACED='^(mujoco|mujoco-core|mujoco-studio|mujoco-studio-wasm|gymnasium|numpy)=='
+#: the tests whose outcomes depend on the physics' numerics: every expert's no-fall tests, the
+#: gait changes, RABBIT's transitions and Poincare checks, the paper configurations
+PHYSICS_TESTS=(tests/test_raibert_hopper.py tests/test_quadruped.py tests/test_quad_pace.py
+  tests/test_quad_bound.py tests/test_quad_run.py tests/test_rabbit_run.py tests/test_paper_check.py)
+
+stamp() { cat "$LOCK" pyproject.toml "$@" | sha256sum | cut -d' ' -f1; }
+
+# install_venv DIR REQUIREMENTS: DIR holds exactly REQUIREMENTS and the project (editable)
+install_venv() {
+  local dir=$1 requirements=$2 want
+  want=$(stamp "$requirements")
+  [ -x "$dir/bin/python" ] || "$PYTHON" -m venv "$dir"
+  if [ "$(cat "$dir/.installed" 2>/dev/null)" = "$want" ]; then
+    return
+  fi
+  echo "tasks.sh: installing $requirements into $dir (log: $dir/install.log)"
+  if ! { "$dir/bin/python" -m pip install --upgrade pip &&
+    "$dir/bin/python" -m pip install -r "$requirements" &&
+    "$dir/bin/python" -m pip install --no-deps --no-build-isolation -e .; } >"$dir/install.log" 2>&1; then
+    tail -n 30 "$dir/install.log" >&2
+    echo "tasks.sh: install into $dir failed; the whole log is $dir/install.log" >&2
+    exit 1
+  fi
+  echo "$want" >"$dir/.installed"
+}
 
 setup() {
-  if [ ! -x "$VENV/bin/python" ]; then
-    "$PYTHON" -m venv "$VENV"
-  fi
+  install_venv "$VENV" "$LOCK"
   # shellcheck disable=SC1091
   . "$VENV/bin/activate"
-  python -m pip install --quiet --upgrade pip
-  python -c "import torch" 2>/dev/null || python -m pip install --quiet "torch==$TORCH_VERSION"
-  python -m pip install --quiet -e ".[train,cluster,dev]"
+}
+
+low_requirements() {
+  local file=$VENV-low/requirements.txt
+  mkdir -p "$VENV-low"
+  { grep -vE "$LOW_REPLACED" "$LOCK"; printf '%s\n' "${LOW_PINS[@]}"; } >"$file.new"
+  cmp -s "$file.new" "$file" 2>/dev/null && rm "$file.new" || mv "$file.new" "$file"
+  echo "$file"
 }
 
 export MUJOCO_GL=${MUJOCO_GL:-egl}
@@ -36,6 +75,26 @@ case "${1:-}" in
     ruff check .
     ruff format --check .
     python -m pytest -n "${PYTEST_WORKERS:-2}" tests
+    ;;
+  range)
+    setup
+    python -c 'import legged_envs; print("tasks.sh range: high end:", legged_envs.stack_line())'
+    python -m pytest -n "${PYTEST_WORKERS:-2}" -q "${PHYSICS_TESTS[@]}"
+    low=$(low_requirements)
+    install_venv "$VENV-low" "$low"
+    "$VENV-low/bin/python" -c 'import legged_envs; print("tasks.sh range: low end:", legged_envs.stack_line())'
+    "$VENV-low/bin/python" -m pytest -n "${PYTEST_WORKERS:-2}" -q "${PHYSICS_TESTS[@]}"
+    ;;
+  lock)
+    [ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+    "$VENV/bin/python" -m pip install --quiet pip-tools
+    # torch: the CPU build (a plain torch requirement resolves to a multi-GB CUDA build)
+    extras=()
+    for e in "${EXTRAS[@]}"; do extras+=(--extra "$e"); done
+    CUSTOM_COMPILE_COMMAND="./tasks.sh lock" "$VENV/bin/pip-compile" --quiet --strip-extras --allow-unsafe \
+      --no-emit-find-links --no-emit-index-url --upgrade "${extras[@]}" \
+      --constraint constraints/torch-cpu.txt --output-file "$LOCK" pyproject.toml
+    echo "tasks.sh: $LOCK refreshed; now run ./tasks.sh test and ./tasks.sh range on it"
     ;;
   evaluate)
     setup
@@ -51,7 +110,7 @@ case "${1:-}" in
     python -m train.benchmark_speed "$@"
     ;;
   *)
-    echo "usage: $0 test|evaluate|benchmark [extra arguments]" >&2
+    echo "usage: $0 test|range|lock|evaluate|benchmark [extra arguments]" >&2
     exit 2
     ;;
 esac

@@ -16,7 +16,17 @@
 -->
 <mujoco model="raibert_hopper">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <!-- 0.5 ms steps resolve the landing transient; implicitfast integrates the servo damping. -->
+  <!-- 0.5 ms steps resolve the landing transient; implicitfast integrates the servo damping.
+       Measured (on the earlier 0.012 s contact) with python -m baselines.hopper_physics_check
+       (its docstring gives the options: seeds 0-2, 0.3 / 0.5 / 1.0 m/s, 15 s; expert, mujoco 4.2.0, 100 Hz control kept):
+       0.5 ms: speed error -0.009..-0.030 m/s, max |pitch| at 1 m/s 4.29-4.63 deg, ~7,200
+       env+expert steps/s; 1 ms: -0.001..-0.033 m/s, 4.77-4.98 deg (the test bound is 5.0),
+       ~11,000 steps/s (1.5x); 0.25 ms: -0.009..-0.029 m/s, 4.09-4.31 deg; no fall. 1 ms passes
+       tests/test_raibert_hopper.py but leaves the pitch peak 0.02 deg under its bound and the
+       speed error at 0.5 m/s 0.012 m/s worse, so 0.5 ms is kept.
+       Contact: the default pyramidal cone, impratio 1 (cone="elliptic" impratio="100", as in
+       Menagerie's legged robots, cuts the foot creep only 10 %; impratio 1 to 10^4 changes
+       nothing): the contact itself is on the foot geom, below. -->
   <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81"/>
 
   <visual>
@@ -76,9 +86,26 @@
             <!-- leg mass 1 kg, inertia 1 kg m^2 about its COM, COM 0.5 m above the foot [P3] -->
             <inertial pos="0 0 -0.5" mass="1" diaginertia="1 1 1"/>
             <geom name="leg_geom" type="capsule" fromto="0 0 -0.2 0 0 -0.97" size="0.02" material="leg"/>
-            <!-- foot at the 1.0 m rest length; radius 0.03 m [D] -->
+            <!-- foot at the 1.0 m rest length; radius 0.03 m [D].
+                 Contact [D]: priority="1" makes the foot's solref / solimp / friction the
+                 contact's against the floor and the terrain (without it MuJoCo's solmix rule
+                 averages them: the earlier solref 0.004 s with the floor's default 0.02 s ran
+                 at 0.012 s, and the loaded foot crept). Time constant 0.003 s (>= 2 timesteps),
+                 critically damped: the stiffest that keeps the expert's outcomes. Measured with
+                 python -m baselines.hopper_physics_check with the contact options its docstring
+                 gives (variants 7 0 2 4 8 9, seeds 0-2, 0.5 / 1.0 m/s, 15 s; mujoco 4.2.0; ranges over seeds;
+                 creep: contact-point speed while loaded, > 50 N; no fall anywhere)
+                 contact      cmd  creep median  creep p90  speed err     stride     hop height  max|pitch|
+                                   mm/s          mm/s       m/s           m          m           deg
+                 0.012 s old  0.5  10.4-10.7     16.9-17.3  -0.019..-0.021 0.367-0.400 0.287-0.291 2.59-2.66
+                              1.0  22.0-23.7     36.8-39.3  -0.013..-0.030 0.725-0.796 0.273-0.335 4.29-4.63
+                 0.003 s new  0.5   2.6-2.7       4.5-4.7   -0.017..-0.025 0.343-0.366 0.258-0.262 2.82-2.95
+                              1.0   6.4-6.6      10.4-10.8  -0.010..-0.015 0.723-0.771 0.275-0.333 4.50-4.90
+                 0.004 s gives 3.7 / 8.6 mm/s (pitch 4.47-4.70 deg); 0.002 s 1.9 / 4.3 mm/s but
+                 max |pitch| 5.05 deg (over the test's 5.0) and -0.046 m/s at 1 m/s (seed 0);
+                 0.0015 s 5.57 deg and -0.061 m/s; 0.001 s (2 timesteps) 5.25-5.72 deg. -->
             <geom name="foot" type="sphere" pos="0 0 -1.0" size="0.03" material="leg"
-                  contype="1" conaffinity="1" condim="3" solref="0.004 1"/>
+                  contype="1" conaffinity="1" condim="3" priority="1" solref="0.003 1"/>
             <site name="foot_touch" pos="0 0 -1.0" size="0.035"/>
           </body>
         </body>

@@ -82,7 +82,7 @@ PAPER_CONFIGURATIONS = {
         "paper (eqs. 1-2), paper's machine",
         {"command_range": HOPPER_COMMAND_RANGE, **HOPPER_PAPER_ENV_KWARGS},
         limitation=(
-            "eq. (2)'s neutral point dx Ts/2 is 1.36 times the one this model needs (measured x_n = 0.73 dx Ts/2: "
+            "eq. (2)'s neutral point dx Ts/2 is 1.32 times the one this model needs (measured x_n = 0.76 dx Ts/2: "
             "the centre of mass slows through stance and passes over the foot before mid-stance), so eq. (2) "
             "settles where k_x (dx_d - dx) makes up the difference, at about half the command; k_x large enough "
             "to close the gap destabilizes the stride (reports/paper_check.md)"
@@ -347,7 +347,7 @@ def hopper_neutral_point(
         mujoco.mj_subtreeVel(model, data)  # fills data.subtree_linvel only
         speed, com_x = data.subtree_linvel[1, 0].item(), data.subtree_com[1, 0].item()
         contact = obs[contact_index] > 0.5
-        if contact and not state["contact"]:  # touchdown in this step
+        if contact and not state["contact"] and state["stance"] is None:  # touchdown in this step
             state["stance"] = {
                 "time": (step + 1) * env.dt,
                 "speed_true": state["speed"],
@@ -363,7 +363,9 @@ def hopper_neutral_point(
             }
         stance = state["stance"]
         if stance is not None:
-            if contact:
+            # the controller's stance clock: a foot switch that opens sooner than min_stance_time
+            # after touchdown is the foot chattering on landing, not a lift-off
+            if contact or stance["steps"] * env.dt < controller.min_stance_time - 1e-9:
                 stance["steps"] += 1
             else:  # lift-off in this step
                 stance.update(Ts_true=stance["steps"] * env.dt, speed_after=speed, travel=com_x - stance["com_x"])

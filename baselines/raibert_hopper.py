@@ -32,15 +32,15 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
   error ("known limitations of the velocity control algorithm"); the integral removes it.
 
 On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.6 m/s and
-run at about half the commanded speed: 0.40 m/s at a command of 0.8 m/s, and 0.84 m/s, about the
-speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1: ``python -m baselines.paper_check``).
-Why, measured there (``baselines.paper_check.hopper_neutral_point``): eq. (2)'s ``T_s`` and speed
-estimate are right (the last stance's 0.398 s against 0.398 s; 0.43 against 0.43 m/s), but the
-neutral point this model needs is 0.73 ``dx T_s / 2`` (the centre of mass slows in stance and
+run at about half the commanded speed: 0.42 m/s at a command of 0.8 m/s, and 0.89 m/s, about the
+speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1, mean over the second half).
+Why, measured with ``baselines.paper_check.hopper_neutral_point`` (60 s, seed 0): eq. (2)'s ``T_s``
+and speed estimate are right (the last stance's 0.390 s against 0.390 s; 0.46 against 0.45 m/s), but
+the neutral point this model needs is 0.76 ``dx T_s / 2`` (the centre of mass slows in stance and
 passes over the foot before mid-stance), and the hip servo lands the foot 7 mm beyond eq. (2)'s
-target; eq. (2) settles where ``k_x (dx_d - dx)`` makes up for both, ``k_x (dx_d - dx) = 0.27
-dx T_s / 2 + 7 mm`` (flight speed 0.54 of the command, as measured); a ``k_x`` that closes the
-gap makes the stride unstable (largest stable about 0.14; 0.12 and 0.16 fall). That is what
+target; eq. (2) settles where ``k_x (dx_d - dx)`` makes up for both, ``k_x (dx_d - dx) = 0.24
+dx T_s / 2 + 7 mm`` (flight speed 0.57 of the command, as measured); a ``k_x`` that closes the
+gap makes the stride unstable (the fit's largest stable value 0.14). That is what
 ``neutral_point_scale`` and the speed integral of the expert are for.
 """
 

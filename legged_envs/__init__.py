@@ -10,7 +10,10 @@ Importing the package registers the suite's environments with Gymnasium::
 
 from gymnasium.envs.registration import register, registry
 
+from legged_envs.stack import stack, stack_line
+
 __version__ = "0.1.0"
+__all__ = ["ENVIRONMENTS", "ENV_IDS", "register_envs", "stack", "stack_line"]
 
 #: (id, entry point, max_episode_steps, constructor keywords) of every environment in the suite;
 #: the quadruped's three gaits are one environment class with its ``gait`` keyword

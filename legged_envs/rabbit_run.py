@@ -38,6 +38,8 @@ OBSERVATION_NAMES = (
     "command_forward_speed",
 )
 JOINT_NAMES = ("hip_1", "knee_1", "hip_2", "knee_2")
+#: s, the control period: ``frame_skip`` defaults to ``CONTROL_PERIOD / timestep``
+CONTROL_PERIOD = 0.002
 #: m, the stance foot's penetration into the floor at rest (~ g tau^2 of the contact)
 STATIC_PENETRATION = 4e-5
 #: contact force (N) above which a foot's force sensitive resistor reports contact
@@ -266,7 +268,15 @@ class RabbitRunEnv(LeggedMujocoEnv):
 
     **Control period.** ``dt = timestep * frame_skip`` = 0.00005 s x 40 = 2 ms (500 Hz). The
     torque is held over the control period. The 0.05 ms physics step resolves the stiff,
-    overdamped foot contact (see the XML). Measured on the running closed loop at 1 m/s: the
+    overdamped foot contact (see the XML). The ``timestep`` keyword changes the physics step
+    (``frame_skip`` then defaults to ``0.002 / timestep``, the 500 Hz control kept); measured with
+    ``python -m baselines.rabbit.timestep_check`` (figures in the XML): at 0.2 ms the expert's
+    speed error, friction ratio, landing against the rigid impact map and stance-foot creep
+    (< 1 mm/s) stay as at 0.05 ms (speed errors within 0.005 m/s at 0.58 / 1.0 / 1.5 m/s, about
+    twice the steps per second), but the paper controller's Poincare figures at 0.58 m/s do not
+    (spectral radius 1.375 against 1.067, restricted-map slope 1.203 against 1.077; at 0.1 ms
+    1.151), and at 0.5 ms the landing friction ratio reaches 0.51; so 0.05 ms is the default.
+    Measured on the running closed loop at 1 m/s (0.05 ms): the
     landing foot sinks < 1 mm and stops within one control period; 2 ms after touchdown the
     joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of [Morris06], from
     the mass matrix and the foot Jacobian) for velocity jumps of up to 7 rad/s (the remainder is
@@ -372,7 +382,8 @@ class RabbitRunEnv(LeggedMujocoEnv):
     def __init__(
         self,
         xml_file: str | None = None,
-        frame_skip: int = 40,
+        frame_skip: int | None = None,
+        timestep: float | None = None,
         torso_mass: float = 12.0,
         rotor_inertia: bool = True,
         joint_friction: bool = False,
@@ -398,6 +409,10 @@ class RabbitRunEnv(LeggedMujocoEnv):
             "joint_friction": bool(joint_friction),
         }
         self._model_path = resolve_model_path(xml_file, "rabbit.xml")
+        self._timestep = finite_keyword("timestep", timestep, positive=True, optional=True)
+        if frame_skip is None:  # the 2 ms control period at the physics step in use
+            step = self._timestep or mujoco.MjModel.from_xml_path(self._model_path).opt.timestep
+            frame_skip = max(1, round(CONTROL_PERIOD / step))
         super().__init__(
             model_path=self._model_path,
             frame_skip=frame_skip,
@@ -432,6 +447,8 @@ class RabbitRunEnv(LeggedMujocoEnv):
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model = build_rabbit_model(self.fullpath, **self._model_keywords)
+        if self._timestep is not None:
+            model.opt.timestep = self._timestep
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)

@@ -3,9 +3,9 @@
 
 Short runs only; the 60 s figures are in ``reports/paper_check.md`` (``python -m baselines.paper_check``).
 Measured for the tolerances (6 s, seeds 0-2, command 0.8 m/s): the hopper's paper configuration hops
-through, its steady-state speed error 0.34 m/s (0.337-0.342; the speed still rising to about half
-the command). The quadruped's paper configuration (3 s, 1 m/s, seeds 0-2): |heading| passes 10 deg
-after 1.2-1.7 s, peak yaw rate 306-353 deg/s.
+through, its steady-state speed error 0.33 m/s (0.326-0.329, the 0.003 s foot contact; the speed
+still rising to about half the command). The quadruped's paper configuration (3 s, 1 m/s, seeds
+0-2): |heading| passes 10 deg after 1.2-1.7 s, peak yaw rate 306-353 deg/s.
 """
 
 from __future__ import annotations
@@ -62,7 +62,7 @@ def test_paper_figures_run_the_paper_configuration_or_give_the_reason():
     (episode,) = hopper["episodes"]
     assert episode["command"] == [0.8] and episode["seed"] == 0
     assert episode["metrics"]["survived"]
-    # eq. (2) alone: far from the command (measured 0.337-0.342 m/s of steady error, 6 s, seeds 0-2)
+    # eq. (2) alone: far from the command (measured 0.326-0.329 m/s of steady error, 6 s, seeds 0-2)
     assert 0.25 < episode["metrics"]["steady_state_speed_error"] < 0.55
 
 

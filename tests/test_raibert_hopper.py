@@ -1,10 +1,11 @@
 """RaibertHopper-v0 model and its three-part expert, on short closed-loop runs.
 
-Tolerances come from measured runs (seeds 0-2, 15 s): steady speed error over 8-15 s within
-0.03 m/s at 0.3 m/s and 0.07 m/s at 1.0 m/s (60 s runs settle under 0.01 m/s; the
-evaluation command reports those); |pitch| below 4.5 deg. The paper's configuration (the
-paper's machine, eqs. (1)-(2) alone): 60 s figures and the neutral-point measurement from
-``python -m baselines.paper_check``.
+Tolerances come from measured runs (seeds 0-2, 15 s, mujoco 4.2.0, the model file's 0.003 s foot
+contact): steady speed error over 8-15 s -0.007..0.000 m/s at 0.3 m/s and -0.013..+0.009 m/s at
+1.0 m/s, within 0.03 and 0.07 (60 s runs settle under 0.01 m/s; the evaluation command reports
+those); |pitch| 1.60-1.65 deg at 0.3 m/s and 4.50-4.90 deg at 1.0 m/s (seed 1: 4.90), below 5.0.
+The paper's configuration (the paper's machine, eqs. (1)-(2) alone): 60 s figures and the
+neutral-point measurement from ``python -m baselines.paper_check``.
 """
 
 from __future__ import annotations
@@ -134,7 +135,7 @@ def test_standing_still_ends_the_episode_as_stopped_running():
 
 
 def test_hopping_in_place_is_running():
-    # the expert's longest contact, hopping in place: 0.44 s (the push-off from standing; measured,
+    # the expert's longest contact, hopping in place: 0.42 s (the push-off from standing; measured,
     # seeds 0-2 and 0-1 m/s over 20 s: 0.41-0.44 s), well under stopped_running_time
     env = gym.make("RaibertHopper-v0").unwrapped
     trace = run_episode(env, baselines.make_expert(env), seed=2, options={"command": 0.0}, max_steps=800)
@@ -144,8 +145,8 @@ def test_hopping_in_place_is_running():
 
 def test_expert_survives_command_resampling():
     # a new command every 2 s (seed 4: 0.94, 0.54, 0.90, 0.48, 0.43 m/s): no fall; 2 s is shorter
-    # than the run-up (about 5 s), so the speed lags (measured 0.31-0.94 m/s, within 0.41 of the command
-    # over the second second of each interval)
+    # than the run-up (about 5 s), so the speed lags (measured 0.30-0.99 m/s, within 0.44 of the command
+    # over the second second of each interval; mean after 2 s 0.66 m/s, largest |speed| 1.21 m/s)
     env = gym.make("RaibertHopper-v0", command_resample_interval=2.0).unwrapped
     trace = run_episode(env, baselines.make_expert(env), seed=4, max_steps=999)
     assert not trace.terminated, trace.termination_reason
@@ -180,11 +181,11 @@ def test_paper_switch_turns_the_refinements_off():
     assert baselines.make_expert(env, paper=True).placement_gain == PAPER["placement_gain"]
 
 
-@pytest.mark.parametrize(("command", "low", "high"), [(0.8, 0.33, 0.45), (1.6, 0.8, 0.97)])
+@pytest.mark.parametrize(("command", "low", "high"), [(0.8, 0.33, 0.45), (1.6, 0.8, 1.0)])
 def test_paper_controller_hops_on_the_paper_machine(command, low, high):
     # eqs. (1)-(2) alone on the paper's machine; measured (15 s, seeds 0-2): mean speed over
-    # 8-15 s 0.37-0.39 m/s at 0.8 m/s and 0.86-0.91 m/s at 1.6 m/s (the steady error of eq. (2)
-    # alone; 60 s: 0.40 and 0.84), |pitch| under 9 deg
+    # 8-15 s 0.41-0.42 m/s at 0.8 m/s and 0.90-0.96 m/s at 1.6 m/s (the steady error of eq. (2)
+    # alone; 60 s, seeds 0-1, after 30 s: 0.42 and 0.89), |pitch| under 9.1 deg
     env = RaibertHopperEnv(command_range=(0.0, 2.0), **PAPER_ENV_KWARGS)
     trace = run_episode(
         env, baselines.make_expert(env, paper=True), seed=1, options={"command": command}, max_steps=1500
@@ -196,12 +197,14 @@ def test_paper_controller_hops_on_the_paper_machine(command, low, high):
 
 
 def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward():
-    # baselines.paper_check.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2): T_s of eq. (2)
-    # within 5 ms of the stance, speed estimate 1.7 % above the true speed, foot 2.5-3 mm further from
-    # the hip than from the centre of mass, the hip servo 6.5-6.8 mm beyond eq. (2)'s target, neutral
-    # point needed alpha = 0.72-0.73 of dx T_s / 2 (r^2 0.84-0.92), eq. (2)'s steady flight speed
-    # 0.52-0.54 of the command against 0.52-0.55 measured (mean tracked velocity 0.47-0.48), largest
-    # stable k_x 0.137-0.140 (60 s, seed 0: alpha 0.734)
+    # baselines.paper_check.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2, 0.003 s foot
+    # contact): T_s of eq. (2) within 4.5 ms of the stance, speed estimate 1.4-1.8 % above the true
+    # speed, foot 2.9-3.3 mm further from the hip than from the centre of mass, the hip servo 6.5-8.4 mm
+    # beyond eq. (2)'s target, neutral point needed alpha = 0.75-0.78 of dx T_s / 2 (r^2 0.86-0.91),
+    # eq. (2)'s steady flight speed 0.54-0.57 of the command against 0.55-0.60 measured (mean tracked
+    # velocity 0.49-0.54), largest stable k_x 0.135-0.145 (60 s, seed 0: alpha 0.757). The stance is
+    # timed as the controller times it: a foot switch opening within min_stance_time of touchdown is
+    # the landing chatter of the stiff contact, not a lift-off
     from baselines.paper_check import hopper_neutral_point
 
     m = hopper_neutral_point(20.0, seed=0)

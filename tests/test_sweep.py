@@ -162,7 +162,7 @@ else:
         assert monitor_rows(victim, "train") == monitor_rows(whole, "train")
         assert len(monitor_rows(victim, "eval")) == len(monitor_rows(whole, "eval"))
         steps = [e["num_timesteps"] for e in runs.read_evaluations(victim)]
-        assert steps == [e["num_timesteps"] for e in runs.read_evaluations(whole)] == [1024, 2048]
+        assert steps == [e["num_timesteps"] for e in runs.read_evaluations(whole)] == [0, 1024, 2048]
 
         # the same sweep again: both runs finished, nothing trained, nothing counted as an attempt
         again = subprocess.run(command, capture_output=True, text=True, timeout=120)

@@ -115,7 +115,7 @@ def test_run_dir_contents_eval_best_and_bc_init(tmp_path):
     cfg = yaml.safe_load((out / "config.yml").read_text())
     assert cfg["env_kwargs"] == {"max_episode_steps": 100, "command_range": [0.2, 0.4]}
     evaluations = json.loads((out / "evaluations.json").read_text())
-    assert [e["num_timesteps"] for e in evaluations] == [128, 256]
+    assert [e["num_timesteps"] for e in evaluations] == [0, 128, 256]  # 0: before any update
     assert all(e["mean_ep_length"] <= 100 for e in evaluations)
     best = json.loads((out / "best" / "best.json").read_text())
     assert best["mean_reward"] == max(e["mean_reward"] for e in evaluations)

@@ -80,7 +80,8 @@ else:
         argv += ["--write", str(write), "n_envs=1", "n_steps=128", "n_epochs=1", "batch_size=64"]
         assert tune.main(argv) == 0
         entry, key = hyperparams.hyperparams_entry(write, "RaibertHopper-v0", False, allow_default=False)
-        assert key == "RaibertHopper-v0" and entry["n_timesteps"] == 512 and entry["n_steps"] == 128
+        # the search's budget (512) is not the entry's: a run from it takes its own --timesteps
+        assert key == "RaibertHopper-v0" and "n_timesteps" not in entry and entry["n_steps"] == 128
         assert {"learning_rate", "ent_coef", "clip_range", "gae_lambda", "max_grad_norm"} <= set(entry)
         assert f"legged-tune {' '.join(argv)}" in write.read_text()  # the command, in a comment
 

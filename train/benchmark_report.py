@@ -17,6 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from legged_envs.rollout import load_traces
+from legged_envs.stack import stack_line
 from train import gait_plots, reporting, stats
 
 EXPERT = "expert"
@@ -163,6 +164,8 @@ def header(results: dict[str, Any]) -> list[str]:
         f"{results['settling_time']:g} s (the settling time). Cells: mean over runs "
         "[95% percentile-bootstrap interval over runs]. Run *r* of every policy plays the same "
         "episode seeds, so every policy meets the same commands and pushes.",
+        "",
+        stack_line(results.get("stack")),
         "",
     ]
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import sync_envs_normalization
@@ -42,10 +43,15 @@ class RunCallback(BaseCallback):
         self.best_mean = -math.inf if best is None else float(best["mean_reward"])
         self.best_steps = None if best is None else int(best["num_timesteps"])
 
+    def _on_training_start(self) -> None:
+        # the policy before any update (a residual run's: its expert's own score)
+        if self.num_timesteps == 0 and self.eval_freq > 0 and not self.history:
+            self.evaluate()
+
     # the start of a rollout is a clean point: the last update is done, no rollout data
     def _on_rollout_start(self) -> None:
         if self.num_timesteps >= self.next_save:
-            runs.save_checkpoint(self.files, self.model, self.training_env)
+            runs.save_checkpoint(self.files, self.model, self.training_env, self.eval_env)
             self.next_save = _next_multiple(self.num_timesteps, self.save_freq)
 
     def _on_step(self) -> bool:
@@ -77,5 +83,57 @@ class RunCallback(BaseCallback):
         if mean > self.best_mean:
             self.best_mean, self.best_steps = mean, steps
             runs.save_best(self.files, self.model, self.training_env, steps, mean)
-        if self.verbose:
-            print(f"eval at {steps} steps: {mean:.1f} +- {std:.1f}")
+        print(
+            f"eval at {steps} steps: return {mean:.1f} +- {std:.1f}, episode length {np.mean(lengths):.0f} steps",
+            flush=True,
+        )
+
+
+def actor_parameters(model) -> list:
+    """The tensors that decide the policy's actions: the actor's parameters (PPO: the policy
+    network, action head and log std; SAC/TD3/TQC: the actor) and SAC's entropy coefficient."""
+    policy = model.policy
+    if hasattr(model, "actor") and model.actor is not None:
+        params = list(model.actor.parameters())
+    else:
+        params = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters()]
+        params += [policy.log_std] if isinstance(getattr(policy, "log_std", None), th.nn.Parameter) else []
+        if not policy.share_features_extractor:
+            params += list(policy.pi_features_extractor.parameters())
+    log_ent_coef = getattr(model, "log_ent_coef", None)
+    return params + ([log_ent_coef] if isinstance(log_ent_coef, th.Tensor) else [])
+
+
+class CriticWarmup(BaseCallback):
+    """The critic learns for the first ``steps`` environment steps while the policy stays as it
+    started (Silver et al., "Residual Policy Learning", 2018): every update of that span is run as
+    usual and the actor's tensors are put back to what they were before it, so the residual stays
+    at its start (zero) until the value function has learned the expert's returns.
+
+    The actor is copied at the end of each rollout and restored at the start of the next, before
+    any checkpoint is taken there (put this callback first), so a resumed run is unchanged."""
+
+    def __init__(self, steps: int):
+        super().__init__()
+        self.steps = int(steps)
+        self._saved: list | None = None
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self.num_timesteps < self.steps:
+            self._saved = [p.detach().clone() for p in actor_parameters(self.model)]
+
+    def _restore(self) -> None:
+        if self._saved is not None:
+            with th.no_grad():
+                for p, saved in zip(actor_parameters(self.model), self._saved, strict=True):
+                    p.copy_(saved)
+            self._saved = None
+
+    def _on_rollout_start(self) -> None:
+        self._restore()
+
+    def _on_training_end(self) -> None:
+        self._restore()

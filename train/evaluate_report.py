@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from legged_envs.rollout import load_traces
+from legged_envs.stack import stack_line
 from train import gait_plots, reporting
 
 COLUMNS = (
@@ -74,6 +75,8 @@ def write(results: dict[str, Any], output: Path) -> Path:
         f"Produced by `{results['command']}`. One episode per (seed, command); tracking figures "
         f"exclude the first {results['settling_time']:g} s (the settling time); steady-state error "
         "= |mean error| over the second half of the episode.",
+        "",
+        stack_line(results.get("stack")),
         "",
     ]
     for env_id, env_result in results["environments"].items():

@@ -18,10 +18,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import CallbackList
 
 from train import runs
 from train.bc import behavior_clone
-from train.callbacks import RunCallback
+from train.callbacks import CriticWarmup, RunCallback
 from train.expert_policy import collect_demonstrations, save_demonstrations
 from train.hyperparams import algo_kwargs, algorithms
 from train.usage import UsageError
@@ -35,11 +36,39 @@ DEMO_SEED_OFFSET = 20_000
 
 
 def build_model(cfg: dict[str, Any], venv, device: str, tensorboard_log: str | None):
+    """A new model; a residual run's starts with a mean residual of exactly zero (on its expert)
+    unless ``residual_zero_init: false``."""
     algo_cls = algorithms()[cfg["algo"]]
     hp = cfg["hyperparams"]
     kwargs = algo_kwargs(hp, int(np.prod(venv.action_space.shape)))
     policy = hp.get("policy", "MlpPolicy")
-    return algo_cls(policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs)
+    model = algo_cls(
+        policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs
+    )
+    if cfg["residual"] and hp.get("residual_zero_init", True) and not cfg["bc_init"]:
+        zero_mean_action(model)
+    return model
+
+
+def zero_mean_action(model) -> None:
+    """Zero the policy's last layer: its mean (deterministic) action is 0 for every observation,
+    so a residual policy starts exactly on its expert (Silver et al. 2018; Johannink et al. 2019).
+    SAC's state-dependent log std starts at the policy's ``log_std_init`` (SB3's default -3)."""
+    import torch as th
+
+    with th.no_grad():
+        actor = getattr(model, "actor", None)
+        if actor is None:  # PPO / A2C
+            head = model.policy.action_net
+        else:  # SAC / TQC: a Linear; TD3: Sequential(..., Linear, Tanh)
+            head = [m for m in actor.mu.modules() if isinstance(m, th.nn.Linear)][-1]
+            if isinstance(getattr(actor, "log_std", None), th.nn.Linear):
+                actor.log_std.weight.zero_()
+                actor.log_std.bias.fill_(actor.log_std_init)
+        head.weight.zero_()
+        head.bias.zero_()
+        if getattr(model, "actor_target", None) is not None:
+            model.actor_target.load_state_dict(model.actor.state_dict())
 
 
 def dry_build(cfg: dict[str, Any], device: str) -> None:
@@ -69,7 +98,7 @@ def make_eval_env(cfg: dict[str, Any], files: runs.RunFiles, resume: bool):
     """The evaluation env (one sub-env, its own Monitor files, rewards not normalized), or None."""
     if cfg["eval_freq"] <= 0:
         return None
-    eval_env = make_venv(cfg, 1, monitor_prefix=files.monitor_prefix("eval"), monitor_append=resume)
+    eval_env = make_venv(cfg, 1, monitor_prefix=files.monitor_prefix("eval"), monitor_append=resume, snapshot=True)
     eval_env = wrap_normalize(wrap_frame_stack(eval_env, cfg), cfg, training=False)
     if find_vec_normalize(eval_env) is not None:
         find_vec_normalize(eval_env).norm_reward = False
@@ -99,6 +128,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
     bc_info = None
     if ckpt is not None:
         model = runs.restore_checkpoint(ckpt, algo_cls, venv, device=device, tensorboard_log=str(files.tb))
+        runs.restore_eval_env(ckpt, eval_env)
         start_steps = int(model.num_timesteps)
     else:
         model = build_model(cfg, venv, device, str(files.tb))
@@ -113,13 +143,16 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
         eval_episodes=cfg["eval_episodes"],
         start_steps=start_steps,
     )
+    warmup = int(cfg["hyperparams"].get("critic_warmup_steps", 0))
+    # the warm-up first: it restores the actor before the run's callback takes a checkpoint
+    callbacks = CallbackList([CriticWarmup(warmup), callback]) if warmup > start_steps else callback
     remaining = cfg["timesteps"] - start_steps
     files.update_manifest(status="running", algo=cfg["algo"], env_id=cfg["env_id"], num_timesteps=start_steps)
     t0 = time.time()
     if remaining > 0:
         model.learn(
             total_timesteps=remaining,
-            callback=callback,
+            callback=callbacks,
             reset_num_timesteps=ckpt is None,
             tb_log_name="run",
             progress_bar=progress_bar,
@@ -131,7 +164,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
     # the end: a last evaluation, a checkpoint, the final model
     if eval_env is not None and (not callback.history or callback.history[-1]["num_timesteps"] != model.num_timesteps):
         callback.evaluate()
-    runs.save_checkpoint(files, model, venv)
+    runs.save_checkpoint(files, model, venv, eval_env)
     summary = {
         "num_timesteps": int(model.num_timesteps),
         "steps_this_session": steps_done,

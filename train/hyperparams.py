@@ -41,8 +41,10 @@ ZOO_EXTRA_KEYS = {
 }
 #: Zoo keys this command recognises but does not implement (use rl_zoo3 for them)
 UNSUPPORTED_ZOO_KEYS = {"env_wrapper", "callback", "vec_env_wrapper"}
-#: keys of this suite's files (residual mode)
-SUITE_KEYS = {"residual_scale", "append_expert_action"}
+#: keys of this suite's files: the residual mode's (:data:`RESIDUAL_KEYS`) and the critic's
+#: warm-up (``critic_warmup_steps``: the policy is held as it started for that many steps)
+RESIDUAL_KEYS = {"residual_scale", "append_expert_action", "residual_zero_init"}
+SUITE_KEYS = RESIDUAL_KEYS | {"critic_warmup_steps"}
 #: constructor arguments set by the command itself, not by hyperparameters
 RESERVED_KEYS = {
     "env": "the environment comes from --env",
@@ -123,6 +125,11 @@ def parse_key_value(item: str, what: str) -> tuple[str, Any]:
 
 def validate_hyperparams(hp: dict[str, Any], algo: str, algo_cls: type) -> None:
     allowed = (constructor_keys(algo_cls) - set(RESERVED_KEYS)) | ZOO_EXTRA_KEYS | SUITE_KEYS
+    warmup = hp.get("critic_warmup_steps", 0)
+    if not (isinstance(warmup, int | float) and not isinstance(warmup, bool) and warmup >= 0):
+        raise UsageError(f"critic_warmup_steps must be a number of steps >= 0, got {warmup!r}")
+    if not isinstance(hp.get("residual_zero_init", True), bool):
+        raise UsageError(f"residual_zero_init must be true or false, got {hp['residual_zero_init']!r}")
     for key in hp:
         if key in RESERVED_KEYS:
             raise UsageError(f"hyperparameter {key!r} cannot be set: {RESERVED_KEYS[key]}")

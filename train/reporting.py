@@ -18,6 +18,7 @@ from typing import Any
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.rollout import Trace
+from legged_envs.stack import stack
 from train.usage import UsageError
 
 __all__ = [
@@ -79,6 +80,9 @@ def command_line(program: str, options: Iterable[tuple[str, Any]]) -> str:
 
 
 def write_results(output: Path, results: dict[str, Any]) -> Path:
+    """``results.json`` in ``output``, with the stack it was made on (:func:`legged_envs.stack`)
+    unless ``results`` records one already."""
+    results = {**results, "stack": results.get("stack") or stack()}
     path = Path(output) / RESULTS_FILE
     atomic_write_json(path, results, indent=1, sort_keys=False)
     return path

@@ -4,7 +4,9 @@ A run directory holds::
 
     config.yml            resolved configuration (what load_run and --resume rebuild from)
     command.txt           the exact command line(s) that made / resumed the run
-    manifest.json         status, latest checkpoint, best, final, summary (written last)
+    .lock                 the writer's lock (:class:`RunLock`): one process trains a run at a time
+    manifest.json         status, the stack it ran on (and each resumed session's), latest
+                          checkpoint, best, final, summary (written last)
     monitor/train/        Monitor CSVs of the training envs (<i>.monitor.csv)
     monitor/eval/         Monitor CSV of the evaluation env (0.monitor.csv)
     tb/                   TensorBoard logs
@@ -37,6 +39,7 @@ SB3 and torch when called.
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import pickle
@@ -50,6 +53,7 @@ import numpy as np
 import yaml
 
 from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text, fsync_dir
+from legged_envs.stack import stack
 from train.hyperparams import algorithms, is_off_policy, normalize_kwargs
 from train.usage import UsageError
 
@@ -59,6 +63,7 @@ VECNORMALIZE_FILE = "vecnormalize.pkl"
 ENV_STATE_FILE = "env_state.pkl"
 REPLAY_BUFFER_FILE = "replay_buffer.pkl"
 META_FILE = "meta.json"
+LOCK_FILE = ".lock"
 #: config keys that may differ between two invocations of the same run
 VOLATILE_KEYS = {"timesteps", "hyperparams_source"}
 #: keys every legged-train config has
@@ -182,6 +187,55 @@ def run_state(run_dir: str | os.PathLike, timesteps: int) -> str:
     return "resumable" if files.latest.is_file() else "new"
 
 
+# ------------------------------------------------------------------------- one writer
+class RunLock:
+    """The run directory's writer lock: an exclusive ``flock`` on ``<run>/.lock``, held by the one
+    process that trains the run until it exits (the kernel drops it when the process dies, so a
+    killed run can be resumed at once). The file holds the holder's pid, for the message."""
+
+    def __init__(self, run_dir: str | os.PathLike):
+        self.path = Path(run_dir) / LOCK_FILE
+        self._fd: int | None = None
+
+    def acquire(self, *, record_pid: bool = True) -> RunLock:
+        """Take the lock (writing this process's pid into it with ``record_pid``), or raise
+        :class:`UsageError` naming the process that holds it."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.read(fd, 32).decode(errors="replace").strip() or "unknown"
+            os.close(fd)
+            raise UsageError(
+                f"run directory {str(self.path.parent)!r} is in use by another writer (pid {holder}); "
+                "wait for it to end or stop it, or use another --output"
+            ) from None
+        if record_pid:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+        self._fd = fd
+        return self
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # closing the descriptor drops the flock
+            self._fd = None
+
+    def __enter__(self) -> RunLock:
+        return self if self._fd is not None else self.acquire()
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def check_not_in_use(run_dir: str | os.PathLike) -> None:
+    """Raise :class:`UsageError` if a process holds ``run_dir``'s writer lock (nothing is written
+    for a directory that does not exist)."""
+    if (Path(run_dir) / LOCK_FILE).is_file():
+        RunLock(run_dir).acquire(record_pid=False).release()
+
+
 # --------------------------------------------------------------------- starting and resuming
 def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
     """Refuse an output directory that holds something else than the start of this very run."""
@@ -191,7 +245,7 @@ def check_output_dir(out: Path, cfg: dict[str, Any]) -> None:
         raise UsageError(f"output {str(out)!r} exists and is not a directory")
     files = RunFiles(out)
     if not files.config.is_file():
-        if any(out.iterdir()):
+        if any(p.name != LOCK_FILE for p in out.iterdir()):
             raise UsageError(f"output dir {str(out)!r} is not empty and holds no legged-train run; refusing")
         return
     diff = config_difference(read_config(out), cfg)
@@ -218,15 +272,13 @@ def start_run(out: Path, cfg: dict[str, Any], command: str, manifest_fields: dic
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(files.config, dump_config(cfg))
     atomic_write_text(files.command, command + "\n")
-    files.update_manifest(status="starting", created=time.time(), **(manifest_fields or {}))
+    files.update_manifest(status="starting", created=time.time(), stack=stack(), **(manifest_fields or {}))
     return files
 
 
-def prepare_resume(
-    run_dir: Path, timesteps: int | None, command: str, manifest_fields: dict[str, Any] | None = None
-) -> dict[str, Any]:
-    """Check that ``run_dir`` can continue (to ``timesteps`` if given), record the command and
-    ``manifest_fields`` in the manifest; returns its config."""
+def check_resume(run_dir: Path, timesteps: int | None) -> tuple[dict[str, Any], int]:
+    """``(config to train to, checkpoint steps)`` if ``run_dir`` can continue (to ``timesteps``
+    if given), else :class:`UsageError`; reads only."""
     cfg = read_config(run_dir)
     files = RunFiles(run_dir)
     try:
@@ -248,13 +300,24 @@ def prepare_resume(
         raise UsageError(
             f"run {str(run_dir)!r} is finished at {ckpt_steps} steps; pass --timesteps N > {ckpt_steps} to extend it"
         )
+    return cfg, ckpt_steps
+
+
+def prepare_resume(
+    run_dir: Path, timesteps: int | None, command: str, manifest_fields: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """:func:`check_resume`, then record the command and ``manifest_fields`` in the manifest;
+    returns the config."""
+    cfg, ckpt_steps = check_resume(run_dir, timesteps)
+    files = RunFiles(run_dir)
     if files.final.is_dir():
         shutil.rmtree(files.final)  # being extended: the final model will be rewritten
     atomic_write_text(files.config, dump_config(cfg))
     previous = files.command.read_text() if files.command.is_file() else ""
     atomic_write_text(files.command, previous + command + "\n")
-    if manifest_fields:
-        files.update_manifest(**manifest_fields)
+    manifest = read_manifest(run_dir)
+    sessions = [*manifest.get("resumed", []), {"time": time.time(), "from_steps": ckpt_steps, "stack": stack()}]
+    files.update_manifest(resumed=sessions, **(manifest_fields or {}))
     return cfg
 
 
@@ -285,10 +348,11 @@ def check_checkpoint(ckpt: Path, cfg: dict[str, Any]) -> None:
 
 # --------------------------------------------------------------------------------- saving
 def _write_model_dir(
-    directory: Path, model, venv, *, env_state: bool, replay_buffer: bool, meta: dict[str, Any]
+    directory: Path, model, venv, *, env_state: bool, replay_buffer: bool, meta: dict[str, Any], eval_env=None
 ) -> None:
-    """Write model.zip, vecnormalize.pkl (if normalized), env_state.pkl, replay_buffer.pkl and
-    meta.json (the completeness marker, last) into ``directory``, each atomically."""
+    """Write model.zip, vecnormalize.pkl (if normalized), env_state.pkl (with the evaluation
+    env's, if given), replay_buffer.pkl and meta.json (the completeness marker, last) into
+    ``directory``, each atomically."""
     from train.vecenv import find_vec_normalize
 
     directory.mkdir(parents=True, exist_ok=True)
@@ -301,6 +365,7 @@ def _write_model_dir(
 
         state = {
             "envs": venv.env_method("get_snapshot"),
+            "eval_envs": None if eval_env is None else eval_env.env_method("get_snapshot"),
             "vecnormalize_returns": None if vn is None else vn.returns.copy(),
             "rng": {
                 "torch": th.get_rng_state(),
@@ -317,8 +382,10 @@ def _write_model_dir(
     atomic_write_json(directory / META_FILE, meta)
 
 
-def save_checkpoint(files: RunFiles, model, venv) -> Path:
-    """A checkpoint at ``model.num_timesteps`` (call it at a clean point: a rollout's start)."""
+def save_checkpoint(files: RunFiles, model, venv, eval_env=None) -> Path:
+    """A checkpoint at ``model.num_timesteps`` (call it at a clean point: a rollout's start), with
+    the evaluation env's state, so that the evaluations after a resume are those of an
+    uninterrupted run."""
     steps = int(model.num_timesteps)
     name = f"step_{steps:010d}"
     directory = files.checkpoints / name
@@ -335,6 +402,7 @@ def save_checkpoint(files: RunFiles, model, venv) -> Path:
         env_state=True,
         replay_buffer=off_policy,
         meta={"num_timesteps": steps, "time": time.time(), "log_sizes": log_sizes(files)},
+        eval_env=eval_env,
     )
     atomic_write_json(files.latest, {"dir": name, "num_timesteps": steps})
     # only the latest checkpoint keeps its (large) replay buffer
@@ -412,6 +480,20 @@ def load_vec_normalize(directory: Path, venv, *, training: bool):
     venv = VecNormalize.load(str(path), venv)
     venv.training = training
     return venv
+
+
+def restore_eval_env(ckpt: Path, eval_env) -> None:
+    """The evaluation env as checkpoint ``ckpt`` saved it (its simulator, random generator and
+    Monitor), instead of seeded afresh; checkpoints made before it was saved leave it seeded."""
+    from train.vecenv import base_venv
+
+    with open(ckpt / ENV_STATE_FILE, "rb") as f:
+        blobs = pickle.load(f).get("eval_envs")
+    if eval_env is None or blobs is None:
+        return
+    for i, blob in enumerate(blobs):
+        eval_env.env_method("set_snapshot", blob, indices=[i])
+    base_venv(eval_env)._reset_seeds()
 
 
 def restore_checkpoint(ckpt: Path, algo_cls: type, venv, *, device: str, tensorboard_log: str):

@@ -85,14 +85,21 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=DefaultsHelpFormatter,
     )
     p.add_argument("overrides", nargs="*", default=[], metavar="key=value", help="hyperparameter overrides")
-    p.add_argument("--env", nargs="+", required=True, help=f"environment ids ({', '.join(legged_envs.ENV_IDS)})")
-    p.add_argument("--algo", nargs="+", required=True, help="algorithms (ppo, sac, td3, tqc)")
+    p.add_argument("--env", nargs="+", help=f"environment ids ({', '.join(legged_envs.ENV_IDS)})")
+    p.add_argument("--algo", nargs="+", help="algorithms (ppo, sac, td3, tqc)")
+    p.add_argument(
+        "--grid",
+        metavar="FILE",
+        help="a YAML grid of cells (env, algo, variant, seeds, timesteps, ...), e.g. train/studies/learning.yml, "
+        "instead of --env/--algo/variants/--seeds/--timesteps",
+    )
     p.add_argument("--scratch", action="store_true", help="variant: plain training (the default variant)")
     p.add_argument("--residual", action="store_true", help="variant: a residual on the expert's action")
     p.add_argument("--bc-init", action="store_true", help="variant: plain, initialized by behaviour cloning")
     p.add_argument("--residual-bc", action="store_true", help="variant: residual, initialized by behaviour cloning")
     p.add_argument("--seeds", type=int, nargs="+", default=[0], help="seeds (a list)")
-    p.add_argument("--timesteps", type=int, required=True, help="environment steps per run")
+    p.add_argument("--timesteps", type=int, help="environment steps per run")
+    p.add_argument("--env-kwargs", nargs="+", default=[], metavar="key=value", help="environment keywords")
     p.add_argument("--set", action="append", default=[], metavar="key=value", help="hyperparameter override")
     p.add_argument("--hyperparams", metavar="FILE", help="YAML file in the RL Zoo's format")
     p.add_argument("--residual-scale", type=float, default=None, help="residual scale of the residual variants")
@@ -117,8 +124,15 @@ def run_name(env_id: str, algo: str, variant: str, seed: int) -> str:
 
 
 def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
-    """The runs of the command line, in the order env, algo, variant, seed."""
+    """The runs of the command line, in the order env, algo, variant, seed (with ``--grid``: the
+    file's cells in their order, each expanded so)."""
     from train.hyperparams import algorithms
+
+    if args.grid is not None:
+        return [spec for cell in grid_cells(args) for spec in grid(cell, output)]
+    missing = [f"--{name}" for name in ("env", "algo", "timesteps") if getattr(args, name) is None]
+    if missing:
+        raise UsageError(f"{', '.join(missing)} required (or --grid FILE)")
 
     for given, known, what in ((args.env, legged_envs.ENV_IDS, "env id"), (args.algo, algorithms(), "algorithm")):
         unknown = [v for v in given if v.lower() not in [k.lower() for k in known]]
@@ -136,6 +150,8 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     common = ["--timesteps", str(args.timesteps), "--eval-freq", str(args.eval_freq)]
     common += ["--eval-episodes", str(args.eval_episodes), "--save-freq", str(args.save_freq)]
     common += ["--threads", str(args.cpus_per_run), "--no-progress-bar"]
+    if args.env_kwargs:
+        common += ["--env-kwargs", *args.env_kwargs]
     if args.hyperparams is not None:
         common += ["--hyperparams", str(Path(args.hyperparams).resolve())]
     if args.n_envs is not None:
@@ -149,8 +165,9 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
                 flags = list(VARIANTS[variant][1])
                 if args.residual_scale is not None and "--residual" in flags:
                     flags += ["--residual-scale", str(args.residual_scale)]
+                tag = getattr(args, "tag", None)
                 for seed in args.seeds:
-                    name = run_name(env_id, algo, variant, seed)
+                    name = run_name(env_id, algo, f"{variant}-{tag}" if tag else variant, seed)
                     train_args = ("--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common)
                     runs.append(
                         RunSpec(
@@ -165,6 +182,52 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     return runs
 
 
+#: what a cell of a ``--grid`` file may set (the legged-sweep options of the same names)
+CELL_KEYS = {"env", "algo", "variant", "seeds", "timesteps", "hyperparams", "eval_freq", "eval_episodes", "save_freq"}
+CELL_KEYS |= {"set", "tag"}  # the cell's own overrides, and a tag in its runs' names for them
+#: what the whole file may set for every cell
+GRID_KEYS = {"cells", "env_kwargs", "set"}
+
+
+def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
+    """The cells of ``args.grid``, each as the arguments of one ``legged-sweep`` command line.
+
+    The file is YAML: ``env_kwargs`` and ``set`` (``key: value`` mappings for every run) and
+    ``cells``, a list of mappings with ``env``, ``algo`` and ``variant`` (one each), ``seeds``,
+    ``timesteps`` and optionally ``hyperparams`` (a file, relative to the grid file),
+    ``eval_freq``, ``eval_episodes`` and ``save_freq``; the rest comes from the command line."""
+    from train.hyperparams import load_yaml_file
+
+    if any(getattr(args, name) for name in ("env", "algo", "timesteps", *(f for f, _ in VARIANTS.values()))):
+        raise UsageError("--grid takes the envs, algorithms, variants and budgets from its file: give none of them")
+    path = Path(args.grid)
+    data = load_yaml_file(path, "grid file")
+    if not isinstance(data, dict) or not isinstance(data.get("cells"), list) or set(data) - GRID_KEYS:
+        raise UsageError(f"grid file {str(path)!r} must be a mapping of {sorted(GRID_KEYS)} with a list of cells")
+    shared = [f"{k}={v}" for k, v in (data.get("set") or {}).items()]
+    env_kwargs = [*args.env_kwargs, *(f"{k}={v}" for k, v in (data.get("env_kwargs") or {}).items())]
+    cells = []
+    for i, cell in enumerate(data["cells"]):
+        if not isinstance(cell, dict) or set(cell) - CELL_KEYS or not {"env", "algo", "variant"} <= set(cell):
+            raise UsageError(f"cell {i} of {str(path)!r} must set env, algo, variant (of {sorted(CELL_KEYS)})")
+        if cell["variant"] not in VARIANTS:
+            raise UsageError(f"cell {i} of {str(path)!r}: unknown variant {cell['variant']!r}; one of {list(VARIANTS)}")
+        one = argparse.Namespace(**vars(args))
+        one.grid, one.env, one.algo = None, [cell["env"]], [cell["algo"]]
+        for flag, _ in VARIANTS.values():
+            setattr(one, flag, flag == VARIANTS[cell["variant"]][0])
+        one.seeds = list(cell.get("seeds", args.seeds))
+        one.timesteps = cell.get("timesteps")
+        hyperparams = cell.get("hyperparams")
+        one.hyperparams = args.hyperparams if hyperparams is None else str(path.parent / hyperparams)
+        for name in ("eval_freq", "eval_episodes", "save_freq"):
+            setattr(one, name, cell.get(name, getattr(args, name)))
+        own = [f"{k}={v}" for k, v in (cell.get("set") or {}).items()]
+        one.set, one.env_kwargs, one.tag = [*shared, *own, *args.set], env_kwargs, cell.get("tag")
+        cells.append(one)
+    return cells
+
+
 def check_spec(spec: RunSpec) -> None:
     """Every input of the run checked before anything starts; a run already in its directory must
     be this very run (resuming keeps a run's own config, whatever the command line says)."""
@@ -173,6 +236,7 @@ def check_spec(spec: RunSpec) -> None:
 
     args = legged_train.build_parser().parse_args([*spec.train_args, "--output", spec.run_dir])
     cfg = legged_train.build_config(args)
+    runs.check_not_in_use(spec.run_dir)
     if runs.is_run_dir(spec.run_dir):
         diff = runs.config_difference(runs.read_config(spec.run_dir), cfg)
         if diff:

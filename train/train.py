@@ -34,6 +34,7 @@ from typing import Any
 import legged_envs
 from train import runs
 from train.hyperparams import (
+    RESIDUAL_KEYS,
     algorithms,
     default_hyperparams_file,
     hyperparams_entry,
@@ -88,8 +89,8 @@ def build_config(args: argparse.Namespace) -> dict[str, Any]:
         scale = hp["residual_scale"]
         if not (isinstance(scale, int | float) and math.isfinite(scale) and scale >= 0):
             raise UsageError(f"residual scale must be a finite number >= 0, got {scale!r}")
-    elif "residual_scale" in hp or "append_expert_action" in hp:
-        raise UsageError("residual_scale / append_expert_action need --residual")
+    elif RESIDUAL_KEYS & set(hp):
+        raise UsageError(f"{' / '.join(sorted(RESIDUAL_KEYS & set(hp)))} need --residual")
     n_envs = hp.get("n_envs", 1)
     if not (isinstance(n_envs, int) and n_envs >= 1):
         raise UsageError(f"n_envs must be a positive integer, got {n_envs!r}")
@@ -178,8 +179,10 @@ def default_output(cfg: dict[str, Any]) -> Path:
 
 def prepare(
     parser: argparse.ArgumentParser, args: argparse.Namespace, command: str, manifest_fields: dict[str, Any] | None
-) -> tuple[dict, Path, bool]:
-    """``(config, run dir, resume)``: a new run's config and directory written, or a run checked for ``--resume``."""
+) -> tuple[dict, Path, bool, runs.RunLock]:
+    """``(config, run dir, resume, lock)``: a new run's config and directory written, or a run
+    checked for ``--resume``; the run directory's writer lock is taken before anything is read,
+    written or deleted there, and held by the caller until training ends."""
     from train.experiment import dry_build
 
     if args.resume is not None:
@@ -190,13 +193,29 @@ def prepare(
                 f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
             )
         out = Path(args.resume)
-        return runs.prepare_resume(out, args.timesteps, command, manifest_fields), out, True
+        runs.check_resume(out, args.timesteps)  # refused before the lock file is touched
+        runs.check_not_in_use(out)
+        lock = runs.RunLock(out).acquire()
+        try:
+            return runs.prepare_resume(out, args.timesteps, command, manifest_fields), out, True, lock
+        except BaseException:
+            lock.release()
+            raise
     cfg = build_config(args)
     out = Path(args.output) if args.output else default_output(cfg)
-    runs.check_output_dir(out, cfg)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"output {str(out)!r} exists and is not a directory")
+    runs.check_output_dir(out, cfg)  # refused before the lock file is touched
+    runs.check_not_in_use(out)
     dry_build(cfg, args.device)
-    runs.start_run(out, cfg, command, manifest_fields)
-    return cfg, out, False
+    lock = runs.RunLock(out).acquire()
+    try:
+        runs.check_output_dir(out, cfg)
+        runs.start_run(out, cfg, command, manifest_fields)
+    except BaseException:
+        lock.release()
+        raise
+    return cfg, out, False, lock
 
 
 def main(argv: list[str] | None = None, *, manifest_fields: dict[str, Any] | None = None) -> int:
@@ -210,9 +229,15 @@ def main(argv: list[str] | None = None, *, manifest_fields: dict[str, Any] | Non
         return int(exc.code or 0)
     try:
         require_train_extra(PROG)
-        cfg, out, resume = prepare(parser, args, shlex.join([PROG, *argv]), manifest_fields)
+        cfg, out, resume, lock = prepare(parser, args, shlex.join([PROG, *argv]), manifest_fields)
     except UsageError as exc:
         return report(PROG, exc)
+    with lock:
+        return _train(cfg, out, args, resume)
+
+
+def _train(cfg: dict[str, Any], out: Path, args: argparse.Namespace, resume: bool) -> int:
+    """Train the prepared run (its lock held) and print where its files are."""
 
     import torch as th
 

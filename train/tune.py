@@ -160,6 +160,9 @@ def readable(value: Any) -> Any:
 
 # ------------------------------------------------------------------------- Zoo files
 def entry_block(key: str, entry: dict[str, Any], comments: list[str]) -> str:
+    """The Zoo block of a tuned entry, without the search's step budget (``n_timesteps``): a
+    run trained from the entry takes its own ``--timesteps``; the budget is in the comments."""
+    entry = {k: v for k, v in entry.items() if k != "n_timesteps"}
     lines = [f"# {c}" for c in comments]
     return "\n".join(lines) + "\n" + yaml.safe_dump({key: entry}, sort_keys=False, width=120)
 

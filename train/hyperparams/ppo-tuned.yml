@@ -4,7 +4,6 @@ RaibertHopper-v0:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 128
   batch_size: 32
   n_epochs: 5
@@ -23,7 +22,6 @@ RaibertHopper-v0-residual:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 256
   batch_size: 64
   n_epochs: 1
@@ -43,7 +41,6 @@ QuadTrot-v0:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 256
   batch_size: 64
   n_epochs: 1
@@ -62,7 +59,6 @@ QuadTrot-v0-residual:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 2048
   batch_size: 512
   n_epochs: 20
@@ -82,7 +78,6 @@ RabbitRun-v0:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 128
   batch_size: 32
   n_epochs: 5
@@ -101,7 +96,6 @@ RabbitRun-v0-residual:
   normalize: true
   n_envs: 4
   policy: MlpPolicy
-  n_timesteps: 20000
   n_steps: 2048
   batch_size: 128
   n_epochs: 20

@@ -1,0 +1,224 @@
+"""RaibertHopper-v0's contact options and physics timestep, measured with its expert.
+
+``python -m baselines.hopper_physics_check`` prints one row per variant of the model's
+``<option>`` (contact cone / impratio, timestep at the same 100 Hz control: ``frame_skip =
+0.01 / timestep``) and command: the expert's speed error (mean true hip speed over 5-10 s
+minus the command), stride length (hip travel from touchdown to touchdown), hop height (apex
+hip height above the standing height, 1.0 m - static compression), largest |pitch|, whether
+it fell, env+expert steps per second, and the foot creep: the horizontal speed of the
+foot's material point at the contact while loaded (normal force > 50 N, from
+``mj_contactForce``), sampled at every control step (a scratch ``MjData`` recomputes the
+contact at the stepped state, so the rollout is not touched). A rolling foot has zero creep;
+the foot centre itself moves by ``foot_radius * leg_rate`` and is not creep.
+
+The model file's figures::
+
+    python -m baselines.hopper_physics_check                      # seed 0, 10 s, 0.5 / 1.0 m/s, all variants
+    python -m baselines.hopper_physics_check --variants 0 5 6 --seeds 0 1 2 --commands 0.3 0.5 1.0 --seconds 15
+    # the contact (the foot's time constant; the table in the model file):
+    python -m baselines.hopper_physics_check --variants 7 0 2 4 8 9 --seeds 0 1 2 --commands 0.5 1.0 --seconds 15
+
+The variants are applied to the loaded model (``model.opt``) before the expert is built from
+``design_constants``, so the figures are those of the model file with the option changed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from dataclasses import dataclass
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+
+import baselines
+import legged_envs  # noqa: F401
+
+CONTROL_DT = 0.01
+LOAD_THRESHOLD = 50.0  # N
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Changes to the model file's ``<option>`` / contact; ``None`` keeps the file's value."""
+
+    name: str
+    timestep: float | None = None
+    cone: str | None = None  # "pyramidal" or "elliptic"
+    impratio: float | None = None
+    #: the foot-ground contact's time constant (s), set on the foot and both grounds (the foot's
+    #: priority="1" makes its solref the contact's anyway); None keeps the model file's. 0.012 s is
+    #: the contact of the earlier file, whose foot solref 0.004 s MuJoCo averaged with the floor's
+    #: default 0.02 s (no priority)
+    contact_timeconst: float | None = None
+
+
+#: the model file first, then the contact and timestep alternatives
+VARIANTS = (
+    Variant("model file"),
+    Variant("elliptic, impratio 100", cone="elliptic", impratio=100.0),
+    Variant("contact timeconst 0.004 s", contact_timeconst=0.004),
+    Variant(
+        "contact timeconst 0.004 s, elliptic, impratio 100", cone="elliptic", impratio=100.0, contact_timeconst=0.004
+    ),
+    Variant("contact timeconst 0.002 s", contact_timeconst=0.002),
+    Variant("timestep 1 ms", timestep=0.001),
+    Variant("timestep 0.25 ms", timestep=0.00025),
+    Variant("shipped before: foot 0.004 s mixed with the floor's 0.02 s", contact_timeconst=0.012),
+    Variant("contact timeconst 0.0015 s", contact_timeconst=0.0015),
+    Variant("contact timeconst 0.001 s", contact_timeconst=0.001),
+)
+
+
+def make_env(variant: Variant, seconds: float):
+    """RaibertHopper-v0 with ``variant`` applied, at the same 100 Hz control."""
+    steps = round(seconds / CONTROL_DT)
+    timestep = variant.timestep or gym.make("RaibertHopper-v0").unwrapped.model.opt.timestep
+    env = gym.make("RaibertHopper-v0", frame_skip=round(CONTROL_DT / timestep), max_episode_steps=steps)
+    m = env.unwrapped.model
+    m.opt.timestep = timestep
+    if variant.cone is not None:
+        m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if variant.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
+    if variant.impratio is not None:
+        m.opt.impratio = variant.impratio
+    if variant.contact_timeconst is not None:
+        for name in ("foot", "floor", "terrain"):
+            m.geom(name).solref[0] = variant.contact_timeconst
+    assert abs(env.unwrapped.dt - CONTROL_DT) < 1e-12
+    return env
+
+
+def foot_creep_sample(model, scratch, data, foot_id, floor_ids, force6):
+    """Horizontal speed (m/s) of the foot's material point at its loaded contact, or None."""
+    scratch.qpos[:] = data.qpos
+    scratch.qvel[:] = data.qvel
+    scratch.act[:] = data.act
+    scratch.ctrl[:] = data.ctrl
+    scratch.qacc_warmstart[:] = data.qacc_warmstart
+    mujoco.mj_forward(model, scratch)
+    for i in range(scratch.ncon):
+        c = scratch.contact[i]
+        if foot_id not in (c.geom1, c.geom2) or not ({c.geom1, c.geom2} & floor_ids):
+            continue
+        mujoco.mj_contactForce(model, scratch, i, force6)
+        if force6[0] <= LOAD_THRESHOLD:
+            continue
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(model, scratch, mujoco.mjtObj.mjOBJ_GEOM, foot_id, vel, 0)
+        lever = c.pos - scratch.geom_xpos[foot_id]
+        point = vel[3:] + np.cross(vel[:3], lever)
+        return float(np.hypot(point[0], point[1]))
+    return None
+
+
+def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int = 0, creep: bool = True) -> dict:
+    env = make_env(variant, seconds)
+    base = env.unwrapped
+    model, data = base.model, base.data
+    expert = baselines.make_expert(env)
+    obs, _ = env.reset(seed=seed, options={"command": command})
+    expert.reset()
+    contact_index = base.observation_names.index("foot_contact")
+    standing = base.design_constants["rest_leg_length"] - (
+        base.design_constants["total_mass"]
+        * base.design_constants["gravity"]
+        / base.design_constants["spring_stiffness"]
+    )
+    foot_id = model.geom("foot").id
+    floor_ids = {model.geom("floor").id, model.geom("terrain").id}
+    scratch, force6 = mujoco.MjData(model), np.zeros(6)
+    t, x, vx, z, pitch, contact, creep_speeds = [], [], [], [], [], [], []
+    fell, wall = None, 0.0
+    steps = round(seconds / CONTROL_DT)
+    for k in range(steps):
+        start = time.perf_counter()
+        obs, _, terminated, truncated, info = env.step(expert.act(obs))
+        wall += time.perf_counter() - start
+        t.append((k + 1) * CONTROL_DT)
+        x.append(info["x_position"])
+        vx.append(info["x_velocity"])
+        z.append(info["z_position"])
+        pitch.append(info["pitch"])
+        contact.append(obs[contact_index] > 0.5)
+        if creep:
+            s = foot_creep_sample(model, scratch, data, foot_id, floor_ids, force6)
+            if s is not None:
+                creep_speeds.append(s)
+        if terminated:
+            fell = info.get("termination_reason")
+            break
+        if truncated:
+            break
+    t, x, vx, z, contact = map(np.asarray, (t, x, vx, z, contact))
+    steady = t > 5.0
+    touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
+    touchdowns = touchdowns[t[touchdowns] > 5.0]
+    strides = np.diff(x[touchdowns])
+    # apex of each flight after 5 s
+    apexes = []
+    flights = np.flatnonzero(~contact[1:] & contact[:-1]) + 1
+    for lift in flights[t[flights] > 5.0]:
+        later = touchdowns[touchdowns > lift]
+        if len(later):
+            apexes.append(z[lift : later[0]].max())
+    env.close()
+    return {
+        "variant": variant.name,
+        "command": command,
+        "speed_error": float(vx[steady].mean() - command) if steady.any() else float("nan"),
+        "stride": float(np.median(strides)) if len(strides) else float("nan"),
+        "hop_height": float(np.median(apexes) - standing) if apexes else float("nan"),
+        "max_pitch_deg": float(np.degrees(np.abs(pitch).max())),
+        "fell": fell,
+        "steps_per_s": len(t) / wall,
+        "creep_median_mm_s": float(np.median(creep_speeds) * 1000) if creep_speeds else float("nan"),
+        "creep_p90_mm_s": float(np.percentile(creep_speeds, 90) * 1000) if creep_speeds else float("nan"),
+        "loaded_samples": len(creep_speeds),
+    }
+
+
+def timing(variant: Variant, command: float, seconds: float, seed: int) -> float:
+    """env+expert steps/s without the creep sampling."""
+    return measure(variant, command, seconds, seed, creep=False)["steps_per_s"]
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--commands", type=float, nargs="+", default=[0.5, 1.0])
+    parser.add_argument("--seconds", type=float, default=10.0)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--variants", type=int, nargs="+", help="indices into VARIANTS (default: all)")
+    args = parser.parse_args(argv)
+    variants = [VARIANTS[i] for i in args.variants] if args.variants else VARIANTS
+    m = gym.make("RaibertHopper-v0").unwrapped.model
+    print(
+        f"RaibertHopper-v0, expert, seeds {args.seeds}, {args.seconds:g} s, mujoco {mujoco.__version__}; "
+        f"model file: timestep {m.opt.timestep * 1000:g} ms, {mujoco.mjtCone(m.opt.cone).name}, "
+        f"impratio {m.opt.impratio:g}"
+    )
+    print(
+        "| variant | seed | cmd m/s | speed err m/s (after 5 s) | stride m | hop height m | max pitch deg | fell "
+        "| steps/s | creep median mm/s | creep p90 mm/s | loaded samples |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for variant in variants:
+        for seed in args.seeds:
+            for command in args.commands:
+                row(variant, command, args.seconds, seed)
+
+
+def row(variant: Variant, command: float, seconds: float, seed: int) -> None:
+    r = measure(variant, command, seconds, seed)
+    r["steps_per_s"] = timing(variant, command, seconds, seed)
+    print(
+        f"| {r['variant']} | {seed} | {command:.2f} | {r['speed_error']:+.4f} | {r['stride']:.4f} | "
+        f"{r['hop_height']:.4f} | {r['max_pitch_deg']:.2f} | {r['fell'] or 'no'} | "
+        f"{r['steps_per_s']:.0f} | {r['creep_median_mm_s']:.2f} | {r['creep_p90_mm_s']:.2f} | "
+        f"{r['loaded_samples']} |",
+        flush=True,
+    )
+
+
+if __name__ == "__main__":
+    main()
