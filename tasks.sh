@@ -11,6 +11,9 @@
 #                         and run the benchmark (experts, the zero-residual sanity row, and any
 #                         training runs under results/*/runs -> results/benchmark)
 #   ./tasks.sh benchmark  the speed benchmark
+#   ./tasks.sh study      the learning study's grids (train/studies/*.yml) in the background-able
+#                         order: the residual-start measurement, then the grid; a rerun continues
+#                         (finished runs skipped, the rest resumed); Ray on loopback only
 #
 # The venv is installed from requirements.lock, every package at its exact tested version, and
 # installed again only when the lock or pyproject.toml changed (.venv/.installed holds their hash).
@@ -109,8 +112,16 @@ case "${1:-}" in
     shift
     python -m train.benchmark_speed "$@"
     ;;
+  study)
+    setup
+    shift
+    # Ray binds the machine's external interface unless it has none: a private network namespace
+    unshare --net bash -c 'ip link set lo up &&
+      legged-sweep --grid train/studies/residual_start.yml --output results/residual_start --num-cpus 2 "$@" &&
+      legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2 "$@"' study "$@"
+    ;;
   *)
-    echo "usage: $0 test|range|lock|evaluate|benchmark [extra arguments]" >&2
+    echo "usage: $0 test|range|lock|evaluate|benchmark|study [extra arguments]" >&2
     exit 2
     ;;
 esac

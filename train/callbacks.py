@@ -137,3 +137,42 @@ class CriticWarmup(BaseCallback):
 
     def _on_training_end(self) -> None:
         self._restore()
+
+
+class InfoLogger(BaseCallback):
+    """The suite's own TensorBoard tags from the training envs' ``info``, one value per rollout:
+    the mean of each weighted reward term per step (``reward/<term>``), the tracking error
+    (``tracking/speed_error``, |tracked - commanded| of the first command component), and of the
+    episodes ended in the rollout their count, mean length (``episodes/length``) and the share of
+    each ending (``termination/<reason>``, ``time_limit`` the survivors')."""
+
+    def __init__(self):
+        super().__init__()
+        self._sums: dict[str, float] = {}
+        self._steps = 0
+        self._endings: list[str] = []
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", ()):
+            self._steps += 1
+            for key, value in info.items():
+                if key.startswith("reward_"):
+                    self._sums[key] = self._sums.get(key, 0.0) + float(value)
+            if "command" in info and "tracked_velocity" in info:
+                error = abs(float(info["tracked_velocity"][0]) - float(info["command"][0]))
+                self._sums["speed_error"] = self._sums.get("speed_error", 0.0) + error
+            if "episode" in info:
+                self._endings.append(str(info.get("termination_reason", "unknown")))
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self._steps == 0:
+            return
+        for key, total in self._sums.items():
+            tag = "tracking/speed_error" if key == "speed_error" else f"reward/{key.removeprefix('reward_')}"
+            self.logger.record(tag, total / self._steps)
+        if self._endings:
+            self.logger.record("episodes/ended", len(self._endings))
+            for reason in sorted(set(self._endings)):
+                self.logger.record(f"termination/{reason}", self._endings.count(reason) / len(self._endings))
+        self._sums, self._steps, self._endings = {}, 0, []

@@ -22,7 +22,7 @@ from stable_baselines3.common.callbacks import CallbackList
 
 from train import runs
 from train.bc import behavior_clone
-from train.callbacks import CriticWarmup, RunCallback
+from train.callbacks import CriticWarmup, InfoLogger, RunCallback
 from train.expert_policy import collect_demonstrations, save_demonstrations
 from train.hyperparams import algo_kwargs, algorithms
 from train.usage import UsageError
@@ -145,7 +145,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
     )
     warmup = int(cfg["hyperparams"].get("critic_warmup_steps", 0))
     # the warm-up first: it restores the actor before the run's callback takes a checkpoint
-    callbacks = CallbackList([CriticWarmup(warmup), callback]) if warmup > start_steps else callback
+    callbacks = CallbackList(([CriticWarmup(warmup)] if warmup > start_steps else []) + [callback, InfoLogger()])
     remaining = cfg["timesteps"] - start_steps
     files.update_manifest(status="running", algo=cfg["algo"], env_id=cfg["env_id"], num_timesteps=start_steps)
     t0 = time.time()

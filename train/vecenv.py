@@ -59,6 +59,23 @@ class SnapshotWrapper(gym.Wrapper):
                 setattr(self.env, k, v)
 
 
+class EpisodeEnd(gym.Wrapper):
+    """Names how every episode ends in its last step's ``info["termination_reason"]``: the env's
+    own reason when it terminates (a fall, ``stopped_running``), ``"time_limit"`` when it is
+    truncated, so that the Monitor logs one reason per episode (the ``termination_reason``
+    column of the Monitor CSVs)."""
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            info.setdefault("termination_reason", "time_limit" if truncated else "terminated")
+        return obs, reward, terminated, truncated, info
+
+
+#: the ``info`` keys every Monitor row records besides SB3's r, l, t
+MONITOR_INFO_KEYS = ("termination_reason",)
+
+
 @dataclass
 class EnvFactory:
     """Picklable maker of one sub-environment (for SubprocVecEnv too)."""
@@ -75,7 +92,12 @@ class EnvFactory:
         env = gym.make(self.env_id, **self.env_kwargs)
         if self.residual_scale is not None:
             env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
-        env = Monitor(env, self.monitor_file, override_existing=not self.monitor_append)
+        env = Monitor(
+            EpisodeEnd(env),
+            self.monitor_file,
+            override_existing=not self.monitor_append,
+            info_keywords=MONITOR_INFO_KEYS,
+        )
         if self.snapshot:
             env = SnapshotWrapper(env)
         return env
