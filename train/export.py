@@ -1,0 +1,151 @@
+"""The compact, committed form of finished run directories (what ``reports/study/runs/`` holds)::
+
+    python -m train.export results/study/runs --into reports/study/runs
+
+A run is exported once it is finished: its ``config.yml``, ``command.txt``, ``manifest.json``,
+``evaluations.json``, the Monitor CSVs, the evaluations also as SB3's ``evaluations.npz`` (the
+``EvalCallback`` format the RL Zoo's plotting scripts read: ``timesteps``, ``results`` and
+``ep_lengths``, one row per evaluation), and the ``best/`` and ``final/`` models with their
+normalization statistics — no checkpoints, replay buffers, demonstrations or TensorBoard logs.
+The models keep every parameter but not the optimizers' running moments (the Adam state is
+emptied: half a SAC model's size), so they load with :func:`train.runs.load_run` and act exactly
+as trained; training on from them restarts the moments. Absolute paths in the text files become
+relative to the checkout that ran them, and the machine's host name and process ids are dropped.
+A run already exported (same ``manifest.json``) is skipped, so the command can be rerun at will.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import re
+import shutil
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
+from train import runs
+from train.usage import UsageError, report
+
+PROG = "train.export"
+#: an absolute path up to the checkout's results/ or train/ folder (what becomes relative)
+CHECKOUT_PREFIX = re.compile(r"/[^\s'\"]*?/(?=(results|train|reports)/)")
+#: manifest fields that name the machine
+MACHINE_FIELDS = ("host", "pid")
+
+
+def relative(text: str) -> str:
+    return CHECKOUT_PREFIX.sub("", text)
+
+
+def without_machine(manifest: dict) -> dict:
+    out = {k: v for k, v in manifest.items() if k not in MACHINE_FIELDS}
+    if "placements" in out:
+        out["placements"] = [{k: v for k, v in p.items() if k not in MACHINE_FIELDS} for p in out["placements"]]
+    return out
+
+
+def strip_optimizer_state(model_zip: Path, dest: Path) -> None:
+    """``model_zip`` copied to ``dest`` with each optimizer's ``state`` (Adam's moments) emptied."""
+    import torch as th
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(model_zip) as src, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as out:
+        for item in src.infolist():
+            data = src.read(item.filename)
+            if item.filename.endswith("optimizer.pth"):
+                state = th.load(io.BytesIO(data), map_location="cpu", weights_only=True)
+                state["state"] = {}
+                packed = io.BytesIO()
+                th.save(state, packed)
+                data = packed.getvalue()
+            out.writestr(item, data)
+    atomic_write_bytes(dest, lambda f: f.write(buffer.getvalue()))
+
+
+def copy_model_dir(src: Path, dest: Path) -> None:
+    dest.mkdir(parents=True, exist_ok=True)
+    for path in sorted(src.iterdir()):
+        if path.name == runs.MODEL_FILE:
+            strip_optimizer_state(path, dest / path.name)
+        elif path.name in (runs.VECNORMALIZE_FILE, runs.META_FILE):
+            shutil.copyfile(path, dest / path.name)
+
+
+def evaluations_npz(run_dir: Path, dest: Path) -> None:
+    """SB3's ``evaluations.npz`` from the evaluation Monitor rows (``eval_episodes`` per evaluation)."""
+    import pandas as pd
+
+    evaluations = runs.read_evaluations(run_dir)
+    csv = runs.eval_monitor_file(run_dir)
+    if not evaluations or csv is None:
+        return
+    per = int(runs.read_config(run_dir)["eval_episodes"])
+    frame = pd.read_csv(csv, skiprows=1)
+    n = min(len(evaluations), len(frame) // per)
+    results = frame["r"].to_numpy()[: n * per].reshape(n, per)
+    lengths = frame["l"].to_numpy()[: n * per].reshape(n, per)
+    timesteps = np.array([e["num_timesteps"] for e in evaluations[:n]])
+    atomic_write_bytes(dest, lambda f: np.savez(f, timesteps=timesteps, results=results, ep_lengths=lengths))
+
+
+def export_run(run_dir: Path, dest: Path) -> None:
+    files, out = runs.RunFiles(run_dir), runs.RunFiles(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    for src, to in ((files.config, out.config), (files.command, out.command)):
+        atomic_write_text(to, relative(src.read_text()))
+    shutil.copyfile(files.evaluations, out.evaluations)
+    for csv in sorted(files.monitor.rglob("*.monitor.csv")):
+        target = out.root / csv.relative_to(files.root)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(csv, target)
+    evaluations_npz(run_dir, out.root / "evaluations.npz")
+    best = files.best_dir()
+    if best is not None:
+        copy_model_dir(best, out.best / best.name)
+        shutil.copyfile(files.best_pointer, out.best_pointer)
+    copy_model_dir(files.final, out.final)
+    manifest = json.loads(relative(files.manifest.read_text()))
+    atomic_write_json(out.manifest, without_machine(manifest))  # last: the export's completeness marker
+
+
+def export_finished(src: Path, into: Path) -> list[str]:
+    """Export every finished run of ``src`` not yet in ``into``; returns their names."""
+    done = []
+    for run_dir in sorted(p for p in src.iterdir() if runs.is_run_dir(p)):
+        cfg = runs.read_config(run_dir)
+        if runs.run_state(run_dir, cfg["timesteps"]) != "finished":
+            continue
+        dest = into / run_dir.name
+        want = without_machine(json.loads(relative(runs.RunFiles(run_dir).manifest.read_text())))
+        if runs.RunFiles(dest).manifest.is_file() and runs.read_manifest(dest) == json.loads(json.dumps(want)):
+            continue
+        if dest.exists():
+            shutil.rmtree(dest)
+        export_run(run_dir, dest)
+        done.append(run_dir.name)
+    return done
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    p = argparse.ArgumentParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, help="a folder of run directories (a sweep's <output>/runs)")
+    p.add_argument("--into", type=Path, required=True, help="the folder of exported runs")
+    args = p.parse_args(argv)
+    try:
+        if not args.runs.is_dir():
+            raise UsageError(f"{str(args.runs)!r} is not a folder of run directories")
+        names = export_finished(args.runs, args.into)
+    except UsageError as exc:
+        return report(PROG, exc)
+    print(f"{PROG}: {len(names)} runs exported into {args.into}" + "".join(f"\n  {n}" for n in names))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,362 @@
+"""The learning study's report: do learned policies beat the papers' controllers, and what does
+the expert save? Rendered from whatever runs of the grid have finished::
+
+    python -m train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
+        --output reports/study
+    python -m train.study_report --runs results/residual_start/runs --dip --output reports/study
+
+The first writes ``study.json`` (strict JSON: per env id and method ``budget_steps``, ``n_seeds``
+finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`` as
+``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``), ``report.md`` and
+the learning curves; the second the early-dip table of residual starts (``residual_start.md``).
+
+Definitions. A run's score at an evaluation is its mean evaluation return (5 episodes of the
+training task, the evaluation env seeded with the run seed + 10000). The expert's score for a
+seed is the expert on that seed's first evaluation episodes (:func:`train.compare.expert_score`),
+which are also every run's step-0 episodes; the random policy's likewise (uniform actions). The
+final IQM is the interquartile mean over seeds of the last evaluation, with a 95 % percentile
+bootstrap interval; the probability of improvement is P(final score of a run > expert score of
+a seed) with its bootstrap interval (:mod:`train.stats`, after Agarwal et al. 2021). Steps to
+the expert: the first evaluation step > 0 at which the IQM over seeds reaches the expert's IQM.
+The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
+normalizes. Later evaluations of different policies meet different episodes (an episode that
+ends early draws fewer commands), so only step 0 is paired; the final comparison is of samples.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from legged_envs.fileio import atomic_write_json, atomic_write_text
+from legged_envs.stack import stack_line
+from train import runs, stats
+from train.usage import UsageError, report
+
+PROG = "train.study_report"
+#: the methods, in the report's order: (algo, variant) -> name
+METHODS = {("ppo", "scratch"): "ppo_scratch", ("ppo", "residual"): "ppo_residual", ("ppo", "bc"): "ppo_bc"}
+METHODS[("sac", "residual")] = "sac_residual"
+
+
+def method_of(cfg: dict[str, Any]) -> str:
+    variant = "residual" if cfg["residual"] else "bc" if cfg.get("bc_init") else "scratch"
+    return METHODS.get((cfg["algo"], variant), f"{cfg['algo']}_{variant}")
+
+
+def interval(values, statistic=stats.iqm) -> dict[str, float] | None:
+    if len(values) == 0:
+        return None
+    point, low, high = stats.bootstrap_interval(values, statistic=statistic)
+    return {"point": point, "ci_low": low, "ci_high": high}
+
+
+def strict(value: Any) -> Any:
+    """``value`` with every non-finite float as None (strict JSON)."""
+    if isinstance(value, dict):
+        return {k: strict(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [strict(v) for v in value]
+    if isinstance(value, float | np.floating):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+# ------------------------------------------------------------------------------- the runs
+def read_run(run_dir: Path) -> dict[str, Any]:
+    """A run's config, manifest, evaluations (with the wall-clock second of each, from the
+    evaluation Monitor) and the endings of its training episodes."""
+    import pandas as pd
+
+    cfg = runs.read_config(run_dir)
+    evaluations = runs.read_evaluations(run_dir)
+    eval_csv = runs.eval_monitor_file(run_dir)
+    if eval_csv is not None and evaluations:
+        t = pd.read_csv(eval_csv, skiprows=1)["t"].to_numpy()
+        per = cfg["eval_episodes"]
+        for k, e in enumerate(evaluations):
+            e["wall_seconds"] = float(t[min(len(t) - 1, (k + 1) * per - 1)]) if len(t) else None
+    endings = []
+    for csv in sorted((run_dir / "monitor" / "train").glob("*.monitor.csv")):
+        frame = pd.read_csv(csv, skiprows=1)
+        if "termination_reason" in frame:
+            endings += list(zip(frame["l"].cumsum(), frame["termination_reason"], strict=True))
+    return {
+        "name": run_dir.name,
+        "cfg": cfg,
+        "method": method_of(cfg),
+        "manifest": runs.read_manifest(run_dir),
+        "finished": runs.run_state(run_dir, cfg["timesteps"]) == "finished",
+        "evaluations": evaluations,
+        "endings": endings,
+    }
+
+
+def collect_runs(folders: list[Path]) -> list[dict[str, Any]]:
+    found = [read_run(d) for folder in folders for d in sorted(folder.iterdir()) if runs.is_run_dir(d)]
+    if not found:
+        raise UsageError(f"no run directories in {', '.join(map(str, folders))}")
+    return found
+
+
+def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any]]:
+    """(env id, method) -> {"seeds", "timesteps"} of the grid file's cells."""
+    if grid_file is None:
+        return {}
+    from train.hyperparams import load_yaml_file
+
+    cells = {}
+    for cell in load_yaml_file(grid_file, "grid file")["cells"]:
+        name = METHODS.get((cell["algo"], cell["variant"]), f"{cell['algo']}_{cell['variant']}")
+        cells[cell["env"], name] = {"seeds": list(cell["seeds"]), "timesteps": int(cell["timesteps"])}
+    return cells
+
+
+# -------------------------------------------------------------------------- the references
+def random_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict) -> float:
+    """Uniform random actions on the run's first evaluation episodes: the 0 of the normalized score."""
+    import gymnasium as gym
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.monitor import Monitor
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from train.experiment import EVAL_SEED_OFFSET
+
+    venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **env_kwargs))])
+    venv.seed(seed + EVAL_SEED_OFFSET)
+    space = venv.action_space
+    space.seed(seed)
+
+    class Uniform:
+        def predict(self, obs, state=None, episode_start=None, deterministic=False):
+            return np.stack([space.sample() for _ in range(len(obs))]), None
+
+    rewards, _ = evaluate_policy(Uniform(), venv, n_eval_episodes=n_episodes, return_episode_rewards=True)
+    venv.close()
+    return float(np.mean(rewards))
+
+
+def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float]]]:
+    """env id -> seed -> {"expert", "random"} on that seed's evaluation episodes."""
+    from train.compare import expert_score
+
+    out: dict[str, dict[int, dict[str, float]]] = {}
+    for run in found:
+        cfg = run["cfg"]
+        env_id, seed = cfg["env_id"], int(cfg["seed"])
+        if seed in out.setdefault(env_id, {}):
+            continue
+        n, kwargs = cfg["eval_episodes"], dict(cfg["env_kwargs"])
+        out[env_id][seed] = {
+            "expert": expert_score(env_id, n, seed, kwargs)["mean"],
+            "random": random_score(env_id, n, seed, kwargs),
+        }
+    return out
+
+
+# ---------------------------------------------------------------------------- the figures
+def curve_matrix(group: list[dict[str, Any]], key: str = "num_timesteps") -> tuple[np.ndarray, np.ndarray]:
+    """(x, returns[seed, eval]) over the evaluations every run of ``group`` has."""
+    n = min(len(r["evaluations"]) for r in group)
+    x = np.array([np.mean([r["evaluations"][k].get(key) or 0.0 for r in group]) for k in range(n)])
+    y = np.array([[r["evaluations"][k]["mean_reward"] for k in range(n)] for r in group])
+    return x, y
+
+
+def cell_summary(group: list[dict[str, Any]], refs: dict[int, dict[str, float]], planned: dict | None) -> dict:
+    finished = [r for r in group if r["finished"]]
+    finals = np.array([r["evaluations"][-1]["mean_reward"] for r in finished])
+    expert = np.array([refs[s]["expert"] for s in sorted(refs)])
+    random_ = np.array([refs[s]["random"] for s in sorted(refs)])
+    expert_iqm, random_iqm = float(stats.iqm(expert)), float(stats.iqm(random_))
+    summary: dict[str, Any] = {
+        "budget_steps": int(group[0]["cfg"]["timesteps"]),
+        "n_seeds": len(finished),
+        "n_seeds_planned": len(planned["seeds"]) if planned else None,
+        "seeds_finished": sorted(int(r["cfg"]["seed"]) for r in finished),
+        "expert_iqm": expert_iqm,
+        "random_iqm": random_iqm,
+        "final_iqm": interval(finals),
+        "prob_improvement_vs_expert": None,
+        "steps_to_expert": None,
+        "normalized_score": None,
+    }
+    if len(finals):
+        p, low, high = stats.probability_of_improvement_interval(finals, expert)
+        summary["prob_improvement_vs_expert"] = {"point": p, "ci_low": low, "ci_high": high}
+        summary["normalized_score"] = (summary["final_iqm"]["point"] - random_iqm) / (expert_iqm - random_iqm)
+        steps, returns = curve_matrix(finished)
+        reached = [int(s) for s, r in zip(steps, stats.iqm(returns, axis=0), strict=True) if s > 0 and r >= expert_iqm]
+        summary["steps_to_expert"] = reached[0] if reached else None
+        summary["endings"] = ending_shares(finished)
+    return summary
+
+
+def ending_shares(group: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """How training episodes ended, as shares, in the first, middle and last thirds of the budget."""
+    budget = group[0]["cfg"]["timesteps"]
+    out = {}
+    for part, (lo, hi) in {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}.items():
+        reasons = Counter(reason for r in group for step, reason in r["endings"] if lo * budget <= step < hi * budget)
+        total = sum(reasons.values())
+        out[part] = {k: v / total for k, v in sorted(reasons.items())} if total else {}
+    return out
+
+
+def plot_curves(env_id: str, groups: dict[str, list], refs: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    expert = stats.iqm([r["expert"] for r in refs.values()])
+    for i, (key, label) in enumerate((("num_timesteps", "environment steps"), ("wall_seconds", "wall-clock s"))):
+        ax = axes[i]
+        for method, group in groups.items():
+            done = [r for r in group if r["evaluations"]]
+            if not done:
+                continue
+            x, y = curve_matrix(done, key)
+            (line,) = ax.plot(x, stats.iqm(y, axis=0), label=f"{method} (n={len(done)})")
+            ax.fill_between(x, y.min(0), y.max(0), color=line.get_color(), alpha=0.15)
+        ax.axhline(expert, color="k", ls="--", label="expert")
+        ax.set_xlabel(label)
+        ax.set_ylabel("evaluation return (IQM over seeds; band: range)")
+    axes[0].legend(fontsize=8)
+    fig.suptitle(env_id)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+# ----------------------------------------------------------------------------- the report
+def fmt(ci: dict[str, float] | None, digits: int = 0) -> str:
+    if ci is None:
+        return "n/a"
+    return f"{ci['point']:.{digits}f} [{ci['ci_low']:.{digits}f}, {ci['ci_high']:.{digits}f}]"
+
+
+def render(result: dict[str, Any], command: str) -> list[str]:
+    lines = [
+        "# The learning study: learned policies against the papers' controllers",
+        "",
+        f"Produced by `{command}` from the finished runs of the grid. Runs were made on: "
+        + "; ".join(sorted({stack_line(s) for s in result["stacks"]})),
+        "",
+        "Scores are evaluation returns on the training task (the command resampled every 2 s), 5 episodes "
+        "per evaluation; see the module docstring of `train.study_report` for every definition.",
+        "",
+    ]
+    for env_id, cells in result["environments"].items():
+        lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | P(beats expert) "]
+        lines[-1] += "[95% CI] | steps to expert | normalized score |"
+        lines.append("|---|---|---|---|---|---|---|")
+        for method, c in cells.items():
+            planned = "?" if c["n_seeds_planned"] is None else c["n_seeds_planned"]
+            steps = "not within budget" if c["steps_to_expert"] is None else f"{c['steps_to_expert']:,}"
+            norm = "n/a" if c["normalized_score"] is None else f"{c['normalized_score']:.2f}"
+            lines.append(
+                f"| {method} | {c['budget_steps']:,} | {c['n_seeds']} of {planned} | {fmt(c['final_iqm'])} | "
+                f"{fmt(c['prob_improvement_vs_expert'], 2)} | {steps if c['n_seeds'] else 'n/a'} | {norm} |"
+            )
+        first = next(iter(cells.values()))
+        lines += ["", f"Expert IQM {first['expert_iqm']:.0f}, random policy {first['random_iqm']:.0f}.", ""]
+        lines += ["How training episodes ended (shares of the episodes in each third of the budget):", ""]
+        for method, c in cells.items():
+            for part, shares in (c.get("endings") or {}).items():
+                text = ", ".join(f"{k} {v:.0%}" for k, v in shares.items()) or "none ended"
+                lines.append(f"- {method}, {part}: {text}")
+        lines += ["", f"![curves]({env_id}_curves.png)", ""]
+    return lines
+
+
+def study(args: argparse.Namespace) -> int:
+    found = collect_runs(args.runs)
+    planned = planned_cells(args.grid)
+    refs = references(found)
+    result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": []}
+    by_env: dict[str, dict[str, list]] = {}
+    for run in found:
+        by_env.setdefault(run["cfg"]["env_id"], {}).setdefault(run["method"], []).append(run)
+        stack = run["manifest"].get("stack")
+        if stack and stack not in result["stacks"]:
+            result["stacks"].append(stack)
+    args.output.mkdir(parents=True, exist_ok=True)
+    for env_id, groups in by_env.items():
+        order = sorted(groups, key=lambda m: list(METHODS.values()).index(m) if m in METHODS.values() else 99)
+        result["environments"][env_id] = {
+            m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m))) for m in order
+        }
+        plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
+    result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
+    atomic_write_json(args.output / "study.json", strict(result), indent=1, sort_keys=False)
+    atomic_write_text(args.output / "report.md", "\n".join(render(result, args.command)) + "\n")
+    print(f"{PROG}: {len(found)} runs -> {args.output / 'report.md'}, {args.output / 'study.json'}")
+    return 0
+
+
+def dip(args: argparse.Namespace) -> int:
+    """The early dip of residual starts: return at each evaluation relative to the expert's."""
+    found = collect_runs(args.runs)
+    refs = references(found)
+    lines = [
+        "# How a residual run starts: the early dip",
+        "",
+        f"Produced by `{args.command}`. "
+        + "; ".join(sorted({stack_line(r["manifest"]["stack"]) for r in found if r["manifest"].get("stack")})),
+        "",
+        "Evaluation return relative to the expert on the same seed's first evaluation episodes (step 0 is "
+        "the policy before any update), mean over seeds [min, max].",
+        "",
+    ]
+    groups: dict[tuple[str, str], list] = {}
+    for run in found:
+        groups.setdefault((run["cfg"]["env_id"], run["name"].rsplit("-seed", 1)[0]), []).append(run)
+    steps = sorted({e["num_timesteps"] for r in found for e in r["evaluations"]})
+    lines += ["| env | start | " + " | ".join(f"{s // 1000}k" for s in steps) + " |"]
+    lines.append("|---|---|" + "---|" * len(steps))
+    for (env_id, name), group in sorted(groups.items()):
+        cells = []
+        for s in steps:
+            rel = [
+                e["mean_reward"] / refs[env_id][int(r["cfg"]["seed"])]["expert"]
+                for r in group
+                for e in r["evaluations"]
+                if e["num_timesteps"] == s
+            ]
+            cells.append(f"{np.mean(rel):.2f} [{min(rel):.2f}, {max(rel):.2f}]" if rel else "–")
+        lines.append(f"| {env_id} | {name.split('residual-', 1)[-1]} | " + " | ".join(cells) + " |")
+    args.output.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.output / "residual_start.md", "\n".join(lines) + "\n")
+    print(f"{PROG}: {len(found)} runs -> {args.output / 'residual_start.md'}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    import shlex
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    p = argparse.ArgumentParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
+    p.add_argument("--runs", type=Path, nargs="+", required=True, help="folders of run directories")
+    p.add_argument("--grid", type=Path, default=None, help="the grid file (for the planned seeds)")
+    p.add_argument("--dip", action="store_true", help="the early-dip table of residual starts instead")
+    p.add_argument("--output", type=Path, default=Path("results/study/report"), help="report folder")
+    args = p.parse_args(argv)
+    args.command = f"python -m {PROG} {shlex.join(argv)}"
+    try:
+        return dip(args) if args.dip else study(args)
+    except UsageError as exc:
+        return report(PROG, exc)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
