@@ -1,6 +1,7 @@
 """Performance benchmark: environment step rate against raw MuJoCo physics, in one run.
 
     python -m train.benchmark_speed [--steps 3000] [--rounds 5]
+    python -m train.benchmark_speed --training [--train-steps 8192] [--rounds 3]
 
 For every registered environment (and Gymnasium's ``Hopper-v5`` as the reference), the
 same control sequence is replayed through
@@ -13,6 +14,12 @@ and the expert's ``act`` is timed on the recorded observations. Rounds alternate
 the three so that machine noise hits them alike; the figures are medians over rounds, and
 the ratios (env rate / raw rate, expert time / env step time) are what to compare across
 machines.
+
+``--training`` measures what a user sees instead: SB3 PPO training steps per second (one env,
+one torch thread, the learning study's PPO entry ``train/hyperparams/study-ppo.yml`` and its
+VecNormalize) for every id from scratch and as a residual on its expert, and Gymnasium's
+``Hopper-v5`` with the same settings, the rounds alternating between them; the ratios residual /
+plain and plain / Hopper-v5 are what to compare.
 """
 
 from __future__ import annotations
@@ -20,6 +27,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import mujoco
@@ -27,6 +35,9 @@ import numpy as np
 
 import baselines
 import legged_envs
+
+#: the PPO entry the training mode times (the learning study's)
+STUDY_PPO = Path(__file__).resolve().parent / "hyperparams" / "study-ppo.yml"
 
 
 def record_rollout(env_id: str, steps: int, use_expert: bool):
@@ -98,12 +109,62 @@ def time_expert(env_id, observations) -> float:
     return time.perf_counter() - started
 
 
+def time_training(env_id: str, residual: bool, steps: int) -> float:
+    """Seconds of ``PPO.learn(steps)`` with the study's entry (model construction not counted)."""
+    import torch as th
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from baselines.residual import ResidualActionWrapper
+    from train.hyperparams import algo_kwargs, hyperparams_entry, normalize_kwargs
+
+    th.set_num_threads(1)
+    hp, _ = hyperparams_entry(STUDY_PPO, env_id, residual, allow_default=True)
+
+    def make():
+        env = gym.make(env_id)
+        return ResidualActionWrapper(env, scale=hp["residual_scale"]) if residual else env
+
+    venv = VecNormalize(DummyVecEnv([make]), **normalize_kwargs(hp))
+    kwargs = algo_kwargs(hp, int(np.prod(venv.action_space.shape)))
+    model = PPO(hp.get("policy", "MlpPolicy"), venv, seed=0, device="cpu", **kwargs)
+    started = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    elapsed = time.perf_counter() - started
+    venv.close()
+    return elapsed
+
+
+def training_table(env_ids: list[str], steps: int, rounds: int) -> None:
+    """Training steps/s, plain and residual, every id and the reference in every round."""
+    cases = [(e, r) for e in env_ids for r in ((False, True) if e in legged_envs.ENV_IDS else (False,))]
+    times: dict[tuple[str, bool], list[float]] = {c: [] for c in cases}
+    for _ in range(rounds):
+        for case in cases:
+            times[case].append(time_training(*case, steps))
+    rate = {c: steps / statistics.median(t) for c, t in times.items()}
+    reference = rate.get(("Hopper-v5", False))
+    print(f"PPO training, {steps} steps x {rounds} rounds, medians; study entry {STUDY_PPO.name}, 1 env, 1 thread")
+    print(
+        f"{'environment':<20}{'plain steps/s':>15}{'residual steps/s':>18}{'residual/plain':>16}{'plain/Hopper-v5':>17}"
+    )
+    for env_id in env_ids:
+        plain, res = rate[env_id, False], rate.get((env_id, True))
+        cells = f"{plain:>15.0f}" + (f"{res:>18.0f}{res / plain:>16.2f}" if res else f"{'-':>18}{'-':>16}")
+        print(f"{env_id:<20}{cells}" + (f"{plain / reference:>17.2f}" if reference else ""))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--steps", type=int, default=3000)
-    parser.add_argument("--rounds", type=int, default=5)
-    parser.add_argument("--env", nargs="+", default=[*legged_envs.ENV_IDS, "Hopper-v5"])
+    parser.add_argument("--steps", type=int, default=3000, help="environment steps per timing")
+    parser.add_argument("--rounds", type=int, default=5, help="rounds (the figures are medians over them)")
+    parser.add_argument("--env", nargs="+", default=[*legged_envs.ENV_IDS, "Hopper-v5"], help="environment ids")
+    parser.add_argument("--training", action="store_true", help="SB3 PPO training steps/s, plain and residual")
+    parser.add_argument("--train-steps", type=int, default=8192, help="training steps per timing (--training)")
     args = parser.parse_args(argv)
+    if args.training:
+        training_table(args.env, args.train_steps, args.rounds)
+        return 0
 
     rows = []
     for env_id in args.env:
