@@ -134,12 +134,21 @@ def check_model_elements(
         )
 
 
+def numeric_array(value: Any) -> np.ndarray:
+    """``value`` as a float array, or an empty one when it is not numbers (strings and bools
+    included: ``"0.5"`` and ``True`` are not speeds)."""
+    raw = np.asarray(value, dtype=object)
+    if raw.dtype.kind in "USb" or any(isinstance(v, str | bytes | bool | np.bool_) for v in raw.reshape(-1)):
+        return np.empty(0)
+    try:
+        return np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return np.empty(0)
+
+
 def parse_command_range(command_range: Any, names: tuple[str, ...]) -> np.ndarray:
     """Return the command range as an array of shape ``(len(names), 2)`` (low, high)."""
-    try:
-        arr = np.asarray(command_range, dtype=np.float64)
-    except (TypeError, ValueError):
-        arr = np.empty(0)
+    arr = numeric_array(command_range)
     if arr.shape == (2,) and len(names) == 1:
         arr = arr.reshape(1, 2)
     if arr.shape != (len(names), 2) or not np.isfinite(arr).all() or (arr[:, 0] > arr[:, 1]).any():
@@ -199,8 +208,9 @@ def validate_normalized_action(
     if a.shape != shape:
         per_entry = f" (one entry per actuator: {list(entry_names)})" if entry_names else ""
         raise ValueError(f"{label} has shape {a.shape}, expected {shape}{per_entry}")
-    if not math.isfinite(a.sum()):  # NaN or inf somewhere (one reduction per step)
-        bad = np.flatnonzero(~np.isfinite(a.reshape(-1)))
+    finite = np.isfinite(a)
+    if not finite.all():
+        bad = np.flatnonzero(~finite.reshape(-1))
         names = f" ({[entry_names[i] for i in bad]})" if entry_names else ""
         raise ValueError(
             f"{label} entries {bad.tolist()}{names} are not finite: {a.reshape(-1)[bad].tolist()}; "
@@ -256,7 +266,9 @@ class LeggedMujocoEnv(MujocoEnv):
         self._command_range = parse_command_range(command_range, self.command_names)
         self._command_resample_interval = command_resample_interval
         if command_resample_interval is not None and not (
-            isinstance(command_resample_interval, int | float | np.number) and command_resample_interval > 0
+            isinstance(command_resample_interval, int | float | np.number)
+            and not isinstance(command_resample_interval, bool | np.bool_)
+            and command_resample_interval > 0
         ):
             raise ValueError(
                 "command_resample_interval must be a positive number of seconds or None, "
@@ -369,10 +381,7 @@ class LeggedMujocoEnv(MujocoEnv):
         return self.np_random.uniform(low, high)
 
     def _parse_command_option(self, value: Any) -> np.ndarray:
-        try:
-            arr = np.asarray(value, dtype=np.float64).reshape(-1)
-        except (TypeError, ValueError):
-            arr = np.empty(0)
+        arr = numeric_array(value).reshape(-1)
         if arr.shape != (len(self.command_names),) or not np.isfinite(arr).all():
             raise ValueError(
                 f"options['command'] must be {len(self.command_names)} finite number(s) "

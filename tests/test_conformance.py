@@ -290,8 +290,15 @@ def test_non_finite_keywords_are_refused_naming_the_keyword(env_id):
     for width in (0.0, -0.25):
         with pytest.raises(ValueError, match="tracking_sigma"):
             gym.make(env_id, tracking_sigma=width)
-    with pytest.raises(ValueError, match="command_resample_interval"):
-        gym.make(env_id, command_resample_interval=float("nan"))
+    for bad in (float("nan"), True, "2"):  # True is not a number of seconds
+        with pytest.raises(ValueError, match="command_resample_interval"):
+            gym.make(env_id, command_resample_interval=bad)
+    n = len(gym.make(env_id).unwrapped.command_names)
+    with pytest.raises(ValueError, match="command_range"):
+        gym.make(env_id, command_range=[("0", "1")] * n)
+    env = gym.make(env_id)
+    with pytest.raises(ValueError, match="options\\['command'\\]"):
+        env.reset(seed=0, options={"command": ["0.5"] * n})  # a string is not a speed
 
 
 def test_another_robots_model_is_refused_naming_xml_file(env_id):
@@ -381,6 +388,11 @@ def test_out_of_range_actions_are_clipped(env_id):
     action = np.linspace(-3.0, 3.0, env_a.action_space.shape[0])  # partly out of range
     out_a = env_a.step(action)
     out_b = env_b.step(np.clip(action, -1.0, 1.0))
+    assert_same_trace([out_a], [out_b])
+    huge = np.zeros(env_a.action_space.shape)
+    huge[:2] = 1e308  # finite, though their sum is not: clipped like any other large entry
+    out_a = env_a.step(huge)
+    out_b = env_b.step(np.clip(huge, -1.0, 1.0))
     assert_same_trace([out_a], [out_b])
 
 
