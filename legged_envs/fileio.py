@@ -15,6 +15,7 @@ files are as readable to colleagues as any other file (``tempfile.mkstemp`` woul
 from __future__ import annotations
 
 import json
+import math
 import os
 import secrets
 from collections.abc import Callable
@@ -89,7 +90,22 @@ def json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
+def strict_json(obj: Any) -> Any:
+    """``obj`` with NumPy values as Python ones and every NaN or infinite float as None, so that it
+    is strict JSON (``json.dumps`` writes a bare ``NaN`` otherwise, which other readers refuse)."""
+    if isinstance(obj, dict):
+        return {k: strict_json(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple | np.ndarray):
+        return [strict_json(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
 def atomic_write_json(path: str | os.PathLike, obj: Any, *, indent: int = 2, sort_keys: bool = True) -> None:
-    """Write ``obj`` as JSON (NumPy values and paths converted, a final newline) to ``path`` atomically."""
-    text = json.dumps(obj, indent=indent, sort_keys=sort_keys, default=json_default)
+    """Write ``obj`` as strict JSON (:func:`strict_json`: NaN as null; NumPy values and paths
+    converted; a final newline) to ``path`` atomically."""
+    text = json.dumps(strict_json(obj), indent=indent, sort_keys=sort_keys, default=json_default, allow_nan=False)
     atomic_write_text(path, text + "\n")

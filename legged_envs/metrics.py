@@ -19,7 +19,9 @@ Every figure is a function of one trace (:mod:`legged_envs.rollout`) and the set
 ``policy_ms_per_step``      wall-clock milliseconds per policy call
 ==========================  ===========================================================
 
-Tracking and attitude figures are NaN when the episode ends before the settling time. The
+Tracking, steady-state, attitude and cost-of-transport figures are NaN when the episode ends
+before the settling time: a policy that falls is never shown with better figures than one that
+runs (a fall at 1 s would otherwise give a "steady state" and a cost of transport). The
 velocity compared with the command is :func:`tracked_velocity`: the environment's own
 ``info["tracked_velocity"]``, in the command's frame (QuadTrot: the heading frame).
 """
@@ -79,13 +81,17 @@ def episode_metrics(trace: Trace, settling_time: float = SETTLING_TIME) -> dict[
         "survival_time": trace.duration,
         "termination_reason": trace.termination_reason,
         "speed_error_rms": float(np.sqrt(np.mean(np.sum(error[settled] ** 2, axis=1)))) if any_settled else nan,
-        "steady_state_speed_error": float(np.linalg.norm(error[second_half].mean(axis=0))),
+        # a policy that falls before the settling time has no steady state and no cost of transport:
+        # it is never shown with better figures than one that runs
+        "steady_state_speed_error": float(np.linalg.norm(error[second_half].mean(axis=0))) if any_settled else nan,
         "distance": distance,
         "pitch_rms_deg": _rms_deg(pitch[settled]) if any_settled else nan,
         "pitch_max_deg": float(np.degrees(np.abs(pitch[settled]).max())) if any_settled else nan,
         "roll_rms_deg": None if roll is None else (_rms_deg(roll[settled]) if any_settled else nan),
         "attitude_rms_deg": float(np.degrees(np.sqrt(np.mean(tilt_squared[settled])))) if any_settled else nan,
-        "cost_of_transport": work / (trace.mass * trace.gravity * abs(distance)) if abs(distance) > MIN_TRAVEL else nan,
+        "cost_of_transport": work / (trace.mass * trace.gravity * abs(distance))
+        if abs(distance) > MIN_TRAVEL and any_settled
+        else nan,
         "peak_effort": float(np.max(np.abs(trace.actuator_force) / trace.actuator_limits)),
         "policy_ms_per_step": trace.policy_ms_per_step,
     }

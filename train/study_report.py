@@ -26,7 +26,6 @@ ends early draws fewer commands), so only step 0 is paired; the final comparison
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from collections import Counter
 from pathlib import Path
@@ -55,19 +54,6 @@ def interval(values, statistic=stats.iqm) -> dict[str, float] | None:
         return None
     point, low, high = stats.bootstrap_interval(values, statistic=statistic)
     return {"point": point, "ci_low": low, "ci_high": high}
-
-
-def strict(value: Any) -> Any:
-    """``value`` with every non-finite float as None (strict JSON)."""
-    if isinstance(value, dict):
-        return {k: strict(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [strict(v) for v in value]
-    if isinstance(value, float | np.floating):
-        return float(value) if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    return value
 
 
 # ------------------------------------------------------------------------------- the runs
@@ -298,7 +284,7 @@ def study(args: argparse.Namespace) -> int:
         }
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
-    atomic_write_json(args.output / "study.json", strict(result), indent=1, sort_keys=False)
+    atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
     atomic_write_text(args.output / "report.md", "\n".join(render(result, args.command)) + "\n")
     print(f"{PROG}: {len(found)} runs -> {args.output / 'report.md'}, {args.output / 'study.json'}")
     return 0
