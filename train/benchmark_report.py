@@ -74,7 +74,9 @@ def robustness_section(curves: dict[str, dict], mass: float) -> list[str]:
             lines.append("")
             for g, rates in data["success"].items():
                 level = stats.half_failure_level(data["levels"], rates)
-                if np.isfinite(level):
+                if rates[0] <= 0.5 and data["levels"][0] == 0:
+                    lines.append(f"- {g}: falls unpushed (half the episodes or more fall with no push)")
+                elif np.isfinite(level):
                     lines.append(f"- {g}: half the episodes fall at a push of {level * mass:.1f} N s ({level:.2f} m/s)")
                 else:
                     lines.append(f"- {g}: more than half the episodes survive every push tried")
