@@ -34,6 +34,7 @@ import numpy as np
 
 import baselines
 import legged_envs  # noqa: F401
+from legged_envs.stack import stack_line
 
 CONTROL_DT = 0.01
 LOAD_THRESHOLD = 50.0  # N
@@ -190,6 +191,7 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--variants", type=int, nargs="+", help="indices into VARIANTS (default: all)")
     args = parser.parse_args(argv)
+    print(stack_line())
     variants = [VARIANTS[i] for i in args.variants] if args.variants else VARIANTS
     m = gym.make("RaibertHopper-v0").unwrapped.model
     print(

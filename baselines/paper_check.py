@@ -49,6 +49,7 @@ from legged_envs.quadruped import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
 from legged_envs.rabbit_run import PAPER_ENV_KWARGS as RABBIT_PAPER_ENV_KWARGS
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS as HOPPER_PAPER_ENV_KWARGS
 from legged_envs.rollout import run_episode
+from legged_envs.stack import stack_line
 
 #: env id -> "module:function" giving that robot's rows
 PAPER_CHECKS = {
@@ -514,6 +515,7 @@ def render(
     lines = [
         "# The papers' controllers alone, beside the experts",
         "",
+        stack_line() + ".",
         f"Written by `{command}` ({elapsed:.0f} s). Speeds: the mean tracked velocity (the command's",
         "frame; QuadTrot: heading-frame forward, sideways) over the second half of the surviving runs.",
         "Run lengths: " + ", ".join(f"{env_id} {r[0]['seconds']:g} s" for env_id, r in tables.items() if r) + ".",

@@ -44,6 +44,7 @@ from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.stack import stack_line
 
 #: a gait runs at a speed when its mean settled speed is within RUN_TOLERANCE m/s or
 #: RUN_TOLERANCE_SHARE of the command, whichever is larger
@@ -371,6 +372,7 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
     lines = [
         "# Quadruped: cost of transport against speed, trot / pace / bound",
         "",
+        stack_line() + ".",
         f"Written by `{command}` ({elapsed:.0f} s wall clock).",
         "",
         f"Each gait of `QuadrupedEnv(gait=...)` with the current expert (`baselines.make_expert`) at a fixed forward "

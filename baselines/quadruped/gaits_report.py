@@ -30,6 +30,7 @@ import numpy as np
 
 from baselines.quadruped.evaluate import evaluate_expert
 from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
+from legged_envs.stack import stack_line
 
 #: the command grid of each gait: forward speeds x lateral speeds (m/s)
 GRIDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -189,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     lines = [
         f"# Quadruped {gait}: the virtual-leg expert over its command grid",
         "",
+        stack_line() + ".",
         f"Written by `{command_line}` ({time.time() - start:.0f} s wall clock, one process).",
         "",
         f"`QuadrupedEnv(gait={gait!r})` (`gymnasium.make('Quad{gait.capitalize()}-v0')`), expert "

@@ -32,6 +32,7 @@ from baselines.quadruped import QuadrupedController
 from legged_envs.fileio import atomic_write_text
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.stack import stack_line
 
 FORWARD = (0.0, 0.5, 1.0, 1.25, 1.5)
 SIDEWAYS = (-0.5, -0.25, 0.0, 0.25, 0.5)
@@ -148,6 +149,7 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
     lines = [
         "# QuadTrot expert: heading hold, turning, sideways steps",
         "",
+        stack_line() + ".",
         f"Written by `{command}` ({elapsed:.0f} s). Seed 0. Targets of issue 11: heading drift under 2 deg",
         "over 60 s in every cell; yaw-rate error under 0.05 rad/s at +-0.3 and +-0.5 rad/s; sideways",
         "step overshoot under 20 %.",

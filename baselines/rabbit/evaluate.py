@@ -27,6 +27,7 @@ from baselines.rabbit.poincare import analyze
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, STATIC_PENETRATION, RabbitRunEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.stack import stack_line
 
 #: the controller's decisions, recorded per step (1.0 in the step whose action followed one)
 EVENTS = ("landing", "takeoff")
@@ -391,6 +392,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
+    print(stack_line())
     if args.steps < 3:
         ap.error(f"--steps must be at least 3 (two start-up strides are left out); got {args.steps}")
     env_kwargs = {"torso_mass": args.torso_mass}

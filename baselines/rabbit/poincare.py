@@ -40,6 +40,7 @@ from baselines.rabbit.gaits import Gait, load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
+from legged_envs.stack import stack_line
 
 #: central-difference steps of the 9-D Jacobian (pitch, q_b; their rates): 0.01 rad, 0.04 rad/s.
 #: The map is sampled at the 2 ms control period (the landing is detected at a control step), so a
@@ -344,6 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--plots", type=Path, default=None, help="folder for one Fig. 2(b)-style plot per speed")
     ap.add_argument("--out", type=Path, default=None, help="JSON file for the figures")
     args = ap.parse_args(argv)
+    print(stack_line())
     key = model_key({"torso_mass": args.torso_mass, "rotor_inertia": True, "joint_friction": False})
     speeds = args.speeds or sorted({round(g.speed, 3) for g in load_gaits(None, key)})
     jobs = [(v, args.torso_mass, paper, tuple(args.step_scales)) for v in speeds for paper in (False, True)]

@@ -36,6 +36,7 @@ import baselines.rabbit.transitions as transitions
 from baselines.rabbit.dynamics import RabbitDynamics
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
+from legged_envs.stack import stack_line
 
 LOAD_THRESHOLD = 50.0  # N
 TIMESTEPS = (0.00005, 0.0001, 0.0002, 0.0005)
@@ -170,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--poincare", action="store_true", help="the spectral radius at 0.58 m/s (paper=True)")
     ap.add_argument("--transitions", action="store_true", help="a speed step and a resampling episode")
     args = ap.parse_args(argv)
+    print(stack_line())
     print(f"RabbitRun-v0, expert, 12 kg, {args.strides} running steps, mujoco {mujoco.__version__}")
     print(
         "| timestep ms | frame_skip | cmd m/s | seed | fell | speed err m/s | flight frac | max friction ratio "

@@ -31,6 +31,7 @@ from baselines.rabbit.gaits import load_gaits, model_key
 from baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rollout import run_episode
+from legged_envs.stack import stack_line
 
 
 def _hook(
@@ -256,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
+    print(stack_line())
     ctrl_kwargs: dict[str, Any] = {"paper": True} if args.paper else {}
     if args.no_gait_schedule:
         ctrl_kwargs["gait_window"] = None
