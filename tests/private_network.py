@@ -14,12 +14,16 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 FLAG = "LEGGED_ENVS_PRIVATE_NETWORK"
+#: set to a test's own value in the environment of the processes it starts, so that it can stop them
+MARK = "LEGGED_ENVS_TEST_PROCESSES"
 
 
 def inside() -> bool:
@@ -60,3 +64,41 @@ def run_inside(test_file: str, tmp_path: Path, timeout: float) -> None:
     suite = suite if suite.tag == "testsuite" else suite.find("testsuite")
     ran, skipped = int(suite.get("tests")), int(suite.get("skipped"))
     assert ran > 0 and skipped == 0, f"inside the private network {ran} tests ran, {skipped} skipped:\n{output}"
+
+
+def marked_pids(mark: str) -> list[int]:
+    """Every process (but this one) whose environment has ``MARK=mark``: what a test started,
+    and whatever those started (Ray's daemons, its workers), which inherit the environment."""
+    needle = f"{MARK}={mark}".encode()
+    pids = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit() or int(entry.name) == os.getpid():
+            continue
+        try:
+            environ = (entry / "environ").read_bytes().split(b"\0")
+        except OSError:  # gone, or not ours to read
+            continue
+        if needle in environ:
+            pids.append(int(entry.name))
+    return pids
+
+
+def stop_marked(mark: str, grace: float = 5.0) -> None:
+    """SIGTERM the processes of :func:`marked_pids`, SIGKILL what is left after ``grace`` seconds.
+
+    This is how a test stops the Ray it started with ``ray start``: never ``ray stop``, which stops
+    every Ray process of the machine (a network namespace does not hide processes) — other Rays
+    included."""
+    for sig, wait in ((signal.SIGTERM, grace), (signal.SIGKILL, 2.0)):
+        pids = marked_pids(mark)
+        for pid in pids:
+            try:
+                os.kill(pid, sig)
+            except ProcessLookupError:
+                pass
+        deadline = time.time() + wait
+        while pids and time.time() < deadline:
+            time.sleep(0.1)
+            pids = marked_pids(mark)
+        if not pids:
+            return

@@ -1,19 +1,23 @@
 """legged-sweep: a grid of legged-train runs as Ray tasks.
 
-The Ray tests run in a private network namespace (tests/private_network.py): a real two-node
-Ray cluster (``ray.cluster_utils.Cluster``, one CPU per node) on loopback only. The tests of the
-error lines start no Ray and run here.
+The Ray tests run in a private network namespace (tests/private_network.py), on loopback only:
+the README's recipe for a cluster, step by step (its token, two ``ray start`` nodes), and a real
+two-node Ray cluster (``ray.cluster_utils.Cluster``); one CPU per node. The tests of the error
+lines start no Ray and run here.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
+import uuid
 from pathlib import Path
 
 import private_network
@@ -96,6 +100,86 @@ if not private_network.inside():
         private_network.run_inside(__file__, tmp_path, timeout=480)
 
 else:
+    BIN = Path(sys.executable).parent  # the `ray` and `legged-sweep` of this environment
+
+    def free_port() -> int:
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            return s.getsockname()[1]
+
+    def machine(home: Path, mark: str, **env: str) -> dict[str, str]:
+        """The environment of a command on one "machine" of the recipe: its own home (its own
+        ~/.ray), no token but what it is given, and ``mark`` to find what it started."""
+        home.mkdir(parents=True, exist_ok=True)
+        base = {k: v for k, v in os.environ.items() if not k.startswith(("RAY_AUTH", "RAY_ADDRESS"))}
+        return {**base, "HOME": str(home), "RAY_USAGE_STATS_ENABLED": "0", private_network.MARK: mark, **env}
+
+    def start(command: list[str], env: dict[str, str]) -> subprocess.Popen:
+        return subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def finish(process: subprocess.Popen, timeout: float = 120) -> tuple[int, str, str]:
+        out, err = process.communicate(timeout=timeout)
+        return process.returncode, out, err
+
+    def test_the_readme_recipe_with_its_token_places_runs_on_two_nodes(tmp_path):
+        """README "On a cluster", literally: the token on the head, `ray start --head`, the token
+        copied to the other machines, `ray start --address`, `legged-sweep --address`; a machine
+        without the token is refused in one line."""
+        mark, port = uuid.uuid4().hex, free_port()
+        address = f"127.0.0.1:{port}"
+        ray_dir = tempfile.mkdtemp(prefix="legged-ray-", dir="/tmp")  # short: Ray's socket paths
+        node = ["--num-cpus=1", "--node-ip-address=127.0.0.1", f"--temp-dir={ray_dir}"]
+        head, worker, driver = (machine(tmp_path / name, mark) for name in ("head", "worker", "driver"))
+        ray_head = [str(BIN / "ray"), "start", "--head", f"--port={port}", *node, "--include-dashboard=false"]
+        try:
+            # without a token `ray start --head` stops at once; `ray get-auth-token --generate` makes one
+            bare = start(ray_head, machine(tmp_path / "bare", mark))
+            generate = start([str(BIN / "ray"), "get-auth-token", "--generate"], head)
+            rc, out, err = finish(bare)
+            assert rc != 0 and "no authentication token was found" in out + err, out + err
+            rc, token, err = finish(generate)
+            token_file = tmp_path / "head" / ".ray" / "auth_token"
+            assert rc == 0 and token and token_file.read_text() == token, err
+            assert token_file.stat().st_mode & 0o077 == 0  # readable by its owner only
+
+            rc, out, err = finish(start(ray_head, head))
+            assert rc == 0, out + err
+            (tmp_path / "worker" / ".ray").mkdir(mode=0o700)  # the copies: ~/.ray/auth_token, or RAY_AUTH_TOKEN_PATH
+            shutil.copy2(token_file, tmp_path / "worker" / ".ray" / "auth_token")
+            shutil.copy2(token_file, tmp_path / "driver" / "token")
+            joining = start([str(BIN / "ray"), "start", f"--address={address}", *node], worker)
+
+            sweep_dir = tmp_path / "sweep"
+            steps = ["--timesteps", "512"]  # TRAIN's runs, shorter: where they run is the point
+            sweep_cmd = [str(BIN / "legged-sweep"), *sweep_argv(sweep_dir, *steps, "--address", address)]
+            refused = start(sweep_cmd, machine(tmp_path / "no-token", mark))
+            rc, stdout, err = finish(refused)
+            assert (rc, stdout) == (2, ""), stdout + err
+            (line,) = err.strip().splitlines()  # one line, no traceback, no lines of Ray's log
+            assert f"cannot connect to the Ray cluster at {address}: no Ray authentication token" in line
+            assert "~/.ray/auth_token" in line and "RAY_AUTH_TOKEN_PATH" in line, line
+            rc, stdout, err = finish(joining)
+            assert rc == 0, stdout + err
+            assert not sweep_dir.exists()  # refused before anything was written
+            with_token = {**driver, "RAY_AUTH_TOKEN_PATH": str(tmp_path / "driver" / "token")}
+            sweeping = start(sweep_cmd, with_token)
+            wrong_dir = tmp_path / "wrong"  # meanwhile, a machine with a token that is not the cluster's
+            wrong_cmd = [str(BIN / "legged-sweep"), *sweep_argv(wrong_dir, *steps, "--address", address)]
+            wrong = start(wrong_cmd, machine(tmp_path / "wrong-token", mark, RAY_AUTH_TOKEN="0" * len(token)))
+            rc, stdout, err = finish(wrong)
+            assert rc == 2 and f"the Ray cluster at {address} rejected this machine's Ray token" in err, stdout + err
+            assert not wrong_dir.exists()
+            rc, stdout, err = finish(sweeping, timeout=240)
+            assert rc == 0 and "2 trained, 0 already finished, 0 failed" in stdout, stdout + err
+            names = [f"RaibertHopper-v0-ppo-scratch-seed{seed}" for seed in (0, 1)]
+            manifests = [runs.read_manifest(sweep_dir / "runs" / name) for name in names]
+            assert all(m["status"] == "finished" and m["num_timesteps"] == 512 for m in manifests)
+            nodes = {m["ray_node_id"] for m in manifests}
+            assert len(nodes) == 2 and None not in nodes  # one CPU a node: one run on each
+        finally:
+            private_network.stop_marked(mark)  # these nodes only: never `ray stop` (every Ray of the machine)
+            shutil.rmtree(ray_dir, ignore_errors=True)
+        assert not private_network.marked_pids(mark)
 
     @pytest.fixture(scope="module")
     def cluster():

@@ -5,8 +5,11 @@ Ray is the ``cluster`` extra (``pip install 'legged_envs[cluster]'``) and is imp
 through :func:`import_ray`, so that every command that can use it says which extra is missing
 instead of ending in a traceback. An address is checked before Ray sees it: a malformed one and
 one where nothing listens each give one line (Ray itself retries an unreachable address for
-minutes). Ray's usage statistics stay off unless ``RAY_USAGE_STATS_ENABLED`` says otherwise:
-the suite sends nothing anywhere but to the cluster it is given.
+minutes). So is Ray's authentication token: Ray 2.61 and later authenticate every cluster with
+one shared token, and a machine with none (no ``RAY_AUTH_TOKEN``, ``RAY_AUTH_TOKEN_PATH`` or
+``~/.ray/auth_token``) gets one line saying where to put the head's token, as does one whose
+token the cluster rejects. Ray's usage statistics stay off unless ``RAY_USAGE_STATS_ENABLED``
+says otherwise: the suite sends nothing anywhere but to the cluster it is given.
 
 Both executors yield ``(index, result, error)`` as items finish (:meth:`~SerialExecutor.unordered`)
 or the results in order (:meth:`~SerialExecutor.map`, which raises the first error); a Ray task whose worker dies
@@ -28,6 +31,11 @@ from train.usage import UsageError
 CLUSTER_EXTRA = "pip install 'legged_envs[cluster]'"
 #: seconds to wait for a TCP connection to a cluster's head before calling it unreachable
 CONNECT_TIMEOUT = 5.0
+#: what to do when this machine lacks the cluster's token (Ray's token authentication, 2.52 and later)
+TOKEN_FIX = (
+    "copy the head's token (`ray get-auth-token` on the head) to ~/.ray/auth_token on this machine, "
+    "or point RAY_AUTH_TOKEN_PATH at a copy (RAY_AUTH_MODE=disabled only if the cluster was started so)"
+)
 _HOST_PORT = re.compile(r"^(?P<host>[A-Za-z0-9_.\-]+|\[[0-9A-Fa-f:]+\]):(?P<port>[0-9]{1,5})$")
 
 
@@ -75,6 +83,26 @@ def check_reachable(address: str, host: str, port: int) -> None:
         ) from None
 
 
+def check_auth_token(ray, address: str) -> None:
+    """:class:`UsageError` if this machine's Ray authenticates with a token (``RAY_AUTH_MODE=token``,
+    the default from Ray 2.61) but has none: neither ``RAY_AUTH_TOKEN``, nor a readable
+    ``RAY_AUTH_TOKEN_PATH``, nor ``~/.ray/auth_token``. Checked before connecting, which Ray
+    would only refuse after lines of its own log."""
+    try:  # the loader that `ray start` and ray.init use (not a public API: a Ray without it is not checked)
+        from ray._raylet import AuthenticationMode, AuthenticationTokenLoader, get_authentication_mode
+    except ImportError:  # a Ray before token authentication
+        return
+    if get_authentication_mode() != AuthenticationMode.TOKEN:
+        return
+    try:
+        if AuthenticationTokenLoader.instance().has_token(ignore_auth_mode=True):
+            return
+        missing = "no Ray authentication token on this machine (RAY_AUTH_TOKEN, RAY_AUTH_TOKEN_PATH, ~/.ray/auth_token)"
+    except ray.exceptions.AuthenticationError:  # RAY_AUTH_TOKEN_PATH names a missing or empty file
+        missing = f"RAY_AUTH_TOKEN_PATH={os.environ.get('RAY_AUTH_TOKEN_PATH')} cannot be read or is empty"
+    raise UsageError(f"cannot connect to the Ray cluster at {address}: {missing}; {TOKEN_FIX}")
+
+
 def connect(address: str | None = None, *, num_cpus: int | None = None, dashboard: bool | None = None):
     """Start Ray: the cluster at ``address`` (or ``RAY_ADDRESS``), else a new local Ray on this
     machine's cores (``num_cpus`` of them if given). Returns the ``ray`` module."""
@@ -92,8 +120,11 @@ def connect(address: str | None = None, *, num_cpus: int | None = None, dashboar
     if address is None:
         ray.init(address="local", num_cpus=num_cpus, include_dashboard=dashboard)
         return ray
+    check_auth_token(ray, address)
     try:
         ray.init(address=address)
+    except ray.exceptions.AuthenticationError:  # a token, but not the cluster's
+        raise UsageError(f"the Ray cluster at {address} rejected this machine's Ray token; {TOKEN_FIX}") from None
     except (ConnectionError, RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise UsageError(f"cannot connect to the Ray cluster at {address}: {first}") from None

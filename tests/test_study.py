@@ -1,0 +1,100 @@
+"""The learning study's plumbing: the grid file, the export of finished runs and the report.
+
+Tiny runs (a few hundred steps of PPO on the hopper) stand in for the study's; what is checked
+is the format: what the export keeps and drops, that an exported run loads and acts as the
+original, SB3's ``evaluations.npz``, and the strict ``study.json`` with the fields the issue names.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from train import export, runs, study_report, sweep
+from train import train as legged_train
+
+TINY = ["--timesteps", "512", "--eval-freq", "256", "--eval-episodes", "2", "--no-progress-bar"]
+TINY += ["n_envs=1", "n_steps=256", "batch_size=64", "n_epochs=1"]
+STUDY_GRID = Path(__file__).resolve().parent.parent / "train" / "studies" / "learning.yml"
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    """A sweep-like folder of three finished runs: residual seeds 0 and 1, scratch seed 0."""
+    root = tmp_path_factory.mktemp("study") / "results" / "study" / "runs"
+    for name, extra in (
+        ("RaibertHopper-v0-ppo-residual-seed0", ["--residual", "--seed", "0"]),
+        ("RaibertHopper-v0-ppo-residual-seed1", ["--residual", "--seed", "1"]),
+        ("RaibertHopper-v0-ppo-scratch-seed0", ["--seed", "0"]),
+    ):
+        argv = ["--env", "RaibertHopper-v0", "--algo", "ppo", *extra, *TINY, "--output", str(root / name)]
+        assert legged_train.main(argv) == 0
+    return root
+
+
+def test_the_study_grid_expands_to_its_planned_runs():
+    args = sweep.build_parser().parse_args(["--grid", str(STUDY_GRID), "--output", "/nonexistent"])
+    specs = sweep.grid(args, Path("/nonexistent"))
+    names = [s.name for s in specs]
+    assert len(names) == len(set(names)) == 3 * (5 + 3 + 5 + 5) + 3 * 3
+    assert names[0] == "RaibertHopper-v0-ppo-scratch-seed0" and specs[0].timesteps == 1_000_000
+    sac = next(s for s in specs if s.name == "QuadTrot-v0-sac-residual-seed2")
+    assert sac.timesteps == 100_000 and "study-sac.yml" in " ".join(sac.train_args)
+    assert all("command_resample_interval=2.0" in s.train_args for s in specs)
+    with pytest.raises(Exception, match="--grid takes"):
+        sweep.grid(
+            sweep.build_parser().parse_args(["--grid", str(STUDY_GRID), "--env", "QuadTrot-v0", "--output", "/x"]),
+            Path("/x"),
+        )
+
+
+def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tmp_path):
+    into = tmp_path / "exported"
+    assert export.main([str(finished), "--into", str(into)]) == 0
+    run = into / "RaibertHopper-v0-ppo-residual-seed0"
+    kept = {str(p.relative_to(run)) for p in run.rglob("*") if p.is_file()}
+    assert {"config.yml", "command.txt", "manifest.json", "evaluations.json", "evaluations.npz"} <= kept
+    assert {"monitor/train/0.monitor.csv", "monitor/eval/0.monitor.csv", "final/model.zip"} <= kept
+    assert not any(k.startswith(("checkpoints", "tb")) or k.endswith(".lock") for k in kept)
+    # no machine: neither the host name nor an absolute path of the checkout
+    manifest = json.loads((run / "manifest.json").read_text())
+    assert "host" not in manifest and "pid" not in manifest
+    assert socket.gethostname() not in (run / "manifest.json").read_text()
+    assert str(finished.parents[2]) not in (run / "command.txt").read_text()
+    # SB3's evaluations.npz: one row per evaluation (0, 256, 512), eval_episodes columns
+    npz = np.load(run / "evaluations.npz")
+    assert npz["timesteps"].tolist() == [0, 256, 512] and npz["results"].shape == (3, 2)
+    assert npz["results"].mean(axis=1) == pytest.approx([e["mean_reward"] for e in runs.read_evaluations(run)])
+    # the exported model acts as the original, deterministic action for action
+    for which in ("best", "final"):
+        model, venv = runs.load_run(run, which)
+        original, _ = runs.load_run(finished / run.name, which)
+        obs = venv.reset()
+        for _ in range(20):
+            a = model.predict(obs, deterministic=True)[0]
+            assert np.array_equal(a, original.predict(obs, deterministic=True)[0])
+            obs = venv.step(a)[0]
+    # a second export finds nothing new
+    assert export.export_finished(finished, into) == []
+
+
+def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
+    out = tmp_path / "report"
+    argv = ["--runs", str(finished), "--grid", str(STUDY_GRID), "--output", str(out)]
+    assert study_report.main(argv) == 0
+    text = (out / "study.json").read_text()
+    assert "NaN" not in text and "Infinity" not in text
+    cells = json.loads(text)["environments"]["RaibertHopper-v0"]
+    residual = cells["ppo_residual"]
+    assert residual["budget_steps"] == 512 and residual["n_seeds"] == 2 and residual["n_seeds_planned"] == 5
+    for key in ("final_iqm", "prob_improvement_vs_expert"):
+        assert set(residual[key]) == {"point", "ci_low", "ci_high"}
+        assert residual[key]["ci_low"] <= residual[key]["point"] <= residual[key]["ci_high"]
+    assert "steps_to_expert" in residual and residual["normalized_score"] is not None
+    assert cells["ppo_scratch"]["n_seeds"] == 1
+    report = (out / "report.md").read_text()
+    assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
