@@ -212,6 +212,10 @@ def test_subproc_vec_env_trains(tmp_path):
 
 
 # ------------------------------------------------------------------------------ bad inputs
+#: a CUDA device this machine does not have ("cuda" on a CPU-only machine)
+CUDA_MISSING = f"cuda:{torch.cuda.device_count()}" if torch.cuda.is_available() else "cuda"
+
+
 def _bad_yaml(tmp_path):
     f = tmp_path / "bad.yml"
     f.write_text("RaibertHopper-v0: {n_steps: [1, 2\n")
@@ -236,6 +240,36 @@ BAD = {
     "scale without residual": (
         ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual-scale", "0.2"],
         "--residual-scale needs --residual",
+    ),
+    # values SB3 takes unchecked (or checks only once training has begun), refused up front
+    "gamma out of range": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "gamma=2.0"],
+        "gamma must be a number in (0, 1]",
+    ),
+    "learning_starts not a number": (
+        ["--env", "RaibertHopper-v0", "--algo", "sac", "learning_starts=abc"],
+        "learning_starts must be an integer >= 0, got 'abc'",
+    ),
+    "no eval episodes": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--eval-episodes", "0"],
+        "--eval-episodes must be >= 1 when --eval-freq > 0",
+    ),
+    "unavailable device": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--device", CUDA_MISSING],
+        f"--device '{CUDA_MISSING}': ",
+    ),
+    "unknown device": (["--env", "RaibertHopper-v0", "--algo", "ppo", "--device", "foo"], "is not a torch device"),
+    "no steps per rollout": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "n_steps=0"],
+        "n_steps must be an integer >= 1",
+    ),
+    "batch larger than the rollout": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--n-envs", "1", "n_steps=32", "batch_size=64"],
+        "batch_size=64 is larger than ppo's rollout, n_steps * n_envs = 32 * 1 = 32",
+    ),
+    "negative warm-up": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "critic_warmup_steps=-1"],
+        "critic_warmup_steps must be a number of steps >= 0",
     ),
 }
 
@@ -290,6 +324,12 @@ def test_resume_errors(tmp_path, capsys):
     assert "only --timesteps" in capsys.readouterr().err
     assert run(["--resume", str(out)]) == 2
     assert "pass --timesteps N > 64" in capsys.readouterr().err
+    snapshot = {p: p.stat().st_mtime_ns for p in out.rglob("*")}
+    for device, msg in (("foo", "is not a torch device"), (CUDA_MISSING, "--device")):
+        assert run(["--resume", str(out), "--timesteps", "128", "--device", device]) == 2
+        err = capsys.readouterr().err
+        assert msg in err and len(err.strip().splitlines()) == 1
+    assert {p: p.stat().st_mtime_ns for p in out.rglob("*")} == snapshot
     latest = out / "checkpoints" / json.loads((out / "checkpoints" / "latest.json").read_text())["dir"]
     data = (latest / "model.zip").read_bytes()
     (latest / "model.zip").write_bytes(data[: len(data) // 2])  # corrupt
@@ -408,4 +448,111 @@ def test_help_shows_the_defaults(capsys):
         compare.main(["--help"])
     assert "training seeds (a list) (default: [0, 1, 2])" in " ".join(capsys.readouterr().out.split())
     assert run(["--help"]) == 0
-    assert "checkpoint every N steps (0: only at the end) (default: 50000)" in " ".join(capsys.readouterr().out.split())
+    text = " ".join(capsys.readouterr().out.split())
+    assert "checkpoint every N steps (0: only at the end) (default: 50000)" in text
+    # a switch shows no default: --no-progress-bar's default True would read as "no bar by default"
+    options = text.rsplit("--no-progress-bar", 1)[1]  # its line in the options, after the usage
+    assert options.strip().startswith("no progress bar") and "(default: True)" not in text
+
+
+# ------------------------------------------------------------------------- the study's code
+def _residual_model(algo, *overrides):
+    argv = ["--env", "RaibertHopper-v0", "--algo", algo, "--residual", "--n-envs", "1", *TINY, *ALGO_ARGS[algo]]
+    cfg = tr.build_config(tr.build_parser().parse_args([*argv, *overrides]))
+    venv = vecenv.make_venv(cfg, 1)
+    return experiment.build_model(cfg, venv, "cpu", None), venv
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_a_residual_policy_starts_with_a_deterministic_action_of_exactly_zero(algo):
+    rng = np.random.default_rng(0)
+    for zero_init in (True, False):
+        model, venv = _residual_model(algo, *([] if zero_init else ["residual_zero_init=false"]))
+        obs = rng.normal(0, 1, size=(32, *venv.observation_space.shape)).astype(np.float32)
+        actions = model.predict(obs, deterministic=True)[0]
+        with torch.no_grad():  # the policy's own output, before SB3 rescales or clips it
+            raw = model.policy._predict(torch.as_tensor(obs), deterministic=True).numpy()
+        if zero_init:
+            assert np.all(actions == 0.0) and np.all(raw == 0.0)
+        else:
+            assert np.abs(actions).min() > 0 and np.abs(raw).min() > 0
+        venv.close()
+
+
+def _critic_parameters(model) -> list:
+    if getattr(model, "critic", None) is not None:
+        return list(model.critic.parameters())
+    return [*model.policy.mlp_extractor.value_net.parameters(), *model.policy.value_net.parameters()]
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_critic_warmup_holds_the_actor_as_it_started_for_its_steps(tmp_path, monkeypatch, algo):
+    from train import callbacks
+
+    # PPO: rollouts of 64 steps, boundaries 0, 64, ..., 256; SAC: every step, updates from step 32
+    warmup, steps, extra = {"ppo": (192, 320, []), "sac": (64, 96, ["--set", "learning_starts=32"])}[algo]
+    seen = {}
+    real = callbacks.RunCallback._on_rollout_start
+
+    def record(self):  # after CriticWarmup put the actor back, as a checkpoint here would save it
+        real(self)
+        seen[self.num_timesteps] = (
+            [p.detach().clone() for p in callbacks.actor_parameters(self.model)],
+            [p.detach().clone() for p in _critic_parameters(self.model)],
+        )
+
+    monkeypatch.setattr(callbacks.RunCallback, "_on_rollout_start", record)
+    argv = train_args("RaibertHopper-v0", algo, tmp_path / "run", residual=True, steps=steps)
+    assert run([*argv, *extra, "--set", f"critic_warmup_steps={warmup}"]) == 0
+
+    def same(a, b):
+        return all(torch.equal(x, y) for x, y in zip(a, b, strict=True))
+
+    actor0, critic0 = seen[0]
+    before = [t for t in seen if 0 < t < warmup]
+    after = [t for t in seen if t >= warmup]
+    assert before and after and max(before) == warmup - {"ppo": 64, "sac": 1}[algo]
+    assert all(same(seen[t][0], actor0) for t in before)  # bit for bit: policy, action net, log std / actor, ent coef
+    assert not same(seen[max(before)][1], critic0)  # while the value function has learned
+    assert all(not same(seen[t][0], actor0) for t in after)  # and the actor moves from step N on
+    if algo == "sac":
+        assert torch.equal(seen[max(before)][0][-1], actor0[-1]) and not torch.equal(
+            seen[max(after)][0][-1], actor0[-1]
+        )
+
+
+def test_a_run_directory_has_one_writer(tmp_path, capsys):
+    import signal
+    import subprocess
+    import sys
+
+    finished, fresh = tmp_path / "finished", tmp_path / "fresh"
+    assert run(train_args("RaibertHopper-v0", "ppo", finished, steps=64)) == 0
+    code = (
+        "import sys, time; from train import runs; "
+        "[runs.RunLock(d).acquire() for d in sys.argv[1:]]; print('locked', flush=True); time.sleep(600)"
+    )
+    holder = subprocess.Popen(
+        [sys.executable, "-c", code, str(finished), str(fresh)],
+        stdout=subprocess.PIPE,
+        text=True,
+        cwd=Path(__file__).parents[1],
+    )
+    try:
+        assert holder.stdout.readline().strip() == "locked"
+        before = {p: (p.stat().st_mtime_ns, p.read_bytes() if p.is_file() else None) for p in tmp_path.rglob("*")}
+        capsys.readouterr()
+        for argv in (
+            train_args("RaibertHopper-v0", "ppo", fresh, steps=64),
+            ["--resume", str(finished), "--timesteps", "128"],
+        ):
+            assert run(argv) == 2
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and f"is in use by another writer (pid {holder.pid})" in err[0], err
+        after = {p: (p.stat().st_mtime_ns, p.read_bytes() if p.is_file() else None) for p in tmp_path.rglob("*")}
+        assert after == before and tree(fresh) == [".lock"]  # nothing written
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait(timeout=60)
+    assert run(["--resume", str(finished), "--timesteps", "128"]) == 0  # at once: the kernel dropped the lock
+    assert runs.read_manifest(finished)["num_timesteps"] == 128

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import shutil
 
 import numpy as np
 import torch as th
@@ -42,6 +44,11 @@ class RunCallback(BaseCallback):
         best = files.best_record()
         self.best_mean = -math.inf if best is None else float(best["mean_reward"])
         self.best_steps = None if best is None else int(best["num_timesteps"])
+        # a best model after the checkpoint (of a killed session) is the one this run makes
+        # again, evaluated the same; a previous best left by a kill inside save_best goes
+        for old in files.best.glob("step_*"):
+            if best is None or old.name != best["dir"]:
+                shutil.rmtree(old, ignore_errors=True)
 
     def _on_training_start(self) -> None:
         # the policy before any update (a residual run's: its expert's own score)
@@ -55,6 +62,7 @@ class RunCallback(BaseCallback):
             self.next_save = _next_multiple(self.num_timesteps, self.save_freq)
 
     def _on_step(self) -> bool:
+        runs.kill_point("step", self.num_timesteps)  # test-only hook (no-op)
         if self.num_timesteps >= self.next_eval:
             self.evaluate()
             self.next_eval = _next_multiple(self.num_timesteps, self.eval_freq)
@@ -65,15 +73,16 @@ class RunCallback(BaseCallback):
             return
         if find_vec_normalize(self.training_env) is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
+        steps = int(self.num_timesteps)
         rewards, lengths = evaluate_policy(
             self.model,
             self.eval_env,
             n_eval_episodes=self.eval_episodes,
             deterministic=True,
             return_episode_rewards=True,
+            callback=_eval_kill_hook(steps) if os.environ.get(runs.KILL_ENV) else None,
         )
         mean, std = float(np.mean(rewards)), float(np.std(rewards))
-        steps = int(self.num_timesteps)
         self.history.append(
             {"num_timesteps": steps, "mean_reward": mean, "std_reward": std, "mean_ep_length": float(np.mean(lengths))}
         )
@@ -87,6 +96,17 @@ class RunCallback(BaseCallback):
             f"eval at {steps} steps: return {mean:.1f} +- {std:.1f}, episode length {np.mean(lengths):.0f} steps",
             flush=True,
         )
+
+
+def _eval_kill_hook(steps: int):
+    """evaluate_policy's callback for the test-only kill hook: ``eval:<N>`` kills the process
+    inside the evaluation at ``steps`` >= N, once its first episode has ended."""
+
+    def hook(locals_: dict, globals_: dict) -> None:
+        if np.sum(locals_["episode_counts"]) >= 1:
+            runs.kill_point("eval", steps)
+
+    return hook
 
 
 def actor_parameters(model) -> list:

@@ -5,8 +5,8 @@ model, behaviour-clone initialization, training, resume.
 (:func:`build_model`, optionally initialized by :func:`behaviour_clone_init`) or the model of the
 run's latest checkpoint (:func:`train.runs.restore_checkpoint`), trains it with the
 :class:`~train.callbacks.RunCallback`, and writes the last checkpoint and the final model. With
-the dummy vec env a resumed run reproduces the uninterrupted run bit for bit (PPO and SAC
-checked by the tests).
+the dummy vec env a resumed run reproduces the uninterrupted run bit for bit, evaluations and
+best model included, wherever it was killed (PPO and SAC checked by tests/test_resume.py).
 """
 
 from __future__ import annotations
@@ -129,6 +129,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
     if ckpt is not None:
         model = runs.restore_checkpoint(ckpt, algo_cls, venv, device=device, tensorboard_log=str(files.tb))
         runs.restore_eval_env(ckpt, eval_env)
+        runs.restore_best(ckpt)
         start_steps = int(model.num_timesteps)
     else:
         model = build_model(cfg, venv, device, str(files.tb))

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import difflib
 import inspect
+import math
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -123,11 +124,103 @@ def parse_key_value(item: str, what: str) -> tuple[str, Any]:
     return key, parsed
 
 
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _is_integer(v: Any) -> bool:
+    return _is_number(v) and float(v).is_integer()
+
+
+def _is_schedule(v: Any) -> bool:
+    """A number or the Zoo's ``lin_<number>``."""
+    if isinstance(v, str) and v.startswith("lin_"):
+        try:
+            v = float(v[4:])
+        except ValueError:
+            return False
+    elif isinstance(v, str):
+        try:
+            v = float(v)
+        except ValueError:
+            return False
+    return _is_number(v) and v > 0
+
+
+def _is_train_freq(v: Any) -> bool:
+    if isinstance(v, list | tuple):
+        return len(v) == 2 and _is_integer(v[0]) and v[0] >= 1 and v[1] in ("step", "episode")
+    return _is_integer(v) and v >= 1
+
+
+def _is_ent_coef(v: Any) -> bool:
+    if isinstance(v, str) and v.startswith("auto"):
+        return v == "auto" or (v.startswith("auto_") and _is_schedule(v[5:]))
+    return _is_number(v) and v >= 0
+
+
+#: value checks of the constructor arguments SB3 takes unchecked (``gamma=2.0`` trains, to NaN):
+#: key -> (test, what the value must be); checked where the key is an argument of the algorithm
+VALUE_RULES: dict[str, tuple[Any, str]] = {
+    "gamma": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "gae_lambda": (lambda v: _is_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    "tau": (lambda v: _is_number(v) and 0 < v <= 1, "a number in (0, 1]"),
+    "learning_rate": (_is_schedule, "a number > 0 or lin_<number>"),
+    "clip_range": (_is_schedule, "a number > 0 or lin_<number>"),
+    "clip_range_vf": (lambda v: v is None or _is_schedule(v), "null, a number > 0 or lin_<number>"),
+    "ent_coef": (_is_ent_coef, "a number >= 0 (SAC/TQC: or auto, auto_<number>)"),
+    "vf_coef": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "max_grad_norm": (lambda v: _is_number(v) and v > 0, "a number > 0"),
+    "target_kl": (lambda v: v is None or (_is_number(v) and v > 0), "null or a number > 0"),
+    "n_steps": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "batch_size": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "n_epochs": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "buffer_size": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "learning_starts": (lambda v: _is_integer(v) and v >= 0, "an integer >= 0"),
+    "gradient_steps": (lambda v: _is_integer(v) and (v >= 1 or v == -1), "an integer >= 1, or -1"),
+    "train_freq": (_is_train_freq, "an integer >= 1 or [n, step|episode]"),
+    "policy_delay": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "target_update_interval": (lambda v: _is_integer(v) and v >= 1, "an integer >= 1"),
+    "target_policy_noise": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "target_noise_clip": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "sde_sample_freq": (lambda v: _is_integer(v) and v >= -1, "an integer >= -1"),
+    "top_quantiles_to_drop_per_net": (lambda v: _is_integer(v) and v >= 0, "an integer >= 0"),
+}
+#: the same for the Zoo's and the suite's own keys (checked for every algorithm)
+EXTRA_VALUE_RULES: dict[str, tuple[Any, str]] = {
+    "n_envs": (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 1, "a positive integer"),
+    "noise_std": (lambda v: _is_number(v) and v >= 0, "a number >= 0"),
+    "frame_stack": (lambda v: v in (None, False) or (_is_integer(v) and v >= 1), "an integer >= 1"),
+    "critic_warmup_steps": (lambda v: _is_integer(v) and v >= 0, "a number of steps >= 0"),
+}
+
+
+def check_values(hp: dict[str, Any], algo: str, algo_cls: type) -> None:
+    """Raise :class:`UsageError` for the first value out of its range (:data:`VALUE_RULES`), and
+    for a PPO ``batch_size`` larger than its rollout (``n_steps * n_envs``; SB3 only warns)."""
+    keys = constructor_keys(algo_cls)
+    for key, (ok, what) in [*VALUE_RULES.items(), *EXTRA_VALUE_RULES.items()]:
+        if key in hp and (key in keys or key in EXTRA_VALUE_RULES) and not ok(hp[key]):
+            raise UsageError(f"{key} must be {what}, got {hp[key]!r}")
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+
+    if issubclass(algo_cls, OnPolicyAlgorithm) and "batch_size" in keys:
+        defaults = {k: v.default for k, v in inspect.signature(algo_cls.__init__).parameters.items()}
+        n_steps, batch = int(hp.get("n_steps", defaults["n_steps"])), int(hp.get("batch_size", defaults["batch_size"]))
+        n_envs = int(hp.get("n_envs", 1))
+        if batch > n_steps * n_envs:
+            raise UsageError(
+                f"batch_size={batch} is larger than {algo}'s rollout, n_steps * n_envs = {n_steps} * {n_envs} = "
+                f"{n_steps * n_envs}: lower batch_size or raise n_steps / n_envs"
+            )
+        if n_steps * n_envs < 2:
+            raise UsageError(f"n_steps * n_envs must be at least 2 for {algo}, got {n_steps} * {n_envs}")
+
+
 def validate_hyperparams(hp: dict[str, Any], algo: str, algo_cls: type) -> None:
+    """Raise :class:`UsageError` for an unknown, reserved or unsupported key, or a value out of
+    its range (:func:`check_values`)."""
     allowed = (constructor_keys(algo_cls) - set(RESERVED_KEYS)) | ZOO_EXTRA_KEYS | SUITE_KEYS
-    warmup = hp.get("critic_warmup_steps", 0)
-    if not (isinstance(warmup, int | float) and not isinstance(warmup, bool) and warmup >= 0):
-        raise UsageError(f"critic_warmup_steps must be a number of steps >= 0, got {warmup!r}")
     if not isinstance(hp.get("residual_zero_init", True), bool):
         raise UsageError(f"residual_zero_init must be true or false, got {hp['residual_zero_init']!r}")
     for key in hp:
@@ -142,6 +235,7 @@ def validate_hyperparams(hp: dict[str, Any], algo: str, algo_cls: type) -> None:
                 f"unknown hyperparameter {key!r} for {algo}{hint}; valid keys are the arguments of "
                 f"{algo_cls.__name__}() and the Zoo's {sorted(ZOO_EXTRA_KEYS)}"
             )
+    check_values(hp, algo, algo_cls)
 
 
 def _schedule(value: Any, key: str):

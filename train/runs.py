@@ -10,9 +10,12 @@ A run directory holds::
     monitor/train/        Monitor CSVs of the training envs (<i>.monitor.csv)
     monitor/eval/         Monitor CSV of the evaluation env (0.monitor.csv)
     tb/                   TensorBoard logs
-    checkpoints/step_<N>/ model.zip, vecnormalize.pkl, env_state.pkl (environments, random
-                          generators), replay_buffer.pkl (off-policy; kept in the latest only)
+    checkpoints/step_<N>/ model.zip, vecnormalize.pkl, env_state.pkl (training and evaluation
+                          environments, random generators), replay_buffer.pkl (off-policy; kept in
+                          the REPLAY_BUFFERS_KEPT newest only), best/ (hard links to the best
+                          model at that point, restored on resume), meta.json (written last)
     checkpoints/latest.json  pointer to the last complete checkpoint (written after it)
+    checkpoints/corrupt/  checkpoints found corrupt by a --resume, moved aside (for inspection)
     best/step_<N>/ + best/best.json   best model by evaluation, with its VecNormalize statistics
     final/                model.zip, vecnormalize.pkl at the end of training
     evaluations.json      evaluation history
@@ -32,6 +35,18 @@ pickle their simulator) and the random generators of torch, NumPy, ``random`` an
 its ``meta.json`` has the length of every Monitor CSV, to which a resumed run cuts them back (the
 episodes after the checkpoint are played again, and logged once).
 
+Every checkpoint is kept; the replay buffer (large) only in the :data:`REPLAY_BUFFERS_KEPT` newest,
+so that an off-policy run whose latest checkpoint is found corrupt resumes from the one before
+(:func:`check_resume` falls back to the newest intact checkpoint, with one warning line; an older
+off-policy checkpoint without its buffer is not intact). A run killed before its first checkpoint
+is started over by ``--resume`` (and by ``legged-train`` with its own arguments).
+
+:func:`kill_point` is a test-only hook: ``LEGGED_TRAIN_TEST_KILL_AT=<moment>:<steps>`` in the
+environment makes the process ``SIGKILL`` itself at that moment (``step``: after an env step,
+``eval``: inside an evaluation, after its first episode, ``checkpoint-write``: inside the write of a
+checkpoint's model.zip, between the temporary file and its ``os.replace``), the first time it comes
+at ``steps`` or later; the kill-and-resume tests use it to hit a moment exactly.
+
 Reading a run (:func:`read_config`, :func:`read_manifest`, :func:`read_evaluations`,
 :func:`run_state`) needs only the core install; the functions that save or load models import
 SB3 and torch when called.
@@ -40,12 +55,16 @@ SB3 and torch when called.
 from __future__ import annotations
 
 import fcntl
+import io
 import json
 import os
 import pickle
 import random
 import shutil
+import signal
 import time
+import zipfile
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -64,6 +83,12 @@ ENV_STATE_FILE = "env_state.pkl"
 REPLAY_BUFFER_FILE = "replay_buffer.pkl"
 META_FILE = "meta.json"
 LOCK_FILE = ".lock"
+CORRUPT_DIR = "corrupt"
+BEST_DIR = "best"
+#: the newest checkpoints that keep their replay buffer (off-policy): the latest and a fallback
+REPLAY_BUFFERS_KEPT = 2
+#: the test-only kill hook's environment variable (:func:`kill_point`)
+KILL_ENV = "LEGGED_TRAIN_TEST_KILL_AT"
 #: config keys that may differ between two invocations of the same run
 VOLATILE_KEYS = {"timesteps", "hyperparams_source"}
 #: keys every legged-train config has
@@ -73,6 +98,16 @@ CONFIG_KEYS = {"env_id", "algo", "residual", "residual_scale", "env_kwargs", "hy
 def read_json(path: Path) -> Any:
     with open(path) as f:
         return json.load(f)
+
+
+def kill_point(moment: str, steps: int) -> None:
+    """Test-only hook: SIGKILL this process if ``$LEGGED_TRAIN_TEST_KILL_AT`` is ``<moment>:<N>``
+    and ``steps >= N`` (a no-op without the variable)."""
+    spec = os.environ.get(KILL_ENV)
+    if spec:
+        name, _, at = spec.partition(":")
+        if name == moment and steps >= int(at):
+            os.kill(os.getpid(), signal.SIGKILL)
 
 
 class RunFiles:
@@ -276,87 +311,245 @@ def start_run(out: Path, cfg: dict[str, Any], command: str, manifest_fields: dic
     return files
 
 
-def check_resume(run_dir: Path, timesteps: int | None) -> tuple[dict[str, Any], int]:
-    """``(config to train to, checkpoint steps)`` if ``run_dir`` can continue (to ``timesteps``
-    if given), else :class:`UsageError`; reads only."""
+@dataclass
+class ResumePoint:
+    """Where ``--resume`` goes on from: the config to train to, the checkpoint (None: the run was
+    killed before its first one and starts over) and its steps, and the newer checkpoints found
+    corrupt, skipped (``(dir, problem)``, newest first)."""
+
+    cfg: dict[str, Any]
+    ckpt: Path | None
+    steps: int
+    skipped: list[tuple[Path, str]] = field(default_factory=list)
+
+    def warning(self, prog: str) -> str | None:
+        """The one line that says which checkpoints were skipped, or None."""
+        if not self.skipped or self.ckpt is None:
+            return None
+        (newest, problem), *others = self.skipped
+        also = f" (and {len(others)} more: {', '.join(p.name for p, _ in others)})" if others else ""
+        what = "checkpoint pointer" if newest.name == "latest.json" else "checkpoint"
+        return f"{prog}: {what} {newest} is {problem}{also}; resuming from {self.ckpt.name}"
+
+
+def checkpoint_steps(path: Path) -> int | None:
+    """N of a ``step_<N>`` directory, or None."""
+    digits = path.name.removeprefix("step_")
+    return int(digits) if path.name.startswith("step_") and digits.isdigit() else None
+
+
+def check_resume(run_dir: Path, timesteps: int | None) -> ResumePoint:
+    """Where ``run_dir`` can continue from (to ``timesteps`` if given), else :class:`UsageError`;
+    reads only.
+
+    The checkpoint is the newest intact one at or before ``latest.json``'s (each newer one that
+    is corrupt or incomplete is skipped, and named in :meth:`ResumePoint.warning`); if none is
+    intact, :class:`UsageError`. A run that is not finished and has no checkpoint (killed before
+    its first) starts over.
+    """
     cfg = read_config(run_dir)
     files = RunFiles(run_dir)
-    try:
-        ckpt = files.latest_checkpoint()
-    except (OSError, ValueError, KeyError) as exc:
-        raise UsageError(f"{str(files.latest)!r} is corrupt: {exc}") from None
-    if ckpt is None:
-        raise UsageError(f"run {str(run_dir)!r} has no checkpoint to resume from")
-    if not ckpt.is_dir():
-        raise UsageError(f"checkpoint {str(ckpt)!r} named by latest.json is missing")
-    check_checkpoint(ckpt, cfg)
     if timesteps is not None:
         if timesteps < 1:
             raise UsageError(f"timesteps must be a positive integer, got {timesteps}")
         cfg["timesteps"] = int(timesteps)
         cfg["hyperparams"]["n_timesteps"] = int(timesteps)
+    found = sorted(
+        (n, d) for d in files.checkpoints.glob("step_*") if d.is_dir() and (n := checkpoint_steps(d)) is not None
+    )
+    skipped: list[tuple[Path, str]] = []
+    if not files.latest.is_file():
+        if not files.final.is_dir() and read_manifest(run_dir).get("status") != "finished":
+            return ResumePoint(cfg, None, 0)  # killed before its first checkpoint: start over
+        raise UsageError(f"run {str(run_dir)!r} has no checkpoint to resume from")
+    try:
+        pointer = read_json(files.latest)
+        latest = files.checkpoints / pointer["dir"]
+        limit = checkpoint_steps(latest)
+        if limit is None:
+            raise ValueError(f"not a checkpoint name: {pointer['dir']!r}")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        # a pointer is written atomically: this is damage, not an interrupted write; every
+        # checkpoint directory is a candidate (one that is not complete fails its check)
+        skipped.append((files.latest, f"corrupt ({_short(exc)})"))
+        candidates = [d for _, d in reversed(found)]
+    else:
+        candidates = [latest] + [d for n, d in reversed(found) if n < limit]
+    for ckpt in candidates:
+        problem = checkpoint_problem(ckpt, cfg)
+        if problem is None:
+            break
+        skipped.append((ckpt, problem))
+    else:
+        if not skipped:
+            raise UsageError(f"run {str(run_dir)!r} has no checkpoint to resume from")
+        (newest, problem), *others = skipped
+        older = ", ".join(f"{p.name} {why}" for p, why in others[:3]) + (", ..." if len(others) > 3 else "")
+        older = f"; none of the {len(others)} older ones is intact: {older}" if others else ", and it has no older one"
+        raise UsageError(f"cannot resume {str(run_dir)!r}: checkpoint {newest} is {problem}{older}")
     ckpt_steps = int(read_json(ckpt / META_FILE)["num_timesteps"])
     if cfg["timesteps"] <= ckpt_steps and files.final.is_dir():
         raise UsageError(
             f"run {str(run_dir)!r} is finished at {ckpt_steps} steps; pass --timesteps N > {ckpt_steps} to extend it"
         )
-    return cfg, ckpt_steps
+    return ResumePoint(cfg, ckpt, ckpt_steps, skipped)
 
 
 def prepare_resume(
-    run_dir: Path, timesteps: int | None, command: str, manifest_fields: dict[str, Any] | None = None
+    run_dir: Path, point: ResumePoint, command: str, manifest_fields: dict[str, Any] | None = None
 ) -> dict[str, Any]:
-    """:func:`check_resume`, then record the command and ``manifest_fields`` in the manifest;
-    returns the config."""
-    cfg, ckpt_steps = check_resume(run_dir, timesteps)
+    """Make ``run_dir`` ready to go on from ``point`` (of :func:`check_resume`, with the run's lock
+    held): the skipped checkpoints moved to ``checkpoints/corrupt/`` and ``latest.json`` pointed at
+    the chosen one, the command and ``manifest_fields`` recorded; a run without a checkpoint is
+    started over (:func:`start_run`). Returns the config."""
     files = RunFiles(run_dir)
+    previous = files.command.read_text() if files.command.is_file() else ""
+    if point.ckpt is None:
+        start_run(run_dir, point.cfg, previous + command, manifest_fields)
+        return point.cfg
+    for path, _ in point.skipped:
+        if path.is_dir():
+            target = files.checkpoints / CORRUPT_DIR / path.name
+            if target.exists():
+                shutil.rmtree(target)
+            target.parent.mkdir(exist_ok=True)
+            os.replace(path, target)
+    if point.skipped:
+        atomic_write_json(files.latest, {"dir": point.ckpt.name, "num_timesteps": point.steps})
+        fsync_dir(files.checkpoints)
     if files.final.is_dir():
         shutil.rmtree(files.final)  # being extended: the final model will be rewritten
-    atomic_write_text(files.config, dump_config(cfg))
-    previous = files.command.read_text() if files.command.is_file() else ""
+    atomic_write_text(files.config, dump_config(point.cfg))
     atomic_write_text(files.command, previous + command + "\n")
     manifest = read_manifest(run_dir)
-    sessions = [*manifest.get("resumed", []), {"time": time.time(), "from_steps": ckpt_steps, "stack": stack()}]
-    files.update_manifest(resumed=sessions, **(manifest_fields or {}))
-    return cfg
+    sessions = [*manifest.get("resumed", []), {"time": time.time(), "from_steps": point.steps, "stack": stack()}]
+    files.update_manifest(resumed=sessions, latest_checkpoint=point.ckpt.name, **(manifest_fields or {}))
+    return point.cfg
+
+
+def _short(exc: BaseException) -> str:
+    """``Type: first line of the message`` (at most 120 characters) of an exception."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    text = f"{type(exc).__name__}: {lines[0]}" if lines else type(exc).__name__
+    return text if len(text) <= 120 else text[:117] + "..."
+
+
+def _torch_problem(exc: BaseException) -> str:
+    """One line for torch.load's failure: without its long advice about ``weights_only``."""
+    text = str(exc)
+    if "WeightsUnpickler error:" in text:
+        detail = text.split("WeightsUnpickler error:", 1)[1].strip().splitlines()
+        return f"{type(exc).__name__}: {detail[0].strip() if detail else 'unreadable'}"
+    return _short(exc)
+
+
+def _check_model_zip(path: Path) -> None:
+    """Raise ValueError naming the first unreadable part of an SB3 model.zip."""
+    import torch as th
+
+    try:
+        archive = zipfile.ZipFile(path)
+    except zipfile.BadZipFile as exc:
+        raise ValueError(f"{MODEL_FILE}: {exc}") from None
+    with archive:
+        bad = archive.testzip()  # every member's CRC
+        if bad is not None:
+            raise ValueError(f"{MODEL_FILE}: {bad} fails its CRC check")
+        names = archive.namelist()
+        missing = [n for n in ("data", "policy.pth") if n not in names]
+        if missing:
+            raise ValueError(f"{MODEL_FILE} lacks {', '.join(missing)}")
+        try:
+            json.loads(archive.read("data"))
+        except ValueError as exc:
+            raise ValueError(f"{MODEL_FILE}: data: {_short(exc)}") from None
+        for name in names:
+            if name.endswith(".pth"):
+                try:
+                    th.load(io.BytesIO(archive.read(name)), map_location="cpu", weights_only=True)
+                except Exception as exc:  # torch's unpickler raises many kinds
+                    raise ValueError(
+                        f"{name} in {MODEL_FILE} is not a readable torch file ({_torch_problem(exc)})"
+                    ) from None
+
+
+def checkpoint_problem(ckpt: Path, cfg: dict[str, Any]) -> str | None:
+    """Why checkpoint ``ckpt`` cannot be resumed from (``"incomplete (missing ...)"``,
+    ``"corrupt (...)"``, one line), or None if it holds every file the run needs, each readable.
+
+    The replay buffer (large) is checked for truncation only (a pickle ends with its STOP opcode)."""
+    needed = [MODEL_FILE, ENV_STATE_FILE, META_FILE]
+    if normalize_kwargs(cfg["hyperparams"]) is not None:
+        needed.append(VECNORMALIZE_FILE)
+    off_policy = is_off_policy(algorithms()[cfg["algo"]])
+    if off_policy:
+        needed.append(REPLAY_BUFFER_FILE)
+    if not ckpt.is_dir():
+        return "missing"
+    missing = [n for n in needed if not (ckpt / n).is_file()]
+    if missing:
+        return f"incomplete (missing {', '.join(missing)})"
+    try:
+        meta = read_json(ckpt / META_FILE)
+        if not isinstance(meta, dict) or not isinstance(meta.get("num_timesteps"), int):
+            raise ValueError(f"{META_FILE} lacks num_timesteps")
+    except (OSError, ValueError) as exc:
+        return f"corrupt ({META_FILE}: {_short(exc)})"
+    try:
+        _check_model_zip(ckpt / MODEL_FILE)
+    except (OSError, ValueError) as exc:
+        return f"corrupt ({exc})"
+    for name in (ENV_STATE_FILE, VECNORMALIZE_FILE):
+        if (ckpt / name).is_file():
+            try:
+                with open(ckpt / name, "rb") as f:
+                    state = pickle.load(f)
+                if name == ENV_STATE_FILE and not (isinstance(state, dict) and {"envs", "rng"} <= set(state)):
+                    raise ValueError("not an environment state")
+            except Exception as exc:  # unpickling garbage raises nearly anything
+                return f"corrupt ({name}: {_short(exc)})"
+    if off_policy:
+        path = ckpt / REPLAY_BUFFER_FILE
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            end = f.tell()
+            f.seek(max(0, end - 1))
+            if end == 0 or f.read(1) != pickle.STOP:
+                return f"corrupt ({REPLAY_BUFFER_FILE} is truncated)"
+    return None
 
 
 def check_checkpoint(ckpt: Path, cfg: dict[str, Any]) -> None:
     """Raise :class:`UsageError` unless ``ckpt`` holds every file the run needs, each readable."""
-    from stable_baselines3.common.save_util import load_from_zip_file
-
-    needed = [MODEL_FILE, ENV_STATE_FILE, META_FILE]
-    if normalize_kwargs(cfg["hyperparams"]) is not None:
-        needed.append(VECNORMALIZE_FILE)
-    if is_off_policy(algorithms()[cfg["algo"]]):
-        needed.append(REPLAY_BUFFER_FILE)
-    missing = [n for n in needed if not (ckpt / n).is_file()]
-    if missing:
-        raise UsageError(f"checkpoint {str(ckpt)!r} is incomplete (missing {', '.join(missing)})")
-    try:
-        data, params, _ = load_from_zip_file(ckpt / MODEL_FILE, device="cpu")
-        if data is None or not params:
-            raise ValueError("model.zip lacks the model's data or parameters")
-        for name in (ENV_STATE_FILE, VECNORMALIZE_FILE):
-            if (ckpt / name).is_file():
-                with open(ckpt / name, "rb") as f:
-                    pickle.load(f)
-        read_json(ckpt / META_FILE)
-    except Exception as exc:
-        raise UsageError(f"checkpoint {str(ckpt)!r} is corrupt: {type(exc).__name__}: {exc}") from None
+    problem = checkpoint_problem(ckpt, cfg)
+    if problem is not None:
+        raise UsageError(f"checkpoint {str(ckpt)!r} is {problem}")
 
 
 # --------------------------------------------------------------------------------- saving
 def _write_model_dir(
-    directory: Path, model, venv, *, env_state: bool, replay_buffer: bool, meta: dict[str, Any], eval_env=None
+    directory: Path,
+    model,
+    venv,
+    *,
+    env_state: bool,
+    replay_buffer: bool,
+    meta: dict[str, Any],
+    eval_env=None,
+    kill_moment: str | None = None,
 ) -> None:
     """Write model.zip, vecnormalize.pkl (if normalized), env_state.pkl (with the evaluation
     env's, if given), replay_buffer.pkl and meta.json (the completeness marker, last) into
-    ``directory``, each atomically."""
+    ``directory``, each atomically (``kill_moment``: the test hook inside the model's write)."""
     from train.vecenv import find_vec_normalize
 
+    def write_model(f) -> None:
+        model.save(f)
+        if kill_moment is not None:
+            kill_point(kill_moment, int(model.num_timesteps))  # written, not yet replaced
+
     directory.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(directory / MODEL_FILE, model.save)
+    atomic_write_bytes(directory / MODEL_FILE, write_model)
     vn = find_vec_normalize(venv)
     if vn is not None:
         atomic_write_bytes(directory / VECNORMALIZE_FILE, lambda f: pickle.dump(vn, f))
@@ -395,22 +588,71 @@ def save_checkpoint(files: RunFiles, model, venv, eval_env=None) -> Path:
     if directory.exists():  # left over by a run killed while writing it: never pointed to
         shutil.rmtree(directory)
     off_policy = hasattr(model, "replay_buffer") and model.replay_buffer is not None
+    best = files.best_record()
+    if best is not None:  # the best model so far, linked: a resume from here restores it
+        _link_files(files.best / best["dir"], directory / BEST_DIR)
     _write_model_dir(
         directory,
         model,
         venv,
         env_state=True,
         replay_buffer=off_policy,
-        meta={"num_timesteps": steps, "time": time.time(), "log_sizes": log_sizes(files)},
+        meta={"num_timesteps": steps, "time": time.time(), "log_sizes": log_sizes(files), "best": best},
         eval_env=eval_env,
+        kill_moment="checkpoint-write",
     )
     atomic_write_json(files.latest, {"dir": name, "num_timesteps": steps})
-    # only the latest checkpoint keeps its (large) replay buffer
-    for old in files.checkpoints.glob(f"step_*/{REPLAY_BUFFER_FILE}"):
-        if old.parent.name != name:
-            old.unlink(missing_ok=True)
+    # only the newest checkpoints keep their (large) replay buffer: the latest and a fallback
+    buffers = sorted(
+        (n, b)
+        for b in files.checkpoints.glob(f"step_*/{REPLAY_BUFFER_FILE}")
+        if (n := checkpoint_steps(b.parent)) is not None and n <= steps
+    )
+    for _, old in buffers[:-REPLAY_BUFFERS_KEPT]:
+        old.unlink(missing_ok=True)
     files.update_manifest(latest_checkpoint=name, num_timesteps=steps)
     return directory
+
+
+def _link_files(source: Path, target: Path) -> None:
+    """Hard links in ``target`` to the files of ``source`` (copies where links are refused). The
+    files of a run are replaced, never changed in place, so a link keeps a file as it was."""
+    target.mkdir(parents=True, exist_ok=True)
+    for path in source.iterdir():
+        if path.is_file() and not path.name.startswith("."):
+            (target / path.name).unlink(missing_ok=True)
+            try:
+                os.link(path, target / path.name)
+            except OSError:
+                shutil.copy2(path, target / path.name)
+    fsync_dir(target)
+
+
+def restore_best(ckpt: Path) -> None:
+    """The best model as it was at checkpoint ``ckpt`` (the one saved with it), in place of a
+    best found after it by the session that was stopped: the resumed run finds its own again, so
+    that an evaluation the resumed run does not repeat (the end of a shorter session) leaves no
+    best. Checkpoints made before the best was saved with them leave the best as it is."""
+    meta = read_json(ckpt / META_FILE)
+    record = meta.get("best", False)
+    if record is False or (record is not None and not (ckpt / BEST_DIR / MODEL_FILE).is_file()):
+        return
+    files = RunFiles(ckpt.parents[1])
+    if files.best_record() == record and (record is None or (files.best / record["dir"] / META_FILE).is_file()):
+        return
+    if record is None:
+        files.best_pointer.unlink(missing_ok=True)
+    else:
+        tmp = files.best / f".{record['dir']}.restore"
+        shutil.rmtree(tmp, ignore_errors=True)
+        _link_files(ckpt / BEST_DIR, tmp)
+        shutil.rmtree(files.best / record["dir"], ignore_errors=True)
+        os.replace(tmp, files.best / record["dir"])
+        atomic_write_json(files.best_pointer, record)
+    for old in files.best.glob("step_*"):
+        if record is None or old.name != record["dir"]:
+            shutil.rmtree(old, ignore_errors=True)
+    files.update_manifest(best=record)
 
 
 def log_sizes(files: RunFiles) -> dict[str, int]:

@@ -101,6 +101,8 @@ def build_config(args: argparse.Namespace) -> dict[str, Any]:
     for name in ("eval_freq", "save_freq", "eval_episodes", "bc_steps", "bc_epochs"):
         if getattr(args, name) < 0:
             raise UsageError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
+    if args.eval_freq > 0 and args.eval_episodes < 1:
+        raise UsageError(f"--eval-episodes must be >= 1 when --eval-freq > 0, got {args.eval_episodes}")
     if args.bc_init and hp.get("frame_stack"):
         raise UsageError("--bc-init does not support frame_stack")
     normalize_kwargs(hp)  # validates
@@ -173,6 +175,29 @@ def _flag(dest: str) -> str:
     return "--" + dest.replace("_", "-")
 
 
+def check_device(device: str) -> None:
+    """Raise :class:`UsageError` unless ``device`` is a torch device this machine has (or ``auto``):
+    SB3 would quietly train on the CPU instead of a missing CUDA device."""
+    import torch as th
+
+    if device == "auto":
+        return
+    try:
+        dev = th.device(device)
+    except (RuntimeError, TypeError, ValueError):
+        raise UsageError(f"--device {device!r} is not a torch device (cpu, cuda, cuda:<N>, mps or auto)") from None
+    if dev.type == "cuda":
+        if not th.cuda.is_available():
+            raise UsageError(f"--device {device!r}: no CUDA device is available here (torch {th.__version__})")
+        if dev.index is not None and dev.index >= th.cuda.device_count():
+            raise UsageError(f"--device {device!r}: this machine has {th.cuda.device_count()} CUDA device(s)")
+    elif dev.type == "mps":
+        if not th.backends.mps.is_available():
+            raise UsageError(f"--device {device!r}: MPS is not available here")
+    elif dev.type != "cpu":
+        raise UsageError(f"--device {device!r} is not supported (cpu, cuda, cuda:<N>, mps or auto)")
+
+
 def default_output(cfg: dict[str, Any]) -> Path:
     return Path("runs") / f"{cfg['env_id']}-{cfg['algo']}{'-residual' if cfg['residual'] else ''}-seed{cfg['seed']}"
 
@@ -193,11 +218,20 @@ def prepare(
                 f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
             )
         out = Path(args.resume)
-        runs.check_resume(out, args.timesteps)  # refused before the lock file is touched
+        check_device(args.device)
         runs.check_not_in_use(out)
+        runs.check_resume(out, args.timesteps)  # refused before the lock file is touched
         lock = runs.RunLock(out).acquire()
         try:
-            return runs.prepare_resume(out, args.timesteps, command, manifest_fields), out, True, lock
+            point = runs.check_resume(out, args.timesteps)  # again, as the one writer
+            warning = point.warning(PROG)
+            if warning is not None:
+                print(warning, file=sys.stderr, flush=True)
+            if point.ckpt is None:
+                print(
+                    f"{PROG}: run {out} has no checkpoint yet (stopped before its first); starting it over", flush=True
+                )
+            return runs.prepare_resume(out, point, command, manifest_fields), out, point.ckpt is not None, lock
         except BaseException:
             lock.release()
             raise
@@ -205,6 +239,7 @@ def prepare(
     out = Path(args.output) if args.output else default_output(cfg)
     if out.exists() and not out.is_dir():
         raise UsageError(f"output {str(out)!r} exists and is not a directory")
+    check_device(args.device)
     runs.check_output_dir(out, cfg)  # refused before the lock file is touched
     runs.check_not_in_use(out)
     dry_build(cfg, args.device)

@@ -21,10 +21,14 @@ class UsageError(Exception):
 
 
 class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
-    """``--help`` shows each flag's default, except where there is none to show (None, False, empty)."""
+    """``--help`` shows each flag's default, except where there is none to show (None, False,
+    empty) and for flags that take no value (``store_true`` / ``store_false`` / ``store_const``:
+    the flag's help says what giving it does; ``--no-progress-bar``'s default True is the bar's)."""
 
     def _get_help_string(self, action: argparse.Action) -> str | None:
         if action.default is None or action.default is False or action.default in ([], ""):
+            return action.help
+        if action.nargs == 0:  # a switch: its default is the opposite of what the flag does
             return action.help
         return super()._get_help_string(action)
 
