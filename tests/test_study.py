@@ -80,6 +80,12 @@ def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tm
             obs = venv.step(a)[0]
     # a second export finds nothing new
     assert export.export_finished(finished, into) == []
+    # the pretrained agent of a cell in one line: the run whose last evaluation scored highest
+    best_seed = max((0, 1), key=lambda s: runs.read_evaluations(into / f"{run.name[:-1]}{s}")[-1]["mean_reward"])
+    model, _ = export.load_pretrained("RaibertHopper-v0", "ppo_residual", runs_dir=into)
+    assert model.seed == best_seed
+    with pytest.raises(FileNotFoundError, match="sac_residual"):
+        export.load_pretrained("RaibertHopper-v0", "sac_residual", runs_dir=into)
 
 
 def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):

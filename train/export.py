@@ -12,6 +12,13 @@ emptied: half a SAC model's size), so they load with :func:`train.runs.load_run`
 as trained; training on from them restarts the moments. Absolute paths in the text files become
 relative to the checkout that ran them, and the machine's host name and process ids are dropped.
 A run already exported (same ``manifest.json``) is skipped, so the command can be rerun at will.
+
+The study's pretrained agents load in one line: :func:`load_pretrained` picks, of the exported
+runs of an env id and method, the one with the best final evaluation::
+
+    from train.export import load_pretrained
+
+    model, venv = load_pretrained("RaibertHopper-v0", "ppo_residual")  # reports/study/runs
 """
 
 from __future__ import annotations
@@ -129,6 +136,28 @@ def export_finished(src: Path, into: Path) -> list[str]:
         export_run(run_dir, dest)
         done.append(run_dir.name)
     return done
+
+
+#: where the study's exported runs are committed
+STUDY_RUNS = Path(__file__).resolve().parent.parent / "reports" / "study" / "runs"
+
+
+def load_pretrained(env_id: str, method: str, which: str = "best", runs_dir: str | Path = STUDY_RUNS):
+    """``(model, vec_env)`` of the exported run of ``env_id`` and ``method`` (``ppo_scratch``,
+    ``ppo_residual``, ``ppo_bc``, ``sac_residual``) whose last evaluation scored highest, as
+    :func:`train.runs.load_run` loads it (``which``: ``"best"`` or ``"final"``)."""
+    from train.study_report import method_of
+
+    candidates = []
+    for run_dir in sorted(Path(runs_dir).iterdir()) if Path(runs_dir).is_dir() else []:
+        if not runs.is_run_dir(run_dir):
+            continue
+        cfg, evaluations = runs.read_config(run_dir), runs.read_evaluations(run_dir)
+        if cfg["env_id"] == env_id and method_of(cfg) == method and evaluations:
+            candidates.append((evaluations[-1]["mean_reward"], run_dir))
+    if not candidates:
+        raise FileNotFoundError(f"no exported run of {env_id} with method {method!r} in {str(runs_dir)!r}")
+    return runs.load_run(max(candidates)[1], which)
 
 
 def main(argv: list[str] | None = None) -> int:
