@@ -131,6 +131,9 @@ def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) 
         out["paper"] = paper_results(env_id, commands, args)
     if args.video_seconds > 0:
         video = args.output / f"{env_id}_expert.mp4"
+        progress.set_postfix_str(
+            f"{env_id} rendering a {args.video_seconds:g} s video (software rendering: ~1 s a frame)"
+        )
         env = gym.make(env_id, render_mode="rgb_array", width=320, height=240).unwrapped
         record_video(
             env, baselines.make_expert(env), video, args.video_seconds, seed=0, options={"command": commands[-1]}

@@ -190,6 +190,7 @@ def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: runs.RunFiles)
     demo_env = make_venv(cfg, n_envs)  # raw observations, no monitor: not part of the learning curve
     try:
         n_steps = max(1, math.ceil(bc["steps"] / n_envs))
+        print(f"behaviour cloning: recording {n_steps * n_envs} steps of the expert", flush=True)
         demos = collect_demonstrations(demo_env, n_steps, seed=cfg["seed"] + DEMO_SEED_OFFSET)
     finally:
         demo_env.close()
@@ -199,6 +200,8 @@ def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: runs.RunFiles)
     if vn is not None and vn.norm_obs:
         vn.obs_rms.update(obs)  # start normalization from the expert's state distribution
         obs = vn.normalize_obs(obs)
+    print(f"behaviour cloning: {bc['epochs']} epochs on {len(obs)} samples", flush=True)
     losses = behavior_clone(model, obs, demos["actions"], epochs=bc["epochs"], log_std=bc["log_std"], seed=cfg["seed"])
+    print(f"behaviour cloning: done, {', '.join(f'{k} {v:.4g}' for k, v in losses.items())}", flush=True)
     expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
     return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}
