@@ -9,10 +9,10 @@ import shutil
 import numpy as np
 import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.vec_env import sync_envs_normalization
 
 from train import runs
+from train.evaluation import evaluate_seeded
 from train.vecenv import find_vec_normalize
 
 
@@ -24,20 +24,28 @@ def _next_multiple(steps: int, every: int) -> float:
 class RunCallback(BaseCallback):
     """Atomic checkpoints every ``save_freq`` steps, taken at the start of a rollout (the last
     update is done and no rollout data is held, so that a resumed run continues exactly), and an
-    evaluation every ``eval_freq`` steps on ``eval_env`` (``eval_episodes`` deterministic
-    episodes, VecNormalize statistics synchronised), the best model kept in the run directory.
+    evaluation every ``eval_freq`` steps on ``eval_env`` (one deterministic episode per seed of
+    ``eval_seeds``, the same episodes at every evaluation: :mod:`train.evaluation`; VecNormalize
+    statistics synchronised), the best model kept in the run directory.
 
     A resumed run (``start_steps`` > 0) keeps the evaluation history and the best model up to
     its checkpoint.
     """
 
     def __init__(
-        self, files: runs.RunFiles, eval_env, *, save_freq: int, eval_freq: int, eval_episodes: int, start_steps: int
+        self,
+        files: runs.RunFiles,
+        eval_env,
+        *,
+        save_freq: int,
+        eval_freq: int,
+        eval_seeds: list[int],
+        start_steps: int,
     ):
         super().__init__()
         self.files = files
         self.eval_env = eval_env
-        self.save_freq, self.eval_freq, self.eval_episodes = int(save_freq), int(eval_freq), int(eval_episodes)
+        self.save_freq, self.eval_freq, self.eval_seeds = int(save_freq), int(eval_freq), list(eval_seeds)
         self.next_save = _next_multiple(start_steps, self.save_freq)
         self.next_eval = _next_multiple(start_steps, self.eval_freq)
         self.history = [h for h in runs.read_evaluations(files.root) if h["num_timesteps"] <= start_steps]
@@ -74,13 +82,11 @@ class RunCallback(BaseCallback):
         if find_vec_normalize(self.training_env) is not None:
             sync_envs_normalization(self.training_env, self.eval_env)
         steps = int(self.num_timesteps)
-        rewards, lengths = evaluate_policy(
+        rewards, lengths = evaluate_seeded(
             self.model,
             self.eval_env,
-            n_eval_episodes=self.eval_episodes,
-            deterministic=True,
-            return_episode_rewards=True,
-            callback=_eval_kill_hook(steps) if os.environ.get(runs.KILL_ENV) else None,
+            self.eval_seeds,
+            after_episode=(lambda i: runs.kill_point("eval", steps)) if os.environ.get(runs.KILL_ENV) else None,
         )
         mean, std = float(np.mean(rewards)), float(np.std(rewards))
         self.history.append(
@@ -96,17 +102,6 @@ class RunCallback(BaseCallback):
             f"eval at {steps} steps: return {mean:.1f} +- {std:.1f}, episode length {np.mean(lengths):.0f} steps",
             flush=True,
         )
-
-
-def _eval_kill_hook(steps: int):
-    """evaluate_policy's callback for the test-only kill hook: ``eval:<N>`` kills the process
-    inside the evaluation at ``steps`` >= N, once its first episode has ended."""
-
-    def hook(locals_: dict, globals_: dict) -> None:
-        if np.sum(locals_["episode_counts"]) >= 1:
-            runs.kill_point("eval", steps)
-
-    return hook
 
 
 def actor_parameters(model) -> list:

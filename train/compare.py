@@ -68,26 +68,11 @@ def run_dirs(args, out: Path) -> dict[tuple[str, int], Path]:
 
 
 def expert_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict | None = None) -> dict[str, float]:
-    """The expert on the evaluation episodes of the runs (eval env seed = run seed + 10000)."""
-    import gymnasium as gym
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
+    """The expert on the evaluation episodes of the runs of ``seed`` (:mod:`train.evaluation`)."""
+    from train.evaluation import reference_returns
 
-    from train.experiment import EVAL_SEED_OFFSET
-    from train.expert_policy import ExpertPolicy
-
-    venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **(env_kwargs or {})))])
-    venv.seed(seed + EVAL_SEED_OFFSET)
-    rewards, lengths = evaluate_policy(
-        ExpertPolicy(venv), venv, n_eval_episodes=n_episodes, return_episode_rewards=True
-    )
-    venv.close()
-    return {
-        "mean": float(np.mean(rewards)),
-        "std": float(np.std(rewards)),
-        "mean_length": float(np.mean(lengths)),
-    }
+    rewards = reference_returns(env_id, dict(env_kwargs or {}), seed, n_episodes, "expert")
+    return {"mean": float(np.mean(rewards)), "std": float(np.std(rewards))}
 
 
 def load_curve(run_dir: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +149,7 @@ def markdown(result: dict[str, Any]) -> str:
     lines = [
         f"# {result['algo'].upper()} on {result['env']}, {result['timesteps']} steps, seeds {result['seeds']}",
         "",
-        f"Expert: {e['mean']:.1f} ± {e['std']:.1f} (episode length {e['mean_length']:.0f})",
+        f"Expert: {e['mean']:.1f} ± {e['std']:.1f}",
         "",
         "| mode | final eval (mean ± std over seeds) | best eval (mean) | steps/s (mean, runs in parallel) |",
         "|---|---|---|---|",

@@ -23,6 +23,7 @@ from stable_baselines3.common.callbacks import CallbackList
 from train import runs
 from train.bc import behavior_clone
 from train.callbacks import CriticWarmup, InfoLogger, RunCallback
+from train.evaluation import episode_seeds
 from train.expert_policy import collect_demonstrations, save_demonstrations
 from train.hyperparams import algo_kwargs, algorithms
 from train.usage import UsageError
@@ -30,8 +31,7 @@ from train.vecenv import find_vec_normalize, make_venv, wrap_frame_stack, wrap_n
 
 #: callables ``hook(model, train_venv)`` run right after training (used by the tests)
 END_HOOKS: list = []
-#: offsets of the evaluation and demonstration env seeds from the run's seed
-EVAL_SEED_OFFSET = 10_000
+#: offset of the demonstration env seeds from the run's seed (the evaluation's: train.evaluation)
 DEMO_SEED_OFFSET = 20_000
 
 
@@ -102,7 +102,6 @@ def make_eval_env(cfg: dict[str, Any], files: runs.RunFiles, resume: bool):
     eval_env = wrap_normalize(wrap_frame_stack(eval_env, cfg), cfg, training=False)
     if find_vec_normalize(eval_env) is not None:
         find_vec_normalize(eval_env).norm_reward = False
-    eval_env.seed(cfg["seed"] + EVAL_SEED_OFFSET)
     return eval_env
 
 
@@ -141,7 +140,7 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
         eval_env,
         save_freq=cfg["save_freq"],
         eval_freq=cfg["eval_freq"],
-        eval_episodes=cfg["eval_episodes"],
+        eval_seeds=episode_seeds(cfg["seed"], cfg["eval_episodes"]),
         start_steps=start_steps,
     )
     warmup = int(cfg["hyperparams"].get("critic_warmup_steps", 0))

@@ -10,17 +10,17 @@ finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`
 ``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``), ``report.md`` and
 the learning curves; the second the early-dip table of residual starts (``residual_start.md``).
 
-Definitions. A run's score at an evaluation is its mean evaluation return (5 episodes of the
-training task, the evaluation env seeded with the run seed + 10000). The expert's score for a
-seed is the expert on that seed's first evaluation episodes (:func:`train.compare.expert_score`),
-which are also every run's step-0 episodes; the random policy's likewise (uniform actions). The
+Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
+training task, the same 5 at every evaluation of every run with that seed (episode i seeded with
+the run seed + 10000 + i: :mod:`train.evaluation`). The expert's score for a seed is the expert
+on those same episodes, and the random policy's likewise (uniform actions): every comparison is
+paired, episode for episode. The
 final IQM is the interquartile mean over seeds of the last evaluation, with a 95 % percentile
 bootstrap interval; the probability of improvement is P(final score of a run > expert score of
 a seed) with its bootstrap interval (:mod:`train.stats`, after Agarwal et al. 2021). Steps to
 the expert: the first evaluation step > 0 at which the IQM over seeds reaches the expert's IQM.
 The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
-normalizes. Later evaluations of different policies meet different episodes (an episode that
-ends early draws fewer commands), so only step 0 is paired; the final comparison is of samples.
+normalizes.
 """
 
 from __future__ import annotations
@@ -107,32 +107,9 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
 
 
 # -------------------------------------------------------------------------- the references
-def random_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict) -> float:
-    """Uniform random actions on the run's first evaluation episodes: the 0 of the normalized score."""
-    import gymnasium as gym
-    from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from train.experiment import EVAL_SEED_OFFSET
-
-    venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **env_kwargs))])
-    venv.seed(seed + EVAL_SEED_OFFSET)
-    space = venv.action_space
-    space.seed(seed)
-
-    class Uniform:
-        def predict(self, obs, state=None, episode_start=None, deterministic=False):
-            return np.stack([space.sample() for _ in range(len(obs))]), None
-
-    rewards, _ = evaluate_policy(Uniform(), venv, n_eval_episodes=n_episodes, return_episode_rewards=True)
-    venv.close()
-    return float(np.mean(rewards))
-
-
 def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float]]]:
-    """env id -> seed -> {"expert", "random"} on that seed's evaluation episodes."""
-    from train.compare import expert_score
+    """env id -> seed -> {"expert", "random"}: their mean returns on that seed's evaluation episodes."""
+    from train.evaluation import reference_returns
 
     out: dict[str, dict[int, dict[str, float]]] = {}
     for run in found:
@@ -142,8 +119,7 @@ def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, flo
             continue
         n, kwargs = cfg["eval_episodes"], dict(cfg["env_kwargs"])
         out[env_id][seed] = {
-            "expert": expert_score(env_id, n, seed, kwargs)["mean"],
-            "random": random_score(env_id, n, seed, kwargs),
+            kind: float(np.mean(reference_returns(env_id, kwargs, seed, n, kind))) for kind in ("expert", "random")
         }
     return out
 
