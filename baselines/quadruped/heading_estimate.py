@@ -60,8 +60,6 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
-
 #: the leg's mass points for the flight model (``assets/quadruped.xml``; 1.40 kg a leg [T2]):
 #: (mass kg, a, b, c), at ``a + b w + c r`` from the hip along the leg (w hydraulic, r overall
 #: leg length): housing 0.70 kg at 0.12 m, rod 0.414 kg at w - 0.087 m, the unsprung foot
@@ -78,7 +76,11 @@ class HeadingEstimate:
     ``constants``/``obs_index``: the controller's design constants and observation index; ``legs``
     the observation spans of the per-leg quantities (``QuadrupedController._legs``); ``dt`` the
     control period. ``heading``, ``yaw_rate``: the estimates (rad, rad/s); ``heading_reference``:
-    the servo's reference; ``contact_time``: how long each foot has been on the ground (s).
+    the servo's reference; ``contact_time``: how long each foot has been on the ground (s, a list
+    of four).
+
+    It runs every control step, so its arithmetic is on plain floats (``math``): a dozen mass
+    points and four feet are too few for numpy to pay for its calls.
     """
 
     def __init__(
@@ -103,19 +105,28 @@ class HeadingEstimate:
             raise ValueError(f"foot_creep must be finite and >= 0 (m/s per N; 0: off), got {foot_creep}")
         c = constants
         self.obs_index = obs_index
-        self.dt = dt
+        self.dt = float(dt)
         self.estimator = estimator
         self.settle_fraction = float(settle_fraction)
         self.foot_creep = float(foot_creep)
         self.max_heading_error = max_heading_error
         self._legs = legs
         self.has_gyro = "yaw_rate" in obs_index
-        self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
-        # the momentum model (flight): fixed per estimate
-        self._leg_point_mass = np.tile([point[0] for point in LEG_MASS_POINTS], 4)
+        i = obs_index
+        # observation positions, looked up once: the body's attitude and rates, and per leg (1..4)
+        self._pitch, self._roll = i["pitch"], i["roll"]
+        self._pitch_rate, self._roll_rate = i["pitch_rate"], i["roll_rate"]
+        self._gyro_yaw = i["yaw_rate"] if self.has_gyro else None
+        #: per leg: its observation positions (hip_x, hip_y, hydraulic_length, leg_length, spring_length)
+        n = len(obs_index)
+        quantities = ("hip_x", "hip_y", "hydraulic_length", "leg_length", "spring_length")
+        self._leg_obs = tuple(zip(*(list(range(n))[legs[q]] for q in quantities), strict=True))
+        self._hips = tuple(tuple(float(v) for v in hip) for hip in np.asarray(c["hip_positions"], dtype=np.float64))
+        # the momentum model (flight): fixed per estimate; the 12 mass points leg by leg
+        self._point_distance = tuple((float(a), float(b), float(c_)) for _, a, b, c_ in LEG_MASS_POINTS)
+        self._leg_point_mass = tuple(float(point[0]) for _ in range(4) for point in LEG_MASS_POINTS)
         self._total_mass = float(c["total_mass"])
-        self._body_only_mass = self._total_mass - self._leg_point_mass.sum()
-        self._body_inertia = np.asarray(c["body_inertia"], dtype=np.float64)
+        self._body_inertia = tuple(float(v) for v in c["body_inertia"])
         #: the creep model runs only in the estimate without a gyro ("settled")
         self.models_creep = foot_creep > 0 and estimator == "settled" and not self.has_gyro
         # the air spring's force law (model constants), for the feet's ground forces
@@ -129,21 +140,24 @@ class HeadingEstimate:
         self.heading = 0.0  # integral of the yaw-rate estimate (rad)
         self.yaw_rate = 0.0  # heading rate estimate (rad/s)
         self.heading_reference = 0.0  # turns at the commanded yaw rate
-        self.contact_time = np.zeros(4)  # how long each foot has been on the ground
-        self._prev_mass_points: np.ndarray | None = None  # the legs' mass points one step before
+        self.contact_time = [0.0] * 4  # how long each foot has been on the ground
+        #: the legs' mass points one step before: (x, y) of the 12 points (heading frame)
+        self._prev_mass_points: tuple[list[float], list[float]] | None = None
         self._yaw_momentum: float | None = None  # angular momentum about the vertical, last measured
-        self._applied_hip_torques: np.ndarray | None = None  # (4, 2) the last command's hip torques (N m)
+        self._applied_hip_torques: list[list[float]] | None = None  # (4 x 2) the last command's hip torques (N m)
 
     def take_over(self, other: HeadingEstimate) -> None:
         """Continue ``other``'s estimate (its :data:`MEMORY`; a change of gait)."""
         for name in MEMORY:
             value = getattr(other, name)
-            setattr(self, name, value.copy() if isinstance(value, np.ndarray) else value)
+            setattr(self, name, value.copy() if isinstance(value, (np.ndarray, list)) else value)
 
     def record_command(self, action: np.ndarray) -> None:
         """The hip torques the controller's command applies until the next step (creep model)."""
         if self.models_creep:
-            self._applied_hip_torques = (self._ctrl_mid + self._ctrl_half * action).reshape(4, 3)[:, :2]
+            self._applied_hip_torques = (
+                (self._ctrl_mid + self._ctrl_half * np.asarray(action, dtype=np.float64)).reshape(4, 3)[:, :2].tolist()
+            )
 
     def update(
         self,
@@ -161,76 +175,123 @@ class HeadingEstimate:
         reference. ``feet``/``prev_feet``: the soles from the COM (heading frame) now and one step
         before; ``contact``/``prev_contact`` the foot switches; ``stance_time`` the last ``T_s``;
         ``support_pair`` and ``in_stance`` (states 2-3 of Table I) for ``"stance"``."""
-        i = self.obs_index
         dt = self.dt
         if self.has_gyro:
-            pitch, roll = o[i["pitch"]], o[i["roll"]]
-            self.yaw_rate = (o[i["pitch_rate"]] * math.sin(roll) + o[i["yaw_rate"]] * math.cos(roll)) / math.cos(pitch)
+            pitch, roll = float(o[self._pitch]), float(o[self._roll])
+            self.yaw_rate = (
+                float(o[self._pitch_rate]) * math.sin(roll) + float(o[self._gyro_yaw]) * math.cos(roll)
+            ) / math.cos(pitch)
         elif self.estimator == "stance":
             if prev_feet is not None and in_stance:
                 a, b = support_pair
                 if contact[a] and contact[b] and prev_contact[a] and prev_contact[b]:
-                    now = feet[a, :2] - feet[b, :2]
-                    before = prev_feet[a, :2] - prev_feet[b, :2]
+                    (fa, fb), (pa, pb) = feet[[a, b], :2].tolist(), prev_feet[[a, b], :2].tolist()
+                    now_x, now_y = fa[0] - fb[0], fa[1] - fb[1]
+                    before_x, before_y = pa[0] - pb[0], pa[1] - pb[1]
                     # the line between the feet turns by minus the body's yaw
-                    turn = math.atan2(before[0] * now[1] - before[1] * now[0], before @ now)
+                    turn = math.atan2(before_x * now_y - before_y * now_x, before_x * now_x + before_y * now_y)
                     self.yaw_rate = -turn / dt
         else:
-            self.contact_time = np.where(contact, self.contact_time + dt, 0.0)
-            # the legs' mass points in the heading frame (from the body's COM), and the angular
-            # momentum about the vertical through the system's COM: L = A yaw_rate + B
-            pitch, roll = o[i["pitch"]], o[i["roll"]]
-            rot = pitch_roll_rotation(pitch, roll)
-            axis = foot_vectors_body(o[self._legs["hip_x"]], o[self._legs["hip_y"]], np.ones(4))
-            w, r = o[self._legs["hydraulic_length"]], o[self._legs["leg_length"]]
-            dist = np.stack([a + b * w + c * r for _, a, b, c in LEG_MASS_POINTS], axis=1)
-            points = (self._hips[:, None, :] + axis[:, None, :] * dist[:, :, None]).reshape(-1, 3) @ rot.T
-            momentum = None
-            if self._prev_mass_points is not None:
-                m = self._leg_point_mass
-                total = self._total_mass
-                m_body = self._body_only_mass
-                v = (points - self._prev_mass_points) / dt  # relative to the body, heading frame
-                com = m @ points / total  # system COM from the body's
-                com_v = m @ v / total
-                rho, rho_v = points - com, v - com_v
-                A = m @ (rho[:, 0] ** 2 + rho[:, 1] ** 2) + m_body * (com[0] ** 2 + com[1] ** 2)
-                B = m @ (rho[:, 0] * rho_v[:, 1] - rho[:, 1] * rho_v[:, 0]) + m_body * (
-                    com[0] * com_v[1] - com[1] * com_v[0]
-                )
-                # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
-                # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
-                inertia = self._body_inertia
-                e = rot[2]
-                q = o[i["pitch_rate"]]
-                A += e[2] * inertia[2] * math.cos(pitch) / math.cos(roll)
-                B += e[0] * inertia[0] * o[i["roll_rate"]] + e[1] * inertia[1] * q
-                B -= e[2] * inertia[2] * q * math.sin(roll) / math.cos(roll)
-                momentum = (A, B)
-            self._prev_mass_points = points
-            # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
-            settle_time = self.settle_fraction * stance_time
-            settled = contact & prev_contact & (self.contact_time >= settle_time - 1e-9)
-            if prev_feet is not None and settled.sum() >= 2:
-                before = prev_feet[settled, :2] - prev_feet[settled, :2].mean(axis=0)
-                now = feet[settled, :2] - feet[settled, :2].mean(axis=0)
-                # the feet turn by minus the body's yaw (least-squares turn about their centroid)
-                turn = math.atan2(
-                    float((before[:, 0] * now[:, 1] - before[:, 1] * now[:, 0]).sum()), float((before * now).sum())
-                )
-                self.yaw_rate = -turn / dt
-                if self.models_creep and self._applied_hip_torques is not None:
-                    # the feet creep under their tangential load: the part of the turn that is
-                    # theirs, not the body's (see foot_creep_turn)
-                    self.yaw_rate += self.foot_creep_turn(o, rot, settled, now)
-                if momentum is not None:
-                    self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
-            elif not contact.any() and momentum is not None and self._yaw_momentum is not None:
-                self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
+            self._update_settled(
+                np.asarray(o, dtype=np.float64).tolist(), feet, prev_feet, contact, prev_contact, stance_time
+            )
         self.heading += self.yaw_rate * dt
         limit = self.max_heading_error
         reference = self.heading_reference + yaw_command * dt
         self.heading_reference = self.heading + min(max(reference - self.heading, -limit), limit)
+
+    def _update_settled(
+        self,
+        o: list[float],
+        feet: np.ndarray,
+        prev_feet: np.ndarray | None,
+        contact: np.ndarray,
+        prev_contact: np.ndarray,
+        stance_time: float,
+    ) -> None:
+        """The yaw rate of ``estimator="settled"`` (module docstring); ``o`` the observation as floats."""
+        dt = self.dt
+        contact, prev_contact = contact.tolist(), prev_contact.tolist()
+        contact_time = [t + dt if down else 0.0 for t, down in zip(self.contact_time, contact, strict=True)]
+        self.contact_time = contact_time
+        # the body's attitude: pitch_roll_rotation's rows, rot = Ry(pitch) Rx(roll)
+        pitch, roll = o[self._pitch], o[self._roll]
+        sp, cp, sr, cr = math.sin(pitch), math.cos(pitch), math.sin(roll), math.cos(roll)
+        rot = ((cp, sp * sr, sp * cr), (0.0, cr, -sr), (-sp, cp * sr, cp * cr))
+        r00, r01, r02 = rot[0]
+        # the legs' mass points in the heading frame (from the body's COM; x and y, all the model
+        # uses): at a + b w + c r from the hip along the leg's axis u (foot_vectors_body)
+        xs: list[float] = []
+        ys: list[float] = []
+        for (hip_x, hip_y, hip_z), (k_x, k_y, k_w, k_r, _) in zip(self._hips, self._leg_obs, strict=True):
+            hx, hy, w, r = o[k_x], o[k_y], o[k_w], o[k_r]
+            chy = math.cos(hy)
+            u_x, u_y, u_z = chy * math.sin(hx), math.sin(hy), -chy * math.cos(hx)
+            # the hip and the axis in the heading frame
+            hip_h_x, hip_h_y = r00 * hip_x + r01 * hip_y + r02 * hip_z, cr * hip_y - sr * hip_z
+            u_h_x, u_h_y = r00 * u_x + r01 * u_y + r02 * u_z, cr * u_y - sr * u_z
+            for a, b, c in self._point_distance:
+                d = a + b * w + c * r
+                xs.append(hip_h_x + u_h_x * d)
+                ys.append(hip_h_y + u_h_y * d)
+        # the angular momentum about the vertical through the system's COM: L = A yaw_rate + B.
+        # With the points p (mass m, velocity v relative to the body), the system's COM c = sum(m p)
+        # / M from the body's and the body (m_body = M - sum(m)) at -c: A = sum(m |p - c|^2) +
+        # m_body |c|^2 = sum(m |p|^2) - M |c|^2 and B = sum(m (p - c) x (v - c_v)) + m_body c x c_v
+        # = sum(m p x v) - M c x c_v
+        momentum = None
+        if self._prev_mass_points is not None:
+            prev_xs, prev_ys = self._prev_mass_points
+            total = self._total_mass
+            m_x = m_y = m_vx = m_vy = A = B = 0.0
+            for m, x, y, x0, y0 in zip(self._leg_point_mass, xs, ys, prev_xs, prev_ys, strict=True):
+                vx, vy = (x - x0) / dt, (y - y0) / dt  # relative to the body, heading frame
+                m_x += m * x
+                m_y += m * y
+                m_vx += m * vx
+                m_vy += m * vy
+                A += m * (x * x + y * y)
+                B += m * (x * vy - y * vx)
+            com_x, com_y, com_vx, com_vy = m_x / total, m_y / total, m_vx / total, m_vy / total
+            A -= total * (com_x * com_x + com_y * com_y)
+            B -= total * (com_x * com_vy - com_y * com_vx)
+            # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
+            # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
+            i_x, i_y, i_z = self._body_inertia
+            e_x, e_y, e_z = rot[2]
+            q = o[self._pitch_rate]
+            A += e_z * i_z * cp / cr
+            B += e_x * i_x * o[self._roll_rate] + e_y * i_y * q
+            B -= e_z * i_z * q * sr / cr
+            momentum = (A, B)
+        self._prev_mass_points = (xs, ys)
+        # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
+        settle_time = self.settle_fraction * stance_time - 1e-9
+        settled = [leg for leg in range(4) if contact[leg] and prev_contact[leg] and contact_time[leg] >= settle_time]
+        if prev_feet is not None and len(settled) >= 2:
+            n = len(settled)
+            now, before = feet.tolist(), prev_feet.tolist()
+            now = [now[leg] for leg in settled]
+            before = [before[leg] for leg in settled]
+            now_cx, now_cy = sum(f[0] for f in now) / n, sum(f[1] for f in now) / n
+            before_cx, before_cy = sum(f[0] for f in before) / n, sum(f[1] for f in before) / n
+            now_x = [f[0] - now_cx for f in now]
+            now_y = [f[1] - now_cy for f in now]
+            cross = dot = 0.0
+            for (bx, by, _), nx, ny in zip(before, now_x, now_y, strict=True):
+                bx, by = bx - before_cx, by - before_cy
+                cross += bx * ny - by * nx
+                dot += bx * nx + by * ny
+            # the feet turn by minus the body's yaw (least-squares turn about their centroid)
+            self.yaw_rate = -math.atan2(cross, dot) / dt
+            if self.models_creep and self._applied_hip_torques is not None:
+                # the feet creep under their tangential load: the part of the turn that is
+                # theirs, not the body's (see foot_creep_turn)
+                self.yaw_rate += self._creep_turn(o, rot, settled, now_x, now_y)
+            if momentum is not None:
+                self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
+        elif not any(contact) and momentum is not None and self._yaw_momentum is not None:
+            self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
 
     def foot_creep_turn(self, o: np.ndarray, rot: np.ndarray, feet: np.ndarray, rho: np.ndarray) -> float:
         """The turn rate (rad/s) of the ``feet`` (a mask) about their centroid that is their creep,
@@ -242,12 +303,23 @@ class HeadingEstimate:
         in the force with slope 1.65 / 1.58 mm/s per N, r = 0.99; ``tests/test_quadruped.py``
         checks it). ``G`` from :meth:`leg_ground_force`; ``rho``: the feet's positions about
         their centroid (heading frame)."""
+        rho = np.asarray(rho, dtype=np.float64)
+        return self._creep_turn(
+            np.asarray(o, dtype=np.float64).tolist(),
+            np.asarray(rot, dtype=np.float64).tolist(),
+            np.flatnonzero(feet).tolist(),
+            rho[:, 0].tolist(),
+            rho[:, 1].tolist(),
+        )
+
+    def _creep_turn(self, o: list[float], rot, legs: list[int], rho_x: list[float], rho_y: list[float]) -> float:
+        """:meth:`foot_creep_turn` on floats: ``legs`` the feet's indices, ``rho_x``/``rho_y`` theirs."""
         creep = self.foot_creep
         cross = square = 0.0
-        for k, leg in enumerate(np.flatnonzero(feet)):
-            force = self.leg_ground_force(o, rot, int(leg))
-            cross -= creep * (rho[k, 0] * force[1] - rho[k, 1] * force[0])
-            square += rho[k, 0] ** 2 + rho[k, 1] ** 2
+        for leg, x, y in zip(legs, rho_x, rho_y, strict=True):
+            force_x, force_y = self._ground_force(o, rot, leg)
+            cross -= creep * (x * force_y - y * force_x)
+            square += x * x + y * y
         return cross / square if square > 0 else 0.0
 
     def leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> tuple[float, float]:
@@ -259,22 +331,24 @@ class HeadingEstimate:
         ``r e_y``, ``u``, with ``|e_x| = cos hy``), so
         ``G = -tau_x / (r cos^2 hy) e_x - tau_y / r e_y - F_s u``. Against the simulator's contact
         forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways."""
-        hx, hy = float(o[self._legs["hip_x"]][leg]), float(o[self._legs["hip_y"]][leg])
-        rl = float(o[self._legs["leg_length"]][leg])
+        return self._ground_force(
+            np.asarray(o, dtype=np.float64).tolist(), np.asarray(rot, dtype=np.float64).tolist(), int(leg)
+        )
+
+    def _ground_force(self, o: list[float], rot, leg: int) -> tuple[float, float]:
+        """:meth:`leg_ground_force` on floats (``o`` a list, ``rot`` rows of floats)."""
+        k_x, k_y, _, k_r, k_s = self._leg_obs[leg]
+        hx, hy, rl = o[k_x], o[k_y], o[k_r]
         a, b, c = self._spring_coefficients
-        x = self._stroke - float(o[self._legs["spring_length"]][leg]) - self._spring_ref
+        x = self._stroke - o[k_s] - self._spring_ref
         spring = a * x + b * x * x + c * x * x * x
         tau_x, tau_y = self._applied_hip_torques[leg]
         sx, cx, sy, cy = math.sin(hx), math.cos(hx), math.sin(hy), math.cos(hy)
         # foot = r u, u = (cos hy sin hx, sin hy, -cos hy cos hx); e_x = du/d hx, e_y = du/d hy
         g_x = -tau_x / (rl * cy * cy)
         g_y = -tau_y / rl
-        force = (
-            g_x * cx * cy - g_y * sx * sy - spring * sx * cy,
-            g_y * cy - spring * sy,
-            g_x * sx * cy + g_y * cx * sy + spring * cx * cy,
-        )
-        return (
-            rot[0, 0] * force[0] + rot[0, 1] * force[1] + rot[0, 2] * force[2],
-            rot[1, 0] * force[0] + rot[1, 1] * force[1] + rot[1, 2] * force[2],
-        )
+        force_x = g_x * cx * cy - g_y * sx * sy - spring * sx * cy
+        force_y = g_y * cy - spring * sy
+        force_z = g_x * sx * cy + g_y * cx * sy + spring * cx * cy
+        (r00, r01, r02), (r10, r11, r12) = rot[0], rot[1]
+        return (r00 * force_x + r01 * force_y + r02 * force_z, r10 * force_x + r11 * force_y + r12 * force_z)
