@@ -113,7 +113,8 @@ def test_bad_gait_hysteresis_is_refused_naming_the_keyword(bad):
 
 def test_expert_is_the_gait_choice_controller_and_runs_and_tracks():
     """Default schedule, 8 s at 1.0 m/s: no fall, the mean forward speed over the last 3 s within
-    0.1 m/s of the command (measured: trot, within 0.008 m/s, seeds 0-2)."""
+    0.1 m/s of the command (measured: trot, within 0.006 m/s, seeds 0-2, mujoco 4.2.0; the trot's
+    command slewed at ``TROT_COMMAND_SLEW``)."""
     env = gym.make("QuadRun-v0", max_episode_steps=1600)
     expert = baselines.make_expert(env)
     assert isinstance(expert, GaitChoiceController)
@@ -141,9 +142,10 @@ CHANGE_GAIT, CHANGE_SPEED = "pace", 0.6
 def test_expert_changes_gait_at_a_flight_and_back_without_falling():
     """Trot at 0.5 m/s, at 3 s the command 0.6 m/s asks for the pace, at 8 s 0.4 m/s the trot
     again (schedule trot, then the pace from 0.55 m/s). Measured (seeds 0-2, the pace expert with
-    roll_gain_scale 2.5): each change 0.015-0.31 s after the command step, at a flight of the gait
-    left (state 5 or 10); largest |roll| in the second after the change 5.9-6.1 deg (to the pace)
-    and 4.8-5.0 deg (back to the trot); no fall. Bounds asserted: 1.0 s and 25 deg."""
+    roll_gain_scale 2.5, the hand-over flight unsynchronized, mujoco 4.2.0): each change 0.005-0.31 s
+    after the command step, at a flight of the gait left (state 5 or 10); largest |roll| in the
+    second after the change 5.8-6.0 deg (to the pace) and 4.4-4.5 deg (back to the trot); no fall.
+    Bounds asserted: 1.0 s and 25 deg."""
     schedule = (("trot", 0.0), (CHANGE_GAIT, CHANGE_SPEED - 0.05))
     env = gym.make("QuadRun-v0", gait_schedule=schedule, max_episode_steps=2200)
     expert = baselines.make_expert(env)
@@ -252,8 +254,9 @@ def test_cost_of_transport_beyond_a_gaits_range_widens_the_command_and_stops_whe
 def test_gait_plot_pairs_follow_the_gait_run(tmp_path):
     """The Figs. 13-14 plot of a QuadRun-v0 episode draws each pair of the gait being run. On an 8 s
     ramp 0 -> 0.6 -> 0 m/s with the pace from 0.3 m/s (trot -> pace -> trot), the two legs of the
-    plotted pair A are in the same contact state in 99.5 % of the trot's steps and 99.5 % of the
-    pace's (measured); with the trot's pairing kept through the pace, 12 %. The test asks for more than 95 %."""
+    plotted pair A are in the same contact state in 99.5 % of the trot's steps and 99.2 % of the
+    pace's (measured, mujoco 4.2.0); with the trot's pairing kept through the pace, 12 %. The test
+    asks for more than 95 %."""
     from baselines.quadruped.gait_choice_report import run_ramp
     from train.gait_plots.quadruped import plot_gait, step_pairs
 
@@ -274,11 +277,17 @@ def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falli
     """``QuadRun-v0`` as registered, its expert on a 30 s ramp 0 -> 2.6 -> 0 m/s (twice as steep as
     the report's 60 s ramp): the trot, the bound from 2.25 m/s going up, the trot again below
     1.1 m/s going down (the default hysteresis), once the bound has slowed to 1.2 m/s
-    (``MAX_LEAVING_SPEED``; on this steep ramp it lags the command). Measured (seeds 0-2): changes
-    at 13.1 s (command 2.27 m/s, speed 2.15-2.17) and 24.7-25.3 s (command 0.81-0.92, speed run
-    1.10-1.21 m/s; the command fell below 1.1 m/s at 23.7 s), no fall, largest roll in the second
-    after the change into the bound 1.1-1.2 deg, after the change back 19.0-20.8 deg (the fall
-    limit is 34 deg; 21.6-28.4 deg when the change did not wait for the speed). Asserted: the two
+    (``MAX_LEAVING_SPEED``; on this steep ramp it lags the command). Measured (mujoco 4.2.0, seeds
+    0-2): changes at 13.07-13.11 s (command 2.27 m/s, speed 2.15-2.17) and 24.55-24.66 s (command
+    0.93-0.94, speed run 1.11-1.20 m/s; the command fell below 1.1 m/s at 23.7 s), no fall, largest
+    roll in the second after the change into the bound 0.4-0.6 deg, after the change back 9.8-10.4
+    deg (seeds 0-9; mujoco 4.0.1: 10.0-10.3 deg, changes back at 24.23-24.67 s; the fall limit is 34
+    deg). With the touchdown synchronization in the hand-over flight (``sync_handover_flight=True``,
+    as the expert before, ``--check --unfixed``): 18.6-35.7 deg, 2 or 3 of seeds 0-9 body_tipped at
+    24.8-25.7 s, which ones flipping with rounding (4.2.0: seeds 0, 2, 7, then 5, 7 after a 1e-14
+    change of the heading estimate; 4.0.1: 17.6-36.1 deg, seeds 3, 5, 9; 19.0-20.8 deg on older
+    mujoco, 21.6-28.4 deg when the change did not wait for the speed):
+    ``python -m baselines.quadruped.gait_choice_report --check --seeds 10``. Asserted: the two
     changes in that order, the first within 0.5 s of the command crossing 2.25 m/s, the second
     within 2.5 s of its falling below 1.1 m/s, no fall, roll after the change into the bound
     under 5 deg and after the change back under 25 deg."""
@@ -300,10 +309,11 @@ def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falli
 def test_gait_change_waits_for_the_speed_of_the_command(seed):
     """A command that jumps across a switch speed (1.3 -> 2.4 m/s at 3 s, the bound asked for at
     once): the expert trots on up to about the command and changes once its step speed is within
-    ``CHANGE_SPEED_ERROR`` (0.3 m/s) of it. Measured (seeds 0-2): the change at 4.79-5.0 s at a step
-    speed of 2.10-2.15 m/s, no fall in 10 s; with ``change_speed_error=inf`` it changes at 3.25 s
-    at 1.41-1.44 m/s. Asserted: the change after 4 s at a speed within 0.3 m/s of 2.4, none
-    before, no fall; and a bad ``change_speed_error`` is refused in one line."""
+    ``CHANGE_SPEED_ERROR`` (0.3 m/s) of it. Measured (seeds 0-2, mujoco 4.2.0, the trot's command
+    slewed at ``TROT_COMMAND_SLEW``): the change at 5.86-5.89 s at a step speed of 2.13 m/s, no fall
+    in 10 s; with ``change_speed_error=inf`` it changes at 3.08-3.09 s at 1.24-1.29 m/s. Asserted:
+    the change after 4 s at a speed within 0.3 m/s of 2.4, none before, no fall; and a bad
+    ``change_speed_error`` is refused in one line."""
     env = gym.make("QuadRun-v0", max_episode_steps=2000)
     expert = baselines.make_expert(env)
     dt = env.unwrapped.dt
@@ -321,3 +331,21 @@ def test_gait_change_waits_for_the_speed_of_the_command(seed):
     with pytest.raises(ValueError, match="change_speed_error") as error:
         GaitChoiceController(env.unwrapped.design_constants, change_speed_error=0.0)
     assert "\n" not in str(error.value)
+
+
+@pytest.mark.parametrize("seed", [7, 16, 19])
+def test_resampled_command_drop_and_step_up_does_not_tip_the_trot(seed):
+    """``QuadRun-v0`` as registered with ``command_resample_interval=2.0`` (the keyword's sampling,
+    seed fixed), 8 s: the seeds whose command drops and steps back up within the first three
+    samples, e.g. seed 7: 1.63 -> 0.03 m/s at 2 s -> 1.80 at 4 s. The expert before the trot's command
+    slew (``TROT_COMMAND_SLEW``) braked in one or two steps, overshot to a standstill or backwards
+    (seed 7: -0.72..-0.79 m/s, 0.5 s mean) and tipped over 1.1-1.8 s after the step up: body_tipped at
+    5.45, 6.74, 5.38 s on mujoco 4.2.0 and 4.0.1 alike (seeds 7, 16, 19). Measured with the slew (``python
+    -m baselines.quadruped.gait_choice_report --check``: none of seeds 0-19 falls in 30 s on either
+    version): no fall, lowest 0.5 s mean speed over 30 s -0.18, 0.00, 0.01 m/s (both versions).
+    Asserted: no fall in 8 s, that speed above -0.4 m/s."""
+    from baselines.quadruped.gait_choice_report import run_resampled, summarize_resampled
+
+    summary = summarize_resampled(run_resampled(seed, seconds=8.0, interval=2.0))
+    assert summary["survived"], summary
+    assert summary["lowest_speed"] > -0.4

@@ -21,8 +21,13 @@ afresh, as at a reset (the speed integral ``placement_offset`` from zero), excep
 slew-limited command (the pace's ``command_slew``) starts from the speed being run. In that flight the
 new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
 forward; the leg that was ready and is now in the support pair is shortened and held, as Table I
-does in flight. Over the first stance of that landing pair its late leg follows its partner until
-it touches down (hips servoed to the partner's angles, the partner's hydraulic set point:
+does in flight. In that flight the landing pair is lengthened for landing to ``L2`` without the
+touchdown synchronization (Table I state 5/10, "lengthen B for landing"; the paper's
+synchronization servos the pair's differential length so both feet reach the same altitude):
+the not-ready leg has just left the ground and cannot catch up in one flight, so the
+synchronization only held the ready leg short and the flight went on (``sync_handover_flight``,
+:data:`SYNC_HANDOVER_FLIGHT`). Over the first stance of that landing pair its late leg follows
+its partner until it touches down (hips servoed to the partner's angles, the partner's hydraulic set point:
 ``_guide_late_leg``); Table I would give it the attitude torques in the air and keep its length
 difference, and it flailed and did not land. In the bound the change waits for the flight whose
 landing pair holds a leg of the side :data:`LANDING_LEG` names. A change is made only after
@@ -30,6 +35,13 @@ landing pair holds a leg of the side :data:`LANDING_LEG` names. A change is made
 and only while the speed run is within ``change_speed_error`` (:data:`CHANGE_SPEED_ERROR`) of the
 command and, out of the bound, at most 1.2 m/s (:data:`MAX_LEAVING_SPEED`): until then the old
 gait runs on, and the observation asks for the new one.
+
+**Speed command of the trot** (an addition): the trot's controller in ``QuadRun-v0`` follows the
+forward command through a slew limit of :data:`TROT_COMMAND_SLEW` m/s per s (the pace's
+``command_slew`` mechanism, :data:`RUN_GAIT_KWARGS`; ``QuadTrot-v0``'s expert keeps its own
+defaults, no slew). [Raibert86] Fig. 14: "When the joystick specified a desired forward
+velocity, the machine accelerated forward"; eqs. (3)-(4) place the foot ``k_x (xdot - xdot_d)``
+beyond the neutral point, and a command step of 1-2 m/s asks one step for all of it.
 
 ``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
 active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
@@ -91,12 +103,46 @@ CHANGE_SPEED_ERROR = 0.3
 MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
 
 
+#: the trot's forward speed command in ``QuadRun-v0`` moves toward the observation's at no more than
+#: this (m/s per s; the ``command_slew`` keyword of ``QuadrupedController``, which the pace uses at
+#: 0.2): eqs. (3)-(4) brake a trot at 1.1-2.3 m/s commanded to 0.03-0.6 m/s in one or two steps,
+#: the step speed overshoots into reverse (to -0.67..-0.84 m/s) and the flights grow to 0.25 s; the
+#: command stepping back up (``command_resample_interval=2.0``) then tipped the body 1.1-1.8 s
+#: later. Measured with ``python -m baselines.quadruped.gait_choice_report --check`` (QuadRun-v0,
+#: commands resampled every 2 s, 30 s episodes; falls of 20, seeds 0-19, mujoco 4.2.0, with the
+#: unsynchronized hand-over flight): no slew 6, 0.25 m/s^2: 0, 0.35: 1, 0.5: 0 (seeds 20-39: 0, no
+#: slew 5), 0.7: 0 (seeds 20-39: 1), 1.0: 2, 2.0: 3; mujoco 4.0.1, seeds 0-19: no slew 4, 0.5: 0,
+#: 0.7: 0 (these with the heading estimate before its plain-float rewrite; the same command on
+#: today's code, slew 0.5: 0 of 20 on both versions, lowest 0.5 s mean speed -0.28 m/s against
+#: -0.77 / -0.72 for the expert before). The expert before both changes (``--check --unfixed``): 6 of 20 on both
+#: 4.2.0 and 4.0.1 (5 and 8 of 20 with that older heading estimate). ``--trot-slew`` sets the value.
+TROT_COMMAND_SLEW = 0.5
+
+#: keywords of each gait's ``QuadrupedController`` in ``QuadRun-v0`` on top of that gait's own
+#: defaults (``gait_kwargs`` and the other keywords of :class:`GaitChoiceController` override them)
+RUN_GAIT_KWARGS: dict[str, dict[str, Any]] = {"trot": {"command_slew": TROT_COMMAND_SLEW}}
+
+#: whether the hand-over flight of a gait change synchronizes the landing pair's touchdown (the
+#: paper's synchronization in flight; module docstring). False: both legs lengthened to ``L2``.
+#: Measured (``python -m baselines.quadruped.gait_choice_report --check --seeds 10``, against
+#: ``--unfixed``, seeds 0-9): largest |roll| in the second after bound -> trot on the 30 s ramp
+#: 0 -> 2.6 -> 0 m/s 9.8-10.4 deg without it (mujoco 4.0.1: 10.0-10.3), 18.6-35.7 deg with it, 2 or
+#: 3 of the 10 body_tipped at 24.8-25.7 s (4.0.1: 17.6-36.1 deg, 3 of 10); on the 60 s ramp 8.0-8.9
+#: (4.0.1: 8.1-8.9) against 8.4-10.3 deg (4.0.1: 8.2-10.2), no fall either way. With it the ready
+#: rear leg was held short while the late front leg lengthened, the flight lasted 0.11 s instead
+#: of the bound's 0.03-0.04 s and the body pitched 18.7 deg nose up before one rear foot landed
+#: alone (30 s ramp, seed 0).
+SYNC_HANDOVER_FLIGHT = False
+
+
 class GaitChoiceController(Controller):
     """The expert of ``QuadRun-v0``: one virtual-leg controller per gait, changing gait at a
     flight phase when the observation's one-hot gait asks for another (module docstring).
 
-    ``gait_kwargs`` maps a gait name to the keywords of its ``QuadrupedController``
-    (default: each gait's own defaults); ``controller_kwargs`` go to every gait's controller.
+    ``gait_kwargs`` maps a gait name to the keywords of its ``QuadrupedController`` (default:
+    each gait's own defaults and :data:`RUN_GAIT_KWARGS`); ``controller_kwargs`` go to every gait's
+    controller. ``sync_handover_flight`` (default :data:`SYNC_HANDOVER_FLIGHT`): the touchdown
+    synchronization in the hand-over flight of a change (module docstring).
     """
 
     def __init__(
@@ -106,6 +152,7 @@ class GaitChoiceController(Controller):
         landing_leg: str | dict[tuple[str, str], str] | None = None,
         min_gait_time: float = 0.5,
         change_speed_error: float = CHANGE_SPEED_ERROR,
+        sync_handover_flight: bool = SYNC_HANDOVER_FLIGHT,
         gait_kwargs: dict[str, dict[str, Any]] | None = None,
         **controller_kwargs: Any,
     ):
@@ -125,6 +172,7 @@ class GaitChoiceController(Controller):
         self.landing_leg = landing_leg
         self.min_gait_time = float(min_gait_time)
         self.change_speed_error = float(change_speed_error)
+        self.sync_handover_flight = bool(sync_handover_flight)
         self.gait_names = tuple(c["gait_names"])
         self._one_hot = [self.obs_index[f"gait_{g}"] for g in self.gait_names]
         gait_kwargs = dict(gait_kwargs or {})
@@ -133,7 +181,8 @@ class GaitChoiceController(Controller):
             raise ValueError(f"gait_kwargs: unknown gait(s) {sorted(unknown)}; gaits are {list(self.gait_names)}")
         self.controllers = {
             g: QuadrupedController(
-                {**c, "gait": g, "pairs": c["gait_pairs"][g]}, **{**controller_kwargs, **gait_kwargs.get(g, {})}
+                {**c, "gait": g, "pairs": c["gait_pairs"][g]},
+                **{**RUN_GAIT_KWARGS.get(g, {}), **controller_kwargs, **gait_kwargs.get(g, {})},
             )
             for g in self.gait_names
         }
@@ -150,6 +199,7 @@ class GaitChoiceController(Controller):
         self.changes: list[tuple[float, str, str]] = []
         self._late_leg: tuple[int, int] | None = None
         self._late_stance_seen = False
+        self._handover_flight = False
 
     @property
     def active(self) -> QuadrupedController:
@@ -189,6 +239,7 @@ class GaitChoiceController(Controller):
         late = [x for x in landing if x not in old.recovery_pair]
         self._late_leg = (late[0], landing[1] if landing[0] == late[0] else landing[0]) if late else None
         self._late_stance_seen = False
+        self._handover_flight = True
         self.changes.append((self._time, self.gait, new_gait))
         self.gait = new_gait
         self._time_in_gait = 0.0
@@ -228,9 +279,30 @@ class GaitChoiceController(Controller):
         self._time += self.dt
         self._time_in_gait += self.dt
         action = self.active.act(o)
+        if self._handover_flight:
+            if self.active.state in (5, 10):
+                if not self.sync_handover_flight:
+                    action = self._lengthen_for_landing(action)
+            else:  # the landing pair is down: the hand-over flight is over
+                self._handover_flight = False
         if self._late_leg is not None:
             action = self._guide_late_leg(o, action)
         return action
+
+    def _lengthen_for_landing(self, action: np.ndarray) -> np.ndarray:
+        """The hand-over flight: both legs of the landing pair at ``L2`` (Table I state 5/10,
+        "lengthen B for landing"), without the touchdown synchronization's differential length:
+        the leg that has just left the ground cannot reach the ready leg's altitude in one flight,
+        and the synchronization would hold the ready leg short (module docstring)."""
+        ctrl = self.active
+        out = np.array(action, dtype=np.float64)
+        mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
+        extension = ctrl.params["L2"] - ctrl._w_range[0]  # the hydraulic set point is the extension
+        extension = min(max(extension, 0.0), ctrl._w_range[1] - ctrl._w_range[0])
+        for leg in ctrl.recovery_pair:
+            k = 3 * leg + 2
+            out[k] = np.clip((extension - mid[k]) / half[k], -1.0, 1.0)
+        return out
 
     def _guide_late_leg(self, o: np.ndarray, action: np.ndarray) -> np.ndarray:
         """Over the first stance of the new gait's landing pair, the pair's late leg (the one that

@@ -8,6 +8,20 @@ single gait on the same ramp within the speeds where it runs
 ``reports/quadruped/gait_choice.png`` (speed, command, active gait, pitch and roll over the ramp).
 Each ``--schedule`` runs another gait schedule after the default one. The expert is
 :class:`~baselines.quadruped.gait_choice.GaitChoiceController`.
+
+``--check`` writes no report: it measures the margins of the expert's gait changes and speed
+changes and prints them (:func:`margin_check`): the largest |roll| in the second after each change
+out of the bound, and falls, on the ramps of ``--ramp-seconds`` (30 and 60 s: the test's and the
+report's) for ``--seeds`` seeds; and falls of ``QuadRun-v0`` with its command resampled every
+``--resample-interval`` s (2), episodes of ``--episode-seconds`` (30), seeds 0 to
+``--resampled-seeds`` - 1 (20; ``--first-seed`` shifts both). ``--unfixed`` runs the expert as it
+was before the unsynchronized hand-over flight and the trot's command slew
+(:data:`UNFIXED_EXPERT`); ``--sync-handover`` and ``--trot-slew`` set one of the two
+(``sync_handover_flight=True``; the trot's ``command_slew``, m/s per s, ``inf`` off)::
+
+    python -m baselines.quadruped.gait_choice_report --check --seeds 10
+    python -m baselines.quadruped.gait_choice_report --check --seeds 10 --unfixed
+    python -m baselines.quadruped.gait_choice_report --check --seeds 0 --trot-slew 0.35
 """
 
 from __future__ import annotations
@@ -37,6 +51,11 @@ COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
 WINDOW_MARGIN = 0.05
 #: the transition figures of a gait change are taken over this long after it (s)
 TRANSITION_TIME = 1.0
+#: the keywords of ``GaitChoiceController`` that give the expert as it was before the hand-over
+#: flight went unsynchronized and the trot's command was slew-limited (``--check --unfixed``)
+UNFIXED_EXPERT: dict[str, Any] = {"sync_handover_flight": True, "gait_kwargs": {"trot": {"command_slew": np.inf}}}
+#: the speed over the last this many seconds (a running mean) whose lowest value ``--check`` reports
+SPEED_WINDOW = 0.5
 
 
 def ramp_command(t: float, seconds: float, top: float) -> float:
@@ -53,14 +72,16 @@ def run_ramp(
     gait: str | None = None,
     speed_range: tuple[float, float] | None = None,
     env_kwargs: dict[str, Any] | None = None,
+    expert_kwargs: dict[str, Any] | None = None,
 ) -> Trace:
-    """One ramp episode. ``gait`` None: ``QuadRunEnv`` with its expert (:class:`GaitChoiceController`);
-    else ``QuadrupedEnv(gait=gait)`` with its expert, the ramp command clipped to ``speed_range``.
+    """One ramp episode. ``gait`` None: ``QuadRunEnv`` with its expert (:class:`GaitChoiceController`,
+    with ``expert_kwargs``); else ``QuadrupedEnv(gait=gait)`` with its expert, the ramp command
+    clipped to ``speed_range``.
     The info entries ``controller_gait`` (index in ``RUN_GAITS`` of the gait the controller runs),
     ``controller_state`` (Table I) and ``ramp_command`` are recorded each step."""
     if gait is None:
         env = QuadRunEnv(command_range=((0.0, top), (0.0, 0.0)), **(env_kwargs or {}))
-        ctrl: Any = GaitChoiceController(env.design_constants)
+        ctrl: Any = GaitChoiceController(env.design_constants, **(expert_kwargs or {}))
     else:
         env = QuadrupedEnv(gait=gait, command_range=((0.0, top), (0.0, 0.0)), **(env_kwargs or {}))
         ctrl = QuadrupedController(env.design_constants)
@@ -83,6 +104,107 @@ def run_ramp(
     if gait is None:
         trace.text["gait_changes"] = json.dumps(ctrl.changes)
     return trace
+
+
+def run_resampled(
+    seed: int, seconds: float = 30.0, interval: float = 2.0, expert_kwargs: dict[str, Any] | None = None
+) -> Trace:
+    """One ``QuadRun-v0`` episode of ``seconds`` with its command resampled every ``interval`` s (the
+    registered keyword ``command_resample_interval``) and its expert (``expert_kwargs``); the info
+    entry ``controller_gait`` (index in ``RUN_GAITS``) is recorded each step."""
+    env = QuadRunEnv(command_resample_interval=interval)
+    ctrl = GaitChoiceController(env.design_constants, **(expert_kwargs or {}))
+
+    def hook(step, obs, action, reward, info, env) -> None:
+        info["controller_gait"] = RUN_GAITS.index(ctrl.gait)
+
+    trace = run_episode(env, ctrl, seed=seed, max_steps=round(seconds / env.dt), on_step=hook)
+    env.close()
+    trace.text["gait_changes"] = json.dumps(ctrl.changes)
+    return trace
+
+
+def summarize_resampled(trace: Trace) -> dict[str, Any]:
+    """Whether it fell, the lowest :data:`SPEED_WINDOW` s running mean of the forward speed, and for a
+    fall the gait run and the last three commands (time, forward command) before it."""
+    n = max(1, int(round(SPEED_WINDOW / trace.dt)))
+    v = trace["forward_velocity"]
+    mean = np.convolve(v, np.ones(n) / n, mode="valid") if len(v) >= n else v
+    command = trace["command"][:, 0]
+    steps = [0, *(np.flatnonzero(np.diff(command)) + 1)]
+    return {
+        "seed": trace.seed,
+        "survived": not trace.terminated,
+        "termination_reason": trace.termination_reason,
+        "t_end": trace.duration,
+        "lowest_speed": float(mean.min()),
+        "gait": RUN_GAITS[int(trace["controller_gait"][-1])],
+        "last_commands": [(float(trace.time[k] - trace.dt), float(command[k])) for k in steps[-3:]],
+        "changes": len(json.loads(trace.text.get("gait_changes", "[]"))),
+    }
+
+
+def margin_check(
+    ramp_seconds: tuple[float, ...] = (30.0, 60.0),
+    seeds: int = 10,
+    resampled_seeds: int = 20,
+    interval: float = 2.0,
+    episode_seconds: float = 30.0,
+    first_seed: int = 0,
+    expert_kwargs: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The ``--check`` measurements (module docstring): per ramp length, per seed, each gait change
+    (:func:`summarize_ramp`'s figures) and the fall; per resampled episode, :func:`summarize_resampled`."""
+    import mujoco
+
+    top = float(QuadRunEnv().command_range[0, 1])
+    out: dict[str, Any] = {"mujoco": mujoco.__version__, "ramps": {}, "resampled": []}
+    for seconds in ramp_seconds:
+        rows = []
+        for seed in range(first_seed, first_seed + seeds):
+            rows.append(summarize_ramp(run_ramp(seconds, top, seed, expert_kwargs=expert_kwargs)))
+        out["ramps"][seconds] = rows
+    for seed in range(first_seed, first_seed + resampled_seeds):
+        trace = run_resampled(seed, episode_seconds, interval, expert_kwargs=expert_kwargs)
+        out["resampled"].append(summarize_resampled(trace))
+    return out
+
+
+def render_check(check: dict[str, Any], command: str, interval: float, episode_seconds: float) -> str:
+    lines = [f"`{command}` (mujoco {check['mujoco']})", ""]
+    for seconds, rows in check["ramps"].items():
+        out_of_bound = [c for r in rows for c in r["changes"] if c["from"] == "bound"]
+        rolls = [c["roll_max_deg"] for c in out_of_bound]
+        lines += [
+            f"Ramp 0 -> top -> 0 m/s over {seconds:g} s: falls {sum(not r['survived'] for r in rows)} of "
+            f"{len(rows)}; largest |roll| in the {TRANSITION_TIME:g} s after a change out of the bound "
+            + (f"{min(rolls):.1f}-{max(rolls):.1f} deg ({len(rolls)} changes)" if rolls else "- (no such change)"),
+            "",
+            "| seed | fell | change: time s, from -> to, command, speed (m/s), max roll (deg) |",
+            "|---|---|---|",
+        ]
+        for r in rows:
+            fell = f"{r['termination_reason']} at {r['t_end']:.2f} s" if not r["survived"] else "no"
+            ch = "; ".join(
+                f"{c['time']:.2f} {c['from']} -> {c['to']} {c['command']:.2f} {c['speed']:.2f} {c['roll_max_deg']:.1f}"
+                for c in r["changes"]
+            )
+            lines.append(f"| {r['seed']} | {fell} | {ch or 'none'} |")
+        lines.append("")
+    rows = check["resampled"]
+    lines += [
+        f"QuadRun-v0, command resampled every {interval:g} s, {episode_seconds:g} s: falls "
+        f"{sum(not r['survived'] for r in rows)} of {len(rows)}; lowest {SPEED_WINDOW:g} s mean forward speed "
+        f"{min(r['lowest_speed'] for r in rows):.2f} m/s",
+        "",
+        "| seed | fell | gait changes | lowest speed (m/s) | last commands (s: m/s) |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        fell = f"{r['termination_reason']} at {r['t_end']:.2f} s ({r['gait']})" if not r["survived"] else "no"
+        last = ", ".join(f"{t:.0f}: {v:.2f}" for t, v in r["last_commands"]) if not r["survived"] else ""
+        lines.append(f"| {r['seed']} | {fell} | {r['changes']} | {r['lowest_speed']:.2f} | {last} |")
+    return "\n".join(lines) + "\n"
 
 
 def _window_cot(trace: Trace, mask: np.ndarray) -> float:
@@ -292,9 +414,44 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="gait_hysteresis (m/s) of the --schedule runs (default: QuadRunEnv's)",
     )
+    parser.add_argument("--check", action="store_true", help="measure the gait- and speed-change margins, no report")
+    parser.add_argument("--ramp-seconds", type=float, nargs="+", default=[30.0, 60.0], help="--check: ramp lengths")
+    parser.add_argument("--resampled-seeds", type=int, default=20, help="--check: resampled-command episodes")
+    parser.add_argument("--resample-interval", type=float, default=2.0, help="--check: command_resample_interval")
+    parser.add_argument("--episode-seconds", type=float, default=30.0, help="--check: resampled episode length")
+    parser.add_argument("--first-seed", type=int, default=0, help="--check: the first seed")
+    parser.add_argument("--unfixed", action="store_true", help="--check: the expert as before (UNFIXED_EXPERT)")
+    parser.add_argument("--trot-slew", type=float, default=None, help="--check: the trot's command_slew (inf: off)")
+    parser.add_argument("--sync-handover", action="store_true", help="--check: sync_handover_flight=True")
     args = parser.parse_args(argv)
-    if not (args.seconds > 2.0 and args.seeds >= 1):
-        parser.error("--seconds must be > 2 and --seeds >= 1")
+    if not (args.seconds > 2.0 and args.seeds >= (0 if args.check else 1)):
+        parser.error("--seconds must be > 2 and --seeds >= 1 (--check: >= 0)")
+    command = shlex.join(
+        ["python", "-m", "baselines.quadruped.gait_choice_report", *(argv if argv is not None else sys.argv[1:])]
+    )
+    if args.check:
+        if not (all(t > 2.0 for t in args.ramp_seconds) and args.resampled_seeds >= 0 and args.first_seed >= 0):
+            parser.error("--ramp-seconds must be > 2, --resampled-seeds and --first-seed >= 0")
+        if not (args.resample_interval > 0 and args.episode_seconds > 0):
+            parser.error("--resample-interval and --episode-seconds must be > 0")
+        expert_kwargs = dict(UNFIXED_EXPERT) if args.unfixed else {}
+        if args.sync_handover:
+            expert_kwargs["sync_handover_flight"] = True
+        if args.trot_slew is not None:
+            if not args.trot_slew > 0:
+                parser.error("--trot-slew must be > 0 (m/s per s; inf: off)")
+            expert_kwargs["gait_kwargs"] = {"trot": {"command_slew": args.trot_slew}}
+        check = margin_check(
+            tuple(args.ramp_seconds),
+            args.seeds,
+            args.resampled_seeds,
+            args.resample_interval,
+            args.episode_seconds,
+            args.first_seed,
+            expert_kwargs,
+        )
+        print(render_check(check, command, args.resample_interval, args.episode_seconds), end="")
+        return 0
     start = time.perf_counter()
     ranges = gait_ranges(args.cot_results)
     cache: dict[float, Any] = {}
@@ -324,9 +481,6 @@ def main(argv: list[str] | None = None) -> int:
         sched = ", ".join(f"{g} from {s:g}" for g, s in section["schedule"])
         plot_ramp(run_traces[0], section["png"], f"QuadRun-v0 expert, ramp 0 -> {top:g} -> 0 m/s, seed 0 ({sched})")
         sections.append(section)
-    command = shlex.join(
-        ["python", "-m", "baselines.quadruped.gait_choice_report", *(argv if argv is not None else sys.argv[1:])]
-    )
     text = render_report(sections, command, args, time.perf_counter() - start)
     args.output.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.output, text)
