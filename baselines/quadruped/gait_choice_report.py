@@ -43,6 +43,7 @@ from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, RUN_GAITS, QuadRunEnv, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.stack import stack_line
 
 #: where the single-gait speed ranges are read from (written by baselines.quadruped.cost_of_transport)
 COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
@@ -505,6 +506,7 @@ def render_report(sections, command, args, elapsed) -> str:
     lines = [
         "# QuadRun-v0: gait choice by cost of transport on a speed ramp",
         "",
+        stack_line() + ".",
         f"Written by `{command}` ({elapsed:.0f} s wall clock).",
         "",
         "`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp from 0 to the top of its "
