@@ -241,9 +241,33 @@ def render(result: dict[str, Any], command: str) -> list[str]:
     return lines
 
 
+def nothing_finished(args: argparse.Namespace, planned: dict) -> int:
+    """study.json and the report of a grid none of whose runs has finished yet."""
+    result = {
+        "program": PROG,
+        "environments": {},
+        "runs_finished": 0,
+        "runs_planned": sum(len(c["seeds"]) for c in planned.values()),
+        "cells_planned": [{"env": e, "method": m, **c} for (e, m), c in planned.items()],
+    }
+    args.output.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
+    lines = [
+        "# The learning study: learned policies against the papers' controllers",
+        "",
+        f"Produced by `{args.command}`. No run of the grid has finished yet: 0 of {result['runs_planned']}.",
+        "",
+    ]
+    atomic_write_text(args.output / "report.md", "\n".join(lines) + "\n")
+    print(f"{PROG}: 0 of {result['runs_planned']} runs finished -> {args.output / 'report.md'}")
+    return 0
+
+
 def study(args: argparse.Namespace) -> int:
-    found = collect_runs(args.runs)
     planned = planned_cells(args.grid)
+    if planned and not any(runs.is_run_dir(d) for f in args.runs if f.is_dir() for d in f.iterdir()):
+        return nothing_finished(args, planned)
+    found = collect_runs(args.runs)
     refs = references(found)
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": []}
     by_env: dict[str, dict[str, list]] = {}
@@ -276,8 +300,11 @@ def dip(args: argparse.Namespace) -> int:
         f"Produced by `{args.command}`. "
         + "; ".join(sorted({stack_line(r["manifest"]["stack"]) for r in found if r["manifest"].get("stack")})),
         "",
-        "Evaluation return relative to the expert on the same seed's first evaluation episodes (step 0 is "
-        "the policy before any update), mean over seeds [min, max].",
+        "Evaluation return relative to the expert's on the same episodes (every evaluation of a seed plays "
+        "the same 5: `train.evaluation`; step 0 is the policy before any update), mean over seeds [min, max]. "
+        "*random-start*: a random last layer, no warm-up, log std -1.0 (the suite's earlier default-residual "
+        "entry); *zero-start*: the residual exactly zero at the start, log std -1.5; *zero-warmup*: that and "
+        "20k steps of critic warm-up with the policy held (the study's entry).",
         "",
     ]
     groups: dict[tuple[str, str], list] = {}
