@@ -70,11 +70,12 @@ def read_run(run_dir: Path) -> dict[str, Any]:
         per = cfg["eval_episodes"]
         for k, e in enumerate(evaluations):
             e["wall_seconds"] = float(t[min(len(t) - 1, (k + 1) * per - 1)]) if len(t) else None
-    endings = []
+    endings = []  # (approximate training step, ending): each of the n_envs envs runs 1/n_envs of the steps
     for csv in sorted((run_dir / "monitor" / "train").glob("*.monitor.csv")):
         frame = pd.read_csv(csv, skiprows=1)
         if "termination_reason" in frame:
-            endings += list(zip(frame["l"].cumsum(), frame["termination_reason"], strict=True))
+            steps = frame["l"].cumsum() * int(cfg["n_envs"])
+            endings += list(zip(steps, frame["termination_reason"], strict=True))
     return {
         "name": run_dir.name,
         "cfg": cfg,
