@@ -725,8 +725,9 @@ def load_vec_normalize(directory: Path, venv, *, training: bool):
 
 
 def restore_eval_env(ckpt: Path, eval_env) -> None:
-    """The evaluation env as checkpoint ``ckpt`` saved it (its simulator, random generator and
-    Monitor), instead of seeded afresh; checkpoints made before it was saved leave it seeded."""
+    """The evaluation env as checkpoint ``ckpt`` saved it: its Monitor (episode count, the ``t``
+    column) and simulator. Its episodes are seeded one by one (:mod:`train.evaluation`), so the
+    returns do not depend on it; checkpoints made before it was saved leave the env as built."""
     from train.vecenv import base_venv
 
     with open(ckpt / ENV_STATE_FILE, "rb") as f:
