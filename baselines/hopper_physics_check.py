@@ -6,10 +6,8 @@
 minus the command), stride length (hip travel from touchdown to touchdown), hop height (apex
 hip height above the standing height, 1.0 m - static compression), largest |pitch|, whether
 it fell, env+expert steps per second, and the foot creep: the horizontal speed of the
-foot's material point at the contact while loaded (normal force > 50 N, from
-``mj_contactForce``), sampled at every control step (a scratch ``MjData`` recomputes the
-contact at the stepped state, so the rollout is not touched). A rolling foot has zero creep;
-the foot centre itself moves by ``foot_radius * leg_rate`` and is not creep.
+foot's material point at the contact while loaded (normal force > 50 N), sampled at every
+control step by :func:`legged_envs.contact.loaded_contact_slip`.
 
 The model file's figures::
 
@@ -34,10 +32,10 @@ import numpy as np
 
 import baselines
 import legged_envs  # noqa: F401
+from legged_envs.contact import loaded_contact_slip
 from legged_envs.stack import stack_line
 
 CONTROL_DT = 0.01
-LOAD_THRESHOLD = 50.0  # N
 
 
 @dataclass(frozen=True)
@@ -90,29 +88,6 @@ def make_env(variant: Variant, seconds: float):
     return env
 
 
-def foot_creep_sample(model, scratch, data, foot_id, floor_ids, force6):
-    """Horizontal speed (m/s) of the foot's material point at its loaded contact, or None."""
-    scratch.qpos[:] = data.qpos
-    scratch.qvel[:] = data.qvel
-    scratch.act[:] = data.act
-    scratch.ctrl[:] = data.ctrl
-    scratch.qacc_warmstart[:] = data.qacc_warmstart
-    mujoco.mj_forward(model, scratch)
-    for i in range(scratch.ncon):
-        c = scratch.contact[i]
-        if foot_id not in (c.geom1, c.geom2) or not ({c.geom1, c.geom2} & floor_ids):
-            continue
-        mujoco.mj_contactForce(model, scratch, i, force6)
-        if force6[0] <= LOAD_THRESHOLD:
-            continue
-        vel = np.zeros(6)
-        mujoco.mj_objectVelocity(model, scratch, mujoco.mjtObj.mjOBJ_GEOM, foot_id, vel, 0)
-        lever = c.pos - scratch.geom_xpos[foot_id]
-        point = vel[3:] + np.cross(vel[:3], lever)
-        return float(np.hypot(point[0], point[1]))
-    return None
-
-
 def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int = 0, creep: bool = True) -> dict:
     env = make_env(variant, seconds)
     base = env.unwrapped
@@ -128,7 +103,7 @@ def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int =
     )
     foot_id = model.geom("foot").id
     floor_ids = {model.geom("floor").id, model.geom("terrain").id}
-    scratch, force6 = mujoco.MjData(model), np.zeros(6)
+    scratch = mujoco.MjData(model)
     t, x, vx, z, pitch, contact, creep_speeds = [], [], [], [], [], [], []
     fell, wall = None, 0.0
     steps = round(seconds / CONTROL_DT)
@@ -143,9 +118,7 @@ def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int =
         pitch.append(info["pitch"])
         contact.append(obs[contact_index] > 0.5)
         if creep:
-            s = foot_creep_sample(model, scratch, data, foot_id, floor_ids, force6)
-            if s is not None:
-                creep_speeds.append(s)
+            creep_speeds += loaded_contact_slip(model, data, scratch, {foot_id}, floor_ids)
         if terminated:
             fell = info.get("termination_reason")
             break

@@ -7,6 +7,7 @@ import os
 import re
 import shlex
 import shutil
+import sys
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -226,3 +227,23 @@ def test_uneven_ground_rises_only_when_asked():
 
     assert terrain_contacts(0.0) == 0
     assert terrain_contacts(0.03) > 0
+
+
+def test_speed_benchmark_compares_engines_in_one_run(capsys):
+    # the same timings in two interpreters (here the same one twice: ratios near 1), the rounds
+    # alternating; each engine's stack is printed
+    from train import benchmark_speed
+
+    assert benchmark_speed.main(["--json", "--steps", "20", "--rounds", "1", "--env", "RaibertHopper-v0"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["stack"].startswith("Stack: mujoco ") and result["rows"][0]["env"] == "RaibertHopper-v0"
+    assert result["rows"][0]["env_rate"] > 0 and 0 < result["rows"][0]["expert_per_env"] < 10
+    argv = ["--engines", sys.executable, sys.executable, "--steps", "20", "--rounds", "2", "--env", "RaibertHopper-v0"]
+    assert benchmark_speed.main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("engine 0: Stack: mujoco ") and lines[2].startswith("engine 1: Stack: mujoco ")
+    row = lines[-1].split()
+    assert row[0] == "RaibertHopper-v0" and len(row) == 7
+    assert 0.2 < float(row[5]) < 5 and 0.2 < float(row[6]) < 5
+    with pytest.raises(SystemExit):
+        benchmark_speed.main(["--rounds", "0"])

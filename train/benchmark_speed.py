@@ -2,6 +2,7 @@
 
     python -m train.benchmark_speed [--steps 3000] [--rounds 5]
     python -m train.benchmark_speed --training [--train-steps 8192] [--rounds 3]
+    python -m train.benchmark_speed --engines .venv/bin/python .venv-low/bin/python [--env ...]
 
 For every registered environment (and Gymnasium's ``Hopper-v5`` as the reference), the
 same control sequence is replayed through
@@ -20,12 +21,19 @@ one torch thread, the learning study's PPO entry ``train/hyperparams/study-ppo.y
 VecNormalize) for every id from scratch and as a residual on its expert, and Gymnasium's
 ``Hopper-v5`` with the same settings, the rounds alternating between them; the ratios residual /
 plain and plain / Hopper-v5 are what to compare.
+
+``--engines`` compares stacks instead: the same env and raw timings run under each given
+interpreter (its own installed mujoco; ``./tasks.sh range`` makes ``.venv-low`` on the lowest
+supported one), one process per interpreter and round with the rounds alternating, and prints
+each engine's rates against the first's.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
 import time
 from pathlib import Path
 
@@ -35,6 +43,7 @@ import numpy as np
 
 import baselines
 import legged_envs
+from legged_envs.stack import stack_line
 
 #: the PPO entry the training mode times (the learning study's)
 STUDY_PPO = Path(__file__).resolve().parent / "hyperparams" / "study-ppo.yml"
@@ -154,6 +163,60 @@ def training_table(env_ids: list[str], steps: int, rounds: int) -> None:
         print(f"{env_id:<20}{cells}" + (f"{plain / reference:>17.2f}" if reference else ""))
 
 
+def speed_rows(env_ids: list[str], steps: int, rounds: int) -> list[dict]:
+    """Per id: env and raw steps/s, their ratio, the expert's microseconds a step and share."""
+    rows = []
+    for env_id in env_ids:
+        ours = env_id in legged_envs.ENV_IDS
+        actions, observations, controls, resets = record_rollout(env_id, steps, use_expert=ours)
+        env_times, raw_times, expert_times = [], [], []
+        for _ in range(rounds):
+            env_times.append(time_env(env_id, actions, resets))
+            raw_times.append(time_raw(env_id, controls, resets))
+            if ours:
+                expert_times.append(time_expert(env_id, observations))
+        env_rate = steps / statistics.median(env_times)
+        raw_rate = steps / statistics.median(raw_times)
+        expert_us = 1e6 * statistics.median(expert_times) / steps if ours else float("nan")
+        rows.append(
+            {
+                "env": env_id,
+                "env_rate": env_rate,
+                "raw_rate": raw_rate,
+                "env_per_raw": env_rate / raw_rate,
+                "expert_us": expert_us,
+                "expert_per_env": expert_us * env_rate / 1e6,
+            }
+        )
+    return rows
+
+
+def engines_table(pythons: list[str], env_ids: list[str], steps: int, rounds: int) -> None:
+    """Env and raw steps/s of the same ids under each interpreter in ``pythons`` (each its own
+    installed stack, e.g. ``.venv`` and the range task's ``.venv-low``), one process per
+    interpreter and round, the rounds alternating; medians, and each against the first."""
+    runs: dict[str, list[list[dict]]] = {py: [] for py in pythons}
+    versions = {}
+    for _ in range(rounds):
+        for py in pythons:
+            argv = [py, "-m", "train.benchmark_speed", "--json", "--rounds", "1", "--steps", str(steps), "--env"]
+            out = subprocess.run([*argv, *env_ids], check=True, capture_output=True, text=True).stdout
+            result = json.loads(out)
+            versions[py] = result["stack"]
+            runs[py].append(result["rows"])
+    print(f"{steps} steps x {rounds} rounds, one process per interpreter and round, medians")
+    for i, py in enumerate(pythons):
+        print(f"engine {i}: {versions[py]}")
+    header = f"{'environment':<20}" + "".join(f"{f'env/s {i}':>11}{f'raw/s {i}':>11}" for i in range(len(pythons)))
+    print(header + "".join(f"{f'env {i}/0':>9}{f'raw {i}/0':>9}" for i in range(1, len(pythons))))
+    for k, env_id in enumerate(env_ids):
+        keys = ("env_rate", "raw_rate")
+        rate = {py: [statistics.median(r[k][key] for r in runs[py]) for key in keys] for py in pythons}
+        line = f"{env_id:<20}" + "".join(f"{rate[py][0]:>11.0f}{rate[py][1]:>11.0f}" for py in pythons)
+        first = rate[pythons[0]]
+        print(line + "".join(f"{rate[py][0] / first[0]:>9.2f}{rate[py][1] / first[1]:>9.2f}" for py in pythons[1:]))
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--steps", type=int, default=3000, help="environment steps per timing")
@@ -161,31 +224,31 @@ def main(argv=None) -> int:
     parser.add_argument("--env", nargs="+", default=[*legged_envs.ENV_IDS, "Hopper-v5"], help="environment ids")
     parser.add_argument("--training", action="store_true", help="SB3 PPO training steps/s, plain and residual")
     parser.add_argument("--train-steps", type=int, default=8192, help="training steps per timing (--training)")
+    parser.add_argument(
+        "--engines", nargs="+", metavar="PYTHON", help="compare env step rates under these interpreters' stacks"
+    )
+    parser.add_argument("--json", action="store_true", help="print the table as JSON (with the stack)")
     args = parser.parse_args(argv)
+    if args.steps < 1 or args.rounds < 1:
+        parser.error(f"--steps and --rounds must be >= 1, got {args.steps} and {args.rounds}")
     if args.training:
         training_table(args.env, args.train_steps, args.rounds)
         return 0
-
-    rows = []
-    for env_id in args.env:
-        ours = env_id in legged_envs.ENV_IDS
-        actions, observations, controls, resets = record_rollout(env_id, args.steps, use_expert=ours)
-        env_times, raw_times, expert_times = [], [], []
-        for _ in range(args.rounds):
-            env_times.append(time_env(env_id, actions, resets))
-            raw_times.append(time_raw(env_id, controls, resets))
-            if ours:
-                expert_times.append(time_expert(env_id, observations))
-        env_rate = args.steps / statistics.median(env_times)
-        raw_rate = args.steps / statistics.median(raw_times)
-        expert_us = 1e6 * statistics.median(expert_times) / args.steps if ours else float("nan")
-        env_us = 1e6 / env_rate
-        rows.append((env_id, env_rate, raw_rate, env_rate / raw_rate, expert_us, expert_us / env_us))
-
+    if args.engines:
+        engines_table(args.engines, args.env, args.steps, args.rounds)
+        return 0
+    rows = speed_rows(args.env, args.steps, args.rounds)
+    if args.json:
+        print(json.dumps({"stack": stack_line(), "rows": rows}))
+        return 0
+    print(stack_line())
     print(f"{args.steps} steps x {args.rounds} rounds, medians; raw = mj_step with nstep=frame_skip")
     print(f"{'environment':<20}{'env steps/s':>13}{'raw steps/s':>13}{'env/raw':>9}{'expert us':>11}{'expert/env':>12}")
-    for env_id, env_rate, raw_rate, ratio, expert_us, expert_share in rows:
-        print(f"{env_id:<20}{env_rate:>13.0f}{raw_rate:>13.0f}{ratio:>9.2f}{expert_us:>11.1f}{expert_share:>12.2f}")
+    for r in rows:
+        print(
+            f"{r['env']:<20}{r['env_rate']:>13.0f}{r['raw_rate']:>13.0f}{r['env_per_raw']:>9.2f}"
+            f"{r['expert_us']:>11.1f}{r['expert_per_env']:>12.2f}"
+        )
     return 0
 
 
