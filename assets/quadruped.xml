@@ -30,8 +30,15 @@
 <mujoco model="quadruped">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <!-- 0.5 ms steps resolve the foot impacts and the stiff end of the air spring (about
-       32 kN/m on the 0.286 kg unsprung mass); implicitfast integrates the servo damping. -->
-  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81">
+       32 kN/m on the 0.286 kg unsprung mass); implicitfast integrates the servo damping.
+       Contacts [D]: elliptic friction cones with impratio 100 (as MuJoCo Menagerie's quadrupeds,
+       e.g. unitree_go2) so that loaded feet grip. Measured with the experts (python -m
+       baselines.quadruped.physics_check, 20 s, seeds 0-1, mujoco 4.2.0): the median slip of the
+       loaded feet (normal force > 50 N) falls from 32-36 to 10-12 mm/s in the trot, 87 to 2-4 in
+       the pace, 28-45 to 10-18 in the bound; on MuJoCo's default pyramidal cones with impratio 1
+       it was large enough that the trot's heading estimate had to model it. noslip_iterations 5
+       grips the same (11-12 mm/s) at more cost; impratio 10 a little less (12-13). -->
+  <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic" impratio="100">
     <!-- contacts are feet vs floor only; no energy or other expensive sensors -->
     <flag energy="disable"/>
   </option>
@@ -90,9 +97,13 @@
                solreflimit="0.004 1" solimplimit="0.95 0.99 0.001"/>
       </default>
       <default class="foot">
-        <!-- foot radius 0.025 m [D]; friction 1.0 [D] (rubber foot on a lab floor) -->
+        <!-- foot radius 0.025 m [D]; friction 1.0 [D] (rubber foot on a lab floor). priority="1"
+             makes the foot's solref the contact's [D]: a time constant of 0.012 s, critically damped,
+             the contact of the earlier file (whose foot 0.004 s MuJoCo averaged with the floor's
+             default 0.02 s). A stiffer 0.004 s grips more (4-9 mm/s) but the landing feet bounce:
+             the trot's heading estimate then turns up to 21 deg in 20 s (physics_check variant 4, then on pyramidal cones). -->
         <geom type="sphere" size="0.025" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"
-              solref="0.004 1"/>
+              priority="1" solref="0.012 1"/>
       </default>
     </default>
   </default>

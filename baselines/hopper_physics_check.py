@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
 
 import gymnasium as gym
 import mujoco
@@ -32,63 +31,42 @@ import numpy as np
 
 import baselines
 import legged_envs  # noqa: F401
-from legged_envs.contact import loaded_contact_slip
+from legged_envs.contact import PhysicsVariant, loaded_contact_slip
 from legged_envs.stack import stack_line
 
 CONTROL_DT = 0.01
 
 
-@dataclass(frozen=True)
-class Variant:
-    """Changes to the model file's ``<option>`` / contact; ``None`` keeps the file's value."""
-
-    name: str
-    timestep: float | None = None
-    cone: str | None = None  # "pyramidal" or "elliptic"
-    impratio: float | None = None
-    #: the foot-ground contact's time constant (s), set on the foot and both grounds (the foot's
-    #: priority="1" makes its solref the contact's anyway); None keeps the model file's. 0.012 s is
-    #: the contact of the earlier file, whose foot solref 0.004 s MuJoCo averaged with the floor's
-    #: default 0.02 s (no priority)
-    contact_timeconst: float | None = None
-
-
 #: the model file first, then the contact and timestep alternatives
 VARIANTS = (
-    Variant("model file"),
-    Variant("elliptic, impratio 100", cone="elliptic", impratio=100.0),
-    Variant("contact timeconst 0.004 s", contact_timeconst=0.004),
-    Variant(
+    PhysicsVariant("model file"),
+    PhysicsVariant("elliptic, impratio 100", cone="elliptic", impratio=100.0),
+    PhysicsVariant("contact timeconst 0.004 s", contact_timeconst=0.004),
+    PhysicsVariant(
         "contact timeconst 0.004 s, elliptic, impratio 100", cone="elliptic", impratio=100.0, contact_timeconst=0.004
     ),
-    Variant("contact timeconst 0.002 s", contact_timeconst=0.002),
-    Variant("timestep 1 ms", timestep=0.001),
-    Variant("timestep 0.25 ms", timestep=0.00025),
-    Variant("shipped before: foot 0.004 s mixed with the floor's 0.02 s", contact_timeconst=0.012),
-    Variant("contact timeconst 0.0015 s", contact_timeconst=0.0015),
-    Variant("contact timeconst 0.001 s", contact_timeconst=0.001),
+    PhysicsVariant("contact timeconst 0.002 s", contact_timeconst=0.002),
+    PhysicsVariant("timestep 1 ms", timestep=0.001),
+    PhysicsVariant("timestep 0.25 ms", timestep=0.00025),
+    PhysicsVariant("shipped before: foot 0.004 s mixed with the floor's 0.02 s", contact_timeconst=0.012),
+    PhysicsVariant("contact timeconst 0.0015 s", contact_timeconst=0.0015),
+    PhysicsVariant("contact timeconst 0.001 s", contact_timeconst=0.001),
 )
 
 
-def make_env(variant: Variant, seconds: float):
+def make_env(variant: PhysicsVariant, seconds: float):
     """RaibertHopper-v0 with ``variant`` applied, at the same 100 Hz control."""
     steps = round(seconds / CONTROL_DT)
     timestep = variant.timestep or gym.make("RaibertHopper-v0").unwrapped.model.opt.timestep
     env = gym.make("RaibertHopper-v0", frame_skip=round(CONTROL_DT / timestep), max_episode_steps=steps)
-    m = env.unwrapped.model
-    m.opt.timestep = timestep
-    if variant.cone is not None:
-        m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if variant.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
-    if variant.impratio is not None:
-        m.opt.impratio = variant.impratio
-    if variant.contact_timeconst is not None:
-        for name in ("foot", "floor", "terrain"):
-            m.geom(name).solref[0] = variant.contact_timeconst
+    # the foot's priority="1" makes its solref the contact's; the grounds are set alike
+    variant.apply(env.unwrapped.model, ("foot", "floor", "terrain"))
+    env.unwrapped.model.opt.timestep = timestep
     assert abs(env.unwrapped.dt - CONTROL_DT) < 1e-12
     return env
 
 
-def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int = 0, creep: bool = True) -> dict:
+def measure(variant: PhysicsVariant, command: float, seconds: float = 10.0, seed: int = 0, creep: bool = True) -> dict:
     env = make_env(variant, seconds)
     base = env.unwrapped
     model, data = base.model, base.data
@@ -152,7 +130,7 @@ def measure(variant: Variant, command: float, seconds: float = 10.0, seed: int =
     }
 
 
-def timing(variant: Variant, command: float, seconds: float, seed: int) -> float:
+def timing(variant: PhysicsVariant, command: float, seconds: float, seed: int) -> float:
     """env+expert steps/s without the creep sampling."""
     return measure(variant, command, seconds, seed, creep=False)["steps_per_s"]
 
@@ -183,7 +161,7 @@ def main(argv=None) -> None:
                 row(variant, command, args.seconds, seed)
 
 
-def row(variant: Variant, command: float, seconds: float, seed: int) -> None:
+def row(variant: PhysicsVariant, command: float, seconds: float, seed: int) -> None:
     r = measure(variant, command, seconds, seed)
     r["steps_per_s"] = timing(variant, command, seconds, seed)
     print(

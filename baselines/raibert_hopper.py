@@ -141,7 +141,7 @@ class RaibertHopperController(Controller):
         self._speed_sum, self._stance_samples = 0.0, 0
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        o = np.asarray(observation, dtype=np.float64)
+        o = self.checked_observation(observation)
         i = self.obs_index
         contact = o[i["foot_contact"]] > 0.5
         self._advance_phase(o, contact)

@@ -48,6 +48,7 @@ Gymnasium's :class:`~gymnasium.envs.mujoco.MujocoEnv`:
 from __future__ import annotations
 
 import copy
+import difflib
 import math
 from collections.abc import Iterable, Mapping
 from importlib import resources
@@ -217,6 +218,10 @@ def validate_normalized_action(
             f"{label}s must be finite numbers in [-1, 1] (values outside are clipped)"
         )
     return np.minimum(np.maximum(a, -1.0), 1.0)
+
+
+#: the rendering keywords every environment forwards to Gymnasium's ``MujocoEnv``
+RENDER_KEYWORDS = ("render_mode", "width", "height", "camera_id", "camera_name", "default_camera_config")
 
 
 class LeggedMujocoEnv(MujocoEnv):
@@ -425,7 +430,16 @@ class LeggedMujocoEnv(MujocoEnv):
         return {"command"}
 
     def _reset_info(self) -> dict[str, Any]:
-        return {"command": self.command, "tracked_velocity": np.array(self._tracked_velocity()), **self._state_info()}
+        """A step's info with the step-only entries at their neutral value (no actuator work, every
+        weighted reward term 0.0): reset's and step's infos have the same keys, types and shapes, as
+        Minari's ``DataCollector(record_infos=True)`` requires. Only the step that ends an episode adds
+        ``termination_reason`` (and ``instability``); reset, like every other step, has neither."""
+        info = self._state_info()
+        info["command"] = self._command.copy()
+        info["tracked_velocity"] = np.array(self._tracked_velocity())
+        info["actuator_work"] = 0.0
+        info.update({f"reward_{name}": 0.0 for name in self._reward_weights})
+        return info
 
     # -------------------------------------------------------------------- step
     def step(self, action):
@@ -541,7 +555,14 @@ class LeggedMujocoEnv(MujocoEnv):
         """Keep the constructor's keywords (``locals()`` at its start; ``render_kwargs`` flattened)
         so that unpickling builds the same environment."""
         kwargs = {k: v for k, v in local_vars.items() if k not in ("self", "__class__", "render_kwargs")}
-        self._init_kwargs = {**kwargs, **local_vars.get("render_kwargs", {})}
+        render_kwargs = local_vars.get("render_kwargs", {})
+        for key in render_kwargs:
+            if key not in RENDER_KEYWORDS:
+                known = [*kwargs, *RENDER_KEYWORDS]
+                close = difflib.get_close_matches(key, known, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else f"; its keywords: {', '.join(known)}"
+                raise TypeError(f"{type(self).__name__} got an unexpected keyword {key!r}{hint}")
+        self._init_kwargs = {**kwargs, **render_kwargs}
 
     def __getstate__(self) -> dict[str, Any]:
         mujoco.mj_getState(self.model, self.data, self._state_buffer, _STATE_SPEC)

@@ -14,12 +14,13 @@ rollout that samples it is not changed.
 
 from __future__ import annotations
 
-from collections.abc import Collection
+from collections.abc import Collection, Iterable
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-__all__ = ["LOAD_THRESHOLD", "loaded_contact_slip"]
+__all__ = ["LOAD_THRESHOLD", "PhysicsVariant", "loaded_contact_slip"]
 
 #: normal force (N) above which a contact counts as loaded
 LOAD_THRESHOLD = 50.0
@@ -57,3 +58,34 @@ def loaded_contact_slip(
         point = vel[3:] + np.cross(vel[:3], c.pos - scratch.geom_xpos[foot])
         speeds.append(float(np.hypot(point[0], point[1])))
     return speeds
+
+
+@dataclass(frozen=True)
+class PhysicsVariant:
+    """Changes to a model file's ``<option>`` and foot contact, for the physics checks that choose
+    them; ``None`` keeps the file's value."""
+
+    name: str
+    timestep: float | None = None
+    cone: str | None = None  # "pyramidal" or "elliptic"
+    impratio: float | None = None
+    noslip_iterations: int | None = None
+    #: the foot-ground contact's time constant (s), set on the geoms :meth:`apply` is given
+    contact_timeconst: float | None = None
+
+    def apply(self, model: mujoco.MjModel, contact_geoms: Iterable[str] = ()) -> None:
+        """Set this variant's options on ``model`` (the timestep too: keep the control period with
+        the environment's ``frame_skip``); the contact time constant on ``contact_geoms``."""
+        if self.timestep is not None:
+            model.opt.timestep = self.timestep
+        if self.cone is not None:
+            model.opt.cone = (
+                mujoco.mjtCone.mjCONE_ELLIPTIC if self.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
+            )
+        if self.impratio is not None:
+            model.opt.impratio = self.impratio
+        if self.noslip_iterations is not None:
+            model.opt.noslip_iterations = self.noslip_iterations
+        if self.contact_timeconst is not None:
+            for name in contact_geoms:
+                model.geom(name).solref[0] = self.contact_timeconst

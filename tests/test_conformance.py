@@ -427,3 +427,57 @@ def test_expert_exists_and_follows_the_interface(env_id):
     action = expert.act(obs)
     assert action.shape == env.action_space.shape
     assert np.all(np.abs(action) <= 1.0)
+
+
+def test_expert_refuses_a_bad_observation_in_one_line_and_remembers_nothing_of_it(env_id):
+    # before: one NaN stayed in the trot's, pace's and QuadRun's memory (NaN actions for 98-197
+    # of the next 300 good steps, and a fall); RABBIT's expert raised a bare IndexError
+    import baselines
+
+    env = gym.make(env_id)
+    clean, poisoned = baselines.make_expert(env), baselines.make_expert(env)
+    obs, _ = env.reset(seed=0)
+    clean.reset()
+    poisoned.reset()
+    for step in range(300):
+        if step == 50:
+            bad = obs.copy()
+            bad[0] = np.nan
+            with pytest.raises(ValueError, match=r"not finite; expected finite") as error:
+                poisoned.act(bad)
+            assert "\n" not in str(error.value) and repr(env.unwrapped.observation_names[0]) in str(error.value)
+            with pytest.raises(ValueError, match=r"observation has shape \(3,\), expected"):
+                poisoned.act(obs[:3])
+        action = clean.act(obs)
+        np.testing.assert_array_equal(poisoned.act(obs), action)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert not (terminated or truncated)
+
+
+def test_a_keyword_typo_names_the_keyword_meant(env_id):
+    with pytest.raises(TypeError, match=r"unexpected keyword 'frameskip'; did you mean 'frame_skip'\?"):
+        gym.make(env_id, frameskip=5)
+
+
+def _info_layout(info):
+    """``{key: (type, shape, dtype)}`` of an info: what Minari's DataCollector stacks step by step."""
+    return {k: (type(v), np.shape(v), getattr(v, "dtype", None)) for k, v in info.items()}
+
+
+def test_reset_info_has_the_keys_types_and_shapes_of_step_info(env_id):
+    # before: reset's info lacked actuator_work and the reward terms (QuadTrot-v0: 15 keys against
+    # step's 21), and Minari's DataCollector(record_infos=True) failed at the first step
+    env = gym.make(env_id)
+    _, info = env.reset(seed=0)
+    layout = _info_layout(info)
+    assert info["actuator_work"] == 0.0
+    assert all(info[f"reward_{name}"] == 0.0 for name in env.unwrapped.reward_weights)
+    for action in random_actions(env, 150):
+        _, _, terminated, truncated, info = env.step(action)
+        if terminated:  # only the step that ends an episode names why
+            assert set(info) - set(layout) <= {"termination_reason", "instability"}
+            info = {k: v for k, v in info.items() if k in layout}
+        assert _info_layout(info) == layout
+        if terminated or truncated:
+            _, info = env.reset()
+            assert _info_layout(info) == layout

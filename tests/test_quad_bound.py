@@ -94,13 +94,13 @@ def test_paper_controller_alone_falls_in_the_bound():
     assert paper["t_end"] < 8.0
 
 
-@pytest.mark.parametrize(("speed", "seed", "t_fall"), [(0.5, 0, 5.1), (1.2, 2, 2.8)])
+@pytest.mark.parametrize(("speed", "seed", "t_fall"), [(1.2, 0, 2.35), (1.0, 2, 4.0)])
 def test_start_up_hold_of_the_bound(speed, seed, t_fall):
     """The bound holds the start-up thrust of pair A for 0.2 s (``GAIT_DEFAULTS["bound"]``), the trot
     and the pace for ``START_UP_TIME`` (0.12 s); with 0.12 s and without ``landing_extension`` these two
-    runs fell (measured at 5.12 s and 2.77 s, body_tipped; 5 of 30 runs of 10 s at 0.5-1.2 m/s, seeds
-    0-5), with 0.2 s they last the 10 s (20 of 20 runs of 10 s, seeds 0-3). (With ``landing_extension``
-    the 0.12 s hold fell in none of those 30 runs.)"""
+    runs fall (measured on the model's gripping contacts at 2.35 s and 4.0 s, body_tipped; 4 of 30 runs
+    of 10 s at 0.5, 0.7, 0.9, 1.0, 1.2 m/s, seeds 0-5; on the earlier creeping contacts 5 of 30), with
+    the defaults all 30 last the 10 s."""
     bound = _constants("bound")
     assert QuadrupedController(bound).params["start_up_time"] == 0.2
     assert QuadrupedController(bound, paper=True).params["start_up_time"] == 0.0
@@ -147,13 +147,17 @@ def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
         pair = ctrl.support_pair
         action = ctrl.act(obs)
         phase = (ctrl.state - 1) % 5 + 1
-        if not ctrl._starting and before in (1, 2, 3) and phase in (1, 2, 3) and ctrl.support_pair == pair:
+        # (on the gripping contact loading lasts one control step: phase 1 is seen at the landing
+        # step, with the touchdown length the controller has just recorded)
+        landing = before == 5 and phase == 1
+        same_stance = before in (1, 2, 3) and ctrl.support_pair == pair
+        if not ctrl._starting and (same_stance or landing) and phase in (1, 2, 3):
             support = list(ctrl.support_pair)
             targets = _hydraulic_targets(ctrl, action)[support]
             low, high = ctrl.constants["hydraulic_length_range"]
             # (where eq. (9)'s differential takes a leg to its stop the mean is not the schedule's)
             if low + 1e-9 < targets.min() and targets.max() < high - 1e-9:
-                top = 0.38 + extension + (p["L3"] - p["L2"] if phase == 3 else 0.0)
+                top = ctrl.touchdown_length + extension + (p["L3"] - p["L2"] if phase == 3 else 0.0)
                 expected = min({1: p["L2"], 2: p["L2"], 3: p["L3"]}[phase], top)
                 assert abs(float(targets.mean()) - expected) < 1e-9, (phase, targets, expected)
                 seen.add(phase)

@@ -263,7 +263,7 @@ class GaitChoiceController(Controller):
         return self.landing_leg
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        o = np.asarray(observation, dtype=np.float64)
+        o = self.checked_observation(observation)
         self.requested_gait = self._requested(o)
         if self.gait is None:
             self.gait = self.requested_gait

@@ -15,17 +15,13 @@ where they are on the ground, so the line between two of them turns by minus the
   ``settle_fraction`` (0.19) of the last stance time ``T_s`` (46 ms at 1.0 m/s, 41 ms at
   1.5 m/s; the support pair, or all four feet in a double support), the rate is minus the
   rotation of those feet (a least-squares rigid turn about their centroid; for two feet, the
-  turn of the line between them), plus the turn of the feet's own creep (``foot_creep``,
-  :meth:`HeadingEstimate.foot_creep_turn`). A foot slides after it lands: summed over the 70
-  landings of 20 s at (1.25, -0.5) m/s, the line turns 2.2, 1.0, 0.45, 0.23, 0.09, 0.02 deg in
-  the first six steps after touchdown. Loaded, the feet still creep (24 / 18 mm/s mean
-  fore-aft / sideways at (1.0, 0.5) m/s), most in compression, 45-90 ms after touchdown: at
-  (1.0, 0.5) m/s, 20 s, that creep turned the support line by 0.6 deg; the creep model takes
-  out 0.5 of it. A fixed settling time was right at one speed only (heading change over 20 s
-  with the creep model at (1.0, +-0.5) / (1.5, +-0.5) m/s: 35 ms -0.90, +0.83 / -0.83, +0.87
-  deg; 45 ms -0.10, +0.11 / +0.49, -0.48; 50 ms +0.33, -0.49 / +1.21, -1.27), the best one
-  scaling with ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s); over 60 s, seed 1, at
-  (1.5, 0.5) m/s: 45 ms 2.26 deg, 0.19 T_s 1.46 deg;
+  turn of the line between them). A foot slides after it lands, so the first steps of a stance
+  are left out; a fixed settling time was right at one speed only, the best one scaling with
+  ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s; measured on the earlier, softer contacts).
+  The feet are taken as fixed once settled: on the model's elliptic friction cones
+  (``assets/quadruped.xml``) loaded feet slip a median 10-12 mm/s in the trot, and the earlier
+  model of that slip (32-36 mm/s on MuJoCo's default pyramidal cones, which turned the support
+  line by 0.6 deg in 20 s at (1.0, 0.5) m/s) is gone with it;
 * *flight* (no foot down): the angular momentum about the vertical is conserved,
   ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs' swing
   (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from the hip
@@ -33,24 +29,20 @@ where they are on the ground, so the line between two of them turns by minus the
   body is tilted); ``L`` is taken from the last measured stance step and
   ``yaw_rate = (L - B) / A`` follows the swinging legs. In the same 20 s the body turned 3.1 deg
   in flight; holding the last stance rate missed 0.68 deg of it, the momentum model 0.51 deg
-  (the rest: the feet creep a few mm/s under load in the last stance steps, so ``L`` at lift-off
-  is measured low);
+  (the rest: the feet slip a few mm/s under load in the last stance steps, so ``L`` at lift-off
+  is measured low; figures of the earlier contacts);
 * in between (a foot down but not yet settled) the last rate is held.
 
 ``estimator="stance"`` (the pace's and the bound's default) is the estimate used before: the
 line between the support pair's feet in states 2-3 of Table I, held otherwise.
 
 Heading change over 60 s on the 25-cell grid (forward 0-1.5 m/s x sideways +-0.5 m/s, seed 0):
-``python -m baselines.quadruped.heading`` (``reports/quadruped/heading.md``); with a fixed 35 ms
-settling time and no creep model (the estimate of the previous release) it was under 2 deg in 23
-cells and at most 2.67 deg (at (1.0, 0.5) m/s); with ``"stance"`` 14 cells were over 2 deg, at
-most 5.42 deg; with the gyro 0.32 deg. What the kinematics still cannot see: the yaw impulse of a
-landing (held-rate window) and the part of the feet's creep that is not linear in the estimated
-force (late in stance, as the leg unloads).
+``python -m baselines.quadruped.heading`` (``reports/quadruped/heading.md``). What the
+kinematics cannot see: the yaw impulse of a landing (held-rate window) and the settled feet's
+remaining slip.
 
-Like the controller, the estimate reads only the observation (and the controller's own last
-command, for the creep model); it is written by hand: no library estimates a legged robot's yaw
-from its leg kinematics and joint torques for this model.
+Like the controller, the estimate reads only the observation; it is written by hand: no library
+estimates a legged robot's yaw from its leg kinematics for this model.
 """
 
 from __future__ import annotations
@@ -92,7 +84,6 @@ class HeadingEstimate:
         *,
         estimator: str,
         settle_fraction: float = 0.19,
-        foot_creep: float = 1.6e-3,
         max_heading_error: float = 0.2,
     ):
         if estimator not in ("settled", "stance"):
@@ -101,14 +92,11 @@ class HeadingEstimate:
             raise ValueError(
                 f"heading_settle_fraction must be finite and >= 0 (of the stance time), got {settle_fraction}"
             )
-        if not 0 <= foot_creep < math.inf:
-            raise ValueError(f"foot_creep must be finite and >= 0 (m/s per N; 0: off), got {foot_creep}")
         c = constants
         self.obs_index = obs_index
         self.dt = float(dt)
         self.estimator = estimator
         self.settle_fraction = float(settle_fraction)
-        self.foot_creep = float(foot_creep)
         self.max_heading_error = max_heading_error
         self._legs = legs
         self.has_gyro = "yaw_rate" in obs_index
@@ -127,13 +115,6 @@ class HeadingEstimate:
         self._leg_point_mass = tuple(float(point[0]) for _ in range(4) for point in LEG_MASS_POINTS)
         self._total_mass = float(c["total_mass"])
         self._body_inertia = tuple(float(v) for v in c["body_inertia"])
-        #: the creep model runs only in the estimate without a gyro ("settled")
-        self.models_creep = foot_creep > 0 and estimator == "settled" and not self.has_gyro
-        # the air spring's force law (model constants), for the feet's ground forces
-        self._stroke = float(c["spring_stroke"])
-        self._spring_coefficients = tuple(float(v) for v in c["spring_coefficients"])
-        self._spring_ref = float(c["spring_ref"])
-        self._ctrl_mid, self._ctrl_half = c["ctrl_mid"], c["ctrl_half"]
         self.reset()
 
     def reset(self) -> None:
@@ -144,20 +125,12 @@ class HeadingEstimate:
         #: the legs' mass points one step before: (x, y) of the 12 points (heading frame)
         self._prev_mass_points: tuple[list[float], list[float]] | None = None
         self._yaw_momentum: float | None = None  # angular momentum about the vertical, last measured
-        self._applied_hip_torques: list[list[float]] | None = None  # (4 x 2) the last command's hip torques (N m)
 
     def take_over(self, other: HeadingEstimate) -> None:
         """Continue ``other``'s estimate (its :data:`MEMORY`; a change of gait)."""
         for name in MEMORY:
             value = getattr(other, name)
             setattr(self, name, value.copy() if isinstance(value, (np.ndarray, list)) else value)
-
-    def record_command(self, action: np.ndarray) -> None:
-        """The hip torques the controller's command applies until the next step (creep model)."""
-        if self.models_creep:
-            self._applied_hip_torques = (
-                (self._ctrl_mid + self._ctrl_half * np.asarray(action, dtype=np.float64)).reshape(4, 3)[:, :2].tolist()
-            )
 
     def update(
         self,
@@ -284,71 +257,7 @@ class HeadingEstimate:
                 dot += bx * nx + by * ny
             # the feet turn by minus the body's yaw (least-squares turn about their centroid)
             self.yaw_rate = -math.atan2(cross, dot) / dt
-            if self.models_creep and self._applied_hip_torques is not None:
-                # the feet creep under their tangential load: the part of the turn that is
-                # theirs, not the body's (see foot_creep_turn)
-                self.yaw_rate += self._creep_turn(o, rot, settled, now_x, now_y)
             if momentum is not None:
                 self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
         elif not any(contact) and momentum is not None and self._yaw_momentum is not None:
             self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
-
-    def foot_creep_turn(self, o: np.ndarray, rot: np.ndarray, feet: np.ndarray, rho: np.ndarray) -> float:
-        """The turn rate (rad/s) of the ``feet`` (a mask) about their centroid that is their creep,
-        not the body's yaw (``foot_creep``).
-
-        A foot on the ground is not fixed: under a tangential ground force ``G`` it creeps at
-        ``v = -foot_creep G`` (the model's friction is a soft constraint; measured on the trot at
-        (1.0, 0.5) m/s, feet down for 35 ms or more: 24 / 18 mm/s mean fore-aft / sideways, linear
-        in the force with slope 1.65 / 1.58 mm/s per N, r = 0.99; ``tests/test_quadruped.py``
-        checks it). ``G`` from :meth:`leg_ground_force`; ``rho``: the feet's positions about
-        their centroid (heading frame)."""
-        rho = np.asarray(rho, dtype=np.float64)
-        return self._creep_turn(
-            np.asarray(o, dtype=np.float64).tolist(),
-            np.asarray(rot, dtype=np.float64).tolist(),
-            np.flatnonzero(feet).tolist(),
-            rho[:, 0].tolist(),
-            rho[:, 1].tolist(),
-        )
-
-    def _creep_turn(self, o: list[float], rot, legs: list[int], rho_x: list[float], rho_y: list[float]) -> float:
-        """:meth:`foot_creep_turn` on floats: ``legs`` the feet's indices, ``rho_x``/``rho_y`` theirs."""
-        creep = self.foot_creep
-        cross = square = 0.0
-        for leg, x, y in zip(legs, rho_x, rho_y, strict=True):
-            force_x, force_y = self._ground_force(o, rot, leg)
-            cross -= creep * (x * force_y - y * force_x)
-            square += x * x + y * y
-        return cross / square if square > 0 else 0.0
-
-    def leg_ground_force(self, o: np.ndarray, rot: np.ndarray, leg: int) -> tuple[float, float]:
-        """The ground's horizontal force on the foot of ``leg`` (N, heading frame), the leg taken as
-        a massless strut: ``J^T G = -(tau_x, tau_y, F_s)``, ``J`` the foot's Jacobian in the hip
-        angles and the leg length, ``tau`` the hip torques of the last command
-        (:meth:`record_command`), ``F_s`` the air spring's force at its measured length (the
-        machine measured the spring pressure). The columns of ``J`` are orthogonal (``r e_x``,
-        ``r e_y``, ``u``, with ``|e_x| = cos hy``), so
-        ``G = -tau_x / (r cos^2 hy) e_x - tau_y / r e_y - F_s u``. Against the simulator's contact
-        forces (trot at (1.0, 0.5) m/s): r = 0.999 fore-aft and sideways."""
-        return self._ground_force(
-            np.asarray(o, dtype=np.float64).tolist(), np.asarray(rot, dtype=np.float64).tolist(), int(leg)
-        )
-
-    def _ground_force(self, o: list[float], rot, leg: int) -> tuple[float, float]:
-        """:meth:`leg_ground_force` on floats (``o`` a list, ``rot`` rows of floats)."""
-        k_x, k_y, _, k_r, k_s = self._leg_obs[leg]
-        hx, hy, rl = o[k_x], o[k_y], o[k_r]
-        a, b, c = self._spring_coefficients
-        x = self._stroke - o[k_s] - self._spring_ref
-        spring = a * x + b * x * x + c * x * x * x
-        tau_x, tau_y = self._applied_hip_torques[leg]
-        sx, cx, sy, cy = math.sin(hx), math.cos(hx), math.sin(hy), math.cos(hy)
-        # foot = r u, u = (cos hy sin hx, sin hy, -cos hy cos hx); e_x = du/d hx, e_y = du/d hy
-        g_x = -tau_x / (rl * cy * cy)
-        g_y = -tau_y / rl
-        force_x = g_x * cx * cy - g_y * sx * sy - spring * sx * cy
-        force_y = g_y * cy - spring * sy
-        force_z = g_x * sx * cy + g_y * cx * sy + spring * cx * cy
-        (r00, r01, r02), (r10, r11, r12) = rot[0], rot[1]
-        return (r00 * force_x + r01 * force_y + r02 * force_z, r10 * force_x + r11 * force_y + r12 * force_z)

@@ -51,7 +51,7 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
   comes from the rate gyro (observation ``yaw_rate``, with ``turning=True``), else (the 45-entry
   observation of ``QuadTrot-v0`` has no yaw sensor) from the stance kinematics and, in flight,
   the angular momentum: :class:`~baselines.quadruped.heading_estimate.HeadingEstimate`
-  (``heading_estimator``, ``heading_settle_fraction``, ``foot_creep``; its module docstring has
+  (``heading_estimator``, ``heading_settle_fraction``; its module docstring has
   the measured figures; ``reports/quadruped/heading.md``). The heading changes less than 2 deg
   over 60 s in every cell of the 25-cell grid without a gyro, 0.32 deg with it. (The servo used
   before held the antisymmetric sideways hip angle of the pair at zero: a zero-splay reference
@@ -312,11 +312,11 @@ import numpy as np
 
 from baselines.base import Controller
 from baselines.quadruped.heading_estimate import HeadingEstimate
-from legged_envs.quadruped import (
-    foot_vectors_body,
-    hip_angles_for_foot,
-    pitch_roll_rotation,
-)
+from baselines.quadruped.leg_kinematics import Rotation, hip_angles_to_foot, rotation_rows, soles_in_heading_frame
+
+# the numpy forms of the leg kinematics, importable from here as before (the control step uses
+# their float forms, baselines.quadruped.leg_kinematics)
+from legged_envs.quadruped import foot_vectors_body, hip_angles_for_foot, pitch_roll_rotation  # noqa: F401
 
 #: the keyword values that turn every addition to the paper off (``paper=True``): no heading
 #: servo, no turning feed-forward, no speed integral, no start-up hold, no state time-outs, and
@@ -345,6 +345,19 @@ PAPER_OFF = {
     "stride_integral": 0.0,
     "thrust_velocity": False,
 }
+
+#: the per-leg observation quantities (entries ``{name}_1`` .. ``{name}_4``, legs 1..4)
+LEG_QUANTITIES = (
+    "hip_x",
+    "hip_y",
+    "hip_x_rate",
+    "hip_y_rate",
+    "hydraulic_length",
+    "leg_length",
+    "spring_length",
+    "spring_length_rate",
+    "foot_contact",
+)
 
 #: the stride-mean speed error that ``stride_integral`` integrates is clipped to this (m/s): wind-up
 #: while speeding up is limited, and a stride mean varies far less than a step's (pace module text)
@@ -411,7 +424,7 @@ class QuadrupedController(Controller):
         k_p_roll: float = 300.0,
         k_v_roll: float = 25.0,
         k_p_yaw: float = 400.0,
-        k_v_yaw: float = 35.0,
+        k_v_yaw: float = 70.0,
         max_heading_error: float = 0.2,
         turn_feedforward: bool = True,
         k_p_hip: float = 300.0,
@@ -440,7 +453,6 @@ class QuadrupedController(Controller):
         thrust_velocity: bool | None = None,
         heading_estimator: str | None = None,
         heading_settle_fraction: float = 0.19,
-        foot_creep: float = 1.6e-3,
     ):
         super().__init__(design_constants)
         c = self.constants
@@ -449,20 +461,7 @@ class QuadrupedController(Controller):
         self._has_estimate = "forward_velocity_estimate" in i
         self._has_yaw_command = "command_yaw_rate" in i
         #: the four entries (legs 1..4) of each per-leg observation quantity
-        self._legs = {
-            q: i.span(f"{q}_1", f"{q}_4")
-            for q in (
-                "hip_x",
-                "hip_y",
-                "hip_x_rate",
-                "hip_y_rate",
-                "hydraulic_length",
-                "leg_length",
-                "spring_length",
-                "spring_length_rate",
-                "foot_contact",
-            )
-        }
+        self._legs = {q: i.span(f"{q}_1", f"{q}_4") for q in LEG_QUANTITIES}
         #: the gait's pairs (A, B) of 0-based leg indices (``legged_envs.quadruped.GAITS``)
         self.gait = str(c.get("gait", "trot"))
         tuning = GAIT_TUNING.get(self.gait, GAIT_TUNING["trot"])
@@ -470,7 +469,6 @@ class QuadrupedController(Controller):
         k_v_pitch = tuning["k_v_pitch"] if k_v_pitch is None else k_v_pitch
         self.pairs = tuple(tuple(int(leg) for leg in pair) for pair in c["pairs"])
         self._hips = np.asarray(c["hip_positions"], dtype=np.float64)
-        self._front_sign = np.sign(self._hips[:, 0])
         self._stroke = float(c["spring_stroke"])
         self._w_range = tuple(float(v) for v in c["hydraulic_length_range"])
         self._hx_range = tuple(float(v) for v in c["hip_x_range"])
@@ -562,13 +560,45 @@ class QuadrupedController(Controller):
             self.dt,
             estimator=heading_estimator,
             settle_fraction=heading_settle_fraction,
-            foot_creep=foot_creep,
             max_heading_error=self.params["max_heading_error"],
         )
         self.params["heading_estimator"] = heading_estimator
         self.params["heading_settle_fraction"] = float(heading_settle_fraction)
-        self.params["foot_creep"] = float(foot_creep)
+        self._prepare_step()
         self.reset()
+
+    def _prepare_step(self) -> None:
+        """Look up, once, what every control step reads: the observation's positions, the pairs'
+        geometry and the derived parameters, as plain ints and floats (``params`` are read here: the
+        keywords are fixed at construction)."""
+        i, p = self.obs_index, self.params
+        self._k_attitude = (i["pitch"], i["roll"], i["pitch_rate"], i["roll_rate"])
+        self._k_command = (i["command_forward_speed"], i["command_lateral_speed"])
+        self._k_yaw_command = i["command_yaw_rate"] if self._has_yaw_command else None
+        self._k_estimate = (
+            (i["forward_velocity_estimate"], i["lateral_velocity_estimate"]) if self._has_estimate else None
+        )
+        self._leg_slices = tuple(self._legs[q] for q in LEG_QUANTITIES)  # act() unpacks them in this order
+        hips = self._hips
+        self._hip_rows = tuple(tuple(float(v) for v in hip) for hip in hips)
+        #: per leg: +1 front, -1 rear; half the sign of its side (+1 left), for heading_fore_aft
+        self._front_sign = tuple(float(v) for v in np.sign(hips[:, 0]))
+        self._half_side = tuple(0.5 * float(v) for v in np.sign(hips[:, 1]))
+        #: per pair (A, B): its mean front sign (the pitch rhythm), the sign of its mean side (roll
+        #: rocking), its mean |x_hip| (the heading servo), and +1 / -1 where its first leg is the left /
+        #: right one of a pair standing side by side, 0 otherwise (roll_by_length)
+        self._pair_front = tuple(float(np.sign(hips[list(pair), 0]).mean()) for pair in self.pairs)
+        self._pair_side = tuple(float(np.sign(hips[list(pair), 1].mean())) for pair in self.pairs)
+        self._pair_reach = tuple(float(np.abs(hips[list(pair), 0]).mean()) for pair in self.pairs)
+        self._pair_left = tuple(
+            0.0 if hips[a, 1] == hips[b, 1] else (1.0 if hips[a, 1] > hips[b, 1] else -1.0) for a, b in self.pairs
+        )
+        #: the support pair's mean hydraulic length in states 1-4 (Sec. V schedule; index: the phase)
+        self._schedule = (math.nan, p["L2"], p["L2"], p["L3"], p["L1"])
+        self._command_step = p["command_slew"] * self.dt if p["command_slew"] < math.inf else None
+        self._rhythmic_pitch = bool(p["pitch_rhythm"] or p["pitch_torque_limit"] < math.inf)
+        self._ctrl_mid = [float(v) for v in self.constants["ctrl_mid"]]
+        self._ctrl_half = [float(v) for v in self.constants["ctrl_half"]]
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
@@ -585,29 +615,29 @@ class QuadrupedController(Controller):
         self._roll = 0.0
         self.touchdown_roll = 0.0  # roll when the support pair landed (rocking servo)
         self._liftoff_time = 0.0
-        self.placement_offset = np.zeros(2)  # integral term (addition, see _advance_state)
-        self._last_command = np.zeros(2)
-        self._slewed_command = np.zeros(2)  # the command after the slew limit (command_slew)
-        self.velocity = np.zeros(2)  # the estimate used in eqs. (3)-(4), see act()
+        self.placement_offset = np.zeros(2)  # integral term (addition, see _update_speed_integral)
+        self._last_command = (0.0, 0.0)
+        self._slewed_command = (0.0, 0.0)  # the command after the slew limit (command_slew)
+        self.velocity = np.zeros(2)  # the estimate used in eqs. (3)-(4), see _average_velocity
         self._stance_sum, self._stance_n = 0.0, 0  # forward estimate over the current stance
         self._thrust_sum, self._thrust_n = 0.0, 0  # sideways estimate over the current thrust phase
         self._thrust_forward_sum = 0.0  # forward, the same (thrust_velocity)
         self.step_velocity = np.zeros(2)  # mean velocity over the last step (lift-off to lift-off)
         self.stride_mean_velocity = np.zeros(2)  # mean of the last two steps (a whole stride)
         self._previous_step_velocity: np.ndarray | None = None
-        self._vstep_sum = np.zeros(2)
+        self._vstep_sum = (0.0, 0.0)  # the estimate summed over the current step (a pair of floats)
         self._vstep_n = 0
         self._stride_sum = np.zeros(2)  # estimate summed over the current stride (stride_integral)
         self._stride_n = 0
-        self._held_hips = np.zeros((4, 2))
-        self._hold_valid = np.zeros(4, dtype=bool)
-        self._est_v = np.zeros(2)
+        self._held_hips = [(0.0, 0.0)] * 4  # per leg, the (hip_x, hip_y) a hold servos to
+        self._hold_valid = [False] * 4
+        self._est_v = (0.0, 0.0)
         self._prev_feet: np.ndarray | None = None
         self._prev_contact = np.zeros(4, dtype=bool)
         self.heading_estimate.reset()
         #: T_s of each pair's last stance (A, B): the bound's front and rear stances differ
         self.pair_stance_time = [self.stance_time, self.stance_time]
-        self._previous_hip_target = np.full(4, np.nan)  # hip_rate_feedforward
+        self._previous_hip_target = [math.nan] * 4  # hip_rate_feedforward
 
     @property
     def support_pair(self) -> tuple[int, int]:
@@ -633,236 +663,194 @@ class QuadrupedController(Controller):
         return self.heading_estimate.heading_reference
 
     # ------------------------------------------------------------- kinematics
-    def _hip_targets(self, rot: np.ndarray, x_f: float, y_f: float, r: float) -> tuple[float, float]:
+    def _hip_targets(self, rot: Rotation, x_f: float, y_f: float, r: float) -> tuple[float, float]:
         """Hip angles that put a foot at (x_f, y_f) from its hip's projection (heading frame) with
         leg length ``r`` (the kinematic transformation of Sec. V), clipped to the joint ranges."""
-        hx, hy = hip_angles_for_foot(rot, x_f, y_f, r)
-        return (
-            min(max(hx, self._hx_range[0]), self._hx_range[1]),
-            min(max(hy, self._hy_range[0]), self._hy_range[1]),
-        )
+        hx, hy = hip_angles_to_foot(rot, x_f, y_f, r)
+        (hx_low, hx_high), (hy_low, hy_high) = self._hx_range, self._hy_range
+        hx = hx_low if hx < hx_low else hx_high if hx > hx_high else hx
+        return hx, (hy_low if hy < hy_low else hy_high if hy > hy_high else hy)
 
     # -------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
-        o = np.asarray(observation, dtype=np.float64)
-        i = self.obs_index
-        p = self.params
-        dt = self.dt
-        pitch, roll = o[i["pitch"]], o[i["roll"]]
-        pitch_rate, roll_rate = o[i["pitch_rate"]], o[i["roll_rate"]]
-        hx, hy = o[self._legs["hip_x"]], o[self._legs["hip_y"]]
-        hx_rate, hy_rate = o[self._legs["hip_x_rate"]], o[self._legs["hip_y_rate"]]
-        w = o[self._legs["hydraulic_length"]]
-        r = o[self._legs["leg_length"]]
-        rs, rs_rate = o[self._legs["spring_length"]], o[self._legs["spring_length_rate"]]
-        contact = o[self._legs["foot_contact"]] > 0.5
-        cmd = o[[i["command_forward_speed"], i["command_lateral_speed"]]]
-        yaw_command = float(o[i["command_yaw_rate"]]) if self._has_yaw_command else 0.0
-        if p["command_slew"] < math.inf:
+        """One control step: the estimates, Table I's state, then the hip torques and leg lengths of
+        the support and the recovery pair, as the normalized action. The step's arithmetic is on
+        plain floats (``math``; :mod:`~baselines.quadruped.leg_kinematics`): four legs are too few for
+        numpy to pay for its calls."""
+        o = self.checked_observation(observation)
+        x = o.tolist()
+        k_pitch, k_roll, k_pitch_rate, k_roll_rate = self._k_attitude
+        attitude = (x[k_pitch], x[k_roll], x[k_pitch_rate], x[k_roll_rate])  # pitch, roll and their rates
+        hx, hy, hx_rate, hy_rate, w, r, rs, rs_rate, switches = [x[s] for s in self._leg_slices]
+        contact = [v > 0.5 for v in switches]
+        cmd, yaw_command = self._command(x)
+        rot = rotation_rows(attitude[0], attitude[1])
+        feet = soles_in_heading_frame(self._hip_rows, hx, hy, r, rot)  # soles from the COM, heading frame
+        v_est = self._velocity_estimate(x, feet, contact)
+        self._update_heading(o, feet, contact, yaw_command)
+
+        # ---- Table I: state transitions, triggered by events of the support pair
+        self._time += self.dt
+        self._time_in_state += self.dt
+        self._roll = attitude[1]
+        self._advance_state(contact, rs, rs_rate, w)
+        j = 0 if self.state <= 5 else 1  # the support pair: pairs[j]; the recovery pair: pairs[1 - j]
+        phase = (self.state - 1) % 5 + 1
+        a, b = self.pairs[j]
+        on_ground = contact[a] or contact[b]  # the support pair touches the ground
+        self._average_velocity(phase, on_ground, v_est)
+
+        tau_x, tau_y = [0.0] * 4, [0.0] * 4
+        hips = (hx, hy, hx_rate, hy_rate)
+        self._support_hips(phase, j, on_ground, attitude, hips, r, yaw_command, tau_x, tau_y)
+        self._recovery_hips(phase, j, rot, cmd, yaw_command, hips, tau_x, tau_y)
+        w_d = self._leg_lengths(phase, j, contact, attitude, w, r, feet)
+        action = self._action(tau_x, tau_y, w_d)
+        return action
+
+    def _command(self, x: list[float]) -> tuple[tuple[float, float], float]:
+        """The speed command the controller follows (forward, sideways; m/s) and the yaw-rate command."""
+        k_forward, k_lateral = self._k_command
+        cmd = (x[k_forward], x[k_lateral])
+        yaw_command = x[self._k_yaw_command] if self._k_yaw_command is not None else 0.0
+        step = self._command_step
+        if step is not None:
             # (addition, pace) the speed command the controller follows moves toward the
             # joystick's at no more than command_slew (m/s per s): a step in the command asks a
             # lateral pair for one big sideways step, on top of the sway, which it cannot catch
-            step = p["command_slew"] * dt
-            self._slewed_command = self._slewed_command + np.clip(cmd - self._slewed_command, -step, step)
-            cmd = self._slewed_command
+            s_x, s_y = (float(v) for v in self._slewed_command)
+            cmd = (s_x + min(max(cmd[0] - s_x, -step), step), s_y + min(max(cmd[1] - s_y, -step), step))
+            self._slewed_command = cmd
         self._last_command = cmd
-        rot = pitch_roll_rotation(pitch, roll)
-        feet = (self._hips + foot_vectors_body(hx, hy, r)) @ rot.T  # soles from the COM, heading frame
+        return cmd, yaw_command
 
-        # ---- velocity estimate (Sec. V): feet fixed in stance, hip kinematics + gyro
-        if self._has_estimate:
-            v_est = o[[i["forward_velocity_estimate"], i["lateral_velocity_estimate"]]]
-        else:
-            both = contact & self._prev_contact
-            if self._prev_feet is not None and both.any():
-                self._est_v = -(feet[both, :2] - self._prev_feet[both, :2]).mean(axis=0) / dt
-            v_est = self._est_v
+    def _velocity_estimate(self, x: list[float], feet: list[list[float]], contact: list[bool]) -> tuple[float, float]:
+        """The velocity estimate (Sec. V): the observation's, else from the feet fixed in stance (hip
+        kinematics and gyro), the mean over the feet down now and one step before; held otherwise."""
+        if self._k_estimate is not None:
+            return x[self._k_estimate[0]], x[self._k_estimate[1]]
+        if self._prev_feet is not None:
+            before = self._prev_contact.tolist()
+            both = [leg for leg in range(4) if contact[leg] and before[leg]]
+            if both:
+                prev = self._prev_feet.tolist()
+                n = len(both)
+                d_x = sum(feet[leg][0] - prev[leg][0] for leg in both) / n
+                d_y = sum(feet[leg][1] - prev[leg][1] for leg in both) / n
+                self._est_v = (-d_x / self.dt, -d_y / self.dt)
+        return self._est_v
+
+    def _update_heading(self, o: np.ndarray, feet: list[list[float]], contact: list[bool], yaw_command: float) -> None:
+        """Step the heading estimate (:meth:`HeadingEstimate.update`, on the state before this step's
+        transition) and keep this step's soles and foot switches as the last ones (arrays)."""
+        feet_now, contact_now = np.array(feet), np.array(contact)
         self.heading_estimate.update(
             o,
-            feet,
+            feet_now,
             self._prev_feet,
-            contact,
+            contact_now,
             self._prev_contact,
             yaw_command,
             self.stance_time,
             self.support_pair,
             (self.state - 1) % 5 + 1 in (2, 3),
         )
-        self._prev_feet = feet
-        self._prev_contact = contact
+        self._prev_feet = feet_now
+        self._prev_contact = contact_now
 
-        # ---- Table I: state transitions, triggered by events of the support pair
-        self._time += dt
-        self._time_in_state += dt
-        self._roll = roll
-        self._advance_state(contact, rs, rs_rate, w)
-        support, recovery = self.support_pair, self.recovery_pair
-        phase = (self.state - 1) % 5 + 1
-        s = np.array(support)
-        rc = np.array(recovery)
-
-        # the velocity of eqs. (3)-(4): forward, the estimate averaged over the last stance; sideways,
-        # averaged over the thrust phase (a running average while it lasts; see the module
-        # docstring); and the average over the whole step, lift-off to lift-off, flight included
-        # (held in flight, as the paper assumes): the mean running speed, which the slow integral
-        # term regulates
-        if phase in (1, 2, 3, 4) and contact[s].any():
-            self._stance_sum += v_est[0]
+    def _average_velocity(self, phase: int, on_ground: bool, v_est: tuple[float, float]) -> None:
+        """The velocity of eqs. (3)-(4): forward, the estimate averaged over the last stance; sideways,
+        averaged over the thrust phase (a running average while it lasts; see the module docstring);
+        and the average over the whole step, lift-off to lift-off, flight included (held in flight,
+        as the paper assumes): the mean running speed, which the slow integral term regulates."""
+        v_x, v_y = v_est
+        if phase != 5 and on_ground:
+            self._stance_sum += v_x
             self._stance_n += 1
-        if phase == 3 and contact[s].any():
-            self._thrust_sum += v_est[1]
-            self._thrust_n += 1
-            self.velocity[1] = self._thrust_sum / self._thrust_n
-            if p["thrust_velocity"]:
-                # (addition, pace) the forward velocity of eq. (3) also averaged over the thrust
-                self._thrust_forward_sum += v_est[0]
-                self.velocity[0] = self._thrust_forward_sum / self._thrust_n
-        self._vstep_sum += v_est
+            if phase == 3:
+                self._thrust_sum += v_y
+                self._thrust_n += 1
+                self.velocity[1] = self._thrust_sum / self._thrust_n
+                if self.params["thrust_velocity"]:
+                    # (addition, pace) the forward velocity of eq. (3) also averaged over the thrust
+                    self._thrust_forward_sum += v_x
+                    self.velocity[0] = self._thrust_forward_sum / self._thrust_n
+        sum_x, sum_y = self._vstep_sum
+        self._vstep_sum = (sum_x + v_x, sum_y + v_y)
         self._vstep_n += 1
 
-        ctrl = np.zeros(12)
-        tau_x = np.zeros(4)
-        tau_y = np.zeros(4)
-        w_d = np.full(4, p["L1"])
-
-        # ---- hip of the support pair
+    # ------------------------------------------------------------ support pair
+    def _support_hips(self, phase, j, on_ground, attitude, hips, r, yaw_command, tau_x, tau_y) -> None:
+        """The hip torques of the support pair ``pairs[j]`` (into ``tau_x``, ``tau_y``): the attitude
+        and heading servos in states 2-3 (and, ``servo_whole_stance``, 1 and 4 on the ground), the
+        hold in flight; zero otherwise (Table I)."""
+        p = self.params
         # (addition, pace) servo_whole_stance: the attitude servo also in loading and unloading
         # while the pair touches the ground (Table I: zero hip torque); a lateral pair supports
         # the body half the hip spacing to the side, which rolls it fast while the torque is off
-        whole = p["servo_whole_stance"] and phase in (1, 4) and bool(contact[s].any())
+        whole = p["servo_whole_stance"] and phase in (1, 4) and on_ground
         if phase in (2, 3) or whole:
             # eqs. (5)-(6): erect the body about the virtual hip; shared by the pair (eq. (23)).
             # hip_x > 0 pitches the body nose down, hip_y > 0 rolls it right side up (negative
             # roll), hence the sign of the roll servo relative to eq. (6).
-            if (p["pitch_rhythm"] or p["pitch_torque_limit"] < math.inf) and contact[s].any():
+            pitch, roll, pitch_rate, roll_rate = attitude
+            if self._rhythmic_pitch and on_ground:
                 # (addition, bound) on the ground only: the start-up thrust keeps eq. (5)
                 u_x = self._rhythmic_pitch_servo(pitch, pitch_rate)
             else:
                 u_x = -p["k_p_pitch"] * pitch - p["k_v_pitch"] * pitch_rate
-            roll_d = roll_rate_d = 0.0
-            if p["roll_rocking"]:
-                # (addition, pace) eq. (6) with a rhythmic desired roll instead of a fixed upright
-                # one (Discussion: "it does not seem wise to servo the body to a fixed upright
-                # posture during stance"): from the roll at touchdown to its mirror image at
-                # lift-off, phi_d = phi_td cos(pi t / T_s), so each stance rocks the body as the
-                # last one did the other way; phi_td is taken only with the support side down
-                # and clipped to roll_rocking (rad)
-                side = float(np.sign(self._hips[s, 1].mean()))
-                amplitude = min(max(-side * self.touchdown_roll, 0.0), p["roll_rocking"])
-                omega = math.pi / max(self.stance_time, dt)
-                tau = min(self._time - self._touchdown_time, self.stance_time)
-                roll_d = -side * amplitude * math.cos(omega * tau)
-                roll_rate_d = side * amplitude * omega * math.sin(omega * tau)
+            roll_d, roll_rate_d = self._rocking_roll(j) if p["roll_rocking"] else (0.0, 0.0)
             u_y = p["k_p_roll"] * (roll - roll_d) + p["k_v_roll"] * (roll_rate - roll_rate_d)
             if p["roll_gain_scale"] != 1.0:
                 u_y *= p["roll_gain_scale"]  # (addition, pace) a stiffer roll servo (module docstring)
-            tau_x[s] = 0.5 * u_x
-            tau_y[s] = 0.5 * u_y
-            if p["roll_by_length"]:
-                tau_y[s] = 0.0  # (addition, bound) roll by the legs' lengths instead, see below
-            # Heading (an addition; the paper controls no yaw): with two feet pinned, the axial
-            # leg forces make yaw unstable (a yawed body splays the legs sideways in opposite
-            # directions, and the leg forces then push the hips further the same way). Equal and
-            # opposite sideways hip torques (no net roll torque) servo the heading error; with the
-            # feet pinned, a heading error e splays the pair by the antisymmetric sideways hip
-            # angle a = sum_i s_i hy_i / 2 = -g e (s_i = +1 front, -1 rear leg; g = |x_hip| / r),
-            # and the gains act on that angle.
-            sgn = self._front_sign[s]
-            g = float(np.abs(self._hips[s, 0]).mean() / r[s].mean())
-            error = self.heading - self.heading_reference
-            u_yaw = p["k_p_yaw"] * error + p["k_v_yaw"] * (self.yaw_rate - yaw_command)
-            if p["heading_fore_aft"]:
-                # (addition, bound) both legs of a bound pair sit at the same end of the body, so
-                # equal sideways torques would roll it (and push that end sideways); equal and
-                # opposite fore-aft torques of the left and right leg give the yaw torque instead
-                # (a positive hip_x torque pushes its foot's end of the body back)
-                tau_x[s] -= 0.5 * np.sign(self._hips[s, 1]) * u_yaw
-            else:
-                tau_y[s] += sgn * g * u_yaw
+            # (addition, bound) roll_by_length: roll by the legs' lengths instead, see _leg_lengths
+            half_y = 0.0 if p["roll_by_length"] else 0.5 * u_y
+            for leg in self.pairs[j]:
+                tau_x[leg] = 0.5 * u_x
+                tau_y[leg] = half_y
+            self._heading_servo(j, r, yaw_command, tau_x, tau_y)
         elif phase == 5:
             # "don't move hip": hold the angles the legs had when they left the ground
-            tau_x[s], tau_y[s] = self._hold(s, hx, hy, hx_rate, hy_rate)
+            self._hold(self.pairs[j], hips, tau_x, tau_y)
         # phases 1 and 4: zero hip torque on the support pair
 
-        # ---- hip of the recovery pair
-        both_start = self._starting and p["start_up_both_pairs"]
-        if phase == 1 or both_start:
-            tau_x[rc], tau_y[rc] = self._hold(rc, hx, hy, hx_rate, hy_rate)  # "don't move hip B"
+    def _rocking_roll(self, j: int) -> tuple[float, float]:
+        """(addition, pace) eq. (6) with a rhythmic desired roll and roll rate instead of a fixed
+        upright one (Discussion: "it does not seem wise to servo the body to a fixed upright
+        posture during stance"): from the roll at touchdown to its mirror image at lift-off,
+        phi_d = phi_td cos(pi t / T_s), so each stance rocks the body as the last one did the other
+        way; phi_td is taken only with the support side down and clipped to roll_rocking (rad)."""
+        side = self._pair_side[j]
+        amplitude = min(max(-side * self.touchdown_roll, 0.0), self.params["roll_rocking"])
+        omega = math.pi / max(self.stance_time, self.dt)
+        tau = min(self._time - self._touchdown_time, self.stance_time)
+        return -side * amplitude * math.cos(omega * tau), side * amplitude * omega * math.sin(omega * tau)
+
+    def _heading_servo(self, j: int, r: list[float], yaw_command: float, tau_x, tau_y) -> None:
+        """The heading servo of the support pair ``pairs[j]``, added to its hip torques."""
+        # Heading (an addition; the paper controls no yaw): with two feet pinned, the axial
+        # leg forces make yaw unstable (a yawed body splays the legs sideways in opposite
+        # directions, and the leg forces then push the hips further the same way). Equal and
+        # opposite sideways hip torques (no net roll torque) servo the heading error; with the
+        # feet pinned, a heading error e splays the pair by the antisymmetric sideways hip
+        # angle a = sum_i s_i hy_i / 2 = -g e (s_i = +1 front, -1 rear leg; g = |x_hip| / r),
+        # and the gains act on that angle.
+        p = self.params
+        heading = self.heading_estimate
+        a, b = self.pairs[j]
+        error = heading.heading - heading.heading_reference
+        u_yaw = p["k_p_yaw"] * error + p["k_v_yaw"] * (heading.yaw_rate - yaw_command)
+        if p["heading_fore_aft"]:
+            # (addition, bound) both legs of a bound pair sit at the same end of the body, so
+            # equal sideways torques would roll it (and push that end sideways); equal and
+            # opposite fore-aft torques of the left and right leg give the yaw torque instead
+            # (a positive hip_x torque pushes its foot's end of the body back)
+            tau_x[a] -= self._half_side[a] * u_yaw
+            tau_x[b] -= self._half_side[b] * u_yaw
         else:
-            # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
-            v = self.velocity
-            turn = yaw_command if p["turn_feedforward"] else 0.0
-            if turn:
-                # (addition) the velocity in the heading frame of the coming stance
-                angle = turn * (0.75 * self.stance_time + self.flight_time)
-                ca, sa = math.cos(angle), math.sin(angle)
-                v = np.array([ca * v[0] + sa * v[1], -sa * v[0] + ca * v[1]])
-            v_err = v
-            if p["stride_velocity"]:
-                # (addition, pace) the feedback terms of eqs. (3)-(4) act on the mean velocity of
-                # the last whole stride: the lateral velocity sways from step to step by design
-                # ("running velocities ... would normally vary on alternate steps"); the neutral
-                # point keeps the last step's velocity, sway included
-                v_err = self.stride_mean_velocity
-            x_f = v[0] * self.stance_time / 2.0 + p["k_x"] * (v_err[0] - cmd[0]) + self.placement_offset[0]
-            y_f = v[1] * self.stance_time / 2.0 + p["k_y"] * (v_err[1] - cmd[1]) + self.placement_offset[1]
-            r_land = p["L2"] + self._stroke
-            # (addition) each foot lands turned by half the stance's commanded turn about the COM
-            half_turn = turn * self.stance_time / 2.0
-            for leg in recovery:
-                hip_x, hip_y = self._hips[leg, 0], self._hips[leg, 1]
-                hx_d, hy_d = self._hip_targets(rot, x_f - half_turn * hip_y, y_f + half_turn * hip_x, r_land)
-                # eq. (10): hip position servo
-                if p["hip_rate_feedforward"]:
-                    rate_d = self._hip_target_rate(leg, hx_d)
-                    tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * (hx_rate[leg] - rate_d)
-                else:
-                    tau_x[leg] = -p["k_p_hip"] * (hx[leg] - hx_d) - p["k_v_hip"] * hx_rate[leg]
-                tau_y[leg] = -p["k_p_hip"] * (hy[leg] - hy_d) - p["k_v_hip"] * hy_rate[leg]
-            self._hold_valid[rc] = False
-
-        # ---- leg lengths
-        a, b = support
-        if phase in (1, 2, 3, 4):
-            mean = {1: p["L2"], 2: p["L2"], 3: p["L3"], 4: p["L1"]}[phase]
-            if phase in (1, 2, 3) and p["landing_extension"] < math.inf and not self._starting:
-                # (addition, bound) a pair that landed before it was lengthened for landing (Table I
-                # state 5) is not lengthened under load: L2 at most landing_extension above its
-                # length at touchdown, and the thrust L3 - L2 on top of that (Sec. V schedule; Sec. II
-                # hopping height)
-                top = self.touchdown_length + p["landing_extension"]
-                mean = min(mean, top + (p["L3"] - p["L2"] if phase == 3 else 0.0))
-            # eq. (9): servo the differential hydraulic length so both air springs (and so
-            # the axial forces) become equal; the schedule sets the mean.
-            diff = 0.5 * (r[a] - r[b]) if contact[a] and contact[b] else 0.5 * (w[a] - w[b])
-            if p["roll_by_length"] and contact[a] and contact[b] and self._hips[a, 1] != self._hips[b, 1]:
-                # (addition, bound) roll servo by the pair's differential leg length (the legs of
-                # a bound pair stand side by side): the left leg shortens when the left side is up
-                left = 1.0 if self._hips[a, 1] > self._hips[b, 1] else -1.0
-                diff -= left * p["roll_by_length"] * (roll + 0.1 * roll_rate)
-            w_d[a] = mean + diff
-            w_d[b] = mean - diff
-            w_d[rc] = p["L1"]  # "shorten B" / "keep B short"
-            if both_start:
-                # (addition, pace) the start-up thrust on all four legs: standing on a lateral
-                # pair alone the body tips sideways before the first flight
-                w_d[rc] = mean
-        else:  # phase 5: support pair shortens, recovery pair lengthens for landing, in sync
-            w_d[s] = p["L1"]
-            c_, d_ = recovery
-            # touchdown synchronization: equal foot altitudes (differential about L2)
-            dz = 0.5 * (feet[c_, 2] - feet[d_, 2])
-            dw = 0.5 * (w[c_] - w[d_])
-            w_d[c_] = p["L2"] + dw + dz
-            w_d[d_] = p["L2"] - dw - dz
-
-        w_d = np.clip(w_d, self._w_range[0], self._w_range[1])
-        ctrl[0::3] = tau_x
-        ctrl[1::3] = tau_y
-        ctrl[2::3] = w_d - self._w_range[0]  # hydraulic set point is the extension
-        action = self.ctrl_to_action(ctrl)
-        self.heading_estimate.record_command(action)  # the creep model's hip torques
-        return action
+            g = self._pair_reach[j] / ((r[a] + r[b]) / 2)
+            tau_y[a] += self._front_sign[a] * g * u_yaw
+            tau_y[b] += self._front_sign[b] * g * u_yaw
 
     def _rhythmic_pitch_servo(self, pitch: float, pitch_rate: float) -> float:
         """Eq. (5) about a rhythmic reference (addition, bound; ``pitch_rhythm`` = w_b rad/s, 0 gives
@@ -875,16 +863,66 @@ class QuadrupedController(Controller):
         and ends at ``s w_b T_f / 2`` (``T_f``: last flight), so that the flight that follows takes
         the body to the mirror image and the oscillation is centred on level."""
         p = self.params
-        support = list(self.support_pair)
-        sign = float(self._front_sign[support].mean())
+        j = 0 if self.state <= 5 else 1
+        sign = self._pair_front[j]
         omega = p["pitch_rhythm"]
-        t_s = max(self.pair_stance_time[0 if self.state <= 5 else 1], self.dt)
+        t_s = max(self.pair_stance_time[j], self.dt)
         x = min((self._time - self._touchdown_time) / t_s, 1.0)
         rate_d = sign * omega * (1.0 - 2.0 * x)
         pitch_d = sign * omega * (0.5 * self.flight_time + t_s * (x - x * x))
         u = -p["k_p_pitch"] * (pitch - pitch_d) - p["k_v_pitch"] * (pitch_rate - rate_d)
         limit = p["pitch_torque_limit"]
         return min(max(u, -limit), limit)
+
+    # ----------------------------------------------------------- recovery pair
+    def _recovery_hips(self, phase, j, rot, cmd, yaw_command, hips, tau_x, tau_y) -> None:
+        """The hip torques of the recovery pair ``pairs[1 - j]`` (into ``tau_x``, ``tau_y``): held in
+        loading (and in the start-up with ``start_up_both_pairs``), else the foot placement."""
+        p = self.params
+        recovery = self.pairs[1 - j]
+        if phase == 1 or (self._starting and p["start_up_both_pairs"]):
+            self._hold(recovery, hips, tau_x, tau_y)  # "don't move hip B"
+            return
+        # eqs. (3)-(4) and (7)-(8): place both feet of the pair at the virtual-foot target
+        x_f, y_f, half_turn = self._foot_target(cmd, yaw_command)
+        r_land = p["L2"] + self._stroke
+        hx, hy, hx_rate, hy_rate = hips
+        k_p, k_v = p["k_p_hip"], p["k_v_hip"]
+        for leg in recovery:
+            # (addition) each foot lands turned by half the stance's commanded turn about the COM
+            hip_x, hip_y, _ = self._hip_rows[leg]
+            hx_d, hy_d = self._hip_targets(rot, x_f - half_turn * hip_y, y_f + half_turn * hip_x, r_land)
+            # eq. (10): hip position servo
+            if p["hip_rate_feedforward"]:
+                rate_d = self._hip_target_rate(leg, hx_d)
+                tau_x[leg] = -k_p * (hx[leg] - hx_d) - k_v * (hx_rate[leg] - rate_d)
+            else:
+                tau_x[leg] = -k_p * (hx[leg] - hx_d) - k_v * hx_rate[leg]
+            tau_y[leg] = -k_p * (hy[leg] - hy_d) - k_v * hy_rate[leg]
+            self._hold_valid[leg] = False
+
+    def _foot_target(self, cmd: tuple[float, float], yaw_command: float) -> tuple[float, float, float]:
+        """The virtual foot's target ``(x_f, y_f)`` from the virtual hip (heading frame), eqs. (3)-(4)
+        plus the speed integral, and half the stance's commanded turn (rad; turning feed-forward)."""
+        p = self.params
+        v_x, v_y = self.velocity.tolist()
+        turn = yaw_command if p["turn_feedforward"] else 0.0
+        if turn:
+            # (addition) the velocity in the heading frame of the coming stance
+            angle = turn * (0.75 * self.stance_time + self.flight_time)
+            ca, sa = math.cos(angle), math.sin(angle)
+            v_x, v_y = ca * v_x + sa * v_y, -sa * v_x + ca * v_y
+        e_x, e_y = v_x, v_y
+        if p["stride_velocity"]:
+            # (addition, pace) the feedback terms of eqs. (3)-(4) act on the mean velocity of
+            # the last whole stride: the lateral velocity sways from step to step by design
+            # ("running velocities ... would normally vary on alternate steps"); the neutral
+            # point keeps the last step's velocity, sway included
+            e_x, e_y = self.stride_mean_velocity.tolist()
+        offset_x, offset_y = self.placement_offset.tolist()
+        x_f = v_x * self.stance_time / 2.0 + p["k_x"] * (e_x - cmd[0]) + offset_x
+        y_f = v_y * self.stance_time / 2.0 + p["k_y"] * (e_y - cmd[1]) + offset_y
+        return x_f, y_f, turn * self.stance_time / 2.0
 
     def _hip_target_rate(self, leg: int, target: float) -> float:
         """Rate of a recovery leg's fore-aft hip target (addition, bound: ``hip_rate_feedforward``):
@@ -895,106 +933,172 @@ class QuadrupedController(Controller):
         self._previous_hip_target[leg] = target
         return 0.0 if math.isnan(last) else (target - last) / self.dt
 
-    def _hold(self, legs, hx, hy, hx_rate, hy_rate):
-        self._previous_hip_target[legs] = np.nan
+    def _hold(self, legs, hips, tau_x, tau_y) -> None:
+        """The hold of Table I ("don't move hip"): the hips of ``legs`` servoed (eq. (10)) to the angles
+        they had when the hold began, into ``tau_x``, ``tau_y``."""
+        hx, hy, hx_rate, hy_rate = hips
+        k_p, k_v = self.params["k_p_hip"], self.params["k_v_hip"]
         for leg in legs:
+            self._previous_hip_target[leg] = math.nan
             if not self._hold_valid[leg]:
                 self._held_hips[leg] = (hx[leg], hy[leg])
                 self._hold_valid[leg] = True
-        p = self.params
-        tx = -p["k_p_hip"] * (hx[legs] - self._held_hips[legs, 0]) - p["k_v_hip"] * hx_rate[legs]
-        ty = -p["k_p_hip"] * (hy[legs] - self._held_hips[legs, 1]) - p["k_v_hip"] * hy_rate[legs]
-        return tx, ty
+            held_x, held_y = self._held_hips[leg]
+            tau_x[leg] = -k_p * (hx[leg] - held_x) - k_v * hx_rate[leg]
+            tau_y[leg] = -k_p * (hy[leg] - held_y) - k_v * hy_rate[leg]
 
+    # ------------------------------------------------------------- leg lengths
+    def _leg_lengths(self, phase, j, contact, attitude, w, r, feet) -> list[float]:
+        """The four hydraulic-length set points (m): Table I's schedule, eq. (9)'s equalization in
+        stance and the touchdown synchronization in flight."""
+        p = self.params
+        w_d = [p["L1"]] * 4  # "shorten B" / "keep B short"; in flight the support pair shortens
+        a, b = self.pairs[j]
+        c, d = self.pairs[1 - j]
+        if phase == 5:  # the recovery pair lengthens for landing, in sync
+            # touchdown synchronization: equal foot altitudes (differential about L2)
+            dz = 0.5 * (feet[c][2] - feet[d][2])
+            dw = 0.5 * (w[c] - w[d])
+            w_d[c] = p["L2"] + dw + dz
+            w_d[d] = p["L2"] - dw - dz
+            return w_d
+        mean = self._schedule[phase]
+        if phase != 4 and p["landing_extension"] < math.inf and not self._starting:
+            # (addition, bound) a pair that landed before it was lengthened for landing (Table I
+            # state 5) is not lengthened under load: L2 at most landing_extension above its
+            # length at touchdown, and the thrust L3 - L2 on top of that (Sec. V schedule; Sec. II
+            # hopping height)
+            top = self.touchdown_length + p["landing_extension"]
+            mean = min(mean, top + (p["L3"] - p["L2"] if phase == 3 else 0.0))
+        # eq. (9): servo the differential hydraulic length so both air springs (and so
+        # the axial forces) become equal; the schedule sets the mean.
+        both = contact[a] and contact[b]
+        diff = 0.5 * (r[a] - r[b]) if both else 0.5 * (w[a] - w[b])
+        left = self._pair_left[j]
+        if p["roll_by_length"] and both and left:
+            # (addition, bound) roll servo by the pair's differential leg length (the legs of
+            # a bound pair stand side by side): the left leg shortens when the left side is up
+            diff -= left * p["roll_by_length"] * (attitude[1] + 0.1 * attitude[3])
+        w_d[a] = mean + diff
+        w_d[b] = mean - diff
+        if self._starting and p["start_up_both_pairs"]:
+            # (addition, pace) the start-up thrust on all four legs: standing on a lateral
+            # pair alone the body tips sideways before the first flight
+            w_d[c] = w_d[d] = mean
+        return w_d
+
+    def _action(self, tau_x: list[float], tau_y: list[float], w_d: list[float]) -> np.ndarray:
+        """The normalized action (:meth:`Controller.ctrl_to_action` on floats) of the hip torques and
+        the hydraulic set points clipped to the hydraulic range (the set point is the extension).
+        (The clips are written out: ``min``/``max`` calls cost several times more.)"""
+        low, high = self._w_range
+        ctrl = []
+        for torque_x, torque_y, length in zip(tau_x, tau_y, w_d, strict=True):
+            ctrl += (torque_x, torque_y, (low if length < low else high if length > high else length) - low)
+        action = [(u - mid) / half for u, mid, half in zip(ctrl, self._ctrl_mid, self._ctrl_half, strict=True)]
+        return np.array([-1.0 if a < -1.0 else 1.0 if a > 1.0 else a for a in action])
+
+    # ----------------------------------------------------------------- Table I
     def _enter(self, state: int) -> None:
         self.state = state
         self._time_in_state = 0.0
 
     def _advance_state(self, contact, rs, rs_rate, w) -> None:
+        """Table I's state transitions, triggered by events of the support pair (and, in flight, the
+        touchdown of the recovery pair); ``rs``, ``rs_rate`` the air springs' lengths and rates."""
         p = self.params
-        support = list(self.support_pair)
-        recovery = list(self.recovery_pair)
+        j = 0 if self.state <= 5 else 1
+        a, b = self.pairs[j]  # the support pair
+        c, d = self.pairs[1 - j]  # the recovery pair
         phase = (self.state - 1) % 5 + 1
-        compression = self._stroke - rs[support]
-        offset = 0 if self.state <= 5 else 5
+        offset = 5 * j
         # Safeguard (not in Table I): if a sensor event never comes (e.g. a light, late
         # landing after a sudden command change leaves the springs unloaded), move on after
         # a time-out, so that the attitude servo of states 2-3 is not withheld indefinitely.
         # In a steady trot loading lasts 5-10 ms and compression about 0.1 s.
         if phase == 1:
-            if compression.mean() > p["compression_threshold"] or self._time_in_state > p["loading_timeout"]:
+            compression = ((self._stroke - rs[a]) + (self._stroke - rs[b])) / 2
+            if compression > p["compression_threshold"] or self._time_in_state > p["loading_timeout"]:
                 self._enter(offset + 2)  # "air springs shortened"
         elif phase == 2:
-            if rs_rate[support].mean() > p["lengthening_rate"] or self._time_in_state > p["compression_timeout"]:
+            if (rs_rate[a] + rs_rate[b]) / 2 > p["lengthening_rate"] or self._time_in_state > p["compression_timeout"]:
                 self._enter(offset + 3)  # "air springs lengthening"
                 self._thrust_sum, self._thrust_n = 0.0, 0  # a new thrust phase: a new average
                 self._thrust_forward_sum = 0.0
         elif phase == 3:
+            compression = ((self._stroke - rs[a]) + (self._stroke - rs[b])) / 2
             ready = not self._starting or self._time_in_state > p["start_up_time"]
             # (addition, bound) the recovery pair landing during thrust ends the thrust: a pitched
             # body puts the other pair on the ground before this one has left it
-            early = p["early_exchange"] and not self._starting and bool(contact[recovery].any())
-            if ready and (compression.mean() < p["full_length_threshold"] or early):
+            early = p["early_exchange"] and not self._starting and (contact[c] or contact[d])
+            if ready and (compression < p["full_length_threshold"] or early):
                 self._starting = False
                 self._enter(offset + 4)  # "air springs near full length"
         elif phase == 4:
-            if not contact[support].any() or (p["early_exchange"] and contact[recovery].any()):
+            if not (contact[a] or contact[b]) or (p["early_exchange"] and (contact[c] or contact[d])):
                 self._enter(offset + 5)  # "not touching ground" (or, early_exchange, the other pair down)
-                self._liftoff_time = self._time
-                # stance over: record T_s and the forward stance average (eqs. (3)-(4))
-                if self._touchdown_time > 0:
-                    self.stance_time = self._time - self._touchdown_time
-                    self.pair_stance_time[0 if self.state <= 5 else 1] = self.stance_time
-                if self._stance_n and not p["thrust_velocity"]:
-                    self.velocity[0] = self._stance_sum / self._stance_n
-                self._stance_sum, self._stance_n = 0.0, 0
-                # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
-                # integral of the speed error shifts the foot target, removing the steady
-                # speed error that the paper reports ("rather poor" regulation).
-                self.step_velocity = self._vstep_sum / max(self._vstep_n, 1)
-                error = self.step_velocity - self._last_command
-                if p["stride_velocity"]:
-                    # (addition, pace) the integral sees the whole-stride mean, not alternate steps
-                    last = self._previous_step_velocity
-                    self.stride_mean_velocity = (
-                        self.step_velocity if last is None else 0.5 * (last + self.step_velocity)
-                    )
-                    self._previous_step_velocity = self.step_velocity
-                    error = self.stride_mean_velocity - self._last_command
-                # saturate (not gate) the error: limits wind-up while speeding up without
-                # biasing the integral when the step speed oscillates about the command
-                error = np.clip(error, -p["integral_band"], p["integral_band"])
-                gain = p["k_i"]
-                if p["stride_integral"]:
-                    # (addition, pace) the integral of the speed error is updated once per whole
-                    # stride (two steps, lift-off of pair A to the next) from the stride's mean
-                    # velocity, with its own gain, instead of per step: [Raibert86] Discussion, the
-                    # velocities "vary on alternate steps, so the control system should accommodate
-                    # those variations in a systematic way"; a per-step error of a pace swings by
-                    # +-0.3 m/s sideways, and clipped to integral_band its mean is biased to zero
-                    self._stride_sum += self._vstep_sum
-                    self._stride_n += self._vstep_n
-                    gain = 0.0
-                    if self.state == 5 and self._stride_n:
-                        error = self._stride_sum / self._stride_n - self._last_command
-                        error = np.clip(error, -STRIDE_BAND, STRIDE_BAND)
-                        gain = p["stride_integral"]
-                        self._stride_sum = np.zeros(2)
-                        self._stride_n = 0
-                self.placement_offset = np.clip(
-                    self.placement_offset + gain * error,
-                    -p["max_offset"],
-                    p["max_offset"],
-                )
-                self._vstep_sum = np.zeros(2)
-                self._vstep_n = 0
-                self._hold_valid[support] = False
+                self._end_stance(j)
         elif phase == 5:
-            if contact[recovery].any():
-                nxt = 6 if self.state == 5 else 1
-                self._enter(nxt)  # the other pair "touches ground": loading
+            if contact[c] or contact[d]:
+                self._enter(6 if self.state == 5 else 1)  # the other pair "touches ground": loading
                 self._touchdown_time = self._time
-                self.touchdown_length = float(w[recovery].mean())  # the landing pair's (landing_extension)
+                self.touchdown_length = (w[c] + w[d]) / 2  # the landing pair's (landing_extension)
                 self.touchdown_roll = self._roll
                 self.flight_time = self._time - self._liftoff_time
-                self._hold_valid[support] = False
+                self._hold_valid[a] = self._hold_valid[b] = False
+
+    def _end_stance(self, j: int) -> None:
+        """Lift-off of the support pair ``pairs[j]``: record T_s and the forward stance average (eqs.
+        (3)-(4)), update the speed integral, start the next step's average."""
+        p = self.params
+        self._liftoff_time = self._time
+        # stance over: record T_s and the forward stance average (eqs. (3)-(4))
+        if self._touchdown_time > 0:
+            self.stance_time = self._time - self._touchdown_time
+            self.pair_stance_time[j] = self.stance_time
+        if self._stance_n and not p["thrust_velocity"]:
+            self.velocity[0] = self._stance_sum / self._stance_n
+        self._stance_sum, self._stance_n = 0.0, 0
+        self._update_speed_integral()
+        self._vstep_sum = (0.0, 0.0)
+        self._vstep_n = 0
+        a, b = self.pairs[j]
+        self._hold_valid[a] = self._hold_valid[b] = False
+
+    def _update_speed_integral(self) -> None:
+        """At a lift-off: the step's mean velocity and the speed integral ``placement_offset``."""
+        p = self.params
+        # Addition to eqs. (3)-(4) (k_i = 0 recovers the paper): a slow per-stride
+        # integral of the speed error shifts the foot target, removing the steady
+        # speed error that the paper reports ("rather poor" regulation).
+        vstep_sum = np.array(self._vstep_sum)
+        self.step_velocity = vstep_sum / max(self._vstep_n, 1)
+        command = np.array(self._last_command)
+        error = self.step_velocity - command
+        if p["stride_velocity"]:
+            # (addition, pace) the integral sees the whole-stride mean, not alternate steps
+            last = self._previous_step_velocity
+            self.stride_mean_velocity = self.step_velocity if last is None else 0.5 * (last + self.step_velocity)
+            self._previous_step_velocity = self.step_velocity
+            error = self.stride_mean_velocity - command
+        # saturate (not gate) the error: limits wind-up while speeding up without
+        # biasing the integral when the step speed oscillates about the command
+        error = np.clip(error, -p["integral_band"], p["integral_band"])
+        gain = p["k_i"]
+        if p["stride_integral"]:
+            # (addition, pace) the integral of the speed error is updated once per whole
+            # stride (two steps, lift-off of pair A to the next) from the stride's mean
+            # velocity, with its own gain, instead of per step: [Raibert86] Discussion, the
+            # velocities "vary on alternate steps, so the control system should accommodate
+            # those variations in a systematic way"; a per-step error of a pace swings by
+            # +-0.3 m/s sideways, and clipped to integral_band its mean is biased to zero
+            self._stride_sum += vstep_sum
+            self._stride_n += self._vstep_n
+            gain = 0.0
+            if self.state == 5 and self._stride_n:
+                error = self._stride_sum / self._stride_n - command
+                error = np.clip(error, -STRIDE_BAND, STRIDE_BAND)
+                gain = p["stride_integral"]
+                self._stride_sum = np.zeros(2)
+                self._stride_n = 0
+        self.placement_offset = np.clip(self.placement_offset + gain * error, -p["max_offset"], p["max_offset"])

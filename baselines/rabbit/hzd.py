@@ -399,7 +399,7 @@ class RabbitHZDController(Controller):
 
     # ----------------------------------------------------------------------- act
     def act(self, observation: np.ndarray) -> np.ndarray:
-        obs = np.asarray(observation, dtype=np.float64)
+        obs = self.checked_observation(observation)
         contact = obs[self._i_contact] > 0.5
         command = float(obs[self._i_command])
         self._stride_speed_sum += float(obs[self._i_hip_forward_velocity])  # the on-board estimate
