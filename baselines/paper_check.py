@@ -236,17 +236,54 @@ def hopper_rows(seconds: float, seeds: list[int], processes: int) -> list[dict[s
     )
 
 
+#: the trot's additions to [Raibert86] (QuadTrot-v0's expert), by the keywords that make each
+TROT_ADDITIONS = {
+    "heading servo": ("k_p_yaw", "k_v_yaw"),
+    "start-up hold": ("start_up_time",),
+    "state time-outs": ("loading_timeout", "compression_timeout"),
+    "speed integral": ("k_i",),
+    "turning feed-forward": ("turn_feedforward",),
+}
+
+
+def trot_addition_configurations(env_kwargs: dict[str, Any]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
+    """Each addition of :data:`TROT_ADDITIONS` measured alone: the paper's controller plus the
+    heading servo (without it the body spins), that plus each other addition, and the expert
+    less each addition (the keywords at their :data:`~baselines.quadruped.virtual_leg.PAPER_OFF`
+    values)."""
+    from baselines.quadruped import QuadrupedController
+    from baselines.quadruped.virtual_leg import PAPER_OFF
+    from legged_envs.quadruped import QuadrupedEnv
+
+    expert = QuadrupedController(QuadrupedEnv().design_constants).params
+
+    def on(*names: str) -> dict[str, Any]:
+        return {k: expert[k] for name in names for k in TROT_ADDITIONS[name]}
+
+    off = {k: PAPER_OFF[k] for keys in TROT_ADDITIONS.values() for k in keys}
+    rows = [("paper + heading servo", env_kwargs, {**PAPER_OFF, **on("heading servo")})]
+    rows += [
+        (f"paper + heading servo + {name}", env_kwargs, {**PAPER_OFF, **on("heading servo", name)})
+        for name in TROT_ADDITIONS
+        if name != "heading servo"
+    ]
+    rows += [(f"expert without its {name}", {}, {k: off[k] for k in keys}) for name, keys in TROT_ADDITIONS.items()]
+    return rows
+
+
 def quad_rows(seconds: float, seeds: list[int], processes: int) -> list[dict[str, Any]]:
     """QuadTrot-v0: the expert; the paper's controller (no heading servo, no speed integral, no
-    start-up hold, no time-outs); the expert with only its heading servo off."""
+    start-up hold, no time-outs); each addition alone (:func:`trot_addition_configurations`) at
+    0.5, 1.0 and 1.5 m/s."""
     commands = [[0.0, 0.0], [1.0, 0.0], [1.5, 0.5]]
     config = PAPER_CONFIGURATIONS["QuadTrot-v0"]
+    alone = [[0.5, 0.0], [1.0, 0.0], [1.5, 0.0]]
     return _rows(
         "QuadTrot-v0",
         [
             ("expert", {}, {}, commands),
             (config.label, config.env_kwargs, config.controller_kwargs, commands),
-            ("expert without its heading servo", {}, {"k_p_yaw": 0.0, "k_v_yaw": 0.0}, commands),
+            *[(label, env, ctrl, alone) for label, env, ctrl in trot_addition_configurations(config.env_kwargs)],
         ],
         seconds,
         seeds,
