@@ -50,6 +50,8 @@ from __future__ import annotations
 import copy
 import difflib
 import math
+import os
+import sys
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
@@ -220,6 +222,24 @@ def validate_normalized_action(
     return np.minimum(np.maximum(a, -1.0), 1.0)
 
 
+def check_display(render_mode: str | None) -> None:
+    """Refuse, in one line that says what to do, a render mode this machine cannot give: a window
+    (``"human"``) without a display, and off-screen images with MuJoCo's default GLFW backend
+    without a display (GLFW would abort the interpreter, or MuJoCo fail at the first frame)."""
+    if render_mode is None or sys.platform != "linux" or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return
+    if render_mode == "human":
+        raise RuntimeError(
+            "render_mode='human' needs a display and DISPLAY is not set: run on a desktop or under xvfb-run, "
+            "or use render_mode='rgb_array' with MUJOCO_GL=egl"
+        )
+    if os.environ.get("MUJOCO_GL", "glfw").lower() == "glfw":
+        raise RuntimeError(
+            f"render_mode={render_mode!r} without a display needs off-screen OpenGL: set MUJOCO_GL=egl (or "
+            "osmesa) in the environment before Python starts"
+        )
+
+
 #: the rendering keywords every environment forwards to Gymnasium's ``MujocoEnv``
 RENDER_KEYWORDS = ("render_mode", "width", "height", "camera_id", "camera_name", "default_camera_config")
 
@@ -264,6 +284,7 @@ class LeggedMujocoEnv(MujocoEnv):
             raise ValueError(
                 f"render_mode {render_mode!r} is not supported; use one of {self.metadata['render_modes']} or None"
             )
+        check_display(render_mode)
         if finite_keyword("reset_noise_scale", reset_noise_scale) < 0:
             raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
         self._reward_weights = parse_reward_weights(reward_weights)

@@ -481,3 +481,18 @@ def test_reset_info_has_the_keys_types_and_shapes_of_step_info(env_id):
         if terminated or truncated:
             _, info = env.reset()
             assert _info_layout(info) == layout
+
+
+def test_headless_render_modes_say_what_to_do_in_one_line(monkeypatch):
+    # before: render_mode="human" with no display ended the interpreter with SIGABRT (a GLFW
+    # assertion), and rgb_array on MuJoCo's default GLFW backend raised mujoco.FatalError
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match=r"needs a display and DISPLAY is not set: .*xvfb-run") as error:
+        gym.make("QuadTrot-v0", render_mode="human")
+    assert "\n" not in str(error.value)
+    monkeypatch.setenv("MUJOCO_GL", "glfw")
+    with pytest.raises(RuntimeError, match=r"set MUJOCO_GL=egl"):
+        gym.make("RaibertHopper-v0", render_mode="rgb_array")
+    monkeypatch.setenv("MUJOCO_GL", "egl")
+    gym.make("RaibertHopper-v0", render_mode="rgb_array").close()
