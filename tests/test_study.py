@@ -52,6 +52,24 @@ def test_the_study_grid_expands_to_its_planned_runs():
         )
 
 
+def test_the_stall_rule_ablation_grid_sets_each_cells_env_kwargs_and_tag(tmp_path):
+    grid_file = STUDY_GRID.parent / "stall_rule.yml"
+    specs = sweep.grid(sweep.build_parser().parse_args(["--grid", str(grid_file), "--output", "/x"]), Path("/x"))
+    assert [s.name for s in specs[:2]] == ["RaibertHopper-v0-ppo-scratch-stall3s-seed0"] + [
+        "RaibertHopper-v0-ppo-scratch-stall3s-seed1"
+    ]
+    assert len(specs) == 6 and specs[-1].name == "RaibertHopper-v0-ppo-scratch-stalloff-seed2"
+    from train.hyperparams import parse_key_value
+
+    joined = " ".join(specs[-1].train_args)
+    assert "command_resample_interval=2.0" in joined and "stopped_running_time=null" in joined
+    assert parse_key_value("stopped_running_time=null", "env kwarg") == ("stopped_running_time", None)
+    assert "stopped_running_time=3.0" in " ".join(specs[0].train_args)
+    cfg = {"env_id": "RaibertHopper-v0", "algo": "ppo", "residual": False, "seed": 2}
+    assert study_report.method_of(cfg, specs[-1].name) == "ppo_scratch[stalloff]"
+    assert study_report.method_of(cfg, "RaibertHopper-v0-ppo-scratch-seed2") == "ppo_scratch"
+
+
 def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tmp_path):
     into = tmp_path / "exported"
     assert export.main([str(finished), "--into", str(into)]) == 0

@@ -153,7 +153,7 @@ def load_pretrained(env_id: str, method: str, which: str = "best", runs_dir: str
         if not runs.is_run_dir(run_dir):
             continue
         cfg, evaluations = runs.read_config(run_dir), runs.read_evaluations(run_dir)
-        if cfg["env_id"] == env_id and method_of(cfg) == method and evaluations:
+        if cfg["env_id"] == env_id and method_of(cfg, run_dir.name) == method and evaluations:
             candidates.append((evaluations[-1]["mean_reward"], run_dir))
     if not candidates:
         raise FileNotFoundError(f"no exported run of {env_id} with method {method!r} in {str(runs_dir)!r}")

@@ -44,9 +44,15 @@ METHODS = {("ppo", "scratch"): "ppo_scratch", ("ppo", "residual"): "ppo_residual
 METHODS[("sac", "residual")] = "sac_residual"
 
 
-def method_of(cfg: dict[str, Any]) -> str:
+def method_of(cfg: dict[str, Any], name: str | None = None) -> str:
+    """The run's method (:data:`METHODS`), with ``[tag]`` when its name carries a grid cell's tag
+    (``legged-sweep``'s ``{env}-{algo}-{variant}-{tag}-seed{n}``)."""
     variant = "residual" if cfg["residual"] else "bc" if cfg.get("bc_init") else "scratch"
-    return METHODS.get((cfg["algo"], variant), f"{cfg['algo']}_{variant}")
+    method = METHODS.get((cfg["algo"], variant), f"{cfg['algo']}_{variant}")
+    prefix, suffix = f"{cfg['env_id']}-{cfg['algo'].lower()}-{variant}-", f"-seed{cfg['seed']}"
+    if name and name.startswith(prefix) and name.endswith(suffix) and len(name) > len(prefix) + len(suffix):
+        return f"{method}[{name[len(prefix) : -len(suffix)]}]"
+    return method
 
 
 def interval(values, statistic=stats.iqm) -> dict[str, float] | None:
@@ -79,7 +85,7 @@ def read_run(run_dir: Path) -> dict[str, Any]:
     return {
         "name": run_dir.name,
         "cfg": cfg,
-        "method": method_of(cfg),
+        "method": method_of(cfg, run_dir.name),
         "manifest": runs.read_manifest(run_dir),
         "finished": runs.run_state(run_dir, cfg["timesteps"]) == "finished",
         "evaluations": evaluations,
@@ -103,6 +109,7 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
     cells = {}
     for cell in load_yaml_file(grid_file, "grid file")["cells"]:
         name = METHODS.get((cell["algo"], cell["variant"]), f"{cell['algo']}_{cell['variant']}")
+        name += f"[{cell['tag']}]" if cell.get("tag") else ""
         cells[cell["env"], name] = {"seeds": list(cell["seeds"]), "timesteps": int(cell["timesteps"])}
     return cells
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import shlex
 import socket
@@ -184,9 +185,14 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
 
 #: what a cell of a ``--grid`` file may set (the legged-sweep options of the same names)
 CELL_KEYS = {"env", "algo", "variant", "seeds", "timesteps", "hyperparams", "eval_freq", "eval_episodes", "save_freq"}
-CELL_KEYS |= {"set", "tag"}  # the cell's own overrides, and a tag in its runs' names for them
+CELL_KEYS |= {"set", "env_kwargs", "tag"}  # the cell's own overrides, and a tag in its runs' names for them
 #: what the whole file may set for every cell
 GRID_KEYS = {"cells", "env_kwargs", "set"}
+
+
+def key_values(mapping: dict[str, Any] | None) -> list[str]:
+    """A grid file's mapping as ``key=value`` options, each value as JSON (read back as YAML)."""
+    return [f"{k}={json.dumps(v)}" for k, v in (mapping or {}).items()]
 
 
 def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
@@ -195,7 +201,9 @@ def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
     The file is YAML: ``env_kwargs`` and ``set`` (``key: value`` mappings for every run) and
     ``cells``, a list of mappings with ``env``, ``algo`` and ``variant`` (one each), ``seeds``,
     ``timesteps`` and optionally ``hyperparams`` (a file, relative to the grid file),
-    ``eval_freq``, ``eval_episodes`` and ``save_freq``; the rest comes from the command line."""
+    ``eval_freq``, ``eval_episodes``, ``save_freq``, its own ``set`` and ``env_kwargs`` (over the
+    file's) and a ``tag`` for its runs' names; the rest comes from the command line. Values are
+    passed on as JSON, which the ``key=value`` options read as YAML (``null``: None)."""
     from train.hyperparams import load_yaml_file
 
     if any(getattr(args, name) for name in ("env", "algo", "timesteps", *(f for f, _ in VARIANTS.values()))):
@@ -204,8 +212,8 @@ def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
     data = load_yaml_file(path, "grid file")
     if not isinstance(data, dict) or not isinstance(data.get("cells"), list) or set(data) - GRID_KEYS:
         raise UsageError(f"grid file {str(path)!r} must be a mapping of {sorted(GRID_KEYS)} with a list of cells")
-    shared = [f"{k}={v}" for k, v in (data.get("set") or {}).items()]
-    env_kwargs = [*args.env_kwargs, *(f"{k}={v}" for k, v in (data.get("env_kwargs") or {}).items())]
+    shared = key_values(data.get("set"))
+    env_kwargs = [*args.env_kwargs, *key_values(data.get("env_kwargs"))]
     cells = []
     for i, cell in enumerate(data["cells"]):
         if not isinstance(cell, dict) or set(cell) - CELL_KEYS or not {"env", "algo", "variant"} <= set(cell):
@@ -222,8 +230,9 @@ def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
         one.hyperparams = args.hyperparams if hyperparams is None else str(path.parent / hyperparams)
         for name in ("eval_freq", "eval_episodes", "save_freq"):
             setattr(one, name, cell.get(name, getattr(args, name)))
-        own = [f"{k}={v}" for k, v in (cell.get("set") or {}).items()]
-        one.set, one.env_kwargs, one.tag = [*shared, *own, *args.set], env_kwargs, cell.get("tag")
+        own = key_values(cell.get("set"))
+        one.set, one.tag = [*shared, *own, *args.set], cell.get("tag")
+        one.env_kwargs = [*env_kwargs, *key_values(cell.get("env_kwargs"))]
         cells.append(one)
     return cells
 
