@@ -11,6 +11,7 @@
 #                         and run the benchmark (experts, the zero-residual sanity row, and any
 #                         training runs under results/*/runs -> results/benchmark)
 #   ./tasks.sh benchmark  the speed benchmark
+#   ./tasks.sh docs       the documentation site (Sphinx, warnings as errors) -> docs/_build/html
 #   ./tasks.sh study      the learning study's grids (train/studies/*.yml) in the background-able
 #                         order: the residual-start measurement, then the grid; a rerun continues
 #                         (finished runs skipped, the rest resumed); Ray on loopback only
@@ -25,7 +26,7 @@ cd "$(dirname "$0")"
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv}
 LOCK=requirements.lock
-EXTRAS=(train cluster dev data)
+EXTRAS=(train cluster dev data docs)
 #: the lowest versions pyproject.toml allows, for `range` (keep in step with its dependencies)
 LOW_PINS=(mujoco==4.0.1 gymnasium==1.0.0 numpy==2.0.2)
 #: the packages LOW_PINS replace in the lock (mujoco's own parts included)
@@ -112,6 +113,12 @@ case "${1:-}" in
     shift
     python -m train.benchmark_speed "$@"
     ;;
+  docs)
+    setup
+    # -E: a fresh environment every time, so the warnings of pages left unchanged are seen too
+    sphinx-build -E -W --keep-going -b html docs docs/_build/html
+    echo "tasks.sh: docs built: docs/_build/html/index.html"
+    ;;
   study)
     setup
     shift
@@ -121,7 +128,7 @@ case "${1:-}" in
       legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2 "$@"' study "$@"
     ;;
   *)
-    echo "usage: $0 test|range|lock|evaluate|benchmark|study [extra arguments]" >&2
+    echo "usage: $0 test|range|lock|evaluate|benchmark|docs|study [extra arguments]" >&2
     exit 2
     ;;
 esac

@@ -209,7 +209,7 @@ class QuadrupedEnv(LeggedMujocoEnv):
     roll^2)``; ``height = -(z - z_nominal)^2`` with ``z`` the body's COM height; ``energy = -sum
     |F dl|`` (actuator work over the step, J); ``alive = 1``.
 
-    **Termination**: ``"body_tipped"`` (|pitch| or |roll| > ``max_tilt``), ``"body_too_low"`` (COM
+    **Termination**: ``"body_tipped"`` (``|pitch|`` or ``|roll|`` > ``max_tilt``), ``"body_too_low"`` (COM
     below ``min_height``), ``"stopped_running"`` (no flight phase, all four feet off the ground,
     for more than ``stopped_running_time`` seconds: standing or walking is not trotting; the
     expert's figures are in ``tests/test_quadruped.py``; ``None`` switches the check off),

@@ -286,14 +286,14 @@ class RabbitRunEnv(LeggedMujocoEnv):
     **Action** (normalized to [-1, 1], mapped linearly onto each actuator's range; values
     outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``):
 
-    ===== ========= =========================================== =============
-    index name      meaning                                     range
-    ===== ========= =========================================== =============
+    ===== ========= ============================================== =============
+    index name      meaning                                        range
+    ===== ========= ============================================== =============
     0     hip_1     torque on femur 1 about the hip (+: backwards) -150..150 N m
     1     knee_1    torque on tibia 1 about the knee (+: flexion)  -150..150 N m
     2     hip_2     torque on femur 2 about the hip                -150..150 N m
     3     knee_2    torque on tibia 2 about the knee               -150..150 N m
-    ===== ========= =========================================== =============
+    ===== ========= ============================================== =============
 
     **Observation** (float64): what RABBIT measured: the joint encoders, the torso angle and
     rate (the encoder between the boom and the torso), the feet's force sensors, the command,

@@ -109,14 +109,14 @@ MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
 #: the step speed overshoots into reverse (to -0.67..-0.84 m/s) and the flights grow to 0.25 s; the
 #: command stepping back up (``command_resample_interval=2.0``) then tipped the body 1.1-1.8 s
 #: later. Measured with ``python -m baselines.quadruped.gait_choice_report --check`` (QuadRun-v0,
-#: commands resampled every 2 s, 30 s episodes; falls of 20, seeds 0-19, mujoco 4.2.0, with the
-#: unsynchronized hand-over flight): no slew 6, 0.25 m/s^2: 0, 0.35: 1, 0.5: 0 (seeds 20-39: 0, no
-#: slew 5), 0.7: 0 (seeds 20-39: 1), 1.0: 2, 2.0: 3; mujoco 4.0.1, seeds 0-19: no slew 4, 0.5: 0,
-#: 0.7: 0 (these with the heading estimate before its plain-float rewrite; the same command on
-#: today's code, slew 0.5: 0 of 20 on both versions, lowest 0.5 s mean speed -0.28 m/s against
-#: -0.77 / -0.72 for the expert before). The expert before both changes (``--check --unfixed``): 6 of 20 on both
-#: 4.2.0 and 4.0.1 (5 and 8 of 20 with that older heading estimate). ``--trot-slew`` sets the value.
-TROT_COMMAND_SLEW = 0.5
+#: commands resampled every 2 s, 30 s episodes, on the gripping contacts (assets/quadruped.xml):
+#: falls of 20 (seeds 0-19) with 0.3 m/s^2: 0 on mujoco 4.2.0 (seeds 20-39: 0) and 0 of 40 on 4.0.1;
+#: with 0.5 (the value on the earlier creeping contacts, where it gave 0 of 20 on both): 1 (seed 6,
+#: body_tipped in the trot at 29.0 s on 4.2.0 and 29.4 s on 4.0.1, 1 s after a command drop from
+#: 2.19 to 0.71 m/s while it was still accelerating at 1.1 m/s); with 1.0: 4. Without a slew the
+#: expert before the unsynchronized hand-over fell in 6 of 20 (``--check --unfixed``).
+#: ``--trot-slew`` sets the value.
+TROT_COMMAND_SLEW = 0.3
 
 #: keywords of each gait's ``QuadrupedController`` in ``QuadRun-v0`` on top of that gait's own
 #: defaults (``gait_kwargs`` and the other keywords of :class:`GaitChoiceController` override them)

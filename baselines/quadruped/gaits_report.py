@@ -83,8 +83,8 @@ def _fmt(x: float, digits: int = 3) -> str:
 
 def _grid_table(results: dict, commands, seeds, with_error: bool = True) -> list[str]:
     lines = [
-        "| command (fwd, lat) | survived | stride speed error fwd / lat (mean over seeds) | worst seed |e| fwd / lat "
-        "| roll amp / RMS (deg) | pitch amp / RMS (deg) | stride (s) |",
+        "| command (fwd, lat) | survived | stride speed error fwd / lat (mean over seeds) "
+        "| worst seed abs. error fwd / lat | roll amp / RMS (deg) | pitch amp / RMS (deg) | stride (s) |",
         "|---|---|---|---|---|---|---|",
     ]
     for c in commands:

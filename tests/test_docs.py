@@ -1,0 +1,112 @@
+"""The documentation site's generated pages (docs/_ext/legged_docs.py), without building the site:
+a page per registered id, with its summary, observation names, keywords and version history, and
+the committed image strip it shows. ``./tasks.sh docs`` builds the site itself."""
+
+import importlib.util
+import inspect
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import legged_envs
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def load_generator():
+    spec = importlib.util.spec_from_file_location("legged_docs", DOCS / "_ext" / "legged_docs.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+legged_docs = load_generator()
+
+
+@pytest.mark.parametrize("env_id", legged_envs.ENV_IDS)
+def test_a_page_per_id_with_its_tables(env_id):
+    problems = []
+    page = legged_docs.env_page(env_id, problems)
+    env = gym.make(env_id)
+    try:
+        base = env.unwrapped
+        assert page.splitlines()[2:4] == [env_id, "=" * len(env_id)]
+        assert f'gymnasium.make("{env_id}")' in page
+        assert f"``{env.observation_space!r}``" in page
+        assert f"``{env.action_space!r}``" in page
+        # the docstring's sections (its bold run-in headings), the generated ones
+        doc, _ = legged_docs.clean_docstring(inspect.getdoc(type(base)), env_id)
+        titles = [title for title, _ in legged_docs.split_sections(doc)[1]]
+        assert "Observation" in titles
+        for title in [*titles, "Observation names", "Constructor keywords", "Expert", "Version history"]:
+            assert f"\n{title}\n{'-' * len(title)}\n" in page, title
+        for index, name in enumerate(base.observation_names):
+            assert f"   * ``{index}`` ``{name}``" in page
+        for name in base.command_names:
+            assert f"``{name}``: " in page
+        for name in list(inspect.signature(type(base).__init__).parameters)[1:]:
+            assert f"``{name}``" in page or f"``**{name}``" in page
+        assert "/images/" + env_id + ".png" in page
+        assert "reports/benchmark/report.md" in page
+    finally:
+        env.close()
+    assert all(problem.shown_as for problem in problems)
+
+
+@pytest.mark.parametrize("env_id", legged_envs.ENV_IDS)
+def test_every_id_has_its_committed_image_strip(env_id):
+    png = DOCS / "images" / f"{env_id}.png"
+    record = json.loads((DOCS / "images" / f"{env_id}.json").read_text())
+    assert png.stat().st_size < 150_000
+    assert record["env_id"] == env_id
+    assert len(record["command"]) == len(record["command_names"])
+
+
+def test_overview_links_every_page():
+    table = legged_docs.overview_table()
+    for env_id in legged_envs.ENV_IDS:
+        assert f":doc:`{env_id} </envs/{env_id}>`" in table
+        assert f"   /envs/{env_id}" in table
+
+
+def test_docstring_blocks_docutils_warns_about_are_escaped_or_literal():
+    pytest.importorskip("docutils")
+    doc = "\n".join(
+        [
+            "Title line.",
+            "",
+            "Falls when |pitch| > ``max_tilt`` (``|x|`` stays).",
+            "",
+            "===== =====",
+            "a     b",
+            "===== =====",
+            "0     too long for its column here",
+            "1     x",
+            "===== =====",
+            "",
+            "**Reward**: fine.",
+        ]
+    )
+    # the table's first column overflows: "Text in column margin"
+    doc = doc.replace("0     too long", "0toolongforcolumn too long")
+    text, problems = legged_docs.clean_docstring(doc, "example")
+    assert sorted(p.shown_as for p in problems) == ["as a literal block", "with its | escaped"]
+    assert r"\|pitch\|" in text and "``|x|``" in text
+    assert ".. code:: text\n\n   =====" in text
+    assert legged_docs.docutils_problems(text) == []
+    intro, sections = legged_docs.split_sections(text)
+    assert [title for title, _ in sections] == ["Reward"]
+    assert legged_docs.drop_run_in("**Reward**: fine.") == "Fine."
+    assert legged_docs.drop_run_in("**Action** (normalized)") == "**Action** (normalized)"
+
+
+def test_report_table_headers_split_by_bars_are_escaped_in_the_copy():
+    text = "| a | worst |e| here | b |\n|---|---|---|\n| 1 | 2 | 3 |\n\n| fine | `|x|` |\n|---|---|\n"
+    repaired, problems = legged_docs.repair_tables(text, "r.md")
+    assert repaired.splitlines()[0] == r"| a | worst \|e\| here | b |"
+    assert repaired.splitlines()[4:] == text.splitlines()[4:]
+    assert len(problems) == 1 and problems[0].startswith("r.md:1:")
