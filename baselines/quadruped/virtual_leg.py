@@ -52,8 +52,10 @@ Additions to the paper (each documented where it acts; ``paper=True`` turns them
   observation of ``QuadTrot-v0`` has no yaw sensor) from the stance kinematics and, in flight,
   the angular momentum: :class:`~baselines.quadruped.heading_estimate.HeadingEstimate`
   (``heading_estimator``, ``heading_settle_fraction``; its module docstring has
-  the measured figures; ``reports/quadruped/heading.md``). The heading changes less than 2 deg
-  over 60 s in every cell of the 25-cell grid without a gyro, 0.32 deg with it. (The servo used
+  the measured figures; ``reports/quadruped/heading.md``). Over 60 s in each cell of the 25-cell grid the
+  heading changes at most 3.95 deg without a gyro, 0.36 deg with it; the servo's damping
+  ``k_v_yaw`` is 70 (with 35, chosen on the earlier creeping contacts, the body swung +-7 deg in yaw
+  on the gripping ones, gyro or not). (The servo used
   before held the antisymmetric sideways hip angle of the pair at zero: a zero-splay reference
   that is not zero yaw when the legs land splayed, so with a sideways command the body turned
   steadily, -1.5 deg/s at (1.5, 0.5) m/s.);
