@@ -26,7 +26,7 @@ cd "$(dirname "$0")"
 PYTHON=${PYTHON:-python3}
 VENV=${VENV:-.venv}
 LOCK=requirements.lock
-EXTRAS=(train cluster dev data docs)
+EXTRAS=(train cluster dev data docs reports video)
 #: the lowest versions pyproject.toml allows, for `range` (keep in step with its dependencies)
 LOW_PINS=(mujoco==4.0.1 gymnasium==1.0.0 numpy==2.0.2)
 #: the packages LOW_PINS replace in the lock (mujoco's own parts included)

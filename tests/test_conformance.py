@@ -496,3 +496,16 @@ def test_headless_render_modes_say_what_to_do_in_one_line(monkeypatch):
         gym.make("RaibertHopper-v0", render_mode="rgb_array")
     monkeypatch.setenv("MUJOCO_GL", "egl")
     gym.make("RaibertHopper-v0", render_mode="rgb_array").close()
+
+
+def test_gymnasium_record_video_works_with_the_video_extra(tmp_path):
+    from gymnasium.wrappers import RecordVideo
+
+    env = gym.make("RaibertHopper-v0", render_mode="rgb_array", width=96, height=72)
+    env = RecordVideo(env, str(tmp_path), episode_trigger=lambda episode: True, video_length=10, disable_logger=True)
+    env.reset(seed=0)
+    for _ in range(12):
+        env.step(env.action_space.sample())
+    env.close()
+    (video,) = tmp_path.glob("*.mp4")
+    assert video.stat().st_size > 0

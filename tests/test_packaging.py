@@ -69,18 +69,28 @@ def wheel(tmp_path_factory) -> Path:
     return built
 
 
-@pytest.fixture(scope="module")
-def core_venv(wheel, tmp_path_factory) -> tuple[Path, dict[str, str]]:
-    """A fresh venv with the built wheel and its core dependencies; returns its bin folder and an environment
-    in which nothing of the source tree is importable."""
-    venv = tmp_path_factory.mktemp("venv")
-    run(sys.executable, "-m", "venv", venv)
-    bin_dir = venv / "bin"
-    run(bin_dir / "python", "-m", "pip", "install", "-q", "--no-compile", wheel)
+def fresh_venv(folder: Path, requirement: str) -> tuple[Path, dict[str, str]]:
+    """A fresh venv in ``folder`` with ``requirement`` (the built wheel, with extras or not); returns
+    its bin folder and an environment in which nothing of the source tree is importable."""
+    run(sys.executable, "-m", "venv", folder)
+    bin_dir = folder / "bin"
+    run(bin_dir / "python", "-m", "pip", "install", "-q", "--no-compile", requirement)
     env = {key: value for key, value in os.environ.items() if key not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env["MUJOCO_GL"] = os.environ.get("MUJOCO_GL", "egl")
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     return bin_dir, env
+
+
+@pytest.fixture(scope="module")
+def core_venv(wheel, tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """The built wheel with its core dependencies only."""
+    return fresh_venv(tmp_path_factory.mktemp("venv"), str(wheel))
+
+
+@pytest.fixture(scope="module")
+def reports_venv(wheel, tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """The built wheel with its ``reports`` extra (what legged-evaluate needs)."""
+    return fresh_venv(tmp_path_factory.mktemp("venv-reports"), f"{wheel}[reports]")
 
 
 def test_wheel_carries_every_file_of_the_package_folders(wheel):
@@ -108,9 +118,18 @@ site = Path(sys.prefix).resolve()
 assert Path(legged_envs.__file__).resolve().is_relative_to(site), legged_envs.__file__
 for name in ("stable_baselines3", "sb3_contrib", "torch"):
     assert importlib.util.find_spec(name) is None, f"{name} is in the core install"
+# the core install is gymnasium (with imageio, its MuJoCo extra), mujoco and numpy: the `reports`
+# extra's other packages are absent, and
+# only the studies and tools that use them fail to import, naming one of them
+REPORTS_EXTRA = {"scipy", "matplotlib", "imageio_ffmpeg", "tqdm", "yaml"}
+for name in REPORTS_EXTRA:
+    assert importlib.util.find_spec(name) is None, f"{name} is in the core install"
 for package in (legged_envs, baselines):
     for module in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
-        importlib.import_module(module.name)
+        try:
+            importlib.import_module(module.name)
+        except ModuleNotFoundError as error:
+            assert error.name in REPORTS_EXTRA and module.name.startswith("baselines."), (module.name, error)
 experts = set()
 for env_id in legged_envs.ENV_IDS:
     env = gym.make(env_id)
@@ -135,8 +154,17 @@ def test_core_install_imports_and_runs_every_expert(core_venv, tmp_path):
     assert result.stdout.strip() == "ok"
 
 
-def test_legged_evaluate_from_the_wheel(core_venv, tmp_path):
-    bin_dir, env = core_venv
+def test_core_dependencies_are_gymnasium_mujoco_and_numpy():
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    names = {dep.split(">")[0].split("=")[0].split("<")[0].strip() for dep in project["dependencies"]}
+    assert names == {"gymnasium[mujoco]", "mujoco", "numpy"}
+    assert {"reports", "train", "video"} <= set(project["optional-dependencies"])
+
+
+def test_legged_evaluate_from_the_wheel(reports_venv, tmp_path):
+    bin_dir, env = reports_venv
     out = tmp_path / "experts"
     env_id = "RaibertHopper-v0"
     run(
