@@ -1,11 +1,10 @@
-"""compare: a ``legged-sweep`` preset -- scratch vs residual (vs BC-init) runs of one algorithm on
-one environment, several seeds, against the expert.
+"""legged-compare: scratch, residual and BC-init runs of one algorithm on one id against its expert.
 
-::
+A ``legged-sweep`` preset::
 
-    python -m train.compare --env RaibertHopper-v0 --timesteps 100000 --seeds 0 1 2
-    python -m train.compare --env RaibertHopper-v0 --timesteps 100000 --modes scratch residual bc
-    python -m train.compare --env QuadTrot-v0 --timesteps 300000 --address HEAD:6379 --output /shared/compare
+    legged-compare --env RaibertHopper-v0 --timesteps 100000 --seeds 0 1 2
+    legged-compare --env RaibertHopper-v0 --timesteps 100000 --modes scratch residual bc
+    legged-compare --env QuadTrot-v0 --timesteps 300000 --address HEAD:6379 --output /shared/compare
 
 The runs are the ``legged-sweep`` grid of ``--env``, ``--algo``, ``--modes`` and ``--seeds``
 (:mod:`train.sweep`): one ``legged-train`` run directory each in
@@ -186,7 +185,7 @@ def measure_throughput(args, out: Path) -> dict[str, Any]:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
-        prog="python -m train.compare",
+        prog="legged-compare",
         description=__doc__.split("\n")[0],
         formatter_class=DefaultsHelpFormatter,
     )
