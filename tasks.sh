@@ -13,7 +13,7 @@
 #   ./tasks.sh benchmark  the speed benchmark
 #   ./tasks.sh docs       the documentation site (Sphinx, warnings as errors) -> docs/_build/html
 #   ./tasks.sh study      the learning study's grids (train/studies/*.yml) in the background-able
-#                         order: the residual-start measurement, then the grid; a rerun continues
+#                         order: the residual-start measurement, the grid, the stall-rule ablation; a rerun continues
 #                         (finished runs skipped, the rest resumed); Ray on loopback only
 #
 # The venv is installed from requirements.lock, every package at its exact tested version, and
@@ -125,7 +125,8 @@ case "${1:-}" in
     # Ray binds the machine's external interface unless it has none: a private network namespace
     unshare --net bash -c 'ip link set lo up &&
       legged-sweep --grid train/studies/residual_start.yml --output results/residual_start --num-cpus 2 "$@" &&
-      legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2 "$@"' study "$@"
+      legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2 "$@" &&
+      legged-sweep --grid train/studies/stall_rule.yml --output results/stall_rule --num-cpus 2 "$@"' study "$@"
     ;;
   *)
     echo "usage: $0 test|range|lock|evaluate|benchmark|docs|study [extra arguments]" >&2
