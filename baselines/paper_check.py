@@ -1,6 +1,7 @@
 """The papers' controllers alone, on the papers' machines, beside the experts.
 
-``python -m baselines.paper_check`` writes ``reports/paper_check.md`` (the command that made it
+``python -m baselines.paper_check`` writes ``results/paper_check.md`` (the committed copy is
+``reports/paper_check.md``: ``--output`` it to replace that; the command that made it
 heads the file; a few minutes on two cores). For each robot it runs fixed-command episodes of
 ``--seconds`` (default per robot, :data:`DEFAULT_SECONDS`) for each seed of ``--seeds`` in these
 configurations:
@@ -614,7 +615,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1], help="seeds of each configuration")
     parser.add_argument("--envs", nargs="+", default=list(PAPER_CHECKS), choices=list(PAPER_CHECKS))
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
-    parser.add_argument("--output", type=Path, default=Path("reports/paper_check.md"))
+    parser.add_argument("--output", type=Path, default=Path("results/paper_check.md"))
     args = parser.parse_args(argv)
     if not ((args.seconds is None or args.seconds >= 15.0) and args.processes >= 1):
         parser.error("--seconds must be >= 15 (the hopper's measurement skips the first 10 s) and --processes >= 1")

@@ -7,7 +7,8 @@ of ``QuadrupedEnv`` at a fixed forward command, for each speed of the gait's com
 the cost of transport after ``--settle`` seconds: the suite's one definition,
 ``episode_metrics(trace)["cost_of_transport"]`` = actuator work / (m g |distance|)
 (:mod:`legged_envs.metrics`), evaluated on the settled part of the episode
-(:func:`settled_part`). It writes ``reports/quadruped/cost_of_transport.md`` (the command in its
+(:func:`settled_part`). It writes ``results/quadruped/cost_of_transport.md`` (``--output reports/...`` replaces the
+committed copy; the command in its
 header, one row per gait and speed) and ``reports/quadruped/cost_of_transport.png``: energy per
 distance against speed, one curve per gait over the speeds it runs, each gait's minimum marked,
 in the manner of the animal data of Hoyt and Taylor (Nature 292, 1981, Fig. 2). A gait *runs*
@@ -462,7 +463,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--settle", type=float, default=5.0, help="seconds left out at the start of each run")
     parser.add_argument("--seeds", type=int, default=2, help="seeds 0..N-1 per speed")
     parser.add_argument("--processes", type=int, default=1, help="worker processes (at most 2)")
-    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/cost_of_transport.md"))
+    parser.add_argument("--output", type=Path, default=Path("results/quadruped/cost_of_transport.md"))
     parser.add_argument(
         "--beyond",
         type=float,

@@ -3,7 +3,8 @@
 ``python -m baselines.quadruped.gait_choice_report`` runs ``QuadRun-v0`` on a speed ramp, 0 to
 the top of its command range and back over ``--seconds`` (60 s), for ``--seeds`` seeds, and each
 single gait on the same ramp within the speeds where it runs
-(``reports/quadruped/cost_of_transport.json``), and writes ``reports/quadruped/gait_choice.md``
+(``reports/quadruped/cost_of_transport.json``), and writes ``results/quadruped/gait_choice.md``
+(``--output`` the committed ``reports/quadruped/gait_choice.md`` to replace it)
 (where it switches, falls, the cost of transport over the ramp against each single gait) and
 ``reports/quadruped/gait_choice.png`` (speed, command, active gait, pitch and roll over the ramp).
 Each ``--schedule`` runs another gait schedule after the default one. The expert is
@@ -399,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the ramp, 0 -> top -> 0 (s)")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
-    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/gait_choice.md"))
+    parser.add_argument("--output", type=Path, default=Path("results/quadruped/gait_choice.md"))
     parser.add_argument("--cot-results", type=Path, default=COT_RESULTS, help="single-gait speed ranges")
     parser.add_argument(
         "--schedule",

@@ -11,7 +11,8 @@
 * each of the gait's additions switched off in turn (shorter runs), and the variants of the
   additions the paper names that are not on by default;
 
-and writes ``reports/quadruped/<gait>.md`` with the command in its header. (The gait plot after
+and writes ``results/quadruped/<gait>.md`` (``--out`` the committed ``reports/quadruped/<gait>.md``
+to replace it) with the command in its header. (The gait plot after
 Figs. 13-14 is ``train/gait_plots/quadruped.py``; baselines may not import train, so the report
 names the plot file and the command that draws it, :data:`PLOT_COMMAND`.)
 """
@@ -132,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=pathlib.Path, default=None)
     args = parser.parse_args(argv)
     gait = args.gait
-    out = args.out or pathlib.Path("reports/quadruped") / f"{gait}.md"
+    out = args.out or pathlib.Path("results/quadruped") / f"{gait}.md"
     command_line = "python -m baselines.quadruped.gaits_report " + shlex.join(sys.argv[1:] if argv is None else argv)
     start = time.time()
     forward, lateral = GRIDS[gait]

@@ -1,6 +1,7 @@
 """Heading, turning and sideways steps of the QuadTrot expert, measured on long runs.
 
-``python -m baselines.quadruped.heading`` writes ``reports/quadruped/heading.md`` (the command
+``python -m baselines.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
+copy is ``reports/quadruped/heading.md``: ``--output`` it to replace that; the command
 that made it heads the file; about 17 minutes on two shared cores):
 
 * **heading hold**: the heading change over ``--seconds`` (60 s) in each cell of the 25-cell grid
@@ -214,7 +215,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the heading-hold runs (s)")
     parser.add_argument("--step-seconds", type=float, default=15.0, help="length of the step runs (s)")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
-    parser.add_argument("--output", type=Path, default=Path("reports/quadruped/heading.md"))
+    parser.add_argument("--output", type=Path, default=Path("results/quadruped/heading.md"))
     args = parser.parse_args(argv)
     if not (args.seconds > 0 and args.step_seconds > STEP_TIME + YAW_SETTLE + 2.0 and args.processes >= 1):
         parser.error(f"--seconds must be > 0, --step-seconds > {STEP_TIME + YAW_SETTLE + 2.0:g}, --processes >= 1")
