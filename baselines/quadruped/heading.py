@@ -179,7 +179,11 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
         lines.append(f"| {f:g} | {s:g} | {cell(cells[(False, f, s)])} | {cell(cells[(True, f, s)])} |")
     for turning, label in ((False, "QuadTrot-v0"), (True, "turning=True")):
         drifts = [abs(r["yaw_drift_deg"]) for r in results["grid"] if r["turning"] == turning]
-        lines.append(f"\nLargest |heading change|, {label}: **{max(drifts):.2f} deg**.")
+        within = sum(d < 2.0 for d in drifts)
+        lines.append(
+            f"\nLargest |heading change|, {label}: **{max(drifts):.2f} deg**; under the 2 deg target in "
+            f"{within} of {len(drifts)} cells."
+        )
     lines += [
         "",
         f"## Yaw-rate steps (turning=True; step at {STEP_TIME:g} s, {step_seconds:g} s runs, mean from "
@@ -206,7 +210,11 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
         body = f"{100 * r['overshoot']:.1f} % | {r['final']:+.3f}" if r["survived"] else "fell | -"
         lines.append(f"| {f:g} | {s:+g} | {body} |")
     worst = max(r["overshoot"] for r in results["sideways_steps"])
-    lines.append(f"\nLargest overshoot: **{100 * worst:.1f} %**.")
+    within = sum(r["overshoot"] < 0.2 for r in results["sideways_steps"])
+    lines.append(
+        f"\nLargest overshoot: **{100 * worst:.1f} %**; under the 20 % target in {within} of "
+        f"{len(results['sideways_steps'])} steps."
+    )
     return "\n".join(lines) + "\n"
 
 
