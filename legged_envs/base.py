@@ -59,7 +59,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from gymnasium import spaces
+from gymnasium import logger, spaces
 from gymnasium.envs.mujoco import MujocoEnv
 
 DEFAULT_SIZE = 480
@@ -290,6 +290,7 @@ class LeggedMujocoEnv(MujocoEnv):
         self._reward_weights = parse_reward_weights(reward_weights)
         self._tracking_sigma = finite_keyword("tracking_sigma", tracking_sigma, positive=True)
         self._command_range = parse_command_range(command_range, self.command_names)
+        self._warn_beyond_the_experts_range()
         self._command_resample_interval = command_resample_interval
         if command_resample_interval is not None and not (
             isinstance(command_resample_interval, int | float | np.number)
@@ -570,6 +571,23 @@ class LeggedMujocoEnv(MujocoEnv):
     @property
     def design_constants(self) -> dict[str, Any]:  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def expert_command_range(self) -> Any:
+        """The command range the suite's expert of this environment was tested over (the reports
+        of its long runs), or None; a wider ``command_range`` is warned about."""
+        return None
+
+    def _warn_beyond_the_experts_range(self) -> None:
+        tested = self.expert_command_range()
+        if tested is None:
+            return
+        tested = parse_command_range(tested, self.command_names)
+        given = self._command_range
+        if ((given[:, 0] < tested[:, 0] - 1e-9) | (given[:, 1] > tested[:, 1] + 1e-9)).any():
+            logger.warn(
+                f"{type(self).__name__}: command_range {given.tolist()} goes beyond {tested.tolist()}, the range "
+                "its expert was tested over; outside it the expert may fall"
+            )
 
     # ------------------------------------------------------- pickle and copy
     def _store_init_kwargs(self, local_vars: dict[str, Any]) -> None:

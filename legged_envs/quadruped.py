@@ -352,6 +352,12 @@ class QuadrupedEnv(LeggedMujocoEnv):
         self._prev_feet = [(0.0, 0.0, 0.0)] * 4
         self._prev_contact = [False] * 4
 
+    def expert_command_range(self) -> Any:
+        """The gait's default range (:data:`GAIT_COMMAND_RANGE`, the yaw rate's with ``turning``):
+        the commands of the expert's long runs (reports/quadruped)."""
+        base = GAIT_COMMAND_RANGE[self._gait]
+        return (*base, DEFAULT_YAW_RATE_RANGE) if self._turning else base
+
     # ------------------------------------------------------------------ model
     @property
     def design_constants(self) -> dict[str, Any]:
@@ -738,9 +744,10 @@ class QuadRunEnv(QuadrupedEnv):
         self._hysteresis = hysteresis
         self._level = 0  # position in the schedule
         self._gait_index = self._schedule_gaits[0]
+        top = QUAD_RUN_TOP_SPEED if default else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
+        self._tested_range = ((0.0, top), (0.0, 0.0))
         if command_range is None:
-            top = QUAD_RUN_TOP_SPEED if default else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
-            command_range = ((0.0, top), (0.0, 0.0))
+            command_range = self._tested_range
         super().__init__(
             xml_file=xml_file,
             frame_skip=frame_skip,
@@ -819,6 +826,10 @@ class QuadRunEnv(QuadrupedEnv):
         info["gait"] = self.gait
         info["gait_index"] = self._gait_index
         return info
+
+    def expert_command_range(self) -> Any:
+        """0 to the schedule's top speed (the ramps of reports/quadruped/gait_choice.md)."""
+        return self._tested_range
 
     @property
     def design_constants(self) -> dict[str, Any]:

@@ -453,6 +453,10 @@ class RabbitRunEnv(LeggedMujocoEnv):
         model.vis.global_.offheight = max(model.vis.global_.offheight, self.height)
         return model, mujoco.MjData(model)
 
+    def expert_command_range(self) -> tuple[float, float]:
+        """The speeds the expert's gait family covers (:data:`FAMILY_COMMAND_RANGE`)."""
+        return FAMILY_COMMAND_RANGE
+
     # ------------------------------------------------------------------ model
     @property
     def design_constants(self) -> dict[str, Any]:

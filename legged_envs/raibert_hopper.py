@@ -183,6 +183,10 @@ class RaibertHopperEnv(LeggedMujocoEnv):
             mujoco.mj_setConst(model, data)
         return model, data
 
+    def expert_command_range(self) -> tuple[float, float]:
+        """0-1.0 m/s: the range of the expert's long runs (docs/experts.md)."""
+        return (0.0, 1.0)
+
     @property
     def design_constants(self) -> dict[str, Any]:
         """Fixed figures a controller may be designed with (from the model and keywords)."""

@@ -509,3 +509,16 @@ def test_gymnasium_record_video_works_with_the_video_extra(tmp_path):
     env.close()
     (video,) = tmp_path.glob("*.mp4")
     assert video.stat().st_size > 0
+
+
+def test_a_command_range_beyond_the_experts_is_warned_about(env_id):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym.make(env_id).close()  # the default range: no warning
+    env = gym.make(env_id)
+    wide = np.array(env.unwrapped.expert_command_range(), dtype=float).reshape(len(env.unwrapped.command_names), 2)
+    wide[0, 1] += 1000.0
+    with pytest.warns(UserWarning, match=r"goes beyond .* the range its expert was tested over"):
+        gym.make(env_id, command_range=wide.tolist()).close()
