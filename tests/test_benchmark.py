@@ -247,3 +247,19 @@ def test_speed_benchmark_compares_engines_in_one_run(capsys):
     assert 0.2 < float(row[5]) < 5 and 0.2 < float(row[6]) < 5
     with pytest.raises(SystemExit):
         benchmark_speed.main(["--rounds", "0"])
+
+
+def test_a_sweep_level_at_the_nominal_value_is_not_a_second_column(monkeypatch):
+    # before: --levels "push=0,1" gave the columns 0 | 0 | 1 (the nominal episodes, then level 0 again)
+    calls = []
+
+    def fake_condition(policies, kwargs, episodes, max_steps, progress, label, executor):
+        calls.append(label)
+        return {"expert": [{"survived": label.endswith("=1")}]}, None
+
+    monkeypatch.setattr(benchmark, "evaluate_condition", fake_condition)
+    args = type("Args", (), {"seconds": 10.0, "executor": None, "episodes": 1})()
+    nominal = {"expert": [{"survived": True}]}
+    curve, _ = benchmark.run_sweep("push", ("push_impulse", [0.0, 1.0], "m/s"), [], nominal, 20.0, args, 100, None)
+    assert calls == ["push=1"]
+    assert curve["levels"] == [0.0, 1.0] and curve["success"]["expert"] == [1.0, 1.0]

@@ -267,6 +267,7 @@ def run_sweep(sweep, spec, policies, nominal, mass, args, max_steps, progress) -
     """Success rates of one sweep (the nominal episodes are its point at the nominal level),
     and the episode records of each level."""
     keyword, levels, unit = spec
+    levels = [level for level in levels if level != NOMINAL_LEVEL[keyword]]  # the nominal episodes are that point
     success: dict[str, list[float]] = {}
     raw: dict[str, list] = {}
     for level in levels:

@@ -197,7 +197,7 @@ def environment_section(env_id: str, env: dict[str, Any], traces: dict, output: 
     module = gait_plots.for_env(env_id)
     for gait in env["gaits"]:
         if module is not None:
-            module.plot_gait(traces[gait["trace"]], output / f"{gait['name']}_gait.png")
+            module.plot_gait(traces[gait["trace"]], output / f"{gait['name']}_gait.png", policy=gait["group"])
             lines += [f"Gait of {gait['group']}: ![gait]({gait['name']}_gait.png)", ""]
         if gait["video"] is not None:
             lines += [f"Video of {gait['group']}: [{gait['video']}]({gait['video']})", ""]

@@ -36,7 +36,7 @@ def step_pairs(trace: Trace) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     return pairs, {g: index == names.index(g) for g in order}
 
 
-def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
+def plot_gait(trace: Trace, out_path: pathlib.Path, policy: str = "the expert") -> None:
     """Draw Figs. 13-14 of [Raibert86] from a QuadTrot-v0 trace and save it to ``out_path``.
 
     Uses the spring lengths and foot contacts of the observation, the info entries
@@ -91,7 +91,7 @@ def plot_gait(trace: Trace, out_path: pathlib.Path) -> None:
         ax.grid(True, lw=0.3)
     words = {"trot": "trotting", "pace": "pacing", "bound": "bounding"}
     gait = words[next(iter(gaits))] if len(gaits) == 1 else f"running ({', '.join(gaits)})"
-    fig.suptitle(f"the quadruped {gait} (cf. [Raibert86], Figs. 13-14)")
+    fig.suptitle(f"the quadruped {gait}, {policy} (cf. [Raibert86], Figs. 13-14)")
     fig.tight_layout()
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out_path, dpi=110)

@@ -29,7 +29,7 @@ def _points(constants: dict, x: float, z: float, pitch: float, joints: np.ndarra
     return out
 
 
-def plot_gait(trace: Trace, out_path: Path) -> None:
+def plot_gait(trace: Trace, out_path: Path, policy: str = "the expert") -> None:
     """Stick diagram (Fig. 2(a)) and foot heights with flight phases shaded (Fig. 3).
 
     Uses the pitch and joint angles of the observation, the info entries ``x_position``,
@@ -62,7 +62,7 @@ def plot_gait(trace: Trace, out_path: Path) -> None:
     ax1.set_aspect("equal")
     ax1.set_xlabel("x (m)")
     ax1.set_ylabel("z (m)")
-    ax1.set_title("RABBIT running: stick diagram every 25 ms (leg 1 blue, leg 2 green)")
+    ax1.set_title(f"RABBIT running, {policy}: stick diagram every 25 ms (leg 1 blue, leg 2 green)")
     ax2.plot(t, 100 * h1, color="tab:blue", label="foot 1")
     ax2.plot(t, 100 * h2, color="tab:green", label="foot 2")
     flight = (h1 > 0.002) & (h2 > 0.002)

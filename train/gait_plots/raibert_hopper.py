@@ -13,7 +13,7 @@ import numpy as np
 from legged_envs.rollout import Trace
 
 
-def plot_gait(trace: Trace, out_path: Path) -> None:
+def plot_gait(trace: Trace, out_path: Path, policy: str = "the expert (three-part controller)") -> None:
     """Forward speed against command, hip height, pitch and spring compression over time."""
     t = trace.time
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
@@ -33,7 +33,7 @@ def plot_gait(trace: Trace, out_path: Path) -> None:
     axes[3].set_xlabel("time (s)")
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle("RaibertHopper-v0, three-part controller")
+    fig.suptitle(f"RaibertHopper-v0, {policy}")
     fig.tight_layout()
     fig.savefig(out_path, dpi=110)
     plt.close(fig)
