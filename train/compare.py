@@ -131,7 +131,8 @@ def plot(result: dict[str, Any], path: Path) -> None:
         n = min(len(c["steps"]) for c in curves)
         steps = np.array(curves[0]["steps"][:n])
         r = np.array([c["mean_reward"][:n] for c in curves])
-        (line,) = ax.plot(steps, r.mean(0), label=f"{mode} (n={len(curves)})")
+        marker = "o" if len(steps) < 10 else None  # one or a few evaluations: a line alone would not show
+        (line,) = ax.plot(steps, r.mean(0), marker=marker, label=f"{mode} (n={len(curves)})")
         ax.fill_between(steps, r.min(0), r.max(0), color=line.get_color(), alpha=0.2)
     ax.axhline(result["expert"]["mean"], color="k", ls="--", label="expert")
     ax.set_xlabel("environment steps")
