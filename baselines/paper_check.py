@@ -574,8 +574,9 @@ def render(
             "pinned feet and the axial leg forces turn a small yaw into a larger one. Without a heading servo",
             "the body spins up within a second or two (column 'heading') to hundreds of deg/s: the trot",
             "becomes a spin on the spot, the heading-frame speeds mean nothing, and some runs tip over.",
-            "The paper's controller therefore cannot run on this model; the expert's heading servo is the",
-            "addition that lets it (the time-outs, start-up hold and speed integral do not).",
+            "The paper's controller therefore cannot run on this model without the expert's heading servo;",
+            "the rows 'paper + heading servo ...' add the expert's other additions to it one at a time, and",
+            "the rows 'expert without its ...' take each away from the expert, at 0.5, 1.0 and 1.5 m/s.",
         ],
         "RabbitRun-v0": [
             "RABBIT as built is the paper's machine (`legged_envs.rabbit_run.PAPER_ENV_KWARGS` is empty); the",
