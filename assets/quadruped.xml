@@ -29,8 +29,14 @@
 -->
 <mujoco model="quadruped">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <!-- 0.5 ms steps resolve the foot impacts and the stiff end of the air spring (about
-       32 kN/m on the 0.286 kg unsprung mass); implicitfast integrates the servo damping.
+  <!-- Timestep 0.5 ms, implicitfast (it integrates the servo damping). The stiff end of the air
+       spring, about 32 kN/m on the 0.286 kg unsprung mass, has a 19 ms period. Measured with the
+       experts at the same 200 Hz control (python -m baselines.quadruped.physics_check, variants
+       0 5 6 7, gaits trot pace bound, seeds 0 1, 20 s, mujoco 4.2.0): 0.25 ms and 1 ms give
+       the outcomes of 0.5 ms (no fall, speed errors within 0.02 m/s, heading within 1.1 deg, the
+       same slip); 2.5 ms turns the bound's heading by 16-22 deg in 20 s. 1 ms, the largest that
+       keeps them here, runs about 1.4x as many steps per second; the long-run reports were made
+       at 0.5 ms, so the change waits for their rerun.
        Contacts [D]: elliptic friction cones with impratio 100 (as MuJoCo Menagerie's quadrupeds,
        e.g. unitree_go2) so that loaded feet grip. Measured with the experts (python -m
        baselines.quadruped.physics_check, 20 s, seeds 0-1, mujoco 4.2.0): the median slip of the
