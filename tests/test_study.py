@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import socket
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -83,6 +84,8 @@ def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tm
     assert "host" not in manifest and "pid" not in manifest
     assert socket.gethostname() not in (run / "manifest.json").read_text()
     assert str(finished.parents[2]) not in (run / "command.txt").read_text()
+    for model_zip in run.rglob("model.zip"):  # SB3 keeps the TensorBoard folder's path in its data
+        assert str(finished.parents[2]) not in zipfile.ZipFile(model_zip).read("data").decode()
     # SB3's evaluations.npz: one row per evaluation (0, 256, 512), eval_episodes columns
     npz = np.load(run / "evaluations.npz")
     assert npz["timesteps"].tolist() == [0, 256, 512] and npz["results"].shape == (3, 2)

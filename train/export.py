@@ -57,7 +57,8 @@ def without_machine(manifest: dict) -> dict:
 
 
 def strip_optimizer_state(model_zip: Path, dest: Path) -> None:
-    """``model_zip`` copied to ``dest`` with each optimizer's ``state`` (Adam's moments) emptied."""
+    """``model_zip`` copied to ``dest`` with each optimizer's ``state`` (Adam's moments) emptied and
+    the machine's paths in SB3's ``data`` (the TensorBoard folder) made relative to the checkout."""
     import torch as th
 
     buffer = io.BytesIO()
@@ -70,6 +71,8 @@ def strip_optimizer_state(model_zip: Path, dest: Path) -> None:
                 packed = io.BytesIO()
                 th.save(state, packed)
                 data = packed.getvalue()
+            elif item.filename == "data":
+                data = relative(data.decode()).encode()
             out.writestr(item, data)
     atomic_write_bytes(dest, lambda f: f.write(buffer.getvalue()))
 
@@ -120,6 +123,17 @@ def export_run(run_dir: Path, dest: Path) -> None:
     atomic_write_json(out.manifest, without_machine(manifest))  # last: the export's completeness marker
 
 
+def refresh_exported(into: Path) -> list[str]:
+    """Apply the models' compaction again to every run already in ``into`` (in place; an exported
+    model is unchanged by it but for what an earlier export left in); returns their names."""
+    done = []
+    for run_dir in sorted(p for p in into.iterdir() if runs.is_run_dir(p)):
+        for model_zip in sorted(run_dir.rglob(runs.MODEL_FILE)):
+            strip_optimizer_state(model_zip, model_zip)
+        done.append(run_dir.name)
+    return done
+
+
 def export_finished(src: Path, into: Path) -> list[str]:
     """Export every finished run of ``src`` not yet in ``into``; returns their names."""
     done = []
@@ -163,11 +177,16 @@ def load_pretrained(env_id: str, method: str, which: str = "best", runs_dir: str
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     p = argparse.ArgumentParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
-    p.add_argument("runs", type=Path, help="a folder of run directories (a sweep's <output>/runs)")
+    p.add_argument("runs", type=Path, nargs="?", help="a folder of run directories (a sweep's <output>/runs)")
     p.add_argument("--into", type=Path, required=True, help="the folder of exported runs")
+    p.add_argument("--refresh", action="store_true", help="compact the runs already in --into again, in place")
     args = p.parse_args(argv)
     try:
-        if not args.runs.is_dir():
+        if args.refresh:
+            names = refresh_exported(args.into)
+            print(f"{PROG}: {len(names)} exported runs in {args.into} compacted again")
+            return 0
+        if args.runs is None or not args.runs.is_dir():
             raise UsageError(f"{str(args.runs)!r} is not a folder of run directories")
         names = export_finished(args.runs, args.into)
     except UsageError as exc:
