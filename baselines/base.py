@@ -24,14 +24,13 @@ class Controller(abc.ABC):
         self.dt = float(self.constants["dt"])
         #: position of each named observation entry (``obs_index["pitch"]``, ``obs_index.span(a, b)``)
         self.obs_index = ObservationIndex(self.constants["observation_names"])
-        self._observation_names = tuple(self.constants["observation_names"])
 
     def checked_observation(self, observation: Any) -> np.ndarray:
         """``observation`` as a float64 array, or ``ValueError`` (one line) if its shape is not the
         environment's or an entry is not finite; ``act`` calls it before it remembers anything, so
         a bad observation leaves the controller's memory as it was."""
         o = np.asarray(observation, dtype=np.float64)
-        names = self._observation_names
+        names = self.constants["observation_names"]
         if o.shape != (len(names),):
             raise ValueError(
                 f"{type(self).__name__}.act: observation has shape {o.shape}, expected ({len(names)},) "
