@@ -29,22 +29,25 @@
 -->
 <mujoco model="rabbit">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
-  <!-- 0.05 ms steps [D] (frame_skip 40: 500 Hz control). Measured with python -m
-       baselines.rabbit.timestep_check (12 kg, 20 running steps, seeds 0-1 at 0.58 / 1.0 / 1.5 m/s,
-       mujoco 4.2.0; the env's timestep keyword, 2 ms control kept):
+  <!-- 0.2 ms steps [D] (frame_skip 10: 500 Hz control), the largest step that keeps the
+       expert's outcomes. Measured with python -m baselines.rabbit.timestep_check (12 kg, 20
+       running steps, seeds 0-1 at 0.58 / 1.0 / 1.5 m/s, mujoco 4.2.0; the env's timestep
+       keyword, 2 ms control kept):
        timestep        0.05 ms        0.1 ms         0.2 ms         0.5 ms
        speed error     -0.006..+0.014 -0.002..+0.015 -0.005..+0.010 -0.014..+0.011 m/s
        friction ratio  0.15-0.36      0.15-0.32      0.15-0.32      0.13-0.51 (landing spikes)
        impact map err  0.17-0.27      0.18-0.28      0.16-0.28      0.18-0.25 rad/s (jumps 5.4-5.7)
        stance creep    0.14-0.42      0.14-0.45      0.14-0.50      0.13-0.61 mm/s (median)
        step 0.5->1.0   3 strides      3              7              (resampling run clean at each)
-       9-D radius 0.58 1.067          restart fell   1.375          (paper=True; committed 1.101)
-       restricted slope 1.077         1.151          1.203
+       9-D radius 0.58 1.067          restart fell   1.375          (paper=True)
+       restricted slope 1.077         1.151          1.203          (paper=True)
        env+expert steps/s ~1,700 / ~1,600 / ~3,300 / ~4,000 (shared 2-core machine, noisy).
-       The expert's outcomes hold to 0.2 ms, but the paper controller's slow Poincare mode (a
-       near-neutral eigenvalue) moves with the step already at 0.1 ms, so 0.05 ms is kept.
+       At 0.5 ms the landing friction ratio reaches 0.51. The suite's RABBIT tests pass at 0.2 ms
+       (tests/test_rabbit_run.py, tests/test_paper_check.py). The paper controller's slow
+       Poincare mode (a near-neutral eigenvalue, above 1 at every step) moves with the step, so
+       the reports that give its figures say the step they used (the timestep keyword).
        Contact: the stance foot creeps < 1 mm/s (normal force > 50 N), so impratio 1 stays. -->
-  <option timestep="0.00005" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic" impratio="1"/>
+  <option timestep="0.0002" integrator="implicitfast" gravity="0 0 -9.81" cone="elliptic" impratio="1"/>
 
   <custom>
     <!-- [P2] IJRR 2005 running paper: torso with added mass -->

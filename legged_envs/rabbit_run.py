@@ -266,17 +266,18 @@ class RabbitRunEnv(LeggedMujocoEnv):
     joints (two hips, two knees), held to the sagittal plane by a boom (root joints x, z,
     pitch); the absolute orientation is unactuated. Model: ``assets/rabbit.xml``.
 
-    **Control period.** ``dt = timestep * frame_skip`` = 0.00005 s x 40 = 2 ms (500 Hz). The
-    torque is held over the control period. The 0.05 ms physics step resolves the stiff,
-    overdamped foot contact (see the XML). The ``timestep`` keyword changes the physics step
-    (``frame_skip`` then defaults to ``0.002 / timestep``, the 500 Hz control kept); measured with
-    ``python -m baselines.rabbit.timestep_check`` (figures in the XML): at 0.2 ms the expert's
-    speed error, friction ratio, landing against the rigid impact map and stance-foot creep
-    (< 1 mm/s) stay as at 0.05 ms (speed errors within 0.005 m/s at 0.58 / 1.0 / 1.5 m/s, about
-    twice the steps per second), but the paper controller's Poincare figures at 0.58 m/s do not
-    (spectral radius 1.375 against 1.067, restricted-map slope 1.203 against 1.077; at 0.1 ms
-    1.151), and at 0.5 ms the landing friction ratio reaches 0.51; so 0.05 ms is the default.
-    Measured on the running closed loop at 1 m/s (0.05 ms): the
+    **Control period.** ``dt = timestep * frame_skip`` = 0.0002 s x 10 = 2 ms (500 Hz). The
+    torque is held over the control period. The ``timestep`` keyword changes the physics step
+    (``frame_skip`` then defaults to ``0.002 / timestep``, the 500 Hz control kept). 0.2 ms is the
+    largest step that keeps the expert's outcomes, measured with
+    ``python -m baselines.rabbit.timestep_check`` (figures in the XML): the expert's speed error,
+    friction ratio, landing against the rigid impact map and stance-foot creep (< 1 mm/s) are as
+    at 0.05 ms (speed errors within 0.01 m/s at 0.58 / 1.0 / 1.5 m/s), at about twice the steps
+    per second; a command step from 0.5 to 1.0 m/s settles within 0.03 m/s in 7 strides (3 at
+    0.05 ms); at 0.5 ms the landing friction ratio reaches 0.51. The paper controller's
+    Poincare figures at 0.58 m/s move with the step (spectral radius 1.375 at 0.2 ms, 1.067 at
+    0.05 ms; above 1 at both), so a report that gives them names the step.
+    Measured on the running closed loop at 1 m/s (at 0.05 ms): the
     landing foot sinks < 1 mm and stops within one control period; 2 ms after touchdown the
     joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of [Morris06], from
     the mass matrix and the foot Jacobian) for velocity jumps of up to 7 rad/s (the remainder is

@@ -9,7 +9,7 @@ stack it was made on and ``--check`` refuses another stack::
     python tests/expert_hashes.py --check results/expert_hashes.json   # after: exit 1 if any differs
 
 Not collected by pytest (the name does not start with ``test_``): a full pass runs 24 episodes,
-about 2 minutes on one core.
+about 20 s on one core.
 """
 
 from __future__ import annotations
