@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import inspect
 import math
 import os
 import sys
@@ -597,7 +598,9 @@ class LeggedMujocoEnv(MujocoEnv):
         render_kwargs = local_vars.get("render_kwargs", {})
         for key in render_kwargs:
             if key not in RENDER_KEYWORDS:
-                known = [*kwargs, *RENDER_KEYWORDS]
+                parameters = inspect.signature(type(self).__init__).parameters.items()
+                named = [k for k, p in parameters if k != "self" and p.kind is not p.VAR_KEYWORD]
+                known = [*dict.fromkeys([*named, *kwargs]), *RENDER_KEYWORDS]
                 close = difflib.get_close_matches(key, known, n=1)
                 hint = f"; did you mean {close[0]!r}?" if close else f"; its keywords: {', '.join(known)}"
                 raise TypeError(f"{type(self).__name__} got an unexpected keyword {key!r}{hint}")

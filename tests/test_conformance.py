@@ -226,9 +226,14 @@ def observation_table(doc: str) -> dict[int, str]:
 
 
 def test_every_observation_name_is_in_the_docstring_table(env_id):
+    """Each class's table lists its entries; a task built on a robot (QuadRunEnv on
+    QuadrupedEnv) lists only those it appends, and its parent's table gives the rest."""
     env_class = type(gym.make(env_id).unwrapped)
-    names = env_class.observation_names
-    assert observation_table(env_class.__doc__) == dict(enumerate(names))
+    table: dict[int, str] = {}
+    for cls in reversed(env_class.__mro__):
+        if "observation_names" in vars(cls) and "**Observation**" in (cls.__doc__ or ""):
+            table.update(observation_table(cls.__doc__))
+    assert table == dict(enumerate(env_class.observation_names))
 
 
 def test_command_option_fixes_the_command(env_id):

@@ -9,6 +9,7 @@ and video. The wheel is built from a clean copy of the sources with build isolat
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import shutil
@@ -187,3 +188,23 @@ def test_every_environment_loads_its_packaged_model():
     for env_id in legged_envs.ENV_IDS:
         path = Path(gym.make(env_id).unwrapped.fullpath)
         assert path.is_file() and path.parent.name == "assets"
+
+
+def test_packaged_task_data_name_the_command_that_made_them():
+    """The data files next to the models (QuadRun-v0's default schedule, RABBIT's launch states)
+    are what the environments load, and each names the command that measured or wrote it."""
+    from legged_envs.quadruped import QUAD_RUN_GAIT_SCHEDULE, QUAD_RUN_TOP_SPEED, load_default_schedule
+
+    schedule, top, hysteresis = load_default_schedule()
+    assert (schedule, top) == (QUAD_RUN_GAIT_SCHEDULE, QUAD_RUN_TOP_SPEED)
+    assert gym.make("QuadRun-v0").unwrapped.design_constants["gait_hysteresis"] == hysteresis
+    assets = Path(legged_envs.__file__).parent / "assets"
+    if not assets.is_dir():  # the editable install maps legged_envs.assets onto the checkout's assets/
+        assets = Path(gym.make("QuadRun-v0").unwrapped.fullpath).parent
+    data = json.loads((assets / "quadruped_gait_schedule.json").read_text())
+    for figure in ("schedule", "top_speed", "hysteresis"):
+        command = data["provenance"][figure]["command"]
+        assert command.startswith("python -m baselines.quadruped.") and data["provenance"][figure]["report"]
+        assert importlib.util.find_spec(command.split()[2]) is not None, command
+    launch = json.loads((assets / "rabbit_launch_states.json").read_text())
+    assert launch["command"].startswith("python -m baselines.rabbit.gait_design")

@@ -1,5 +1,6 @@
 """The quadruped of Raibert, Chepponis and Brown ([Raibert86], Secs. IV-V): QuadTrot-v0,
-QuadPace-v0 and QuadBound-v0 are one robot and one model, run in the three virtual-leg gaits."""
+QuadPace-v0 and QuadBound-v0 are one robot and one model, run in the three virtual-leg gaits
+(:class:`QuadrupedEnv`); QuadRun-v0 extends it (:mod:`legged_envs.quadruped.run`)."""
 
 from __future__ import annotations
 
@@ -8,22 +9,8 @@ from typing import Any
 
 import numpy as np
 
-from legged_envs.base import LeggedMujocoEnv, finite_keyword, parse_reward_weights, resolve_model_path
-
-#: legs in the paper's numbering (Table I footnote): 1 left front, 2 left rear, 3 right rear,
-#: 4 right front; diagonal pair A = legs 1 and 3, pair B = legs 2 and 4 (0-based indices here)
-PAIR_A = (0, 2)
-PAIR_B = (1, 3)
-
-#: the pairs (A, B) of each virtual-leg gait, 0-based leg indices: "Diagonal legs form pairs in
-#: the trot, lateral legs form pairs in the pace, and the front legs and rear legs each form a
-#: pair in the bound" ([Raibert86] Sec. IV, Fig. 8). Pace: A = left legs 1, 2, B = right legs
-#: 4, 3; bound: A = front legs 1, 4, B = rear legs 2, 3 (front leg first where a pair has one).
-GAITS: dict[str, tuple[tuple[int, int], tuple[int, int]]] = {
-    "trot": (PAIR_A, PAIR_B),
-    "pace": ((0, 1), (3, 2)),
-    "bound": ((0, 3), (1, 2)),
-}
+from legged_envs.base import LeggedMujocoEnv, finite_keyword, resolve_model_path
+from legged_envs.quadruped.kinematics import GAITS
 
 _BASE_NAMES = (
     "pitch",
@@ -71,41 +58,6 @@ PAPER_ENV_KWARGS: dict[str, Any] = {}
 
 #: contact threshold of the foot switches, N (a closed switch reads the normal force)
 TOUCH_THRESHOLD = 1.0
-
-
-# Leg kinematics (Sec. V), used by the expert. The on-board estimator
-# (QuadrupedEnv._update_estimators) evaluates the same two maps in plain floats, foot by foot,
-# which for four legs is several times cheaper than small numpy operations.
-
-
-def pitch_roll_rotation(pitch: float, roll: float) -> np.ndarray:
-    """Rotation from the body frame to the heading frame (yaw removed): Ry(pitch) Rx(roll).
-
-    Positive pitch is nose down, positive roll is left side up (rotations about +y, +x)."""
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    sr, cr = math.sin(roll), math.cos(roll)
-    return np.array([[cp, sp * sr, sp * cr], [0.0, cr, -sr], [-sp, cp * sr, cp * cr]])
-
-
-def foot_vectors_body(hip_x: np.ndarray, hip_y: np.ndarray, length: np.ndarray) -> np.ndarray:
-    """Vectors from each hip to the point at ``length`` along its leg, in the body frame (4x3).
-
-    ``foot = r (cos hy sin hx, sin hy, -cos hy cos hx)``: hip_x sweeps fore-aft (positive
-    forward), hip_y sideways (positive left), the second axis carried by the first."""
-    chy = np.cos(hip_y)
-    return np.stack((length * chy * np.sin(hip_x), length * np.sin(hip_y), -length * chy * np.cos(hip_x)), axis=1)
-
-
-def hip_angles_for_foot(rotation: np.ndarray, x_f: float, y_f: float, length: float) -> tuple[float, float]:
-    """Hip angles ``(hip_x, hip_y)`` that put the foot at ``(x_f, y_f)`` from the hip's projection
-    (heading frame) with leg length ``length``: the inverse of :func:`foot_vectors_body` under
-    ``rotation`` (:func:`pitch_roll_rotation`), the kinematic transformation of Sec. V. The
-    foot stays at least half the leg length below the hip; angles are not clipped to the joint
-    ranges."""
-    horiz2 = x_f * x_f + y_f * y_f
-    h = math.sqrt(max(length * length - horiz2, 0.25 * length * length))
-    d = rotation.T @ np.array([x_f, y_f, -h])  # hip-to-foot vector in the body frame
-    return math.atan2(d[0], -d[2]), math.asin(max(-1.0, min(1.0, d[1] / length)))
 
 
 class QuadrupedEnv(LeggedMujocoEnv):
@@ -283,7 +235,8 @@ class QuadrupedEnv(LeggedMujocoEnv):
         self._min_height = finite_keyword("min_height", min_height)
         #: this instance's layout and command (the class attributes are the defaults)
         names = OBSERVATION_NAMES if self._include_estimate else OBSERVATION_NAMES_NO_ESTIMATE
-        self.observation_names = names + TURNING_NAMES if self._turning else names
+        names = names + TURNING_NAMES if self._turning else names
+        self.observation_names = names + self._extra_observation_names()
         self.command_names = TURNING_COMMAND_NAMES if self._turning else COMMAND_NAMES
         if command_range is None:
             base_range = GAIT_COMMAND_RANGE[gait]
@@ -300,6 +253,7 @@ class QuadrupedEnv(LeggedMujocoEnv):
                 "height": height_reward_weight,
                 "energy": energy_cost_weight,
                 "alive": alive_reward_weight,
+                **self._extra_reward_weights(),
             },
             tracking_sigma=tracking_sigma,
             reset_noise_scale=reset_noise_scale,
@@ -351,6 +305,16 @@ class QuadrupedEnv(LeggedMujocoEnv):
         self._estimate = np.zeros(4)  # forward, lateral, vertical velocity; altitude
         self._prev_feet = [(0.0, 0.0, 0.0)] * 4
         self._prev_contact = [False] * 4
+
+    # ----------------------------------------------------- hooks of a task
+    def _extra_observation_names(self) -> tuple[str, ...]:
+        """Entries a task built on this robot appends to the observation (its ``_get_obs`` appends
+        their values); none here."""
+        return ()
+
+    def _extra_reward_weights(self) -> dict[str, float]:
+        """Reward terms a task adds, by weight (its ``_reward_terms`` adds their values); none here."""
+        return {}
 
     def expert_command_range(self) -> Any:
         """The gait's default range (:data:`GAIT_COMMAND_RANGE`, the yaw rate's with ``turning``):
@@ -570,272 +534,3 @@ class QuadrupedEnv(LeggedMujocoEnv):
             "foot_force": self._touch.copy(),
             "spring_force": -self.data.qfrc_spring[self._spring_dofs],
         }
-
-
-# ----------------------------------------------------------------------------- QuadRun-v0
-#: the gaits of ``QuadRun-v0`` in the order of its one-hot observation entries
-RUN_GAITS = ("trot", "pace", "bound")
-#: the default gait schedule of ``QuadRun-v0``: ``(gait, from_speed)`` pairs, the first from 0,
-#: the forward-speed command (m/s) from which each gait is asked for, going up. These are the
-#: cost-minimising switch speeds measured by ``python -m baselines.quadruped.cost_of_transport
-#: --beyond 3.5 --processes 2`` (``reports/quadruped/cost_of_transport.md``: the cheapest *running*
-#: gait of the expert at each measured speed, switched halfway between the measured speeds; a
-#: gait is only scheduled at speeds where the expert runs it without a fall). Measured
-#: (2026-12-18, 25 s runs, seeds 0-1, each gait also above its own command range): the trot is
-#: the cheapest from 0.1 to 2.2 m/s (cost of transport 0.98-1.08 from 1 m/s up), the bound from
-#: 2.3 to 2.6 m/s (0.93 at 2.3 against the trot's 0.98, 0.87 / 0.87 / 0.79 at 2.4 / 2.5 / 2.6
-#: against 0.98 / 1.00 / 0.99), the trot again from 2.7 m/s (the bound's top speed); the pace is
-#: never the cheapest. :data:`QUAD_RUN_TOP_SPEED` ends the default command range at 2.6 m/s, so
-#: the schedule is the trot, then the bound from 2.25 m/s. Other schedules are the
-#: ``gait_schedule`` keyword.
-QUAD_RUN_GAIT_SCHEDULE: tuple[tuple[str, float], ...] = (("trot", 0.0), ("bound", 2.25))
-#: the top forward command of ``QuadRun-v0`` with the default schedule (m/s): the highest speed
-#: at which the bound is the cheapest gait (cost-of-transport sweep above)
-QUAD_RUN_TOP_SPEED = 2.6
-#: the default hysteresis of the default schedule (m/s): going down, gait ``k`` is left for gait
-#: ``k - 1`` when the command falls below its from-speed minus this. 1.15 m/s: the default
-#: schedule asks for the trot again at 1.1 m/s going down, the speed at which its expert can
-#: leave the bound (it leaves it at 1.2 m/s or less: ``MAX_LEAVING_SPEED`` of
-#: ``baselines.quadruped.gait_choice``), so the one-hot gait of the observation is the gait run.
-#: With 0.1 m/s the trot is asked for from 2.15 m/s while the bound runs on for 8-10 s (ramps
-#: 0 -> 2.6 -> 0 m/s, seeds 0-4, ``reports/quadruped/gait_choice_hysteresis.md``; before the
-#: expert waited for 1.2 m/s, 2 of those 5 fell)
-QUAD_RUN_GAIT_HYSTERESIS = 1.15
-#: the default hysteresis of any other schedule (m/s)
-GAIT_HYSTERESIS = 0.1
-#: the names of the one-hot gait entries appended to the observation
-GAIT_NAMES = tuple(f"gait_{g}" for g in RUN_GAITS)
-
-
-def parse_gait_schedule(schedule: Any, hysteresis: Any) -> tuple[tuple[tuple[str, float], ...], float]:
-    """Check a ``gait_schedule`` (see :class:`QuadRunEnv`) and its ``gait_hysteresis``; return
-    them as a tuple of ``(gait, from_speed)`` and a float. Bad values raise a one-line
-    ``ValueError`` naming the keyword."""
-    h = finite_keyword("gait_hysteresis", hysteresis)
-    if h < 0:
-        raise ValueError(f"gait_hysteresis must be >= 0 m/s, got {hysteresis!r}")
-    try:
-        entries = [(str(g), float(s)) for g, s in schedule]
-    except (TypeError, ValueError):
-        entries = []
-    if not entries or any(not math.isfinite(s) for _, s in entries):
-        raise ValueError(
-            f"gait_schedule must be a non-empty sequence of (gait, from_speed) pairs, speeds finite; got {schedule!r}"
-        )
-    for g, _ in entries:
-        if g not in RUN_GAITS:
-            raise ValueError(f"gait_schedule: gait {g!r} is not one of {list(RUN_GAITS)}")
-    if entries[0][1] != 0.0:
-        raise ValueError(f"gait_schedule must start with a gait from speed 0, got {schedule!r}")
-    for (g0, s0), (g1, s1) in zip(entries, entries[1:], strict=False):
-        if g1 == g0:
-            raise ValueError(f"gait_schedule names {g0!r} twice in a row: {schedule!r}")
-        if s1 - h <= s0:
-            raise ValueError(
-                f"gait_schedule speeds must increase by more than gait_hysteresis ({h:g} m/s); got {schedule!r}"
-            )
-    return tuple(entries), h
-
-
-class QuadRunEnv(QuadrupedEnv):
-    r"""``QuadRun-v0``: the quadruped of :class:`QuadrupedEnv` commanded in forward speed only, in
-    the gait a *gait schedule* asks for at that speed (trot, pace or bound, the virtual-leg gaits
-    of [Raibert86] Sec. IV; the paper is "silent on the issue of choosing which gait to use",
-    Sec. VI). The default schedule picks the gait of least cost of transport at each speed, as
-    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`): measured, that is the trot up to
-    2.25 m/s and the bound above, so ``gymnasium.make("QuadRun-v0")`` trots and changes to the
-    bound at 2.25 m/s going up, back to the trot at 1.1 m/s going down (the hysteresis,
-    :data:`QUAD_RUN_GAIT_HYSTERESIS`); another schedule is ``gymnasium.make("QuadRun-v0",
-    gait_schedule=(("trot", 0.0), ("pace", 0.35), ...), gait_hysteresis=0.05)``.
-
-    **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
-    increasing; ``gait_hysteresis``, m/s, default :data:`QUAD_RUN_GAIT_HYSTERESIS` with the
-    default schedule, :data:`GAIT_HYSTERESIS` with any other): going up, gait ``k`` is asked for
-    once the forward command reaches its from-speed; going down, it is left for gait ``k - 1``
-    once the command falls below its from-speed minus the hysteresis. At reset the gait is the one the reset
-    command falls in, going up. The active gait is ``info["gait"]`` (its name),
-    ``info["gait_index"]`` (its index in :data:`RUN_GAITS`) and a one-hot part of the
-    observation; the env asks for the gait, the controller chooses when to change its pairing
-    (the expert at the next flight phase). The reward is that of :class:`QuadrupedEnv` plus one
-    term, ``gait`` (weight ``gait_reward_weight``): the share of the active gait's two pairs
-    whose two foot switches agree this step (both closed or both open), 1 when the legs move in
-    the pairs asked for (the trot expert at 1 m/s: 0.99 when the trot is asked for, 0.31 when
-    the pace or the bound is).
-
-    **Command**: forward speed and lateral speed (heading frame, m/s); default range forward 0 to
-    :data:`QUAD_RUN_TOP_SPEED` (2.6 m/s) with the default schedule, else to the top of the
-    schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot, 1.2 m/s for the
-    bound); lateral fixed at 0.
-
-    **Action**, **termination**, **rendering**: as :class:`QuadrupedEnv`.
-
-    **Observation**: the 45 entries of ``QuadTrot-v0`` (with
-    ``include_velocity_estimate=False``: the first 42), then the active gait, one-hot:
-
-    ====== ============================= ===================================================
-    index  name                          unit / meaning
-    ====== ============================= ===================================================
-    0      pitch                         rad, positive nose down (vertical gyro)
-    1      roll                          rad, positive left side up
-    2      pitch_rate                    rad/s
-    3      roll_rate                     rad/s
-    4-7    hip_x_1..4                    rad, fore-aft hip angle, positive foot forward
-    8-11   hip_y_1..4                    rad, sideways hip angle, positive foot left
-    12-15  hip_x_rate_1..4               rad/s
-    16-19  hip_y_rate_1..4               rad/s
-    20-23  hydraulic_length_1..4         m
-    24-27  leg_length_1..4               m
-    28-31  spring_length_1..4            m
-    32-35  spring_length_rate_1..4       m/s
-    36-39  foot_contact_1..4             1 if the foot switch is closed, else 0
-    40     command_forward_speed         m/s
-    41     command_lateral_speed         m/s
-    42     forward_velocity_estimate     m/s (on-board estimate)
-    43     lateral_velocity_estimate     m/s (on-board estimate)
-    44     altitude_estimate             m (on-board estimate)
-    45     gait_trot                     1 if the schedule asks for the trot, else 0
-    46     gait_pace                     1 if it asks for the pace, else 0
-    47     gait_bound                    1 if it asks for the bound, else 0
-    ====== ============================= ===================================================
-
-    **Design constants**: those of :class:`QuadrupedEnv` for the schedule's first gait, plus
-    ``gait_pairs`` (the pairs of every gait, :data:`GAITS`), ``gait_names``
-    (:data:`RUN_GAITS`), ``gait_schedule`` and ``gait_hysteresis``.
-    """
-
-    observation_names = OBSERVATION_NAMES + GAIT_NAMES
-    _memory_attrs = (*QuadrupedEnv._memory_attrs, "_gait_index", "_level")
-
-    def __init__(
-        self,
-        xml_file: str | None = None,
-        frame_skip: int = 10,
-        command_range: Any = None,
-        command_resample_interval: float | None = None,
-        include_velocity_estimate: bool = True,
-        gait_schedule: Any = None,
-        gait_hysteresis: float | None = None,
-        tracking_reward_weight: float = 1.0,
-        attitude_reward_weight: float = 2.0,
-        height_reward_weight: float = 2.0,
-        energy_cost_weight: float = 0.002,
-        alive_reward_weight: float = 0.5,
-        gait_reward_weight: float = 0.5,
-        tracking_sigma: float = 0.25,
-        nominal_height: float = 0.55,
-        max_tilt: float = 0.6,
-        min_height: float = 0.3,
-        stopped_running_time: float | None = 1.0,
-        reset_noise_scale: float = 0.01,
-        **render_kwargs: Any,
-    ):
-        init_kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__", "render_kwargs")}
-        if gait_schedule is None:
-            gait_schedule = QUAD_RUN_GAIT_SCHEDULE
-        # the schedule's form first (its spacing against the hysteresis is checked next): the
-        # default schedule brings its own hysteresis and top speed
-        default = parse_gait_schedule(gait_schedule, 0.0)[0] == QUAD_RUN_GAIT_SCHEDULE
-        if gait_hysteresis is None:
-            gait_hysteresis = QUAD_RUN_GAIT_HYSTERESIS if default else GAIT_HYSTERESIS
-        schedule, hysteresis = parse_gait_schedule(gait_schedule, gait_hysteresis)
-        self._schedule = schedule
-        self._schedule_gaits = tuple(RUN_GAITS.index(g) for g, _ in schedule)
-        self._schedule_speeds = tuple(s for _, s in schedule)
-        self._hysteresis = hysteresis
-        self._level = 0  # position in the schedule
-        self._gait_index = self._schedule_gaits[0]
-        top = QUAD_RUN_TOP_SPEED if default else GAIT_COMMAND_RANGE[schedule[-1][0]][0][1]
-        self._tested_range = ((0.0, top), (0.0, 0.0))
-        if command_range is None:
-            command_range = self._tested_range
-        super().__init__(
-            xml_file=xml_file,
-            frame_skip=frame_skip,
-            command_range=command_range,
-            command_resample_interval=command_resample_interval,
-            include_velocity_estimate=include_velocity_estimate,
-            gait=schedule[0][0],
-            tracking_reward_weight=tracking_reward_weight,
-            attitude_reward_weight=attitude_reward_weight,
-            height_reward_weight=height_reward_weight,
-            energy_cost_weight=energy_cost_weight,
-            alive_reward_weight=alive_reward_weight,
-            tracking_sigma=tracking_sigma,
-            nominal_height=nominal_height,
-            max_tilt=max_tilt,
-            min_height=min_height,
-            stopped_running_time=stopped_running_time,
-            reset_noise_scale=reset_noise_scale,
-            **render_kwargs,
-        )
-        self.observation_names = self.observation_names + GAIT_NAMES
-        self.observation_space = type(self.observation_space)(
-            -np.inf, np.inf, shape=(len(self.observation_names),), dtype=np.float64
-        )
-        self._reward_weights = parse_reward_weights({**self._reward_weights, "gait": gait_reward_weight})
-        self._pairs = {k: GAITS[g] for k, g in enumerate(RUN_GAITS)}
-        self._init_kwargs = {**init_kwargs, **render_kwargs}
-
-    # ------------------------------------------------------------------- gait
-    @property
-    def gait(self) -> str:
-        """The gait the schedule asks for now."""
-        return RUN_GAITS[self._gait_index]
-
-    @property
-    def gait_schedule(self) -> tuple[tuple[str, float], ...]:
-        return self._schedule
-
-    def _schedule_level(self, speed: float, level: int | None) -> int:
-        """The schedule entry for forward command ``speed`` from entry ``level`` (None: from
-        the bottom, going up): up at a from-speed, down below a from-speed minus the hysteresis."""
-        speeds = self._schedule_speeds
-        k = 0 if level is None else level
-        while k + 1 < len(speeds) and speed >= speeds[k + 1]:
-            k += 1
-        if level is not None:
-            while k > 0 and speed < speeds[k] - self._hysteresis:
-                k -= 1
-        return k
-
-    def _update_gait(self, level: int | None) -> None:
-        self._level = self._schedule_level(float(self._command[0]), level)
-        self._gait_index = self._schedule_gaits[self._level]
-
-    def _advance_command(self) -> None:
-        super()._advance_command()
-        self._update_gait(self._level)
-
-    def reset_model(self) -> np.ndarray:
-        self._update_gait(None)
-        return super().reset_model()
-
-    def _get_obs(self) -> np.ndarray:
-        one_hot = np.zeros(len(RUN_GAITS))
-        one_hot[self._gait_index] = 1.0
-        return np.concatenate((super()._get_obs(), one_hot))
-
-    def _reward_terms(self, action: np.ndarray, work: np.ndarray) -> dict[str, float]:
-        terms = super()._reward_terms(action, work)
-        c = self._prev_contact
-        terms["gait"] = 0.5 * sum(c[a] == c[b] for a, b in self._pairs[self._gait_index])
-        return terms
-
-    def _state_info(self) -> dict[str, Any]:
-        info = super()._state_info()
-        info["gait"] = self.gait
-        info["gait_index"] = self._gait_index
-        return info
-
-    def expert_command_range(self) -> Any:
-        """0 to the schedule's top speed (the ramps of reports/quadruped/gait_choice.md)."""
-        return self._tested_range
-
-    @property
-    def design_constants(self) -> dict[str, Any]:
-        constants = super().design_constants
-        constants["gait_pairs"] = {g: GAITS[g] for g in RUN_GAITS}
-        constants["gait_names"] = RUN_GAITS
-        constants["gait_schedule"] = self._schedule
-        constants["gait_hysteresis"] = self._hysteresis
-        return constants
