@@ -75,11 +75,28 @@ def test_paper_switch_turns_the_bound_additions_off():
         assert off.params[name] == PAPER_OFF[name]
     for gait in ("trot", "pace"):
         ctrl = QuadrupedController(_constants(gait))
-        for name in ("pitch_rhythm", "pitch_torque_limit", "hip_rate_feedforward", "heading_fore_aft"):
+        for name in ("pitch_rhythm", "pitch_torque_limit", "heading_fore_aft"):
             assert ctrl.params[name] == PAPER_OFF[name]
     # a keyword given explicitly wins over the gait's default
     assert QuadrupedController(bound, pitch_rhythm=0.0).params["pitch_rhythm"] == 0.0
     assert GAIT_COMMAND_RANGE["bound"][1] == (0.0, 0.0)
+
+
+def test_bound_parameters_are_the_bound_preset():
+    """The bound's controller runs the ``bound`` preset (``params.BOUND``: the trot's parameters,
+    ``GAIT_DEFAULTS["bound"]`` and the bound's pitch gains), ``paper=True`` that with ``PAPER_OFF``;
+    ``hip_rate_feedforward`` (removed, measured worse) is no keyword."""
+    import dataclasses
+
+    from baselines.quadruped.params import BOUND, paper
+
+    bound = _constants("bound")
+    k_v_hip = QuadrupedController(bound).params.k_v_hip
+    assert QuadrupedController(bound).params == dataclasses.replace(BOUND, k_v_hip=k_v_hip)
+    assert QuadrupedController(bound, paper=True).params == dataclasses.replace(paper(BOUND), k_v_hip=k_v_hip)
+    assert QuadrupedController(bound, paper=True).params.k_p_pitch == 200.0  # tuning, not an addition
+    with pytest.raises(TypeError, match="unexpected keyword argument 'hip_rate_feedforward'"):
+        QuadrupedController(bound, hip_rate_feedforward=True)
 
 
 def test_paper_controller_alone_falls_in_the_bound():
@@ -142,8 +159,8 @@ def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
     seen = set()
     for _ in range(600):  # 3 s: every phase of both pairs' stances
         before = (ctrl.state - 1) % 5 + 1
-        if not ctrl._starting and before in (1, 2, 3) and ctrl.touchdown_length < math.inf:
-            ctrl.touchdown_length = 0.38  # as if the support pair had landed short of L2
+        if not ctrl.memory.starting and before in (1, 2, 3) and ctrl.touchdown_length < math.inf:
+            ctrl.memory.touchdown_length = 0.38  # as if the support pair had landed short of L2
         pair = ctrl.support_pair
         action = ctrl.act(obs)
         phase = (ctrl.state - 1) % 5 + 1
@@ -151,7 +168,7 @@ def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
         # step, with the touchdown length the controller has just recorded)
         landing = before == 5 and phase == 1
         same_stance = before in (1, 2, 3) and ctrl.support_pair == pair
-        if not ctrl._starting and (same_stance or landing) and phase in (1, 2, 3):
+        if not ctrl.memory.starting and (same_stance or landing) and phase in (1, 2, 3):
             support = list(ctrl.support_pair)
             targets = _hydraulic_targets(ctrl, action)[support]
             low, high = ctrl.constants["hydraulic_length_range"]

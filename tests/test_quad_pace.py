@@ -154,7 +154,6 @@ def test_paper_switch_turns_the_pace_additions_off():
     [
         ("command_slew", 0.0),
         ("command_slew", -1.0),
-        ("roll_rocking", -0.1),
         ("roll_gain_scale", 0.0),
         ("stride_integral", -0.01),
         ("stride_integral", math.inf),
@@ -163,6 +162,20 @@ def test_paper_switch_turns_the_pace_additions_off():
 def test_bad_pace_keywords_raise(name, value):
     with pytest.raises(ValueError, match=name):
         QuadrupedController(QuadrupedEnv(gait="pace").design_constants, **{name: value})
+
+
+def test_unknown_keyword_is_refused_in_one_line_with_the_closest_one():
+    """A keyword that is not a parameter (``roll_rocking``: removed, measured worse) is a TypeError
+    naming it and, where one is close, the keyword meant."""
+    constants = QuadrupedEnv(gait="pace").design_constants
+    with pytest.raises(
+        TypeError, match=r"unexpected keyword argument 'roll_gain_scal'; did you mean 'roll_gain_scale'\?"
+    ):
+        QuadrupedController(constants, roll_gain_scal=2.0)
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'roll_rocking'") as raised:
+        QuadrupedController(constants, roll_rocking=0.1)
+    assert "\n" not in str(raised.value)
+    assert "roll_rocking" not in PAPER_OFF and "roll_rocking" not in GAIT_DEFAULTS["pace"]
 
 
 def _controller_trace(command, seconds, **controller_kwargs):

@@ -176,6 +176,37 @@ def test_expert_changes_gait_at_a_flight_and_back_without_falling():
     np.testing.assert_array_equal(asked[settled], run[settled])
 
 
+def test_take_over_hands_the_shared_memory_to_the_new_gait():
+    """``QuadrupedController.take_over`` (a change of gait): the memory the gaits share is copied
+    (``memory.SHARED``; arrays copied, not shared), the new gait is out of its start-up in the flight
+    state given, its speed integral from zero, its slew-limited command from the old one's (the trot
+    of QuadRun-v0 slews its command), each pair's T_s the last stance's, the heading estimate
+    continued; the old controller's memory is left as it was."""
+    from baselines.quadruped.memory import SHARED
+
+    env = QuadRunEnv()
+    expert = GaitChoiceController(env.design_constants)
+    trot, pace = expert.controllers["trot"], expert.controllers["pace"]
+    obs, _ = env.reset(seed=0, options={"command": [0.5, 0.0]})
+    for _ in range(400):
+        obs, *_ = env.step(trot.act(obs))
+    assert trot.memory.placement_offset.any() and trot.heading != 0.0
+    before = {name: getattr(trot.memory, name) for name in SHARED}
+    pace.take_over(trot, state=10)
+    new, old = pace.memory, trot.memory
+    assert new is not old
+    for name in SHARED:
+        np.testing.assert_array_equal(getattr(new, name), getattr(old, name))
+        if isinstance(getattr(old, name), np.ndarray):
+            assert getattr(new, name) is not getattr(old, name)
+        assert getattr(old, name) is before[name]
+    assert (new.state, new.time_in_state, new.starting) == (10, 0.0, False)
+    assert not new.placement_offset.any()
+    assert new.pair_stance_time == [old.stance_time, old.stance_time]
+    assert new.slewed_command == old.slewed_command != (0.0, 0.0)
+    assert (pace.heading, pace.heading_reference) == (trot.heading, trot.heading_reference)
+
+
 @pytest.mark.parametrize("asked", RUN_GAITS)
 def test_gait_reward_term_rewards_the_pairs_asked_for(asked):
     """The trot expert (trot pairs) at 1 m/s for 5 s on a schedule of one gait: the mean unweighted

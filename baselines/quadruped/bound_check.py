@@ -17,7 +17,7 @@ runs of the expert (``evaluate_expert(..., env_kwargs={"gait": "bound"}, record=
 * **landing length and stance energy**: the hydraulic length each pair lands with, against the
   ``L2`` it is lengthened to for landing, and the hydraulic work of each stance (a pair that lands
   short is lengthened under load), beside the longest flight and the highest body; the slowest speed
-  also with ``landing_extension`` off (``virtual_leg`` module docstring).
+  also with ``landing_extension`` off (``reports/quadruped/virtual_leg_history.md``).
 
 ``python -m baselines.quadruped.bound_check`` prints the section that
 ``python -m baselines.quadruped.gaits_report --gait bound`` writes into

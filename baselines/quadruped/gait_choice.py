@@ -16,9 +16,11 @@ Table I): on its first step the new gait's controller takes over in its own flig
 landing pair the one that holds the leg of the old recovery pair that is ``landing_leg``
 ("front": the front one; "rear": the rear one), with the memory the two share handed over
 (clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading estimate and its
-reference, the last feet: :data:`SHARED_MEMORY`); the rest of the new gait's memory starts
-afresh, as at a reset (the speed integral ``placement_offset`` from zero), except that a
-slew-limited command (the pace's ``command_slew``) starts from the speed being run. In that flight the
+reference, the last feet: :meth:`QuadrupedController.take_over
+<baselines.quadruped.virtual_leg.QuadrupedController.take_over>`,
+:data:`baselines.quadruped.memory.SHARED`); the rest of the new gait's memory starts afresh, as at
+a reset (the speed integral ``placement_offset`` from zero), except that a slew-limited command
+(the pace's ``command_slew``) starts from the old gait's slewed command, or the speed being run. In that flight the
 new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
 forward; the leg that was ready and is now in the support pair is shortened and held, as Table I
 does in flight. In that flight the landing pair is lengthened for landing to ``L2`` without the
@@ -57,26 +59,6 @@ import numpy as np
 
 from baselines.base import Controller
 from baselines.quadruped.virtual_leg import QuadrupedController
-
-#: the memory every gait's controller keeps the same way, handed over at a change of gait (the
-#: heading estimate is handed over whole: ``HeadingEstimate.take_over``)
-SHARED_MEMORY = (
-    "_time",
-    "stance_time",
-    "flight_time",
-    "_touchdown_time",
-    "_liftoff_time",
-    "velocity",
-    "_last_command",
-    "step_velocity",
-    "_vstep_sum",
-    "_vstep_n",
-    "_est_v",
-    "_prev_feet",
-    "_prev_contact",
-    "_roll",
-)
-
 
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
 #: ``(from, to)``; "front" for any change not listed. Leaving the bound, the flight after the
@@ -216,24 +198,13 @@ class GaitChoiceController(Controller):
         """Hand over from the active controller (in its flight state) to ``new_gait``'s, in its
         own flight state (see the module docstring)."""
         old, new = self.active, self.controllers[new_gait]
-        new.reset()  # the new gait's own memory starts afresh (not from an earlier stint in it)
-        for name in SHARED_MEMORY:
-            value = getattr(old, name)
-            setattr(new, name, value.copy() if isinstance(value, np.ndarray) else value)
-        new.heading_estimate.take_over(old.heading_estimate)
-        new.pair_stance_time = [old.stance_time, old.stance_time]  # T_s of each pair: the last stance
-        new._starting = False
-        # a gait that follows a slew-limited command (the pace's ``command_slew``) starts from the
-        # old gait's slewed command, or the speed being run, not from standing (zero): from zero
-        # it brakes to a stop
-        slewing = old.params["command_slew"] < np.inf
-        new._slewed_command = np.array(old._slewed_command if slewing else old.step_velocity, dtype=np.float64)
         front = self._landing_side(new_gait) == "front"
         ready = [leg for leg in old.recovery_pair if self._front[leg] == front]
         leg = ready[0] if ready else old.recovery_pair[0]
         lands_a = leg in new.pairs[0]
-        new.state = 10 if lands_a else 5  # flight of the pair that does not land next
-        new._time_in_state = 0.0
+        # in the flight of the pair that does not land next; the new gait's own memory afresh (not
+        # from an earlier stint in it) but for what the gaits share
+        new.take_over(old, state=10 if lands_a else 5)
         # the landing pair's leg that has just left the ground (not ready to land), and its partner
         landing = new.pairs[0] if lands_a else new.pairs[1]
         late = [x for x in landing if x not in old.recovery_pair]
@@ -271,7 +242,7 @@ class GaitChoiceController(Controller):
             self.requested_gait != self.gait
             and self._time_in_gait >= self.min_gait_time
             and self.active.state in (5, 10)
-            and self.active._time_in_state == 0.0
+            and self.active.memory.time_in_state == 0.0
             and self._landing_ready()
             and self._near_command(o)
         ):
@@ -297,8 +268,9 @@ class GaitChoiceController(Controller):
         ctrl = self.active
         out = np.array(action, dtype=np.float64)
         mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
-        extension = ctrl.params["L2"] - ctrl._w_range[0]  # the hydraulic set point is the extension
-        extension = min(max(extension, 0.0), ctrl._w_range[1] - ctrl._w_range[0])
+        low, high = ctrl.body.w_range
+        extension = ctrl.params.L2 - low  # the hydraulic set point is the extension
+        extension = min(max(extension, 0.0), high - low)
         for leg in ctrl.recovery_pair:
             k = 3 * leg + 2
             out[k] = np.clip((extension - mid[k]) / half[k], -1.0, 1.0)
@@ -329,8 +301,8 @@ class GaitChoiceController(Controller):
         hx_rate, hy_rate = o[ctrl._legs["hip_x_rate"]], o[ctrl._legs["hip_y_rate"]]
         out = np.array(action, dtype=np.float64)
         mid, half = self.constants["ctrl_mid"], self.constants["ctrl_half"]
-        torque_x = -p["k_p_hip"] * (hx[leg] - hx[partner]) - p["k_v_hip"] * hx_rate[leg]
-        torque_y = -p["k_p_hip"] * (hy[leg] - hy[partner]) - p["k_v_hip"] * hy_rate[leg]
+        torque_x = -p.k_p_hip * (hx[leg] - hx[partner]) - p.k_v_hip * hx_rate[leg]
+        torque_y = -p.k_p_hip * (hy[leg] - hy[partner]) - p.k_v_hip * hy_rate[leg]
         for k, value in ((3 * leg, torque_x), (3 * leg + 1, torque_y)):
             out[k] = np.clip((value - mid[k]) / half[k], -1.0, 1.0)
         out[3 * leg + 2] = out[3 * partner + 2]

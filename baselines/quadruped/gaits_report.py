@@ -57,11 +57,8 @@ PLOT_COMMAND = (
 PLOT_COMMANDS = {"pace": (0.5, 0.3), "bound": (0.7, 0.0)}
 #: variants of the paper-named additions that are off by default (keyword values)
 VARIANTS = {
-    "bound": ({"hip_rate_feedforward": True}, {"start_up_time": 0.12}),
-    "pace": (
-        {"roll_rocking": 0.1},
-        {"stride_velocity": True},
-    ),
+    "bound": ({"start_up_time": 0.12},),
+    "pace": ({"stride_velocity": True},),
 }
 
 
@@ -196,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"`QuadrupedEnv(gait={gait!r})` (`gymnasium.make('Quad{gait.capitalize()}-v0')`), expert "
         f"`QuadrupedController` with the gait's defaults `GAIT_DEFAULTS[{gait!r}]` = `{defaults}` "
-        "(see the module docstring of `baselines/quadruped/virtual_leg.py` for what each does and why). "
+        "(see `baselines/quadruped/params.py` and the part modules for what each does, "
+        "`reports/quadruped/virtual_leg_history.md` for why). "
         f"Runs of {args.seconds:.0f} s at a fixed command, seeds {args.seeds}; metrics over the whole strides "
         f"(lift-off of pair A to the next) that start after {args.settle:.0f} s (`evaluate.stride_metrics`). "
         f"Target: no falls, steady stride speed error under {TARGET_ERROR} m/s.",
