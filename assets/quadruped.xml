@@ -34,9 +34,13 @@
        experts at the same 200 Hz control (python -m baselines.quadruped.physics_check, variants
        0 5 6 7, gaits trot pace bound, seeds 0 1, 20 s, mujoco 4.2.0): 0.25 ms and 1 ms give
        the outcomes of 0.5 ms (no fall, speed errors within 0.02 m/s, heading within 1.1 deg, the
-       same slip); 2.5 ms turns the bound's heading by 16-22 deg in 20 s. 1 ms, the largest that
-       keeps them here, runs about 1.4x as many steps per second; the long-run reports were made
-       at 0.5 ms, so the change waits for their rerun.
+       same slip); 2.5 ms turns the bound's heading by 16-22 deg in 20 s. The marginal figures
+       move with the step in both directions (10 s runs, seed 0; 0.25 / 0.5 / 1 ms): the pace's
+       stride-speed error at 0.75 m/s 0.036 / 0.021 / 0.043 m/s; the bound's start-up ablation
+       (start_up_time 0.12, landing_extension off) falls at 2.27 / 2.35 s / not at (1.2 m/s, seed
+       0) and not / at 4.0 s / not at (1.0 m/s, seed 2). 1 ms would run about 1.4x as many steps
+       per second; 0.5 ms stays, the step every test figure and long-run report is measured at,
+       until those are rerun at 1 ms.
        Contacts [D]: elliptic friction cones with impratio 100 (as MuJoCo Menagerie's quadrupeds,
        e.g. unitree_go2) so that loaded feet grip. Measured with the experts (python -m
        baselines.quadruped.physics_check, 20 s, seeds 0-1, mujoco 4.2.0): the median slip of the
