@@ -49,7 +49,7 @@ from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
 from legged_envs.rabbit_run import PAPER_ENV_KWARGS as RABBIT_PAPER_ENV_KWARGS
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS as HOPPER_PAPER_ENV_KWARGS
-from legged_envs.rollout import run_episode
+from legged_envs.rollout import Trace, run_episode
 from legged_envs.stack import stack_line
 
 #: env id -> "module:function" giving that robot's rows
@@ -153,7 +153,20 @@ def run(job: tuple[str, dict[str, Any], dict[str, Any], list[float], float, int]
         beyond = np.flatnonzero(np.abs(heading[1:]) > 10.0)
         out["heading_10deg_s"] = float(trace.time[beyond[0]]) if beyond.size else None
         out["peak_yaw_rate_deg_s"] = float(np.degrees(np.abs(trace["yaw_rate"]).max()))
+    if "foot_contact" in env.observation_names:  # the hopper: the stride over the second half
+        out["stride_m"] = hopper_stride(trace, half)
     return out
+
+
+def hopper_stride(trace: Trace, part: np.ndarray) -> float | None:
+    """The mean stride (m: the hip's advance from touchdown to touchdown) over ``part`` of a
+    hopper run, as [Raibert86] Fig. 5 draws them; None with fewer than two touchdowns."""
+    contact = trace.observation("foot_contact")[part] > 0.5
+    touchdowns = np.flatnonzero(contact[1:] & ~contact[:-1]) + 1
+    if touchdowns.size < 2:
+        return None
+    x = trace["x_position"][part]
+    return float((x[touchdowns[-1]] - x[touchdowns[0]]) / (touchdowns.size - 1))
 
 
 def _map(jobs: list[tuple], processes: int) -> list[dict[str, Any]]:
@@ -202,6 +215,9 @@ def _rows(
             }
             if "heading_10deg_s" in runs[0]:
                 row["note"] = heading_note(runs)
+            strides = [r["stride_m"] for r in alive if r.get("stride_m") is not None]
+            if strides:
+                row["stride_m"] = float(np.mean(strides))
             rows.append(row)
     return rows
 
@@ -222,6 +238,9 @@ def hopper_rows(seconds: float, seeds: list[int], processes: int) -> list[dict[s
         "RaibertHopper-v0",
         [
             ("expert, packaged model", packaged, {}, [[0.0], [0.5], [0.8], [1.0]]),
+            ("expert without its speed integral", packaged, {"speed_integral_gain": 0.0}, [[0.5], [0.8], [1.0]]),
+            ("expert with neutral-point scale 1.0", packaged, {"neutral_point_scale": 1.0}, [[0.5], [0.8], [1.0]]),
+            ("expert without either", packaged, {"speed_integral_gain": 0.0, "neutral_point_scale": 1.0}, [[0.8]]),
             (config.label, machine, paper, [[0.0], [0.5], [0.8], [1.0], [1.6]]),
             ("paper (eqs. 1-2), packaged model", packaged, paper, [[0.0], [0.8]]),
             ("eqs. 1-2 with the expert's gains, paper's machine", machine, refinements_off, [[0.0], [0.8]]),
@@ -567,7 +586,10 @@ def render(
             "(baselines.raibert_hopper.PAPER); with the expert's gains (k_p 200, k_v 20, k_x 0.05) the speed",
             "swings from hop to hop. Eq. (2) alone hops for 60 s at every command but leaves a steady speed",
             "error: about half the command, and about the 0.8 m/s of [Raibert86] Fig. 5 when commanded",
-            "1.6 m/s. Why: the measurement after the table.",
+            "1.6 m/s. Why: the measurement after the table. The rows 'expert without ...' take the expert's",
+            "speed integral and its neutral-point scale (0.85) away, one at a time and together; the stride",
+            "column is the hip's advance per hop ([Raibert86] Fig. 5 draws strides of about 0.5 m at",
+            "about 0.8 m/s).",
         ],
         "QuadTrot-v0": [
             "The paper controls no yaw. On this model a diagonal pair's stance is unstable in yaw: the two",
@@ -589,8 +611,10 @@ def render(
     for env_id, rows in tables.items():
         lines += ["", f"## {env_id}", "", *notes.get(env_id, []), ""]
         has_note = any("note" in r for r in rows)
+        has_stride = any("stride_m" in r for r in rows)
         header = "| configuration | command | survived | mean survival (s) | speed | falls |"
-        lines += [header + (" heading |" if has_note else ""), "|---" * (6 + has_note) + "|"]
+        header += (" heading |" if has_note else "") + (" stride (m) |" if has_stride else "")
+        lines += [header, "|---" * (6 + has_note + has_stride) + "|"]
         for r in rows:
             cells = [
                 r["configuration"],
@@ -602,6 +626,8 @@ def render(
             ]
             if has_note:
                 cells.append(r.get("note", "-"))
+            if has_stride:
+                cells.append(f"{r['stride_m']:.3f}" if "stride_m" in r else "-")
             lines.append("| " + " | ".join(cells) + " |")
         if env_id == "RaibertHopper-v0" and neutral_point is not None:
             lines += ["", *_neutral_point_lines(neutral_point, command)]

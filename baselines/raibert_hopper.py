@@ -24,12 +24,18 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
   eq. (1) from pushing the speed around. Raibert's simulations used the same device
   (body servoed towards half the leg angle).
 * The neutral point is scaled, ``x_n = 0.85 dx T_s / 2`` (``neutral_point_scale``): in this
-  model the centre of mass slows during stance, so the CG-print is shorter than
-  ``dx T_s``; 0.85 is the value that removed the steady error in 60 s runs from 0.3 to
-  1.0 m/s (``python -m train.evaluate`` reports the result).
+  model the centre of mass slows during stance, so the CG-print is shorter than ``dx T_s``
+  (the neutral point it needs is 0.76 ``dx T_s / 2``, measured below). The scale alone does not
+  remove the steady speed error: without the speed integral the expert runs at 61 % of the
+  command (0.31 / 0.49 / 0.61 m/s at 0.5 / 0.8 / 1.0 m/s; with scale 1.0 as well, 0.35 at 0.8),
+  and with the integral the scale changes nothing measurable (1.0: 0.50 / 0.79 / 0.99 m/s;
+  0.85: 0.50 / 0.80 / 1.00). It shortens the error the integral has to make up.
 * A slow integral of the error of the stride-average speed is added to the foot
   displacement of eq. (2). The paper itself notes that eq. (2) alone leaves a steady speed
   error ("known limitations of the velocity control algorithm"); the integral removes it.
+  (These figures: the rows "expert without ..." of ``python -m baselines.paper_check``, 60 s
+  runs, seeds 0-1, mean speed over the second half; reports/paper_check.md.) The expert strides
+  0.59 m at 0.8 m/s, against about 0.5 m in [Raibert86] Fig. 5 (the stride column there).
 
 On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.6 m/s and
 run at about half the commanded speed: 0.42 m/s at a command of 0.8 m/s, and 0.89 m/s, about the
