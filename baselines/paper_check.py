@@ -95,18 +95,17 @@ PAPER_CONFIGURATIONS = {
         dict(QUAD_PAPER_ENV_KWARGS),
         limitation=(
             "the paper controls no yaw, and a diagonal pair's stance is unstable in yaw here: the body "
-            "spins up within 1-2 s to about 400 deg/s (heading note), the trot turns on the spot and the "
-            "heading-frame speed means nothing; runs may tip over (reports/paper_check.md)"
+            "spins up within seconds to hundreds of deg/s (the heading column of reports/paper_check.md), the "
+            "trot turns on the spot and the heading-frame speed means nothing; runs may tip over"
         ),
     ),
     "RabbitRun-v0": PaperConfiguration(
         "paper ([Morris06] Sec. 3, every addition off)",
         dict(RABBIT_PAPER_ENV_KWARGS),
         limitation=(
-            "the paper has no speed regulator: the speed is set by the gait's orbit, not by the command (20 s "
-            "runs, seeds 0-1: 0.78, 0.85 and 1.19 m/s at commands 0.5, 0.75 and 1.0 m/s, reports/paper_check.md), "
-            "and its 9-D return map is slowly unstable at 0.58 m/s (spectral radius 1.10, "
-            "reports/rabbit/closed_loop.md)"
+            "the paper has no speed regulator: the speed is set by the gait's orbit, not by the command "
+            "(reports/paper_check.md), and its 9-D return map at 0.58 m/s has an eigenvalue above 1, slowly "
+            "unstable (reports/rabbit/closed_loop.md)"
         ),
     ),
 }
