@@ -45,7 +45,7 @@ import baselines
 import legged_envs  # noqa: F401  (registers the environments)
 from baselines.raibert_hopper import PAPER
 from legged_envs.fileio import atomic_write_text
-from legged_envs.metrics import episode_metrics
+from legged_envs.metrics import episode_metrics, heading_departure
 from legged_envs.quadruped import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
 from legged_envs.rabbit_run import PAPER_ENV_KWARGS as RABBIT_PAPER_ENV_KWARGS
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS as HOPPER_PAPER_ENV_KWARGS
@@ -148,10 +148,7 @@ def run(job: tuple[str, dict[str, Any], dict[str, Any], list[float], float, int]
         "metrics": episode_metrics(trace),
     }
     if "yaw" in trace:
-        heading = np.degrees(np.unwrap(np.r_[trace.initial_info["yaw"], trace["yaw"]]) - trace.initial_info["yaw"])
-        beyond = np.flatnonzero(np.abs(heading[1:]) > 10.0)
-        out["heading_10deg_s"] = float(trace.time[beyond[0]]) if beyond.size else None
-        out["peak_yaw_rate_deg_s"] = float(np.degrees(np.abs(trace["yaw_rate"]).max()))
+        out.update(heading_departure(trace))
     if "foot_contact" in env.observation_names:  # the hopper: the stride over the second half
         out["stride_m"] = hopper_stride(trace, half)
     return out

@@ -34,7 +34,7 @@ import numpy as np
 
 from legged_envs.rollout import Trace
 
-__all__ = ["MIN_TRAVEL", "SETTLING_TIME", "episode_metrics", "speed_error", "tracked_velocity"]
+__all__ = ["MIN_TRAVEL", "SETTLING_TIME", "episode_metrics", "heading_departure", "speed_error", "tracked_velocity"]
 
 #: seconds at the start of an episode that tracking and attitude figures leave out, while
 #: the robot gets going (the hopper's run-up to speed takes about 5 s)
@@ -94,4 +94,17 @@ def episode_metrics(trace: Trace, settling_time: float = SETTLING_TIME) -> dict[
         else nan,
         "peak_effort": float(np.max(np.abs(trace.actuator_force) / trace.actuator_limits)),
         "policy_ms_per_step": trace.policy_ms_per_step,
+    }
+
+
+def heading_departure(trace: Trace, limit_deg: float = 10.0) -> dict[str, float | None]:
+    """How the heading left its start (a robot with ``info["yaw"]`` and ``info["yaw_rate"]``: the
+    quadruped): ``heading_10deg_s``, the time |heading - heading at reset| first passed
+    ``limit_deg`` (None if never), and ``peak_yaw_rate_deg_s``, the largest |heading rate| (deg/s)."""
+    start = trace.initial_info["yaw"]
+    heading = np.degrees(np.unwrap(np.r_[start, trace["yaw"]]) - start)
+    beyond = np.flatnonzero(np.abs(heading[1:]) > limit_deg)
+    return {
+        "heading_10deg_s": float(trace.time[beyond[0]]) if beyond.size else None,
+        "peak_yaw_rate_deg_s": float(np.degrees(np.abs(trace["yaw_rate"]).max())),
     }

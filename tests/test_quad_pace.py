@@ -219,3 +219,17 @@ def test_thrust_velocity_takes_the_forward_speed_of_the_thrust():
     moved = np.flatnonzero(np.diff(forward) != 0) + 1
     # the trot's: the stance average, set at lift-off (states 5, 10)
     assert len(moved) > 4 and np.isin(states[moved], (5, 10)).all()
+
+
+def test_paper_pace_turns_away_which_is_why_it_makes_no_forward_speed():
+    """The paper's controller (no yaw control) paces in place: the heading leaves by 10 deg within
+    2 s and the yaw rate reaches hundreds of deg/s, so the heading-frame speed stays near zero
+    (the paper table of reports/quadruped/pace.md). Measured at 1.0 m/s, 3 s: past 10 deg at 1.3 /
+    1.7 s (seeds 0 / 1), peak |yaw rate| 189 deg/s; the expert: never past 10 deg, peak 9 deg/s."""
+    paper = evaluate_expert(
+        (1.0, 0.0), seconds=3.0, seed=0, settle=1.5, env_kwargs=PACE, controller_kwargs={"paper": True}
+    )
+    assert paper["heading_10deg_s"] is not None and paper["heading_10deg_s"] < 2.5
+    assert paper["peak_yaw_rate_deg_s"] > 100.0
+    expert = evaluate_expert((1.0, 0.0), seconds=3.0, seed=0, settle=1.5, env_kwargs=PACE)
+    assert expert["heading_10deg_s"] is None and expert["peak_yaw_rate_deg_s"] < 30.0

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.metrics import heading_departure
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import run_episode
 
@@ -34,7 +35,9 @@ def evaluate_expert(
     Metrics (over ``t >= settle`` unless noted): ``survived`` (no termination), ``t_end``,
     ``speed_error`` (mean tracked velocity minus the command, one entry per command component:
     heading-frame x and y in m/s, then the yaw rate in rad/s with turning), ``yaw_drift_deg``
-    (heading at the end minus at the reset, whole run), ``pitch_rms_deg``, ``roll_rms_deg``,
+    (heading at the end minus at the reset, whole run), ``heading_10deg_s`` and
+    ``peak_yaw_rate_deg_s`` (whole run, :func:`~legged_envs.metrics.heading_departure`),
+    ``pitch_rms_deg``, ``roll_rms_deg``,
     ``touchdown_spread_ms`` / ``liftoff_spread_ms`` (mean time between the two feet of a pair
     touching down / lifting off), ``axial_force_difference`` (mean |F_i - F_j| of the air-spring
     forces of the pair in stance, N) and ``axial_force_mean`` (their mean, N), and the whole-stride
@@ -75,6 +78,7 @@ def evaluate_expert(
         ),
         "pitch_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["pitch"][sel] ** 2)))),
         "roll_rms_deg": float(np.degrees(np.sqrt(np.mean(trace["roll"][sel] ** 2)))),
+        **heading_departure(trace),
     }
     td, lo, fdiff, fmean = [], [], [], []
     c = np.stack([trace.observation(f"foot_contact_{leg}") for leg in range(1, 5)], axis=1) > 0.5

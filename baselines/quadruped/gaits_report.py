@@ -79,14 +79,25 @@ def _fmt(x: float, digits: int = 3) -> str:
     return "nan" if x is None or not math.isfinite(x) else f"{x:+.{digits}f}"
 
 
-def _grid_table(results: dict, commands, seeds, with_error: bool = True) -> list[str]:
+def heading_cell(runs: list[dict[str, Any]]) -> str:
+    """When |heading| first passed 10 deg over the runs (s, earliest-latest) and the peak |yaw rate|."""
+    times = sorted(r["heading_10deg_s"] for r in runs if r["heading_10deg_s"] is not None)
+    span = f"{times[0]:.1f}-{times[-1]:.1f} s" if times else "never"
+    return f"{span} / {max(r['peak_yaw_rate_deg_s'] for r in runs):.0f}"
+
+
+def _grid_table(results: dict, commands, seeds, with_error: bool = True, heading: bool = False) -> list[str]:
+    """The grid's table; ``heading`` adds a last column from every run (the fallen ones too): when
+    |heading| passed 10 deg and the peak |yaw rate| (deg/s)."""
     lines = [
         "| command (fwd, lat) | survived | stride speed error fwd / lat (mean over seeds) "
-        "| worst seed abs. error fwd / lat | roll amp / RMS (deg) | pitch amp / RMS (deg) | stride (s) |",
-        "|---|---|---|---|---|---|---|",
+        "| worst seed abs. error fwd / lat | roll amp / RMS (deg) | pitch amp / RMS (deg) | stride (s) |"
+        + (" heading past 10 deg / peak yaw rate (deg/s) |" if heading else ""),
+        "|---|---|---|---|---|---|---|" + ("---|" if heading else ""),
     ]
     for c in commands:
         rs = [results[(c, s)] for s in seeds]
+        tail = f" {heading_cell(rs)} |" if heading else ""
         ok = [r for r in rs if r["survived"]]
         surv = f"{len(ok)}/{len(rs)}"
         if len(ok) < len(rs):
@@ -108,10 +119,10 @@ def _grid_table(results: dict, commands, seeds, with_error: bool = True) -> list
             per = np.mean([r["stride_period"] for r in ok])
             lines.append(
                 f"| ({c[0]:.2f}, {c[1]:+.2f}) | {surv} | {err} | {worst} "
-                f"| {ra:.2f} / {rr:.2f} | {pa:.2f} / {pr:.2f} | {per:.3f} |"
+                f"| {ra:.2f} / {rr:.2f} | {pa:.2f} / {pr:.2f} | {per:.3f} |" + tail
             )
         else:
-            lines.append(f"| ({c[0]:.2f}, {c[1]:+.2f}) | {surv} | - | - | - | - | - |")
+            lines.append(f"| ({c[0]:.2f}, {c[1]:+.2f}) | {surv} | - | - | - | - | - |" + tail)
     return lines
 
 
@@ -221,9 +232,12 @@ def main(argv: list[str] | None = None) -> int:
         f"## The paper's controller alone (`paper=True`, {args.paper_seconds:.0f} s runs)",
         "",
         "`paper=True` sets `PAPER_OFF` (no heading servo, no speed integral, no start-up hold, no state "
-        f"time-outs and none of the {gait} additions): Table I with the pairs regrouped, eqs. (3)-(10).",
+        f"time-outs and none of the {gait} additions): Table I with the pairs regrouped, eqs. (3)-(10). "
+        "The last column is why its forward speed error is about minus the command: the paper controls no "
+        "yaw, and when the heading leaves by 10 deg early and the yaw rate peaks at hundreds of deg/s, the "
+        "body turns on the spot and the heading frame, which the command and the speed are in, turns with it.",
         "",
-        *_grid_table(paper, commands, args.seeds),
+        *_grid_table(paper, commands, args.seeds, heading=True),
         "",
         f"## Additions switched off one at a time, and the paper-named variants ({args.ablation_seconds:.0f} s, "
         f"seeds {args.ablation_seeds}, settle {abl_settle:.0f} s)",
