@@ -185,23 +185,14 @@ class GaitProblem:
         qdd, u = self.dyn.flight_solve(q, qd0, ddhd + v)
         return qdd, u
 
-    def simulate(self, x: np.ndarray) -> dict[str, Any]:
-        """One step of the design model from x_s^{+*}: stance, takeoff, flight, landing."""
-        p = self.unpack(x)
+    def integrate_stance(self, q, qd, a_s_c, th_p, th_m, foot_ref):
+        """Stance of the design model with the virtual constraints enforced, from (q, qd) at
+        theta_s^+ to theta_s^-: RK4 on a fixed grid of ``n_stance`` steps in theta_s
+        (dX/dtheta = Xdot / theta_dot). Returns (q, qd) at theta_s^-, the grid record (torques u,
+        contact forces lam, q, qd, swing-foot height, theta_dot, time), the stance time and the
+        integral of |u|^2 dt."""
         st = self.st
-        q, qd = self.stance_foot.state(p["xs"])  # foot 1 on the floor at x = 0
-        foot_ref = np.array([0.0, self.r])
-        th_p = float(C_THETA @ q)
-        th_m = float(p["theta_minus"])
-        th_dot_p = float(C_THETA @ qd)
         delta = th_m - th_p
-        a_s = np.zeros((4, MS + 1))
-        a_s[:, 0] = q[3:7]
-        a_s[:, 1] = q[3:7] + (qd[3:7] / th_dot_p) * delta / MS
-        a_s[:, 2:] = p["a_s_free"]
-        a_s_c = bezier_coefficients(a_s)
-
-        # ---- stance, RK4 on a fixed grid in theta (dX/dtheta = Xdot / theta_dot)
         n = st.n_stance
         h = delta / n
         rec = {"u": [], "lam": [], "qd": [], "q": [], "swing_h": [], "th_dot": [], "t": []}
@@ -234,6 +225,27 @@ class GaitProblem:
                 raise FloatingPointError("stance diverged")
             t_s += h / 6 * (k1[2] + 2 * k2[2] + 2 * k3[2] + k4[2])
             energy += h / 6 * (k1[3] + 2 * k2[3] + 2 * k3[3] + k4[3])
+
+        return q, qd, rec, t_s, energy
+
+    def simulate(self, x: np.ndarray) -> dict[str, Any]:
+        """One step of the design model from x_s^{+*}: stance, takeoff, flight, landing."""
+        p = self.unpack(x)
+        st = self.st
+        q, qd = self.stance_foot.state(p["xs"])  # foot 1 on the floor at x = 0
+        foot_ref = np.array([0.0, self.r])
+        th_p = float(C_THETA @ q)
+        th_m = float(p["theta_minus"])
+        th_dot_p = float(C_THETA @ qd)
+        delta = th_m - th_p
+        a_s = np.zeros((4, MS + 1))
+        a_s[:, 0] = q[3:7]
+        a_s[:, 1] = q[3:7] + (qd[3:7] / th_dot_p) * delta / MS
+        a_s[:, 2:] = p["a_s_free"]
+        a_s_c = bezier_coefficients(a_s)
+
+        # ---- stance, RK4 on a fixed grid in theta (dX/dtheta = Xdot / theta_dot)
+        q, qd, rec, t_s, energy = self.integrate_stance(q, qd, a_s_c, th_p, th_m, foot_ref)
 
         # ---- takeoff (eq. 7, 17, 22)
         self.dyn.forward(q, qd)
