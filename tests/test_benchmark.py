@@ -263,3 +263,39 @@ def test_a_sweep_level_at_the_nominal_value_is_not_a_second_column(monkeypatch):
     curve, _ = benchmark.run_sweep("push", ("push_impulse", [0.0, 1.0], "m/s"), [], nominal, 20.0, args, 100, None)
     assert calls == ["push=1"]
     assert curve["levels"] == [0.0, 1.0] and curve["success"]["expert"] == [1.0, 1.0]
+
+
+def test_a_trained_policy_meets_in_the_benchmark_the_stack_it_was_trained_in(tmp_path):
+    """Policy.make is the training stack (train.vecenv.EnvFactory) with the perturbation below the
+    residual wrapper: at the nominal condition the policy sees, step for step, what load_run's
+    evaluation env shows it. The benchmark's episode length wins over the run's own (a run
+    trained with max_episode_steps in its env kwargs made gym.make fail here before)."""
+    from baselines.residual import ResidualActionWrapper
+    from legged_envs.rollout import run_episode
+    from train import runs
+    from train import train as legged_train
+
+    run_dir = tmp_path / "run"
+    train = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--timesteps", "64", "--eval-freq", "0"]
+    train += ["--no-progress-bar", "n_envs=1", "n_steps=64", "batch_size=64", "n_epochs=1"]
+    train += ["--env-kwargs", "max_episode_steps=80", "--output", str(run_dir)]
+    assert legged_train.main(train) == 0
+    (policy,) = benchmark.trained_policies([run_dir], [0], "final")
+    env, actor = policy.make({"sensor_noise": 0.02}, 120)
+    assert isinstance(env, ResidualActionWrapper) and isinstance(env.env, PerturbationWrapper)
+    assert env.spec.max_episode_steps == 120 and env.scale == 0.3
+
+    model, venv = runs.load_run(run_dir, "final")
+    venv.seed(7)
+    obs, observations, actions = venv.reset(), [], []
+    for _ in range(80):
+        action = model.predict(obs, deterministic=True)[0]
+        obs, _, done, _ = venv.step(action)
+        actions.append(action[0])
+        if done[0]:
+            break
+        observations.append(venv.get_original_obs()[0])
+    env, actor = policy.make({}, 80)
+    trace = run_episode(env, actor, seed=7, max_steps=80)
+    assert len(trace.action) == len(actions) and np.array_equal(trace.action, np.asarray(actions, dtype=np.float64))
+    assert np.array_equal(trace.obs[: len(observations)], np.asarray(observations))

@@ -44,8 +44,10 @@ def test_the_study_grid_expands_to_its_planned_runs():
     assert len(names) == len(set(names)) == 3 * (5 + 3 + 5 + 5) + 3 * 3
     assert names[0] == "RaibertHopper-v0-ppo-scratch-seed0" and specs[0].timesteps == 1_000_000
     sac = next(s for s in specs if s.name == "QuadTrot-v0-sac-residual-seed2")
-    assert sac.timesteps == 100_000 and "study-sac.yml" in " ".join(sac.train_args)
-    assert all("command_resample_interval=2.0" in s.train_args for s in specs)
+    assert sac.timesteps == 100_000 and "--hyperparams" in sac.command and "study-sac.yml" in sac.command
+    assert sac.config.hyperparams_source["file"] == str(STUDY_GRID.parent.parent / "hyperparams" / "study-sac.yml")
+    assert all("--env-kwargs command_resample_interval=2.0" in s.command for s in specs)
+    assert all(s.config.env_kwargs == {"command_resample_interval": 2.0} for s in specs[::10])
     with pytest.raises(Exception, match="--grid takes"):
         sweep.grid(
             sweep.build_parser().parse_args(["--grid", str(STUDY_GRID), "--env", "QuadTrot-v0", "--output", "/x"]),
@@ -62,10 +64,12 @@ def test_the_stall_rule_ablation_grid_sets_each_cells_env_kwargs_and_tag(tmp_pat
     assert len(specs) == 6 and specs[-1].name == "RaibertHopper-v0-ppo-scratch-stalloff-seed2"
     from train.hyperparams import parse_key_value
 
-    joined = " ".join(specs[-1].train_args)
+    joined = specs[-1].command
     assert "command_resample_interval=2.0" in joined and "stopped_running_time=null" in joined
     assert parse_key_value("stopped_running_time=null", "env kwarg") == ("stopped_running_time", None)
-    assert "stopped_running_time=3.0" in " ".join(specs[0].train_args)
+    assert specs[-1].config.env_kwargs == {"command_resample_interval": 2.0, "stopped_running_time": None}
+    assert "stopped_running_time=3.0" in specs[0].command
+    assert specs[0].config.env_kwargs["stopped_running_time"] == 3.0
     cfg = {"env_id": "RaibertHopper-v0", "algo": "ppo", "residual": False, "seed": 2}
     assert study_report.method_of(cfg, specs[-1].name) == "ppo_scratch[stalloff]"
     assert study_report.method_of(cfg, "RaibertHopper-v0-ppo-scratch-seed2") == "ppo_scratch"

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import shutil
 import signal
 import socket
@@ -52,7 +53,50 @@ def test_the_grid_is_every_env_algo_variant_and_seed(tmp_path):
     assert specs[0].name == "RaibertHopper-v0-ppo-residual-seed0"
     assert specs[0].run_dir == str(tmp_path / "runs" / specs[0].name)
     assert {s.name.rsplit("-", 2)[1] for s in specs} == {"residual", "bc"}
-    assert all("--set" in s.train_args and "gamma=0.9" in s.train_args for s in specs)
+    assert all(s.config.hyperparams["gamma"] == 0.9 and "--set gamma=0.9" in s.command for s in specs)
+    bc = next(s for s in specs if s.name == "QuadTrot-v0-sac-bc-seed1")
+    assert (bc.config.env_id, bc.config.algo, bc.config.seed, bc.config.bc_init, bc.config.residual) == (
+        "QuadTrot-v0",
+        "sac",
+        1,
+        True,
+        False,
+    )
+
+
+def test_a_run_of_the_grid_is_the_run_its_command_line_makes(tmp_path):
+    """A spec's config is built without a command line; the command line recorded for it (its
+    command.txt) makes the same run."""
+    argv = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--residual-scale", "0.2", "--seeds", "3"]
+    argv += ["--timesteps", "100", "--env-kwargs", "command_resample_interval=2.0", "--n-envs", "2"]
+    argv += ["--output", str(tmp_path), "--set", "gamma=0.9", "n_steps=64"]
+    (spec,) = sweep.grid(sweep.build_parser().parse_args(argv), tmp_path)
+    words = shlex.split(spec.command)
+    assert words[0] == "legged-train" and words[-2:] == ["--output", spec.run_dir]
+    args = legged_train.build_parser().parse_args(words[1:])
+    assert legged_train.settings_from_args(args).resolve() == spec.config
+    assert (args.threads, args.progress_bar) == (spec.threads, False)
+
+
+def test_a_serial_sweep_trains_without_legged_trains_command_line(tmp_path, monkeypatch):
+    def refused(*args, **kwargs):
+        raise AssertionError("the sweep went through legged-train's command line")
+
+    monkeypatch.setattr(legged_train, "main", refused)
+    monkeypatch.setattr(legged_train, "build_parser", refused)
+    out = tmp_path / "sweep"
+    argv = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--timesteps", "64", "--eval-freq", "0"]
+    argv += ["--output", str(out), "--serial", "--set", "n_envs=1", "--set", "n_steps=64", "--set", "batch_size=64"]
+    assert sweep.main(argv) == 0
+    (spec,) = sweep.grid(sweep.build_parser().parse_args(argv), out.resolve())
+    run_dir = Path(spec.run_dir)
+    assert runs.read_manifest(run_dir)["status"] == "finished"
+    assert runs.read_config(run_dir) == spec.config.to_dict()
+    assert (run_dir / "command.txt").read_text() == spec.command + "\n"
+    assert sweep.main([*argv, "--timesteps", "128"]) == 0  # extended: resumed, without a command line too
+    assert runs.read_manifest(run_dir)["num_timesteps"] == 128
+    resumed = (run_dir / "command.txt").read_text().splitlines()[1]
+    assert resumed == f"legged-train --resume {run_dir} --timesteps 128 --threads 1 --no-progress-bar"
 
 
 def test_a_missing_ray_says_which_extra_to_install(capsys, monkeypatch, tmp_path):

@@ -12,8 +12,9 @@ import torch
 import yaml
 
 import legged_envs
-from train import experiment, hyperparams, runs, vecenv
+from train import checkpoints, experiment, hyperparams, runs, vecenv
 from train import train as tr
+from train.config import RunConfig, RunSettings
 
 torch.set_num_threads(1)
 
@@ -179,7 +180,7 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
     out = tmp_path / "run"
     assert run(train_args("RaibertHopper-v0", "ppo", out, steps=64)) == 0
     before = json.loads((out / "checkpoints" / "latest.json").read_text())
-    real = runs.atomic_write_bytes
+    real = checkpoints.atomic_write_bytes
 
     def dying_write(path, write):
         if Path(path).name == "model.zip" and "step_0000000128" in str(path):
@@ -192,14 +193,14 @@ def test_interrupted_checkpoint_write_leaves_the_previous_checkpoint_loadable(tm
             return real(path, half)
         return real(path, write)
 
-    monkeypatch.setattr(runs, "atomic_write_bytes", dying_write)
+    monkeypatch.setattr(checkpoints, "atomic_write_bytes", dying_write)
     with pytest.raises(KeyboardInterrupt):
         run(["--resume", str(out), "--timesteps", "128"])
     assert json.loads((out / "checkpoints" / "latest.json").read_text()) == before
     assert not list((out / "checkpoints").rglob(".*.tmp"))  # no temporary file left behind
     model, _ = runs.load_run(out, "latest")
     assert model.num_timesteps == before["num_timesteps"] == 64
-    monkeypatch.setattr(runs, "atomic_write_bytes", real)
+    monkeypatch.setattr(checkpoints, "atomic_write_bytes", real)
     assert run(["--resume", str(out), "--timesteps", "128"]) == 0
     assert json.loads((out / "checkpoints" / "latest.json").read_text())["num_timesteps"] == 128
 
@@ -240,6 +241,10 @@ BAD = {
     "scale without residual": (
         ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual-scale", "0.2"],
         "--residual-scale needs --residual",
+    ),
+    "bad residual scale": (
+        ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--residual-scale", "nan"],
+        "residual scale must be a finite number >= 0, got nan",
     ),
     # values SB3 takes unchecked (or checks only once training has begun), refused up front
     "gamma out of range": (
@@ -458,9 +463,9 @@ def test_help_shows_the_defaults(capsys):
 # ------------------------------------------------------------------------- the study's code
 def _residual_model(algo, *overrides):
     argv = ["--env", "RaibertHopper-v0", "--algo", algo, "--residual", "--n-envs", "1", *TINY, *ALGO_ARGS[algo]]
-    cfg = tr.build_config(tr.build_parser().parse_args([*argv, *overrides]))
-    venv = vecenv.make_venv(cfg, 1)
-    return experiment.build_model(cfg, venv, "cpu", None), venv
+    config = tr.settings_from_args(tr.build_parser().parse_args([*argv, *overrides])).resolve()
+    venv = vecenv.make_venv(config, 1)
+    return experiment.build_model(config, venv, "cpu", None), venv
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
@@ -556,3 +561,54 @@ def test_a_run_directory_has_one_writer(tmp_path, capsys):
         holder.wait(timeout=60)
     assert run(["--resume", str(finished), "--timesteps", "128"]) == 0  # at once: the kernel dropped the lock
     assert runs.read_manifest(finished)["num_timesteps"] == 128
+
+
+# ------------------------------------------------------------------------- the run's config
+REPORTS = Path(__file__).resolve().parents[1] / "reports"
+
+
+def test_a_committed_run_config_reads_back_to_the_same_file():
+    """RunConfig serializes to config.yml's mapping, key for key and in its order: every committed
+    run's config.yml is written again byte for byte."""
+    paths = sorted(REPORTS.rglob("config.yml"))
+    assert paths
+    for path in paths:
+        cfg = runs.read_config(path.parent)
+        config = RunConfig.from_dict(cfg)
+        assert config.to_dict() == cfg and list(config.to_dict()) == list(cfg)
+        assert runs.dump_config(config.to_dict()) == path.read_text(), path
+
+
+def test_the_python_api_trains_the_run_the_command_line_does(tmp_path):
+    cli, api = tmp_path / "cli", tmp_path / "api"
+    assert run(train_args("RaibertHopper-v0", "ppo", cli, residual=True, steps=64)) == 0
+    settings = RunSettings(
+        env="RaibertHopper-v0",
+        algo="ppo",
+        residual=True,
+        residual_scale=0.25,
+        overrides=(*ALGO_ARGS["ppo"], TINY[1]),  # positional key=value items, then --set
+        n_envs=1,
+        timesteps=64,
+        eval_freq=0,
+        save_freq=64,
+    )
+    config = settings.resolve()
+    assert config == RunConfig.from_dict(runs.read_config(cli))
+    assert tr.run(config, api, tr.TrainOptions(command="my own", progress_bar=False)) == 0
+    assert (api / "config.yml").read_bytes() == (cli / "config.yml").read_bytes()
+    assert (api / "command.txt").read_text() == "my own\n"
+    assert _params(api)[1].keys() == _params(cli)[1].keys()
+    assert all(torch.equal(a, b) for a, b in zip(_params(api)[1].values(), _params(cli)[1].values(), strict=True))
+
+
+def test_a_run_config_checks_its_residual_scale():
+    config = RunSettings(env="RaibertHopper-v0", algo="ppo", residual=True).resolve()
+    assert config.residual_scale == 0.3 and config.hyperparams["residual_scale"] == 0.3
+    import dataclasses
+
+    for bad in (-0.1, float("inf"), "0.3"):
+        with pytest.raises(tr.UsageError, match="residual scale must be a finite number >= 0"):
+            dataclasses.replace(config, residual_scale=bad)
+    with pytest.raises(tr.UsageError, match="needs a residual run"):
+        dataclasses.replace(config, residual=False)

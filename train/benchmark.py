@@ -47,15 +47,15 @@ from tqdm import tqdm
 
 import baselines
 import legged_envs
-from baselines.residual import ResidualActionWrapper
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
-from legged_envs.perturbations import PerturbationWrapper
 from legged_envs.rollout import Trace, run_episode, save_traces
 from train import benchmark_report, cluster, reporting, stats, usage
 from train.benchmark_report import EXPERT, METRICS
+from train.config import RunConfig
 from train.evaluate import add_extra_section
 from train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
 from train.usage import UsageError
+from train.vecenv import EnvFactory
 from train.video import record_video
 
 PROGRAM = "legged-benchmark"
@@ -103,18 +103,25 @@ class Policy:
     env_kwargs: dict | None = None
 
     def make(self, perturbation: dict[str, Any], max_steps: int, render: bool = False):
-        """``(env, actor)``: the wrapped env and what :func:`~legged_envs.rollout.run_episode` plays in it."""
+        """``(env, actor)``: the wrapped env and what :func:`~legged_envs.rollout.run_episode` plays in it.
+
+        The env is the training stack of the policy's run (:class:`train.vecenv.EnvFactory`: its
+        env kwargs and residual wrapper) with the perturbation below the residual wrapper, episodes
+        of ``max_steps`` steps, and no episode log."""
         kwargs = dict(self.env_kwargs or {})
         if render:
             kwargs.update(render_mode="rgb_array", width=320, height=240)
-        env = gym.make(self.env_id, max_episode_steps=max_steps, **kwargs)
-        # the expert is designed from the nominal model, before any perturbation
-        expert = baselines.make_expert(env) if self.group == EXPERT else None
-        env = PerturbationWrapper(env, **perturbation)
-        if self.residual_scale is not None:
-            env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
-        if expert is not None:
-            return env, expert
+        env = EnvFactory(
+            env_id=self.env_id,
+            env_kwargs=kwargs,
+            residual_scale=self.residual_scale,
+            append_expert_action=self.append_expert_action,
+            max_episode_steps=max_steps,
+            perturbation=dict(perturbation),
+            monitor=False,
+        )()
+        if self.group == EXPERT:  # designed from the nominal model (a perturbation acts from the reset on)
+            return env, baselines.make_expert(env)
         if self.model is None:  # zero residual
             shape = env.action_space.shape
             return env, lambda obs: np.zeros(shape)
@@ -161,18 +168,19 @@ def trained_policies(run_dirs: list[Path], blocks: list[int], which: str = "best
                 "give at least one block per run"
             )
         model, venv = load_run(run_dir, which)
+        config = RunConfig.from_dict(cfg)
         policies.append(
             Policy(
-                label=f"{group} (seed {cfg['seed']})",
+                label=f"{group} (seed {config.seed})",
                 group=group,
                 run_index=counters[key],
                 block=blocks[counters[key]],
-                env_id=cfg["env_id"],
-                residual_scale=cfg["residual_scale"] if cfg["residual"] else None,
-                append_expert_action=bool(cfg.get("append_expert_action", False)),
+                env_id=config.env_id,
+                residual_scale=config.sub_env_residual_scale,
+                append_expert_action=config.append_expert_action,
                 model=model,
                 normalizer=find_vec_normalize(venv),
-                env_kwargs=dict(cfg["env_kwargs"]),
+                env_kwargs=dict(config.env_kwargs),
             )
         )
     return policies

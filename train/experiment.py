@@ -11,6 +11,7 @@ best model included, wherever it was killed (PPO and SAC checked by tests/test_r
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from pathlib import Path
@@ -23,11 +24,12 @@ from stable_baselines3.common.callbacks import CallbackList
 from train import runs
 from train.bc import behavior_clone
 from train.callbacks import CriticWarmup, InfoLogger, RunCallback
+from train.config import RunConfig
 from train.evaluation import episode_seeds
 from train.expert_policy import collect_demonstrations, save_demonstrations
 from train.hyperparams import algo_kwargs, algorithms
 from train.usage import UsageError
-from train.vecenv import find_vec_normalize, make_venv, wrap_frame_stack, wrap_normalize
+from train.vecenv import find_vec_normalize, make_stack, make_venv, wrap_vec
 
 #: callables ``hook(model, train_venv)`` run right after training (used by the tests)
 END_HOOKS: list = []
@@ -35,17 +37,17 @@ END_HOOKS: list = []
 DEMO_SEED_OFFSET = 20_000
 
 
-def build_model(cfg: dict[str, Any], venv, device: str, tensorboard_log: str | None):
+def build_model(config: RunConfig, venv, device: str, tensorboard_log: str | None):
     """A new model; a residual run's starts with a mean residual of exactly zero (on its expert)
     unless ``residual_zero_init: false``."""
-    algo_cls = algorithms()[cfg["algo"]]
-    hp = cfg["hyperparams"]
+    algo_cls = algorithms()[config.algo]
+    hp = config.hyperparams
     kwargs = algo_kwargs(hp, int(np.prod(venv.action_space.shape)))
     policy = hp.get("policy", "MlpPolicy")
     model = algo_cls(
-        policy, venv, seed=cfg["seed"], device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs
+        policy, venv, seed=config.seed, device=device, tensorboard_log=tensorboard_log, verbose=0, **kwargs
     )
-    if cfg["residual"] and hp.get("residual_zero_init", True) and not cfg["bc_init"]:
+    if config.residual and hp.get("residual_zero_init", True) and not config.bc_init:
         zero_mean_action(model)
     return model
 
@@ -71,58 +73,45 @@ def zero_mean_action(model) -> None:
             model.actor_target.load_state_dict(model.actor.state_dict())
 
 
-def dry_build(cfg: dict[str, Any], device: str) -> None:
+def dry_build(config: RunConfig, device: str) -> None:
     """Build the env and the model once in memory, writing nothing, so that bad env kwargs
     or hyperparameter values fail before the run directory is touched."""
     try:
-        venv = make_venv(cfg, 1)
+        venv = make_venv(config, 1)
     except (TypeError, ValueError, FileNotFoundError, gym.error.Error) as exc:
-        raise UsageError(f"cannot make {cfg['env_id']} with env kwargs {cfg['env_kwargs']}: {exc}") from None
+        raise UsageError(f"cannot make {config.env_id} with env kwargs {config.env_kwargs}: {exc}") from None
     try:
-        venv = wrap_normalize(wrap_frame_stack(venv, cfg), cfg, training=True)
-        dry = dict(cfg, n_envs=1)
-        hp = dict(cfg["hyperparams"])
+        venv = wrap_vec(venv, config, training=True)
+        hp = dict(config.hyperparams)
         if "buffer_size" in hp:
             hp["buffer_size"] = 1  # do not allocate a replay buffer for the check
-        dry["hyperparams"] = hp
-        build_model(dry, venv, device, None)
+        build_model(dataclasses.replace(config, n_envs=1, hyperparams=hp), venv, device, None)
     except UsageError:
         raise
     except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as exc:
-        raise UsageError(f"invalid hyperparameters for {cfg['algo']}: {type(exc).__name__}: {exc}") from None
+        raise UsageError(f"invalid hyperparameters for {config.algo}: {type(exc).__name__}: {exc}") from None
     finally:
         venv.close()
 
 
-def make_eval_env(cfg: dict[str, Any], files: runs.RunFiles, resume: bool):
+def make_eval_env(config: RunConfig, files: runs.RunFiles, resume: bool):
     """The evaluation env (one sub-env, its own Monitor files, rewards not normalized), or None."""
-    if cfg["eval_freq"] <= 0:
+    if config.eval_freq <= 0:
         return None
-    eval_env = make_venv(cfg, 1, monitor_prefix=files.monitor_prefix("eval"), monitor_append=resume, snapshot=True)
-    eval_env = wrap_normalize(wrap_frame_stack(eval_env, cfg), cfg, training=False)
-    if find_vec_normalize(eval_env) is not None:
-        find_vec_normalize(eval_env).norm_reward = False
-    return eval_env
+    monitor = {"monitor_prefix": files.monitor_prefix("eval"), "monitor_append": resume, "snapshot": True}
+    return make_stack(config, 1, training=False, norm_reward=False, **monitor)
 
 
-def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool, resume: bool) -> dict:
+def run_training(config: RunConfig, out: Path, device: str, progress_bar: bool, resume: bool) -> dict:
     """Train (or, with ``resume``, continue from the latest checkpoint) the run in ``out``; returns its summary."""
-    algo_cls = algorithms()[cfg["algo"]]
+    algo_cls = algorithms()[config.algo]
     files = runs.RunFiles(out)
     t_setup = time.time()
     ckpt = files.latest_checkpoint() if resume else None
-    venv = make_venv(
-        cfg,
-        cfg["n_envs"],
-        vec_env=cfg["vec_env"],
-        monitor_prefix=files.monitor_prefix("train"),
-        monitor_append=resume,
-        snapshot=True,
-    )
-    venv = wrap_frame_stack(venv, cfg)
-    restored = None if ckpt is None else runs.load_vec_normalize(ckpt, venv, training=True)
-    venv = wrap_normalize(venv, cfg, training=True) if restored is None else restored
-    eval_env = make_eval_env(cfg, files, resume)
+    monitor = {"monitor_prefix": files.monitor_prefix("train"), "monitor_append": resume, "snapshot": True}
+    # a resumed run's VecNormalize comes from its checkpoint (statistics; running returns: restore_checkpoint)
+    venv = make_stack(config, config.n_envs, training=True, stats=ckpt, vec_env=config.vec_env, **monitor)
+    eval_env = make_eval_env(config, files, resume)
 
     bc_info = None
     if ckpt is not None:
@@ -131,23 +120,23 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
         runs.restore_best(ckpt)
         start_steps = int(model.num_timesteps)
     else:
-        model = build_model(cfg, venv, device, str(files.tb))
+        model = build_model(config, venv, device, str(files.tb))
         start_steps = 0
-        if cfg["bc_init"]:
-            bc_info = behaviour_clone_init(cfg, model, venv, files)
+        if config.bc_init:
+            bc_info = behaviour_clone_init(config, model, venv, files)
     callback = RunCallback(
         files,
         eval_env,
-        save_freq=cfg["save_freq"],
-        eval_freq=cfg["eval_freq"],
-        eval_seeds=episode_seeds(cfg["seed"], cfg["eval_episodes"]),
+        save_freq=config.save_freq,
+        eval_freq=config.eval_freq,
+        eval_seeds=episode_seeds(config.seed, config.eval_episodes),
         start_steps=start_steps,
     )
-    warmup = int(cfg["hyperparams"].get("critic_warmup_steps", 0))
+    warmup = int(config.hyperparams.get("critic_warmup_steps", 0))
     # the warm-up first: it restores the actor before the run's callback takes a checkpoint
     callbacks = CallbackList(([CriticWarmup(warmup)] if warmup > start_steps else []) + [callback, InfoLogger()])
-    remaining = cfg["timesteps"] - start_steps
-    files.update_manifest(status="running", algo=cfg["algo"], env_id=cfg["env_id"], num_timesteps=start_steps)
+    remaining = config.timesteps - start_steps
+    files.update_manifest(status="running", algo=config.algo, env_id=config.env_id, num_timesteps=start_steps)
     t0 = time.time()
     if remaining > 0:
         model.learn(
@@ -182,15 +171,15 @@ def run_training(cfg: dict[str, Any], out: Path, device: str, progress_bar: bool
     return summary
 
 
-def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: runs.RunFiles) -> dict[str, Any]:
+def behaviour_clone_init(config: RunConfig, model, venv, files: runs.RunFiles) -> dict[str, Any]:
     """Expert demonstrations (raw observations) -> VecNormalize statistics -> BC of the policy."""
-    bc = cfg["bc"]
-    n_envs = cfg["n_envs"]
-    demo_env = make_venv(cfg, n_envs)  # raw observations, no monitor: not part of the learning curve
+    bc = config.bc
+    n_envs = config.n_envs
+    demo_env = make_venv(config, n_envs)  # raw observations, no monitor: not part of the learning curve
     try:
-        n_steps = max(1, math.ceil(bc["steps"] / n_envs))
+        n_steps = max(1, math.ceil(bc.steps / n_envs))
         print(f"behaviour cloning: recording {n_steps * n_envs} steps of the expert", flush=True)
-        demos = collect_demonstrations(demo_env, n_steps, seed=cfg["seed"] + DEMO_SEED_OFFSET)
+        demos = collect_demonstrations(demo_env, n_steps, seed=config.seed + DEMO_SEED_OFFSET)
     finally:
         demo_env.close()
     save_demonstrations(files.demonstrations, demos)
@@ -199,8 +188,8 @@ def behaviour_clone_init(cfg: dict[str, Any], model, venv, files: runs.RunFiles)
     if vn is not None and vn.norm_obs:
         vn.obs_rms.update(obs)  # start normalization from the expert's state distribution
         obs = vn.normalize_obs(obs)
-    print(f"behaviour cloning: {bc['epochs']} epochs on {len(obs)} samples", flush=True)
-    losses = behavior_clone(model, obs, demos["actions"], epochs=bc["epochs"], log_std=bc["log_std"], seed=cfg["seed"])
+    print(f"behaviour cloning: {bc.epochs} epochs on {len(obs)} samples", flush=True)
+    losses = behavior_clone(model, obs, demos["actions"], epochs=bc.epochs, log_std=bc.log_std, seed=config.seed)
     print(f"behaviour cloning: done, {', '.join(f'{k} {v:.4g}' for k, v in losses.items())}", flush=True)
     expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
     return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}

@@ -436,6 +436,34 @@ class TextOverlay:
         self._thread.join(timeout=5.0)
 
 
+def open_viewer(viewer_module, base, presses: queue.SimpleQueue):
+    """``(viewer, its threads, text overlay or None)``: MuJoCo's passive viewer of ``base``, its key
+    presses into ``presses``."""
+    before = set(threading.enumerate())
+    try:
+        viewer = viewer_module.launch_passive(
+            base.model, base.data, key_callback=presses.put, show_left_ui=False, show_right_ui=False
+        )
+    except RuntimeError as exc:  # macOS outside mjpython, a GLFW window that cannot open
+        raise UsageError(f"the viewer did not open: {exc}") from None
+    viewer_threads = [t for t in threading.enumerate() if t not in before]
+    texts = TextOverlay(viewer) if hasattr(viewer, "set_texts") else None
+    if texts is None:
+        print(f"{PROG}: this MuJoCo's viewer has no text overlay: the status is printed once a second", flush=True)
+    return viewer, viewer_threads, texts
+
+
+def close_viewer(viewer, viewer_threads: list[threading.Thread], texts) -> None:
+    """Close the viewer of :func:`open_viewer`, its overlay and threads."""
+    if texts is not None:
+        texts.stop()
+    viewer.close()
+    if texts is not None:
+        texts.join()
+    for thread in viewer_threads:  # its GLFW teardown must end before the interpreter's
+        thread.join(timeout=10.0)
+
+
 def play(args: argparse.Namespace) -> dict[str, Any]:
     env_id, env_kwargs, actor = make_actor(args)
     env = actor.wrap(make_env(env_id, env_kwargs, args.turning))
@@ -453,18 +481,8 @@ def play(args: argparse.Namespace) -> dict[str, Any]:
     import mujoco.viewer  # only now: GLFW needs the display checked above
 
     presses: queue.SimpleQueue[int] = queue.SimpleQueue()
-    before = set(threading.enumerate())
-    try:
-        viewer = mujoco.viewer.launch_passive(
-            base.model, base.data, key_callback=presses.put, show_left_ui=False, show_right_ui=False
-        )
-    except RuntimeError as exc:  # macOS outside mjpython, a GLFW window that cannot open
-        raise UsageError(f"the viewer did not open: {exc}") from None
-    viewer_threads = [t for t in threading.enumerate() if t not in before]
+    viewer, viewer_threads, texts = open_viewer(mujoco.viewer, base, presses)
     camera = Camera(viewer, base.model)
-    texts = TextOverlay(viewer) if hasattr(viewer, "set_texts") else None
-    if texts is None:
-        print(f"{PROG}: this MuJoCo's viewer has no text overlay: the status is printed once a second", flush=True)
     key_help = keys.help_lines()
     help_texts = ("\n".join(k for k, _ in key_help), "\n".join(v for _, v in key_help))
     status = Status(keys.command, np.asarray(info["tracked_velocity"]), info.get("gait"), 0.0, 1, False)
@@ -538,27 +556,26 @@ def play(args: argparse.Namespace) -> dict[str, Any]:
             time.sleep(max(0.0, next_step - time.perf_counter()))
     finally:
         played = time.perf_counter() - start
-        if texts is not None:
-            texts.stop()
-        viewer.close()
-        if texts is not None:
-            texts.join()
-        for thread in viewer_threads:  # its GLFW teardown must end before the interpreter's
-            thread.join(timeout=10.0)
+        close_viewer(viewer, viewer_threads, texts)
     if args.screenshot is not None:
         screenshot(base.model, base.data, args.screenshot)
-    result = {
+    result = play_record(env_id, actor, base, reset_command, keys.command, pressed, played)
+    env.close()
+    return result
+
+
+def play_record(env_id: str, actor, base, reset_command, command, pressed: int, played: float) -> dict[str, Any]:
+    """What :func:`play` returns: the env, the policy, the commands, the keys pressed, the times."""
+    return {
         "env": env_id,
         "policy": actor.description(),
         "command_names": list(base.command_names),
         "reset_command": reset_command.tolist(),
-        "command": keys.command.tolist(),
+        "command": command.tolist(),
         "keys_pressed": pressed,
         "seconds": round(played, 3),
         "sim_time": round(float(base.data.time), 3),
     }
-    env.close()
-    return result
 
 
 def main(argv=None) -> int:

@@ -15,8 +15,12 @@ by behaviour cloning of the expert) and ``--residual-bc`` (both). Hyperparameter
 
 Each run is one ``legged-train`` run in ``<output>/runs/<env>-<algo>-<variant>-seed<N>/``, in
 exactly its format (so ``load_run``, ``legged-train --resume`` and ``legged-benchmark`` read it),
-with its output in ``<output>/logs/<run>.log``. Runs are Ray tasks of ``--cpus-per-run`` CPUs
-(one by default, one torch thread per CPU), started on a local Ray over this machine's cores, or
+with its output in ``<output>/logs/<run>.log``: the grid's :class:`RunSpec` carries the run's
+:class:`~train.config.RunSettings` (its :class:`~train.config.RunConfig` resolved and checked
+once, before anything starts) and the ``legged-train`` command line that stands for it in the
+run's ``command.txt``; a task trains it with :func:`train.train.run` (or
+:func:`train.train.resume`), no command line in between. Runs are Ray tasks of ``--cpus-per-run``
+CPUs (one by default, one torch thread per CPU), started on a local Ray over this machine's cores, or
 on the cluster at ``--address`` (or ``RAY_ADDRESS``); ``--serial`` runs them one after another in
 this process, without Ray. ``--output`` must be on storage every node reads and writes (a shared
 file system): a run's checkpoints are what lets another node take it over.
@@ -50,6 +54,7 @@ from typing import Any
 
 import legged_envs
 from train.cluster import RayExecutor, SerialExecutor, connect
+from train.config import RunConfig, RunSettings
 from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-sweep"
@@ -60,18 +65,33 @@ VARIANTS = {
     "bc": ("bc_init", ("--bc-init",)),
     "residual-bc": ("residual_bc", ("--residual", "--bc-init")),
 }
+TRAIN_PROG = "legged-train"
 
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of the grid: where it lives and the ``legged-train`` flags that start it."""
+    """One run of the grid: where it lives, what it is (``settings``, resolved as :attr:`config`)
+    and ``command``, the ``legged-train`` command line recorded for it (its ``command.txt``, the log)."""
 
     name: str
     run_dir: str
     log: str
     timesteps: int
-    train_args: tuple[str, ...]
     threads: int
+    settings: RunSettings
+    command: str
+
+    @property
+    def config(self) -> RunConfig:
+        """The run's config, resolved once (:class:`UsageError` for a bad input); it travels with
+        the spec to the Ray task that trains it. (Not a ``functools.cached_property``: Python
+        3.11's holds a lock, which cannot be pickled with the class, as ``python -m train.sweep``
+        ships it.)"""
+        config = self.__dict__.get("_config")
+        if config is None:
+            config = self.settings.resolve()
+            object.__setattr__(self, "_config", config)  # a cache, not a field: frozen all the same
+        return config
 
 
 class RunFailed(Exception):
@@ -148,39 +168,68 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     if len(set(args.seeds)) != len(args.seeds):
         raise UsageError(f"--seeds has repeated seeds: {args.seeds}")
     variants = [v for v, (flag, _) in VARIANTS.items() if getattr(args, flag)] or ["scratch"]
-    common = ["--timesteps", str(args.timesteps), "--eval-freq", str(args.eval_freq)]
-    common += ["--eval-episodes", str(args.eval_episodes), "--save-freq", str(args.save_freq)]
-    common += ["--threads", str(args.cpus_per_run), "--no-progress-bar"]
-    if args.env_kwargs:
-        common += ["--env-kwargs", *args.env_kwargs]
-    if args.hyperparams is not None:
-        common += ["--hyperparams", str(Path(args.hyperparams).resolve())]
-    if args.n_envs is not None:
-        common += ["--n-envs", str(args.n_envs)]
-    for item in [*args.overrides, *args.set]:
-        common += ["--set", item]
+    hyperparams = None if args.hyperparams is None else str(Path(args.hyperparams).resolve())
+    shared = {
+        "env_kwargs": tuple(args.env_kwargs),
+        "hyperparams": hyperparams,
+        "overrides": (*args.overrides, *args.set),
+        "n_envs": args.n_envs,
+        "timesteps": args.timesteps,
+        "eval_freq": args.eval_freq,
+        "eval_episodes": args.eval_episodes,
+        "save_freq": args.save_freq,
+    }
+    common = command_flags(args, hyperparams)
+    tag = getattr(args, "tag", None)
     runs = []
     for env_id in args.env:
         for algo in args.algo:
             for variant in variants:
                 flags = list(VARIANTS[variant][1])
-                if args.residual_scale is not None and "--residual" in flags:
+                residual = "--residual" in flags
+                if args.residual_scale is not None and residual:
                     flags += ["--residual-scale", str(args.residual_scale)]
-                tag = getattr(args, "tag", None)
                 for seed in args.seeds:
                     name = run_name(env_id, algo, f"{variant}-{tag}" if tag else variant, seed)
-                    train_args = ("--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common)
+                    run_dir = str(output / "runs" / name)
+                    settings = RunSettings(
+                        env=env_id,
+                        algo=algo,
+                        residual=residual,
+                        residual_scale=args.residual_scale if residual else None,
+                        bc_init="--bc-init" in flags,
+                        seed=seed,
+                        **shared,
+                    )
+                    words = ["--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common]
                     runs.append(
                         RunSpec(
                             name=name,
-                            run_dir=str(output / "runs" / name),
+                            run_dir=run_dir,
                             log=str(output / "logs" / f"{name}.log"),
                             timesteps=args.timesteps,
-                            train_args=train_args,
                             threads=args.cpus_per_run,
+                            settings=settings,
+                            command=shlex.join([TRAIN_PROG, *words, "--output", run_dir]),
                         )
                     )
     return runs
+
+
+def command_flags(args: argparse.Namespace, hyperparams: str | None) -> list[str]:
+    """The ``legged-train`` flags every run of the grid shares, as its command line has them."""
+    common = ["--timesteps", str(args.timesteps), "--eval-freq", str(args.eval_freq)]
+    common += ["--eval-episodes", str(args.eval_episodes), "--save-freq", str(args.save_freq)]
+    common += ["--threads", str(args.cpus_per_run), "--no-progress-bar"]
+    if args.env_kwargs:
+        common += ["--env-kwargs", *args.env_kwargs]
+    if hyperparams is not None:
+        common += ["--hyperparams", hyperparams]
+    if args.n_envs is not None:
+        common += ["--n-envs", str(args.n_envs)]
+    for item in [*args.overrides, *args.set]:
+        common += ["--set", item]
+    return common
 
 
 #: what a cell of a ``--grid`` file may set (the legged-sweep options of the same names)
@@ -238,13 +287,12 @@ def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
 
 
 def check_spec(spec: RunSpec) -> None:
-    """Every input of the run checked before anything starts; a run already in its directory must
-    be this very run (resuming keeps a run's own config, whatever the command line says)."""
+    """Every input of the run checked before anything starts (its config resolved); a run already
+    in its directory must be this very run (resuming keeps a run's own config, whatever the
+    command line says)."""
     from train import runs
-    from train import train as legged_train
 
-    args = legged_train.build_parser().parse_args([*spec.train_args, "--output", spec.run_dir])
-    cfg = legged_train.build_config(args)
+    cfg = spec.config.to_dict()
     runs.check_not_in_use(spec.run_dir)
     if runs.is_run_dir(spec.run_dir):
         diff = runs.config_difference(runs.read_config(spec.run_dir), cfg)
@@ -279,23 +327,42 @@ def train_run(spec: RunSpec) -> dict[str, Any]:
     placements = [*previous.get("placements", []), {**where, "started": time.time()}]
     fields = {**where, "attempts": len(placements), "placements": placements}
     if state == "resumable":
-        argv = ["--resume", spec.run_dir, "--timesteps", str(spec.timesteps)]
-        argv += ["--threads", str(spec.threads), "--no-progress-bar"]
+        words = ["--resume", spec.run_dir, "--timesteps", str(spec.timesteps)]
+        command = shlex.join([TRAIN_PROG, *words, "--threads", str(spec.threads), "--no-progress-bar"])
     else:
-        argv = [*spec.train_args, "--output", spec.run_dir]
+        command = spec.command
+    options = legged_train.TrainOptions(
+        command=command, threads=spec.threads, progress_bar=False, manifest_fields=fields
+    )
     Path(spec.log).parent.mkdir(parents=True, exist_ok=True)
     with open(spec.log, "a") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
         where = f"{fields['host']} (node {fields['ray_node_id']}, pid {fields['pid']})"
         print(f"== attempt {fields['attempts']} on {where}")
-        print(f"$ {shlex.join(['legged-train', *argv])}", flush=True)
+        print(f"$ {command}", flush=True)
         try:
-            code = legged_train.main(argv, manifest_fields=fields)
+            if state == "resumable":
+                code = legged_train.resume(spec.run_dir, spec.timesteps, options)
+            else:
+                code = _train_new(spec, options)
         except Exception as exc:
             traceback.print_exc()
             raise RunFailed(f"{spec.name}: {type(exc).__name__}: {exc} (log: {spec.log})") from None
     if code != 0:
         raise RunFailed(f"{spec.name}: legged-train exited with {code} (log: {spec.log})")
     return runs.read_manifest(spec.run_dir)
+
+
+def _train_new(spec: RunSpec, options) -> int:
+    """:func:`train.train.run` of the spec's config, in its directory; a config that does not
+    resolve is reported as ``legged-train`` reports it (one line, exit code 2)."""
+    from train import train as legged_train
+
+    try:
+        require_train_extra(legged_train.PROG)
+        config = spec.config
+    except UsageError as exc:
+        return report(legged_train.PROG, exc)
+    return legged_train.run(config, spec.run_dir, options)
 
 
 def progress_line(done: int, total: int, spec: RunSpec, manifest: dict[str, Any]) -> str:

@@ -12,9 +12,12 @@ id; residual runs use the key ``<env id>-residual``; ids without an entry use ``
 ``default-residual``), then ``--hyperparams FILE``'s entry replaces it, then ``key=value``
 overrides (positional or ``--set``, values parsed as YAML) are applied one by one.
 
-This module is the command line (as ``rl_zoo3/train.py``): arguments, the resolved config
-(:func:`build_config`) and the output directory. The rest lives where the RL Zoo keeps it:
-:mod:`train.hyperparams` (the Zoo's files), :mod:`train.vecenv` (environments),
+This module is the command line (as ``rl_zoo3/train.py``): :func:`main` turns the arguments into
+a :class:`~train.config.RunSettings` (resolved into the run's :class:`~train.config.RunConfig`) or
+a run directory to resume, and :class:`TrainOptions`, and calls :func:`run` or :func:`resume`,
+which ``legged-sweep``, ``legged-compare`` and ``legged-tune`` call directly. The rest lives where
+the RL Zoo keeps it: :mod:`train.config` (what a run is), :mod:`train.hyperparams` (the Zoo's
+files), :mod:`train.vecenv` (environments),
 :mod:`train.runs` (the run directory, checkpoints, :func:`~train.runs.load_run`),
 :mod:`train.callbacks` and :mod:`train.experiment` (model, training, resume; the Zoo's
 ``exp_manager``). It imports SB3 only once :func:`~train.usage.require_train_extra` has found
@@ -24,110 +27,20 @@ the ``train`` extra, so that without it the command ends in one line, not a trac
 from __future__ import annotations
 
 import argparse
-import difflib
-import math
 import shlex
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import legged_envs
 from train import runs
-from train.hyperparams import (
-    RESIDUAL_KEYS,
-    algorithms,
-    default_hyperparams_file,
-    hyperparams_entry,
-    normalize_kwargs,
-    parse_key_value,
-    validate_hyperparams,
-)
+from train.config import RunConfig, RunSettings, check_ids
 from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-train"
 #: flags that may be given with --resume (everything else comes from the run's config)
 RESUME_FLAGS = {"timesteps", "device", "progress_bar", "resume", "threads"}
-
-
-# ------------------------------------------------------------------------------ config
-def build_config(args: argparse.Namespace) -> dict[str, Any]:
-    """The resolved configuration of a new run (what ``config.yml`` holds), every input checked."""
-    env_id = args.env
-    if env_id is None:
-        raise UsageError("--env is required (or --resume RUN_DIR)")
-    if env_id not in legged_envs.ENV_IDS:
-        close = difflib.get_close_matches(env_id, legged_envs.ENV_IDS, n=1)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise UsageError(f"unknown env id {env_id!r}{hint}; available: {', '.join(legged_envs.ENV_IDS)}")
-    algos = algorithms()
-    algo = (args.algo or "").lower()
-    if algo not in algos:
-        raise UsageError(f"unknown algorithm {args.algo!r}; available: {', '.join(algos)}")
-    algo_cls = algos[algo]
-
-    env_kwargs = dict(parse_key_value(item, "--env-kwargs entry") for item in args.env_kwargs)
-    if args.hyperparams is not None:
-        hp, key = hyperparams_entry(Path(args.hyperparams), env_id, args.residual, allow_default=True)
-        source = {"file": str(Path(args.hyperparams).resolve()), "key": key}
-    else:
-        hp, key = hyperparams_entry(default_hyperparams_file(algo), env_id, args.residual, allow_default=True)
-        source = {"file": f"train/hyperparams/{algo}.yml (shipped)", "key": key}
-    overrides = [parse_key_value(item, "override") for item in [*args.overrides, *args.set]]
-    for k, v in overrides:
-        hp[k] = v
-    if args.n_envs is not None:
-        hp["n_envs"] = args.n_envs
-    if args.timesteps is not None:
-        hp["n_timesteps"] = args.timesteps
-    validate_hyperparams(hp, algo, algo_cls)
-    if args.residual_scale is not None:
-        if not args.residual:
-            raise UsageError("--residual-scale needs --residual")
-        hp["residual_scale"] = args.residual_scale
-    if args.residual:
-        hp.setdefault("residual_scale", 0.3)
-        scale = hp["residual_scale"]
-        if not (isinstance(scale, int | float) and math.isfinite(scale) and scale >= 0):
-            raise UsageError(f"residual scale must be a finite number >= 0, got {scale!r}")
-    elif RESIDUAL_KEYS & set(hp):
-        raise UsageError(f"{' / '.join(sorted(RESIDUAL_KEYS & set(hp)))} need --residual")
-    n_envs = hp.get("n_envs", 1)
-    if not (isinstance(n_envs, int) and n_envs >= 1):
-        raise UsageError(f"n_envs must be a positive integer, got {n_envs!r}")
-    timesteps = hp.get("n_timesteps", 100_000)
-    if not (isinstance(timesteps, int | float) and timesteps >= 1 and float(timesteps).is_integer()):
-        raise UsageError(f"timesteps must be a positive integer, got {timesteps!r}")
-    hp["n_timesteps"] = int(timesteps)
-    for name in ("eval_freq", "save_freq", "eval_episodes", "bc_steps", "bc_epochs"):
-        if getattr(args, name) < 0:
-            raise UsageError(f"--{name.replace('_', '-')} must be >= 0, got {getattr(args, name)}")
-    if args.eval_freq > 0 and args.eval_episodes < 1:
-        raise UsageError(f"--eval-episodes must be >= 1 when --eval-freq > 0, got {args.eval_episodes}")
-    if args.bc_init and hp.get("frame_stack"):
-        raise UsageError("--bc-init does not support frame_stack")
-    normalize_kwargs(hp)  # validates
-    return {
-        "config_version": runs.CONFIG_VERSION,
-        "env_id": env_id,
-        "algo": algo,
-        "residual": bool(args.residual),
-        "residual_scale": float(hp["residual_scale"]) if args.residual else None,
-        "append_expert_action": bool(hp.get("append_expert_action", False)) if args.residual else False,
-        "env_kwargs": env_kwargs,
-        "seed": int(args.seed),
-        "n_envs": int(n_envs),
-        "vec_env": args.vec_env,
-        "timesteps": int(hp["n_timesteps"]),
-        "eval_freq": int(args.eval_freq),
-        "eval_episodes": int(args.eval_episodes),
-        "save_freq": int(args.save_freq),
-        "bc_init": bool(args.bc_init),
-        "bc": {"steps": int(args.bc_steps), "epochs": int(args.bc_epochs), "log_std": float(args.bc_log_std)}
-        if args.bc_init
-        else None,
-        "hyperparams": hp,
-        "hyperparams_source": source,
-    }
 
 
 # ----------------------------------------------------------------------------------- CLI
@@ -167,6 +80,31 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def settings_from_args(args: argparse.Namespace) -> RunSettings:
+    """The new run that the parsed arguments ask for."""
+    check_ids(args.env, args.algo)  # before the key=value items, as ever
+    return RunSettings(
+        env=args.env,
+        algo=args.algo,
+        residual=args.residual,
+        residual_scale=args.residual_scale,
+        env_kwargs=tuple(args.env_kwargs),
+        hyperparams=args.hyperparams,
+        overrides=(*args.overrides, *args.set),
+        n_envs=args.n_envs,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        vec_env=args.vec_env,
+        eval_freq=args.eval_freq,
+        eval_episodes=args.eval_episodes,
+        save_freq=args.save_freq,
+        bc_init=args.bc_init,
+        bc_steps=args.bc_steps,
+        bc_epochs=args.bc_epochs,
+        bc_log_std=args.bc_log_std,
+    )
+
+
 def _explicit_flags(parser: argparse.ArgumentParser, args: argparse.Namespace) -> set[str]:
     return {a.dest for a in parser._actions if a.dest != "help" and getattr(args, a.dest, None) != a.default}
 
@@ -198,90 +136,137 @@ def check_device(device: str) -> None:
         raise UsageError(f"--device {device!r} is not supported (cpu, cuda, cuda:<N>, mps or auto)")
 
 
-def default_output(cfg: dict[str, Any]) -> Path:
-    return Path("runs") / f"{cfg['env_id']}-{cfg['algo']}{'-residual' if cfg['residual'] else ''}-seed{cfg['seed']}"
+def default_output(config: RunConfig) -> Path:
+    mode = "-residual" if config.residual else ""
+    return Path("runs") / f"{config.env_id}-{config.algo}{mode}-seed{config.seed}"
 
 
-def prepare(
-    parser: argparse.ArgumentParser, args: argparse.Namespace, command: str, manifest_fields: dict[str, Any] | None
-) -> tuple[dict, Path, bool, runs.RunLock]:
-    """``(config, run dir, resume, lock)``: a new run's config and directory written, or a run
-    checked for ``--resume``; the run directory's writer lock is taken before anything is read,
-    written or deleted there, and held by the caller until training ends."""
+# ----------------------------------------------------------------------------- training
+@dataclass(frozen=True)
+class TrainOptions:
+    """How a run is trained, not part of what it is: ``command`` is what its ``command.txt``
+    records (the command line that stands for the call), ``manifest_fields`` go into its
+    manifest from its first write on, and again on resume (a sweep records there where it ran)."""
+
+    command: str
+    device: str = "cpu"
+    threads: int = 1
+    progress_bar: bool = True
+    manifest_fields: dict[str, Any] | None = field(default=None, hash=False)
+
+
+def _prepare_new(config: RunConfig, out: Path, options: TrainOptions) -> runs.RunLock:
+    """A new run's config and directory written, its writer lock taken (before anything is read,
+    written or deleted there) and returned, to be held until training ends."""
     from train.experiment import dry_build
 
-    if args.resume is not None:
-        extra = _explicit_flags(parser, args) - RESUME_FLAGS
-        if extra:
-            raise UsageError(
-                f"--resume takes the run's own config; only --timesteps, --device and "
-                f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
-            )
-        out = Path(args.resume)
-        check_device(args.device)
-        runs.check_not_in_use(out)
-        runs.check_resume(out, args.timesteps)  # refused before the lock file is touched
-        lock = runs.RunLock(out).acquire()
-        try:
-            point = runs.check_resume(out, args.timesteps)  # again, as the one writer
-            warning = point.warning(PROG)
-            if warning is not None:
-                print(warning, file=sys.stderr, flush=True)
-            if point.ckpt is None:
-                print(
-                    f"{PROG}: run {out} has no checkpoint yet (stopped before its first); starting it over", flush=True
-                )
-            return runs.prepare_resume(out, point, command, manifest_fields), out, point.ckpt is not None, lock
-        except BaseException:
-            lock.release()
-            raise
-    cfg = build_config(args)
-    out = Path(args.output) if args.output else default_output(cfg)
     if out.exists() and not out.is_dir():
         raise UsageError(f"output {str(out)!r} exists and is not a directory")
-    check_device(args.device)
+    check_device(options.device)
+    cfg = config.to_dict()
     runs.check_output_dir(out, cfg)  # refused before the lock file is touched
     runs.check_not_in_use(out)
-    dry_build(cfg, args.device)
+    dry_build(config, options.device)
     lock = runs.RunLock(out).acquire()
     try:
         runs.check_output_dir(out, cfg)
-        runs.start_run(out, cfg, command, manifest_fields)
+        runs.start_run(out, cfg, options.command, options.manifest_fields)
     except BaseException:
         lock.release()
         raise
-    return cfg, out, False, lock
+    return lock
+
+
+def _prepare_resume(out: Path, timesteps: int | None, options: TrainOptions) -> tuple[RunConfig, bool, runs.RunLock]:
+    """``(config, from a checkpoint, lock)`` of a run checked for ``--resume`` and made ready."""
+    check_device(options.device)
+    runs.check_not_in_use(out)
+    runs.check_resume(out, timesteps)  # refused before the lock file is touched
+    lock = runs.RunLock(out).acquire()
+    try:
+        point = runs.check_resume(out, timesteps)  # again, as the one writer
+        warning = point.warning(PROG)
+        if warning is not None:
+            print(warning, file=sys.stderr, flush=True)
+        if point.ckpt is None:
+            print(f"{PROG}: run {out} has no checkpoint yet (stopped before its first); starting it over", flush=True)
+        cfg = runs.prepare_resume(out, point, options.command, options.manifest_fields)
+        return RunConfig.from_dict(cfg), point.ckpt is not None, lock
+    except BaseException:
+        lock.release()
+        raise
+
+
+def run(config: RunConfig, output: str | Path | None, options: TrainOptions) -> int:
+    """Train a new run of ``config`` in ``output`` (None: ``runs/<env>-<algo>[-residual]-seed<N>``),
+    or start over the same run killed before its first checkpoint there. Returns the exit code:
+    0, or 2 with the one-line reason on stderr."""
+    out = Path(output) if output else default_output(config)
+    try:
+        lock = _prepare_new(config, out, options)
+    except UsageError as exc:
+        return report(PROG, exc)
+    with lock:
+        return _train(config, out, options, False)
+
+
+def resume(run_dir: str | Path, timesteps: int | None, options: TrainOptions) -> int:
+    """Continue the run in ``run_dir`` from its last checkpoint, to ``timesteps`` (None: its
+    config's). Returns the exit code, as :func:`run`."""
+    out = Path(run_dir)
+    try:
+        config, from_checkpoint, lock = _prepare_resume(out, timesteps, options)
+    except UsageError as exc:
+        return report(PROG, exc)
+    with lock:
+        return _train(config, out, options, from_checkpoint)
 
 
 def main(argv: list[str] | None = None, *, manifest_fields: dict[str, Any] | None = None) -> int:
-    """``legged-train``; ``manifest_fields`` are recorded in the run's manifest from its first write
-    on, and again on resume (a sweep records there where the run ran)."""
+    """``legged-train``: the arguments as a :class:`~train.config.RunConfig` (or a run to resume)
+    and :class:`TrainOptions`, then :func:`run` (or :func:`resume`)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse has printed its message
         return int(exc.code or 0)
+    options = TrainOptions(
+        command=shlex.join([PROG, *argv]),
+        device=args.device,
+        threads=args.threads,
+        progress_bar=args.progress_bar,
+        manifest_fields=manifest_fields,
+    )
     try:
         require_train_extra(PROG)
-        cfg, out, resume, lock = prepare(parser, args, shlex.join([PROG, *argv]), manifest_fields)
+        if args.resume is not None:
+            extra = _explicit_flags(parser, args) - RESUME_FLAGS
+            if extra:
+                raise UsageError(
+                    f"--resume takes the run's own config; only --timesteps, --device and "
+                    f"--no-progress-bar may be given (got {', '.join(_flag(e) for e in sorted(extra))})"
+                )
+        else:
+            config = settings_from_args(args).resolve()
     except UsageError as exc:
         return report(PROG, exc)
-    with lock:
-        return _train(cfg, out, args, resume)
+    if args.resume is not None:
+        return resume(args.resume, args.timesteps, options)
+    return run(config, args.output, options)
 
 
-def _train(cfg: dict[str, Any], out: Path, args: argparse.Namespace, resume: bool) -> int:
+def _train(config: RunConfig, out: Path, options: TrainOptions, from_checkpoint: bool) -> int:
     """Train the prepared run (its lock held) and print where its files are."""
 
     import torch as th
 
     from train.experiment import run_training
 
-    th.set_num_threads(max(1, args.threads))
-    mode = "residual" if cfg["residual"] else "scratch"
-    print(f"{PROG}: {cfg['algo']} on {cfg['env_id']} ({mode}), {cfg['timesteps']} steps -> {out}")
-    summary = run_training(cfg, out, args.device, args.progress_bar, resume)
+    th.set_num_threads(max(1, options.threads))
+    mode = "residual" if config.residual else "scratch"
+    print(f"{PROG}: {config.algo} on {config.env_id} ({mode}), {config.timesteps} steps -> {out}")
+    summary = run_training(config, out, options.device, options.progress_bar, from_checkpoint)
     best = summary["best_mean_reward"]
     best_text = "n/a" if best is None else f"{best:.1f} at {summary['best_num_timesteps']} steps"
     files = runs.RunFiles(out)

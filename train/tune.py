@@ -37,6 +37,7 @@ by ``rl_zoo3 train --conf-file FILE`` as well; residual entries are this suite's
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import functools
 import json
 import re
@@ -211,7 +212,8 @@ def train_seeds(setup: Setup, entry: dict[str, Any], directory: Path, on_step=No
     """Train ``entry`` on every seed, a budget step at a time (resuming what is already there);
     ``on_step(num_timesteps, mean_reward)`` after each. Returns the last step's per-seed returns."""
     from train import runs
-    from train.sweep import RunSpec, train_run
+    from train.config import RunSettings
+    from train.sweep import TRAIN_PROG, RunSpec, train_run
 
     directory.mkdir(parents=True, exist_ok=True)
     hp_file = directory / "hyperparams.yml"
@@ -221,14 +223,29 @@ def train_seeds(setup: Setup, entry: dict[str, Any], directory: Path, on_step=No
     flags += ["--eval-freq", str(setup.eval_freq), "--eval-episodes", str(setup.eval_episodes)]
     flags += ["--save-freq", "0", "--threads", str(setup.threads), "--no-progress-bar"]
     flags += ["--residual"] if setup.residual else []
+    settings = RunSettings(
+        env=setup.env_id,
+        algo=setup.algo,
+        residual=setup.residual,
+        hyperparams=str(hp_file),
+        eval_freq=setup.eval_freq,
+        eval_episodes=setup.eval_episodes,
+        save_freq=0,
+    )
     returns: dict[str, float] = {}
     for steps in setup.budget_steps():
         done = 0
         for seed in setup.seeds:
             run_dir = directory / f"seed{seed}"
-            train_args = (*flags, "--seed", str(seed), "--timesteps", str(steps))
+            words = [*flags, "--seed", str(seed), "--timesteps", str(steps), "--output", str(run_dir)]
             spec = RunSpec(
-                f"seed{seed}", str(run_dir), str(directory / f"seed{seed}.log"), steps, train_args, setup.threads
+                name=f"seed{seed}",
+                run_dir=str(run_dir),
+                log=str(directory / f"seed{seed}.log"),
+                timesteps=steps,
+                threads=setup.threads,
+                settings=dataclasses.replace(settings, seed=seed, timesteps=steps),
+                command=shlex.join([TRAIN_PROG, *words]),
             )
             done = train_run(spec)["num_timesteps"]
             returns[str(seed)] = float(runs.read_evaluations(run_dir)[-1]["mean_reward"])

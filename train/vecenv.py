@@ -1,11 +1,24 @@
-"""The vector environments of a run: one factory per sub-env, frame stacking, VecNormalize.
+"""The environment stack of a run, the one builder of it: training, evaluation, :func:`train.runs.load_run`
+and the benchmark (:mod:`train.benchmark`) all make their environments here.
 
-Every training sub-env is ``gymnasium.make(env_id, **env_kwargs)``, optionally wrapped by the
-expert's :class:`~baselines.residual.ResidualActionWrapper`, then by SB3's ``Monitor``, then (for
-the training envs) by :class:`SnapshotWrapper`, which lets a checkpoint save and restore every
-sub-env's full state through ``env_method`` (also inside ``SubprocVecEnv`` workers). The vector
-env is then wrapped as the RL Zoo does: ``VecFrameStack`` if ``frame_stack`` is set, then
-``VecNormalize`` with the keywords of :func:`train.hyperparams.normalize_kwargs`.
+One sub-env (:class:`EnvFactory`) is ``gymnasium.make(env_id, **env_kwargs)`` (with
+``max_episode_steps`` if given), then, each only where asked:
+
+1. :class:`~legged_envs.perturbations.PerturbationWrapper` (the benchmark's robustness
+   conditions), directly on the environment as it requires;
+2. the expert's :class:`~baselines.residual.ResidualActionWrapper` (a residual run): above the
+   perturbations, so that the expert, part of the residual policy, reads the observation the
+   policy reads (sensor noise included), below everything else;
+3. :class:`EpisodeEnd` and SB3's ``Monitor`` (the run's episode log; not in the benchmark, whose
+   episodes are traced by :func:`~legged_envs.rollout.run_episode`);
+4. :class:`SnapshotWrapper` (the training envs), which lets a checkpoint save and restore every
+   sub-env's full state through ``env_method`` (also inside ``SubprocVecEnv`` workers).
+
+The vector env (:func:`make_venv`) is then wrapped as the RL Zoo does (:func:`wrap_vec`):
+``VecFrameStack`` if ``frame_stack`` is set, then ``VecNormalize`` with the keywords of
+:func:`train.hyperparams.normalize_kwargs`, fresh or with the statistics saved in a model's
+directory; :func:`make_stack` is both. SB3 is imported where it is used, so that the benchmark
+of the experts alone runs on the core install.
 """
 
 from __future__ import annotations
@@ -13,21 +26,23 @@ from __future__ import annotations
 import pickle
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import (
-    DummyVecEnv,
-    SubprocVecEnv,
-    VecEnvWrapper,
-    VecFrameStack,
-    VecNormalize,
-)
 
 import legged_envs  # noqa: F401  (registers the ids, in subprocesses too)
 from baselines.residual import ResidualActionWrapper
+from legged_envs.perturbations import PerturbationWrapper
+from train.config import RunConfig, as_config
 from train.hyperparams import normalize_kwargs
+from train.run_files import VECNORMALIZE_FILE
+
+
+def _monitor_class() -> type:
+    from stable_baselines3.common.monitor import Monitor
+
+    return Monitor
 
 
 class SnapshotWrapper(gym.Wrapper):
@@ -40,7 +55,7 @@ class SnapshotWrapper(gym.Wrapper):
     def get_snapshot(self) -> bytes:
         inner = self.env
         monitor_state = None
-        if isinstance(inner, Monitor):
+        if isinstance(inner, _monitor_class()):
             monitor_state = {k: getattr(inner, k) for k in self._monitor_fields}
             monitor_state["total_steps"] = inner.total_steps
             monitor_state["t_elapsed"] = time.time() - inner.t_start  # the `t` column goes on from here
@@ -49,10 +64,11 @@ class SnapshotWrapper(gym.Wrapper):
 
     def set_snapshot(self, blob: bytes) -> None:
         state = pickle.loads(blob)
-        holder = self.env if isinstance(self.env, Monitor) else self
+        monitored = isinstance(self.env, _monitor_class())
+        holder = self.env if monitored else self
         holder.env.close()
         holder.env = state["env"]
-        if state["monitor"] is not None and isinstance(self.env, Monitor):
+        if state["monitor"] is not None and monitored:
             monitor_state = dict(state["monitor"])
             self.env.t_start = time.time() - monitor_state.pop("t_elapsed", 0.0)
             for k, v in monitor_state.items():
@@ -78,7 +94,10 @@ MONITOR_INFO_KEYS = ("termination_reason",)
 
 @dataclass
 class EnvFactory:
-    """Picklable maker of one sub-environment (for SubprocVecEnv too)."""
+    """Picklable maker of one sub-environment (for SubprocVecEnv too), the stack of the module's
+    docstring: ``residual_scale`` None: no residual wrapper; ``perturbation`` None: no
+    perturbation wrapper (``{}``: the wrapper at its nominal condition); ``monitor``: the
+    episode log (to ``monitor_file``, None: in memory only); ``snapshot``: the checkpoint hook."""
 
     env_id: str
     env_kwargs: dict[str, Any]
@@ -87,24 +106,44 @@ class EnvFactory:
     monitor_file: str | None = None
     monitor_append: bool = False
     snapshot: bool = False
+    max_episode_steps: int | None = None
+    perturbation: dict[str, Any] | None = None
+    monitor: bool = True
+
+    @classmethod
+    def for_run(cls, config: RunConfig, **options: Any) -> EnvFactory:
+        """The sub-env of ``config``'s run (its env kwargs and residual wrapper), with ``options``."""
+        return cls(
+            env_id=config.env_id,
+            env_kwargs=dict(config.env_kwargs),
+            residual_scale=config.sub_env_residual_scale,
+            append_expert_action=config.append_expert_action,
+            **options,
+        )
 
     def __call__(self) -> gym.Env:
-        env = gym.make(self.env_id, **self.env_kwargs)
+        kwargs = dict(self.env_kwargs)
+        if self.max_episode_steps is not None:  # the caller's episode length, over the run's
+            kwargs["max_episode_steps"] = self.max_episode_steps
+        env = gym.make(self.env_id, **kwargs)
+        if self.perturbation is not None:
+            env = PerturbationWrapper(env, **self.perturbation)
         if self.residual_scale is not None:
             env = ResidualActionWrapper(env, scale=self.residual_scale, append_expert_action=self.append_expert_action)
-        env = Monitor(
-            EpisodeEnd(env),
-            self.monitor_file,
-            override_existing=not self.monitor_append,
-            info_keywords=MONITOR_INFO_KEYS,
-        )
+        if self.monitor:
+            env = _monitor_class()(
+                EpisodeEnd(env),
+                self.monitor_file,
+                override_existing=not self.monitor_append,
+                info_keywords=MONITOR_INFO_KEYS,
+            )
         if self.snapshot:
             env = SnapshotWrapper(env)
         return env
 
 
 def make_venv(
-    cfg: dict[str, Any],
+    cfg: RunConfig | dict[str, Any],
     n_envs: int,
     *,
     vec_env: str = "dummy",
@@ -112,17 +151,17 @@ def make_venv(
     monitor_append: bool = False,
     snapshot: bool = False,
 ):
-    """The VecEnv of a run, *without* VecNormalize (see :func:`wrap_normalize`).
+    """The VecEnv of a run, *without* its VecEnv wrappers (see :func:`wrap_vec`).
 
     Sub-env ``i`` logs its episodes to ``<monitor_prefix><i>.monitor.csv`` (no log without a
     prefix), appending with ``monitor_append``; ``snapshot`` adds :class:`SnapshotWrapper`.
     """
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    config = as_config(cfg)
     factories = [
-        EnvFactory(
-            env_id=cfg["env_id"],
-            env_kwargs=dict(cfg["env_kwargs"]),
-            residual_scale=cfg["residual_scale"] if cfg["residual"] else None,
-            append_expert_action=bool(cfg.get("append_expert_action", False)),
+        EnvFactory.for_run(
+            config,
             monitor_file=None if monitor_prefix is None else f"{monitor_prefix}{i}",
             monitor_append=monitor_append,
             snapshot=snapshot,
@@ -134,16 +173,20 @@ def make_venv(
     return DummyVecEnv(factories)
 
 
-def wrap_frame_stack(venv, cfg):
+def wrap_frame_stack(venv, cfg: RunConfig | dict[str, Any]):
     """``VecFrameStack`` with the run's ``frame_stack`` hyperparameter, if set."""
-    n = cfg["hyperparams"].get("frame_stack")
+    n = as_config(cfg).hyperparams.get("frame_stack")
     if n:
+        from stable_baselines3.common.vec_env import VecFrameStack
+
         return VecFrameStack(venv, int(n))
     return venv
 
 
 def find_vec_normalize(venv):
     """The first ``VecNormalize`` in a stack of VecEnv wrappers, or None."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecNormalize
+
     v = venv
     while isinstance(v, VecEnvWrapper):
         if isinstance(v, VecNormalize):
@@ -154,14 +197,64 @@ def find_vec_normalize(venv):
 
 def base_venv(venv):
     """The innermost VecEnv below all VecEnv wrappers."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
     while isinstance(venv, VecEnvWrapper):
         venv = venv.venv
     return venv
 
 
-def wrap_normalize(venv, cfg, *, training: bool):
+def wrap_normalize(venv, cfg: RunConfig | dict[str, Any], *, training: bool):
     """Fresh ``VecNormalize`` statistics as the run's ``normalize`` hyperparameter asks, or ``venv`` itself."""
-    kwargs = normalize_kwargs(cfg["hyperparams"])
+    kwargs = normalize_kwargs(as_config(cfg).hyperparams)
     if kwargs is None:
         return venv
+    from stable_baselines3.common.vec_env import VecNormalize
+
     return VecNormalize(venv, training=training, **kwargs)
+
+
+def load_vec_normalize(directory: Path, venv, *, training: bool):
+    """``venv`` under the VecNormalize statistics saved in ``directory``; None if it has none."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    path = Path(directory) / VECNORMALIZE_FILE
+    if not path.is_file():
+        return None
+    venv = VecNormalize.load(str(path), venv)
+    venv.training = training
+    return venv
+
+
+def wrap_vec(venv, config: RunConfig, *, training: bool, stats: Path | None = None, norm_reward: bool | None = None):
+    """``venv`` under the run's VecEnv wrappers: frame stack, then VecNormalize as the run's
+    ``normalize`` asks, fresh or (``stats``) with the statistics saved in that directory, which
+    must hold them if the run normalizes; ``norm_reward``: False for the evaluation envs."""
+    venv = wrap_frame_stack(venv, config)
+    if normalize_kwargs(config.hyperparams) is None:
+        return venv
+    if stats is None:
+        venv = wrap_normalize(venv, config, training=training)
+    else:
+        loaded = load_vec_normalize(stats, venv, training=training)
+        if loaded is None:
+            raise FileNotFoundError(f"{str(stats)!r} lacks {VECNORMALIZE_FILE}, which the run's config needs")
+        venv = loaded
+    if norm_reward is not None:
+        venv.norm_reward = norm_reward
+    return venv
+
+
+def make_stack(
+    config: RunConfig,
+    n_envs: int,
+    *,
+    training: bool,
+    stats: Path | None = None,
+    norm_reward: bool | None = None,
+    **sub_envs: Any,
+):
+    """The whole stack of a run: :func:`make_venv` (``sub_envs``: its keywords) under :func:`wrap_vec`."""
+    return wrap_vec(
+        make_venv(config, n_envs, **sub_envs), config, training=training, stats=stats, norm_reward=norm_reward
+    )
