@@ -40,7 +40,7 @@ Sec. 4), minus the flight phase:
 The restricted Poincaré map of the walking orbit on the zero dynamics (the one-dimensional map of
 [Morris06] Sec. 3.8, whose walking original is Westervelt et al. 2003): :func:`restricted_map`.
 Section, theorem and equation numbers of the two Westervelt papers are not cited: neither paper
-is in ``/work/shared``; [Morris06]'s are checked against it.
+is among the seeds; [Morris06]'s are checked against it.
 """
 
 from __future__ import annotations

@@ -185,7 +185,8 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         f"| this expert, MuJoCo (mean of seeds) | {np.mean(speeds):.3f} | "
         f"{np.mean([r['step_time'] for r in results]):.3f} | {np.mean([r['step_length'] for r in results]):.3f} |",
         "| [Morris06] Sec. 5.2, the walking before the transition | about 0.8 | not given | not given |",
-        "| Westervelt, Buche, Grizzle 2004, hardware (`/work/shared/reference/parameters.md`) | 0.7 "
+        "| Westervelt, Buche, Grizzle 2004, hardware (the seeds' reference figures, "
+        "`shared/reference/parameters.md`) | 0.7 "
         "| 0.547 (170 steps in 93 s) | 0.383 (0.7 m/s x 0.547 s) |",
         "",
     ]
