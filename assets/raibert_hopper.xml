@@ -35,6 +35,9 @@
   </visual>
 
   <asset>
+    <!-- a sky for rendered frames (visual only: no geom, no physics) -->
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.85" rgb2="0.1 0.12 0.15"
+             width="128" height="768"/>
     <texture name="grid" type="2d" builtin="checker" rgb1="0.25 0.3 0.35" rgb2="0.35 0.4 0.45"
              width="256" height="256" mark="edge" markrgb="0.8 0.8 0.8"/>
     <material name="grid" texture="grid" texrepeat="2 2" texuniform="true"/>

@@ -64,6 +64,7 @@ def behavior_clone(
     learning_rate: float = 1e-3,
     log_std: float | None = -2.0,
     seed: int = 0,
+    progress: Callable[[int, int, float], None] | None = None,
 ) -> dict[str, float]:
     """Fit ``model``'s deterministic action to ``actions`` by MSE; returns losses.
 
@@ -74,6 +75,7 @@ def behavior_clone(
     mean ``tanh(mu)`` is fitted (targets clipped to ±0.97 to keep ``mu`` finite); for TD3 the
     actor is fitted and copied to its target network. Critics are left untouched. The model's
     own optimizers are not used (a separate Adam), so their state stays as constructed.
+    ``progress(epoch, epochs, loss)``, if given, is called after each epoch (1-based epoch).
     """
     obs = np.asarray(observations, dtype=np.float32)
     act = np.asarray(actions, dtype=np.float32).reshape(len(obs), -1)
@@ -97,7 +99,7 @@ def behavior_clone(
     model.policy.set_training_mode(True)
     losses = []
     n = len(obs_t)
-    for _ in range(epochs):
+    for epoch in range(epochs):
         perm = th.randperm(n, generator=generator)
         total = 0.0
         for start in range(0, n, batch_size):
@@ -108,6 +110,8 @@ def behavior_clone(
             optimizer.step()
             total += float(loss.detach()) * len(idx)
         losses.append(total / n)
+        if progress is not None:
+            progress(epoch + 1, epochs, losses[-1])
     model.policy.set_training_mode(False)
     after()
     is_ppo = isinstance(model.policy, ActorCriticPolicy)

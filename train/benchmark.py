@@ -56,7 +56,7 @@ from train.evaluate import add_extra_section
 from train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
 from train.usage import UsageError
 from train.vecenv import EnvFactory
-from train.video import record_video
+from train.video import VIDEO_SIZE, record_video
 
 PROGRAM = "legged-benchmark"
 ZERO_RESIDUAL = "expert + zero residual"
@@ -110,7 +110,7 @@ class Policy:
         of ``max_steps`` steps, and no episode log."""
         kwargs = dict(self.env_kwargs or {})
         if render:
-            kwargs.update(render_mode="rgb_array", width=320, height=240)
+            kwargs.update(render_mode="rgb_array", width=VIDEO_SIZE[0], height=VIDEO_SIZE[1])
         env = EnvFactory(
             env_id=self.env_id,
             env_kwargs=kwargs,
@@ -384,8 +384,14 @@ def gait_record(policy: Policy, trace: Trace, args, dt: float, traces: dict) -> 
     traces[name] = trace
     video = None
     if args.video_seconds > 0:
+        path = args.output / f"{name}.mp4"
+        print(
+            f"{PROGRAM}: rendering {args.video_seconds:g} s of {policy.group} video -> {path}",
+            file=sys.stderr,
+            flush=True,
+        )
         env, actor = policy.make({}, round(args.video_seconds / dt), render=True)
-        record_video(env, actor, args.output / f"{name}.mp4", args.video_seconds, seed=0)
+        record_video(env, actor, path, args.video_seconds, seed=0)
         env.close()
         video = f"{name}.mp4"
     return {"group": policy.group, "name": name, "trace": name, "video": video}
@@ -451,7 +457,7 @@ def command_line(args: argparse.Namespace) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog=PROGRAM, description=__doc__.split("\n\n")[0], formatter_class=argparse.ArgumentDefaultsHelpFormatter
+        prog=PROGRAM, description=__doc__.split("\n\n")[0], formatter_class=usage.DefaultsHelpFormatter
     )
     parser.add_argument("--env", nargs="+", default=list(legged_envs.ENV_IDS), help="environment ids")
     parser.add_argument("--runs", nargs="*", default=[], help="training run directories (from legged-train)")

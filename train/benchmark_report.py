@@ -85,7 +85,29 @@ def robustness_section(curves: dict[str, dict], mass: float) -> list[str]:
 
 
 # ---------------------------------------------------------------- plots
-def bar_chart(env_id, summaries, path: Path) -> None:
+#: colour of the expert in every figure; the other methods take the default cycle in turn
+EXPERT_COLOR = "k"
+#: columns of the robustness figure's grid
+ROBUSTNESS_COLUMNS = 3
+
+
+def method_colors(results: dict[str, Any]) -> dict[str, str]:
+    """One colour per method (policy group) for every figure of the report: the expert black,
+    the others ``C0``, ``C1``, ... in the order they first appear over all environments (their
+    tables, robustness sweeps and learning curves)."""
+    groups: list[str] = []
+    for env in results["environments"].values():
+        groups += list(env["summary"])
+        for data in (env.get("robustness") or {}).values():
+            groups += list(data["success"])
+        groups += [run["group"] for run in (env.get("learning_curves") or {"runs": []})["runs"]]
+    colors: dict[str, str] = {}
+    for group in dict.fromkeys(groups):
+        colors[group] = EXPERT_COLOR if group == EXPERT else f"C{sum(g != EXPERT for g in colors)}"
+    return colors
+
+
+def bar_chart(env_id, summaries, path: Path, colors: dict[str, str]) -> None:
     keys = [
         ("return", "return"),
         ("speed_error_rms", "speed error RMS (m/s)"),
@@ -99,10 +121,10 @@ def bar_chart(env_id, summaries, path: Path) -> None:
             if entry is None:
                 continue
             m, lo, hi = entry["mean"]
-            ax.bar(i, m, yerr=[[m - lo], [hi - m]], capsize=4, color=f"C{i}")
+            ax.bar(i, m, yerr=[[m - lo], [hi - m]], capsize=4, color=colors[group])
         expert = summaries.get(EXPERT, {}).get(key)
         if expert is not None:
-            ax.axhline(expert["mean"][0], color="k", ls="--", lw=1, label="expert")
+            ax.axhline(expert["mean"][0], color=colors.get(EXPERT, EXPERT_COLOR), ls="--", lw=1, label="expert")
         ax.set_xticks(range(len(groups)), [g.replace(" + ", "\n+ ") for g in groups], fontsize=7)
         ax.set_ylabel(label)
         ax.grid(axis="y", alpha=0.3)
@@ -113,36 +135,82 @@ def bar_chart(env_id, summaries, path: Path) -> None:
     plt.close(fig)
 
 
-def robustness_plot(env_id, curves, path: Path) -> None:
-    fig, axes = plt.subplots(1, len(curves), figsize=(3.6 * len(curves), 3.4), squeeze=False)
-    for ax, (sweep, data) in zip(axes[0], curves.items(), strict=True):
-        for i, (group, rates) in enumerate(data["success"].items()):
-            ls = "--" if group == EXPERT else "-"
-            ax.plot(data["levels"], rates, marker="o", ls=ls, color="k" if group == EXPERT else f"C{i}", label=group)
+def episode_counts(env: dict[str, Any]) -> dict[str, int]:
+    """Episodes behind each point of a policy's robustness curves: every level of a sweep plays
+    the episode seeds of the nominal condition, so as many as the policy's nominal episodes."""
+    return {group: len(episodes) for group, episodes in env["episodes"].items()}
+
+
+def success_interval(rate: float, n: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a success rate measured on ``n`` episodes."""
+    return stats.wilson_interval(round(rate * n), n)
+
+
+def robustness_figure(env_id, curves, counts: dict[str, int], colors: dict[str, str]):
+    """The robustness curves as a grid of panels (:data:`ROBUSTNESS_COLUMNS` a row), one per
+    sweep: success rate against level, one line per method, 95 % Wilson intervals as error bars."""
+    ncols = min(ROBUSTNESS_COLUMNS, len(curves))
+    nrows = -(-len(curves) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols, 3.4 * nrows + 0.6), squeeze=False)
+    for ax, (sweep, data) in zip(axes.flat, curves.items(), strict=False):
+        groups = list(data["success"])
+        levels = np.asarray(data["levels"], dtype=float)
+        span = float(np.ptp(levels)) or 1.0
+        for i, group in enumerate(groups):
+            rates = np.asarray(data["success"][group], dtype=float)
+            low, high = np.array([success_interval(r, counts[group]) for r in rates]).T
+            style = {"color": colors[group], "ls": "--" if group == EXPERT else "-"}
+            ax.plot(levels, rates, marker="o", label=f"{group} (n={counts[group]})", **style)
+            shift = 0.012 * span * (i - (len(groups) - 1) / 2)  # side by side where they coincide
+            yerr = [np.clip(rates - low, 0, None), np.clip(high - rates, 0, None)]
+            ax.errorbar(levels + shift, rates, yerr=yerr, fmt="none", ecolor=colors[group], capsize=3, alpha=0.8)
         ax.set_xlabel(f"{sweep} ({data['unit']})")
         ax.set_ylabel("success rate (no fall)")
         ax.set_ylim(-0.05, 1.05)
         ax.grid(alpha=0.3)
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"{env_id}: robustness")
-    fig.tight_layout()
+    for ax in axes.flat[len(curves) :]:
+        ax.set_axis_off()
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=9, frameon=False)
+    fig.suptitle(
+        f"{env_id}: robustness. Error bars: 95% Wilson score intervals of each success rate "
+        "(n episodes per point, in the legend)"
+    )
+    fig.tight_layout(rect=(0, 0.5 / (3.4 * nrows + 0.6), 1, 1))
+    return fig
+
+
+def interval_caption(curves, counts: dict[str, int]) -> str:
+    """What the robustness figure's error bars are, and the episodes behind each point."""
+    groups = dict.fromkeys(group for data in curves.values() for group in data["success"])
+    episodes = ", ".join(f"{group} {counts[group]}" for group in groups)
+    return f"Error bars: 95% Wilson score intervals of each success rate (episodes per point: {episodes})."
+
+
+def robustness_plot(env_id, curves, path: Path, counts: dict[str, int], colors: dict[str, str]) -> None:
+    fig = robustness_figure(env_id, curves, counts, colors)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def learning_plot(env_id, curves: dict[str, Any], path: Path) -> None:
+def learning_plot(env_id, curves: dict[str, Any], path: Path, colors: dict[str, str]) -> None:
     """Evaluation return against steps and against wall-clock time, one line per run."""
     fig, (ax_steps, ax_time) = plt.subplots(1, 2, figsize=(11, 3.8))
-    colors: dict[str, str] = {}
     for run in curves["runs"]:
-        color = colors.setdefault(run["group"], f"C{len(colors)}")
+        color = colors[run["group"]]
         label = run["group"] if run["group"] not in ax_steps.get_legend_handles_labels()[1] else None
         ax_steps.plot(run["steps"], run["returns"], color=color, label=label, alpha=0.8)
         wall = run["wall_minutes"]
         if wall:
             ax_time.plot(wall, run["returns"][: len(wall)], color=color, alpha=0.8)
     for ax in (ax_steps, ax_time):
-        ax.axhline(curves["expert_return"], color="k", ls="--", lw=1, label="expert" if ax is ax_steps else None)
+        ax.axhline(
+            curves["expert_return"],
+            color=colors.get(EXPERT, EXPERT_COLOR),
+            ls="--",
+            lw=1,
+            label="expert" if ax is ax_steps else None,
+        )
         ax.set_ylabel("evaluation return")
         ax.grid(alpha=0.3)
     ax_steps.set_xlabel("environment steps")
@@ -172,7 +240,9 @@ def header(results: dict[str, Any]) -> list[str]:
     ]
 
 
-def environment_section(env_id: str, env: dict[str, Any], traces: dict, output: Path) -> list[str]:
+def environment_section(
+    env_id: str, env: dict[str, Any], traces: dict, output: Path, colors: dict[str, str]
+) -> list[str]:
     summaries = env["summary"]
     lines = [f"## {env_id}", "", nominal_table(summaries), "", "Interquartile mean:", "", iqm_table(summaries), ""]
     lines += [
@@ -185,14 +255,15 @@ def environment_section(env_id: str, env: dict[str, Any], traces: dict, output: 
         lines += ["Probability that a run of the policy beats a run of the expert on return:", ""]
         lines += [f"- {g}: {p:.2f} [{lo:.2f}, {hi:.2f}]" for g, (p, lo, hi) in improvement.items()]
         lines.append("")
-    bar_chart(env_id, summaries, output / f"{env_id}_bars.png")
+    bar_chart(env_id, summaries, output / f"{env_id}_bars.png", colors)
     lines += [f"![bars]({env_id}_bars.png)", ""]
     if env["robustness"]:
-        robustness_plot(env_id, env["robustness"], output / f"{env_id}_robustness.png")
+        counts = episode_counts(env)
+        robustness_plot(env_id, env["robustness"], output / f"{env_id}_robustness.png", counts, colors)
         lines += robustness_section(env["robustness"], env["mass"])
-        lines += [f"![robustness]({env_id}_robustness.png)", ""]
+        lines += [f"![robustness]({env_id}_robustness.png)", "", interval_caption(env["robustness"], counts), ""]
     if env["learning_curves"] is not None:
-        learning_plot(env_id, env["learning_curves"], output / f"{env_id}_learning.png")
+        learning_plot(env_id, env["learning_curves"], output / f"{env_id}_learning.png", colors)
         lines += [f"![learning curves]({env_id}_learning.png)", ""]
     module = gait_plots.for_env(env_id)
     for gait in env["gaits"]:
@@ -212,6 +283,7 @@ def write(results: dict[str, Any], output: Path) -> Path:
     output = Path(output)
     traces = load_traces(output / results["traces"])
     lines = header(results)
+    colors = method_colors(results)
     for env_id, env in results["environments"].items():
-        lines += environment_section(env_id, env, traces, output)
+        lines += environment_section(env_id, env, traces, output, colors)
     return reporting.write_report(output, lines)

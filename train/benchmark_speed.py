@@ -44,6 +44,7 @@ import numpy as np
 import baselines
 import legged_envs
 from legged_envs.stack import stack_line
+from train.usage import DefaultsHelpFormatter
 
 #: the PPO entry the training mode times (the learning study's)
 STUDY_PPO = Path(__file__).resolve().parent / "hyperparams" / "study-ppo.yml"
@@ -217,8 +218,12 @@ def engines_table(pythons: list[str], env_ids: list[str], steps: int, rounds: in
         print(line + "".join(f"{rate[py][0] / first[0]:>9.2f}{rate[py][1] / first[1]:>9.2f}" for py in pythons[1:]))
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m train.benchmark_speed",
+        description=__doc__.split("\n\n")[0],
+        formatter_class=DefaultsHelpFormatter,
+    )
     parser.add_argument("--steps", type=int, default=3000, help="environment steps per timing")
     parser.add_argument("--rounds", type=int, default=5, help="rounds (the figures are medians over them)")
     parser.add_argument("--env", nargs="+", default=[*legged_envs.ENV_IDS, "Hopper-v5"], help="environment ids")
@@ -228,6 +233,11 @@ def main(argv=None) -> int:
         "--engines", nargs="+", metavar="PYTHON", help="compare env step rates under these interpreters' stacks"
     )
     parser.add_argument("--json", action="store_true", help="print the table as JSON (with the stack)")
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
     args = parser.parse_args(argv)
     if args.steps < 1 or args.rounds < 1:
         parser.error(f"--steps and --rounds must be >= 1, got {args.steps} and {args.rounds}")

@@ -42,7 +42,7 @@ from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
 from train import evaluate_report, reporting, usage
 from train.usage import UsageError
-from train.video import record_video
+from train.video import VIDEO_SIZE, record_video
 
 PROGRAM = "legged-evaluate"
 #: the per-command averages of the report's table (mean over seeds)
@@ -128,13 +128,17 @@ def evaluate_environment(env_id: str, args: argparse.Namespace, progress: tqdm) 
     }
     if not args.no_paper:
         progress.set_postfix_str(f"{env_id} the paper's controller alone")
+        tqdm.write(f"{PROGRAM}: running the paper's controller alone on {env_id}", file=sys.stderr)
         out["paper"] = paper_results(env_id, commands, args)
     if args.video_seconds > 0:
         video = args.output / f"{env_id}_expert.mp4"
         progress.set_postfix_str(
             f"{env_id} rendering a {args.video_seconds:g} s video (software rendering: ~1 s a frame)"
         )
-        env = gym.make(env_id, render_mode="rgb_array", width=320, height=240).unwrapped
+        tqdm.write(
+            f"{PROGRAM}: rendering {args.video_seconds:g} s of {env_id} expert video -> {video}", file=sys.stderr
+        )
+        env = gym.make(env_id, render_mode="rgb_array", width=VIDEO_SIZE[0], height=VIDEO_SIZE[1]).unwrapped
         record_video(
             env, baselines.make_expert(env), video, args.video_seconds, seed=0, options={"command": commands[-1]}
         )
@@ -193,7 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog=PROGRAM,
         description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        formatter_class=usage.DefaultsHelpFormatter,
     )
     parser.add_argument("--env", nargs="+", default=list(legged_envs.ENV_IDS), help="environment ids")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="episode seeds, one episode each")

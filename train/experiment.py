@@ -171,6 +171,11 @@ def run_training(config: RunConfig, out: Path, device: str, progress_bar: bool, 
     return summary
 
 
+def _bc_progress(epoch: int, epochs: int, loss: float) -> None:
+    """One line per epoch of behaviour cloning (stdout, like legged-train's other lines)."""
+    print(f"cloning: epoch {epoch}/{epochs}, loss {loss:.4g}", flush=True)
+
+
 def behaviour_clone_init(config: RunConfig, model, venv, files: runs.RunFiles) -> dict[str, Any]:
     """Expert demonstrations (raw observations) -> VecNormalize statistics -> BC of the policy."""
     bc = config.bc
@@ -178,7 +183,7 @@ def behaviour_clone_init(config: RunConfig, model, venv, files: runs.RunFiles) -
     demo_env = make_venv(config, n_envs)  # raw observations, no monitor: not part of the learning curve
     try:
         n_steps = max(1, math.ceil(bc.steps / n_envs))
-        print(f"behaviour cloning: recording {n_steps * n_envs} steps of the expert", flush=True)
+        print(f"legged-train: recording {n_steps * n_envs} expert steps for behaviour cloning", flush=True)
         demos = collect_demonstrations(demo_env, n_steps, seed=config.seed + DEMO_SEED_OFFSET)
     finally:
         demo_env.close()
@@ -188,8 +193,10 @@ def behaviour_clone_init(config: RunConfig, model, venv, files: runs.RunFiles) -
     if vn is not None and vn.norm_obs:
         vn.obs_rms.update(obs)  # start normalization from the expert's state distribution
         obs = vn.normalize_obs(obs)
-    print(f"behaviour cloning: {bc.epochs} epochs on {len(obs)} samples", flush=True)
-    losses = behavior_clone(model, obs, demos["actions"], epochs=bc.epochs, log_std=bc.log_std, seed=config.seed)
-    print(f"behaviour cloning: done, {', '.join(f'{k} {v:.4g}' for k, v in losses.items())}", flush=True)
+    print(f"legged-train: behaviour cloning, {bc.epochs} epochs on {len(obs)} samples", flush=True)
+    losses = behavior_clone(
+        model, obs, demos["actions"], epochs=bc.epochs, log_std=bc.log_std, seed=config.seed, progress=_bc_progress
+    )
+    print(f"legged-train: behaviour cloning done, {', '.join(f'{k} {v:.4g}' for k, v in losses.items())}", flush=True)
     expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
     return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}

@@ -98,3 +98,11 @@ def half_failure_level(levels: Sequence[float], success_rates: Sequence[float]) 
             r0, r1 = rates[i - 1], rates[i]
             return float(levels[i - 1] + (r0 - 0.5) / (r0 - r1) * (levels[i] - levels[i - 1]))
     return float("inf")
+
+
+def wilson_interval(successes: int, trials: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """(low, high) of the Wilson score interval of a success rate of ``successes`` in ``trials``
+    (:meth:`scipy.stats.binomtest`'s ``proportion_ci(method="wilson")``): it stays inside [0, 1]
+    and is not empty at 0 or n successes, as few episodes need."""
+    ci = stats.binomtest(int(successes), int(trials)).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
