@@ -15,7 +15,7 @@ from baselines.rabbit.dynamics import C_THETA, RabbitDynamics
 from baselines.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
 from baselines.rabbit.gait_design import DesignSettings
 from baselines.rabbit.gaits import load_gaits, model_key
-from baselines.rabbit.hzd import PAPER_OFF, RabbitHZDController
+from baselines.rabbit.hzd import ADDITIONS, PAPER_OFF, RabbitHZDController
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
     LAUNCH_STATES_FILE,
@@ -575,3 +575,21 @@ def test_paper_configuration_runs():
     assert ctrl.paper and ctrl.speed_gain == 0.0 and ctrl.gait_window is None
     assert ctrl.torque_saturation == ctrl.torque_limit and ctrl.stance_control == "finite_time"
     assert set(PAPER_OFF) <= set(inspect.signature(RabbitHZDController).parameters)
+
+
+def test_additions_are_named_keywords_with_the_experts_values(env):
+    """Each addition of :data:`ADDITIONS` is a keyword whose value there is the expert's default
+    and whose value in :data:`PAPER_OFF` is the paper's; ``with_additions`` turns one on in the
+    paper's controller and ``without_additions`` one off in the expert (the attribution table of
+    ``python -m baselines.rabbit.attribution``)."""
+    defaults = {k: p.default for k, p in inspect.signature(RabbitHZDController).parameters.items()}
+    for name, on in ADDITIONS.items():
+        for key, value in on.items():
+            assert defaults[key] == value != PAPER_OFF[key], (name, key)
+    c = env.design_constants
+    one = RabbitHZDController(c, paper=True, with_additions=("takeoff_state_update",))
+    assert one.takeoff_state_update and not one.flight_overrun and one.stance_control == "finite_time"
+    minus = RabbitHZDController(c, without_additions="torque_saturation")
+    assert minus.torque_saturation == minus.torque_limit and minus.takeoff_state_update
+    with pytest.raises(ValueError, match="unknown addition"):
+        RabbitHZDController(c, with_additions=("impact_holds",))

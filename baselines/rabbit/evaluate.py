@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 
 from baselines.rabbit.gaits import load_gaits, model_key
-from baselines.rabbit.hzd import RabbitHZDController
+from baselines.rabbit.hzd import ADDITIONS, RabbitHZDController
 from baselines.rabbit.poincare import analyze
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, STATIC_PENETRATION, RabbitRunEnv
@@ -366,6 +366,27 @@ def report_results() -> tuple[dict[str, Any], Trace]:
     return results, trace
 
 
+def controller_kwargs(paper: bool, with_additions=(), without_additions=()) -> dict[str, Any]:
+    """The controller keywords of the paper's controller (``paper``) or of the expert, with the
+    named :data:`~baselines.rabbit.hzd.ADDITIONS` on (``with_additions``) or off."""
+    kwargs: dict[str, Any] = {"paper": True} if paper else {}
+    if with_additions:
+        kwargs["with_additions"] = tuple(with_additions)
+    if without_additions:
+        kwargs["without_additions"] = tuple(without_additions)
+    return kwargs
+
+
+def controller_label(paper: bool, with_additions=(), without_additions=()) -> str:
+    """How a table names the controller of :func:`controller_kwargs`."""
+    who = "the paper's controller (paper=True)" if paper else "expert"
+    if with_additions:
+        who += " + " + " + ".join(with_additions)
+    if without_additions:
+        who += " - " + " - ".join(without_additions)
+    return who
+
+
 def _evaluate_job(args: tuple) -> dict[str, Any]:
     kind, speed, seed, steps, env_kwargs, ctrl_kwargs = args
     if kind == "run":
@@ -387,6 +408,24 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--paper", action="store_true", help="the paper's controller (paper=True: every addition off)")
     ap.add_argument(
+        "--with",
+        dest="with_additions",
+        nargs="+",
+        default=[],
+        choices=sorted(ADDITIONS),
+        metavar="ADDITION",
+        help=f"with --paper: these additions on (with_additions; one of {', '.join(sorted(ADDITIONS))})",
+    )
+    ap.add_argument(
+        "--without",
+        dest="without_additions",
+        nargs="+",
+        default=[],
+        choices=sorted(ADDITIONS),
+        metavar="ADDITION",
+        help="these additions off (without_additions; the expert minus them)",
+    )
+    ap.add_argument(
         "--gait-file", default=None, help="gaits of one's own (gait_design --out); runs start on their orbits"
     )
     ap.add_argument("--jobs", type=int, default=2)
@@ -400,7 +439,9 @@ def main(argv: list[str] | None = None) -> int:
     shipped = sorted({round(g.speed, 3) for g in load_gaits(args.gait_file, model_key(env.design_constants))})
     env.close()
     speeds = args.speeds or shipped
-    ctrl_kwargs = {"paper": True} if args.paper else {}
+    if args.with_additions and not args.paper:
+        ap.error("--with adds to the paper's controller: give --paper too (the expert has every addition on)")
+    ctrl_kwargs = controller_kwargs(args.paper, args.with_additions, args.without_additions)
     if args.gait_file is not None:
         ctrl_kwargs["gait_file"] = args.gait_file
     jobs = [("run", v, s, args.steps, env_kwargs, ctrl_kwargs) for v in speeds for s in args.seeds]
@@ -408,7 +449,7 @@ def main(argv: list[str] | None = None) -> int:
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_evaluate_job, jobs))
     runs = [r for r in results if "survived" in r]
-    who = "the paper's controller (paper=True)" if args.paper else "expert"
+    who = controller_label(args.paper, args.with_additions, args.without_additions)
     print(f"RabbitRun-v0 {who}, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
     print()
     print(

@@ -22,9 +22,10 @@ Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
   centre of mass height and vertical velocity at takeoff and the design landing height
   ``y_{cm,f}^{-*}``; input-output linearization of the free-flight dynamics, ``y'' = v`` with a
   PD (exponential convergence, as Sec. 3.4 asks).
-* **Takeoff update** (eq. 17, Sec. 3.6): ``a_f`` is set at takeoff; the first two control
-  points continue the measured joint positions and velocities (on the periodic orbit these
-  equal a_{f,0}^*, a_{f,1}^* of eq. (22)), the others are the design values.
+* **Takeoff update** (eq. 17, Sec. 3.6): ``a_f`` is set at takeoff, every control point at its
+  design value (a_{f,0}^*, a_{f,1}^* of eq. (22), ...) and T_f from the measured centre of mass
+  state; with ``takeoff_state_update`` (an addition, on in the expert) the first two continue the
+  measured joint positions and velocities instead (on the periodic orbit the two coincide).
 * **Landing update** (eq. 16, Sec. 3.5): at touchdown of the swing foot the legs are
   relabeled (eq. 6) and ``a_{s,0} = q_b^+``, ``theta_s^+ = theta_s(q^+)`` (the measured
   post-impact configuration), the remaining coefficients at their design values, so that the
@@ -40,6 +41,8 @@ Additions to the paper's controller, needed in MuJoCo and documented where they 
   velocity as well, so that ydot = 0 at the start of stance (eq. 16 keeps a_{s,1}^*);
 * ``flight_overrun`` (default on): past the planned flight time the flight constraints continue
   along the landing direction (off: theta_f stops at 1 and h_{d,f}(1) is held);
+* ``takeoff_state_update`` (default on): a_{f,0}, a_{f,1} from the measured takeoff state, so
+  that y = ydot = 0 at the start of flight (eq. 17 sets them to a_{f,0}^*, a_{f,1}^*);
 * a stride-to-stride speed regulator (``speed_gain``, ``speed_integral_gain``): foot placement,
   the landing hip moved forward in proportion to the last stride's speed excess over the gait's
   speed, plus the sum of the past excesses, kept for each shipped gait (at 0.58 m/s the HZD
@@ -87,18 +90,41 @@ from baselines.rabbit.gaits import Gait, interpolate_gait, load_gaits, model_key
 from legged_envs.rabbit_run import StanceFoot
 
 #: the keyword values of the paper's controller as written (``paper=True``): every addition off
-#: (no impact hold, eq. (16) as written, theta_f ending at 1, no speed regulator, the actuators'
-#: torque limit, no gait schedule) and the finite-time stance law of Sec. 3.3
+#: (no impact hold, eq. (16) as written, theta_f ending at 1, eq. (17) as written, no speed
+#: regulator, the actuators' torque limit, no gait schedule) and the finite-time stance law of Sec. 3.3
 PAPER_OFF: dict[str, Any] = {
     "stance_control": "finite_time",
     "impact_hold_steps": 0,
     "landing_velocity_update": False,
     "flight_overrun": False,
+    "takeoff_state_update": False,
     "speed_gain": 0.0,
     "speed_integral_gain": 0.0,
     "torque_saturation": None,
     "gait_window": None,
 }
+
+#: the additions to [Morris06] by name, each with the keyword values that turn it on (the
+#: expert's defaults); ``with_additions`` / ``without_additions`` of the controller and
+#: ``python -m baselines.rabbit.evaluate --paper --with NAME`` / ``--without NAME`` take these names
+ADDITIONS: dict[str, dict[str, Any]] = {
+    "impact_hold": {"impact_hold_steps": 1},
+    "landing_velocity_update": {"landing_velocity_update": True},
+    "flight_overrun": {"flight_overrun": True},
+    "torque_saturation": {"torque_saturation": 100.0},
+    "stance_pd": {"stance_control": "pd"},
+    "takeoff_state_update": {"takeoff_state_update": True},
+    "speed_regulator": {"speed_gain": 0.15, "speed_integral_gain": 0.01},
+    "gait_schedule": {"gait_window": 0.15},
+}
+
+
+def _addition_names(names: Any, keyword: str) -> tuple[str, ...]:
+    names = (names,) if isinstance(names, str) else tuple(names or ())
+    unknown = [n for n in names if n not in ADDITIONS]
+    if unknown:
+        raise ValueError(f"{keyword}: unknown addition(s) {unknown}; known: {sorted(ADDITIONS)}")
+    return names
 
 
 def output_feedback(y, dy, eps: float, kind: str = "pd", alpha: float = 0.9) -> np.ndarray:
@@ -127,6 +153,9 @@ class RabbitHZDController(Controller):
 
     ``paper=True``: the controller of [Morris06] as written, the values of :data:`PAPER_OFF`
     replacing those of the keywords they name (every addition of the module docstring off).
+    ``with_additions``: names of :data:`ADDITIONS` turned on after that (``paper=True,
+    with_additions=("impact_hold",)``: the paper's controller plus the impact hold);
+    ``without_additions``: names turned off (their :data:`PAPER_OFF` values) after both.
     """
 
     def __init__(
@@ -149,9 +178,14 @@ class RabbitHZDController(Controller):
         max_speed_bias: float = 0.15,
         torque_saturation: float | None = 100.0,
         gait_window: float | None = 0.15,
+        takeoff_state_update: bool = True,
+        with_additions: Any = (),
+        without_additions: Any = (),
     ):
         super().__init__(design_constants)
         self.paper = bool(paper)
+        self.with_additions = _addition_names(with_additions, "with_additions")
+        self.without_additions = _addition_names(without_additions, "without_additions")
         additions = {
             "stance_control": stance_control,
             "impact_hold_steps": impact_hold_steps,
@@ -161,9 +195,14 @@ class RabbitHZDController(Controller):
             "speed_integral_gain": speed_integral_gain,
             "torque_saturation": torque_saturation,
             "gait_window": gait_window,
+            "takeoff_state_update": takeoff_state_update,
         }
         if self.paper:  # the paper's values replace those of the keywords
             additions.update(PAPER_OFF)
+        for name in self.with_additions:
+            additions.update(ADDITIONS[name])
+        for name in self.without_additions:
+            additions.update({k: PAPER_OFF[k] for k in ADDITIONS[name]})
         stance_control, impact_hold_steps = additions["stance_control"], additions["impact_hold_steps"]
         torque_saturation, gait_window = additions["torque_saturation"], additions["gait_window"]
         if stance_control not in ("pd", "finite_time"):
@@ -185,6 +224,7 @@ class RabbitHZDController(Controller):
         self.impact_hold_steps = int(impact_hold_steps)
         self.landing_velocity_update = bool(additions["landing_velocity_update"])
         self.flight_overrun = bool(additions["flight_overrun"])
+        self.takeoff_state_update = bool(additions["takeoff_state_update"])
         self.speed_gain = float(additions["speed_gain"])
         self.speed_integral_gain = float(additions["speed_integral_gain"])
         self.integral_band = float(integral_band)
@@ -308,7 +348,9 @@ class RabbitHZDController(Controller):
         self.phase = "stance"
 
     def _begin_flight(self, q: np.ndarray, qd: np.ndarray) -> None:
-        """Takeoff update w_s^f, eq. (17): T_f from the CoM state at takeoff; a_f (eq. 22)."""
+        """Takeoff update w_s^f, eq. (17): T_f from the CoM state at takeoff; a_f at its design
+        values (eq. 22), or with ``takeoff_state_update`` a_{f,0}, a_{f,1} continuing the measured
+        joint positions and velocities (ydot = 0 at the start of flight)."""
         g = self.gait
         self.dyn.set_position(q)
         foot = self.dyn.foot_pos(0)
@@ -320,8 +362,9 @@ class RabbitHZDController(Controller):
         t_f = float(max(t_f, 0.04))
         m = g.alpha_f.shape[1] - 1
         alpha = g.alpha_f.copy()
-        alpha[:, 0] = q[3:7]
-        alpha[:, 1] = q[3:7] + qd[3:7] * t_f / m
+        if self.takeoff_state_update:
+            alpha[:, 0] = q[3:7]
+            alpha[:, 1] = q[3:7] + qd[3:7] * t_f / m
         alpha[2, -2:] -= self.speed_bias  # landing hip further forward when running too fast
         self.a_f = {"alpha": alpha, "coeffs": bezier_coefficients(alpha), "T_f": t_f}
         self.t_flight = 0.0

@@ -1,0 +1,108 @@
+"""Each addition to [Morris06] in RABBIT's expert measured where it is claimed: the paper's
+controller with one addition on, with all of them, the expert, and the expert with one off.
+
+Run as ``python -m baselines.rabbit.attribution --speeds 0.58 --seeds 0 1 2 --steps 61``; the table
+is reported in ``reports/rabbit/closed_loop.md``. The additions are the names of
+:data:`baselines.rabbit.hzd.ADDITIONS` (``RabbitHZDController(paper=True,
+with_additions=(name,))``; ``python -m baselines.rabbit.evaluate --paper --with NAME`` runs one
+row over the whole family). The rows here are those of the transition and tracking additions
+(:data:`MEASURED`); the speed regulator and the gait schedule have their own tables
+(``closed_loop.md``, ``transitions.md``), and the gait schedule does nothing at a fixed command
+unless the robot runs more than 0.15 m/s faster than it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.rabbit.evaluate import evaluate_expert
+from legged_envs.fileio import atomic_write_json
+from legged_envs.stack import stack_line
+
+#: the additions measured one at a time, in the order of the module docstring of ``hzd.py``
+MEASURED = (
+    "impact_hold",
+    "landing_velocity_update",
+    "flight_overrun",
+    "takeoff_state_update",
+    "torque_saturation",
+    "stance_pd",
+)
+
+
+def configurations(extra_without: tuple[str, ...] = ("speed_regulator",)) -> list[tuple[str, dict[str, Any]]]:
+    """(row label, controller keywords) of every row of the table."""
+    rows: list[tuple[str, dict[str, Any]]] = [("paper's controller", {"paper": True})]
+    rows += [(f"paper + {n}", {"paper": True, "with_additions": (n,)}) for n in MEASURED]
+    rows.append(("paper + all six above", {"paper": True, "with_additions": MEASURED}))
+    rows.append(("expert", {}))
+    rows += [(f"expert - {n}", {"without_additions": (n,)}) for n in MEASURED + tuple(extra_without)]
+    return rows
+
+
+def _job(args: tuple) -> dict[str, Any]:
+    label, kwargs, speed, seed, steps = args
+    r = evaluate_expert(speed, steps=steps, seed=seed, controller_kwargs=kwargs)
+    keep = ("command", "seed", "survived", "steps", "termination_reason", "speed_error", "torque_saturated_fraction")
+    return {"label": label, **{k: r.get(k) for k in keep}, "peak_torque": r.get("peak_torque", float("nan"))}
+
+
+def render(results: list[dict[str, Any]], labels: list[str], speeds: list[float], steps: int) -> list[str]:
+    """The markdown table: one row per configuration and speed, the seeds' figures side by side."""
+    out = [
+        "| controller | command (m/s) | runs without fall | steps held, per seed | speed error per seed (m/s) "
+        "| mean speed error (m/s) | time at its torque limit, per seed | ended |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for v in speeds:
+        for label in labels:
+            rs = sorted((r for r in results if r["label"] == label and r["command"] == v), key=lambda r: r["seed"])
+            err = [r["speed_error"] for r in rs]
+            ended = sorted({r["termination_reason"] for r in rs if not r["survived"] and r["termination_reason"]})
+            finite = [e for e in err if np.isfinite(e)]
+            saturated = " / ".join(f"{r['torque_saturated_fraction']:.3f}" for r in rs)
+            out.append(
+                f"| {label} | {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} "
+                f"| {' / '.join(str(r['steps']) for r in rs)} | {' / '.join(f'{e:+.3f}' for e in err)} "
+                f"| {np.mean(finite) if finite else float('nan'):+.3f} "
+                f"| {saturated} | {', '.join(ended) or '-'} |"
+            )
+    out.append("")
+    out.append(
+        f"Runs of {steps} running steps (landings) at a fixed command from the env's launch state; speed error: the "
+        "average speed over the strides after the first two (to the fall, if it fell) minus the command; time at "
+        "its torque limit: share of control periods with a joint at the controller's saturation (150 N m, the "
+        "actuators', without torque_saturation; 100 N m with it)."
+    )
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m baselines.rabbit.attribution``: the paper's controller plus each addition, and the
+    expert minus each (RabbitRun-v0, 12 kg torso)."""
+    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
+    ap.add_argument("--speeds", type=float, nargs="+", default=[0.58])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--steps", type=int, default=61, help="running steps (landings) per run")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
+    args = ap.parse_args(argv)
+    print(stack_line())
+    rows = configurations()
+    jobs = [(label, kw, v, s, args.steps) for v in args.speeds for label, kw in rows for s in args.seeds]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = list(pool.map(_job, jobs))
+    print()
+    print("\n".join(render(results, [label for label, _ in rows], args.speeds, args.steps)))
+    if args.out is not None:
+        atomic_write_json(args.out, results, indent=1, sort_keys=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
