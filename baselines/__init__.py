@@ -21,6 +21,7 @@ from baselines.base import Controller
 EXPERTS = {
     "RaibertHopperEnv": "baselines.raibert_hopper:RaibertHopperController",
     "RabbitRunEnv": "baselines.rabbit.hzd:RabbitHZDController",
+    "RabbitWalkToRunEnv": "baselines.rabbit.walk_run:RabbitWalkToRunController",
     "QuadrupedEnv": "baselines.quadruped.virtual_leg:QuadrupedController",
     "QuadRunEnv": "baselines.quadruped.gait_choice:GaitChoiceController",
 }
