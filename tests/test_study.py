@@ -11,6 +11,7 @@ import json
 import socket
 import zipfile
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -90,6 +91,11 @@ def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tm
     assert str(finished.parents[2]) not in (run / "command.txt").read_text()
     for model_zip in run.rglob("model.zip"):  # SB3 keeps the TensorBoard folder's path in its data
         assert str(finished.parents[2]) not in zipfile.ZipFile(model_zip).read("data").decode()
+    # the suite's TensorBoard scalars, as {tag: [[step, value], ...]}: one point per PPO rollout (256 steps)
+    scalars = json.loads((run / export.SCALARS_FILE).read_text())
+    assert {"reward/tracking", "reward/alive", "tracking/speed_error"} <= set(scalars)  # no episode ended yet
+    assert [step for step, _ in scalars["reward/tracking"]] == [256, 512]
+    assert all(tag.startswith(export.SCALAR_PREFIXES) for tag in scalars)
     # SB3's evaluations.npz: one row per evaluation (0, 256, 512), eval_episodes columns
     npz = np.load(run / "evaluations.npz")
     assert npz["timesteps"].tolist() == [0, 256, 512] and npz["results"].shape == (3, 2)
@@ -129,3 +135,30 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert cells["ppo_scratch"]["n_seeds"] == 1
     report = (out / "report.md").read_text()
     assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
+
+
+def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():
+    """SAC's rollouts are single steps and its log is written every few episodes: the recorded
+    reward terms are the means over all the steps since the last write, not the last step's value."""
+    from stable_baselines3.common.logger import Logger
+
+    from train.callbacks import InfoLogger
+
+    logger = Logger(folder=None, output_formats=[])
+    callback = InfoLogger()
+    callback.model = SimpleNamespace(logger=logger)  # BaseCallback.logger is the model's
+
+    def one_step_rollout(tracking: float, speed: float) -> None:
+        callback.locals = {"infos": [{"reward_tracking": tracking, "command": [1.0], "tracked_velocity": [speed]}]}
+        callback._on_rollout_start()
+        callback._on_step()
+        callback._on_rollout_end()
+
+    for tracking, speed in ((0.9, 1.0), (0.6, 0.8), (0.3, 0.4)):
+        one_step_rollout(tracking, speed)
+    assert logger.name_to_value["reward/tracking"] == pytest.approx(0.6)
+    assert logger.name_to_value["tracking/speed_error"] == pytest.approx((0.0 + 0.2 + 0.6) / 3)
+    logger.dump(step=3)  # written: the next span starts empty
+    one_step_rollout(0.1, 0.5)
+    assert logger.name_to_value["reward/tracking"] == pytest.approx(0.1)
+    assert logger.name_to_value["tracking/speed_error"] == pytest.approx(0.5)

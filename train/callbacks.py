@@ -155,17 +155,21 @@ class CriticWarmup(BaseCallback):
 
 
 class InfoLogger(BaseCallback):
-    """The suite's own TensorBoard tags from the training envs' ``info``, one value per rollout:
-    the mean of each weighted reward term per step (``reward/<term>``), the tracking error
-    (``tracking/speed_error``, |tracked - commanded| of the first command component), and of the
-    episodes ended in the rollout their count, mean length (``episodes/length``) and the share of
-    each ending (``termination/<reason>``, ``time_limit`` the survivors')."""
+    """The suite's own TensorBoard tags from the training envs' ``info``, as means over the steps
+    since the logger last wrote: each weighted reward term per step (``reward/<term>``), the
+    tracking error (``tracking/speed_error``, |tracked - commanded| of the first command component),
+    and of the episodes ended in that span their count (``episodes/ended``) and the share of each
+    ending (``termination/<reason>``, ``time_limit`` the survivors'). The values are recorded at the
+    end of every rollout; PPO writes the log after each rollout, so its span is one rollout, while
+    SAC's rollouts are single steps and its log is written every few episodes, so its span runs over
+    all the rollouts since (a span ends when the logger has been written, which empties it)."""
 
     def __init__(self):
         super().__init__()
         self._sums: dict[str, float] = {}
         self._steps = 0
         self._endings: list[str] = []
+        self._recorded: list[str] = []
 
     def _on_step(self) -> bool:
         for info in self.locals.get("infos", ()):
@@ -180,14 +184,25 @@ class InfoLogger(BaseCallback):
                 self._endings.append(str(info.get("termination_reason", "unknown")))
         return True
 
+    def _written_since(self) -> bool:
+        """Whether the logger wrote (and emptied) its values since this callback last recorded."""
+        return bool(self._recorded) and not any(tag in self.logger.name_to_value for tag in self._recorded)
+
     def _on_rollout_end(self) -> None:
         if self._steps == 0:
             return
+        records = {}
         for key, total in self._sums.items():
             tag = "tracking/speed_error" if key == "speed_error" else f"reward/{key.removeprefix('reward_')}"
-            self.logger.record(tag, total / self._steps)
+            records[tag] = total / self._steps
         if self._endings:
-            self.logger.record("episodes/ended", len(self._endings))
+            records["episodes/ended"] = len(self._endings)
             for reason in sorted(set(self._endings)):
-                self.logger.record(f"termination/{reason}", self._endings.count(reason) / len(self._endings))
-        self._sums, self._steps, self._endings = {}, 0, []
+                records[f"termination/{reason}"] = self._endings.count(reason) / len(self._endings)
+        for tag, value in records.items():
+            self.logger.record(tag, value)
+        self._recorded = list(records)
+
+    def _on_rollout_start(self) -> None:
+        if self._written_since():
+            self._sums, self._steps, self._endings, self._recorded = {}, 0, [], []

@@ -5,8 +5,11 @@
 A run is exported once it is finished: its ``config.yml``, ``command.txt``, ``manifest.json``,
 ``evaluations.json``, the Monitor CSVs, the evaluations also as SB3's ``evaluations.npz`` (the
 ``EvalCallback`` format the RL Zoo's plotting scripts read: ``timesteps``, ``results`` and
-``ep_lengths``, one row per evaluation), and the ``best/`` and ``final/`` models with their
-normalization statistics — no checkpoints, replay buffers, demonstrations or TensorBoard logs.
+``ep_lengths``, one row per evaluation), the suite's own TensorBoard scalars as ``scalars.json``
+(each reward term, the tracking error, the endings' shares and the rollout means, as
+``{tag: [[step, value], ...]}``: :data:`SCALAR_PREFIXES`), and the ``best/`` and ``final/`` models
+with their normalization statistics — no checkpoints, replay buffers, demonstrations or
+TensorBoard event files.
 The models keep every parameter but not the optimizers' running moments (the Adam state is
 emptied: half a SAC model's size), so they load with :func:`train.runs.load_run` and act exactly
 as trained; training on from them restarts the moments. Absolute paths in the text files become
@@ -43,6 +46,10 @@ PROG = "train.export"
 CHECKOUT_PREFIX = re.compile(r"/[^\s'\"]*?/(?=(results|train|reports)/)")
 #: manifest fields that name the machine
 MACHINE_FIELDS = ("host", "pid")
+#: the TensorBoard tags kept in ``scalars.json`` (the suite's own tags, written by
+#: :class:`train.callbacks.InfoLogger`, and SB3's rollout means)
+SCALAR_PREFIXES = ("reward/", "tracking/", "termination/", "episodes/", "rollout/")
+SCALARS_FILE = "scalars.json"
 
 
 def relative(text: str) -> str:
@@ -103,6 +110,22 @@ def evaluations_npz(run_dir: Path, dest: Path) -> None:
     atomic_write_bytes(dest, lambda f: np.savez(f, timesteps=timesteps, results=results, ep_lengths=lengths))
 
 
+def tensorboard_scalars(tb_dir: Path) -> dict[str, list[list[float]]]:
+    """``{tag: [[step, value], ...]}`` of the :data:`SCALAR_PREFIXES` tags in every event file under
+    ``tb_dir`` (a resumed run has one folder per start; their steps continue), steps ascending and
+    each step once (a step logged again after a resume keeps its last value)."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out: dict[str, dict[int, float]] = {}
+    for events in sorted(tb_dir.rglob("events.out.tfevents.*")):
+        accumulator = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        accumulator.Reload()
+        for tag in accumulator.Tags()["scalars"]:
+            if tag.startswith(SCALAR_PREFIXES):
+                out.setdefault(tag, {}).update({e.step: float(e.value) for e in accumulator.Scalars(tag)})
+    return {tag: [[step, value] for step, value in sorted(points.items())] for tag, points in sorted(out.items())}
+
+
 def export_run(run_dir: Path, dest: Path) -> None:
     files, out = runs.RunFiles(run_dir), runs.RunFiles(dest)
     dest.mkdir(parents=True, exist_ok=True)
@@ -114,6 +137,8 @@ def export_run(run_dir: Path, dest: Path) -> None:
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(csv, target)
     evaluations_npz(run_dir, out.root / "evaluations.npz")
+    if files.tb.is_dir():
+        atomic_write_json(out.root / SCALARS_FILE, tensorboard_scalars(files.tb), indent=None, sort_keys=False)
     best = files.best_dir()
     if best is not None:
         copy_model_dir(best, out.best / best.name)

@@ -26,6 +26,7 @@ normalizes.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from collections import Counter
 from pathlib import Path
@@ -36,9 +37,12 @@ import numpy as np
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack_line
 from train import runs, stats
+from train.export import SCALARS_FILE
 from train.usage import UsageError, report
 
 PROG = "train.study_report"
+#: the thirds of a run's budget in which training is summarized, as fractions of it
+THIRDS = {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}
 #: the methods, in the report's order: (algo, variant) -> name
 METHODS = {("ppo", "scratch"): "ppo_scratch", ("ppo", "residual"): "ppo_residual", ("ppo", "bc"): "ppo_bc"}
 METHODS[("sac", "residual")] = "sac_residual"
@@ -82,9 +86,11 @@ def read_run(run_dir: Path) -> dict[str, Any]:
         if "termination_reason" in frame:
             steps = frame["l"].cumsum() * int(cfg["n_envs"])
             endings += list(zip(steps, frame["termination_reason"], strict=True))
+    scalars_file = run_dir / SCALARS_FILE
     return {
         "name": run_dir.name,
         "cfg": cfg,
+        "scalars": json.loads(scalars_file.read_text()) if scalars_file.is_file() else None,
         "method": method_of(cfg, run_dir.name),
         "manifest": runs.read_manifest(run_dir),
         "finished": runs.run_state(run_dir, cfg["timesteps"]) == "finished",
@@ -167,14 +173,35 @@ def cell_summary(group: list[dict[str, Any]], refs: dict[int, dict[str, float]],
         reached = [int(s) for s, r in zip(steps, stats.iqm(returns, axis=0), strict=True) if s > 0 and r >= expert_iqm]
         summary["steps_to_expert"] = reached[0] if reached else None
         summary["endings"] = ending_shares(finished)
+        summary["reward_terms"] = term_means(finished)
     return summary
+
+
+def term_means(group: list[dict[str, Any]]) -> dict[str, Any]:
+    """The training rollouts' reward terms per step and speed error (``reward/*``,
+    ``tracking/speed_error`` of the exported scalars) in each third of the budget: the mean over
+    a run's logged points in that third, then over the runs that have scalars (``n_runs``)."""
+    budget = group[0]["cfg"]["timesteps"]
+    have = [r["scalars"] for r in group if r.get("scalars")]
+    out: dict[str, Any] = {"n_runs": len(have)}
+    for part, (lo, hi) in THIRDS.items():
+        means: dict[str, list[float]] = {}
+        for scalars in have:
+            for tag, points in scalars.items():
+                if not tag.startswith(("reward/", "tracking/")):
+                    continue
+                inside = [value for step, value in points if lo * budget <= step < hi * budget]
+                if inside:
+                    means.setdefault(tag.split("/", 1)[1], []).append(float(np.mean(inside)))
+        out[part] = {name: float(np.mean(values)) for name, values in sorted(means.items())}
+    return out
 
 
 def ending_shares(group: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """How training episodes ended, as shares, in the first, middle and last thirds of the budget."""
     budget = group[0]["cfg"]["timesteps"]
     out = {}
-    for part, (lo, hi) in {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}.items():
+    for part, (lo, hi) in THIRDS.items():
         reasons = Counter(reason for r in group for step, reason in r["endings"] if lo * budget <= step < hi * budget)
         total = sum(reasons.values())
         out[part] = {k: v / total for k, v in sorted(reasons.items())} if total else {}
@@ -215,6 +242,20 @@ def fmt(ci: dict[str, float] | None, digits: int = 0) -> str:
     return f"{ci['point']:.{digits}f} [{ci['ci_low']:.{digits}f}, {ci['ci_high']:.{digits}f}]"
 
 
+def terms_lines(cells: dict[str, Any]) -> list[str]:
+    """The reward-term lines of an env id's cells (those whose runs carry exported scalars)."""
+    lines = []
+    for method, c in cells.items():
+        terms = c.get("reward_terms") or {}
+        for part in THIRDS if terms.get("n_runs") else ():
+            text = ", ".join(f"{k} {v:+.3f}" for k, v in terms[part].items()) or "nothing logged"
+            lines.append(f"- {method} ({terms['n_runs']} of {c['n_seeds']} runs), {part}: {text}")
+    if not lines:
+        return []
+    head = "Reward terms per step and the speed error (m/s) of the training rollouts, from the runs' TensorBoard"
+    return ["", head + " scalars (`scalars.json`; runs exported before it existed have none):", "", *lines]
+
+
 def render(result: dict[str, Any], command: str) -> list[str]:
     lines = [
         "# The learning study: learned policies against the papers' controllers",
@@ -245,6 +286,7 @@ def render(result: dict[str, Any], command: str) -> list[str]:
             for part, shares in (c.get("endings") or {}).items():
                 text = ", ".join(f"{k} {v:.0%}" for k, v in shares.items()) or "none ended"
                 lines.append(f"- {method}, {part}: {text}")
+        lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
     return lines
 
