@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from baselines.rabbit.evaluate import evaluate_expert
+from baselines.rabbit.hzd import ADDITIONS
 from legged_envs.fileio import atomic_write_json
 from legged_envs.stack import stack_line
 
@@ -35,13 +36,15 @@ MEASURED = (
 )
 
 
-def configurations(extra_without: tuple[str, ...] = ("speed_regulator",)) -> list[tuple[str, dict[str, Any]]]:
-    """(row label, controller keywords) of every row of the table."""
+def configurations(expert_minus: tuple[str, ...] = ()) -> list[tuple[str, dict[str, Any]]]:
+    """(row label, controller keywords) of every row of the table: the paper's controller, plus
+    each of :data:`MEASURED`, plus all of them, the expert, and the expert minus each of
+    ``expert_minus``."""
     rows: list[tuple[str, dict[str, Any]]] = [("paper's controller", {"paper": True})]
     rows += [(f"paper + {n}", {"paper": True, "with_additions": (n,)}) for n in MEASURED]
     rows.append(("paper + all six above", {"paper": True, "with_additions": MEASURED}))
     rows.append(("expert", {}))
-    rows += [(f"expert - {n}", {"without_additions": (n,)}) for n in MEASURED + tuple(extra_without)]
+    rows += [(f"expert - {n}", {"without_additions": (n,)}) for n in expert_minus]
     return rows
 
 
@@ -89,11 +92,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.58])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--steps", type=int, default=61, help="running steps (landings) per run")
+    ap.add_argument(
+        "--expert-minus",
+        nargs="*",
+        default=[],
+        choices=sorted(ADDITIONS),
+        metavar="ADDITION",
+        help="also the expert with each of these off (default: none)",
+    )
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
     args = ap.parse_args(argv)
     print(stack_line())
-    rows = configurations()
+    rows = configurations(tuple(args.expert_minus))
     jobs = [(label, kw, v, s, args.steps) for v in args.speeds for label, kw in rows for s in args.seeds]
     with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         results = list(pool.map(_job, jobs))

@@ -200,11 +200,13 @@ def zeta_terms(step: DesignStep) -> dict[str, float]:
     r = step.dyn.com() - step.dyn.foot_pos(0)
     v = step.dyn.com_jac() @ qd
     com_term = step.dyn.mass * (r[1] * v[0] - r[0] * v[1])
+    rotors = float(step.dyn.model.dof_armature[3:] @ qd[3:])  # the rotors' reflected inertia x joint rates
     return {
         "sigma": sigma,
         "zeta": 0.5 * sigma**2,
         "com_term": float(com_term),
         "about_com": float(sigma - com_term),
+        "rotor_term": rotors,
         "mass": float(step.dyn.mass),
         "x": float(r[0]),
         "z": float(r[1]),
@@ -257,15 +259,17 @@ def main(argv: list[str] | None = None) -> int:
     print()
     print(
         "| torso (kg) | speed (m/s) | sigma* (kg m^2/s) | M (z x' - x z') | about the CoM | M (kg) | x, z of the CoM "
-        "(m) | x', z' (m/s) | sigma for zeta* = 303 | x' it asks at this z, x, z' |"
+        "(m) | x', z' (m/s) | sigma for zeta* = 303 | x' it asks at this z, x, z' "
+        "| zeta with sigma +- sum of I_r N^2 q_j' (rotors) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     sigma_paper = float(np.sqrt(2 * PAPER_ZETA_STAR))
     for mass, v, t in terms:
         xdot_needed = (sigma_paper - t["about_com"] + t["mass"] * t["x"] * t["zdot"]) / (t["mass"] * t["z"])
         print(
             f"| {mass:g} | {v:.2f} | {t['sigma']:.2f} | {t['com_term']:.2f} | {t['about_com']:.2f} | {t['mass']:.1f} "
-            f"| {t['x']:.3f}, {t['z']:.3f} | {t['xdot']:.3f}, {t['zdot']:.3f} | {sigma_paper:.2f} | {xdot_needed:.2f} |"
+            f"| {t['x']:.3f}, {t['z']:.3f} | {t['xdot']:.3f}, {t['zdot']:.3f} | {sigma_paper:.2f} | {xdot_needed:.2f} "
+            f"| {0.5 * (t['sigma'] + t['rotor_term']) ** 2:.1f}, {0.5 * (t['sigma'] - t['rotor_term']) ** 2:.1f} |"
         )
     return 0
 
