@@ -15,6 +15,7 @@ the walking gait, the transition step and the running gaits, for the knee-error 
 
 from __future__ import annotations
 
+import inspect
 import json
 from math import comb
 from typing import Any
@@ -32,6 +33,8 @@ OBSERVATION_NAMES = (*RUN_OBSERVATION_NAMES, "run_commanded")
 #: s after the run command within which no flight phase is required (a walking step, 0.69 s, to
 #: reach the change, and the transition's stance, 0.53 s, before its flight)
 RUN_ALLOWANCE = 1.5
+#: m, the rear foot's height above the floor at reset (rest posture: both feet down, the front one loaded)
+REAR_FOOT_HEIGHT = 0.001
 #: phase of a stance past which the other foot's touchdown is the next impact (as the walking
 #: expert's ``landing_phase``: earlier readings are the foot leaving the floor or a pushed start)
 TOUCHDOWN_PHASE = 0.6
@@ -61,8 +64,9 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
 
     **Episode.** The robot starts at rest (zero velocities) in the walking gait's post-impact
     posture: both feet on the floor, leg 1 in front (the launch state of the walking gait with
-    its rates zeroed, uniform noise of ``reset_noise_scale`` on the joint angles, the robot
-    lowered until its lower foot rests on the floor). From ``push_start`` s a horizontal force
+    its rates zeroed, uniform noise of ``reset_noise_scale`` on the joint angles, the front foot
+    resting on the floor and the rear one 1 mm above it, its knee bent as needed, so that the
+    front foot is loaded first; the robot then settles onto both). From ``push_start`` s a horizontal force
     pushes it forward at the hip (where the boom holds the robot), a half sine of
     ``push_duration`` s whose peak is drawn per episode uniformly from ``push_force_range`` N
     (from the seeded generator; the reset option ``push_force`` fixes it): the experimenter's
@@ -195,6 +199,16 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
         return (0.58, 0.8)
 
     @property
+    def push_peak(self) -> float:
+        """N, the push's peak force of this episode."""
+        return float(self._push_peak)
+
+    @property
+    def run_time(self) -> float | None:
+        """s, when ``run_commanded`` turns to 1 in this episode (None: never)."""
+        return self._run_time
+
+    @property
     def design_constants(self) -> dict[str, Any]:
         return {**super().design_constants, "observation_names": OBSERVATION_NAMES}
 
@@ -228,9 +242,10 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
         qpos[3:7] += self.np_random.uniform(-noise, noise, size=4)
         qvel = np.zeros(7)
         qpos = self._stance_foot.place(qpos, STATIC_PENETRATION)
-        self.set_state(qpos, qvel)  # the lower foot on the floor: the robot lowered onto it
-        feet_z = self.data.site_xpos[self._foot_site, 2] - self._foot_radius
-        qpos[1] -= float(feet_z.min()) + STATIC_PENETRATION
+        for _ in range(4):  # the rear foot at REAR_FOOT_HEIGHT (its knee): the front foot loaded first
+            self.set_state(qpos, qvel)
+            error = self.data.site_xpos[self._foot_site[1], 2] - self._foot_radius - REAR_FOOT_HEIGHT
+            qpos[6] -= error / 0.4  # the foot rises about 0.4 m per rad of knee flexion here
         self.set_state(qpos, qvel)
         self._start_estimate(qpos, qvel)
         return self._get_obs()
@@ -326,3 +341,19 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
             "run_commanded": float(self._run_commanded()) if hasattr(self, "_run_time") else 0.0,
             "knee_error": float(getattr(self, "_knee_error", 0.0)),
         }
+
+
+def _keyword_signature() -> inspect.Signature:
+    """RabbitWalkToRunEnv's keywords as one signature (its own, then :class:`RabbitRunEnv`'s), for
+    ``help()``, the docs and the keyword check."""
+    own = inspect.signature(RabbitWalkToRunEnv.__init__).parameters
+    parent = inspect.signature(RabbitRunEnv.__init__).parameters
+    return inspect.Signature(
+        [
+            *(p for name, p in own.items() if name != "kwargs"),
+            *(p for name, p in parent.items() if name not in ("self", *own)),
+        ]
+    )
+
+
+RabbitWalkToRunEnv.__init__.__signature__ = _keyword_signature()  # type: ignore[attr-defined]

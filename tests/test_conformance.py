@@ -26,6 +26,7 @@ N_STEPS = 200
 MODEL_FILES = {
     "RaibertHopper-v0": "raibert_hopper.xml",
     "RabbitRun-v0": "rabbit.xml",
+    "RabbitWalkToRun-v0": "rabbit.xml",
     **{env_id: "quadruped.xml" for env_id in ("QuadTrot-v0", "QuadPace-v0", "QuadBound-v0", "QuadRun-v0")},
 }
 

@@ -120,3 +120,89 @@ class RabbitWalkToRunController(Controller):
                     self.mode = "running"
         self.time += self.dt
         return action
+
+
+def walk_to_run(
+    seed: int | None = 0,
+    running_steps: int = 200,
+    env_kwargs: dict[str, Any] | None = None,
+    options: dict[str, Any] | None = None,
+    max_seconds: float | None = None,
+    **ctrl_kwargs: Any,
+) -> dict[str, Any]:
+    """One episode of ``RabbitWalkToRun-v0`` with its expert, from ``reset(seed)``, until
+    ``running_steps`` running steps after the transition step, a termination, or ``max_seconds``
+    (default: the run time plus 2 s plus 0.6 s per running step).
+
+    A running step: landing to landing after the landing that ends the transition step's flight.
+    Returns the push (N), the walking impacts before the change and the mean walking speed (the
+    hip's advance between the second and the last walking impact over their interval), the time
+    of the change (the impact that began the transition), the transition step's stance and
+    flight times, the running steps held, their mean step time, flight time (control periods with
+    neither foot sensor reading contact), step length (landing foot to landing foot) and speed
+    (hip advance over the running steps' time), the largest stance-knee output |y| of the
+    controller and the env's ``knee_error`` after the change, and whether (why) it ended."""
+    import gymnasium as gym
+
+    import legged_envs  # noqa: F401  (registers the ids)
+
+    env_kwargs = dict(env_kwargs or {})
+    env = gym.make("RabbitWalkToRun-v0", max_episode_steps=None, **env_kwargs)
+    base = env.unwrapped
+    ctrl = RabbitWalkToRunController(base.design_constants, **ctrl_kwargs)
+    obs, info = env.reset(seed=seed, options=options)
+    ctrl.reset()
+    run_time = base.run_time if base.run_time is not None else 0.0
+    limit = max_seconds if max_seconds is not None else run_time + 2.0 + 0.6 * running_steps
+    rec: dict[str, list] = {"walk": [], "transition": [], "takeoff": [], "landing": []}
+    flight_steps, flights, knee_y, knee_env, reason, k = 0, [], 0.0, 0.0, None, 0
+    for k in range(1, int(round(limit / base.dt)) + 1):
+        n = len(ctrl.events)
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        t = k * base.dt
+        for _, event in ctrl.events[n:]:
+            leg = ctrl.active.stance_leg
+            entry = (t, info["x_position"], info[f"foot_{leg + 1}_x"])
+            rec["walk" if event == "landing" and ctrl.mode == "walking" else event].append(entry)
+            if event == "landing" and ctrl.mode == "running":
+                flights.append(flight_steps * base.dt)
+                flight_steps = 0
+        if ctrl.mode != "walking":
+            flight_steps += int(obs[13] < 0.5 and obs[14] < 0.5)
+            knee_y = max(knee_y, ctrl.stance_knee_error)
+            knee_env = max(knee_env, info["knee_error"])
+        if terminated or truncated:
+            reason = info.get("termination_reason", "truncated")
+            break
+        if len(rec["landing"]) > running_steps:
+            break
+    env.close()
+    return _summary(seed, base, rec, flights, knee_y, knee_env, reason, k * base.dt)
+
+
+def _summary(seed, base, rec, flights, knee_y, knee_env, reason, duration) -> dict[str, Any]:
+    """The figures of :func:`walk_to_run` from its records ((time, hip x, stance-foot x) per event)."""
+    walk, lands = np.array(rec["walk"]).reshape(-1, 3), np.array(rec["landing"]).reshape(-1, 3)
+    tr = rec["transition"][0] if rec["transition"] else None
+    takeoff = rec["takeoff"][0] if rec["takeoff"] else None
+    run = lands  # the first landing ends the transition step; running steps follow it
+    steps = max(len(run) - 1, 0)
+    return {
+        "seed": seed,
+        "command": float(base.command[0]),
+        "push_peak": float(base.push_peak),
+        "walking_impacts": len(walk),
+        "walking_speed": float((walk[-1, 1] - walk[1, 1]) / (walk[-1, 0] - walk[1, 0])) if len(walk) > 2 else np.nan,
+        "change_time": tr[0] if tr else np.nan,
+        "transition_stance_time": takeoff[0] - tr[0] if tr and takeoff else np.nan,
+        "transition_flight_time": run[0, 0] - takeoff[0] if tr and takeoff and len(run) else np.nan,
+        "running_steps": steps,
+        "step_time": float(np.diff(run[:, 0]).mean()) if steps else np.nan,
+        "flight_time": float(np.mean(flights[1:])) if len(flights) > 1 else np.nan,
+        "step_length": float(np.diff(run[:, 2]).mean()) if steps else np.nan,
+        "running_speed": float((run[-1, 1] - run[0, 1]) / (run[-1, 0] - run[0, 0])) if steps else np.nan,
+        "peak_knee_output": knee_y,
+        "peak_knee_error_env": knee_env,
+        "ended": reason,
+        "duration": duration,
+    }
