@@ -130,7 +130,8 @@ def walk_to_run(
     max_seconds: float | None = None,
     **ctrl_kwargs: Any,
 ) -> dict[str, Any]:
-    """One episode of ``RabbitWalkToRun-v0`` with its expert, from ``reset(seed)``, until
+    """One episode of ``RabbitWalkToRun-v0`` (its env class, without the registered time limit) with its
+    expert, from ``reset(seed)``, until
     ``running_steps`` running steps after the transition step, a termination, or ``max_seconds``
     (default: the run time plus 2 s plus 0.6 s per running step).
 
@@ -142,13 +143,9 @@ def walk_to_run(
     neither foot sensor reading contact), step length (landing foot to landing foot) and speed
     (hip advance over the running steps' time), the largest stance-knee output |y| of the
     controller and the env's ``knee_error`` after the change, and whether (why) it ended."""
-    import gymnasium as gym
+    from legged_envs.rabbit_walk_run import RabbitWalkToRunEnv
 
-    import legged_envs  # noqa: F401  (registers the ids)
-
-    env_kwargs = dict(env_kwargs or {})
-    env = gym.make("RabbitWalkToRun-v0", max_episode_steps=None, **env_kwargs)
-    base = env.unwrapped
+    env = base = RabbitWalkToRunEnv(**(env_kwargs or {}))  # no time limit: the episode ends here
     ctrl = RabbitWalkToRunController(base.design_constants, **ctrl_kwargs)
     obs, info = env.reset(seed=seed, options=options)
     ctrl.reset()

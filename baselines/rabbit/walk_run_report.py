@@ -90,6 +90,8 @@ def paper_rows(results: list[dict[str, Any]], asked: int) -> list[str]:
         return float(np.mean([r[key] for r in results]))
 
     held = [r["running_steps"] for r in results]
+    ended = [r["ended"] for r in results if r["ended"] is not None]
+    ends = ", ".join(f"{reason} in {ended.count(reason)}" for reason in sorted(set(ended))) or "none stopped or fell"
     step, flight, length = mean("step_time"), mean("flight_time"), mean("step_length")
     return [
         "| | [Morris06] Sec. 5.2 (hardware) | this expert, MuJoCo (mean of the seeds) |",
@@ -100,8 +102,8 @@ def paper_rows(results: list[dict[str, Any]], asked: int) -> list[str]:
         f'| walking before the change | "stable walking" (steps not given) | {mean("walking_impacts"):.1f} '
         f"walking impacts (the change commanded at 4 s, taken at {mean('change_time'):.2f} s) |",
         "| walk to run | in a single step | in a single step (the designed transition) |",
-        f"| running steps | 6, then the knee-error stop | {min(held)}-{max(held)} of {asked} asked; "
-        f"stop {'never fired' if all(r['ended'] is None for r in results) else 'fired'} |",
+        f"| running steps | 6, then the knee-error stop | {min(held)}-{max(held)} of {asked} asked "
+        f"({ends} of {len(results)} runs) |",
         f"| running speed (m/s) | about 0.6 | {mean('running_speed'):.3f} (command {mean('command'):.3f}) |",
         f"| step time (ms) | 431 | {1000 * step:.0f} |",
         f"| flight time (ms) | 107 (25 % of the step) | {1000 * flight:.0f} ({100 * flight / step:.0f} %) |",
