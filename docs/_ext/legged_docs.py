@@ -78,6 +78,10 @@ REPORTS_ABOUT = {
         ("rabbit/morris06.md", "RABBIT against [Morris06]"),
         ("paper_check.md", "the paper's controller alone, beside the expert"),
     ],
+    "RabbitWalkToRun-v0": [
+        ("rabbit/walk_to_run.md", "[Morris06]'s experiment: pushed into walking, walk to run in one step, run on"),
+        ("rabbit/walking.md", "the walking gait and its expert"),
+    ],
 }
 #: gait of each quadruped id with a fixed gait (its rows in cost_of_transport.json)
 GAIT_OF = {"QuadTrot-v0": "trot", "QuadPace-v0": "pace", "QuadBound-v0": "bound"}
