@@ -204,7 +204,7 @@ def test_packaged_task_data_name_the_command_that_made_them():
     data = json.loads((assets / "quadruped_gait_schedule.json").read_text())
     for figure in ("schedule", "top_speed", "hysteresis"):
         command = data["provenance"][figure]["command"]
-        assert command.startswith("python -m baselines.quadruped.") and data["provenance"][figure]["report"]
+        assert command.startswith("python -m train.studies.quadruped.") and data["provenance"][figure]["report"]
         assert importlib.util.find_spec(command.split()[2]) is not None, command
     launch = json.loads((assets / "rabbit_launch_states.json").read_text())
     assert launch["command"].startswith("python -m baselines.rabbit.gait_design")

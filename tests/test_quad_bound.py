@@ -17,9 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from baselines.quadruped.evaluate import evaluate_expert
 from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF, START_UP_TIME, QuadrupedController
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, QuadrupedEnv
+from train.studies.quadruped.evaluate import evaluate_expert
 
 BOUND = {"gait": "bound"}
 #: the bound's additions (the keywords of GAIT_DEFAULTS["bound"])

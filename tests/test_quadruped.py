@@ -3,8 +3,8 @@ expert trotting closed loop: heading hold, turning, sideways steps, the paper's 
 
 Tolerances of the closed-loop tests come from measured runs (numbers in the comments), with
 margin; the whole file is a few closed-loop runs of 8-10 s of simulated time. The 60 s figures
-over the whole command grid come from ``python -m baselines.quadruped.heading`` and
-``python -m baselines.paper_check``.
+over the whole command grid come from ``python -m train.studies.quadruped.heading`` and
+``python -m train.studies.paper_check``.
 """
 
 from __future__ import annotations
@@ -20,12 +20,13 @@ import pytest
 
 import baselines
 import legged_envs  # noqa: F401  (registers the environments)
-from baselines.quadruped import PAPER_OFF, QuadrupedController, evaluate_expert
-from baselines.quadruped.heading import heading_change_deg, overshoot, step_response
+from baselines.quadruped import PAPER_OFF, QuadrupedController
 from legged_envs.base import ObservationIndex, asset_path
 from legged_envs.contact import loaded_contact_slip
 from legged_envs.quadruped import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadrupedEnv
 from legged_envs.rollout import run_episode
+from train.studies.quadruped.evaluate import evaluate_expert
+from train.studies.quadruped.heading import heading_change_deg, overshoot, step_response
 
 OBS = ObservationIndex(OBSERVATION_NAMES)
 
@@ -380,7 +381,7 @@ def test_sideways_step_overshoot_is_bounded():
 
 def test_paper_controller_spins_up_in_yaw():
     # the paper's controller (no heading servo): |heading| > 10 deg after 1.5 s (seed 0; 1.0-1.7 s over
-    # the runs of baselines.paper_check), then about 400 deg/s: it cannot run on this model
+    # the runs of train.studies.paper_check), then about 400 deg/s: it cannot run on this model
     env = QuadrupedEnv()
     controller = QuadrupedController(env.design_constants, paper=True)
     for name, value in PAPER_OFF.items():

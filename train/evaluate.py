@@ -16,9 +16,9 @@ manner of the papers' figures, rendered from those files by :mod:`train.evaluate
 
 Beside each expert's table the report shows the paper's controller alone on the paper's machine,
 at the same commands, seeds and length (``--no-paper`` leaves it out): the configurations are
-those of :mod:`baselines.paper_check` (``PAPER_CONFIGURATIONS``; its ``paper_figures`` runs
-them), with what keeps each from the paper's figures on this model; robots and gaits the papers
-did not run (the quadruped's pace, bound and gait choice) say so instead.
+those of :mod:`train.studies.paper_configurations` (``PAPER_CONFIGURATIONS``; its
+``paper_figures`` runs them), with what keeps each from the paper's figures on this model; robots
+and gaits the papers did not run (the quadruped's pace, bound and gait choice) say so instead.
 """
 
 from __future__ import annotations
@@ -37,10 +37,10 @@ from tqdm import tqdm
 
 import baselines
 import legged_envs
-from baselines import paper_check
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
 from train import evaluate_report, reporting, usage
+from train.studies import paper_configurations
 from train.usage import UsageError
 from train.video import VIDEO_SIZE, record_video
 
@@ -85,17 +85,18 @@ def command_label(command: Any) -> str:
 
 
 def paper_results(env_id: str, commands: list[np.ndarray], args: argparse.Namespace) -> dict[str, Any]:
-    """The paper's controller alone at the expert's commands (:func:`baselines.paper_check.paper_figures`):
-    its configuration, why it cannot give the paper's figures here (``limitation``) or why there are
-    none (``reason``), its episodes and their per-command summary (with the quadruped's heading note)."""
-    figures = paper_check.paper_figures(env_id, [c.tolist() for c in commands], args.seconds, list(args.seeds))
+    """The paper's controller alone at the expert's commands
+    (:func:`train.studies.paper_configurations.paper_figures`): its configuration, why it cannot
+    give the paper's figures here (``limitation``) or why there are none (``reason``), its episodes
+    and their per-command summary (with the quadruped's heading note)."""
+    figures = paper_configurations.paper_figures(env_id, [c.tolist() for c in commands], args.seconds, list(args.seeds))
     for episode in figures["episodes"]:
         episode["command_label"] = command_label(episode["command"])
     figures["summary"] = summarize(figures["episodes"]) if figures["episodes"] else []
     for row in figures["summary"]:
         group = [e for e in figures["episodes"] if e["command_label"] == row["command"]]
         if "heading_10deg_s" in group[0]:
-            row["note"] = paper_check.heading_note(group)
+            row["note"] = paper_configurations.heading_note(group)
     return figures
 
 
@@ -213,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--no-paper",
         action="store_true",
-        help="leave out the paper's controller alone (baselines.paper_check), run beside each expert",
+        help="leave out the paper's controller alone (train.studies.paper_check), run beside each expert",
     )
     reporting.add_report_from_option(parser)
     return parser

@@ -59,7 +59,7 @@ def paper_lines(paper: dict[str, Any] | None) -> list[str]:
     if paper.get("configuration") is None:
         return [f"Paper's controller alone: no figures ({paper['reason']}).", ""]
     return [
-        f"Beside the expert, *paper alone*: {paper['configuration']} (`baselines.paper_check`), same commands, "
+        f"Beside the expert, *paper alone*: {paper['configuration']} (`train.studies.paper_check`), same commands, "
         f"seeds and length. On this model: {paper['limitation']}.",
         "",
     ]

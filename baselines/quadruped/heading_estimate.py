@@ -37,7 +37,7 @@ where they are on the ground, so the line between two of them turns by minus the
 line between the support pair's feet in states 2-3 of Table I, held otherwise.
 
 Heading change over 60 s on the 25-cell grid (forward 0-1.5 m/s x sideways +-0.5 m/s, seed 0):
-``python -m baselines.quadruped.heading`` (``reports/quadruped/heading.md``). What the
+``python -m train.studies.quadruped.heading`` (``reports/quadruped/heading.md``). What the
 kinematics cannot see: the yaw impulse of a landing (held-rate window) and the settled feet's
 remaining slip.
 

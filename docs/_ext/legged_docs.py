@@ -423,6 +423,7 @@ def cost_of_transport_section(env_id: str) -> list[str]:
     data = read_json(REPORTS / "quadruped" / "cost_of_transport.json")
     if gait is None or data is None:
         return []
+    data = data.get("results", data)  # the studies' harness nests a study's results under "results"
     rows = [row for row in data["rows"] if row["gait"] == gait]
     in_range = [row for row in rows if row["in_range"]]
     running = [row for row in rows if row["runs"]]
@@ -480,6 +481,7 @@ def gait_choice_section(env_id: str) -> list[str]:
     data = read_json(REPORTS / "quadruped" / "gait_choice.json")
     if data is None:
         return []
+    data = data.get("results", data)
     section = next((s for s in data["sections"] if s.get("default")), None)
     if section is None:
         return []

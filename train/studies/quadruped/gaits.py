@@ -1,6 +1,6 @@
 """Report on the quadruped's pair gaits (pace, bound): the expert over each gait's command grid.
 
-``python -m baselines.quadruped.gaits_report --gait pace`` runs, single process:
+``python -m train.studies.quadruped.gaits --gait pace`` runs, single process:
 
 * the expert (``QuadrupedController`` with the gait's defaults, ``GAIT_DEFAULTS``) for
   ``--seconds`` per run over the gait's grid of commands and ``--seeds``; the steady speed error
@@ -11,9 +11,10 @@
 * each of the gait's additions switched off in turn (shorter runs), and the variants of the
   additions the paper names that are not on by default;
 
-and writes ``results/quadruped/<gait>.md`` (``--out`` the committed ``reports/quadruped/<gait>.md``
-to replace it) with the command in its header. (The gait plot after
-Figs. 13-14 is ``train/gait_plots/quadruped.py``; baselines may not import train, so the report
+and writes ``results/quadruped/<gait>.md`` (``--output`` the committed ``reports/quadruped/<gait>.md``
+to replace it) with the command in its header; for the bound, the failure section of
+:mod:`~train.studies.quadruped.bound_check`. (The gait plot after Figs. 13-14 is
+``train/gait_plots/quadruped.py``, which needs matplotlib's figure of a recorded trace: the report
 names the plot file and the command that draws it, :data:`PLOT_COMMAND`.)
 """
 
@@ -21,17 +22,15 @@ from __future__ import annotations
 
 import argparse
 import math
-import pathlib
-import shlex
-import sys
 import time
 from typing import Any
 
 import numpy as np
 
-from baselines.quadruped.evaluate import evaluate_expert
 from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
-from legged_envs.stack import stack_line
+from train.studies import harness
+from train.studies.quadruped import bound_check
+from train.studies.quadruped.evaluate import evaluate_expert
 
 #: the command grid of each gait: forward speeds x lateral speeds (m/s)
 GRIDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -49,7 +48,8 @@ ABLATION_COMMANDS = {
 }
 #: the command that draws the gait plot of the report (train/gait_plots; not run from here)
 PLOT_COMMAND = (
-    'python -c "from baselines.quadruped import evaluate_expert; from train.gait_plots.quadruped import plot_gait; '
+    'python -c "from train.studies.quadruped.evaluate import evaluate_expert; '
+    "from train.gait_plots.quadruped import plot_gait; "
     "plot_gait(evaluate_expert({command}, seconds=8.0, seed=0, settle=0.0, env_kwargs={{'gait': '{gait}'}}, "
     "record=True)['trace'], 'reports/quadruped/{gait}_gait.png')\""
 )
@@ -126,10 +126,7 @@ def _grid_table(results: dict, commands, seeds, with_error: bool = True, heading
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m baselines.quadruped.gaits_report", description=__doc__.split("\n")[0]
-    )
+def arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gait", choices=sorted(GRIDS), required=True)
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--settle", type=float, default=20.0)
@@ -138,45 +135,60 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--paper-seconds", type=float, default=20.0, help="length of the paper=True runs")
     parser.add_argument("--ablation-seconds", type=float, default=20.0)
     parser.add_argument("--ablation-seeds", type=int, nargs="+", default=[0])
-    parser.add_argument("--out", type=pathlib.Path, default=None)
-    args = parser.parse_args(argv)
-    gait = args.gait
-    out = args.out or pathlib.Path("results/quadruped") / f"{gait}.md"
-    command_line = "python -m baselines.quadruped.gaits_report " + shlex.join(sys.argv[1:] if argv is None else argv)
-    start = time.time()
-    forward, lateral = GRIDS[gait]
-    commands = [(f, y) for f in forward for y in lateral]
 
-    expert = {(c, s): _run(gait, c, args.seconds, s, args.settle) for c in commands for s in args.seeds}
-    print(f"expert grid done ({time.time() - start:.0f} s)", flush=True)
-    trot_commands = [c for c in commands if c[0] in TROT_FORWARD]
-    trot = {(c, s): _run("trot", c, args.seconds, s, args.settle) for c in trot_commands for s in args.trot_seeds}
-    print(f"trot grid done ({time.time() - start:.0f} s)", flush=True)
-    paper_settle = min(args.settle, args.paper_seconds / 2)
-    paper = {
-        (c, s): _run(gait, c, args.paper_seconds, s, paper_settle, {"paper": True})
-        for c in commands
-        for s in args.seeds
-    }
-    print(f"paper grid done ({time.time() - start:.0f} s)", flush=True)
+
+def _commands(gait: str) -> list[tuple[float, float]]:
+    forward, lateral = GRIDS[gait]
+    return [(f, y) for f in forward for y in lateral]
+
+
+def _ablations(gait: str) -> list[dict[str, Any]]:
+    """The controller keywords of the ablation rows: the defaults, each of the gait's additions at
+    its ``PAPER_OFF`` value, and the gait's :data:`VARIANTS`."""
     defaults = GAIT_DEFAULTS.get(gait, {})
     switched = [{k: PAPER_OFF[k]} for k, v in defaults.items() if v != PAPER_OFF[k]]
-    ablation: dict[str, dict] = {}
+    return [{}, *switched, *VARIANTS.get(gait, ())]
+
+
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The runs of the module docstring, each a dict of :func:`evaluate_expert`'s metrics."""
+    gait, start = args.gait, time.perf_counter()
+    commands = _commands(gait)
+    out: dict[str, Any] = {}
+    out["expert"] = [_run(gait, c, args.seconds, s, args.settle) for c in commands for s in args.seeds]
+    print(f"expert grid done ({time.perf_counter() - start:.0f} s)", flush=True)
+    trot_commands = [c for c in commands if c[0] in TROT_FORWARD]
+    out["trot"] = [_run("trot", c, args.seconds, s, args.settle) for c in trot_commands for s in args.trot_seeds]
+    print(f"trot grid done ({time.perf_counter() - start:.0f} s)", flush=True)
+    paper_settle = min(args.settle, args.paper_seconds / 2)
+    paper = {"paper": True}
+    out["paper"] = [_run(gait, c, args.paper_seconds, s, paper_settle, paper) for c in commands for s in args.seeds]
+    print(f"paper grid done ({time.perf_counter() - start:.0f} s)", flush=True)
     abl_settle = min(args.settle, args.ablation_seconds / 2)
-    for kw in [{}, *switched, *VARIANTS.get(gait, ())]:
-        name = ", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults"
-        ablation[name] = {
-            (c, s): _run(gait, c, args.ablation_seconds, s, abl_settle, kw)
+    out["ablation"] = {
+        (", ".join(f"{k}={v}" for k, v in kw.items()) or "defaults"): [
+            _run(gait, c, args.ablation_seconds, s, abl_settle, kw)
             for c in ABLATION_COMMANDS[gait]
             for s in args.ablation_seeds
-        }
-    print(f"ablation done ({time.time() - start:.0f} s)", flush=True)
-    extra: list[str] = []
-    if gait == "bound":
-        from baselines.quadruped.bound_check import failure_section  # the bound's failure diagnostics
+        ]
+        for kw in _ablations(gait)
+    }
+    print(f"ablation done ({time.perf_counter() - start:.0f} s)", flush=True)
+    if gait == "bound":  # the bound's failure diagnostics
+        out["failure"] = bound_check.measure_failure(GRIDS[gait][0], tuple(args.seeds), args.seconds)
+    return out
 
-        extra = failure_section(GRIDS[gait][0], tuple(args.seeds), args.seconds)
 
+def _by_case(runs: list[dict[str, Any]]) -> dict[tuple, dict[str, Any]]:
+    """``{(command, seed): run}`` with each run's command a tuple again (after the JSON round trip)."""
+    out = {}
+    for r in runs:
+        r = {**r, "command": tuple(r["command"])}
+        out[(r["command"], r["seed"])] = r
+    return out
+
+
+def _summary_lines(gait: str, expert: dict, trot: dict, commands, seeds) -> list[str]:
     ok = [r for r in expert.values() if r["survived"]]
     falls = len(expert) - len(ok)
     worst = max((abs(e) for r in ok for e in r["stride_speed_error"]), default=float("nan"))
@@ -185,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         for c in commands
         if all(
             expert[(c, s)]["survived"] and max(abs(e) for e in expert[(c, s)]["stride_speed_error"]) < TARGET_ERROR
-            for s in args.seeds
+            for s in seeds
         )
     ]
     pace_ra = np.mean([r["roll_amplitude_deg"] for r in ok]) if ok else float("nan")
@@ -195,21 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     trot_rr = np.mean([r["roll_stride_rms_deg"] for r in trot_ok])
     pace_pa = np.mean([r["pitch_amplitude_deg"] for r in ok]) if ok else float("nan")
     trot_pa = np.mean([r["pitch_amplitude_deg"] for r in trot_ok])
-
-    lines = [
-        f"# Quadruped {gait}: the virtual-leg expert over its command grid",
-        "",
-        stack_line() + ".",
-        f"Written by `{command_line}` ({time.time() - start:.0f} s wall clock, one process).",
-        "",
-        f"`QuadrupedEnv(gait={gait!r})` (`gymnasium.make('Quad{gait.capitalize()}-v0')`), expert "
-        f"`QuadrupedController` with the gait's defaults `GAIT_DEFAULTS[{gait!r}]` = `{defaults}` "
-        "(see `baselines/quadruped/params.py` and the part modules for what each does, "
-        "`reports/quadruped/virtual_leg_history.md` for why). "
-        f"Runs of {args.seconds:.0f} s at a fixed command, seeds {args.seeds}; metrics over the whole strides "
-        f"(lift-off of pair A to the next) that start after {args.settle:.0f} s (`evaluate.stride_metrics`). "
-        f"Target: no falls, steady stride speed error under {TARGET_ERROR} m/s.",
-        "",
+    return [
         "## Summary",
         "",
         f"* falls: {falls} of {len(expert)} runs;",
@@ -220,6 +218,47 @@ def main(argv: list[str] | None = None) -> int:
         f"* roll: {gait} amplitude {pace_ra:.2f} deg, RMS {pace_rr:.2f} deg; trot at the same commands amplitude "
         f"{trot_ra:.2f} deg, RMS {trot_rr:.2f} deg (means over the grid);",
         f"* pitch: {gait} amplitude {pace_pa:.2f} deg; trot {trot_pa:.2f} deg.",
+    ]
+
+
+def _ablation_lines(ablation: dict[str, list[dict[str, Any]]]) -> list[str]:
+    lines = [
+        "| controller keywords (on top of the gait defaults) | survived "
+        "| worst stride speed error of a survivor | mean roll amp (deg) |",
+        "|---|---|---|---|",
+    ]
+    for name, runs in ablation.items():
+        rs = list(_by_case(runs).values())
+        ok_r = [r for r in rs if r["survived"]]
+        werr = max((abs(e) for r in ok_r for e in r["stride_speed_error"]), default=float("nan"))
+        ra = np.mean([r["roll_amplitude_deg"] for r in ok_r]) if ok_r else float("nan")
+        fails = ", ".join(f"{r['command']} s{r['seed']} at {r['t_end']:.1f} s" for r in rs if not r["survived"])
+        lines.append(f"| {name} | {len(ok_r)}/{len(rs)}{' (' + fails + ')' if fails else ''} | {werr:.3f} | {ra:.2f} |")
+    return lines
+
+
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    gait = args.gait
+    commands = _commands(gait)
+    trot_commands = [c for c in commands if c[0] in TROT_FORWARD]
+    expert, trot, paper = (_by_case(results[k]) for k in ("expert", "trot", "paper"))
+    defaults = GAIT_DEFAULTS.get(gait, {})
+    abl_settle = min(args.settle, args.ablation_seconds / 2)
+    lines = [
+        f"# Quadruped {gait}: the virtual-leg expert over its command grid",
+        "",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s wall clock, one process).",
+        "",
+        f"`QuadrupedEnv(gait={gait!r})` (`gymnasium.make('Quad{gait.capitalize()}-v0')`), expert "
+        f"`QuadrupedController` with the gait's defaults `GAIT_DEFAULTS[{gait!r}]` = `{defaults}` "
+        "(see `baselines/quadruped/params.py` and the part modules for what each does, "
+        "`reports/quadruped/virtual_leg_history.md` for why). "
+        f"Runs of {args.seconds:.0f} s at a fixed command, seeds {args.seeds}; metrics over the whole strides "
+        f"(lift-off of pair A to the next) that start after {args.settle:.0f} s (`evaluate.stride_metrics`). "
+        f"Target: no falls, steady stride speed error under {TARGET_ERROR} m/s.",
+        "",
+        *_summary_lines(gait, expert, trot, commands, args.seeds),
         "",
         f"## The {gait} expert",
         "",
@@ -242,29 +281,27 @@ def main(argv: list[str] | None = None) -> int:
         f"## Additions switched off one at a time, and the paper-named variants ({args.ablation_seconds:.0f} s, "
         f"seeds {args.ablation_seeds}, settle {abl_settle:.0f} s)",
         "",
-        "| controller keywords (on top of the gait defaults) | survived "
-        "| worst stride speed error of a survivor | mean roll amp (deg) |",
-        "|---|---|---|---|",
-    ]
-    for name, res in ablation.items():
-        rs = list(res.values())
-        ok_r = [r for r in rs if r["survived"]]
-        werr = max((abs(e) for r in ok_r for e in r["stride_speed_error"]), default=float("nan"))
-        ra = np.mean([r["roll_amplitude_deg"] for r in ok_r]) if ok_r else float("nan")
-        fails = ", ".join(f"{r['command']} s{r['seed']} at {r['t_end']:.1f} s" for r in rs if not r["survived"])
-        lines.append(f"| {name} | {len(ok_r)}/{len(rs)}{' (' + fails + ')' if fails else ''} | {werr:.3f} | {ra:.2f} |")
-    lines += ["", f"Ablation commands: {list(ABLATION_COMMANDS[gait])}.", ""]
-    lines += [
+        *_ablation_lines(results["ablation"]),
+        "",
+        f"Ablation commands: {list(ABLATION_COMMANDS[gait])}.",
+        "",
         f"Gait plot after Figs. 13-14 (command {PLOT_COMMANDS[gait]}, seed 0, 8 s): `{gait}_gait.png`, drawn by",
         f"`{PLOT_COMMAND.format(gait=gait, command=PLOT_COMMANDS[gait])}`.",
         "",
     ]
-    lines += extra
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(lines))
-    print(f"wrote {out} ({time.time() - start:.0f} s)")
-    return 0
+    if "failure" in results:
+        lines += bound_check.failure_lines(results["failure"])
+    return "\n".join(lines)
 
+
+STUDY = harness.Study(
+    module="train.studies.quadruped.gaits",
+    description=__doc__.split("\n")[0],
+    output="quadruped/{gait}.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

@@ -1,6 +1,6 @@
 """Cost of transport against speed for the trot, the pace and the bound of the quadruped expert.
 
-``python -m baselines.quadruped.cost_of_transport`` runs the current expert
+``python -m train.studies.quadruped.cost_of_transport`` runs the current expert
 (:func:`baselines.make_expert`, i.e. ``QuadrupedController`` with the gait's pairs) in each gait
 of ``QuadrupedEnv`` at a fixed forward command, for each speed of the gait's command range
 (``GAIT_COMMAND_RANGE``; ``--step`` apart, zero left out), ``--seeds`` seeds each, and measures
@@ -9,7 +9,8 @@ the cost of transport after ``--settle`` seconds: the suite's one definition,
 (:mod:`legged_envs.metrics`), evaluated on the settled part of the episode
 (:func:`settled_part`). It writes ``results/quadruped/cost_of_transport.md`` (``--output reports/...`` replaces the
 committed copy; the command in its
-header, one row per gait and speed) and ``reports/quadruped/cost_of_transport.png``: energy per
+header, one row per gait and speed), its results beside it (``.json``) and the figure
+(``.png``): energy per
 distance against speed, one curve per gait over the speeds it runs, each gait's minimum marked,
 in the manner of the animal data of Hoyt and Taylor (Nature 292, 1981, Fig. 2). A gait *runs*
 at a speed when every seed runs the whole episode without a fall and its mean speed over the
@@ -30,22 +31,17 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import shlex
-import sys
-import time
-from multiprocessing import Pool
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 import baselines
-from baselines.quadruped.evaluate import stride_metrics
-from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from legged_envs.stack import stack_line
+from train.studies import harness
+from train.studies.quadruped.evaluate import stride_metrics
 
 #: a gait runs at a speed when its mean settled speed is within RUN_TOLERANCE m/s or
 #: RUN_TOLERANCE_SHARE of the command, whichever is larger
@@ -361,7 +357,8 @@ def stride_work(row: dict[str, Any]) -> float:
     return row["work_per_distance"] * row["mean_speed"] * row["stride_period"]
 
 
-def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str:
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    rows = results["rows"]
     best, schedule = cheapest_schedule(rows)
     beyond = (
         f" With `--beyond {args.beyond:g}` each gait is also run above its command range, {args.step:g} m/s apart, "
@@ -373,8 +370,8 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
     lines = [
         "# Quadruped: cost of transport against speed, trot / pace / bound",
         "",
-        stack_line() + ".",
-        f"Written by `{command}` ({elapsed:.0f} s wall clock).",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s wall clock).",
         "",
         f"Each gait of `QuadrupedEnv(gait=...)` with the current expert (`baselines.make_expert`) at a fixed forward "
         f"command (lateral 0), {args.seconds:g} s per run, seeds {', '.join(map(str, range(args.seeds)))}; the cost "
@@ -383,7 +380,7 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         f"speed when no seed falls and the settled mean speed is within {RUN_TOLERANCE:g} m/s or "
         f"{100 * RUN_TOLERANCE_SHARE:g} % of the command, whichever is larger.{beyond}",
         "",
-        f"![cost of transport]({png_name})",
+        f"![cost of transport]({run.figure('.png').name})",
         "",
         "## Minimum of each gait",
         "",
@@ -421,7 +418,12 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
         lines += why_lines(rows)
     else:
         lines.append("No gait runs at any measured speed.")
-    lines += [
+    return "\n".join(lines + _all_runs_lines(rows)) + "\n"
+
+
+def _all_runs_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The table of every gait and speed (mean over the seeds)."""
+    lines = [
         "",
         "## All runs (mean over the seeds)",
         "",
@@ -450,20 +452,16 @@ def render(rows, runs, command: str, args, elapsed: float, png_name: str) -> str
             f"| {r['positive_cost_of_transport']:.3f} | {jpm:.1f} | {r['stride_period']:.3f} | {stride_work(r):.0f} "
             f"| {r['pitch_rms_deg']:.2f} | {r['roll_rms_deg']:.2f} | {shares} | {note} |"
         )
-    return "\n".join(lines) + "\n"
+    return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m baselines.quadruped.cost_of_transport", description=__doc__.split("\n")[0]
-    )
+def arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gaits", nargs="+", default=list(GAIT_ORDER), choices=sorted(GAITS))
     parser.add_argument("--step", type=float, default=0.1, help="speed step (m/s)")
     parser.add_argument("--seconds", type=float, default=25.0, help="length of each run (s)")
     parser.add_argument("--settle", type=float, default=5.0, help="seconds left out at the start of each run")
     parser.add_argument("--seeds", type=int, default=2, help="seeds 0..N-1 per speed")
     parser.add_argument("--processes", type=int, default=1, help="worker processes (at most 2)")
-    parser.add_argument("--output", type=Path, default=Path("results/quadruped/cost_of_transport.md"))
     parser.add_argument(
         "--beyond",
         type=float,
@@ -471,41 +469,44 @@ def main(argv: list[str] | None = None) -> int:
         help="also measure each gait above its command range, --step apart up to this speed (m/s), until it "
         f"fails to run at {BEYOND_STOP} speeds in a row (its top speed)",
     )
-    args = parser.parse_args(argv)
+
+
+def check(args: argparse.Namespace) -> str | None:
     if not (args.step > 0 and args.seconds > args.settle + 1.0 and args.settle >= 0 and args.seeds >= 1):
-        parser.error("--step must be > 0, --seconds > --settle + 1, --settle >= 0, --seeds >= 1")
+        return "--step must be > 0, --seconds > --settle + 1, --settle >= 0, --seeds >= 1"
     if not 1 <= args.processes <= 2:
-        parser.error("--processes must be 1 or 2")
+        return "--processes must be 1 or 2"
     if args.beyond is not None and not 0 < args.beyond < 10:
-        parser.error("--beyond must be a speed in (0, 10) m/s")
+        return "--beyond must be a speed in (0, 10) m/s"
+    return None
+
+
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """Every run (``runs``: :func:`measure_one`), their :func:`summarize` rows, and the figure."""
+    gaits = [g for g in GAIT_ORDER if g in args.gaits]
     jobs = [
         (g, s, seed, args.seconds, args.settle)
-        for g in GAIT_ORDER
-        if g in args.gaits
+        for g in gaits
         for s in gait_speeds(g, args.step)
         for seed in range(args.seeds)
     ]
-    start = time.perf_counter()
-    if args.processes > 1:
-        with Pool(args.processes) as pool:
-            runs = pool.map(_measure_args, jobs)
-    else:
-        runs = [measure_one(*job) for job in jobs]
+    runs = harness.map_cases(_measure_args, jobs, args.processes)
     if args.beyond is not None:
-        runs += measure_beyond([g for g in GAIT_ORDER if g in args.gaits], args)
+        runs += measure_beyond(gaits, args)
     rows = summarize(runs)
-    command = shlex.join(
-        ["python", "-m", "baselines.quadruped.cost_of_transport", *(argv if argv is not None else sys.argv[1:])]
-    )
-    png = args.output.with_suffix(".png")
-    plot(rows, png, f"Quadruped expert, cost of transport vs speed ({command.split(' -m ')[1]})")
-    text = render(rows, runs, command, args, time.perf_counter() - start, png.name)
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.output, text)
-    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "rows": rows, "runs": runs})
-    print(text)
-    return 0
+    plot(rows, run.figure(".png"), f"Quadruped expert, cost of transport vs speed ({run.command.split(' -m ')[1]})")
+    return {"rows": rows, "runs": runs}
 
+
+STUDY = harness.Study(
+    module="train.studies.quadruped.cost_of_transport",
+    description=__doc__.split("\n")[0],
+    output="quadruped/cost_of_transport.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+    check=check,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

@@ -1,63 +1,43 @@
 """The gait-choice report: ``QuadRun-v0``'s expert on a speed ramp, against each single gait.
 
-``python -m baselines.quadruped.gait_choice_report`` runs ``QuadRun-v0`` on a speed ramp, 0 to
+``python -m train.studies.quadruped.gait_choice`` runs ``QuadRun-v0`` on a speed ramp, 0 to
 the top of its command range and back over ``--seconds`` (60 s), for ``--seeds`` seeds, and each
 single gait on the same ramp within the speeds where it runs
 (``reports/quadruped/cost_of_transport.json``), and writes ``results/quadruped/gait_choice.md``
 (``--output`` the committed ``reports/quadruped/gait_choice.md`` to replace it)
-(where it switches, falls, the cost of transport over the ramp against each single gait) and
-``reports/quadruped/gait_choice.png`` (speed, command, active gait, pitch and roll over the ramp).
+(where it switches, falls, the cost of transport over the ramp against each single gait), its
+results beside it (``.json``) and ``gait_choice.png`` beside it (speed, command, active gait,
+pitch and roll over the ramp).
 Each ``--schedule`` runs another gait schedule after the default one. The expert is
 :class:`~baselines.quadruped.gait_choice.GaitChoiceController`.
 
-``--check`` writes no report: it measures the margins of the expert's gait changes and speed
-changes and prints them (:func:`margin_check`): the largest |roll| in the second after each change
-out of the bound, and falls, on the ramps of ``--ramp-seconds`` (30 and 60 s: the test's and the
-report's) for ``--seeds`` seeds; and falls of ``QuadRun-v0`` with its command resampled every
-``--resample-interval`` s (2), episodes of ``--episode-seconds`` (30), seeds 0 to
-``--resampled-seeds`` - 1 (20; ``--first-seed`` shifts both). ``--unfixed`` runs the expert as it
-was before the unsynchronized hand-over flight and the trot's command slew
-(:data:`UNFIXED_EXPERT`); ``--sync-handover`` and ``--trot-slew`` set one of the two
-(``sync_handover_flight=True``; the trot's ``command_slew``, m/s per s, ``inf`` off)::
-
-    python -m baselines.quadruped.gait_choice_report --check --seeds 10
-    python -m baselines.quadruped.gait_choice_report --check --seeds 10 --unfixed
-    python -m baselines.quadruped.gait_choice_report --check --seeds 0 --trot-slew 0.35
+The margins of its gait and speed changes are :mod:`~train.studies.quadruped.gait_margins`.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shlex
-import sys
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from baselines.quadruped.cost_of_transport import trace_segment
 from baselines.quadruped.gait_choice import GaitChoiceController
 from baselines.quadruped.virtual_leg import QuadrupedController
-from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, RUN_GAITS, QuadRunEnv, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from legged_envs.stack import stack_line
+from train.studies import harness
+from train.studies.quadruped.cost_of_transport import trace_segment
 
-#: where the single-gait speed ranges are read from (written by baselines.quadruped.cost_of_transport)
+#: where the single-gait speed ranges are read from (written by train.studies.quadruped.cost_of_transport)
 COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
 #: the comparison window reaches this far beyond a gait's measured speeds (half the speed step of
 #: the cost-of-transport sweep, m/s)
 WINDOW_MARGIN = 0.05
 #: the transition figures of a gait change are taken over this long after it (s)
 TRANSITION_TIME = 1.0
-#: the keywords of ``GaitChoiceController`` that give the expert as it was before the hand-over
-#: flight went unsynchronized and the trot's command was slew-limited (``--check --unfixed``)
-UNFIXED_EXPERT: dict[str, Any] = {"sync_handover_flight": True, "gait_kwargs": {"trot": {"command_slew": np.inf}}}
-#: the speed over the last this many seconds (a running mean) whose lowest value ``--check`` reports
-SPEED_WINDOW = 0.5
 
 
 def ramp_command(t: float, seconds: float, top: float) -> float:
@@ -108,107 +88,6 @@ def run_ramp(
     return trace
 
 
-def run_resampled(
-    seed: int, seconds: float = 30.0, interval: float = 2.0, expert_kwargs: dict[str, Any] | None = None
-) -> Trace:
-    """One ``QuadRun-v0`` episode of ``seconds`` with its command resampled every ``interval`` s (the
-    registered keyword ``command_resample_interval``) and its expert (``expert_kwargs``); the info
-    entry ``controller_gait`` (index in ``RUN_GAITS``) is recorded each step."""
-    env = QuadRunEnv(command_resample_interval=interval)
-    ctrl = GaitChoiceController(env.design_constants, **(expert_kwargs or {}))
-
-    def hook(step, obs, action, reward, info, env) -> None:
-        info["controller_gait"] = RUN_GAITS.index(ctrl.gait)
-
-    trace = run_episode(env, ctrl, seed=seed, max_steps=round(seconds / env.dt), on_step=hook)
-    env.close()
-    trace.text["gait_changes"] = json.dumps(ctrl.changes)
-    return trace
-
-
-def summarize_resampled(trace: Trace) -> dict[str, Any]:
-    """Whether it fell, the lowest :data:`SPEED_WINDOW` s running mean of the forward speed, and for a
-    fall the gait run and the last three commands (time, forward command) before it."""
-    n = max(1, int(round(SPEED_WINDOW / trace.dt)))
-    v = trace["forward_velocity"]
-    mean = np.convolve(v, np.ones(n) / n, mode="valid") if len(v) >= n else v
-    command = trace["command"][:, 0]
-    steps = [0, *(np.flatnonzero(np.diff(command)) + 1)]
-    return {
-        "seed": trace.seed,
-        "survived": not trace.terminated,
-        "termination_reason": trace.termination_reason,
-        "t_end": trace.duration,
-        "lowest_speed": float(mean.min()),
-        "gait": RUN_GAITS[int(trace["controller_gait"][-1])],
-        "last_commands": [(float(trace.time[k] - trace.dt), float(command[k])) for k in steps[-3:]],
-        "changes": len(json.loads(trace.text.get("gait_changes", "[]"))),
-    }
-
-
-def margin_check(
-    ramp_seconds: tuple[float, ...] = (30.0, 60.0),
-    seeds: int = 10,
-    resampled_seeds: int = 20,
-    interval: float = 2.0,
-    episode_seconds: float = 30.0,
-    first_seed: int = 0,
-    expert_kwargs: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """The ``--check`` measurements (module docstring): per ramp length, per seed, each gait change
-    (:func:`summarize_ramp`'s figures) and the fall; per resampled episode, :func:`summarize_resampled`."""
-    import mujoco
-
-    top = float(QuadRunEnv().command_range[0, 1])
-    out: dict[str, Any] = {"mujoco": mujoco.__version__, "ramps": {}, "resampled": []}
-    for seconds in ramp_seconds:
-        rows = []
-        for seed in range(first_seed, first_seed + seeds):
-            rows.append(summarize_ramp(run_ramp(seconds, top, seed, expert_kwargs=expert_kwargs)))
-        out["ramps"][seconds] = rows
-    for seed in range(first_seed, first_seed + resampled_seeds):
-        trace = run_resampled(seed, episode_seconds, interval, expert_kwargs=expert_kwargs)
-        out["resampled"].append(summarize_resampled(trace))
-    return out
-
-
-def render_check(check: dict[str, Any], command: str, interval: float, episode_seconds: float) -> str:
-    lines = [f"`{command}` (mujoco {check['mujoco']})", ""]
-    for seconds, rows in check["ramps"].items():
-        out_of_bound = [c for r in rows for c in r["changes"] if c["from"] == "bound"]
-        rolls = [c["roll_max_deg"] for c in out_of_bound]
-        lines += [
-            f"Ramp 0 -> top -> 0 m/s over {seconds:g} s: falls {sum(not r['survived'] for r in rows)} of "
-            f"{len(rows)}; largest |roll| in the {TRANSITION_TIME:g} s after a change out of the bound "
-            + (f"{min(rolls):.1f}-{max(rolls):.1f} deg ({len(rolls)} changes)" if rolls else "- (no such change)"),
-            "",
-            "| seed | fell | change: time s, from -> to, command, speed (m/s), max roll (deg) |",
-            "|---|---|---|",
-        ]
-        for r in rows:
-            fell = f"{r['termination_reason']} at {r['t_end']:.2f} s" if not r["survived"] else "no"
-            ch = "; ".join(
-                f"{c['time']:.2f} {c['from']} -> {c['to']} {c['command']:.2f} {c['speed']:.2f} {c['roll_max_deg']:.1f}"
-                for c in r["changes"]
-            )
-            lines.append(f"| {r['seed']} | {fell} | {ch or 'none'} |")
-        lines.append("")
-    rows = check["resampled"]
-    lines += [
-        f"QuadRun-v0, command resampled every {interval:g} s, {episode_seconds:g} s: falls "
-        f"{sum(not r['survived'] for r in rows)} of {len(rows)}; lowest {SPEED_WINDOW:g} s mean forward speed "
-        f"{min(r['lowest_speed'] for r in rows):.2f} m/s",
-        "",
-        "| seed | fell | gait changes | lowest speed (m/s) | last commands (s: m/s) |",
-        "|---|---|---|---|---|",
-    ]
-    for r in rows:
-        fell = f"{r['termination_reason']} at {r['t_end']:.2f} s ({r['gait']})" if not r["survived"] else "no"
-        last = ", ".join(f"{t:.0f}: {v:.2f}" for t, v in r["last_commands"]) if not r["survived"] else ""
-        lines.append(f"| {r['seed']} | {fell} | {r['changes']} | {r['lowest_speed']:.2f} | {last} |")
-    return "\n".join(lines) + "\n"
-
-
 def _window_cot(trace: Trace, mask: np.ndarray) -> float:
     """Cost of transport (``episode_metrics``, the suite's definition) over the rows of ``mask``:
     each stretch of consecutive rows is a :func:`trace_segment`; the stretches' work and distance
@@ -233,7 +112,8 @@ def gait_ranges(path: Path = COT_RESULTS) -> dict[str, tuple[float, float] | Non
     speed measured for it runs from the bottom of its ``GAIT_COMMAND_RANGE`` (0 for the trot)."""
     if not path.is_file():
         return {g: None for g in RUN_GAITS}
-    rows = json.loads(path.read_text())["rows"]
+    record = json.loads(path.read_text())
+    rows = record.get("results", record)["rows"]  # the harness's results file, or the former {"rows": ...}
     out: dict[str, tuple[float, float] | None] = {}
     for g in RUN_GAITS:
         speeds = [r["speed"] for r in rows if r["gait"] == g and r["runs"]]
@@ -394,13 +274,9 @@ def compare_stints(run_traces, singles, schedule, hysteresis) -> list[dict[str, 
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m baselines.quadruped.gait_choice_report", description=__doc__.split("\n")[0]
-    )
+def arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the ramp, 0 -> top -> 0 (s)")
     parser.add_argument("--seeds", type=int, default=3, help="seeds 0..N-1")
-    parser.add_argument("--output", type=Path, default=Path("results/quadruped/gait_choice.md"))
     parser.add_argument("--cot-results", type=Path, default=COT_RESULTS, help="single-gait speed ranges")
     parser.add_argument(
         "--schedule",
@@ -416,63 +292,39 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="gait_hysteresis (m/s) of the --schedule runs (default: QuadRunEnv's)",
     )
-    parser.add_argument("--check", action="store_true", help="measure the gait- and speed-change margins, no report")
-    parser.add_argument("--ramp-seconds", type=float, nargs="+", default=[30.0, 60.0], help="--check: ramp lengths")
-    parser.add_argument("--resampled-seeds", type=int, default=20, help="--check: resampled-command episodes")
-    parser.add_argument("--resample-interval", type=float, default=2.0, help="--check: command_resample_interval")
-    parser.add_argument("--episode-seconds", type=float, default=30.0, help="--check: resampled episode length")
-    parser.add_argument("--first-seed", type=int, default=0, help="--check: the first seed")
-    parser.add_argument("--unfixed", action="store_true", help="--check: the expert as before (UNFIXED_EXPERT)")
-    parser.add_argument("--trot-slew", type=float, default=None, help="--check: the trot's command_slew (inf: off)")
-    parser.add_argument("--sync-handover", action="store_true", help="--check: sync_handover_flight=True")
-    args = parser.parse_args(argv)
-    if not (args.seconds > 2.0 and args.seeds >= (0 if args.check else 1)):
-        parser.error("--seconds must be > 2 and --seeds >= 1 (--check: >= 0)")
-    command = shlex.join(
-        ["python", "-m", "baselines.quadruped.gait_choice_report", *(argv if argv is not None else sys.argv[1:])]
-    )
-    if args.check:
-        if not (all(t > 2.0 for t in args.ramp_seconds) and args.resampled_seeds >= 0 and args.first_seed >= 0):
-            parser.error("--ramp-seconds must be > 2, --resampled-seeds and --first-seed >= 0")
-        if not (args.resample_interval > 0 and args.episode_seconds > 0):
-            parser.error("--resample-interval and --episode-seconds must be > 0")
-        expert_kwargs = dict(UNFIXED_EXPERT) if args.unfixed else {}
-        if args.sync_handover:
-            expert_kwargs["sync_handover_flight"] = True
-        if args.trot_slew is not None:
-            if not args.trot_slew > 0:
-                parser.error("--trot-slew must be > 0 (m/s per s; inf: off)")
-            expert_kwargs["gait_kwargs"] = {"trot": {"command_slew": args.trot_slew}}
-        check = margin_check(
-            tuple(args.ramp_seconds),
-            args.seeds,
-            args.resampled_seeds,
-            args.resample_interval,
-            args.episode_seconds,
-            args.first_seed,
-            expert_kwargs,
-        )
-        print(render_check(check, command, args.resample_interval, args.episode_seconds), end="")
-        return 0
-    start = time.perf_counter()
+
+
+def check(args: argparse.Namespace) -> str | None:
+    if not (args.seconds > 2.0 and args.seeds >= 1):
+        return "--seconds must be > 2 and --seeds >= 1"
+    for schedule in args.schedule:  # checked by the env
+        try:
+            QuadRunEnv(gait_schedule=schedule, **_hysteresis(args)).close()
+        except ValueError as error:
+            return str(error)
+    return None
+
+
+def _hysteresis(args: argparse.Namespace) -> dict[str, float]:
+    return {} if args.hysteresis is None else {"gait_hysteresis": args.hysteresis}
+
+
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """One section per schedule (the default, then each ``--schedule``): its ramp runs, each single
+    gait on the same ramp against them, and the figure of seed 0."""
     ranges = gait_ranges(args.cot_results)
     cache: dict[float, Any] = {}
     sections = []
     for k, schedule in enumerate([None, *args.schedule]):
-        env_kwargs = {} if schedule is None else {"gait_schedule": schedule}
-        if schedule is not None and args.hysteresis is not None:
-            env_kwargs["gait_hysteresis"] = args.hysteresis
-        try:
-            env = QuadRunEnv(**env_kwargs)
-        except ValueError as error:
-            parser.error(str(error))
+        env_kwargs = {} if schedule is None else {"gait_schedule": schedule, **_hysteresis(args)}
+        env = QuadRunEnv(**env_kwargs)
         top = float(env.command_range[0, 1])
         section = {
             "schedule": env.gait_schedule,
             "default": schedule is None,
             "hysteresis": float(env.design_constants["gait_hysteresis"]),
             "top": top,
-            "png": args.output.with_name(f"{args.output.stem}{'' if k == 0 else f'_{k + 1}'}.png"),
+            "png": run.figure(f"{'' if k == 0 else f'_{k + 1}'}.png"),
         }
         env.close()
         run_traces = [run_ramp(args.seconds, top, seed, env_kwargs=env_kwargs) for seed in range(args.seeds)]
@@ -483,12 +335,7 @@ def main(argv: list[str] | None = None) -> int:
         sched = ", ".join(f"{g} from {s:g}" for g, s in section["schedule"])
         plot_ramp(run_traces[0], section["png"], f"QuadRun-v0 expert, ramp 0 -> {top:g} -> 0 m/s, seed 0 ({sched})")
         sections.append(section)
-    text = render_report(sections, command, args, time.perf_counter() - start)
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(args.output, text)
-    atomic_write_json(args.output.with_suffix(".json"), {"command": command, "sections": sections})
-    print(text)
-    return 0
+    return {"sections": sections}
 
 
 def parse_schedule_option(text: str) -> tuple[tuple[str, float], ...]:
@@ -503,24 +350,52 @@ def _fmt(x: float, spec: str = ".3f") -> str:
     return "-" if x is None or not np.isfinite(x) else format(x, spec)
 
 
-def render_report(sections, command, args, elapsed) -> str:
+def render_report(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    sections = results["sections"]
     lines = [
         "# QuadRun-v0: gait choice by cost of transport on a speed ramp",
         "",
-        stack_line() + ".",
-        f"Written by `{command}` ({elapsed:.0f} s wall clock).",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s wall clock).",
         "",
         "`QuadRun-v0` with its expert (`GaitChoiceController`) on a forward-speed ramp from 0 to the top of its "
         f"command range and back over {args.seconds:g} s (lateral 0), seeds {', '.join(map(str, range(args.seeds)))}, "
         "and each single gait on the same ramp. Cost of transport: `episode_metrics(trace)['cost_of_transport']` "
         "(actuator work / (m g |distance|), the suite's one definition). Section 1 runs the default schedule, the "
-        "cost-minimising one measured by `python -m baselines.quadruped.cost_of_transport`; a `--schedule` section "
+        "cost-minimising one measured by `python -m train.studies.quadruped.cost_of_transport`; a `--schedule` section "
         "runs another one (e.g. through every gait that runs, to show the gait changes on the ramp), whose saving "
         "is negative where it runs a costlier gait.",
     ]
     for k, section in enumerate(sections):
         lines += ["", *render_section(section, k + 1)]
     return "\n".join(lines) + "\n"
+
+
+def _stint_lines(stints: list[dict[str, Any]]) -> list[str]:
+    """Where QuadRun-v0 runs another gait than the schedule's first, against that gait alone."""
+    if not stints:
+        return []
+    lines: list[str] = []
+    first = stints[0]["first"]
+    lines += [
+        "",
+        f"Where QuadRun-v0 runs another gait than the {first}, against the {first} alone on the same rows of "
+        "the same ramp (*asked for by the schedule*: the command at or above the gait's from-speed, where the "
+        "default schedule asks for the cheapest gait; *the "
+        "hysteresis band*: below it, going down, where the schedule keeps the gait; *saving* = 1 - "
+        f"CoT(QuadRun) / CoT({first})):",
+        "",
+        f"| seed | gait | part of the ramp | seconds | commands (m/s) | CoT QuadRun-v0 | CoT {first} alone | saving |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for s in stints:
+        saving = 1.0 - s["cot_run"] / s["cot_first"] if s["cot_first"] else float("nan")
+        lo, hi = s["commands"]
+        lines.append(
+            f"| {s['seed']} | {s['gait']} | {s['part']} | {s['seconds']:.1f} | {lo:.2f}-{hi:.2f} "
+            f"| {_fmt(s['cot_run'])} | {_fmt(s['cot_first'])} | {_fmt(100 * saving, '+.1f')} % |"
+        )
+    return lines
 
 
 def render_section(section, number) -> list[str]:
@@ -535,7 +410,7 @@ def render_section(section, number) -> list[str]:
         f"{sum(not r['survived'] for r in runs)} of {len(runs)}; gait changes: "
         f"{sum(len(r['changes']) for r in runs)}; mean CoT over the ramp {mean_cot:.3f}.",
         "",
-        f"![ramp]({section['png'].name})",
+        f"![ramp]({Path(section['png']).name})",
         "",
         "| seed | fell | CoT over the ramp | distance (m) | speed error rms (m/s) | max pitch (deg) | max roll (deg) "
         "| gait changes (time s: from -> to at command m/s) |",
@@ -588,28 +463,7 @@ def render_section(section, number) -> list[str]:
                 f"| {g} | {lo:g}-{hi:g} | {r['seed']} | {fell} | {_fmt(r['cost_of_transport'])} "
                 f"| {_fmt(r['window_cot'])} | {_fmt(r['window_cot_run'])} | {_fmt(100 * saving, '+.1f')} % |"
             )
-    stints = section.get("stints", [])
-    if stints:
-        first = stints[0]["first"]
-        lines += [
-            "",
-            f"Where QuadRun-v0 runs another gait than the {first}, against the {first} alone on the same rows of "
-            "the same ramp (*asked for by the schedule*: the command at or above the gait's from-speed, where the "
-            "default schedule asks for the cheapest gait; *the "
-            "hysteresis band*: below it, going down, where the schedule keeps the gait; *saving* = 1 - "
-            f"CoT(QuadRun) / CoT({first})):",
-            "",
-            "| seed | gait | part of the ramp | seconds | commands (m/s) | CoT QuadRun-v0 "
-            f"| CoT {first} alone | saving |",
-            "|---|---|---|---|---|---|---|---|",
-        ]
-        for s in stints:
-            saving = 1.0 - s["cot_run"] / s["cot_first"] if s["cot_first"] else float("nan")
-            lo, hi = s["commands"]
-            lines.append(
-                f"| {s['seed']} | {s['gait']} | {s['part']} | {s['seconds']:.1f} | {lo:.2f}-{hi:.2f} "
-                f"| {_fmt(s['cot_run'])} | {_fmt(s['cot_first'])} | {_fmt(100 * saving, '+.1f')} % |"
-            )
+    lines += _stint_lines(section.get("stints", []))
     # the best single gait that runs the whole ramp
     whole = [
         (float(np.mean([r["cost_of_transport"] for r in rows])), g)
@@ -626,5 +480,15 @@ def render_section(section, number) -> list[str]:
     return lines
 
 
+STUDY = harness.Study(
+    module="train.studies.quadruped.gait_choice",
+    description=__doc__.split("\n")[0],
+    output="quadruped/gait_choice.md",
+    arguments=arguments,
+    run=measure,
+    render=render_report,
+    check=check,
+)
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

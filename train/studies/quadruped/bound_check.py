@@ -12,16 +12,16 @@ runs of the expert (``evaluate_expert(..., env_kwargs={"gait": "bound"}, record=
   the centre of mass (each force acts along its leg, through its hip, so its moment is
   ``z_hip F_x - x_hip F_z``), against the stance hip torques and their limit;
 * **pitch growth per stride**: the per-stride pitch amplitude ((max - min) / 2, between lift-offs
-  of the front pair, as :func:`~baselines.quadruped.evaluate.stride_metrics`), its steady median,
+  of the front pair, as :func:`~train.studies.quadruped.evaluate.stride_metrics`), its steady median,
   and how the last strides before a fall grow;
 * **landing length and stance energy**: the hydraulic length each pair lands with, against the
   ``L2`` it is lengthened to for landing, and the hydraulic work of each stance (a pair that lands
   short is lengthened under load), beside the longest flight and the highest body; the slowest speed
   also with ``landing_extension`` off (``reports/quadruped/virtual_leg_history.md``).
 
-``python -m baselines.quadruped.bound_check`` prints the section that
-``python -m baselines.quadruped.gaits_report --gait bound`` writes into
-``reports/quadruped/bound.md`` (:func:`failure_section`).
+``python -m train.studies.quadruped.bound_check`` writes, as ``results/quadruped/bound_check.md``,
+the section that ``python -m train.studies.quadruped.gaits --gait bound`` writes into
+``reports/quadruped/bound.md`` (:func:`measure_failure`, :func:`failure_lines`).
 """
 
 from __future__ import annotations
@@ -32,9 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from baselines.quadruped.evaluate import evaluate_expert, stride_boundaries
 from baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
+from train.studies import harness
+from train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
 #: the speeds and seeds of the diagnostic runs (the bound's command range, GAIT_COMMAND_RANGE)
 SPEEDS = (0.5, 0.7, 0.9, 1.0, 1.2)
@@ -165,13 +166,32 @@ def run_diagnostics(
     return rows
 
 
-def failure_section(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> list[str]:
-    """Markdown lines: why the bound falls, measured (see the module docstring)."""
+#: the leg length of the reach figures (m)
+REACH_LEG_LENGTH = 0.56
+
+
+def measure_failure(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> dict[str, Any]:
+    """The runs of the failure section (see the module docstring), JSON-able: ``rows`` (each speed
+    and seed with the defaults), ``off`` (the slowest speed with ``landing_extension`` off), the
+    reach figures of :func:`reach_limit` at :data:`REACH_LEG_LENGTH` and the landing length ``L2``."""
     rows = run_diagnostics(speeds, seeds, seconds)
-    c = rows[0]["constants"]
-    lim = reach_limit(c, 0.56)
+    constants = rows[0]["constants"]
+    off = run_diagnostics(speeds[:1], seeds, seconds, controller_kwargs={"landing_extension": math.inf})
+    for row in rows + off:
+        del row["constants"]
+    return {
+        "seeds": list(seeds),
+        "seconds": seconds,
+        "reach": reach_limit(constants, REACH_LEG_LENGTH),
+        "L2": QuadrupedController(constants).params["L2"],
+        "rows": rows,
+        "off": off,
+    }
+
+
+def _reach_lines(rows: list[dict[str, Any]], lim: dict[str, float], seeds, seconds: float) -> list[str]:
     lines = [
-        "## Why the bound falls (measured; `baselines.quadruped.bound_check`)",
+        "## Why the bound falls (measured; `train.studies.quadruped.bound_check`)",
         "",
         f"Runs of {seconds:.0f} s at each speed, seeds {list(seeds)}, all strides from the start.",
         "",
@@ -195,7 +215,11 @@ def failure_section(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> li
             f"| {row['front_hip_moment']:.0f} / {row['rear_hip_moment']:.0f} "
             f"| {row['front_saturated_share']:.2f} / {row['rear_saturated_share']:.2f} |"
         )
-    lines += [
+    return lines
+
+
+def _growth_lines(rows: list[dict[str, Any]]) -> list[str]:
+    lines = [
         "",
         "**Pitch growth per stride.** Per-stride pitch amplitude ((max - min) / 2 between lift-offs of "
         "the front pair): the median over the run, and the last five strides before the fall "
@@ -221,10 +245,11 @@ def failure_section(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> li
             f"| {row['command'][0]:.1f} | {row['seed']} | {end} | {row['strides']} | {med:.1f} | {last} "
             f"| {row['final_peak_pitch_deg']:.1f} | {fls} | {rts} |"
         )
-    # the landing lengths: the defaults against landing_extension off, at the slowest speed
-    off = run_diagnostics(speeds[:1], seeds, seconds, controller_kwargs={"landing_extension": math.inf})
-    l2 = QuadrupedController(c).params["L2"]
-    lines += [
+    return lines
+
+
+def _landing_lines(rows: list[dict[str, Any]], off: list[dict[str, Any]], l2: float) -> list[str]:
+    lines = [
         "",
         "**Landing length and stance energy.** Table I lengthens a pair for landing (to L2) only in the "
         "flight after the other pair's stance; when the pitched body brings it down earlier, it lands "
@@ -248,21 +273,34 @@ def failure_section(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> li
                 f"{len(ll)} | {ll.min():.3f} | {np.median(sw):.1f} / {sw.max():.1f} "
                 f"| {1000 * max(row['flights'], default=math.nan):.0f} | {row['apex']:.3f} |"
             )
-    lines.append("")
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m baselines.quadruped.bound_check", description=__doc__.split("\n")[0]
-    )
+def failure_lines(failure: dict[str, Any]) -> list[str]:
+    """Markdown lines: why the bound falls, from :func:`measure_failure`'s results."""
+    rows = failure["rows"]
+    return [
+        *_reach_lines(rows, failure["reach"], failure["seeds"], failure["seconds"]),
+        *_growth_lines(rows),
+        *_landing_lines(rows, failure["off"], failure["L2"]),
+        "",
+    ]
+
+
+def arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=60.0)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--speeds", type=float, nargs="+", default=list(SPEEDS))
-    args = parser.parse_args(argv)
-    print("\n".join(failure_section(tuple(args.speeds), tuple(args.seeds), args.seconds)))
-    return 0
 
+
+STUDY = harness.Study(
+    module="train.studies.quadruped.bound_check",
+    description=__doc__.split("\n")[0],
+    output="quadruped/bound_check.md",
+    arguments=arguments,
+    run=lambda args, run: measure_failure(tuple(args.speeds), tuple(args.seeds), args.seconds),
+    render=lambda results, args, run: "\n".join(failure_lines(results)) + "\n",
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

@@ -1,6 +1,6 @@
 """Heading, turning and sideways steps of the QuadTrot expert, measured on long runs.
 
-``python -m baselines.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
+``python -m train.studies.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
 copy is ``reports/quadruped/heading.md``: ``--output`` it to replace that; the command
 that made it heads the file; about 17 minutes on two shared cores):
 
@@ -20,20 +20,14 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import shlex
-import sys
-import time
-from multiprocessing import Pool
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from baselines.quadruped import QuadrupedController
-from legged_envs.fileio import atomic_write_text
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from legged_envs.stack import stack_line
+from train.studies import harness
 
 FORWARD = (0.0, 0.5, 1.0, 1.25, 1.5)
 SIDEWAYS = (-0.5, -0.25, 0.0, 0.25, 0.5)
@@ -136,22 +130,26 @@ def _sideways_step(job: tuple[float, float, float]) -> dict[str, Any]:
     }
 
 
-def measure(seconds: float, step_seconds: float, processes: int) -> dict[str, Any]:
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The three sets of runs of the module docstring."""
+    seconds, step_seconds, processes = args.seconds, args.step_seconds, args.processes
     grid = [(turning, f, s, seconds) for turning in (False, True) for f in FORWARD for s in SIDEWAYS]
-    with Pool(processes) as pool:
-        return {
-            "grid": pool.map(_grid_cell, grid),
-            "yaw_steps": pool.map(_yaw_step, [(f, w, step_seconds) for f, w in YAW_STEPS]),
-            "sideways_steps": pool.map(_sideways_step, [(f, s, step_seconds) for f, s in SIDEWAYS_STEPS]),
-        }
+    return {
+        "grid": harness.map_cases(_grid_cell, grid, processes),
+        "yaw_steps": harness.map_cases(_yaw_step, [(f, w, step_seconds) for f, w in YAW_STEPS], processes),
+        "sideways_steps": harness.map_cases(
+            _sideways_step, [(f, s, step_seconds) for f, s in SIDEWAYS_STEPS], processes
+        ),
+    }
 
 
-def render(results: dict[str, Any], command: str, seconds: float, step_seconds: float, elapsed: float) -> str:
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    seconds, step_seconds = args.seconds, args.step_seconds
     lines = [
         "# QuadTrot expert: heading hold, turning, sideways steps",
         "",
-        stack_line() + ".",
-        f"Written by `{command}` ({elapsed:.0f} s). Seed 0. Targets of issue 11: heading drift under 2 deg",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s). Seed 0. Targets of issue 11: heading drift under 2 deg",
         "over 60 s in every cell; yaw-rate error under 0.05 rad/s at +-0.3 and +-0.5 rad/s; sideways",
         "step overshoot under 20 %.",
         "",
@@ -218,24 +216,27 @@ def render(results: dict[str, Any], command: str, seconds: float, step_seconds: 
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m baselines.quadruped.heading", description=__doc__.split("\n")[0])
+def arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seconds", type=float, default=60.0, help="length of the heading-hold runs (s)")
     parser.add_argument("--step-seconds", type=float, default=15.0, help="length of the step runs (s)")
     parser.add_argument("--processes", type=int, default=2, help="worker processes")
-    parser.add_argument("--output", type=Path, default=Path("results/quadruped/heading.md"))
-    args = parser.parse_args(argv)
-    if not (args.seconds > 0 and args.step_seconds > STEP_TIME + YAW_SETTLE + 2.0 and args.processes >= 1):
-        parser.error(f"--seconds must be > 0, --step-seconds > {STEP_TIME + YAW_SETTLE + 2.0:g}, --processes >= 1")
-    start = time.perf_counter()
-    results = measure(args.seconds, args.step_seconds, args.processes)
-    command = shlex.join(["python", "-m", "baselines.quadruped.heading", *(argv if argv is not None else sys.argv[1:])])
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    text = render(results, command, args.seconds, args.step_seconds, time.perf_counter() - start)
-    atomic_write_text(args.output, text)
-    print(text)
-    return 0
 
+
+def check(args: argparse.Namespace) -> str | None:
+    if not (args.seconds > 0 and args.step_seconds > STEP_TIME + YAW_SETTLE + 2.0 and args.processes >= 1):
+        return f"--seconds must be > 0, --step-seconds > {STEP_TIME + YAW_SETTLE + 2.0:g}, --processes >= 1"
+    return None
+
+
+STUDY = harness.Study(
+    module="train.studies.quadruped.heading",
+    description=__doc__.split("\n")[0],
+    output="quadruped/heading.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+    check=check,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))
