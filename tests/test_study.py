@@ -100,6 +100,9 @@ def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tm
     npz = np.load(run / "evaluations.npz")
     assert npz["timesteps"].tolist() == [0, 256, 512] and npz["results"].shape == (3, 2)
     assert npz["results"].mean(axis=1) == pytest.approx([e["mean_reward"] for e in runs.read_evaluations(run)])
+    # PPO's policy has no critic group: its parameters are exported byte for byte
+    original_pth = zipfile.ZipFile(finished / run.name / "final" / "model.zip").read("policy.pth")
+    assert export.critics_in_half(original_pth) == original_pth
     # the exported model acts as the original, deterministic action for action
     for which in ("best", "final"):
         model, venv = runs.load_run(run, which)
@@ -162,3 +165,26 @@ def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():
     one_step_rollout(0.1, 0.5)
     assert logger.name_to_value["reward/tracking"] == pytest.approx(0.1)
     assert logger.name_to_value["tracking/speed_error"] == pytest.approx(0.5)
+
+
+def test_an_exported_sac_model_keeps_its_actor_exact_and_its_critics_in_half(tmp_path):
+    import io
+
+    import gymnasium as gym
+    import torch as th
+    from stable_baselines3 import SAC
+
+    model = SAC("MlpPolicy", gym.make("RaibertHopper-v0"), seed=0, learning_starts=0, buffer_size=64)
+    model.learn(64)
+    model.save(tmp_path / "model.zip")
+    export.strip_optimizer_state(tmp_path / "model.zip", tmp_path / "compact.zip")
+    state = th.load(io.BytesIO(zipfile.ZipFile(tmp_path / "compact.zip").read("policy.pth")), weights_only=True)
+    assert {v.dtype for k, v in state.items() if k.startswith(("critic.", "critic_target."))} == {th.float16}
+    assert {v.dtype for k, v in state.items() if k.startswith("actor.")} == {th.float32}
+    assert (tmp_path / "compact.zip").stat().st_size < 0.7 * (tmp_path / "model.zip").stat().st_size
+    compact = SAC.load(tmp_path / "compact.zip")
+    obs = np.random.default_rng(0).normal(size=(20, *model.observation_space.shape)).astype(np.float32)
+    assert np.array_equal(compact.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+    actions = th.zeros(20, *model.action_space.shape)
+    q, q_compact = model.critic(th.as_tensor(obs), actions), compact.critic(th.as_tensor(obs), actions)
+    assert th.allclose(q[0], q_compact[0], rtol=1e-2, atol=1e-3)  # the critics rounded to float16

@@ -11,8 +11,11 @@ A run is exported once it is finished: its ``config.yml``, ``command.txt``, ``ma
 with their normalization statistics — no checkpoints, replay buffers, demonstrations or
 TensorBoard event files.
 The models keep every parameter but not the optimizers' running moments (the Adam state is
-emptied: half a SAC model's size), so they load with :func:`train.runs.load_run` and act exactly
-as trained; training on from them restarts the moments. Absolute paths in the text files become
+emptied: half a SAC model's size), and an off-policy model's critics (``critic.*`` and
+``critic_target.*`` of SAC/TQC, two fifths of its parameters) are stored in float16: they load with
+:func:`train.runs.load_run` and act exactly as trained (the actor and the normalization are
+untouched); training on from them restarts the moments from critics rounded to float16 (relative
+error below 1e-3). That keeps the study's 63 runs within its 40 MB budget. Absolute paths in the text files become
 relative to the checkout that ran them, and the machine's host name and process ids are dropped.
 A run already exported (same ``manifest.json``) is skipped, so the command can be rerun at will.
 
@@ -63,16 +66,39 @@ def without_machine(manifest: dict) -> dict:
     return out
 
 
+#: the parameter groups of an off-policy model's ``policy.pth`` stored in float16
+HALF_PRECISION_GROUPS = ("critic.", "critic_target.")
+
+
+def critics_in_half(policy_pth: bytes) -> bytes:
+    """``policy.pth`` with the float32 tensors of :data:`HALF_PRECISION_GROUPS` as float16 (PPO's
+    state dict has no such group and comes back unchanged, byte for byte)."""
+    import torch as th
+
+    state = th.load(io.BytesIO(policy_pth), map_location="cpu", weights_only=True)
+    names = [k for k, v in state.items() if k.startswith(HALF_PRECISION_GROUPS) and v.dtype == th.float32]
+    if not names:
+        return policy_pth
+    for name in names:
+        state[name] = state[name].half()
+    packed = io.BytesIO()
+    th.save(state, packed)
+    return packed.getvalue()
+
+
 def strip_optimizer_state(model_zip: Path, dest: Path) -> None:
-    """``model_zip`` copied to ``dest`` with each optimizer's ``state`` (Adam's moments) emptied and
-    the machine's paths in SB3's ``data`` (the TensorBoard folder) made relative to the checkout."""
+    """``model_zip`` copied to ``dest`` with each optimizer's ``state`` (Adam's moments) emptied, the
+    critics in float16 (:func:`critics_in_half`) and the machine's paths in SB3's ``data`` (the
+    TensorBoard folder) made relative to the checkout."""
     import torch as th
 
     buffer = io.BytesIO()
     with zipfile.ZipFile(model_zip) as src, zipfile.ZipFile(buffer, "w", zipfile.ZIP_DEFLATED) as out:
         for item in src.infolist():
             data = src.read(item.filename)
-            if item.filename.endswith("optimizer.pth"):
+            if item.filename == "policy.pth":
+                data = critics_in_half(data)
+            elif item.filename.endswith("optimizer.pth"):
                 state = th.load(io.BytesIO(data), map_location="cpu", weights_only=True)
                 state["state"] = {}
                 packed = io.BytesIO()
