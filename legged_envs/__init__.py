@@ -20,7 +20,7 @@ __all__ = ["ENVIRONMENTS", "ENV_IDS", "register_envs", "stack", "stack_line"]
 ENVIRONMENTS = (
     ("RaibertHopper-v0", "legged_envs.raibert_hopper:RaibertHopperEnv", 1000, {}),
     ("RabbitRun-v0", "legged_envs.rabbit_run:RabbitRunEnv", 5000, {}),
-    ("RabbitWalkToRun-v0", "legged_envs.rabbit_walk_run:RabbitWalkToRunEnv", 10000, {}),
+    ("RabbitWalkToRun-v0", "legged_envs.rabbit_walk_run:RabbitWalkToRunEnv", 5000, {}),
     ("QuadTrot-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {}),
     ("QuadPace-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "pace"}),
     ("QuadBound-v0", "legged_envs.quadruped:QuadrupedEnv", 2000, {"gait": "bound"}),

@@ -20,6 +20,7 @@ import json
 from math import comb
 from typing import Any
 
+import mujoco
 import numpy as np
 
 from legged_envs.base import asset_path, finite_keyword
@@ -76,7 +77,9 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
     ``run_time``; None: walk on) the observation ``run_commanded`` turns to 1: the change to
     running is commanded, and the expert takes it at its next walking impact, one transition
     step into the running gait's flight, then runs at the command. A policy may do anything
-    else.
+    else. Registered with 5000 steps (10 s, as ``RabbitRun-v0`` and the benchmark's episodes):
+    the push, about five walking steps, the transition, about nine running steps;
+    ``gymnasium.make("RabbitWalkToRun-v0", max_episode_steps=N)`` runs on.
 
     **Action**, **reward**, **rendering**: as :class:`~legged_envs.rabbit_run.RabbitRunEnv`.
 
@@ -256,6 +259,7 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
         force = self._push_peak * np.sin(np.pi * t / self._push_duration) if 0.0 <= t < self._push_duration else 0.0
         self._push_now = float(force)
         if force:  # at the hip: the force and its moment about the torso's centre of mass
+            mujoco.mj_kinematics(self.model, self.data)  # the frames of this state (a copy's are fresh)
             arm = self.data.xpos[self._torso] - self.data.xipos[self._torso]
             self.data.xfrc_applied[self._torso, :3] = (force, 0.0, 0.0)
             self.data.xfrc_applied[self._torso, 3:] = np.cross(arm, (force, 0.0, 0.0))
