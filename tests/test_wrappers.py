@@ -262,6 +262,34 @@ def test_record_and_load_demonstrations(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["demos.npz"]  # no temporary file left
 
 
+@pytest.mark.parametrize("policy", ["expert", "zero"])
+def test_demonstrations_keep_terminations_truncations_and_next_observations_apart(policy):
+    """The expert runs into the 40-step time limit (truncations); zero actions stop the hopper's
+    running, which ends the episode after 1 s (terminations, with a 150-step limit)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from train.expert_policy import collect_demonstrations
+
+    limit = 40 if policy == "expert" else 150
+    venv = DummyVecEnv([lambda: gym.make("RaibertHopper-v0", max_episode_steps=limit)])
+
+    class Zero:
+        def predict(self, obs, **_):
+            return np.zeros((1, *venv.action_space.shape), dtype=np.float32), None
+
+    demos = collect_demonstrations(venv, 210, None if policy == "expert" else Zero(), seed=0)
+    ends = demos["terminations"] | demos["truncations"]
+    assert not (demos["terminations"] & demos["truncations"]).any()
+    assert (demos["truncations"] if policy == "expert" else demos["terminations"]).sum() >= 1
+    if policy == "expert":
+        assert not demos["terminations"].any() and demos["truncations"].sum() == 5  # rows 39, 79, ... 199
+    inner = ~ends[:-1]  # within an episode the next observation is the next row's observation
+    assert np.array_equal(demos["next_observations"][:-1][inner], demos["observations"][1:][inner])
+    assert np.array_equal(demos["episode_starts"][1:], ends[:-1])  # an end is followed by a start
+    for t in np.flatnonzero(ends[:-1]):  # at an end: the episode's last observation, not the reset's
+        assert not np.array_equal(demos["next_observations"][t], demos["observations"][t + 1])
+
+
 def test_interrupted_demonstration_write_keeps_the_old_file(tmp_path):
     path = tmp_path / "demos.npz"
     good = {k: np.arange(4.0) for k in DEMO_KEYS}

@@ -198,5 +198,5 @@ def behaviour_clone_init(config: RunConfig, model, venv, files: runs.RunFiles) -
         model, obs, demos["actions"], epochs=bc.epochs, log_std=bc.log_std, seed=config.seed, progress=_bc_progress
     )
     print(f"legged-train: behaviour cloning done, {', '.join(f'{k} {v:.4g}' for k, v in losses.items())}", flush=True)
-    expert_return = float(demos["rewards"].sum() / max(1, demos["dones"].sum()))
+    expert_return = float(demos["rewards"].sum() / max(1, (demos["terminations"] | demos["truncations"]).sum()))
     return {**losses, "n_samples": len(obs), "expert_return_per_episode": expert_return}

@@ -40,7 +40,15 @@ from baselines.residual import ResidualActionWrapper
 from legged_envs.fileio import atomic_write_bytes
 from train.vecenv import base_venv, find_vec_normalize
 
-DEMO_KEYS = ("observations", "actions", "rewards", "episode_starts", "dones")
+DEMO_KEYS = (
+    "observations",
+    "actions",
+    "rewards",
+    "next_observations",
+    "terminations",
+    "truncations",
+    "episode_starts",
+)
 
 
 def controllers_from_venv(venv: Any, **controller_kwargs: Any) -> list[Controller]:
@@ -188,7 +196,11 @@ def collect_demonstrations(
     Returns arrays of shape ``(n_steps * n_envs, ...)`` in time-major order (step 0 of every
     sub-env, then step 1, ...): ``observations`` (as the VecEnv returns them; give a VecEnv
     without VecNormalize to record raw observations), ``actions`` (what the policy chose),
-    ``rewards``, ``episode_starts`` (the observation is the first of an episode) and ``dones``.
+    ``rewards``, ``next_observations`` (the observation the step led to: at an episode's end the
+    last observation of that episode, SB3's ``terminal_observation``, not the next episode's first),
+    ``terminations`` and ``truncations`` apart (a truncation is the time limit, SB3's
+    ``TimeLimit.truncated``), and ``episode_starts`` (the observation is the first of an episode):
+    the transitions of a Minari dataset (:mod:`train.dataset`), in arrays.
     """
     if n_steps < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")
@@ -200,13 +212,22 @@ def collect_demonstrations(
     out: dict[str, list] = {k: [] for k in DEMO_KEYS}
     for _ in range(n_steps):
         actions, _ = policy.predict(obs, episode_start=starts, deterministic=True)
-        next_obs, rewards, dones, _ = venv.step(actions)
+        next_obs, rewards, dones, infos = venv.step(actions)
         out["observations"].append(np.array(obs))
         out["actions"].append(np.array(actions))
         out["rewards"].append(np.array(rewards))
         out["episode_starts"].append(starts.copy())
-        out["dones"].append(np.array(dones, dtype=bool))
-        obs, starts = next_obs, np.asarray(dones, dtype=bool)
+        dones = np.asarray(dones, dtype=bool)
+        truncated = np.array(
+            [bool(done and info.get("TimeLimit.truncated", False)) for done, info in zip(dones, infos, strict=True)]
+        )
+        out["terminations"].append(dones & ~truncated)
+        out["truncations"].append(truncated)
+        ends = [
+            info["terminal_observation"] if done else o for done, info, o in zip(dones, infos, next_obs, strict=True)
+        ]
+        out["next_observations"].append(np.array(ends))
+        obs, starts = next_obs, dones
     return {k: np.concatenate(v, axis=0) for k, v in out.items()}
 
 
