@@ -110,3 +110,23 @@ def test_report_table_headers_split_by_bars_are_escaped_in_the_copy():
     assert repaired.splitlines()[0] == r"| a | worst \|e\| here | b |"
     assert repaired.splitlines()[4:] == text.splitlines()[4:]
     assert len(problems) == 1 and problems[0].startswith("r.md:1:")
+
+
+def test_the_readme_results_tables_are_the_reports_json():
+    """README.md's results tables are generated from the committed reports' JSON: a report rerun
+    without ``python -m train.readme_results`` fails here instead of leaving a stale copy."""
+    from train import readme_results
+
+    assert readme_results.main(["--check"]) == 0
+
+
+def test_the_readme_results_block_is_found_only_between_its_two_markers(tmp_path):
+    from train import readme_results
+
+    text = f"head\n{readme_results.BEGIN}\nold\n{readme_results.END}\ntail\n"
+    assert readme_results.replaced(text, "NEW") == "head\nNEW\ntail\n"
+    stale = tmp_path / "README.md"
+    stale.write_text(text)
+    assert readme_results.main(["--check", "--readme", str(stale)]) == 1  # "old" is not the tables
+    with pytest.raises(ValueError, match="exactly one"):
+        readme_results.replaced("no markers", "NEW")
