@@ -20,6 +20,8 @@ import numpy as np
 from legged_envs.fileio import atomic_write_json
 
 GAITS_FILE = "rabbit_gaits.json"
+WALKING_GAITS_FILE = "rabbit_walking_gaits.json"
+TRANSITIONS_FILE = "rabbit_walk_run_transitions.json"
 
 
 @dataclass
@@ -70,6 +72,18 @@ class Gait:
 def gaits_path() -> Path:
     """The shipped gaits file."""
     return Path(str(resources.files("baselines").joinpath("data", GAITS_FILE)))
+
+
+def walking_gaits_path() -> Path:
+    """The shipped walking gaits file (``baselines/data/rabbit_walking_gaits.json``, written by
+    :mod:`baselines.rabbit.walking_design`), here so that the walking controller needs no SciPy."""
+    return Path(str(resources.files("baselines").joinpath("data", WALKING_GAITS_FILE)))
+
+
+def transitions_path() -> Path:
+    """The shipped walk-to-run transitions file (``baselines/data/rabbit_walk_run_transitions.json``,
+    written by :mod:`baselines.rabbit.walk_run_design`)."""
+    return Path(str(resources.files("baselines").joinpath("data", TRANSITIONS_FILE)))
 
 
 def load_gaits(path: str | Path | None = None, model_key: str | None = None) -> list[Gait]:

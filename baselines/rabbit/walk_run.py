@@ -31,9 +31,8 @@ from typing import Any
 import numpy as np
 
 from baselines.base import Controller
-from baselines.rabbit.gaits import Gait, load_gaits, model_key
+from baselines.rabbit.gaits import Gait, load_gaits, model_key, transitions_path
 from baselines.rabbit.hzd import RabbitHZDController
-from baselines.rabbit.walk_run_design import transitions_path
 from baselines.rabbit.walking import RabbitHZDWalkingController
 
 

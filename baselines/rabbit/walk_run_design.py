@@ -51,7 +51,6 @@ import argparse
 import sys
 import time
 from dataclasses import asdict, dataclass
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -60,20 +59,13 @@ import numpy as np
 from baselines.rabbit.bezier import bezier_coefficients
 from baselines.rabbit.dynamics import C_THETA
 from baselines.rabbit.gait_design import DesignSettings, GaitProblem
-from baselines.rabbit.gaits import Gait, load_gaits, model_key, store_gait
-from baselines.rabbit.walking_design import walking_gaits_path
+from baselines.rabbit.gaits import Gait, load_gaits, model_key, store_gait, transitions_path, walking_gaits_path
 from legged_envs.base import asset_path
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_walk_run import REFERENCE_FILE
 
-TRANSITIONS_FILE = "rabbit_walk_run_transitions.json"
 #: Bézier degree of the transition's stance constraints
 MT = 6
-
-
-def transitions_path() -> Path:
-    """The shipped transitions file (``baselines/data/rabbit_walk_run_transitions.json``)."""
-    return Path(str(resources.files("baselines").joinpath("data", TRANSITIONS_FILE)))
 
 
 @dataclass

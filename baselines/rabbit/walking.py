@@ -39,9 +39,8 @@ import numpy as np
 
 from baselines.rabbit.bezier import bezier_eval
 from baselines.rabbit.dynamics import C_THETA, SWAP_U
-from baselines.rabbit.gaits import Gait, load_gaits, model_key
+from baselines.rabbit.gaits import Gait, load_gaits, model_key, walking_gaits_path
 from baselines.rabbit.hzd import RabbitHZDController, output_feedback
-from baselines.rabbit.walking_design import walking_gaits_path
 from legged_envs.rabbit_run import STATIC_PENETRATION, RabbitRunEnv, StanceFoot
 
 

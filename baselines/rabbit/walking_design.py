@@ -49,7 +49,6 @@ import argparse
 import sys
 import time
 from dataclasses import asdict, dataclass, replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -58,14 +57,14 @@ import numpy as np
 from baselines.rabbit.bezier import bezier_coefficients
 from baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from baselines.rabbit.gait_design import MS, GaitProblem
-from baselines.rabbit.gaits import Gait, load_gaits, model_key, store_gait
-
-WALKING_GAITS_FILE = "rabbit_walking_gaits.json"
-
-
-def walking_gaits_path() -> Path:
-    """The shipped walking gaits file (``baselines/data/rabbit_walking_gaits.json``)."""
-    return Path(str(resources.files("baselines").joinpath("data", WALKING_GAITS_FILE)))
+from baselines.rabbit.gaits import (  # noqa: F401  (walking_gaits_path: re-exported, its old home)
+    WALKING_GAITS_FILE,
+    Gait,
+    load_gaits,
+    model_key,
+    store_gait,
+    walking_gaits_path,
+)
 
 
 @dataclass
