@@ -18,8 +18,9 @@ paired, episode for episode. The
 final IQM is the interquartile mean over seeds of the last evaluation, with a 95 % percentile
 bootstrap interval; the probability of improvement is P(final score of a run > expert score of
 a seed) with its bootstrap interval (:mod:`train.stats`, after Agarwal et al. 2021). Steps to
-the expert: the first evaluation step > 0 at which the IQM over seeds reaches the expert's IQM.
-The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
+the expert: the first evaluation step > 0 at which the IQM over seeds exceeds the expert's IQM
+(a residual run starts equal to it, on the same episodes); the expert's IQM of a method is over
+that method's own seeds. The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
 normalizes.
 """
 
@@ -150,8 +151,9 @@ def curve_matrix(group: list[dict[str, Any]], key: str = "num_timesteps") -> tup
 def cell_summary(group: list[dict[str, Any]], refs: dict[int, dict[str, float]], planned: dict | None) -> dict:
     finished = [r for r in group if r["finished"]]
     finals = np.array([r["evaluations"][-1]["mean_reward"] for r in finished])
-    expert = np.array([refs[s]["expert"] for s in sorted(refs)])
-    random_ = np.array([refs[s]["random"] for s in sorted(refs)])
+    seeds = sorted(int(r["cfg"]["seed"]) for r in finished) or sorted(refs)  # paired: the cell's own seeds
+    expert = np.array([refs[s]["expert"] for s in seeds])
+    random_ = np.array([refs[s]["random"] for s in seeds])
     expert_iqm, random_iqm = float(stats.iqm(expert)), float(stats.iqm(random_))
     summary: dict[str, Any] = {
         "budget_steps": int(group[0]["cfg"]["timesteps"]),
@@ -170,8 +172,10 @@ def cell_summary(group: list[dict[str, Any]], refs: dict[int, dict[str, float]],
         summary["prob_improvement_vs_expert"] = {"point": p, "ci_low": low, "ci_high": high}
         summary["normalized_score"] = (summary["final_iqm"]["point"] - random_iqm) / (expert_iqm - random_iqm)
         steps, returns = curve_matrix(finished)
-        reached = [int(s) for s, r in zip(steps, stats.iqm(returns, axis=0), strict=True) if s > 0 and r >= expert_iqm]
+        reached = [int(s) for s, r in zip(steps, stats.iqm(returns, axis=0), strict=True) if s > 0 and r > expert_iqm]
         summary["steps_to_expert"] = reached[0] if reached else None
+        curve = stats.iqm(returns, axis=0)
+        summary["curve"] = {"steps": [int(x) for x in steps], "iqm": [float(y) for y in curve]}
         summary["endings"] = ending_shares(finished)
         summary["reward_terms"] = term_means(finished)
     return summary
@@ -242,6 +246,43 @@ def fmt(ci: dict[str, float] | None, digits: int = 0) -> str:
     return f"{ci['point']:.{digits}f} [{ci['ci_low']:.{digits}f}, {ci['ci_high']:.{digits}f}]"
 
 
+#: the aim of the study: a method beats its expert when P(beats expert) reaches this
+AIM_PROBABILITY = 0.9
+
+
+def shortfall_lines(cells: dict[str, Any]) -> list[str]:
+    """Where each method that misses the aim (P(beats expert) < :data:`AIM_PROBABILITY`) falls
+    short, from its IQM curve and its training endings: the peak and its step, the first
+    evaluation after the peak below the expert's IQM, and the most common training ending in the
+    first and the last third (the reward terms above, where exported, say which term moved)."""
+    lines = []
+    for method, c in cells.items():
+        p, curve = c.get("prob_improvement_vs_expert"), c.get("curve")
+        if not p or not curve or p["point"] >= AIM_PROBABILITY:
+            continue
+        steps, iqm, expert = curve["steps"], curve["iqm"], c["expert_iqm"]
+        peak = int(np.argmax(iqm))
+        below = next((k for k in range(peak, len(iqm)) if iqm[k] < expert), None)
+        text = (
+            f"peak IQM {iqm[peak]:.0f} at {steps[peak]:,} steps ({iqm[peak] / expert:.2f} of the expert's {expert:.0f})"
+        )
+        if below is not None:
+            text += f"; below the expert from {steps[below]:,} steps on ({iqm[below]:.0f})"
+        text += f"; final {iqm[-1]:.0f} ({iqm[-1] / expert:.2f})"
+        endings = c.get("endings") or {}
+        firsts = [
+            max(endings[part], key=endings[part].get) for part in ("first third", "last third") if endings.get(part)
+        ]
+        if len(firsts) == 2:
+            first, last = (endings[part] for part in ("first third", "last third"))
+            text += (
+                f"; training episodes ended mostly by {firsts[0]} ({first[firsts[0]]:.0%}) in the first third "
+                f"and by {firsts[1]} ({last[firsts[1]]:.0%}) in the last"
+            )
+        lines.append(f"- {method}: P(beats expert) {p['point']:.2f}, short of {AIM_PROBABILITY}: {text}.")
+    return ["", "Where the aim (P(beats expert) >= 0.9) is missed:", "", *lines] if lines else []
+
+
 def terms_lines(cells: dict[str, Any]) -> list[str]:
     """The reward-term lines of an env id's cells (those whose runs carry exported scalars)."""
     lines = []
@@ -268,24 +309,26 @@ def render(result: dict[str, Any], command: str) -> list[str]:
         "",
     ]
     for env_id, cells in result["environments"].items():
-        lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | P(beats expert) "]
-        lines[-1] += "[95% CI] | steps to expert | normalized score |"
-        lines.append("|---|---|---|---|---|---|---|")
+        lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | expert IQM, same seeds "]
+        lines[-1] += "| P(beats expert) [95% CI] | steps to expert | normalized score |"
+        lines.append("|---|---|---|---|---|---|---|---|")
         for method, c in cells.items():
             planned = "?" if c["n_seeds_planned"] is None else c["n_seeds_planned"]
             steps = "not within budget" if c["steps_to_expert"] is None else f"{c['steps_to_expert']:,}"
             norm = "n/a" if c["normalized_score"] is None else f"{c['normalized_score']:.2f}"
             lines.append(
                 f"| {method} | {c['budget_steps']:,} | {c['n_seeds']} of {planned} | {fmt(c['final_iqm'])} | "
+                f"{c['expert_iqm']:.0f} | "
                 f"{fmt(c['prob_improvement_vs_expert'], 2)} | {steps if c['n_seeds'] else 'n/a'} | {norm} |"
             )
         first = next(iter(cells.values()))
-        lines += ["", f"Expert IQM {first['expert_iqm']:.0f}, random policy {first['random_iqm']:.0f}.", ""]
+        lines += ["", f"Random policy IQM {first['random_iqm']:.0f} (on the first method's seeds).", ""]
         lines += ["How training episodes ended (shares of the episodes in each third of the budget):", ""]
         for method, c in cells.items():
             for part, shares in (c.get("endings") or {}).items():
                 text = ", ".join(f"{k} {v:.0%}" for k, v in shares.items()) or "none ended"
                 lines.append(f"- {method}, {part}: {text}")
+        lines += shortfall_lines(cells)
         lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
     return lines
