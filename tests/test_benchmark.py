@@ -299,3 +299,13 @@ def test_a_trained_policy_meets_in_the_benchmark_the_stack_it_was_trained_in(tmp
     trace = run_episode(env, actor, seed=7, max_steps=80)
     assert len(trace.action) == len(actions) and np.array_equal(trace.action, np.asarray(actions, dtype=np.float64))
     assert np.array_equal(trace.obs[: len(observations)], np.asarray(observations))
+
+
+def test_a_bc_run_has_one_label_in_the_bars_and_the_learning_curves(monkeypatch, tmp_path):
+    cfg = {"env_id": "RaibertHopper-v0", "algo": "ppo", "residual": True, "bc_init": True}
+    monkeypatch.setattr(benchmark, "read_config", lambda run: cfg)
+    monkeypatch.setattr(benchmark, "read_evaluations", lambda run: [{"num_timesteps": 0, "mean_reward": 1.0}])
+    monkeypatch.setattr(benchmark, "eval_monitor_file", lambda run: None)
+    curves = benchmark.learning_curves("RaibertHopper-v0", [tmp_path])
+    assert benchmark.run_group(cfg) == "PPO residual + BC"
+    assert {c["group"] for c in curves["runs"]} == {"PPO residual + BC"}

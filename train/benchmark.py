@@ -141,10 +141,11 @@ def expert_policies(env_id: str, blocks: list[int], residual_scale: float = 0.3)
     return policies
 
 
-def run_group(cfg: dict[str, Any], bc_suffix: bool = True) -> str:
-    """The group of a training run: algorithm and mode (scratch, residual; + BC)."""
+def run_group(cfg: dict[str, Any]) -> str:
+    """The group of a training run, the one label of its bars, curves and videos: algorithm and
+    mode (scratch, residual; + BC)."""
     mode = "residual" if cfg["residual"] else "scratch"
-    if bc_suffix and cfg.get("bc_init"):
+    if cfg.get("bc_init"):
         mode += " + BC"
     return f"{cfg['algo'].upper()} {mode}"
 
@@ -318,7 +319,7 @@ def learning_curves(env_id: str, run_dirs: list[Path]) -> dict[str, Any] | None:
         if cfg["env_id"] != env_id or not evals:
             continue
         curve = {
-            "group": run_group(cfg, bc_suffix=False),
+            "group": run_group(cfg),
             "steps": [e["num_timesteps"] for e in evals],
             "returns": [e["mean_reward"] for e in evals],
             "wall_minutes": [],
