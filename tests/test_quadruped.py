@@ -319,7 +319,7 @@ def test_loaded_feet_grip(gait, limit):
     # of the loaded feet (normal force > 50 N), 1-4 s of the expert at 1.0 m/s, measured (seeds
     # 0 / 1 / 2): trot 10.2 / 10.3 / 10.0 mm/s, pace 1.9 / 2.0 / 2.0, bound 14.9 / 17.7 / 17.0; on
     # MuJoCo's default pyramidal cones with impratio 1 (the earlier file) 33.4-34.9, 86.5-87.0 and
-    # 41.2-43.6. Over 20 s and more commands: python -m baselines.quadruped.physics_check
+    # 41.2-43.6. Over 20 s and more commands: python -m train.studies.quadruped.physics_check
     env = QuadrupedEnv(gait=gait)
     assert env.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and env.model.opt.impratio == 100
     controller = QuadrupedController(env.design_constants)

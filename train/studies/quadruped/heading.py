@@ -160,7 +160,7 @@ def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) 
         "yaw rate that conserves the angular momentum about the vertical as the legs swing; held while a",
         "landing foot settles; see `baselines.quadruped.heading_estimate`). What it cannot see: the yaw",
         "impulse of a landing, and the settled feet's remaining slip (a median 10-12 mm/s in the trot on",
-        "the model's elliptic friction cones: `python -m baselines.quadruped.physics_check`).",
+        "the model's elliptic friction cones: `python -m train.studies.quadruped.physics_check`).",
         "`turning=True` adds the rate gyro (and the yaw-rate command, here 0).",
         "",
         "| forward | sideways | QuadTrot-v0 heading | error (x, y) | turning=True heading | error (x, y) |",
