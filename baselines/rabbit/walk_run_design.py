@@ -39,6 +39,12 @@ grid in theta_s). Run as::
     python -m baselines.rabbit.walk_run_design --running-speed 0.58 \
         --out baselines/data/rabbit_walk_run_transitions.json
 
+**Shipped**: the transition into the 0.8 m/s running gait (the walking gait's speed). Into the 0.7
+and 0.58 m/s gaits (``--running-speed 0.7 --start-from baselines/data/rabbit_walk_run_transitions.json``,
+then 0.58) SLSQP found no feasible point: at 0.7 m/s it stalls with the takeoff EQ 0.035 off and the
+torque margin (90 N m) active; the expert runs into the 0.8 m/s gait, and the running expert's gait
+schedule and speed regulator take it to the command.
+
 The stored record (:func:`load_transition`) is a :class:`~baselines.rabbit.gaits.Gait`: the
 transition's stance (``alpha_s``, ``theta_plus``, ``theta_minus``), the running gait's flight
 (``alpha_f``, ``y_cm_minus``), ``x_s_plus`` the walking post-impact state, ``speed`` the running

@@ -146,7 +146,8 @@ def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, sec
         "(this project's reading, approximate). Into the 0.7 and the 0.58 m/s running gaits",
         "(`python -m baselines.rabbit.walk_run_design --running-speed 0.7 --start-from "
         "baselines/data/rabbit_walk_run_transitions.json --out ...`, and 0.58) the optimizer found no",
-        "feasible transition (SLSQP stalls with the takeoff EQ 0.035 off); the expert therefore runs into",
+        "feasible transition (at 0.7 m/s SLSQP stalls with the takeoff EQ 0.035 off and the 90 N m torque",
+        "margin active; at 0.58 m/s it ends further off); the expert therefore runs into",
         f"the {gait.speed:.2f} m/s gait and its gait schedule and speed regulator bring it to the command.",
         "",
         f"## The sequence in MuJoCo (seeds {results[0]['seed']}-{results[-1]['seed']}, up to {asked} running steps)",
