@@ -32,9 +32,11 @@ LOW_PINS=(mujoco==4.0.1 gymnasium==1.0.0 numpy==2.0.2)
 #: the packages LOW_PINS replace in the lock (mujoco's own parts included)
 LOW_REPLACED='^(mujoco|mujoco-core|mujoco-studio|mujoco-studio-wasm|gymnasium|numpy)=='
 #: the tests whose outcomes depend on the physics' numerics: every expert's no-fall tests, the
-#: gait changes, RABBIT's transitions and Poincare checks, the paper configurations
+#: gait changes, RABBIT's transitions and Poincare checks, the paper configurations, RABBIT's
+#: walking and walk-to-run sequence
 PHYSICS_TESTS=(tests/test_raibert_hopper.py tests/test_quadruped.py tests/test_quad_pace.py
-  tests/test_quad_bound.py tests/test_quad_run.py tests/test_rabbit_run.py tests/test_paper_check.py)
+  tests/test_quad_bound.py tests/test_quad_run.py tests/test_rabbit_run.py tests/test_paper_check.py
+  tests/test_rabbit_walking.py tests/test_rabbit_walk_run.py)
 
 stamp() { cat "$LOCK" pyproject.toml "$@" | sha256sum | cut -d' ' -f1; }
 

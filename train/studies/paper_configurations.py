@@ -76,6 +76,8 @@ NO_PAPER_FIGURES = {
     "QuadPace-v0": "[Raibert86] ran only the trot (Sec. V); the pace has no paper figures",
     "QuadBound-v0": "[Raibert86] ran only the trot (Sec. V); the bound has no paper figures",
     "QuadRun-v0": "[Raibert86] ran only the trot (Sec. V); the choice of gait by speed has no paper figures",
+    "RabbitWalkToRun-v0": "[Morris06] Sec. 5.2 gives the experiment's figures but not its walking and "
+    "transition controllers, which are designed here; reports/rabbit/walk_to_run.md sets the run beside them",
 }
 
 
