@@ -309,3 +309,22 @@ def test_a_bc_run_has_one_label_in_the_bars_and_the_learning_curves(monkeypatch,
     curves = benchmark.learning_curves("RaibertHopper-v0", [tmp_path])
     assert benchmark.run_group(cfg) == "PPO residual + BC"
     assert {c["group"] for c in curves["runs"]} == {"PPO residual + BC"}
+
+
+def test_the_experts_play_the_task_their_runs_were_trained_on():
+    """The study's runs train with the command resampled every 2 s: the experts and the zero-residual
+    row then play those same episodes, and runs of two tasks are refused in one line."""
+
+    def run(kwargs):
+        return benchmark.Policy("PPO residual (seed 0)", "PPO residual", 0, 0, "RaibertHopper-v0", env_kwargs=kwargs)
+
+    task = {"command_resample_interval": 2.0}
+    assert benchmark.common_task("RaibertHopper-v0", [run(task), run(dict(task))]) == task
+    assert benchmark.common_task("RaibertHopper-v0", []) == {}
+    assert {p.group for p in benchmark.expert_policies("RaibertHopper-v0", [0, 1], env_kwargs=task)} == {
+        benchmark.EXPERT,
+        benchmark.ZERO_RESIDUAL,
+    }
+    assert all(p.env_kwargs == task for p in benchmark.expert_policies("RaibertHopper-v0", [0], env_kwargs=task))
+    with pytest.raises(benchmark.UsageError, match="different env keywords"):
+        benchmark.common_task("RaibertHopper-v0", [run(task), run({})])

@@ -32,6 +32,7 @@ which half of the episodes fall. This module computes the results object (``resu
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -133,12 +134,31 @@ class Policy:
         return action
 
 
-def expert_policies(env_id: str, blocks: list[int], residual_scale: float = 0.3) -> list[Policy]:
-    policies = [Policy(EXPERT, EXPERT, r, b, env_id) for r, b in enumerate(blocks)]
+def expert_policies(
+    env_id: str, blocks: list[int], residual_scale: float = 0.3, env_kwargs: dict | None = None
+) -> list[Policy]:
+    """The expert and the zero-residual row, one run per seed block, on the task ``env_kwargs``."""
+    kwargs = dict(env_kwargs or {})
+    policies = [Policy(EXPERT, EXPERT, r, b, env_id, env_kwargs=kwargs) for r, b in enumerate(blocks)]
     policies += [
-        Policy(ZERO_RESIDUAL, ZERO_RESIDUAL, r, b, env_id, residual_scale=residual_scale) for r, b in enumerate(blocks)
+        Policy(ZERO_RESIDUAL, ZERO_RESIDUAL, r, b, env_id, residual_scale=residual_scale, env_kwargs=kwargs)
+        for r, b in enumerate(blocks)
     ]
     return policies
+
+
+def common_task(env_id: str, learned: list[Policy]) -> dict[str, Any]:
+    """The env keywords every policy of ``env_id`` plays with: those its training runs were trained
+    with (the study's runs: the command resampled every 2 s), the same for all of them, or the
+    registered task when no run is given. Runs trained on different tasks are refused: the
+    experts and the runs must meet the same episodes."""
+    tasks = {json.dumps(p.env_kwargs or {}, sort_keys=True) for p in learned if p.env_id == env_id}
+    if len(tasks) > 1:
+        raise UsageError(
+            f"the runs of {env_id} were trained on different env keywords ({' vs '.join(sorted(tasks))}); "
+            "benchmark each task in its own call"
+        )
+    return json.loads(tasks.pop()) if tasks else {}
 
 
 def run_group(cfg: dict[str, Any]) -> str:
@@ -344,7 +364,8 @@ def benchmark_environment(env_id: str, args, learned: list[Policy], sweeps: dict
     dt, mass = probe.dt, float(probe.model.body_subtreemass[1])
     probe.close()
     max_steps = round(args.seconds / dt)
-    policies = expert_policies(env_id, args.seeds) + [p for p in learned if p.env_id == env_id]
+    task = common_task(env_id, learned)
+    policies = expert_policies(env_id, args.seeds, env_kwargs=task) + [p for p in learned if p.env_id == env_id]
     # the zero-residual sanity row is checked on the nominal episodes only
     swept = [p for p in policies if p.group != ZERO_RESIDUAL]
     n_sweep_levels = sum(len(levels) for _, levels, _ in sweeps.values())
@@ -355,6 +376,7 @@ def benchmark_environment(env_id: str, args, learned: list[Policy], sweeps: dict
     )
     expert_runs = run_scores(nominal[EXPERT], "return")
     out: dict[str, Any] = {
+        "env_kwargs": task,
         "mass": mass,
         "summary": {group: summarize_group(eps) for group, eps in nominal.items()},
         "episodes": nominal,

@@ -244,7 +244,10 @@ def environment_section(
     env_id: str, env: dict[str, Any], traces: dict, output: Path, colors: dict[str, str]
 ) -> list[str]:
     summaries = env["summary"]
-    lines = [f"## {env_id}", "", nominal_table(summaries), "", "Interquartile mean:", "", iqm_table(summaries), ""]
+    task = env.get("env_kwargs") or {}
+    task_text = ", ".join(f"`{k}={v!r}`" for k, v in sorted(task.items())) or "the registered task"
+    lines = [f"## {env_id}", "", f"Every policy plays the same episodes of {task_text}.", ""]
+    lines += [nominal_table(summaries), "", "Interquartile mean:", "", iqm_table(summaries), ""]
     lines += [
         "Zero-residual sanity row equals the expert episode for episode: "
         + ("**yes**" if env["zero_residual_equals_expert"] else "**NO**"),
