@@ -311,20 +311,26 @@ def test_a_bc_run_has_one_label_in_the_bars_and_the_learning_curves(monkeypatch,
     assert {c["group"] for c in curves["runs"]} == {"PPO residual + BC"}
 
 
-def test_the_experts_play_the_task_their_runs_were_trained_on():
-    """The study's runs train with the command resampled every 2 s: the experts and the zero-residual
-    row then play those same episodes, and runs of two tasks are refused in one line."""
+def test_every_policy_plays_the_same_task_whatever_its_run_was_trained_on():
+    """The study's runs train with the command resampled every 2 s; the benchmark gives the experts,
+    the zero-residual row and the runs the same task (fixed commands unless
+    --command-resample-interval), and refuses runs whose other env keywords differ."""
 
     def run(kwargs):
         return benchmark.Policy("PPO residual (seed 0)", "PPO residual", 0, 0, "RaibertHopper-v0", env_kwargs=kwargs)
 
-    task = {"command_resample_interval": 2.0}
-    assert benchmark.common_task("RaibertHopper-v0", [run(task), run(dict(task))]) == task
-    assert benchmark.common_task("RaibertHopper-v0", []) == {}
-    assert {p.group for p in benchmark.expert_policies("RaibertHopper-v0", [0, 1], env_kwargs=task)} == {
-        benchmark.EXPERT,
-        benchmark.ZERO_RESIDUAL,
+    trained = {"command_resample_interval": 2.0, "command_range": [0.0, 1.0]}
+    assert benchmark.common_task("RaibertHopper-v0", [run(trained), run(dict(trained))]) == {
+        "command_range": [0.0, 1.0]
     }
-    assert all(p.env_kwargs == task for p in benchmark.expert_policies("RaibertHopper-v0", [0], env_kwargs=task))
+    assert benchmark.common_task("RaibertHopper-v0", [run(trained)], 3.0) == {
+        "command_range": [0.0, 1.0],
+        "command_resample_interval": 3.0,
+    }
+    assert benchmark.common_task("RaibertHopper-v0", []) == {}
+    task = {"command_range": [0.0, 1.0]}
+    experts = benchmark.expert_policies("RaibertHopper-v0", [0, 1], env_kwargs=task)
+    assert {p.group for p in experts} == {benchmark.EXPERT, benchmark.ZERO_RESIDUAL}
+    assert all(p.env_kwargs == task for p in experts)
     with pytest.raises(benchmark.UsageError, match="different env keywords"):
-        benchmark.common_task("RaibertHopper-v0", [run(task), run({})])
+        benchmark.common_task("RaibertHopper-v0", [run(trained), run({"command_range": [0.0, 0.5]})])

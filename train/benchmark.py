@@ -32,6 +32,7 @@ which half of the episodes fall. This module computes the results object (``resu
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -147,18 +148,31 @@ def expert_policies(
     return policies
 
 
-def common_task(env_id: str, learned: list[Policy]) -> dict[str, Any]:
-    """The env keywords every policy of ``env_id`` plays with: those its training runs were trained
-    with (the study's runs: the command resampled every 2 s), the same for all of them, or the
-    registered task when no run is given. Runs trained on different tasks are refused: the
-    experts and the runs must meet the same episodes."""
-    tasks = {json.dumps(p.env_kwargs or {}, sort_keys=True) for p in learned if p.env_id == env_id}
+#: the env keywords that set the evaluation task, which the benchmark gives every policy alike
+#: (``--command-resample-interval``; default: fixed commands, the registered task), whatever a run
+#: was trained with (the study's runs: the command resampled every 2 s)
+TASK_KEYS = ("command_resample_interval",)
+
+
+def common_task(env_id: str, learned: list[Policy], resample_interval: float | None = None) -> dict[str, Any]:
+    """The env keywords every policy of ``env_id`` plays with: its runs' training keywords but for
+    :data:`TASK_KEYS`, the same for all of them (runs whose other keywords differ are refused: the
+    experts and the runs must meet the same episodes), and the command resampled every
+    ``resample_interval`` seconds if given."""
+    tasks = {
+        json.dumps({k: v for k, v in (p.env_kwargs or {}).items() if k not in TASK_KEYS}, sort_keys=True)
+        for p in learned
+        if p.env_id == env_id
+    }
     if len(tasks) > 1:
         raise UsageError(
-            f"the runs of {env_id} were trained on different env keywords ({' vs '.join(sorted(tasks))}); "
-            "benchmark each task in its own call"
+            f"the runs of {env_id} were trained with different env keywords ({' vs '.join(sorted(tasks))}); "
+            "benchmark each set in its own call"
         )
-    return json.loads(tasks.pop()) if tasks else {}
+    task = json.loads(tasks.pop()) if tasks else {}
+    if resample_interval:
+        task["command_resample_interval"] = float(resample_interval)
+    return task
 
 
 def run_group(cfg: dict[str, Any]) -> str:
@@ -364,8 +378,9 @@ def benchmark_environment(env_id: str, args, learned: list[Policy], sweeps: dict
     dt, mass = probe.dt, float(probe.model.body_subtreemass[1])
     probe.close()
     max_steps = round(args.seconds / dt)
-    task = common_task(env_id, learned)
-    policies = expert_policies(env_id, args.seeds, env_kwargs=task) + [p for p in learned if p.env_id == env_id]
+    task = common_task(env_id, learned, getattr(args, "command_resample_interval", None))
+    runs = [dataclasses.replace(p, env_kwargs=task) for p in learned if p.env_id == env_id]
+    policies = expert_policies(env_id, args.seeds, env_kwargs=task) + runs
     # the zero-residual sanity row is checked on the nominal episodes only
     swept = [p for p in policies if p.group != ZERO_RESIDUAL]
     n_sweep_levels = sum(len(levels) for _, levels, _ in sweeps.values())
@@ -471,6 +486,7 @@ def command_line(args: argparse.Namespace) -> str:
                 "--levels",
                 [f"{name}={','.join(map(reporting.word, values))}" for name, values in args.levels.items()] or None,
             ),
+            ("--command-resample-interval", args.command_resample_interval),
             ("--video-seconds", args.video_seconds),
             ("--extra", args.extra),
             ("--output", str(args.output)),
@@ -509,6 +525,14 @@ def build_parser() -> argparse.ArgumentParser:
         default=[],
         metavar="SWEEP=V1,V2",
         help='levels of a sweep instead of its default, e.g. "body mass=0.8,1.2,1.4" (push: m/s)',
+    )
+    parser.add_argument(
+        "--command-resample-interval",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="every policy's task: the command resampled every SECONDS (default: fixed commands, the registered "
+        "task, whatever the runs were trained on)",
     )
     parser.add_argument("--video-seconds", type=float, default=3.0, help="0 disables videos")
     parser.add_argument(
