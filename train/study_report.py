@@ -305,7 +305,10 @@ def render(result: dict[str, Any], command: str) -> list[str]:
         + "; ".join(sorted({stack_line(s) for s in result["stacks"]})),
         "",
         "Scores are evaluation returns on the training task (the command resampled every 2 s), 5 episodes "
-        "per evaluation; see the module docstring of `train.study_report` for every definition.",
+        "per evaluation; see the module docstring of `train.study_report` for every definition. The same "
+        "runs on fixed commands and under the robustness sweeps (pushes, mass, friction, noise, strength, "
+        "uneven ground), beside the experts on the same seeds: `reports/benchmark/report.md` "
+        "(`legged-benchmark --runs reports/study/runs/... --which final`, the command in its header).",
         "",
     ]
     for env_id, cells in result["environments"].items():
