@@ -31,8 +31,20 @@ Coordinates, relabeling and theta_s: :mod:`baselines.rabbit.dynamics`.
   post-impact configuration), the remaining coefficients at their design values, so that the
   stance constraints hold at the start of stance.
 
-Additions to the paper's controller, needed in MuJoCo and documented where they act
-(``paper=True`` turns every one off, :data:`PAPER_OFF`: the paper's controller as written):
+Additions to the paper's controller, documented where they act (``paper=True`` turns every one
+off, :data:`PAPER_OFF`: the paper's controller as written; :data:`ADDITIONS` names them). What
+each does is measured by ``python -m baselines.rabbit.attribution`` and ``python -m
+baselines.rabbit.evaluate --without NAME`` (``reports/rabbit/closed_loop.md``, "Each addition"):
+at 0.58 m/s (61 steps, seeds 0-2) the paper's controller stops running in 3 of 3 runs, 0.09-0.12
+m/s slow, within 30-38 steps; none of the six transition and tracking additions alone holds more
+than 1 of 3 runs, all six together hold 2 of 3 (+0.023, +0.062 m/s), and only with the speed
+regulator as well (the expert) do 3 of 3 run, within 0.002 m/s. Taken off the expert one at a
+time, each of the six leaves 3 of 3 runs within 0.007 m/s, and shows in the Sec. 4.4 columns:
+without the impact hold the peak friction ratio reaches 0.85 (limit 0.7) and the joint speed 5.5
+rad/s, without the flight overrun the friction ratio 1.0, without the landing velocity update the
+time at the saturation doubles (2.1 %), without the saturation the torque peaks at 117 N m; the
+takeoff state update and the PD stance law change none of them there. Without the speed
+regulator 2 of 3 run.
 
 * the (soft, ~2 ms) impact is sampled after it is over: for ``impact_hold_steps`` control
   periods after touchdown (default 1) the last flight torque is held, then eq. (16) is applied
@@ -45,16 +57,19 @@ Additions to the paper's controller, needed in MuJoCo and documented where they 
   that y = ydot = 0 at the start of flight (eq. 17 sets them to a_{f,0}^*, a_{f,1}^*);
 * a stride-to-stride speed regulator (``speed_gain``, ``speed_integral_gain``): foot placement,
   the landing hip moved forward in proportion to the last stride's speed excess over the gait's
-  speed, plus the sum of the past excesses, kept for each shipped gait (at 0.58 m/s the HZD
-  controller alone is slowly unstable in MuJoCo; with the regulator it converges:
-  :mod:`baselines.rabbit.poincare`; the sum removes the steady speed error that the
-  proportional term alone left, +0.024 m/s on the 1.0 m/s gait of the 12 kg family);
+  speed, plus the sum of the past excesses, kept for each shipped gait. The 0.58 m/s gait is
+  neutral on its own design model (restricted Poincaré slope 1.005 with the paper's updates,
+  :mod:`baselines.rabbit.design_poincare`); the paper's controller on MuJoCo has slope 1.105
+  there, the expert with the regulator 0.80 (:mod:`baselines.rabbit.poincare`). The sum removes
+  the steady speed error that the proportional term alone left (+0.024 m/s on the 1.0 m/s gait
+  of the 12 kg family, measured at the former 0.05 ms step, commit 5a7ea28);
 * a gait schedule for speed changes (``gait_window``): the next stride's gait is never more
   than ``gait_window`` m/s slower than the stride just run, so a slow-down passes through the
   gaits in between while the regulator brings the speed down (:meth:`_pick_gait`; measured:
   ``python -m baselines.rabbit.transitions``);
 * ``torque_saturation`` (default 100 N m, the design limit of Sec. 4.4; the actuators take
-  150 N m): the commanded torque is clipped there, which acts only in the landing transient.
+  150 N m): the commanded torque is clipped there (the expert at 0.58 m/s: 0.9-1.0 % of the
+  control periods).
 
 The controller reads only the observation (joint encoders, torso angle and rate, foot contact
 switches, command, and the on-board estimate of the hip's forward velocity, for the speed
@@ -63,18 +78,15 @@ supplies the mass matrix, bias forces and kinematics; base velocities are not re
 they follow from the fixed stance foot, in flight they do not enter the joint dynamics
 (Galilean invariance).
 
-**Measured** (``python -m baselines.rabbit.evaluate``, every shipped gait of the 12 kg and the 17 kg
-families, ``reports/rabbit/closed_loop.md``): no falls; average speed within 0.0074 m/s of the
-command (12 kg; 0.0111 m/s for 17 kg; 61 running steps, seed 0; on the proportional regulator
-alone, 201 steps, seeds 0-2: 0.024 m/s and 0.010 m/s); flight 27-41 % of the stride; the Sec.
-4.4 quantities of the running robot are tabled next to their limits (the
-landing approach reaches 46.3 deg against 45 deg, joint speeds 5.1 rad/s against 5 rad/s, and
-6.9 rad/s on the 1.3-1.5 m/s gaits designed with that limit relaxed). Changing speed
-(``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``): every run of
-60 s with the command resampled every 1, 2 or 4 s clean (48 of 48: both masses, two ranges,
-seeds 0-3); a step between any two shipped speeds
-settles within 0.03 m/s (12 kg: at most 25 strides, 56 on the proportional regulator alone).
-``paper=True``: ``reports/rabbit/closed_loop.md``.
+**Measured** at the 0.2 ms physics step (``python -m baselines.rabbit.evaluate --seeds 0 1 2 --steps
+61``, every shipped gait of the 12 kg family, ``reports/rabbit/closed_loop.md``): no falls (33 of
+33 runs); average speed within 0.0058 m/s of the command; flight 27-41 % of the stride; the Sec.
+4.4 quantities of the running robot are tabled next to their limits (the landing approach reaches
+46.0 deg against 45 deg, joint speeds 5.05 rad/s against 5 rad/s, and 6.9 rad/s on the 1.3-1.5 m/s
+gaits designed with that limit relaxed). The 17 kg family and changing speed
+(``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``: 48 of 48 runs with
+the command resampled clean, every step between two shipped speeds settled) were measured at the
+former 0.05 ms step and are not rerun. ``paper=True`` and each addition: ``reports/rabbit/closed_loop.md``.
 """
 
 from __future__ import annotations
@@ -423,8 +435,10 @@ class RabbitHZDController(Controller):
         the torque saturation from 0.29-0.30 to 0.34-0.36 and its peak friction ratio from
         0.60-0.63 to 0.67-0.79 (limit 0.7; seeds 0-2, 61 steps); the slow errors of the family
         are all within 0.010 m/s. The gain: with the proportional term alone the stride-to-stride
-        slope of the speed is about 0.78 and without it about 0.99 (``reports/rabbit/
-        closed_loop.md``, Poincaré), so the speed moves about 1.4 m/s per rad of placement;
+        slope of the speed is about 0.78 and without it about 0.99 (measured at the former 0.05 ms
+        step, ``git show a15fe94:reports/rabbit/closed_loop.md``, Poincaré; at 0.2 ms, 0.58 m/s:
+        0.80 for the expert, 1.105 for the paper's controller, ``reports/rabbit/closed_loop.md``),
+        so the speed moves about 1.4 m/s per rad of placement;
         0.01 rad per m/s per stride then puts the two closed-loop poles near 0.89, about
         critically damped (measured: 0.05 sets a growing oscillation of period ~10 strides at
         0.58 m/s, 0.02 a slow wander of +-0.02 m/s at 1.0 m/s). ``speed_integral_gain=0``:
