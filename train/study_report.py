@@ -294,7 +294,11 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
     if not lines:
         return []
     head = "Reward terms per step and the speed error (m/s) of the training rollouts, from the runs' TensorBoard"
-    return ["", head + " scalars (`scalars.json`; runs exported before it existed have none):", "", *lines]
+    note = (
+        " scalars (`scalars.json`; runs exported before it existed have none; an off-policy run made before "
+        "commit 4edf771 logged each point as one step's values, not the mean over the steps since the last point):"
+    )
+    return ["", head + note, "", *lines]
 
 
 def render(result: dict[str, Any], command: str) -> list[str]:
