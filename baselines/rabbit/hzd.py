@@ -83,10 +83,11 @@ they follow from the fixed stance foot, in flight they do not enter the joint dy
 33 runs); average speed within 0.0058 m/s of the command; flight 27-41 % of the stride; the Sec.
 4.4 quantities of the running robot are tabled next to their limits (the landing approach reaches
 46.0 deg against 45 deg, joint speeds 5.05 rad/s against 5 rad/s, and 6.9 rad/s on the 1.3-1.5 m/s
-gaits designed with that limit relaxed). The 17 kg family and changing speed
-(``python -m baselines.rabbit.transitions``, ``reports/rabbit/transitions.md``: 48 of 48 runs with
-the command resampled clean, every step between two shipped speeds settled) were measured at the
-former 0.05 ms step and are not rerun. ``paper=True`` and each addition: ``reports/rabbit/closed_loop.md``.
+gaits designed with that limit relaxed); the 17 kg family (``--torso-mass 17 --seeds 0``): no
+falls, within 0.0118 m/s. Changing speed (``python -m baselines.rabbit.transitions``,
+``reports/rabbit/transitions.md``: 48 of 48 runs with the command resampled clean, every step
+between two shipped speeds settled) was measured at the former 0.05 ms step and is not rerun.
+``paper=True`` and each addition: ``reports/rabbit/closed_loop.md``.
 """
 
 from __future__ import annotations
