@@ -65,8 +65,9 @@ PAPER_CONFIGURATIONS = {
         dict(RABBIT_PAPER_ENV_KWARGS),
         limitation=(
             "the paper has no speed regulator: the speed is set by the gait's orbit, not by the command "
-            "(reports/paper_check.md), and its 9-D return map at 0.58 m/s has an eigenvalue above 1, slowly "
-            "unstable (reports/rabbit/closed_loop.md)"
+            "(reports/paper_check.md); at 0.58 m/s the gait's restricted return map is about neutral on its "
+            "design model and a little unstable in MuJoCo, and the paper's controller stops running there "
+            "(reports/rabbit/morris06.md, reports/rabbit/closed_loop.md)"
         ),
     ),
 }
