@@ -266,7 +266,9 @@ def shortfall_lines(cells: dict[str, Any]) -> list[str]:
         text = (
             f"peak IQM {iqm[peak]:.0f} at {steps[peak]:,} steps ({iqm[peak] / expert:.2f} of the expert's {expert:.0f})"
         )
-        if below is not None:
+        if iqm[peak] < expert:
+            text += "; never at the expert"
+        elif below is not None:
             text += f"; below the expert from {steps[below]:,} steps on ({iqm[below]:.0f})"
         text += f"; final {iqm[-1]:.0f} ({iqm[-1] / expert:.2f})"
         endings = c.get("endings") or {}
