@@ -442,6 +442,19 @@ class GaitProblem:
         sol = least_squares(res, x0, bounds=(lo, hi), max_nfev=max_nfev, diff_step=1e-6, verbose=2 if verbose else 0)
         return sol.x
 
+    def restore_and_polish(self, x: np.ndarray, res: Any, maxiter: int, verbose: bool) -> tuple:
+        """``(x, res, cost, feasible)`` after :meth:`solve`: SLSQP can stall away from feasibility,
+        so up to twice restore it (:meth:`feasibility`) and polish (:meth:`solve`, half the
+        iterations); feasible means every equality within 1e-4 and no inequality below -1e-4."""
+        f, e, i = self.evaluate(x)
+        for _ in range(2):
+            if np.abs(e).max() < 1e-4 and i.min() > -1e-4:
+                break
+            x = self.feasibility(x, max_nfev=40, verbose=verbose)
+            x, res = self.solve(x, maxiter=maxiter // 2, verbose=verbose)
+            f, e, i = self.evaluate(x)
+        return x, res, f, bool(np.abs(e).max() < 1e-4 and i.min() > -1e-4)
+
     def solve(self, x0: np.ndarray, maxiter: int = 150, verbose: bool = True) -> tuple[np.ndarray, Any]:
         self.setup_sizes(x0)
         jac_cache: dict[bytes, Any] = {}
@@ -569,14 +582,7 @@ def design_family(
         if np.abs(e0).max() > 1e-3 or i0.min() < -1e-3:  # restore feasibility first
             x0 = prob.feasibility(x0, max_nfev=25, verbose=verbose)
         x, res = prob.solve(x0, maxiter=maxiter, verbose=verbose)
-        f, e, i = prob.evaluate(x)
-        for _ in range(2):  # SLSQP can stall away from feasibility: restore, then polish
-            if np.abs(e).max() < 1e-4 and i.min() > -1e-4:
-                break
-            x = prob.feasibility(x, max_nfev=40, verbose=verbose)
-            x, res = prob.solve(x, maxiter=maxiter // 2, verbose=verbose)
-            f, e, i = prob.evaluate(x)
-        ok = bool(np.abs(e).max() < 1e-4 and i.min() > -1e-4)
+        x, res, f, ok = prob.restore_and_polish(x, res, maxiter, verbose)
         elapsed = time.perf_counter() - t0
         if verbose:
             print(

@@ -275,14 +275,7 @@ def design(
     prob = TransitionProblem(walking, running, settings)
     x = prob.feasibility(prob.initial_guess() if x0 is None else x0, max_nfev=80, verbose=verbose)
     x, res = prob.solve(x, maxiter=maxiter, verbose=verbose)
-    f, e, i = prob.evaluate(x)
-    for _ in range(2):  # SLSQP can stall away from feasibility: restore, then polish
-        if np.abs(e).max() < 1e-4 and i.min() > -1e-4:
-            break
-        x = prob.feasibility(x, max_nfev=40, verbose=verbose)
-        x, res = prob.solve(x, maxiter=maxiter // 2, verbose=verbose)
-        f, e, i = prob.evaluate(x)
-    ok = bool(np.abs(e).max() < 1e-4 and i.min() > -1e-4)
+    x, res, f, ok = prob.restore_and_polish(x, res, maxiter, verbose)
     elapsed = time.perf_counter() - t0
     if verbose:
         print(f"transition to {running.speed:.2f} m/s: feasible={ok} J={f:.4f} ({res.nit} iterations, {elapsed:.0f} s)")
