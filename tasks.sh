@@ -113,7 +113,7 @@ case "${1:-}" in
   benchmark)
     setup
     shift
-    python -m train.benchmark_speed "$@"
+    python -m legged_envs.train.benchmark_speed "$@"
     ;;
   docs)
     setup

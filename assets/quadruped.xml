@@ -31,7 +31,7 @@
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <!-- Timestep 0.5 ms, implicitfast (it integrates the servo damping). The stiff end of the air
        spring, about 32 kN/m on the 0.286 kg unsprung mass, has a 19 ms period. Measured with the
-       experts at the same 200 Hz control (python -m train.studies.quadruped.physics_check, variants
+       experts at the same 200 Hz control (python -m legged_envs.train.studies.quadruped.physics_check, variants
        0 5 6 7, gaits trot pace bound, seeds 0 1, 20 s, mujoco 4.2.0): 0.25 ms and 1 ms give
        the outcomes of 0.5 ms (no fall, speed errors within 0.02 m/s, heading within 1.1 deg, the
        same slip); 2.5 ms turns the bound's heading by 16-22 deg in 20 s. The marginal figures
@@ -43,7 +43,7 @@
        until those are rerun at 1 ms.
        Contacts [D]: elliptic friction cones with impratio 100 (as MuJoCo Menagerie's quadrupeds,
        e.g. unitree_go2) so that loaded feet grip. Measured with the experts (python -m
-       train.studies.quadruped.physics_check, 20 s, seeds 0-1, mujoco 4.2.0): the median slip of the
+       legged_envs.train.studies.quadruped.physics_check, 20 s, seeds 0-1, mujoco 4.2.0): the median slip of the
        loaded feet (normal force > 50 N) falls from 32-36 to 10-12 mm/s in the trot, 87 to 2-4 in
        the pace, 28-45 to 10-18 in the bound; on MuJoCo's default pyramidal cones with impratio 1
        it was large enough that the trot's heading estimate had to model it. noslip_iterations 5

@@ -17,7 +17,7 @@
 <mujoco model="raibert_hopper">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <!-- 0.5 ms steps resolve the landing transient; implicitfast integrates the servo damping.
-       Measured (on the earlier 0.012 s contact) with python -m train.studies.hopper_physics_check
+       Measured (on the earlier 0.012 s contact) with python -m legged_envs.train.studies.hopper_physics_check
        (its docstring gives the options: seeds 0-2, 0.3 / 0.5 / 1.0 m/s, 15 s; expert, mujoco 4.2.0, 100 Hz control kept):
        0.5 ms: speed error -0.009..-0.030 m/s, max |pitch| at 1 m/s 4.29-4.63 deg, ~7,200
        env+expert steps/s; 1 ms: -0.001..-0.033 m/s, 4.77-4.98 deg (the test bound is 5.0),
@@ -95,7 +95,7 @@
                  averages them: the earlier solref 0.004 s with the floor's default 0.02 s ran
                  at 0.012 s, and the loaded foot crept). Time constant 0.003 s (>= 2 timesteps),
                  critically damped: the stiffest that keeps the expert's outcomes. Measured with
-                 python -m train.studies.hopper_physics_check with the contact options its docstring
+                 python -m legged_envs.train.studies.hopper_physics_check with the contact options its docstring
                  gives (variants 7 0 2 4 8 9, seeds 0-2, 0.5 / 1.0 m/s, 15 s; mujoco 4.2.0; ranges over seeds;
                  creep: contact-point speed while loaded, > 50 N; no fall anywhere)
                  contact      cmd  creep median  creep p90  speed err     stride     hop height  max|pitch|

@@ -4,7 +4,7 @@
 ``gymnasium.make`` (wrapped or not), built from the environment's fixed design constants::
 
     env = gymnasium.make("RaibertHopper-v0")
-    expert = baselines.make_expert(env)
+    expert = legged_envs.baselines.make_expert(env)
     obs, _ = env.reset(seed=0)
     expert.reset()
     obs, reward, terminated, truncated, info = env.step(expert.act(obs))
@@ -15,15 +15,15 @@ from __future__ import annotations
 from importlib import import_module
 from typing import Any
 
-from baselines.base import Controller
+from legged_envs.baselines.base import Controller
 
 #: environment class name -> "module:ControllerClass"
 EXPERTS = {
-    "RaibertHopperEnv": "baselines.raibert_hopper:RaibertHopperController",
-    "RabbitRunEnv": "baselines.rabbit.hzd:RabbitHZDController",
-    "RabbitWalkToRunEnv": "baselines.rabbit.walk_run:RabbitWalkToRunController",
-    "QuadrupedEnv": "baselines.quadruped.virtual_leg:QuadrupedController",
-    "QuadRunEnv": "baselines.quadruped.gait_choice:GaitChoiceController",
+    "RaibertHopperEnv": "legged_envs.baselines.raibert_hopper:RaibertHopperController",
+    "RabbitRunEnv": "legged_envs.baselines.rabbit.hzd:RabbitHZDController",
+    "RabbitWalkToRunEnv": "legged_envs.baselines.rabbit.walk_run:RabbitWalkToRunController",
+    "QuadrupedEnv": "legged_envs.baselines.quadruped.virtual_leg:QuadrupedController",
+    "QuadRunEnv": "legged_envs.baselines.quadruped.gait_choice:GaitChoiceController",
 }
 
 

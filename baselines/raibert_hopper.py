@@ -33,14 +33,14 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
 * A slow integral of the error of the stride-average speed is added to the foot
   displacement of eq. (2). The paper itself notes that eq. (2) alone leaves a steady speed
   error ("known limitations of the velocity control algorithm"); the integral removes it.
-  (These figures: the rows "expert without ..." of ``python -m train.studies.paper_check``, 60 s
+  (These figures: the rows "expert without ..." of ``python -m legged_envs.train.studies.paper_check``, 60 s
   runs, seeds 0-1, mean speed over the second half; reports/paper_check.md.) The expert strides
   0.59 m at 0.8 m/s, against about 0.5 m in [Raibert86] Fig. 5 (the stride column there).
 
 On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.6 m/s and
 run at about half the commanded speed: 0.42 m/s at a command of 0.8 m/s, and 0.89 m/s, about the
 speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1, mean over the second half).
-Why, measured with ``train.studies.neutral_point.hopper_neutral_point`` (60 s, seed 0): eq. (2)'s ``T_s``
+Why, measured with ``legged_envs.train.studies.neutral_point.hopper_neutral_point`` (60 s, seed 0): eq. (2)'s ``T_s``
 and speed estimate are right (the last stance's 0.390 s against 0.390 s; 0.46 against 0.45 m/s), but
 the neutral point this model needs is 0.76 ``dx T_s / 2`` (the centre of mass slows in stance and
 passes over the foot before mid-stance), and the hip servo lands the foot 7 mm beyond eq. (2)'s
@@ -53,15 +53,14 @@ gap makes the stride unstable (the fit's largest stable value 0.14). That is wha
 from __future__ import annotations
 
 import numpy as np
-
-from baselines.base import Controller
+from legged_envs.baselines.base import Controller
 
 FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"
 
 #: the keyword values of ``paper=True``: the three refinements off, and the gains of eqs. (1)-(2)
 #: for the paper's machine, whose body (centre of mass at the hip) does not topple about the hip:
 #: a softer, well-damped attitude servo and a larger placement gain (the paper gives no values;
-#: these hop for 60 s from 0 to 1.5 m/s in every run of ``python -m train.studies.paper_check``;
+#: these hop for 60 s from 0 to 1.5 m/s in every run of ``python -m legged_envs.train.studies.paper_check``;
 #: with attitude_kp 200 / attitude_kv 20 the speed oscillates from hop to hop and the hopper falls)
 PAPER = {
     "leg_angle_pitch_share": 0.0,

@@ -5,7 +5,7 @@ the agent's action ``a`` in ``[-1, 1]`` is a correction added to the expert's ac
 environment receives ``clip(expert(obs) + scale * a, -1, 1)``::
 
     import gymnasium as gym
-    from baselines.residual import ResidualActionWrapper, make_residual_env
+    from legged_envs.baselines.residual import ResidualActionWrapper, make_residual_env
 
     env = ResidualActionWrapper(gym.make("RaibertHopper-v0"), scale=0.3)
     # or: env = make_residual_env("RaibertHopper-v0", scale=0.3)
@@ -22,9 +22,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from legged_envs.baselines import make_expert
 
 import legged_envs  # noqa: F401  (registers the suite's ids for make_residual_env)
-from baselines import make_expert
 from legged_envs.base import validate_normalized_action
 
 
@@ -39,7 +39,7 @@ class ResidualActionWrapper(gym.Wrapper):
     :param append_expert_action: append the expert's action (for the current observation) to
         the observation, so that the agent sees what it corrects; ``observation_space`` grows
         by the action dimension (bounds ``[-1, 1]``).
-    :param controller: the expert to use (default: ``baselines.make_expert(env)``).
+    :param controller: the expert to use (default: ``legged_envs.baselines.make_expert(env)``).
 
     The expert is called exactly once per observation (after ``reset`` and after every
     ``step``), as when it is run directly, and reset on every ``reset``. Its action for the

@@ -3,7 +3,7 @@
     MUJOCO_GL=egl python docs/make_images.py            # every registered id
     MUJOCO_GL=egl python docs/make_images.py QuadRun-v0  # some of them
 
-For each id, one episode of the expert (``baselines.make_expert``) from ``reset(seed=SEED)``,
+For each id, one episode of the expert (``legged_envs.baselines.make_expert``) from ``reset(seed=SEED)``,
 rendered by the env's default camera (``render_mode="rgb_array"``) at the simulated times
 :data:`TIMES`, the frames side by side in ``docs/images/<id>.png``; beside it
 ``docs/images/<id>.json`` records how the strip was made (seed, times, the episode's command,
@@ -23,8 +23,8 @@ import gymnasium as gym
 import matplotlib
 import numpy as np
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.rollout import run_episode
 
 #: where the strips go (committed)

@@ -31,11 +31,12 @@ time spent inside the policy (``policy_seconds``).
 Example::
 
     import gymnasium as gym
-    import baselines, legged_envs
+    import legged_envs
+    from legged_envs import baselines
     from legged_envs.rollout import run_episode
 
     env = gym.make("RaibertHopper-v0")
-    trace = run_episode(env, baselines.make_expert(env), seed=0, options={"command": 0.8})
+    trace = run_episode(env, legged_envs.baselines.make_expert(env), seed=0, options={"command": 0.8})
     trace["x_velocity"], trace.observation("spring_compression"), trace.policy_ms_per_step
 """
 

@@ -22,8 +22,8 @@ import sys
 import gymnasium
 import numpy as np
 
-import baselines
 import legged_envs  # noqa: F401  (registers the ids)
+from legged_envs import baselines
 from legged_envs.stack import versions
 
 IDS = legged_envs.ENV_IDS

@@ -16,12 +16,12 @@ import imageio.v3
 import mujoco
 import numpy as np
 import pytest
+from legged_envs.train import benchmark, evaluate, stats
+from legged_envs.train import video as video_module
 
 import legged_envs
 from legged_envs.metrics import SETTLING_TIME
 from legged_envs.perturbations import PerturbationWrapper
-from train import benchmark, evaluate, stats
-from train import video as video_module
 
 
 def test_iqm_of_a_fixed_array():
@@ -212,7 +212,7 @@ def test_benchmark_rejects_bad_arguments(capsys):
 def test_uneven_ground_rises_only_when_asked():
     def terrain_contacts(roughness):
         env = PerturbationWrapper(gym.make("RaibertHopper-v0"), terrain_roughness=roughness)
-        import baselines
+        from legged_envs import baselines
 
         expert = baselines.make_expert(env)
         obs, _ = env.reset(seed=0, options={"command": 0.8})
@@ -232,7 +232,7 @@ def test_uneven_ground_rises_only_when_asked():
 def test_speed_benchmark_compares_engines_in_one_run(capsys):
     # the same timings in two interpreters (here the same one twice: ratios near 1), the rounds
     # alternating; each engine's stack is printed
-    from train import benchmark_speed
+    from legged_envs.train import benchmark_speed
 
     assert benchmark_speed.main(["--json", "--steps", "20", "--rounds", "1", "--env", "RaibertHopper-v0"]) == 0
     result = json.loads(capsys.readouterr().out)
@@ -266,14 +266,15 @@ def test_a_sweep_level_at_the_nominal_value_is_not_a_second_column(monkeypatch):
 
 
 def test_a_trained_policy_meets_in_the_benchmark_the_stack_it_was_trained_in(tmp_path):
-    """Policy.make is the training stack (train.vecenv.EnvFactory) with the perturbation below the
+    """Policy.make is the training stack (legged_envs.train.vecenv.EnvFactory) with the perturbation below the
     residual wrapper: at the nominal condition the policy sees, step for step, what load_run's
     evaluation env shows it. The benchmark's episode length wins over the run's own (a run
     trained with max_episode_steps in its env kwargs made gym.make fail here before)."""
-    from baselines.residual import ResidualActionWrapper
+    from legged_envs.baselines.residual import ResidualActionWrapper
+    from legged_envs.train import runs
+    from legged_envs.train import train as legged_train
+
     from legged_envs.rollout import run_episode
-    from train import runs
-    from train import train as legged_train
 
     run_dir = tmp_path / "run"
     train = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--timesteps", "64", "--eval-freq", "0"]

@@ -424,7 +424,7 @@ def test_bad_constructor_arguments_raise(env_id):
 
 
 def test_expert_exists_and_follows_the_interface(env_id):
-    import baselines
+    from legged_envs import baselines
 
     env = gym.make(env_id)
     expert = baselines.make_expert(env)
@@ -438,7 +438,7 @@ def test_expert_exists_and_follows_the_interface(env_id):
 def test_expert_refuses_a_bad_observation_in_one_line_and_remembers_nothing_of_it(env_id):
     # before: one NaN stayed in the trot's, pace's and QuadRun's memory (NaN actions for 98-197
     # of the next 300 good steps, and a fall); RABBIT's expert raised a bare IndexError
-    import baselines
+    from legged_envs import baselines
 
     env = gym.make(env_id)
     clean, poisoned = baselines.make_expert(env), baselines.make_expert(env)

@@ -12,7 +12,7 @@ import pytest
 minari = pytest.importorskip("minari")
 pytest.importorskip("jax")  # Minari's DataCollector buffers the steps with jax.tree_util
 
-from train import dataset  # noqa: E402
+from legged_envs.train import dataset  # noqa: E402
 
 ENV_ID = "RaibertHopper-v0"
 STEPS = 50

@@ -114,14 +114,14 @@ def test_report_table_headers_split_by_bars_are_escaped_in_the_copy():
 
 def test_the_readme_results_tables_are_the_reports_json():
     """README.md's results tables are generated from the committed reports' JSON: a report rerun
-    without ``python -m train.readme_results`` fails here instead of leaving a stale copy."""
-    from train import readme_results
+    without ``python -m legged_envs.train.readme_results`` fails here instead of leaving a stale copy."""
+    from legged_envs.train import readme_results
 
     assert readme_results.main(["--check"]) == 0
 
 
 def test_the_readme_results_block_is_found_only_between_its_two_markers(tmp_path):
-    from train import readme_results
+    from legged_envs.train import readme_results
 
     text = f"head\n{readme_results.BEGIN}\nold\n{readme_results.END}\ntail\n"
     assert readme_results.replaced(text, "NEW") == "head\nNEW\ntail\n"

@@ -1,12 +1,15 @@
 """The packages import one way: environments <- experts <- studies <- training.
 
-``legged_envs`` imports neither ``baselines`` nor ``train``; ``baselines`` (the experts) imports no
-learning library (SB3, sb3-contrib, torch) and nothing of ``train``, the studies
-(``train.studies``) included, so the core install runs every expert; the studies import no learning
+The distribution installs one top-level name, ``legged_envs``: the folders ``baselines/`` and
+``train/`` install as ``legged_envs.baselines`` (the experts) and ``legged_envs.train`` (training,
+the studies under ``legged_envs.train.studies``). The core (the folder ``legged_envs/``) imports
+neither; ``legged_envs.baselines`` imports no learning library (SB3, sb3-contrib, torch) and nothing
+of ``legged_envs.train``, so the core install runs every expert; the studies import no learning
 library, not even through the modules of this repository they import (followed transitively), so
 they run with the ``reports`` extra. Checked on the source with :mod:`ast`, so lazy imports inside
 functions and ``importlib.import_module("...")`` calls with a literal name count too. Importing
-``train`` itself or a study loads no learning library (checked in a fresh interpreter).
+``legged_envs.train`` itself or a study loads no learning library (checked in a fresh interpreter),
+and a user's own ``train.py`` or ``baselines.py`` in the working directory shadows nothing of the suite.
 """
 
 from __future__ import annotations
@@ -24,17 +27,32 @@ ROOT = Path(__file__).resolve().parents[1]
 LEARNING = {"stable_baselines3", "sb3_contrib", "torch"}
 #: package -> modules it must not import (a name forbids the module and everything under it)
 FORBIDDEN = {
-    "legged_envs": {"baselines", "train"},
-    "baselines": {"train", "train.studies", *LEARNING},
-    "train.studies": LEARNING,
+    "legged_envs": {"legged_envs.baselines", "legged_envs.train"},
+    "legged_envs.baselines": {"legged_envs.train", *LEARNING},
+    "legged_envs.train.studies": LEARNING,
 }
-#: the packages of this repository whose imports are followed (as files under ROOT)
-LOCAL = ("legged_envs", "baselines", "train")
+#: where this repository's installed packages live (pyproject.toml's package-dir), longest first
+FOLDERS = {"legged_envs.baselines": "baselines", "legged_envs.train": "train", "legged_envs": "legged_envs"}
+
+
+def module_name(path: Path, root: Path = ROOT) -> str:
+    """The installed module name of a file of this repository (``baselines/x.py``: ``legged_envs.baselines.x``)."""
+    parts = path.relative_to(root).with_suffix("").parts
+    folder = {value: key for key, value in FOLDERS.items()}.get(parts[0], parts[0])
+    return ".".join([folder, *parts[1:]])
+
+
+def folder_of(name: str, root: Path = ROOT) -> Path | None:
+    """The folder or file stem of module ``name`` of this repository (None: a library's)."""
+    for prefix, folder in FOLDERS.items():
+        if name == prefix or name.startswith(prefix + "."):
+            return root.joinpath(folder, *name[len(prefix) :].split(".")[1:])
+    return None
 
 
 def imported_modules(path: Path, root: Path = ROOT) -> list[tuple[int, str]]:
     """(line, absolute module name) of every import in the file under ``root``, at any depth."""
-    package = path.relative_to(root).with_suffix("").parts[:-1]
+    package = module_name(path, root).split(".")[:-1]
     found = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
         if isinstance(node, ast.Import):
@@ -63,9 +81,9 @@ def forbidden(name: str, rules: set[str]) -> bool:
 
 def module_file(name: str, root: Path = ROOT) -> Path | None:
     """The source file of a module of this repository (None: not one, e.g. a library)."""
-    if name.split(".")[0] not in LOCAL:
+    base = folder_of(name, root)
+    if base is None:
         return None
-    base = root.joinpath(*name.split("."))
     for path in (base.with_suffix(".py"), base / "__init__.py"):
         if path.is_file():
             return path
@@ -75,7 +93,7 @@ def module_file(name: str, root: Path = ROOT) -> Path | None:
 def submodules_imported(path: Path, root: Path = ROOT) -> list[str]:
     """The ``package.name`` of every ``from package import name`` in the file (``name`` may be a
     module of the package, which :func:`imported_modules` does not name)."""
-    package = path.relative_to(root).with_suffix("").parts[:-1]
+    package = module_name(path, root).split(".")[:-1]
     found = []
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
         if isinstance(node, ast.ImportFrom):
@@ -106,7 +124,7 @@ def import_closure(files: list[Path], root: Path = ROOT) -> dict[str, str]:
 
 @pytest.mark.parametrize("package", sorted(FORBIDDEN))
 def test_packages_import_one_way(package):
-    files = sorted(ROOT.joinpath(*package.split(".")).rglob("*.py"))
+    files = sorted(folder_of(package).rglob("*.py"))
     assert files, f"no modules found under {package}"
     offending = [
         f"{path.relative_to(ROOT)}:{line} imports {name}"
@@ -124,9 +142,15 @@ def test_the_studies_import_no_learning_library_through_other_modules():
 
 
 def test_importing_train_and_the_studies_loads_no_learning_library():
-    modules = ["train", "train.studies", "train.studies.harness", "train.studies.paper_check"]
+    modules = [
+        "legged_envs.train",
+        "legged_envs.train.studies",
+        "legged_envs.train.studies.harness",
+        "legged_envs.train.studies.paper_check",
+    ]
     modules += [
-        f"train.studies.quadruped.{p.stem}" for p in sorted((ROOT / "train/studies/quadruped").glob("[!_]*.py"))
+        f"legged_envs.train.studies.quadruped.{p.stem}"
+        for p in sorted((ROOT / "train/studies/quadruped").glob("[!_]*.py"))
     ]
     code = (
         "import importlib, sys\n"
@@ -141,18 +165,31 @@ def test_the_check_sees_lazy_and_relative_imports(tmp_path):
     module = tmp_path / "pkg" / "sub" / "m.py"
     module.parent.mkdir(parents=True)
     module.write_text(
-        "def f():\n    import torch\n    from .. import x\n    importlib.import_module('baselines.y')\n",
+        "def f():\n    import torch\n    from .. import x\n    importlib.import_module('legged_envs.baselines.y')\n",
         encoding="utf-8",
     )
-    assert imported_modules(module, root=tmp_path) == [(2, "torch"), (3, "pkg"), (4, "baselines.y")]
+    assert imported_modules(module, root=tmp_path) == [(2, "torch"), (3, "pkg"), (4, "legged_envs.baselines.y")]
 
 
 def test_the_closure_follows_this_repositorys_modules(tmp_path):
     (tmp_path / "train" / "studies").mkdir(parents=True)
     (tmp_path / "train" / "__init__.py").write_text("", encoding="utf-8")
     (tmp_path / "train" / "studies" / "__init__.py").write_text("", encoding="utf-8")
-    (tmp_path / "train" / "studies" / "s.py").write_text("from train import helper\n", encoding="utf-8")
+    (tmp_path / "train" / "studies" / "s.py").write_text("from legged_envs.train import helper\n", encoding="utf-8")
     (tmp_path / "train" / "helper.py").write_text("def f():\n    import torch.nn\n", encoding="utf-8")
     closure = import_closure([tmp_path / "train" / "studies" / "s.py"], root=tmp_path)
     assert closure["torch.nn"] == "train/helper.py:2" and forbidden("torch.nn", LEARNING)
-    assert not forbidden("torchvision", LEARNING) and forbidden("train.studies.x", {"train.studies"})
+    assert not forbidden("torchvision", LEARNING) and forbidden(
+        "legged_envs.train.studies.x", {"legged_envs.train.studies"}
+    )
+
+
+def test_a_users_own_train_and_baselines_modules_shadow_nothing(tmp_path):
+    for name in ("train", "baselines"):
+        (tmp_path / f"{name}.py").write_text("raise SystemExit('the user module was imported')\n", encoding="utf-8")
+    code = (
+        "import legged_envs.train.train, legged_envs.baselines, legged_envs.train.studies.paper_check\n"
+        "print(legged_envs.baselines.make_expert.__module__)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True)
+    assert (out.returncode, out.stdout.strip()) == (0, "legged_envs.baselines"), out.stderr

@@ -1,8 +1,9 @@
 """The built wheel is the install a user gets.
 
 It carries every file of the package folders (modules, models, data), and in a fresh venv with
-the core install only (no extras: no SB3, no torch) every module of ``legged_envs`` and
-``baselines`` imports, every expert runs, and ``legged-evaluate`` writes its report, gait plot
+the core install only (no extras: no SB3, no torch) every module of ``legged_envs`` but
+training (``legged_envs.train``, which needs the ``train`` extra) imports, every expert runs, and
+``legged-evaluate`` writes its report, gait plot
 and video. The wheel is built from a clean copy of the sources with build isolation, as
 ``pip install .`` builds it, so stale ``build/`` output cannot hide a missing package.
 """
@@ -29,8 +30,8 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGE_FOLDERS = {
     "legged_envs": "legged_envs",
     "assets": "legged_envs/assets",
-    "baselines": "baselines",
-    "train": "train",
+    "baselines": "legged_envs/baselines",
+    "train": "legged_envs/train",
 }
 BUILD_FILES = ("pyproject.toml", "README.md", "LICENSE")
 IGNORED = shutil.ignore_patterns("__pycache__", "*.pyc")
@@ -113,7 +114,8 @@ CORE_SCRIPT = """
 import importlib, importlib.util, pkgutil, sys
 from pathlib import Path
 import gymnasium as gym
-import legged_envs, baselines
+import legged_envs
+from legged_envs import baselines
 
 site = Path(sys.prefix).resolve()
 assert Path(legged_envs.__file__).resolve().is_relative_to(site), legged_envs.__file__
@@ -125,12 +127,13 @@ for name in ("stable_baselines3", "sb3_contrib", "torch"):
 REPORTS_EXTRA = {"scipy", "matplotlib", "imageio_ffmpeg", "tqdm", "yaml"}
 for name in REPORTS_EXTRA:
     assert importlib.util.find_spec(name) is None, f"{name} is in the core install"
-for package in (legged_envs, baselines):
-    for module in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
-        try:
-            importlib.import_module(module.name)
-        except ModuleNotFoundError as error:
-            assert error.name in REPORTS_EXTRA and module.name.startswith("baselines."), (module.name, error)
+for module in pkgutil.walk_packages(legged_envs.__path__, "legged_envs."):
+    if module.name.startswith("legged_envs.train"):  # training: the `train` extra
+        continue
+    try:
+        importlib.import_module(module.name)
+    except ModuleNotFoundError as error:
+        assert error.name in REPORTS_EXTRA and module.name.startswith("legged_envs.baselines."), (module.name, error)
 experts = set()
 for env_id in legged_envs.ENV_IDS:
     env = gym.make(env_id)
@@ -204,7 +207,12 @@ def test_packaged_task_data_name_the_command_that_made_them():
     data = json.loads((assets / "quadruped_gait_schedule.json").read_text())
     for figure in ("schedule", "top_speed", "hysteresis"):
         command = data["provenance"][figure]["command"]
-        assert command.startswith("python -m train.studies.quadruped.") and data["provenance"][figure]["report"]
+        assert (
+            command.startswith(("python -m legged_envs.train.studies.quadruped.", "python -m train.studies.quadruped."))
+            and data["provenance"][figure]["report"]
+        )
         assert importlib.util.find_spec(command.split()[2]) is not None, command
     launch = json.loads((assets / "rabbit_launch_states.json").read_text())
-    assert launch["command"].startswith("python -m baselines.rabbit.gait_design")
+    assert launch["command"].startswith(
+        ("python -m legged_envs.baselines.rabbit.gait_design", "python -m baselines.rabbit.gait_design")
+    )

@@ -1,8 +1,9 @@
 """The papers' controllers alone: the one registry of paper configurations
-(``train.studies.paper_configurations``, re-exported by the study ``train.studies.paper_check``)
+(``legged_envs.train.studies.paper_configurations``, re-exported by the study ``legged_envs.train.studies.paper_check``)
 and their rows beside the experts' in the report of ``legged-evaluate``.
 
-Short runs only; the 60 s figures are in ``reports/paper_check.md`` (``python -m train.studies.paper_check``).
+Short runs only; the 60 s figures are in ``reports/paper_check.md`` (``python -m
+legged_envs.train.studies.paper_check``).
 Measured for the tolerances (6 s, seeds 0-2, command 0.8 m/s): the hopper's paper configuration hops
 through, its steady-state speed error 0.33 m/s (0.326-0.329, the 0.003 s foot contact; the speed
 still rising to about half the command). The quadruped's paper configuration (3 s, 1 m/s, seeds
@@ -14,10 +15,10 @@ from __future__ import annotations
 import json
 
 import pytest
+from legged_envs.train import evaluate, evaluate_report
+from legged_envs.train.studies import paper_check
 
 import legged_envs
-from train import evaluate, evaluate_report
-from train.studies import paper_check
 
 
 def test_every_environment_has_a_paper_configuration_or_says_why_not():

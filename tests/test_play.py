@@ -20,10 +20,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from legged_envs.train import play
+from legged_envs.train.play import KEYS, CommandKeys
 
 import legged_envs  # noqa: F401  (registers the ids)
-from train import play
-from train.play import KEYS, CommandKeys
 
 ROOT = Path(__file__).resolve().parents[1]
 GLFW_CODES = {"UP": 265, "DOWN": 264, "LEFT": 263, "RIGHT": 262, "SPACE": 32, "BACKSPACE": 259, "R": 82}
@@ -162,7 +162,7 @@ def test_bad_arguments_are_one_line(argv, message, tmp_path, capsys):
 
 def legged_play() -> list[str]:
     script = Path(sys.executable).with_name("legged-play")
-    return [str(script)] if script.is_file() else [sys.executable, "-m", "train.play"]
+    return [str(script)] if script.is_file() else [sys.executable, "-m", "legged_envs.train.play"]
 
 
 @pytest.mark.skipif(shutil.which("xvfb-run") is None, reason="needs xvfb-run: apt-get install xvfb")

@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 import pytest
+from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF, START_UP_TIME, QuadrupedController
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
 
-from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF, START_UP_TIME, QuadrupedController
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, QuadrupedEnv
-from train.studies.quadruped.evaluate import evaluate_expert
 
 BOUND = {"gait": "bound"}
 #: the bound's additions (the keywords of GAIT_DEFAULTS["bound"])
@@ -88,7 +88,7 @@ def test_bound_parameters_are_the_bound_preset():
     ``hip_rate_feedforward`` (removed, measured worse) is no keyword."""
     import dataclasses
 
-    from baselines.quadruped.params import BOUND, paper
+    from legged_envs.baselines.quadruped.params import BOUND, paper
 
     bound = _constants("bound")
     k_v_hip = QuadrupedController(bound).params.k_v_hip

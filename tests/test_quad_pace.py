@@ -5,7 +5,7 @@ figures are in the comments: seed 0, whole strides from 5 s, ``evaluate.stride_m
 margin. At 10 s the sideways error is at most 0.031 m/s (with the roll servo at 1.5 times the
 trot's gains and the per-step speed integral, before, it was still 0.09-0.19 m/s); the 60 s
 figures over the whole grid are in ``reports/quadruped/pace.md``
-(``python -m train.studies.quadruped.gaits --gait pace``).
+(``python -m legged_envs.train.studies.quadruped.gaits --gait pace``).
 """
 
 from __future__ import annotations
@@ -15,13 +15,13 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
+from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
+from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
-import baselines
 import legged_envs  # noqa: F401  (registers the environments)
-from baselines.quadruped import PAPER_OFF, QuadrupedController
-from baselines.quadruped.virtual_leg import GAIT_DEFAULTS
+from legged_envs import baselines
 from legged_envs.quadruped import QuadrupedEnv
-from train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
 PACE = {"gait": "pace"}
 

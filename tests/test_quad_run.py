@@ -1,7 +1,7 @@
 """QuadRun-v0: the gait schedule, the one-hot gait of the observation and the gait-choosing expert.
 
 Short runs only (each test well under 20 s on one core); the 60 s ramp is
-``python -m train.studies.quadruped.gait_choice`` (reports/quadruped/gait_choice.md).
+``python -m legged_envs.train.studies.quadruped.gait_choice`` (reports/quadruped/gait_choice.md).
 """
 
 from __future__ import annotations
@@ -14,10 +14,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym
 import numpy as np
 import pytest
+from legged_envs.baselines.quadruped.gait_choice import CHANGE_SPEED_ERROR, GaitChoiceController
+from legged_envs.train.studies.quadruped.gait_choice import ramp_command
 
-import baselines
 import legged_envs  # noqa: F401
-from baselines.quadruped.gait_choice import CHANGE_SPEED_ERROR, GaitChoiceController
+from legged_envs import baselines
 from legged_envs.quadruped import (
     GAIT_NAMES,
     GAITS,
@@ -28,7 +29,6 @@ from legged_envs.quadruped import (
     QuadRunEnv,
 )
 from legged_envs.rollout import run_episode
-from train.studies.quadruped.gait_choice import ramp_command
 
 SCHEDULE = (("trot", 0.0), ("pace", 0.5), ("bound", 0.9))
 
@@ -182,7 +182,7 @@ def test_take_over_hands_the_shared_memory_to_the_new_gait():
     state given, its speed integral from zero, its slew-limited command from the old one's (the trot
     of QuadRun-v0 slews its command), each pair's T_s the last stance's, the heading estimate
     continued; the old controller's memory is left as it was."""
-    from baselines.quadruped.memory import SHARED
+    from legged_envs.baselines.quadruped.memory import SHARED
 
     env = QuadRunEnv()
     expert = GaitChoiceController(env.design_constants)
@@ -212,7 +212,7 @@ def test_gait_reward_term_rewards_the_pairs_asked_for(asked):
     """The trot expert (trot pairs) at 1 m/s for 5 s on a schedule of one gait: the mean unweighted
     gait term after 1 s is 0.99 when the trot is asked for, 0.31 for the pace or the bound
     (measured, seed 0); asserted > 0.9 and < 0.5."""
-    from baselines.quadruped.virtual_leg import QuadrupedController
+    from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 
     env = QuadRunEnv(gait_schedule=((asked, 0.0),), gait_reward_weight=1.0)
     trot = QuadrupedController({**env.design_constants, "gait": "trot", "pairs": GAITS["trot"]})
@@ -237,7 +237,7 @@ def test_gait_choice_controller_refuses_bad_keywords_and_other_envs():
 
 def test_cheapest_schedule_follows_the_chosen_cost_and_positive_work_is_measured():
     # rows of the cost report: the schedule follows the cheaper gait per speed under either cost
-    from train.studies.quadruped.cost_of_transport import cheapest_schedule, measure_one
+    from legged_envs.train.studies.quadruped.cost_of_transport import cheapest_schedule, measure_one
 
     def row(gait, speed, cot, positive):
         return {
@@ -261,7 +261,9 @@ def test_cheapest_schedule_follows_the_chosen_cost_and_positive_work_is_measured
     run = measure_one("trot", 0.5, 0, 3.0, 1.0)
     share = run["positive_cost_of_transport"] / run["cost_of_transport"]
     assert 0.3 < share < 0.7
-    assert run["in_range"] and 0.6 < run["stride_period"] < 0.9  # measured 0.78 s (60 s, train.studies.quadruped.gaits)
+    assert (
+        run["in_range"] and 0.6 < run["stride_period"] < 0.9
+    )  # measured 0.78 s (60 s, legged_envs.train.studies.quadruped.gaits)
 
 
 def test_cost_of_transport_beyond_a_gaits_range_widens_the_command_and_stops_where_it_stops_running():
@@ -272,7 +274,7 @@ def test_cost_of_transport_beyond_a_gaits_range_widens_the_command_and_stops_whe
     1.4 s; 5.2 m/s, after two misses in a row, is not run."""
     import argparse
 
-    from train.studies.quadruped.cost_of_transport import measure_beyond, measure_one, summarize
+    from legged_envs.train.studies.quadruped.cost_of_transport import measure_beyond, measure_one, summarize
 
     run = measure_one("bound", 1.6, 0, 3.0, 1.0)
     assert run["survived"] and not run["in_range"] and abs(run["mean_speed"] - 1.6) < 0.15
@@ -288,8 +290,8 @@ def test_gait_plot_pairs_follow_the_gait_run(tmp_path):
     plotted pair A are in the same contact state in 99.5 % of the trot's steps and 99.2 % of the
     pace's (measured, mujoco 4.2.0); with the trot's pairing kept through the pace, 12 %. The test
     asks for more than 95 %."""
-    from train.gait_plots.quadruped import plot_gait, step_pairs
-    from train.studies.quadruped.gait_choice import run_ramp
+    from legged_envs.train.gait_plots.quadruped import plot_gait, step_pairs
+    from legged_envs.train.studies.quadruped.gait_choice import run_ramp
 
     trace = run_ramp(8.0, 0.6, 0, env_kwargs={"gait_schedule": (("trot", 0.0), ("pace", 0.3))})
     pairs, gaits = step_pairs(trace)
@@ -318,11 +320,11 @@ def test_default_schedule_trots_then_bounds_at_high_speed_and_back_without_falli
     24.8-25.7 s, which ones flipping with rounding (4.2.0: seeds 0, 2, 7, then 5, 7 after a 1e-14
     change of the heading estimate; 4.0.1: 17.6-36.1 deg, seeds 3, 5, 9; 19.0-20.8 deg on older
     mujoco, 21.6-28.4 deg when the change did not wait for the speed):
-    ``python -m train.studies.quadruped.gait_margins --seeds 10``. Asserted: the two
+    ``python -m legged_envs.train.studies.quadruped.gait_margins --seeds 10``. Asserted: the two
     changes in that order, the first within 0.5 s of the command crossing 2.25 m/s, the second
     within 2.5 s of its falling below 1.1 m/s, no fall, roll after the change into the bound
     under 5 deg and after the change back under 25 deg."""
-    from train.studies.quadruped.gait_choice import ramp_command, run_ramp, summarize_ramp
+    from legged_envs.train.studies.quadruped.gait_choice import ramp_command, run_ramp, summarize_ramp
 
     trace = run_ramp(30.0, QUAD_RUN_TOP_SPEED, 0)
     summary = summarize_ramp(trace)
@@ -372,10 +374,10 @@ def test_resampled_command_drop_and_step_up_does_not_tip_the_trot(seed):
     slew (``TROT_COMMAND_SLEW``) braked in one or two steps, overshot to a standstill or backwards
     (seed 7: -0.72..-0.79 m/s, 0.5 s mean) and tipped over 1.1-1.8 s after the step up: body_tipped at
     5.45, 6.74, 5.38 s on mujoco 4.2.0 and 4.0.1 alike (seeds 7, 16, 19). Measured with the slew (``python
-    -m train.studies.quadruped.gait_margins``: none of seeds 0-19 falls in 30 s on either
+    -m legged_envs.train.studies.quadruped.gait_margins``: none of seeds 0-19 falls in 30 s on either
     version): no fall, lowest 0.5 s mean speed over 30 s -0.18, 0.00, 0.01 m/s (both versions).
     Asserted: no fall in 8 s, that speed above -0.4 m/s."""
-    from train.studies.quadruped.gait_margins import run_resampled, summarize_resampled
+    from legged_envs.train.studies.quadruped.gait_margins import run_resampled, summarize_resampled
 
     summary = summarize_resampled(run_resampled(seed, seconds=8.0, interval=2.0))
     assert summary["survived"], summary

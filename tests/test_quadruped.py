@@ -3,8 +3,8 @@ expert trotting closed loop: heading hold, turning, sideways steps, the paper's 
 
 Tolerances of the closed-loop tests come from measured runs (numbers in the comments), with
 margin; the whole file is a few closed-loop runs of 8-10 s of simulated time. The 60 s figures
-over the whole command grid come from ``python -m train.studies.quadruped.heading`` and
-``python -m train.studies.paper_check``.
+over the whole command grid come from ``python -m legged_envs.train.studies.quadruped.heading`` and
+``python -m legged_envs.train.studies.paper_check``.
 """
 
 from __future__ import annotations
@@ -17,16 +17,16 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
+from legged_envs.train.studies.quadruped.heading import heading_change_deg, overshoot, step_response
 
-import baselines
 import legged_envs  # noqa: F401  (registers the environments)
-from baselines.quadruped import PAPER_OFF, QuadrupedController
+from legged_envs import baselines
 from legged_envs.base import ObservationIndex, asset_path
 from legged_envs.contact import loaded_contact_slip
 from legged_envs.quadruped import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadrupedEnv
 from legged_envs.rollout import run_episode
-from train.studies.quadruped.evaluate import evaluate_expert
-from train.studies.quadruped.heading import heading_change_deg, overshoot, step_response
 
 OBS = ObservationIndex(OBSERVATION_NAMES)
 
@@ -319,7 +319,7 @@ def test_loaded_feet_grip(gait, limit):
     # of the loaded feet (normal force > 50 N), 1-4 s of the expert at 1.0 m/s, measured (seeds
     # 0 / 1 / 2): trot 10.2 / 10.3 / 10.0 mm/s, pace 1.9 / 2.0 / 2.0, bound 14.9 / 17.7 / 17.0; on
     # MuJoCo's default pyramidal cones with impratio 1 (the earlier file) 33.4-34.9, 86.5-87.0 and
-    # 41.2-43.6. Over 20 s and more commands: python -m train.studies.quadruped.physics_check
+    # 41.2-43.6. Over 20 s and more commands: python -m legged_envs.train.studies.quadruped.physics_check
     env = QuadrupedEnv(gait=gait)
     assert env.model.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC and env.model.opt.impratio == 100
     controller = QuadrupedController(env.design_constants)
@@ -381,7 +381,7 @@ def test_sideways_step_overshoot_is_bounded():
 
 def test_paper_controller_spins_up_in_yaw():
     # the paper's controller (no heading servo): |heading| > 10 deg after 1.5 s (seed 0; 1.0-1.7 s over
-    # the runs of train.studies.paper_check), then about 400 deg/s: it cannot run on this model
+    # the runs of legged_envs.train.studies.paper_check), then about 400 deg/s: it cannot run on this model
     env = QuadrupedEnv()
     controller = QuadrupedController(env.design_constants, paper=True)
     for name, value in PAPER_OFF.items():

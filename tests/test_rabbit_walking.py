@@ -1,7 +1,7 @@
 """RABBIT's HZD walking gait (``baselines/data/rabbit_walking_gaits.json``) and its expert.
 
 The walking of Westervelt, Grizzle, Koditschek 2003 from which [Morris06] Sec. 5.2 started
-running: :mod:`baselines.rabbit.walking_design` (the gait), :mod:`baselines.rabbit.walking` (the
+running: :mod:`legged_envs.baselines.rabbit.walking_design` (the gait), :mod:`legged_envs.baselines.rabbit.walking` (the
 controller in ``RabbitRunEnv``). About 15 s in all.
 """
 
@@ -9,10 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from baselines.rabbit.gaits import load_gaits
-from baselines.rabbit.walking import walk
-from baselines.rabbit.walking_design import (
+from legged_envs.baselines.rabbit.gaits import load_gaits
+from legged_envs.baselines.rabbit.walking import walk
+from legged_envs.baselines.rabbit.walking_design import (
     WalkingProblem,
     WalkingSettings,
     restricted_map,
@@ -34,7 +33,11 @@ def test_stored_walking_gait_satisfies_its_constraints_and_is_periodic(gait):
     every INEQ >= -1e-4; the Sec. 4.4 figures inside their limits (not the margins)."""
     info = gait.info
     assert (
-        info["walking"] and info["feasible"] and info["command"].startswith("python -m baselines.rabbit.walking_design")
+        info["walking"]
+        and info["feasible"]
+        and info["command"].startswith(
+            ("python -m legged_envs.baselines.rabbit.walking_design", "python -m baselines.rabbit.walking_design")
+        )
     )
     assert info["relaxed_limits"] == []
     prob = WalkingProblem(info["target_speed"], WalkingSettings(**info["settings"]))

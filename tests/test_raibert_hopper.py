@@ -5,7 +5,7 @@ contact): steady speed error over 8-15 s -0.007..0.000 m/s at 0.3 m/s and -0.013
 1.0 m/s, within 0.03 and 0.07 (60 s runs settle under 0.01 m/s; the evaluation command reports
 those); |pitch| 1.60-1.65 deg at 0.3 m/s and 4.50-4.90 deg at 1.0 m/s (seed 1: 4.90), below 5.0.
 The paper's configuration (the paper's machine, eqs. (1)-(2) alone): 60 s figures and the
-neutral-point measurement from ``python -m train.studies.paper_check``.
+neutral-point measurement from ``python -m legged_envs.train.studies.paper_check``.
 """
 
 from __future__ import annotations
@@ -14,10 +14,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
+from legged_envs.baselines.raibert_hopper import COMPRESSION, FLIGHT, PAPER, THRUST, RaibertHopperController
 
-import baselines
 import legged_envs  # noqa: F401
-from baselines.raibert_hopper import COMPRESSION, FLIGHT, PAPER, THRUST, RaibertHopperController
+from legged_envs import baselines
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS, RaibertHopperEnv
 from legged_envs.rollout import run_episode
 
@@ -197,7 +197,7 @@ def test_paper_controller_hops_on_the_paper_machine(command, low, high):
 
 
 def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward():
-    # train.studies.neutral_point.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2, 0.003 s foot
+    # legged_envs.train.studies.neutral_point.hopper_neutral_point, 20 s at 0.8 m/s; measured (seeds 0-2, 0.003 s foot
     # contact): T_s of eq. (2) within 4.5 ms of the stance, speed estimate 1.4-1.8 % above the true
     # speed, foot 2.9-3.3 mm further from the hip than from the centre of mass, the hip servo 6.5-8.4 mm
     # beyond eq. (2)'s target, neutral point needed alpha = 0.75-0.78 of dx T_s / 2 (r^2 0.86-0.91),
@@ -205,7 +205,7 @@ def test_paper_controller_is_slow_because_its_neutral_point_is_too_far_forward()
     # velocity 0.49-0.54), largest stable k_x 0.135-0.145 (60 s, seed 0: alpha 0.757). The stance is
     # timed as the controller times it: a foot switch opening within min_stance_time of touchdown is
     # the landing chatter of the stiff contact, not a lift-off
-    from train.studies.neutral_point import hopper_neutral_point
+    from legged_envs.train.studies.neutral_point import hopper_neutral_point
 
     m = hopper_neutral_point(20.0, seed=0)
     assert not m["failed"] and m["strides"] >= 10

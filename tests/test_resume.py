@@ -4,7 +4,7 @@ evaluations.json, the best model, the final model); a corrupt latest checkpoint 
 the newest intact one.
 
 The moments are hit with the test-only hook ``LEGGED_TRAIN_TEST_KILL_AT=<moment>:<steps>``
-(:func:`train.runs.kill_point`): the process SIGKILLs itself there, as ``kill -9`` would.
+(:func:`legged_envs.train.runs.kill_point`): the process SIGKILLs itself there, as ``kill -9`` would.
 """
 
 from __future__ import annotations
@@ -20,15 +20,14 @@ from pathlib import Path
 
 import pytest
 import torch
-
-from train import runs
-from train import train as tr
+from legged_envs.train import runs
+from legged_envs.train import train as tr
 
 torch.set_num_threads(1)
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = Path(sys.executable).with_name("legged-train")
-COMMAND = [str(SCRIPT)] if SCRIPT.is_file() else [sys.executable, "-m", "train.train"]
+COMMAND = [str(SCRIPT)] if SCRIPT.is_file() else [sys.executable, "-m", "legged_envs.train.train"]
 TINY = ["--set", "policy_kwargs=dict(net_arch=[8])", "--env-kwargs", "max_episode_steps=50"]
 COMMON = ["--env", "RaibertHopper-v0", "--eval-episodes", "2", "--no-progress-bar", *TINY]
 #: PPO: 2 dummy envs x n_steps 64 = 128 steps a rollout; a checkpoint and an evaluation every rollout

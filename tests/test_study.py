@@ -15,9 +15,8 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-
-from train import export, runs, study_report, sweep
-from train import train as legged_train
+from legged_envs.train import export, runs, study_report, sweep
+from legged_envs.train import train as legged_train
 
 TINY = ["--timesteps", "512", "--eval-freq", "256", "--eval-episodes", "2", "--no-progress-bar"]
 TINY += ["n_envs=1", "n_steps=256", "batch_size=64", "n_epochs=1"]
@@ -63,7 +62,7 @@ def test_the_stall_rule_ablation_grid_sets_each_cells_env_kwargs_and_tag(tmp_pat
         "RaibertHopper-v0-ppo-scratch-stall3s-seed1"
     ]
     assert len(specs) == 6 and specs[-1].name == "RaibertHopper-v0-ppo-scratch-stalloff-seed2"
-    from train.hyperparams import parse_key_value
+    from legged_envs.train.hyperparams import parse_key_value
 
     joined = specs[-1].command
     assert "command_resample_interval=2.0" in joined and "stopped_running_time=null" in joined
@@ -143,9 +142,8 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
 def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():
     """SAC's rollouts are single steps and its log is written every few episodes: the recorded
     reward terms are the means over all the steps since the last write, not the last step's value."""
+    from legged_envs.train.callbacks import InfoLogger
     from stable_baselines3.common.logger import Logger
-
-    from train.callbacks import InfoLogger
 
     logger = Logger(folder=None, output_formats=[])
     callback = InfoLogger()

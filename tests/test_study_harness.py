@@ -1,4 +1,4 @@
-"""The studies' harness (``train.studies.harness``): a study's results file and report, where they
+"""The studies' harness (``legged_envs.train.studies.harness``): a study's results file and report, where they
 go by default, and the arguments' check. The studies' own figures are checked by their tests
 (``tests/test_quad*.py``, ``tests/test_paper_check.py``) and reports (``reports/``)."""
 
@@ -9,8 +9,7 @@ import json
 import math
 
 import pytest
-
-from train.studies import harness
+from legged_envs.train.studies import harness
 
 
 def toy_study(calls: list) -> harness.Study:

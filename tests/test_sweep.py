@@ -23,9 +23,8 @@ from pathlib import Path
 
 import private_network
 import pytest
-
-from train import benchmark, runs, sweep
-from train import train as legged_train
+from legged_envs.train import benchmark, runs, sweep
+from legged_envs.train import train as legged_train
 
 #: 2048 steps of tiny PPO, a checkpoint every 512 steps (what a retried run resumes from)
 TRAIN = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--timesteps", "2048", "--save-freq", "512"]
@@ -263,7 +262,7 @@ else:
 
     def test_a_sweep_spreads_over_nodes_survives_a_killed_worker_and_reruns_as_skips(cluster, tmp_path):
         out = tmp_path / "sweep"
-        command = [sys.executable, "-m", "train.sweep", *sweep_argv(out, "--address", cluster.address)]
+        command = [sys.executable, "-m", "legged_envs.train.sweep", *sweep_argv(out, "--address", cluster.address)]
         driver = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         victim, other = (out / "runs" / f"RaibertHopper-v0-ppo-scratch-seed{s}" for s in (0, 1))
         killed_at = kill_after_first_checkpoint(victim, driver)

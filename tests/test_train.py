@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import torch
 import yaml
+from legged_envs.train import checkpoints, experiment, hyperparams, runs, vecenv
+from legged_envs.train import train as tr
+from legged_envs.train.config import RunConfig, RunSettings
 
 import legged_envs
-from train import checkpoints, experiment, hyperparams, runs, vecenv
-from train import train as tr
-from train.config import RunConfig, RunSettings
 
 torch.set_num_threads(1)
 
@@ -88,7 +88,7 @@ def test_every_algorithm_trains_in_both_modes_and_reloads_exactly(tmp_path, env_
     model, venv = runs.load_run(out, "final")
     assert model.num_timesteps == capture_end["num_timesteps"]
     assert venv.training is False and venv.norm_reward is False
-    from baselines.residual import ResidualActionWrapper
+    from legged_envs.baselines.residual import ResidualActionWrapper
 
     assert all(venv.env_is_wrapped(ResidualActionWrapper)) is residual
     actions, _ = model.predict(venv.normalize_obs(capture_end["raw"]), deterministic=True)
@@ -383,7 +383,7 @@ def test_tuned_ppo_entries_cover_every_env_and_mode_and_are_valid():
 
 def test_console_script_is_declared():
     text = (Path(__file__).parents[1] / "pyproject.toml").read_text()
-    assert 'legged-train = "train.train:main"' in text
+    assert 'legged-train = "legged_envs.train.train:main"' in text
     assert os.path.isfile(hyperparams.default_hyperparams_file("ppo"))
 
 
@@ -431,7 +431,7 @@ def test_a_run_of_the_old_monitor_layout_resumes_in_its_own_files(tmp_path):
     assert sorted(p.name for p in (out / "monitor").iterdir()) == ["train_0.monitor.csv"]
 
 
-@pytest.mark.parametrize("command", ["train.train", "train.compare"])
+@pytest.mark.parametrize("command", ["legged_envs.train.train", "legged_envs.train.compare"])
 def test_without_the_train_extra_the_command_says_so_in_one_line(command):
     import subprocess
     import sys
@@ -447,7 +447,7 @@ def test_without_the_train_extra_the_command_says_so_in_one_line(command):
 
 
 def test_help_shows_the_defaults(capsys):
-    from train import compare
+    from legged_envs.train import compare
 
     with pytest.raises(SystemExit):
         compare.main(["--help"])
@@ -492,7 +492,7 @@ def _critic_parameters(model) -> list:
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
 def test_critic_warmup_holds_the_actor_as_it_started_for_its_steps(tmp_path, monkeypatch, algo):
-    from train import callbacks
+    from legged_envs.train import callbacks
 
     # PPO: rollouts of 64 steps, boundaries 0, 64, ..., 256; SAC: every step, updates from step 32
     warmup, steps, extra = {"ppo": (192, 320, []), "sac": (64, 96, ["--set", "learning_starts=32"])}[algo]

@@ -11,9 +11,8 @@ import sys
 import optuna
 import private_network
 import pytest
-
-from train import hyperparams, runs, tune
-from train import train as legged_train
+from legged_envs.train import hyperparams, runs, tune
+from legged_envs.train import train as legged_train
 
 BASE = {"n_envs": 4, "normalize": True, "policy": "MlpPolicy", "n_timesteps": 1000, "gamma": 0.99}
 BASE["policy_kwargs"] = "dict(log_std_init=-0.5, ortho_init=True, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
@@ -67,7 +66,7 @@ else:
 
     @pytest.fixture(scope="module")
     def local_ray():
-        from train.cluster import connect
+        from legged_envs.train.cluster import connect
 
         ray = connect(num_cpus=2, dashboard=False)
         yield ray

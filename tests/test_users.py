@@ -13,14 +13,25 @@ import imageio.v3
 import numpy as np
 import pytest
 import torch
+from legged_envs.train import (
+    benchmark,
+    benchmark_report,
+    benchmark_speed,
+    compare,
+    dataset,
+    evaluate,
+    play,
+    stats,
+    sweep,
+    tune,
+)
+from legged_envs.train import train as tr
+from legged_envs.train import video as video_module
 from matplotlib.collections import LineCollection
 from scipy.stats import binomtest
 
-import baselines
+from legged_envs import baselines
 from legged_envs.rollout import run_episode
-from train import benchmark, benchmark_report, benchmark_speed, compare, dataset, evaluate, play, stats, sweep, tune
-from train import train as tr
-from train import video as video_module
 
 torch.set_num_threads(1)
 
@@ -71,7 +82,7 @@ PROGRAMS = [
     ("legged-play", play.build_parser, play.main),
     ("legged-compare", compare.build_parser, compare.main),
     ("legged-tune", tune.build_parser, tune.main),
-    ("python -m train.benchmark_speed", benchmark_speed.build_parser, benchmark_speed.main),
+    ("python -m legged_envs.train.benchmark_speed", benchmark_speed.build_parser, benchmark_speed.main),
 ]
 
 

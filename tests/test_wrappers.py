@@ -9,12 +9,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-
-import baselines
-import legged_envs
-from baselines.residual import ResidualActionWrapper, make_residual_env
-from train.bc import behavior_clone
-from train.expert_policy import (
+from legged_envs.baselines.residual import ResidualActionWrapper, make_residual_env
+from legged_envs.train.bc import behavior_clone
+from legged_envs.train.expert_policy import (
     DEMO_KEYS,
     ExpertPolicy,
     collect_demonstrations,
@@ -22,6 +19,9 @@ from train.expert_policy import (
     record_demonstrations,
     save_demonstrations,
 )
+
+import legged_envs
+from legged_envs import baselines
 
 ENV_IDS = legged_envs.ENV_IDS
 torch.set_num_threads(1)  # small networks: threads only contend
@@ -266,9 +266,8 @@ def test_record_and_load_demonstrations(tmp_path):
 def test_demonstrations_keep_terminations_truncations_and_next_observations_apart(policy):
     """The expert runs into the 40-step time limit (truncations); zero actions stop the hopper's
     running, which ends the episode after 1 s (terminations, with a 150-step limit)."""
+    from legged_envs.train.expert_policy import collect_demonstrations
     from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from train.expert_policy import collect_demonstrations
 
     limit = 40 if policy == "expert" else 150
     venv = DummyVecEnv([lambda: gym.make("RaibertHopper-v0", max_episode_steps=limit)])
@@ -295,7 +294,7 @@ def test_interrupted_demonstration_write_keeps_the_old_file(tmp_path):
     good = {k: np.arange(4.0) for k in DEMO_KEYS}
     save_demonstrations(path, good)
 
-    import train.expert_policy as pol
+    import legged_envs.train.expert_policy as pol
 
     real = pol.np.savez_compressed
 

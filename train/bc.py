@@ -2,7 +2,7 @@
 
 :func:`behavior_clone` fits a PPO / SAC / TD3 / TQC policy's deterministic action by MSE: the
 Gaussian mean for PPO, whose ``log_std`` is also set low, the squashed actor mean for SAC/TQC,
-the actor for TD3. The demonstrations come from :mod:`train.expert_policy`.
+the actor for TD3. The demonstrations come from :mod:`legged_envs.train.expert_policy`.
 
 It is written directly against SB3 and torch on purpose: the ``imitation`` package pins old
 Gymnasium / SB3 versions incompatible with this suite's (Gymnasium >= 1.0, SB3 >= 2.4).

@@ -9,7 +9,7 @@ Usage (console script ``legged-benchmark``)::
     legged-benchmark --runs results/sweep/runs/* --ray HEAD:6379     # episodes as Ray tasks
 
 Every episode depends only on its policy and seed, so the episodes run one after another here or,
-with ``--ray [ADDRESS]``, as Ray tasks (:mod:`train.cluster`) with the same numbers bit for bit.
+with ``--ray [ADDRESS]``, as Ray tasks (:mod:`legged_envs.train.cluster`) with the same numbers bit for bit.
 
 Policies per environment: the expert; the expert through the residual wrapper with a zero
 residual (a sanity row that must equal the expert); and every training run given with
@@ -26,7 +26,7 @@ with 95 % bootstrap intervals, and the probability of improvement over the exper
 Robustness: sweeps of pushes, body mass, ground friction, sensor noise and actuator strength
 (:mod:`legged_envs.perturbations`), reported as success-rate curves and the push impulse at
 which half of the episodes fall. This module computes the results object (``results.json``,
-``traces.npz``, the videos); :mod:`train.benchmark_report` renders the report from it.
+``traces.npz``, the videos); :mod:`legged_envs.train.benchmark_report` renders the report from it.
 """
 
 from __future__ import annotations
@@ -45,20 +45,20 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.train import benchmark_report, cluster, reporting, stats, usage
+from legged_envs.train.benchmark_report import EXPERT, METRICS
+from legged_envs.train.config import RunConfig
+from legged_envs.train.evaluate import add_extra_section
+from legged_envs.train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
+from legged_envs.train.usage import UsageError
+from legged_envs.train.vecenv import EnvFactory
+from legged_envs.train.video import VIDEO_SIZE, record_video
 from tqdm import tqdm
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
-from train import benchmark_report, cluster, reporting, stats, usage
-from train.benchmark_report import EXPERT, METRICS
-from train.config import RunConfig
-from train.evaluate import add_extra_section
-from train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
-from train.usage import UsageError
-from train.vecenv import EnvFactory
-from train.video import VIDEO_SIZE, record_video
 
 PROGRAM = "legged-benchmark"
 ZERO_RESIDUAL = "expert + zero residual"
@@ -107,7 +107,7 @@ class Policy:
     def make(self, perturbation: dict[str, Any], max_steps: int, render: bool = False):
         """``(env, actor)``: the wrapped env and what :func:`~legged_envs.rollout.run_episode` plays in it.
 
-        The env is the training stack of the policy's run (:class:`train.vecenv.EnvFactory`: its
+        The env is the training stack of the policy's run (:class:`legged_envs.train.vecenv.EnvFactory`: its
         env kwargs and residual wrapper) with the perturbation below the residual wrapper, episodes
         of ``max_steps`` steps, and no episode log."""
         kwargs = dict(self.env_kwargs or {})
@@ -186,8 +186,8 @@ def run_group(cfg: dict[str, Any]) -> str:
 
 def trained_policies(run_dirs: list[Path], blocks: list[int], which: str = "best") -> list[Policy]:
     """One Policy per training run; the k-th run of a group plays seed block ``blocks[k]``."""
-    from train.runs import load_run
-    from train.vecenv import find_vec_normalize
+    from legged_envs.train.runs import load_run
+    from legged_envs.train.vecenv import find_vec_normalize
 
     policies, counters = [], {}
     for run_dir in sorted(run_dirs):
@@ -251,7 +251,7 @@ def play_episode(job: tuple[Policy, int, dict[str, Any], int]) -> Trace:
 def evaluate_condition(policies, perturbation, episodes, max_steps, progress, label, executor):
     """Per-episode records of every policy under one perturbation, grouped by policy group,
     and the trace of each group's first episode of run 0 (what its gait plot draws). The
-    episodes are played by ``executor`` (:mod:`train.cluster`: one after another, or as Ray
+    episodes are played by ``executor`` (:mod:`legged_envs.train.cluster`: one after another, or as Ray
     tasks); each depends only on its policy and seed, so both give the same numbers."""
     results: dict[str, list] = {}
     first_traces: dict[str, Trace] = {}

@@ -1,8 +1,8 @@
 """Performance benchmark: environment step rate against raw MuJoCo physics, in one run.
 
-    python -m train.benchmark_speed [--steps 3000] [--rounds 5]
-    python -m train.benchmark_speed --training [--train-steps 8192] [--rounds 3]
-    python -m train.benchmark_speed --engines .venv/bin/python .venv-low/bin/python [--env ...]
+    python -m legged_envs.train.benchmark_speed [--steps 3000] [--rounds 5]
+    python -m legged_envs.train.benchmark_speed --training [--train-steps 8192] [--rounds 3]
+    python -m legged_envs.train.benchmark_speed --engines .venv/bin/python .venv-low/bin/python [--env ...]
 
 For every registered environment (and Gymnasium's ``Hopper-v5`` as the reference), the
 same control sequence is replayed through
@@ -40,11 +40,11 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
+from legged_envs.train.usage import DefaultsHelpFormatter
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.stack import stack_line
-from train.usage import DefaultsHelpFormatter
 
 #: the PPO entry the training mode times (the learning study's)
 STUDY_PPO = Path(__file__).resolve().parent / "hyperparams" / "study-ppo.yml"
@@ -122,11 +122,10 @@ def time_expert(env_id, observations) -> float:
 def time_training(env_id: str, residual: bool, steps: int) -> float:
     """Seconds of ``PPO.learn(steps)`` with the study's entry (model construction not counted)."""
     import torch as th
+    from legged_envs.baselines.residual import ResidualActionWrapper
+    from legged_envs.train.hyperparams import algo_kwargs, hyperparams_entry, normalize_kwargs
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-
-    from baselines.residual import ResidualActionWrapper
-    from train.hyperparams import algo_kwargs, hyperparams_entry, normalize_kwargs
 
     th.set_num_threads(1)
     hp, _ = hyperparams_entry(STUDY_PPO, env_id, residual, allow_default=True)
@@ -200,7 +199,17 @@ def engines_table(pythons: list[str], env_ids: list[str], steps: int, rounds: in
     versions = {}
     for _ in range(rounds):
         for py in pythons:
-            argv = [py, "-m", "train.benchmark_speed", "--json", "--rounds", "1", "--steps", str(steps), "--env"]
+            argv = [
+                py,
+                "-m",
+                "legged_envs.train.benchmark_speed",
+                "--json",
+                "--rounds",
+                "1",
+                "--steps",
+                str(steps),
+                "--env",
+            ]
             out = subprocess.run([*argv, *env_ids], check=True, capture_output=True, text=True).stdout
             result = json.loads(out)
             versions[py] = result["stack"]
@@ -220,7 +229,7 @@ def engines_table(pythons: list[str], env_ids: list[str], steps: int, rounds: in
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="python -m train.benchmark_speed",
+        prog="python -m legged_envs.train.benchmark_speed",
         description=__doc__.split("\n\n")[0],
         formatter_class=DefaultsHelpFormatter,
     )

@@ -8,12 +8,11 @@ import shutil
 
 import numpy as np
 import torch as th
+from legged_envs.train import runs
+from legged_envs.train.evaluation import evaluate_seeded
+from legged_envs.train.vecenv import find_vec_normalize
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import sync_envs_normalization
-
-from train import runs
-from train.evaluation import evaluate_seeded
-from train.vecenv import find_vec_normalize
 
 
 def _next_multiple(steps: int, every: int) -> float:
@@ -25,7 +24,7 @@ class RunCallback(BaseCallback):
     """Atomic checkpoints every ``save_freq`` steps, taken at the start of a rollout (the last
     update is done and no rollout data is held, so that a resumed run continues exactly), and an
     evaluation every ``eval_freq`` steps on ``eval_env`` (one deterministic episode per seed of
-    ``eval_seeds``, the same episodes at every evaluation: :mod:`train.evaluation`; VecNormalize
+    ``eval_seeds``, the same episodes at every evaluation: :mod:`legged_envs.train.evaluation`; VecNormalize
     statistics synchronised), the best model kept in the run directory.
 
     A resumed run (``start_steps`` > 0) keeps the evaluation history and the best model up to

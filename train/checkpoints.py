@@ -1,5 +1,5 @@
 """Checkpoints, the best and the final model of a ``legged-train`` run (the layout
-:mod:`train.runs` describes): writing them, checking that one is intact, restoring a run from one.
+:mod:`legged_envs.train.runs` describes): writing them, checking that one is intact, restoring a run from one.
 
 A checkpoint holds everything a resumed run needs to go on *exactly*: the model and its optimizer,
 the VecNormalize statistics and running returns, every sub-env's full state and the random
@@ -21,10 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from legged_envs.fileio import atomic_write_bytes, atomic_write_json, fsync_dir
-from train.hyperparams import algorithms, is_off_policy, normalize_kwargs
-from train.run_files import (
+from legged_envs.train.hyperparams import algorithms, is_off_policy, normalize_kwargs
+from legged_envs.train.run_files import (
     BEST_DIR,
     ENV_STATE_FILE,
     META_FILE,
@@ -38,7 +36,9 @@ from train.run_files import (
     read_json,
     short_message,
 )
-from train.usage import UsageError
+from legged_envs.train.usage import UsageError
+
+from legged_envs.fileio import atomic_write_bytes, atomic_write_json, fsync_dir
 
 
 # ---------------------------------------------------------------------------- intact or not
@@ -149,7 +149,7 @@ def _write_model_dir(
     """Write model.zip, vecnormalize.pkl (if normalized), env_state.pkl (with the evaluation
     env's, if given), replay_buffer.pkl and meta.json (the completeness marker, last) into
     ``directory``, each atomically (``kill_moment``: the test hook inside the model's write)."""
-    from train.vecenv import find_vec_normalize
+    from legged_envs.train.vecenv import find_vec_normalize
 
     def write_model(f) -> None:
         model.save(f)
@@ -322,9 +322,9 @@ def save_final(files: RunFiles, model, venv, summary: dict[str, Any]) -> None:
 # ------------------------------------------------------------------------------- restoring
 def restore_eval_env(ckpt: Path, eval_env) -> None:
     """The evaluation env as checkpoint ``ckpt`` saved it: its Monitor (episode count, the ``t``
-    column) and simulator. Its episodes are seeded one by one (:mod:`train.evaluation`), so the
+    column) and simulator. Its episodes are seeded one by one (:mod:`legged_envs.train.evaluation`), so the
     returns do not depend on it; checkpoints made before it was saved leave the env as built."""
-    from train.vecenv import base_venv
+    from legged_envs.train.vecenv import base_venv
 
     with open(ckpt / ENV_STATE_FILE, "rb") as f:
         blobs = pickle.load(f).get("eval_envs")
@@ -339,8 +339,7 @@ def restore_checkpoint(ckpt: Path, algo_cls: type, venv, *, device: str, tensorb
     """The model of checkpoint ``ckpt`` in ``venv`` (already under the checkpoint's VecNormalize),
     with the envs, running returns, random generators and replay buffer as they were saved."""
     import torch as th
-
-    from train.vecenv import base_venv, find_vec_normalize
+    from legged_envs.train.vecenv import base_venv, find_vec_normalize
 
     with open(ckpt / ENV_STATE_FILE, "rb") as f:
         state = pickle.load(f)

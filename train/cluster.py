@@ -26,7 +26,7 @@ import socket
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from train.usage import UsageError
+from legged_envs.train.usage import UsageError
 
 CLUSTER_EXTRA = "pip install 'legged_envs[cluster]'"
 #: seconds to wait for a TCP connection to a cluster's head before calling it unreachable

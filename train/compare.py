@@ -7,7 +7,7 @@ A ``legged-sweep`` preset::
     legged-compare --env QuadTrot-v0 --timesteps 300000 --address HEAD:6379 --output /shared/compare
 
 The runs are the ``legged-sweep`` grid of ``--env``, ``--algo``, ``--modes`` and ``--seeds``
-(:mod:`train.sweep`): one ``legged-train`` run directory each in
+(:mod:`legged_envs.train.sweep`): one ``legged-train`` run directory each in
 ``<output>/runs/<env>-<algo>-<mode>-seed<N>``, trained as Ray tasks on a local Ray (``--num-cpus``
 of this machine's cores, all by default), on the cluster at ``--address``, or one after another
 in this process (``--serial``); finished runs are skipped, interrupted ones resume from their last
@@ -17,7 +17,7 @@ one after the other in this process, nothing else of this recipe running), and `
 ``summary.md`` and ``curves.png`` (evaluation return vs steps, mean and range over seeds, the
 expert's score as a horizontal line) are written.
 
-With ``--benchmark`` it ends with :mod:`train.benchmark`'s report of these runs against the
+With ``--benchmark`` it ends with :mod:`legged_envs.train.benchmark`'s report of these runs against the
 expert on common seeds (``<output>/benchmark/report.md``), so one command goes from nothing to
 the report.
 
@@ -34,13 +34,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.train import runs, sweep
+from legged_envs.train.cluster import SerialExecutor
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from train import runs, sweep
-from train.cluster import SerialExecutor
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
-PROG = "train.compare"
+PROG = "legged_envs.train.compare"
 #: mode -> the legged-sweep flag of that variant (the mode is the variant's name in the run directory)
 MODES = {"scratch": "--scratch", "residual": "--residual", "bc": "--bc-init", "residual-bc": "--residual-bc"}
 
@@ -67,8 +67,8 @@ def run_dirs(args, out: Path) -> dict[tuple[str, int], Path]:
 
 
 def expert_score(env_id: str, n_episodes: int, seed: int, env_kwargs: dict | None = None) -> dict[str, float]:
-    """The expert on the evaluation episodes of the runs of ``seed`` (:mod:`train.evaluation`)."""
-    from train.evaluation import reference_returns
+    """The expert on the evaluation episodes of the runs of ``seed`` (:mod:`legged_envs.train.evaluation`)."""
+    from legged_envs.train.evaluation import reference_returns
 
     rewards = reference_returns(env_id, dict(env_kwargs or {}), seed, n_episodes, "expert")
     return {"mean": float(np.mean(rewards)), "std": float(np.std(rewards))}
@@ -251,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     print(markdown(result))
     print(f"[compare] results in {out}/ (summary.md, summary.json, curves.png)")
     if args.benchmark:
-        from train import benchmark
+        from legged_envs.train import benchmark
 
         done = [str(d) for d in dirs.values() if runs.is_run_dir(d)]
         bench = ["--env", args.env, "--runs", *done, "--output", str(out / "benchmark")]

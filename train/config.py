@@ -4,15 +4,15 @@
 hyperparameter file, ``key=value`` overrides, the step budget, ...); :meth:`RunSettings.resolve`
 checks every input and resolves the hyperparameters (the RL Zoo's file entry, then the
 overrides) into a :class:`RunConfig`, what the run is. A run directory's ``config.yml`` holds
-:meth:`RunConfig.to_dict` (:func:`train.runs.start_run`); :meth:`RunConfig.from_dict` reads one
-back. ``legged-train`` (:mod:`train.train`) turns its arguments into these, and
+:meth:`RunConfig.to_dict` (:func:`legged_envs.train.runs.start_run`); :meth:`RunConfig.from_dict` reads one
+back. ``legged-train`` (:mod:`legged_envs.train.train`) turns its arguments into these, and
 ``legged-sweep``, ``legged-compare`` and ``legged-tune`` build them directly and call
-:func:`train.train.run`.
+:func:`legged_envs.train.train.run`.
 
 The residual scale's rule (a finite number >= 0) is :func:`check_residual_scale`, checked where a
 config is resolved and where a :class:`RunConfig` is made.
 
-Like the rest of :mod:`train.runs`'s reading side, this module needs only the core install until
+Like the rest of :mod:`legged_envs.train.runs`'s reading side, this module needs only the core install until
 :meth:`RunSettings.resolve` looks the algorithm up (SB3).
 """
 
@@ -26,8 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import legged_envs
-from train.hyperparams import (
+from legged_envs.train.hyperparams import (
     RESIDUAL_KEYS,
     algorithms,
     default_hyperparams_file,
@@ -36,7 +35,9 @@ from train.hyperparams import (
     parse_key_value,
     validate_hyperparams,
 )
-from train.usage import UsageError
+from legged_envs.train.usage import UsageError
+
+import legged_envs
 
 #: the version of config.yml's format
 CONFIG_VERSION = 1
@@ -123,7 +124,7 @@ class RunConfig:
 
     @classmethod
     def from_dict(cls, cfg: dict[str, Any]) -> RunConfig:
-        """The config of a ``config.yml`` mapping (as :func:`train.runs.read_config` reads it);
+        """The config of a ``config.yml`` mapping (as :func:`legged_envs.train.runs.read_config` reads it);
         keys an older file lacks take the values the code read them with."""
         bc = cfg.get("bc")
         return cls(

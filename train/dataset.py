@@ -16,7 +16,7 @@ never ``~/.minari``), with Minari's ``DataCollector(record_infos=True)`` over
 ``gymnasium.make(env_id)``. Policies: ``expert`` (the env's expert controller of ``baselines``),
 ``expert-noisy`` (the expert's action plus Gaussian noise of std ``--noise-std`` in the normalized
 action units, clipped to ``[-1, 1]``: a "medium" mix of good and perturbed steps) and a run
-directory of ``legged-train`` (its ``--which`` model, loaded with :func:`train.runs.load_run`:
+directory of ``legged-train`` (its ``--which`` model, loaded with :func:`legged_envs.train.runs.load_run`:
 its observation normalization and residual wrapper, deterministic actions). Episode ``i`` is reset
 with seed ``--seed + i`` (the action noise of episode ``i`` also comes from that seed alone), so the
 same command writes the same arrays bit for bit. The recorded actions are those the env received,
@@ -58,11 +58,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.stack import stack, stack_line
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-dataset"
 #: the Minari namespace of the suite's datasets: ids ``legged/<env id>/<name>-v<version>``
@@ -113,7 +113,7 @@ class CastActions(gym.ActionWrapper):
 
 # ------------------------------------------------------------------------------ policies
 class ExpertActor:
-    """The env's expert controller (``baselines.make_expert``), reset at every episode."""
+    """The env's expert controller (``legged_envs.baselines.make_expert``), reset at every episode."""
 
     name = "expert"
 
@@ -177,12 +177,12 @@ class UniformActor:
 
 
 class RunActor:
-    """A ``legged-train`` run's model as :func:`train.runs.load_run` loads it: the run's
+    """A ``legged-train`` run's model as :func:`legged_envs.train.runs.load_run` loads it: the run's
     observation normalization and residual wrapper, deterministic actions."""
 
     def __init__(self, run_dir: Path, which: str, env_id: str):
-        from train.runs import load_run, read_config
-        from train.vecenv import find_vec_normalize
+        from legged_envs.train.runs import load_run, read_config
+        from legged_envs.train.vecenv import find_vec_normalize
 
         self.run_dir, self.which = run_dir, which
         self.cfg = read_config(run_dir)
@@ -210,7 +210,7 @@ class RunActor:
     def wrap(self, env: gym.Env) -> gym.Env:
         if not self.cfg["residual"]:
             return env
-        from baselines.residual import ResidualActionWrapper
+        from legged_envs.baselines.residual import ResidualActionWrapper
 
         return ResidualActionWrapper(
             env, scale=self.cfg["residual_scale"], append_expert_action=bool(self.cfg.get("append_expert_action"))
@@ -235,7 +235,7 @@ class RunActor:
     def description(self) -> str:
         return (
             f"the {self.which} model of the legged-train run {self.run_dir.name} ({self.cfg['algo'].upper()} "
-            f"{self._mode()}, seed {self.cfg['seed']}), loaded with train.runs.load_run: its observation "
+            f"{self._mode()}, seed {self.cfg['seed']}), loaded with legged_envs.train.runs.load_run: its observation "
             "normalization, deterministic actions"
         )
 
@@ -349,7 +349,7 @@ def make_actor(args: argparse.Namespace):
     if args.policy == "expert-noisy":
         return NoisyExpertActor(args.noise_std)
     run_dir = Path(args.policy)
-    from train.runs import is_run_dir
+    from legged_envs.train.runs import is_run_dir
 
     if not is_run_dir(run_dir):
         raise UsageError(

@@ -12,11 +12,11 @@ the episode metrics of :mod:`legged_envs.metrics` (return, survival time, RMS sp
 error after the settling time, steady-state speed error, RMS body pitch). The output folder
 gets ``results.json`` (every episode's figures), ``traces.npz`` (the episodes the plots draw),
 a short video per environment, and ``report.md`` with a gait plot per environment in the
-manner of the papers' figures, rendered from those files by :mod:`train.evaluate_report`.
+manner of the papers' figures, rendered from those files by :mod:`legged_envs.train.evaluate_report`.
 
 Beside each expert's table the report shows the paper's controller alone on the paper's machine,
 at the same commands, seeds and length (``--no-paper`` leaves it out): the configurations are
-those of :mod:`train.studies.paper_configurations` (``PAPER_CONFIGURATIONS``; its
+those of :mod:`legged_envs.train.studies.paper_configurations` (``PAPER_CONFIGURATIONS``; its
 ``paper_figures`` runs them), with what keeps each from the paper's figures on this model; robots
 and gaits the papers did not run (the quadruped's pace, bound and gait choice) say so instead.
 """
@@ -33,16 +33,16 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.train import evaluate_report, reporting, usage
+from legged_envs.train.studies import paper_configurations
+from legged_envs.train.usage import UsageError
+from legged_envs.train.video import VIDEO_SIZE, record_video
 from tqdm import tqdm
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
-from train import evaluate_report, reporting, usage
-from train.studies import paper_configurations
-from train.usage import UsageError
-from train.video import VIDEO_SIZE, record_video
 
 PROGRAM = "legged-evaluate"
 #: the per-command averages of the report's table (mean over seeds)
@@ -86,7 +86,7 @@ def command_label(command: Any) -> str:
 
 def paper_results(env_id: str, commands: list[np.ndarray], args: argparse.Namespace) -> dict[str, Any]:
     """The paper's controller alone at the expert's commands
-    (:func:`train.studies.paper_configurations.paper_figures`): its configuration, why it cannot
+    (:func:`legged_envs.train.studies.paper_configurations.paper_figures`): its configuration, why it cannot
     give the paper's figures here (``limitation``) or why there are none (``reason``), its episodes
     and their per-command summary (with the quadruped's heading note)."""
     figures = paper_configurations.paper_figures(env_id, [c.tolist() for c in commands], args.seconds, list(args.seeds))
@@ -214,7 +214,7 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--no-paper",
         action="store_true",
-        help="leave out the paper's controller alone (train.studies.paper_check), run beside each expert",
+        help="leave out the paper's controller alone (legged_envs.train.studies.paper_check), run beside each expert",
     )
     reporting.add_report_from_option(parser)
     return parser

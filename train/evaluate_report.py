@@ -12,9 +12,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from legged_envs.train import gait_plots, reporting
+
 from legged_envs.rollout import load_traces
 from legged_envs.stack import stack_line
-from train import gait_plots, reporting
 
 COLUMNS = (
     "| command | runs | return | survival (s) | fell | speed error RMS (m/s) "
@@ -59,7 +60,8 @@ def paper_lines(paper: dict[str, Any] | None) -> list[str]:
     if paper.get("configuration") is None:
         return [f"Paper's controller alone: no figures ({paper['reason']}).", ""]
     return [
-        f"Beside the expert, *paper alone*: {paper['configuration']} (`train.studies.paper_check`), same commands, "
+        f"Beside the expert, *paper alone*: {paper['configuration']} "
+        "(`legged_envs.train.studies.paper_check`), same commands, "
         f"seeds and length. On this model: {paper['limitation']}.",
         "",
     ]

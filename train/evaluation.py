@@ -32,7 +32,7 @@ def evaluate_seeded(
 ) -> tuple[list[float], list[int]]:
     """``(returns, lengths)`` of one episode per seed of ``policy`` (anything with SB3's
     ``predict(obs, state, episode_start, deterministic)``: a model, the expert's
-    :class:`~train.expert_policy.ExpertPolicy`) acting deterministically on ``venv`` (a one-env
+    :class:`~legged_envs.train.expert_policy.ExpertPolicy`) acting deterministically on ``venv`` (a one-env
     VecEnv whose innermost env has SB3's Monitor); ``after_episode(i)`` is called after episode
     ``i`` (a test's hook)."""
     if venv.num_envs != 1:
@@ -71,10 +71,9 @@ def reference_returns(env_id: str, env_kwargs: dict, run_seed: int, n_episodes: 
     """The returns of the ``"expert"`` or the ``"random"`` policy on the evaluation episodes of a
     run with seed ``run_seed`` (the plain env, as ``gymnasium.make`` builds it)."""
     import gymnasium as gym
+    from legged_envs.train.expert_policy import ExpertPolicy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
-
-    from train.expert_policy import ExpertPolicy
 
     venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **env_kwargs))])
     try:

@@ -1,10 +1,10 @@
 """The experiment of a ``legged-train`` run (the RL Zoo's ``exp_manager`` role): environments,
 model, behaviour-clone initialization, training, resume.
 
-:func:`run_training` builds the training envs (:mod:`train.vecenv`), then either a new model
+:func:`run_training` builds the training envs (:mod:`legged_envs.train.vecenv`), then either a new model
 (:func:`build_model`, optionally initialized by :func:`behaviour_clone_init`) or the model of the
-run's latest checkpoint (:func:`train.runs.restore_checkpoint`), trains it with the
-:class:`~train.callbacks.RunCallback`, and writes the last checkpoint and the final model. With
+run's latest checkpoint (:func:`legged_envs.train.runs.restore_checkpoint`), trains it with the
+:class:`~legged_envs.train.callbacks.RunCallback`, and writes the last checkpoint and the final model. With
 the dummy vec env a resumed run reproduces the uninterrupted run bit for bit, evaluations and
 best model included, wherever it was killed (PPO and SAC checked by tests/test_resume.py).
 """
@@ -19,21 +19,20 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.train import runs
+from legged_envs.train.bc import behavior_clone
+from legged_envs.train.callbacks import CriticWarmup, InfoLogger, RunCallback
+from legged_envs.train.config import RunConfig
+from legged_envs.train.evaluation import episode_seeds
+from legged_envs.train.expert_policy import collect_demonstrations, save_demonstrations
+from legged_envs.train.hyperparams import algo_kwargs, algorithms
+from legged_envs.train.usage import UsageError
+from legged_envs.train.vecenv import find_vec_normalize, make_stack, make_venv, wrap_vec
 from stable_baselines3.common.callbacks import CallbackList
-
-from train import runs
-from train.bc import behavior_clone
-from train.callbacks import CriticWarmup, InfoLogger, RunCallback
-from train.config import RunConfig
-from train.evaluation import episode_seeds
-from train.expert_policy import collect_demonstrations, save_demonstrations
-from train.hyperparams import algo_kwargs, algorithms
-from train.usage import UsageError
-from train.vecenv import find_vec_normalize, make_stack, make_venv, wrap_vec
 
 #: callables ``hook(model, train_venv)`` run right after training (used by the tests)
 END_HOOKS: list = []
-#: offset of the demonstration env seeds from the run's seed (the evaluation's: train.evaluation)
+#: offset of the demonstration env seeds from the run's seed (the evaluation's: legged_envs.train.evaluation)
 DEMO_SEED_OFFSET = 20_000
 
 

@@ -6,7 +6,7 @@
 * :func:`collect_demonstrations` / :func:`record_demonstrations` /
   :func:`save_demonstrations` / :func:`load_demonstrations` — expert roll-outs as ``.npz``
   files (``observations``, ``actions``, ``rewards``, ``episode_starts``, ``dones``), written
-  atomically. :func:`train.bc.behavior_clone` fits a policy to them.
+  atomically. :func:`legged_envs.train.bc.behavior_clone` fits a policy to them.
 
 **Observation normalization.** The expert must read *raw* observations. Under
 ``VecNormalize`` the observation handed to ``predict`` is normalized, so an
@@ -18,7 +18,7 @@ returned. Elsewhere, build it with ``obs_source=None`` and pass raw observations
 (``vec_normalize.unnormalize_obs`` is *not* exact: the normalized observation is clipped).
 
 **Residual environments.** In an environment wrapped by
-:class:`baselines.residual.ResidualActionWrapper` the expert is the zero residual, so an
+:class:`legged_envs.baselines.residual.ResidualActionWrapper` the expert is the zero residual, so an
 ExpertPolicy built from such a VecEnv returns zeros (the wrappers run the controllers).
 """
 
@@ -31,14 +31,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.baselines import expert_class_for, make_expert
+from legged_envs.baselines.base import Controller
+from legged_envs.baselines.residual import ResidualActionWrapper
+from legged_envs.train.vecenv import base_venv, find_vec_normalize
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import legged_envs  # noqa: F401  (registers the ids)
-from baselines import expert_class_for, make_expert
-from baselines.base import Controller
-from baselines.residual import ResidualActionWrapper
 from legged_envs.fileio import atomic_write_bytes
-from train.vecenv import base_venv, find_vec_normalize
 
 DEMO_KEYS = (
     "observations",
@@ -200,7 +200,7 @@ def collect_demonstrations(
     last observation of that episode, SB3's ``terminal_observation``, not the next episode's first),
     ``terminations`` and ``truncations`` apart (a truncation is the time limit, SB3's
     ``TimeLimit.truncated``), and ``episode_starts`` (the observation is the first of an episode):
-    the transitions of a Minari dataset (:mod:`train.dataset`), in arrays.
+    the transitions of a Minari dataset (:mod:`legged_envs.train.dataset`), in arrays.
     """
     if n_steps < 1:
         raise ValueError(f"n_steps must be >= 1, got {n_steps}")

@@ -1,6 +1,6 @@
 """The compact, committed form of finished run directories (what ``reports/study/runs/`` holds)::
 
-    python -m train.export results/study/runs --into reports/study/runs
+    python -m legged_envs.train.export results/study/runs --into reports/study/runs
 
 A run is exported once it is finished: its ``config.yml``, ``command.txt``, ``manifest.json``,
 ``evaluations.json``, the Monitor CSVs, the evaluations also as SB3's ``evaluations.npz`` (the
@@ -13,7 +13,7 @@ TensorBoard event files.
 The models keep every parameter but not the optimizers' running moments (the Adam state is
 emptied: half a SAC model's size), and an off-policy model's critics (``critic.*`` and
 ``critic_target.*`` of SAC/TQC, two fifths of its parameters) are stored in float16: they load with
-:func:`train.runs.load_run` and act exactly as trained (the actor and the normalization are
+:func:`legged_envs.train.runs.load_run` and act exactly as trained (the actor and the normalization are
 untouched); training on from them restarts the moments from critics rounded to float16 (relative
 error below 1e-3). That keeps the study's 63 runs within its 40 MB budget. Absolute paths in the text files become
 relative to the checkout that ran them, and the machine's host name and process ids are dropped.
@@ -22,7 +22,7 @@ A run already exported (same ``manifest.json``) is skipped, so the command can b
 The study's pretrained agents load in one line: :func:`load_pretrained` picks, of the exported
 runs of an env id and method, the one with the best final evaluation::
 
-    from train.export import load_pretrained
+    from legged_envs.train.export import load_pretrained
 
     model, venv = load_pretrained("RaibertHopper-v0", "ppo_residual")  # reports/study/runs
 """
@@ -39,18 +39,18 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from legged_envs.train import runs
+from legged_envs.train.usage import UsageError, report
 
 from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
-from train import runs
-from train.usage import UsageError, report
 
-PROG = "train.export"
+PROG = "legged_envs.train.export"
 #: an absolute path up to the checkout's results/ or train/ folder (what becomes relative)
 CHECKOUT_PREFIX = re.compile(r"/[^\s'\"]*?/(?=(results|train|reports)/)")
 #: manifest fields that name the machine
 MACHINE_FIELDS = ("host", "pid")
 #: the TensorBoard tags kept in ``scalars.json`` (the suite's own tags, written by
-#: :class:`train.callbacks.InfoLogger`, and SB3's rollout means)
+#: :class:`legged_envs.train.callbacks.InfoLogger`, and SB3's rollout means)
 SCALAR_PREFIXES = ("reward/", "tracking/", "termination/", "episodes/", "rollout/")
 SCALARS_FILE = "scalars.json"
 
@@ -210,8 +210,8 @@ STUDY_RUNS = Path(__file__).resolve().parent.parent / "reports" / "study" / "run
 def load_pretrained(env_id: str, method: str, which: str = "best", runs_dir: str | Path = STUDY_RUNS):
     """``(model, vec_env)`` of the exported run of ``env_id`` and ``method`` (``ppo_scratch``,
     ``ppo_residual``, ``ppo_bc``, ``sac_residual``) whose last evaluation scored highest, as
-    :func:`train.runs.load_run` loads it (``which``: ``"best"`` or ``"final"``)."""
-    from train.study_report import method_of
+    :func:`legged_envs.train.runs.load_run` loads it (``which``: ``"best"`` or ``"final"``)."""
+    from legged_envs.train.study_report import method_of
 
     candidates = []
     for run_dir in sorted(Path(runs_dir).iterdir()) if Path(runs_dir).is_dir() else []:

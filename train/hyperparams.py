@@ -23,8 +23,7 @@ from typing import Any
 
 import numpy as np
 import yaml
-
-from train.usage import UsageError
+from legged_envs.train.usage import UsageError
 
 #: keys of the RL Zoo's hyperparameter files that are not constructor arguments
 ZOO_EXTRA_KEYS = {
@@ -78,7 +77,7 @@ def constructor_keys(algo_cls: type) -> set[str]:
 
 # ------------------------------------------------------------------------- hyperparameters
 def default_hyperparams_file(algo: str) -> Path:
-    return Path(str(resources.files("train").joinpath("hyperparams", f"{algo}.yml")))
+    return Path(str(resources.files("legged_envs.train").joinpath("hyperparams", f"{algo}.yml")))
 
 
 def load_yaml_file(path: Path, what: str) -> Any:

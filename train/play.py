@@ -59,11 +59,11 @@ if sys.platform == "linux":
 
 import gymnasium as gym
 import numpy as np
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
-import baselines
 import legged_envs
+from legged_envs import baselines
 from legged_envs.base import TRACKING_CAMERA
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-play"
 #: change of the speed commands (m/s) and of the yaw-rate command (rad/s) per key press
@@ -229,7 +229,7 @@ def parse_args(argv=None) -> argparse.Namespace:
         raise UsageError(str(exc)) from None
     if args.policy != "expert":
         require_train_extra(PROG)
-        from train.runs import is_run_dir
+        from legged_envs.train.runs import is_run_dir
 
         if not is_run_dir(args.policy):
             raise UsageError(f"--policy {args.policy!r} is neither 'expert' nor a run directory (no config.yml)")
@@ -262,7 +262,7 @@ def check_display_opens() -> None:
 
 # --------------------------------------------------------------------------------- the policy
 class ExpertActor:
-    """The env's expert, behind the actor interface of :class:`train.dataset.RunActor`."""
+    """The env's expert, behind the actor interface of :class:`legged_envs.train.dataset.RunActor`."""
 
     def __init__(self):
         self.expert = None
@@ -287,8 +287,8 @@ def make_actor(args: argparse.Namespace):
     if args.policy == "expert":
         return args.env, {}, ExpertActor()
     run_dir = Path(args.policy)
-    from train.dataset import RunActor
-    from train.runs import read_config
+    from legged_envs.train.dataset import RunActor
+    from legged_envs.train.runs import read_config
 
     env_id = args.env or read_config(run_dir)["env_id"]
     actor = RunActor(run_dir, args.which, env_id)

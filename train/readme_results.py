@@ -1,15 +1,15 @@
 """The README's results tables, generated from the committed reports' JSON (the facts), so that a
 rerun of a report cannot leave a stale copy in the README::
 
-    python -m train.readme_results            # rewrite the tables in README.md
-    python -m train.readme_results --check    # exit 1 if README.md's tables differ (the test suite runs it)
+    python -m legged_envs.train.readme_results            # rewrite the tables in README.md
+    python -m legged_envs.train.readme_results --check    # exit 1 if README.md's tables differ (the test suite runs it)
 
 Two tables go between the README's ``<!-- results:begin -->`` and ``<!-- results:end -->`` lines:
 the experts under nominal conditions, from ``reports/benchmark/results.json`` (each id's return,
 survival, speed error and attitude, IQM over the benchmark's runs with its 95 % interval), and the
 learning study so far, from ``reports/study/study.json`` (per id and method the seeds finished of
 those planned, the final IQM against the expert's, the probability of beating the expert and the
-steps to reach it; :mod:`train.study_report` defines each). Each table names the file and the
+steps to reach it; :mod:`legged_envs.train.study_report` defines each). Each table names the file and the
 stack its figures come from.
 """
 
@@ -24,9 +24,9 @@ from typing import Any
 from legged_envs.fileio import atomic_write_text
 from legged_envs.stack import stack_line
 
-PROG = "train.readme_results"
+PROG = "legged_envs.train.readme_results"
 ROOT = Path(__file__).resolve().parent.parent
-BEGIN = "<!-- results:begin (python -m train.readme_results writes what follows; do not edit by hand) -->"
+BEGIN = "<!-- results:begin (python -m legged_envs.train.readme_results writes what follows; do not edit by hand) -->"
 END = "<!-- results:end -->"
 BENCHMARK = Path("reports/benchmark/results.json")
 STUDY = Path("reports/study/study.json")

@@ -16,10 +16,11 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
+from legged_envs.train.usage import UsageError
+
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.rollout import Trace
 from legged_envs.stack import stack
-from train.usage import UsageError
 
 __all__ = [
     "EXTRA_SECTIONS",
@@ -39,7 +40,7 @@ TRACES_FILE = "traces.npz"
 #: per-robot report sections: env id -> "module:function" computing their results, a pair
 #: (JSON-able results, the Trace they draw); the env's gait-plot module renders them with
 #: ``report_section(results, trace, output)``
-EXTRA_SECTIONS = {"RabbitRun-v0": "baselines.rabbit.evaluate:report_results"}
+EXTRA_SECTIONS = {"RabbitRun-v0": "legged_envs.baselines.rabbit.evaluate:report_results"}
 
 
 def extra_results(env_id: str) -> tuple[dict[str, Any], Trace] | None:

@@ -15,10 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from legged_envs.fileio import atomic_write_json, atomic_write_text, fsync_dir
-from legged_envs.stack import stack
-from train.checkpoints import checkpoint_problem
-from train.run_files import (
+from legged_envs.train.checkpoints import checkpoint_problem
+from legged_envs.train.run_files import (
     CORRUPT_DIR,
     META_FILE,
     RunFiles,
@@ -30,7 +28,10 @@ from train.run_files import (
     short_message,
     start_run,
 )
-from train.usage import UsageError
+from legged_envs.train.usage import UsageError
+
+from legged_envs.fileio import atomic_write_json, atomic_write_text, fsync_dir
+from legged_envs.stack import stack
 
 
 @dataclass

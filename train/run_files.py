@@ -1,9 +1,9 @@
-"""The files of a ``legged-train`` run directory (the layout :mod:`train.runs` describes): their
+"""The files of a ``legged-train`` run directory (the layout :mod:`legged_envs.train.runs` describes): their
 names and paths (:class:`RunFiles`), reading a run, its one writer (:class:`RunLock`) and the
 start of a new run (:func:`check_output_dir`, :func:`start_run`).
 
-Needs only the core install (and PyYAML); :mod:`train.checkpoints` saves and restores models,
-:mod:`train.resume` continues a run.
+Needs only the core install (and PyYAML); :mod:`legged_envs.train.checkpoints` saves and restores models,
+:mod:`legged_envs.train.resume` continues a run.
 """
 
 from __future__ import annotations
@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from legged_envs.train.usage import UsageError
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack
-from train.usage import UsageError
 
 MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"

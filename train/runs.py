@@ -47,10 +47,10 @@ environment makes the process ``SIGKILL`` itself at that moment (``step``: after
 checkpoint's model.zip, between the temporary file and its ``os.replace``), the first time it comes
 at ``steps`` or later; the kill-and-resume tests use it to hit a moment exactly.
 
-This module is the run directory's API, its parts by role: :mod:`train.run_files` (the files,
-reading a run, the writer's lock, starting a run), :mod:`train.checkpoints` (checkpoints, best and
-final models: writing, checking, restoring), :mod:`train.resume` (``--resume``) and, here,
-:func:`load_run`, which rebuilds a trained run's env stack (:mod:`train.vecenv`) and model. Their
+This module is the run directory's API, its parts by role: :mod:`legged_envs.train.run_files` (the files,
+reading a run, the writer's lock, starting a run), :mod:`legged_envs.train.checkpoints` (checkpoints, best and
+final models: writing, checking, restoring), :mod:`legged_envs.train.resume` (``--resume``) and, here,
+:func:`load_run`, which rebuilds a trained run's env stack (:mod:`legged_envs.train.vecenv`) and model. Their
 names are all here too. Reading a run (:func:`read_config`, :func:`read_manifest`,
 :func:`read_evaluations`, :func:`run_state`) needs only the core install; the functions that save
 or load models import SB3 and torch when called.
@@ -61,7 +61,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from train.checkpoints import (
+from legged_envs.train.checkpoints import (
     check_checkpoint,
     checkpoint_problem,
     log_sizes,
@@ -74,10 +74,10 @@ from train.checkpoints import (
     save_final,
     write_evaluations,
 )
-from train.config import CONFIG_VERSION, RunConfig
-from train.hyperparams import algorithms
-from train.resume import ResumePoint, check_resume, prepare_resume
-from train.run_files import (
+from legged_envs.train.config import CONFIG_VERSION, RunConfig
+from legged_envs.train.hyperparams import algorithms
+from legged_envs.train.resume import ResumePoint, check_resume, prepare_resume
+from legged_envs.train.run_files import (
     BEST_DIR,
     CONFIG_KEYS,
     CORRUPT_DIR,
@@ -187,11 +187,11 @@ def load_run(
     """``(model, vec_env)`` of a run, with the wrappers and normalization of its training.
 
     Everything is rebuilt from the run's ``config.yml`` by the builder of its training envs
-    (:func:`train.vecenv.make_stack`): env id, env kwargs, residual wrapper and scale, frame
+    (:func:`legged_envs.train.vecenv.make_stack`): env id, env kwargs, residual wrapper and scale, frame
     stack; VecNormalize statistics come from the chosen model's directory (:func:`model_dir`),
     with ``training=False, norm_reward=False``. SB3 checks that the model's spaces match the env's.
     """
-    from train.vecenv import make_stack
+    from legged_envs.train.vecenv import make_stack
 
     config = RunConfig.from_dict(read_config(run_dir))
     directory = model_dir(run_dir, which)
@@ -204,7 +204,7 @@ def load_run(
 
 def load_vec_normalize(directory: Path, venv, *, training: bool):
     """``venv`` under the VecNormalize statistics saved in ``directory``; None if it has none
-    (:func:`train.vecenv.load_vec_normalize`)."""
-    from train.vecenv import load_vec_normalize as load
+    (:func:`legged_envs.train.vecenv.load_vec_normalize`)."""
+    from legged_envs.train.vecenv import load_vec_normalize as load
 
     return load(directory, venv, training=training)

@@ -1,9 +1,9 @@
 """The learning study's report: do learned policies beat the papers' controllers, and what does
 the expert save? Rendered from whatever runs of the grid have finished::
 
-    python -m train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
+    python -m legged_envs.train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
         --output reports/study
-    python -m train.study_report --runs results/residual_start/runs --dip --output reports/study
+    python -m legged_envs.train.study_report --runs results/residual_start/runs --dip --output reports/study
 
 The first writes ``study.json`` (strict JSON: per env id and method ``budget_steps``, ``n_seeds``
 finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`` as
@@ -12,12 +12,12 @@ the learning curves; the second the early-dip table of residual starts (``residu
 
 Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
 training task, the same 5 at every evaluation of every run with that seed (episode i seeded with
-the run seed + 10000 + i: :mod:`train.evaluation`). The expert's score for a seed is the expert
+the run seed + 10000 + i: :mod:`legged_envs.train.evaluation`). The expert's score for a seed is the expert
 on those same episodes, and the random policy's likewise (uniform actions): every comparison is
 paired, episode for episode. The
 final IQM is the interquartile mean over seeds of the last evaluation, with a 95 % percentile
 bootstrap interval; the probability of improvement is P(final score of a run > expert score of
-a seed) with its bootstrap interval (:mod:`train.stats`, after Agarwal et al. 2021). Steps to
+a seed) with its bootstrap interval (:mod:`legged_envs.train.stats`, after Agarwal et al. 2021). Steps to
 the expert: the first evaluation step > 0 at which the IQM over seeds exceeds the expert's IQM
 (a residual run starts equal to it, on the same episodes); the expert's IQM of a method is over
 that method's own seeds. The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
@@ -34,14 +34,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.train import runs, stats
+from legged_envs.train.export import SCALARS_FILE
+from legged_envs.train.usage import UsageError, report
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack_line
-from train import runs, stats
-from train.export import SCALARS_FILE
-from train.usage import UsageError, report
 
-PROG = "train.study_report"
+PROG = "legged_envs.train.study_report"
 #: the thirds of a run's budget in which training is summarized, as fractions of it
 THIRDS = {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}
 #: the methods, in the report's order: (algo, variant) -> name
@@ -111,7 +111,7 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
     """(env id, method) -> {"seeds", "timesteps"} of the grid file's cells."""
     if grid_file is None:
         return {}
-    from train.hyperparams import load_yaml_file
+    from legged_envs.train.hyperparams import load_yaml_file
 
     cells = {}
     for cell in load_yaml_file(grid_file, "grid file")["cells"]:
@@ -124,7 +124,7 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
 # -------------------------------------------------------------------------- the references
 def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float]]]:
     """env id -> seed -> {"expert", "random"}: their mean returns on that seed's evaluation episodes."""
-    from train.evaluation import reference_returns
+    from legged_envs.train.evaluation import reference_returns
 
     out: dict[str, dict[int, dict[str, float]]] = {}
     for run in found:
@@ -311,7 +311,7 @@ def render(result: dict[str, Any], command: str) -> list[str]:
         + "; ".join(sorted({stack_line(s) for s in result["stacks"]})),
         "",
         "Scores are evaluation returns on the training task (the command resampled every 2 s), 5 episodes "
-        "per evaluation; see the module docstring of `train.study_report` for every definition. The same "
+        "per evaluation; see the module docstring of `legged_envs.train.study_report` for every definition. The same "
         "runs on fixed commands and under the robustness sweeps (pushes, mass, friction, noise, strength, "
         "uneven ground), beside the experts on the same seeds: `reports/benchmark/report.md` "
         "(`legged-benchmark --runs reports/study/runs/... --which final`, the command in its header).",
@@ -403,7 +403,8 @@ def dip(args: argparse.Namespace) -> int:
         + "; ".join(sorted({stack_line(r["manifest"]["stack"]) for r in found if r["manifest"].get("stack")})),
         "",
         "Evaluation return relative to the expert's on the same episodes (every evaluation of a seed plays "
-        "the same 5: `train.evaluation`; step 0 is the policy before any update), mean over seeds [min, max]. "
+        "the same 5: `legged_envs.train.evaluation`; step 0 is the policy before any update), mean "
+        "over seeds [min, max]. "
         "*random-start*: a random last layer, no warm-up, log std -1.0 (the suite's earlier default-residual "
         "entry); *zero-start*: the residual exactly zero at the start, log std -1.5; *zero-warmup*: that and "
         "20k steps of critic warm-up with the policy held (the study's entry).",

@@ -16,10 +16,10 @@ by behaviour cloning of the expert) and ``--residual-bc`` (both). Hyperparameter
 Each run is one ``legged-train`` run in ``<output>/runs/<env>-<algo>-<variant>-seed<N>/``, in
 exactly its format (so ``load_run``, ``legged-train --resume`` and ``legged-benchmark`` read it),
 with its output in ``<output>/logs/<run>.log``: the grid's :class:`RunSpec` carries the run's
-:class:`~train.config.RunSettings` (its :class:`~train.config.RunConfig` resolved and checked
+:class:`~legged_envs.train.config.RunSettings` (its :class:`~legged_envs.train.config.RunConfig` resolved and checked
 once, before anything starts) and the ``legged-train`` command line that stands for it in the
-run's ``command.txt``; a task trains it with :func:`train.train.run` (or
-:func:`train.train.resume`), no command line in between. Runs are Ray tasks of ``--cpus-per-run``
+run's ``command.txt``; a task trains it with :func:`legged_envs.train.train.run` (or
+:func:`legged_envs.train.train.resume`), no command line in between. Runs are Ray tasks of ``--cpus-per-run``
 CPUs (one by default, one torch thread per CPU), started on a local Ray over this machine's cores, or
 on the cluster at ``--address`` (or ``RAY_ADDRESS``); ``--serial`` runs them one after another in
 this process, without Ray. ``--output`` must be on storage every node reads and writes (a shared
@@ -52,10 +52,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from legged_envs.train.cluster import RayExecutor, SerialExecutor, connect
+from legged_envs.train.config import RunConfig, RunSettings
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
+
 import legged_envs
-from train.cluster import RayExecutor, SerialExecutor, connect
-from train.config import RunConfig, RunSettings
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-sweep"
 #: variant (the run name's part) -> (the legged-sweep flag that selects it, its legged-train flags)
@@ -85,7 +86,7 @@ class RunSpec:
     def config(self) -> RunConfig:
         """The run's config, resolved once (:class:`UsageError` for a bad input); it travels with
         the spec to the Ray task that trains it. (Not a ``functools.cached_property``: Python
-        3.11's holds a lock, which cannot be pickled with the class, as ``python -m train.sweep``
+        3.11's holds a lock, which cannot be pickled with the class, as ``python -m legged_envs.train.sweep``
         ships it.)"""
         config = self.__dict__.get("_config")
         if config is None:
@@ -147,7 +148,7 @@ def run_name(env_id: str, algo: str, variant: str, seed: int) -> str:
 def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     """The runs of the command line, in the order env, algo, variant, seed (with ``--grid``: the
     file's cells in their order, each expanded so)."""
-    from train.hyperparams import algorithms
+    from legged_envs.train.hyperparams import algorithms
 
     if args.grid is not None:
         return [spec for cell in grid_cells(args) for spec in grid(cell, output)]
@@ -253,7 +254,7 @@ def grid_cells(args: argparse.Namespace) -> list[argparse.Namespace]:
     ``eval_freq``, ``eval_episodes``, ``save_freq``, its own ``set`` and ``env_kwargs`` (over the
     file's) and a ``tag`` for its runs' names; the rest comes from the command line. Values are
     passed on as JSON, which the ``key=value`` options read as YAML (``null``: None)."""
-    from train.hyperparams import load_yaml_file
+    from legged_envs.train.hyperparams import load_yaml_file
 
     if any(getattr(args, name) for name in ("env", "algo", "timesteps", *(f for f, _ in VARIANTS.values()))):
         raise UsageError("--grid takes the envs, algorithms, variants and budgets from its file: give none of them")
@@ -290,7 +291,7 @@ def check_spec(spec: RunSpec) -> None:
     """Every input of the run checked before anything starts (its config resolved); a run already
     in its directory must be this very run (resuming keeps a run's own config, whatever the
     command line says)."""
-    from train import runs
+    from legged_envs.train import runs
 
     cfg = spec.config.to_dict()
     runs.check_not_in_use(spec.run_dir)
@@ -316,8 +317,8 @@ def where_it_runs() -> dict[str, Any]:
 def train_run(spec: RunSpec) -> dict[str, Any]:
     """Train one run to ``spec.timesteps`` (a Ray task, or called directly): start it, resume it from
     its last checkpoint, or leave it if finished. Returns its manifest."""
-    from train import runs
-    from train import train as legged_train
+    from legged_envs.train import runs
+    from legged_envs.train import train as legged_train
 
     state = runs.run_state(spec.run_dir, spec.timesteps)
     if state == "finished":
@@ -353,9 +354,9 @@ def train_run(spec: RunSpec) -> dict[str, Any]:
 
 
 def _train_new(spec: RunSpec, options) -> int:
-    """:func:`train.train.run` of the spec's config, in its directory; a config that does not
+    """:func:`legged_envs.train.train.run` of the spec's config, in its directory; a config that does not
     resolve is reported as ``legged-train`` reports it (one line, exit code 2)."""
-    from train import train as legged_train
+    from legged_envs.train import train as legged_train
 
     try:
         require_train_extra(legged_train.PROG)
@@ -380,7 +381,7 @@ def progress_line(done: int, total: int, spec: RunSpec, manifest: dict[str, Any]
 def run_grid(specs: list[RunSpec], executor) -> tuple[list[RunSpec], list[str]]:
     """Train the runs that are not finished; print a line per finished run. Returns the runs
     trained and the failures' lines."""
-    from train import runs
+    from legged_envs.train import runs
 
     todo = []
     for spec in specs:
@@ -401,7 +402,7 @@ def run_grid(specs: list[RunSpec], executor) -> tuple[list[RunSpec], list[str]]:
 
 def run_benchmark(args: argparse.Namespace, specs: list[RunSpec], output: Path) -> int:
     """``legged-benchmark`` over the runs, its episodes as Ray tasks too unless ``--serial``."""
-    from train import benchmark
+    from legged_envs.train import benchmark
 
     argv = ["--env", *args.env, "--runs", *(s.run_dir for s in specs), "--output", str(output / "benchmark")]
     argv += [] if args.serial else ["--ray"]  # the Ray this sweep is connected to

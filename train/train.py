@@ -13,14 +13,15 @@ id; residual runs use the key ``<env id>-residual``; ids without an entry use ``
 overrides (positional or ``--set``, values parsed as YAML) are applied one by one.
 
 This module is the command line (as ``rl_zoo3/train.py``): :func:`main` turns the arguments into
-a :class:`~train.config.RunSettings` (resolved into the run's :class:`~train.config.RunConfig`) or
+a :class:`~legged_envs.train.config.RunSettings` (resolved into the run's
+:class:`~legged_envs.train.config.RunConfig`) or
 a run directory to resume, and :class:`TrainOptions`, and calls :func:`run` or :func:`resume`,
 which ``legged-sweep``, ``legged-compare`` and ``legged-tune`` call directly. The rest lives where
-the RL Zoo keeps it: :mod:`train.config` (what a run is), :mod:`train.hyperparams` (the Zoo's
-files), :mod:`train.vecenv` (environments),
-:mod:`train.runs` (the run directory, checkpoints, :func:`~train.runs.load_run`),
-:mod:`train.callbacks` and :mod:`train.experiment` (model, training, resume; the Zoo's
-``exp_manager``). It imports SB3 only once :func:`~train.usage.require_train_extra` has found
+the RL Zoo keeps it: :mod:`legged_envs.train.config` (what a run is), :mod:`legged_envs.train.hyperparams` (the Zoo's
+files), :mod:`legged_envs.train.vecenv` (environments),
+:mod:`legged_envs.train.runs` (the run directory, checkpoints, :func:`~legged_envs.train.runs.load_run`),
+:mod:`legged_envs.train.callbacks` and :mod:`legged_envs.train.experiment` (model, training, resume; the Zoo's
+``exp_manager``). It imports SB3 only once :func:`~legged_envs.train.usage.require_train_extra` has found
 the ``train`` extra, so that without it the command ends in one line, not a traceback.
 """
 
@@ -33,10 +34,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from legged_envs.train import runs
+from legged_envs.train.config import RunConfig, RunSettings, check_ids
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
+
 import legged_envs
-from train import runs
-from train.config import RunConfig, RunSettings, check_ids
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-train"
 #: flags that may be given with --resume (everything else comes from the run's config)
@@ -158,7 +160,7 @@ class TrainOptions:
 def _prepare_new(config: RunConfig, out: Path, options: TrainOptions) -> runs.RunLock:
     """A new run's config and directory written, its writer lock taken (before anything is read,
     written or deleted there) and returned, to be held until training ends."""
-    from train.experiment import dry_build
+    from legged_envs.train.experiment import dry_build
 
     if out.exists() and not out.is_dir():
         raise UsageError(f"output {str(out)!r} exists and is not a directory")
@@ -223,7 +225,7 @@ def resume(run_dir: str | Path, timesteps: int | None, options: TrainOptions) ->
 
 
 def main(argv: list[str] | None = None, *, manifest_fields: dict[str, Any] | None = None) -> int:
-    """``legged-train``: the arguments as a :class:`~train.config.RunConfig` (or a run to resume)
+    """``legged-train``: the arguments as a :class:`~legged_envs.train.config.RunConfig` (or a run to resume)
     and :class:`TrainOptions`, then :func:`run` (or :func:`resume`)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser()
@@ -260,8 +262,7 @@ def _train(config: RunConfig, out: Path, options: TrainOptions, from_checkpoint:
     """Train the prepared run (its lock held) and print where its files are."""
 
     import torch as th
-
-    from train.experiment import run_training
+    from legged_envs.train.experiment import run_training
 
     th.set_num_threads(max(1, options.threads))
     mode = "residual" if config.residual else "scratch"
@@ -277,7 +278,7 @@ def _train(config: RunConfig, out: Path, options: TrainOptions, from_checkpoint:
         f"  run dir     {out}\n  final model {files.final_model}\n"
         f"  best model  {files.best} ({files.best_pointer.name})\n  checkpoints {files.checkpoints}\n"
         f"  tensorboard tensorboard --logdir {files.tb}\n"
-        f"  load        train.runs.load_run({str(out)!r}, 'best')"
+        f"  load        legged_envs.train.runs.load_run({str(out)!r}, 'best')"
     )
     return 0
 

@@ -50,11 +50,11 @@ from typing import Any
 
 import numpy as np
 import yaml
+from legged_envs.train.cluster import RayExecutor, connect, require_cluster_extra
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 import legged_envs
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from train.cluster import RayExecutor, connect, require_cluster_extra
-from train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-tune"
 METRIC, TIME_ATTR = "mean_reward", "num_timesteps"
@@ -141,7 +141,7 @@ def zoo_text(value: Any) -> str:
 
 def tuned_entry(algo: str, params: dict[str, Any], base: dict[str, Any], overrides: dict[str, Any]) -> dict:
     """The entry a trial trains with: ``base``, then the sampled ``params``, then ``overrides``."""
-    from train.hyperparams import eval_policy_kwargs
+    from legged_envs.train.hyperparams import eval_policy_kwargs
 
     hp, policy = SPACES[algo][1](params, base)
     entry = {**base, **hp}
@@ -211,9 +211,9 @@ class Setup:
 def train_seeds(setup: Setup, entry: dict[str, Any], directory: Path, on_step=None) -> dict[str, Any]:
     """Train ``entry`` on every seed, a budget step at a time (resuming what is already there);
     ``on_step(num_timesteps, mean_reward)`` after each. Returns the last step's per-seed returns."""
-    from train import runs
-    from train.config import RunSettings
-    from train.sweep import TRAIN_PROG, RunSpec, train_run
+    from legged_envs.train import runs
+    from legged_envs.train.config import RunSettings
+    from legged_envs.train.sweep import TRAIN_PROG, RunSpec, train_run
 
     directory.mkdir(parents=True, exist_ok=True)
     hp_file = directory / "hyperparams.yml"
@@ -364,7 +364,7 @@ def summarize(results, setup: Setup) -> dict[str, Any]:
 def confirm(args, setup: Setup, tuned_file: Path) -> dict[str, Any]:
     """The shipped and the tuned entry trained again on ``--confirm-seeds``: one ``legged-sweep``
     grid for each, run together."""
-    from train import runs, sweep
+    from legged_envs.train import runs, sweep
 
     grids = {}
     for label, extra in (("default", []), ("tuned", ["--hyperparams", str(tuned_file)])):
@@ -415,7 +415,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def make_setup(args: argparse.Namespace) -> Setup:
-    from train.hyperparams import default_hyperparams_file, hyperparams_entry, parse_key_value
+    from legged_envs.train.hyperparams import default_hyperparams_file, hyperparams_entry, parse_key_value
 
     if args.env not in legged_envs.ENV_IDS:
         raise UsageError(f"unknown env id {args.env!r}; available: {', '.join(legged_envs.ENV_IDS)}")

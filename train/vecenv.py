@@ -1,12 +1,12 @@
-"""The environment stack of a run, the one builder of it: training, evaluation, :func:`train.runs.load_run`
-and the benchmark (:mod:`train.benchmark`) all make their environments here.
+"""The environment stack of a run, the one builder of it: training, evaluation, :func:`legged_envs.train.runs.load_run`
+and the benchmark (:mod:`legged_envs.train.benchmark`) all make their environments here.
 
 One sub-env (:class:`EnvFactory`) is ``gymnasium.make(env_id, **env_kwargs)`` (with
 ``max_episode_steps`` if given), then, each only where asked:
 
 1. :class:`~legged_envs.perturbations.PerturbationWrapper` (the benchmark's robustness
    conditions), directly on the environment as it requires;
-2. the expert's :class:`~baselines.residual.ResidualActionWrapper` (a residual run): above the
+2. the expert's :class:`~legged_envs.baselines.residual.ResidualActionWrapper` (a residual run): above the
    perturbations, so that the expert, part of the residual policy, reads the observation the
    policy reads (sensor noise included), below everything else;
 3. :class:`EpisodeEnd` and SB3's ``Monitor`` (the run's episode log; not in the benchmark, whose
@@ -16,7 +16,7 @@ One sub-env (:class:`EnvFactory`) is ``gymnasium.make(env_id, **env_kwargs)`` (w
 
 The vector env (:func:`make_venv`) is then wrapped as the RL Zoo does (:func:`wrap_vec`):
 ``VecFrameStack`` if ``frame_stack`` is set, then ``VecNormalize`` with the keywords of
-:func:`train.hyperparams.normalize_kwargs`, fresh or with the statistics saved in a model's
+:func:`legged_envs.train.hyperparams.normalize_kwargs`, fresh or with the statistics saved in a model's
 directory; :func:`make_stack` is both. SB3 is imported where it is used, so that the benchmark
 of the experts alone runs on the core install.
 """
@@ -30,13 +30,13 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+from legged_envs.baselines.residual import ResidualActionWrapper
+from legged_envs.train.config import RunConfig, as_config
+from legged_envs.train.hyperparams import normalize_kwargs
+from legged_envs.train.run_files import VECNORMALIZE_FILE
 
 import legged_envs  # noqa: F401  (registers the ids, in subprocesses too)
-from baselines.residual import ResidualActionWrapper
 from legged_envs.perturbations import PerturbationWrapper
-from train.config import RunConfig, as_config
-from train.hyperparams import normalize_kwargs
-from train.run_files import VECNORMALIZE_FILE
 
 
 def _monitor_class() -> type:

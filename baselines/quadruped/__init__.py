@@ -2,8 +2,8 @@
 ``params``, memory ``memory``, body ``body`` and control parts ``table_one``, ``support_servo``,
 ``foot_placement``, ``leg_lengths``), its heading estimate (``heading_estimate``) and the
 gait-changing expert (``gait_choice``). Its studies (long runs, heading, gaits, cost of
-transport, the gait choice) are :mod:`train.studies.quadruped`."""
+transport, the gait choice) are :mod:`legged_envs.train.studies.quadruped`."""
 
-from baselines.quadruped.virtual_leg import PAPER_OFF, QuadrupedController
+from legged_envs.baselines.quadruped.virtual_leg import PAPER_OFF, QuadrupedController
 
 __all__ = ["PAPER_OFF", "QuadrupedController"]

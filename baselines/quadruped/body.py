@@ -3,7 +3,7 @@
 :class:`Body` holds the gait's pairing of the legs into two virtual legs ([Raibert86] Sec. IV),
 the hip positions and what the control parts derive from them, the joint and actuator ranges and
 the control period, as plain ints and floats (the control step computes on floats,
-:mod:`~baselines.quadruped.leg_kinematics`).
+:mod:`~legged_envs.baselines.quadruped.leg_kinematics`).
 """
 
 from __future__ import annotations

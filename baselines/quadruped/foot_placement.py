@@ -32,12 +32,11 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
-
-from baselines.quadruped.body import Body
-from baselines.quadruped.leg_kinematics import Rotation, hip_angles_to_foot
-from baselines.quadruped.memory import Memory
-from baselines.quadruped.params import STRIDE_BAND, Parameters
-from baselines.quadruped.support_servo import Hips, hold
+from legged_envs.baselines.quadruped.body import Body
+from legged_envs.baselines.quadruped.leg_kinematics import Rotation, hip_angles_to_foot
+from legged_envs.baselines.quadruped.memory import Memory
+from legged_envs.baselines.quadruped.params import STRIDE_BAND, Parameters
+from legged_envs.baselines.quadruped.support_servo import Hips, hold
 
 
 # ----------------------------------------------------------------------------------- hooks
@@ -75,7 +74,7 @@ def stride_integral(
 ) -> tuple[float, np.ndarray]:
     """The pace's ``stride_integral``: the speed integral updated once per whole stride (two steps,
     lift-off of pair A to the next) from the stride's mean velocity, the error clipped to
-    :data:`~baselines.quadruped.params.STRIDE_BAND`, with its own gain (Discussion: the velocities
+    :data:`~legged_envs.baselines.quadruped.params.STRIDE_BAND`, with its own gain (Discussion: the velocities
     "vary on alternate steps, so the control system should accommodate those variations in a
     systematic way"). The gain and error of this lift-off (gain 0 at a lift-off of pair B)."""
     m.stride_sum += vstep_sum
@@ -92,7 +91,7 @@ def stride_integral(
 
 def hold_in_start_up(m: Memory) -> bool:
     """The pace's ``start_up_both_pairs`` (with the start-up thrust on all four legs,
-    :mod:`~baselines.quadruped.leg_lengths`): the recovery pair holds its hips through the
+    :mod:`~legged_envs.baselines.quadruped.leg_lengths`): the recovery pair holds its hips through the
     start-up, so the first flight is a vertical hop; standing on a lateral pair alone, the
     start-up would tip the body toward the other pair."""
     return m.starting

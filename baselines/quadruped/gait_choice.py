@@ -3,9 +3,9 @@
 [Raibert86] ran the trot, the pace and the bound with one algorithm and different pairings of
 the legs (Sec. IV), and was "silent on the issue of choosing which gait to use" (Sec. VI).
 ``QuadRun-v0`` asks for the gait of least cost of transport at the commanded speed (its gait
-schedule, measured by ``python -m train.studies.quadruped.cost_of_transport``), and says which in the
+schedule, measured by ``python -m legged_envs.train.studies.quadruped.cost_of_transport``), and says which in the
 observation (one-hot ``gait_trot``, ``gait_pace``, ``gait_bound``). :class:`GaitChoiceController`
-holds one :class:`~baselines.quadruped.virtual_leg.QuadrupedController` per gait (each built with
+holds one :class:`~legged_envs.baselines.quadruped.virtual_leg.QuadrupedController` per gait (each built with
 that gait's pairs, so with that gait's own defaults) and runs the one of the *active* gait.
 
 **Changing gait** (an addition; the paper changes no gait while running). Going from one pairing
@@ -17,8 +17,8 @@ landing pair the one that holds the leg of the old recovery pair that is ``landi
 ("front": the front one; "rear": the rear one), with the memory the two share handed over
 (clock, stance and flight durations, the velocity of eqs. (3)-(4), the heading estimate and its
 reference, the last feet: :meth:`QuadrupedController.take_over
-<baselines.quadruped.virtual_leg.QuadrupedController.take_over>`,
-:data:`baselines.quadruped.memory.SHARED`); the rest of the new gait's memory starts afresh, as at
+<legged_envs.baselines.quadruped.virtual_leg.QuadrupedController.take_over>`,
+:data:`legged_envs.baselines.quadruped.memory.SHARED`); the rest of the new gait's memory starts afresh, as at
 a reset (the speed integral ``placement_offset`` from zero), except that a slew-limited command
 (the pace's ``command_slew``) starts from the old gait's slewed command, or the speed being run. In that flight the
 new recovery pair's placement servo (eqs. (3)-(4), (7)-(8), (10)) swings its not-ready leg
@@ -48,7 +48,7 @@ beyond the neutral point, and a command step of 1-2 m/s asks one step for all of
 ``gait`` is the active gait, ``requested_gait`` the one the observation asks for, ``state`` the
 active controller's state of Table I, ``changes`` the list of ``(time, from, to)`` made.
 
-The ramp report is :mod:`train.studies.quadruped.gait_choice`.
+The ramp report is :mod:`legged_envs.train.studies.quadruped.gait_choice`.
 """
 
 from __future__ import annotations
@@ -56,9 +56,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
-from baselines.base import Controller
-from baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.baselines.base import Controller
+from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
 #: ``(from, to)``; "front" for any change not listed. Leaving the bound, the flight after the
@@ -73,7 +72,8 @@ LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", 
 #: across a switch speed (``command_resample_interval``) otherwise asks for the new gait at the
 #: old speed: into the bound at 1.3 m/s with 2.4 m/s asked, it fell within 0.5 s (see
 #: ``tests/test_quad_run.py``); with this, the old gait first runs up (or down) to about the
-#: command. On the ramps of ``train.studies.quadruped.gait_choice`` (speed within 0.2 m/s of the command at each
+#: command. On the ramps of ``legged_envs.train.studies.quadruped.gait_choice`` (speed within 0.2 m/s of the
+#: command at each
 #: change) it never delays a change.
 CHANGE_SPEED_ERROR = 0.3
 #: the highest speed run (m/s, as above) at which a change out of a gait is made, per gait left:
@@ -90,7 +90,7 @@ MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
 #: 0.2): eqs. (3)-(4) brake a trot at 1.1-2.3 m/s commanded to 0.03-0.6 m/s in one or two steps,
 #: the step speed overshoots into reverse (to -0.67..-0.84 m/s) and the flights grow to 0.25 s; the
 #: command stepping back up (``command_resample_interval=2.0``) then tipped the body 1.1-1.8 s
-#: later. Measured with ``python -m train.studies.quadruped.gait_margins`` (QuadRun-v0,
+#: later. Measured with ``python -m legged_envs.train.studies.quadruped.gait_margins`` (QuadRun-v0,
 #: commands resampled every 2 s, 30 s episodes, on the gripping contacts (assets/quadruped.xml):
 #: falls of 20 (seeds 0-19) with 0.3 m/s^2: 0 on mujoco 4.2.0 (seeds 20-39: 0) and 0 of 40 on 4.0.1;
 #: with 0.5 (the value on the earlier creeping contacts, where it gave 0 of 20 on both): 1 (seed 6,
@@ -106,7 +106,7 @@ RUN_GAIT_KWARGS: dict[str, dict[str, Any]] = {"trot": {"command_slew": TROT_COMM
 
 #: whether the hand-over flight of a gait change synchronizes the landing pair's touchdown (the
 #: paper's synchronization in flight; module docstring). False: both legs lengthened to ``L2``.
-#: Measured (``python -m train.studies.quadruped.gait_margins --seeds 10``, against
+#: Measured (``python -m legged_envs.train.studies.quadruped.gait_margins --seeds 10``, against
 #: ``--unfixed``, seeds 0-9): largest |roll| in the second after bound -> trot on the 30 s ramp
 #: 0 -> 2.6 -> 0 m/s 9.8-10.4 deg without it (mujoco 4.0.1: 10.0-10.3), 18.6-35.7 deg with it, 2 or
 #: 3 of the 10 body_tipped at 24.8-25.7 s (4.0.1: 17.6-36.1 deg, 3 of 10); on the 60 s ramp 8.0-8.9

@@ -1,5 +1,5 @@
 """The quadruped's heading estimate: the yaw rate and heading the heading servo of
-:class:`~baselines.quadruped.virtual_leg.QuadrupedController` holds (an addition to [Raibert86]).
+:class:`~legged_envs.baselines.quadruped.virtual_leg.QuadrupedController` holds (an addition to [Raibert86]).
 
 The paper controls no yaw; the controller's heading servo holds the *heading*, integrated from
 the yaw rate, at a reference that turns at the commanded yaw rate (zero without ``turning``) and
@@ -37,7 +37,7 @@ where they are on the ground, so the line between two of them turns by minus the
 line between the support pair's feet in states 2-3 of Table I, held otherwise.
 
 Heading change over 60 s on the 25-cell grid (forward 0-1.5 m/s x sideways +-0.5 m/s, seed 0):
-``python -m train.studies.quadruped.heading`` (``reports/quadruped/heading.md``). What the
+``python -m legged_envs.train.studies.quadruped.heading`` (``reports/quadruped/heading.md``). What the
 kinematics cannot see: the yaw impulse of a landing (held-rate window) and the settled feet's
 remaining slip.
 

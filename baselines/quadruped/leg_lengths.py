@@ -19,9 +19,9 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
-from baselines.quadruped.body import Body
-from baselines.quadruped.memory import Memory
-from baselines.quadruped.params import Parameters
+from legged_envs.baselines.quadruped.body import Body
+from legged_envs.baselines.quadruped.memory import Memory
+from legged_envs.baselines.quadruped.params import Parameters
 
 
 # ----------------------------------------------------------------------------------- hooks

@@ -1,6 +1,6 @@
 """The memory of the virtual-leg controller of [Raibert86]: what it keeps from one step to the next.
 
-:class:`Memory` is everything a :class:`~baselines.quadruped.virtual_leg.QuadrupedController`
+:class:`Memory` is everything a :class:`~legged_envs.baselines.quadruped.virtual_leg.QuadrupedController`
 remembers within an episode besides its heading estimate: Table I's state and clock, the measured
 stance and flight durations (``T_s`` of eqs. (3)-(4)), the velocity of eqs. (3)-(4) and the
 averages it is built from, the speed integral, the hips held by Table I's "don't move hip", and

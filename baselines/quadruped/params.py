@@ -11,11 +11,11 @@ The additions (what each is; where it acts is in the part's module; the measurem
 them are in ``reports/quadruped/virtual_leg_history.md``):
 
 * the trot's, on for every gait: the heading servo (``k_p_yaw``, ``k_v_yaw``,
-  :mod:`~baselines.quadruped.support_servo`), the turning feed-forward (``turn_feedforward``) and
+  :mod:`~legged_envs.baselines.quadruped.support_servo`), the turning feed-forward (``turn_feedforward``) and
   the speed integral (``k_i``, ``integral_band``, ``max_offset``) of the foot placement
-  (:mod:`~baselines.quadruped.foot_placement`), the start-up hold (``start_up_time``) and the
+  (:mod:`~legged_envs.baselines.quadruped.foot_placement`), the start-up hold (``start_up_time``) and the
   state time-outs (``loading_timeout``, ``compression_timeout``) of Table I
-  (:mod:`~baselines.quadruped.table_one`);
+  (:mod:`~legged_envs.baselines.quadruped.table_one`);
 * the pace's (:data:`GAIT_DEFAULTS` ``["pace"]``): ``start_up_both_pairs``, ``servo_whole_stance``,
   ``command_slew``, ``roll_gain_scale``, ``stride_integral``, ``thrust_velocity`` (and, off by
   default, ``stride_velocity``);
@@ -102,7 +102,7 @@ GAIT_TUNING: dict[str, dict[str, float]] = {
 @dataclass(frozen=True, slots=True)
 class Parameters:
     """The controller's parameters (SI units; a field is also a keyword of
-    :class:`~baselines.quadruped.virtual_leg.QuadrupedController`). ``params["name"]`` reads a
+    :class:`~legged_envs.baselines.quadruped.virtual_leg.QuadrupedController`). ``params["name"]`` reads a
     field by name, as ``params.name`` does."""
 
     #: the leg-length schedule (Sec. V; hydraulic length, m): recovery, landing and compression, thrust
@@ -169,7 +169,7 @@ class Parameters:
     stride_integral: float = 0.0
     #: the pace: the forward velocity of eq. (3) averaged over the thrust phase
     thrust_velocity: bool = False
-    #: the heading estimate (:class:`~baselines.quadruped.heading_estimate.HeadingEstimate`):
+    #: the heading estimate (:class:`~legged_envs.baselines.quadruped.heading_estimate.HeadingEstimate`):
     #: "settled" or "stance", and its settling time as a fraction of the stance
     heading_estimator: str = "settled"
     heading_settle_fraction: float = 0.19

@@ -30,10 +30,10 @@ import math
 from collections.abc import Callable
 from typing import NamedTuple
 
-from baselines.quadruped.body import Body
-from baselines.quadruped.heading_estimate import HeadingEstimate
-from baselines.quadruped.memory import Memory
-from baselines.quadruped.params import Parameters
+from legged_envs.baselines.quadruped.body import Body
+from legged_envs.baselines.quadruped.heading_estimate import HeadingEstimate
+from legged_envs.baselines.quadruped.memory import Memory
+from legged_envs.baselines.quadruped.params import Parameters
 
 #: the hip angles and rates of legs 0..3: (hip_x, hip_y, hip_x_rate, hip_y_rate)
 Hips = tuple[list[float], list[float], list[float], list[float]]
@@ -83,7 +83,7 @@ def shared_roll_torque(u_y: float) -> float:
 
 def no_roll_torque(u_y: float) -> float:
     """The bound's ``roll_by_length``: no sideways hip torque for roll (roll is servoed by the pair's
-    differential leg length, :mod:`~baselines.quadruped.leg_lengths`): for a pair standing side by
+    differential leg length, :mod:`~legged_envs.baselines.quadruped.leg_lengths`): for a pair standing side by
     side, a sideways torque on both legs is a lateral force at one end of the body, which yaws it."""
     return 0.0
 

@@ -14,7 +14,7 @@ state name             entered when (Table I, trigger event)      support / reco
 The transitions are triggered by events of the support pair (in flight, by the touchdown of the
 recovery pair). :func:`advance_state` steps the machine; at the support pair's lift-off it records
 the stance's duration ``T_s`` (eqs. (3)-(4)) and closes the step's averages
-(:func:`~baselines.quadruped.foot_placement.end_of_step`).
+(:func:`~legged_envs.baselines.quadruped.foot_placement.end_of_step`).
 
 Additions, on every gait: the start-up from standing enters "thrust A" (A extends, B shortens) and
 holds it at least ``start_up_time``; loading and compression end after ``loading_timeout`` and
@@ -27,10 +27,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import NamedTuple
 
-from baselines.quadruped import foot_placement
-from baselines.quadruped.body import Body
-from baselines.quadruped.memory import Memory
-from baselines.quadruped.params import Parameters
+from legged_envs.baselines.quadruped import foot_placement
+from legged_envs.baselines.quadruped.body import Body
+from legged_envs.baselines.quadruped.memory import Memory
+from legged_envs.baselines.quadruped.params import Parameters
 
 
 def recovery_pair_down(contact: list[bool], c: int, d: int) -> bool:

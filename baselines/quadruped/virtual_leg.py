@@ -9,28 +9,28 @@ left front and right rear; B = legs 2 and 4, left rear and right front), the pac
 
 :class:`QuadrupedController` is built from
 
-* its parameters, :class:`~baselines.quadruped.params.Parameters` (frozen; the gait's preset, the
+* its parameters, :class:`~legged_envs.baselines.quadruped.params.Parameters` (frozen; the gait's preset, the
   keywords given, ``paper=True`` for the paper's controller: every addition off, :data:`PAPER_OFF`);
-* the body, :class:`~baselines.quadruped.body.Body` (the pairs, the hips' geometry, the ranges);
-* its memory, :class:`~baselines.quadruped.memory.Memory`, and the heading estimate
-  (:class:`~baselines.quadruped.heading_estimate.HeadingEstimate`), handed to the controller of
+* the body, :class:`~legged_envs.baselines.quadruped.body.Body` (the pairs, the hips' geometry, the ranges);
+* its memory, :class:`~legged_envs.baselines.quadruped.memory.Memory`, and the heading estimate
+  (:class:`~legged_envs.baselines.quadruped.heading_estimate.HeadingEstimate`), handed to the controller of
   another gait at a change of gait by :meth:`QuadrupedController.take_over`;
 
 and one module per control part of [Raibert86], each with the named hooks where the pace's and the
 bound's additions act:
 
-* :mod:`~baselines.quadruped.table_one`: the state machine of Table I;
-* :mod:`~baselines.quadruped.support_servo`: the support pair's hips, the attitude servo of eqs.
+* :mod:`~legged_envs.baselines.quadruped.table_one`: the state machine of Table I;
+* :mod:`~legged_envs.baselines.quadruped.support_servo`: the support pair's hips, the attitude servo of eqs.
   (5)-(6) and the heading servo;
-* :mod:`~baselines.quadruped.foot_placement`: the recovery pair's hips, eqs. (3)-(4), (7)-(8),
+* :mod:`~legged_envs.baselines.quadruped.foot_placement`: the recovery pair's hips, eqs. (3)-(4), (7)-(8),
   from the velocity estimated the paper's way;
-* :mod:`~baselines.quadruped.leg_lengths`: the leg-length schedule ``L1 < L2 < L3``, the
+* :mod:`~legged_envs.baselines.quadruped.leg_lengths`: the leg-length schedule ``L1 < L2 < L3``, the
   axial-force equalization of eq. (9) and the touchdown synchronization.
 
 The hips are servoed here (eq. (10), output a torque), the leg lengths by the environment's
 hydraulic position servo. The controller reads only the observation (plus its own memory) and acts
 at the environment's rate; the step computes on plain floats (``math``,
-:mod:`~baselines.quadruped.leg_kinematics`): four legs are too few for numpy to pay for its calls.
+:mod:`~legged_envs.baselines.quadruped.leg_kinematics`): four legs are too few for numpy to pay for its calls.
 The experiments that shaped the additions are in ``reports/quadruped/virtual_leg_history.md``.
 """
 
@@ -39,14 +39,13 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 import numpy as np
-
-from baselines.base import Controller
-from baselines.quadruped import foot_placement, leg_lengths, support_servo, table_one
-from baselines.quadruped.body import Body
-from baselines.quadruped.heading_estimate import HeadingEstimate
-from baselines.quadruped.leg_kinematics import rotation_rows, soles_in_heading_frame
-from baselines.quadruped.memory import Memory
-from baselines.quadruped.params import (
+from legged_envs.baselines.base import Controller
+from legged_envs.baselines.quadruped import foot_placement, leg_lengths, support_servo, table_one
+from legged_envs.baselines.quadruped.body import Body
+from legged_envs.baselines.quadruped.heading_estimate import HeadingEstimate
+from legged_envs.baselines.quadruped.leg_kinematics import rotation_rows, soles_in_heading_frame
+from legged_envs.baselines.quadruped.memory import Memory
+from legged_envs.baselines.quadruped.params import (
     GAIT_DEFAULTS,
     GAIT_TUNING,
     PAPER_OFF,
@@ -111,7 +110,7 @@ class QuadrupedController(Controller):
     """The 10-state virtual-leg controller of [Raibert86] (Table I; module docstring).
 
     ``QuadrupedController(design_constants, paper=False, **keywords)``: the keywords are the
-    fields of :class:`~baselines.quadruped.params.Parameters` (``None`` or left out: the gait's
+    fields of :class:`~legged_envs.baselines.quadruped.params.Parameters` (``None`` or left out: the gait's
     preset); ``paper=True`` sets :data:`PAPER_OFF` over them. ``params`` are the parameters,
     ``body`` the fixed figures, ``memory`` the memory, ``heading_estimate`` the heading estimate.
     ``state`` (1..10) is the current state of Table I; ``heading``, ``yaw_rate`` the on-board

@@ -2,17 +2,17 @@
 
 Run as (each shipped gait stores the command and the settings that produced it)::
 
-    python -m baselines.rabbit.gait_design --speeds 0.58 0.5 0.75 1.0 \
+    python -m legged_envs.baselines.rabbit.gait_design --speeds 0.58 0.5 0.75 1.0 \
         --out baselines/data/rabbit_gaits.json
-    python -m baselines.rabbit.gait_design --speeds 1.1 1.2 --setting torque_max=95 \
+    python -m legged_envs.baselines.rabbit.gait_design --speeds 1.1 1.2 --setting torque_max=95 \
         --setting joint_speed=4.8 --start-from baselines/data/rabbit_gaits.json \
         --out baselines/data/rabbit_gaits.json
-    python -m baselines.rabbit.gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
+    python -m legged_envs.baselines.rabbit.gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
         --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
 
 Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
 overrides a design margin of :class:`DesignSettings`. After the gaits change, the env's launch
-states follow them: ``python -m baselines.rabbit.gait_design --write-launch-states`` rewrites
+states follow them: ``python -m legged_envs.baselines.rabbit.gait_design --write-launch-states`` rewrites
 ``assets/rabbit_launch_states.json`` (the post-impact state of every gait).
 
 (One module of about 700 lines on purpose: the design model, its terms J, EQ, INEQ (Table 1)
@@ -30,7 +30,7 @@ Design margins: 90 N m and 4.5 rad/s for the 12 kg gaits up to 1.0 m/s, 95 N m a
 (6.5 rad/s where relaxed) for the others (the closed loop saturates the torque at 100 N m).
 
 **Design model.** The MuJoCo model itself (the controller's contact-free copy,
-:class:`baselines.rabbit.dynamics.RabbitDynamics`): stance = the rigid model with the stance foot as
+:class:`legged_envs.baselines.rabbit.dynamics.RabbitDynamics`): stance = the rigid model with the stance foot as
 a holonomic constraint and the virtual constraints enforced (the closed loop of the expert's
 stance controller, integrated with RK4 on a fixed grid in theta_s, so the stance ends exactly
 at theta_s^-); flight = free dynamics with the time-scaled constraints, integrated with RK4 on
@@ -76,11 +76,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
+from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
+from legged_envs.baselines.rabbit.gaits import Gait, gaits_path, load_gaits, model_key, store_gait
 from scipy.optimize import least_squares, minimize
 
-from baselines.rabbit.bezier import bezier_coefficients, bezier_eval
-from baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
-from baselines.rabbit.gaits import Gait, gaits_path, load_gaits, model_key, store_gait
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import LAUNCH_STATES_FILE, StanceFoot, save_launch_states
 
@@ -705,7 +705,7 @@ def main(argv: list[str] | None = None) -> int:
             "joint_friction": settings.joint_friction,
         }
     )
-    command = "python -m baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m legged_envs.baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
     if args.write_launch_states is not None:
         write_launch_states(args.out or gaits_path(), args.write_launch_states, command.rstrip())
         print(f"wrote {args.write_launch_states}")

@@ -2,15 +2,15 @@
 
 :class:`RabbitWalkToRunController` runs three controllers of this package one after the other:
 
-1. **walking**: :class:`~baselines.rabbit.walking.RabbitHZDWalkingController` on the walking gait
+1. **walking**: :class:`~legged_envs.baselines.rabbit.walking.RabbitHZDWalkingController` on the walking gait
    (0.8 m/s), from the push at rest on (the env's push brings the robot into the walking orbit's
    basin; the walking controller has no speed regulator: its restricted Poincaré map contracts);
 2. **the transition step**: at the first walking impact after the observation ``run_commanded``
    reads 1, the stance that begins is the designed transition
-   (:mod:`baselines.rabbit.walk_run_design`: stance constraints from the walking post-impact state
+   (:mod:`legged_envs.baselines.rabbit.walk_run_design`: stance constraints from the walking post-impact state
    to the running gait's takeoff state, into the running gait nearest the command of the shipped
    transitions), run by the running controller
-   (:class:`~baselines.rabbit.hzd.RabbitHZDController`) with the transition as its gait: the same
+   (:class:`~legged_envs.baselines.rabbit.hzd.RabbitHZDController`) with the transition as its gait: the same
    stance law and landing update (eq. 16: a_{s,0}, a_{s,1} matched to the measured post-impact
    state), the takeoff decision theta_s = theta_t^- (Sec. 3.6), then the running gait's flight
    (eq. 17: T_f from the centre of mass at takeoff);
@@ -20,7 +20,7 @@
 Public state: ``mode`` ("walking", "transition", "running"), ``events`` (time, event) with
 "landing" (walking impacts and running landings), "transition" (the impact that began the
 transition step), "takeoff"; ``walking`` and ``running`` (the two controllers),
-``transition`` (the transition :class:`~baselines.rabbit.gaits.Gait` in use), and
+``transition`` (the transition :class:`~legged_envs.baselines.rabbit.gaits.Gait` in use), and
 :attr:`stance_knee_error` (|y| of the stance knee's output, the quantity of [Morris06]'s stop).
 """
 
@@ -29,11 +29,10 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-
-from baselines.base import Controller
-from baselines.rabbit.gaits import Gait, load_gaits, model_key, transitions_path
-from baselines.rabbit.hzd import RabbitHZDController
-from baselines.rabbit.walking import RabbitHZDWalkingController
+from legged_envs.baselines.base import Controller
+from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key, transitions_path
+from legged_envs.baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.baselines.rabbit.walking import RabbitHZDWalkingController
 
 
 class _RunningFromTransition(RabbitHZDController):

@@ -8,7 +8,7 @@ and walking gaits), *designed* with the running design's algorithm (Sec. 4.3, Ta
 two fixed ends:
 
 * it **starts** at the walking orbit's post-impact state x_w^{+*} (the walking gait of
-  :mod:`baselines.rabbit.walking_design`, after its impact and relabeling): theta_t^+ and the
+  :mod:`legged_envs.baselines.rabbit.walking_design`, after its impact and relabeling): theta_t^+ and the
   dependent points alpha_{t,0} = q_b^+, alpha_{t,1} = alpha_{t,0} + (qdot_b^+ / thetadot^+)
   Delta / M_t (eqs. 16, 23), so the constraints hold at the start of the step;
 * it **ends** at the running gait's takeoff state x_s^{-*} (the state at theta_s^{-*} of the
@@ -16,7 +16,7 @@ two fixed ends:
   periodicity EQ of the running design). The takeoff decision is theta_s = theta_t^- (Sec. 3.6);
   from the takeoff on, the running gait's own flight (its a_f and y_{cm,f}^{-*}, the takeoff
   update of eq. 17) runs as on the running orbit, lands at x_s^{+*} and the running expert
-  (:class:`~baselines.rabbit.hzd.RabbitHZDController`) runs on.
+  (:class:`~legged_envs.baselines.rabbit.hzd.RabbitHZDController`) runs on.
 
 **Independent terms**: alpha_{t,2..M_t} (4 each; M_t = :data:`MT` = 6, one degree more than the
 gaits' M_s = 5, as both ends are fixed) and theta_t^-. **Cost** J: the integral of the squared
@@ -32,11 +32,11 @@ profile is this module's reading, approximate). The takeoff's own conditions (th
 off, the flight's landing approach within 45 deg, the landing friction) are those of the running
 gait, whose takeoff state the EQ reaches.
 
-Design model: the running design's (:class:`~baselines.rabbit.gait_design.GaitProblem`:
+Design model: the running design's (:class:`~legged_envs.baselines.rabbit.gait_design.GaitProblem`:
 MuJoCo's model copy without contacts, the stance foot a holonomic constraint, RK4 on a fixed
 grid in theta_s). Run as::
 
-    python -m baselines.rabbit.walk_run_design --running-speed 0.58 \
+    python -m legged_envs.baselines.rabbit.walk_run_design --running-speed 0.58 \
         --out baselines/data/rabbit_walk_run_transitions.json
 
 **Shipped**: the transition into the 0.8 m/s running gait (the walking gait's speed). Into the 0.7
@@ -45,7 +45,7 @@ then 0.58) SLSQP found no feasible point: at 0.7 m/s it stalls with the takeoff 
 torque margin (90 N m) active; the expert runs into the 0.8 m/s gait, and the running expert's gait
 schedule and speed regulator take it to the command.
 
-The stored record (:func:`load_transition`) is a :class:`~baselines.rabbit.gaits.Gait`: the
+The stored record (:func:`load_transition`) is a :class:`~legged_envs.baselines.rabbit.gaits.Gait`: the
 transition's stance (``alpha_s``, ``theta_plus``, ``theta_minus``), the running gait's flight
 (``alpha_f``, ``y_cm_minus``), ``x_s_plus`` the walking post-impact state, ``speed`` the running
 gait's, and in ``info`` the design figures, the command that made it and the two gaits it joins.
@@ -61,11 +61,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.rabbit.bezier import bezier_coefficients
+from legged_envs.baselines.rabbit.dynamics import C_THETA
+from legged_envs.baselines.rabbit.gait_design import DesignSettings, GaitProblem
+from legged_envs.baselines.rabbit.gaits import (
+    Gait,
+    load_gaits,
+    model_key,
+    store_gait,
+    transitions_path,
+    walking_gaits_path,
+)
 
-from baselines.rabbit.bezier import bezier_coefficients
-from baselines.rabbit.dynamics import C_THETA
-from baselines.rabbit.gait_design import DesignSettings, GaitProblem
-from baselines.rabbit.gaits import Gait, load_gaits, model_key, store_gait, transitions_path, walking_gaits_path
 from legged_envs.base import asset_path
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_walk_run import REFERENCE_FILE
@@ -355,7 +362,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     if args.write_reference is not None:
-        command = "python -m baselines.rabbit.walk_run_design " + " ".join(sys.argv[1:] if argv is None else argv)
+        command = "python -m legged_envs.baselines.rabbit.walk_run_design " + " ".join(
+            sys.argv[1:] if argv is None else argv
+        )
         write_reference(args.write_reference, command.rstrip(), args.out)
         print(f"wrote {args.write_reference}")
         return 0
@@ -370,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
     if not gait.info["feasible"]:
         print("no feasible transition found; nothing written")
         return 1
-    gait.info["command"] = "python -m baselines.rabbit.walk_run_design " + " ".join(
+    gait.info["command"] = "python -m legged_envs.baselines.rabbit.walk_run_design " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     gait.info["settings"] = asdict(settings)

@@ -3,12 +3,12 @@
 The walking controller of Westervelt, Grizzle, Koditschek 2003 (IEEE TAC 48(1),
 [Morris06] ref. [21]) as RABBIT ran it (Westervelt, Buche, Grizzle 2004, IJRR 23(6), [Morris06]
 ref. [19]): one phase, single support, with the Bézier virtual constraints of
-:mod:`baselines.rabbit.walking_design` enforced on q_b in theta_s; when the swing foot touches
+:mod:`legged_envs.baselines.rabbit.walking_design` enforced on q_b in theta_s; when the swing foot touches
 the ground the legs are relabeled (eq. 6 of [Morris06]) and the next step begins. [Morris06]
 Sec. 5.2: "the walking controller ... induced walking with an average forward walking rate of
 0.8 m/s", from which RABBIT changed to running in one step.
 
-:class:`RabbitHZDWalkingController` is :class:`~baselines.rabbit.hzd.RabbitHZDController` in stance
+:class:`RabbitHZDWalkingController` is :class:`~legged_envs.baselines.rabbit.hzd.RabbitHZDController` in stance
 only (the running expert's class is not changed): the same observation reading (joint encoders,
 torso angle and rate, foot switches; never the simulator's root state), the same stance law
 (input-output linearization on the model copy, high-gain PD, torque saturated at 100 N m) and
@@ -23,7 +23,7 @@ torque held for one control period through the soft impact). What walking change
   counterpart of the running controller's ``flight_overrun``), then hold.
 
 No speed regulator: the walking orbit's restricted Poincaré map is a contraction (slope
-``delta_zero^2`` = 0.44 in the design model, :func:`~baselines.rabbit.walking_design.restricted_map`).
+``delta_zero^2`` = 0.44 in the design model, :func:`~legged_envs.baselines.rabbit.walking_design.restricted_map`).
 
 :func:`walk` runs it in ``RabbitRunEnv(stopped_running_time=None)`` (walking has no flight) from the
 gait's post-impact state, with per-seed noise on the joint angles and rates (a start from
@@ -36,11 +36,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from legged_envs.baselines.rabbit.bezier import bezier_eval
+from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_U
+from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key, walking_gaits_path
+from legged_envs.baselines.rabbit.hzd import RabbitHZDController, output_feedback
 
-from baselines.rabbit.bezier import bezier_eval
-from baselines.rabbit.dynamics import C_THETA, SWAP_U
-from baselines.rabbit.gaits import Gait, load_gaits, model_key, walking_gaits_path
-from baselines.rabbit.hzd import RabbitHZDController, output_feedback
 from legged_envs.rabbit_run import STATIC_PENETRATION, RabbitRunEnv, StanceFoot
 
 
@@ -204,7 +204,7 @@ def mujoco_restricted_map(scales=(0.9, 1.1), n_steps: int = 6, seed: int | None 
     stance foot, from the observation and the controller's model copy, the stance foot taken as
     still), on runs launched from the gait's post-impact state with its rates scaled by each of
     ``scales``; the slope is the fit of zeta_{k+1} on zeta_k over all pairs (as
-    :func:`baselines.rabbit.poincare.natural_restricted_map` does for running)."""
+    :func:`legged_envs.baselines.rabbit.poincare.natural_restricted_map` does for running)."""
     env = walking_env()
     ctrl = RabbitHZDWalkingController(env.design_constants)
     gait = ctrl.gaits[0]

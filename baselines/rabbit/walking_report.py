@@ -1,10 +1,10 @@
 """Report of RABBIT's HZD walking gait and its expert (``reports/rabbit/walking.md``).
 
-Run as ``python -m baselines.rabbit.walking_report --output reports/rabbit/walking.md`` (default
+Run as ``python -m legged_envs.baselines.rabbit.walking_report --output reports/rabbit/walking.md`` (default
 output: ``results/rabbit_walking.md``; about 3 min on 2 shared cores). It re-evaluates the stored
-gait (:mod:`baselines.rabbit.walking_design`; nothing is re-optimized), computes its restricted
+gait (:mod:`legged_envs.baselines.rabbit.walking_design`; nothing is re-optimized), computes its restricted
 Poincaré map on the zero dynamics of the design model and on the MuJoCo closed loop, and walks the
-expert (:mod:`baselines.rabbit.walking`) for 60 s on seeds 0-4, next to the walking figures
+expert (:mod:`legged_envs.baselines.rabbit.walking`) for 60 s on seeds 0-4, next to the walking figures
 that [Morris06] Sec. 5.2 and Westervelt, Buche, Grizzle 2004 give.
 """
 
@@ -17,16 +17,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from baselines.rabbit.gaits import load_gaits
-from baselines.rabbit.walking import mujoco_restricted_map, step_speeds, walk
-from baselines.rabbit.walking_design import (
+from legged_envs.baselines.rabbit.gaits import load_gaits
+from legged_envs.baselines.rabbit.walking import mujoco_restricted_map, step_speeds, walk
+from legged_envs.baselines.rabbit.walking_design import (
     WalkingProblem,
     WalkingSettings,
     restricted_map,
     walking_gaits_path,
     zero_dynamics_steps,
 )
+
 from legged_envs.stack import stack_line
 
 SEEDS = (0, 1, 2, 3, 4)
@@ -115,8 +115,9 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         "the HZD walking of Westervelt, Grizzle, Koditschek 2003 (stance with the virtual constraints",
         "enforced, an instantaneous impact, relabeling; no flight), run on RABBIT by Westervelt, Buche,",
         "Grizzle 2004. Here: the gait designed with the running design's machinery minus the flight",
-        "(`baselines.rabbit.walking_design`), the controller `RabbitHZDWalkingController`",
-        "(`baselines.rabbit.walking`), 12 kg torso, rotor inertia, no joint friction (the env's default model).",
+        "(`legged_envs.baselines.rabbit.walking_design`), the controller `RabbitHZDWalkingController`",
+        "(`legged_envs.baselines.rabbit.walking`), 12 kg torso, rotor inertia, no joint friction "
+        "(the env's default model).",
         "",
         "## The gait (design model)",
         "",
@@ -147,7 +148,8 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         "",
         *basin_rows(zd),
         "",
-        "In MuJoCo (`baselines.rabbit.walking.step_speeds`, 10 s, no noise), the speed of each of the first",
+        "In MuJoCo (`legged_envs.baselines.rabbit.walking.step_speeds`, 10 s, no noise), the speed "
+        "of each of the first",
         "steps from a start with the rates scaled:",
         "",
         "| rates x | fell | first impact (s) | speeds of steps 1-8 (m/s) |",
@@ -198,7 +200,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--output", type=Path, default=Path("results/rabbit_walking.md"))
     ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     args = ap.parse_args(argv)
-    command = "python -m baselines.rabbit.walking_report " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m legged_envs.baselines.rabbit.walking_report " + " ".join(
+        sys.argv[1:] if argv is None else argv
+    )
     t0 = time.perf_counter()
     gait = load_gaits(walking_gaits_path())[0]
     prob = WalkingProblem(gait.info["target_speed"], WalkingSettings(**gait.info["settings"]))

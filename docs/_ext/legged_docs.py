@@ -312,8 +312,8 @@ def env_facts(env_id: str) -> EnvFacts:
     """Everything the page states about ``env_id``, from the registry and an instance."""
     import gymnasium as gym
 
-    import baselines
     import legged_envs  # noqa: F401  (registers the ids)
+    from legged_envs import baselines
 
     spec = gym.spec(env_id)
     env = gym.make(env_id)
@@ -642,7 +642,7 @@ def env_page(env_id: str, problems: list[DocstringProblem] | None = None) -> str
             "Render modes",
             "``human``, ``rgb_array``, ``depth_array``" + (f" at {facts.render_fps} fps" if facts.render_fps else ""),
         ],
-        ["Expert", f"``{qualname(facts.expert)}`` (``baselines.make_expert(env)``)"],
+        ["Expert", f"``{qualname(facts.expert)}`` (``legged_envs.baselines.make_expert(env)``)"],
     ]
     lines += list_table(summary, header=False, widths="25 75")
     if description:
@@ -709,7 +709,7 @@ def env_page(env_id: str, problems: list[DocstringProblem] | None = None) -> str
         "   import baselines",
         "",
         f'   env = gym.make("{env_id}")',
-        "   expert = baselines.make_expert(env)  # built from env.unwrapped.design_constants",
+        "   expert = legged_envs.baselines.make_expert(env)  # built from env.unwrapped.design_constants",
         "   obs, info = env.reset(seed=0)",
         "   expert.reset()",
         "   obs, reward, terminated, truncated, info = env.step(expert.act(obs))",

@@ -1,4 +1,4 @@
-"""Gait plots, one module per environment module, named after it (``train.gait_plots.quadruped``
+"""Gait plots, one module per environment module, named after it (``legged_envs.train.gait_plots.quadruped``
 for ``legged_envs.quadruped``). Each defines ``plot_gait(trace, path)``, which only draws from a
 :class:`~legged_envs.rollout.Trace` (geometry from the trace's design constants)."""
 

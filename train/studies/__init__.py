@@ -1,11 +1,11 @@
 """The studies: each a small module of its own questions on the one harness
-(:mod:`train.studies.harness`: episodes -> ``results.json`` -> ``report.md``), run as
-``python -m train.studies.<name>``. They need no learning library (the ``reports`` extra only).
+(:mod:`legged_envs.train.studies.harness`: episodes -> ``results.json`` -> ``report.md``), run as
+``python -m legged_envs.train.studies.<name>``. They need no learning library (the ``reports`` extra only).
 
-* :mod:`~train.studies.paper_check`: the papers' controllers alone, on the papers' machines,
-  beside the experts (:mod:`~train.studies.paper_configurations` holds those configurations,
-  :mod:`~train.studies.neutral_point` the hopper's neutral-point measurement);
-* :mod:`train.studies.quadruped`: the quadruped expert's long runs, heading, gaits, the bound's
+* :mod:`~legged_envs.train.studies.paper_check`: the papers' controllers alone, on the papers' machines,
+  beside the experts (:mod:`~legged_envs.train.studies.paper_configurations` holds those configurations,
+  :mod:`~legged_envs.train.studies.neutral_point` the hopper's neutral-point measurement);
+* :mod:`legged_envs.train.studies.quadruped`: the quadruped expert's long runs, heading, gaits, the bound's
   failure, the cost of transport, the gait choice and its margins.
 
 The folder also holds the learning study's grids (``learning.yml``, ``residual_start.yml``,

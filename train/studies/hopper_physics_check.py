@@ -1,6 +1,6 @@
 """RaibertHopper-v0's contact options and physics timestep, measured with its expert.
 
-``python -m train.studies.hopper_physics_check`` prints one row per variant of the model's
+``python -m legged_envs.train.studies.hopper_physics_check`` prints one row per variant of the model's
 ``<option>`` (contact cone / impratio, timestep at the same 100 Hz control: ``frame_skip =
 0.01 / timestep``) and command: the expert's speed error (mean true hip speed over 5-10 s
 minus the command), stride length (hip travel from touchdown to touchdown), hop height (apex
@@ -11,10 +11,13 @@ control step by :func:`legged_envs.contact.loaded_contact_slip`.
 
 The model file's figures::
 
-    python -m train.studies.hopper_physics_check                      # seed 0, 10 s, 0.5 / 1.0 m/s, all variants
-    python -m train.studies.hopper_physics_check --variants 0 5 6 --seeds 0 1 2 --commands 0.3 0.5 1.0 --seconds 15
+    python -m legged_envs.train.studies.hopper_physics_check                      # seed 0, 10 s, 0.5 / 1.0
+    m/s, all variants
+    python -m legged_envs.train.studies.hopper_physics_check --variants 0 5 6 --seeds 0 1 2 --commands 0.3 0.5
+    1.0 --seconds 15
     # the contact (the foot's time constant; the table in the model file):
-    python -m train.studies.hopper_physics_check --variants 7 0 2 4 8 9 --seeds 0 1 2 --commands 0.5 1.0 --seconds 15
+    python -m legged_envs.train.studies.hopper_physics_check --variants 7 0 2 4 8 9 --seeds 0 1 2 --commands
+    0.5 1.0 --seconds 15
 
 The variants are applied to the loaded model (``model.opt``) before the expert is built from
 ``design_constants``, so the figures are those of the model file with the option changed.
@@ -29,8 +32,8 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 
-import baselines
 import legged_envs  # noqa: F401
+from legged_envs import baselines
 from legged_envs.contact import PhysicsVariant, loaded_contact_slip
 from legged_envs.stack import stack_line
 

@@ -1,7 +1,7 @@
 # The learning study's grid (issue: do learned policies beat the papers' controllers, and what
 # does the expert save?), run by `./tasks.sh study` as
 #   legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2
-# and reported by `python -m train.study_report` into reports/study/. Rerunning the command skips
+# and reported by `python -m legged_envs.train.study_report` into reports/study/. Rerunning the command skips
 # finished runs and resumes the rest from their checkpoints.
 #
 # Every run trains on the joystick task (the command resampled every 2 s) and is evaluated on

@@ -10,10 +10,10 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
+from legged_envs.train.studies.paper_configurations import PAPER_CONFIGURATIONS
 
-import baselines
+from legged_envs import baselines
 from legged_envs.rollout import run_episode
-from train.studies.paper_configurations import PAPER_CONFIGURATIONS
 
 #: changed models on which the hopper's neutral point is measured too: label -> keywords of
 #: :func:`hopper_neutral_point`
@@ -202,7 +202,7 @@ def neutral_point_lines(m: dict[str, Any], command: str) -> list[str]:
         "### Why eq. (2) alone runs at about half the command",
         "",
         f"Measured on the paper's configuration, command {m['command']:g} m/s ({m['strides']} strides after 10 s of",
-        f"one run, `hopper_neutral_point()` of `train.studies.neutral_point`, run by `{command}`):",
+        f"one run, `hopper_neutral_point()` of `legged_envs.train.studies.neutral_point`, run by `{command}`):",
         "",
         "| quantity | measured |",
         "|---|---|",

@@ -1,6 +1,6 @@
 """The papers' controllers alone, on the papers' machines, beside the experts.
 
-``python -m train.studies.paper_check`` writes ``results/paper_check.md`` (the committed copy is
+``python -m legged_envs.train.studies.paper_check`` writes ``results/paper_check.md`` (the committed copy is
 ``reports/paper_check.md``: ``--output`` it to replace that; the command that made it
 heads the file; a few minutes on two cores). For each robot it runs fixed-command episodes of
 ``--seconds`` (default per robot, :data:`DEFAULT_SECONDS`) for each seed of ``--seeds`` in these
@@ -16,11 +16,11 @@ Each row gives the runs that survived, the mean survival time, and the mean trac
 (``info["tracked_velocity"]``, the command's frame) over the second half of the surviving runs.
 The robots' rows come from :data:`PAPER_CHECKS` (env id -> ``"module:function"``, each function
 ``(seconds, seeds, processes) -> list[dict]``). The hopper's section adds the measurement of why
-eq. (2) alone runs slower than its command (:func:`~train.studies.neutral_point.hopper_neutral_point`).
+eq. (2) alone runs slower than its command (:func:`~legged_envs.train.studies.neutral_point.hopper_neutral_point`).
 
 The papers' configurations themselves (:data:`PAPER_CONFIGURATIONS`, :data:`NO_PAPER_FIGURES`) and
 the rows ``legged-evaluate`` shows beside the experts (:func:`paper_figures`) are
-:mod:`train.studies.paper_configurations`, re-exported here.
+:mod:`legged_envs.train.studies.paper_configurations`, re-exported here.
 """
 
 from __future__ import annotations
@@ -30,11 +30,10 @@ from importlib import import_module
 from typing import Any
 
 import numpy as np
-
-from baselines.raibert_hopper import PAPER
-from train.studies import harness
-from train.studies.neutral_point import HOPPER_MODEL_VARIANTS, hopper_neutral_point, neutral_point_lines
-from train.studies.paper_configurations import (
+from legged_envs.baselines.raibert_hopper import PAPER
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.neutral_point import HOPPER_MODEL_VARIANTS, hopper_neutral_point, neutral_point_lines
+from legged_envs.train.studies.paper_configurations import (
     HOPPER_COMMAND_RANGE,
     NO_PAPER_FIGURES,
     PAPER_CONFIGURATIONS,
@@ -57,9 +56,9 @@ __all__ = [
 
 #: env id -> "module:function" giving that robot's rows
 PAPER_CHECKS = {
-    "RaibertHopper-v0": "train.studies.paper_check:hopper_rows",
-    "QuadTrot-v0": "train.studies.paper_check:quad_rows",
-    "RabbitRun-v0": "train.studies.paper_check:rabbit_rows",
+    "RaibertHopper-v0": "legged_envs.train.studies.paper_check:hopper_rows",
+    "QuadTrot-v0": "legged_envs.train.studies.paper_check:quad_rows",
+    "RabbitRun-v0": "legged_envs.train.studies.paper_check:rabbit_rows",
 }
 
 #: default length (s) of each robot's runs: the hopper's aim is 60 s of hopping; the quadruped's
@@ -151,10 +150,11 @@ TROT_ADDITIONS = {
 def trot_addition_configurations(env_kwargs: dict[str, Any]) -> list[tuple[str, dict[str, Any], dict[str, Any]]]:
     """Each addition of :data:`TROT_ADDITIONS` measured alone: the paper's controller plus the
     heading servo (without it the body spins), that plus each other addition, and the expert
-    less each addition (the keywords at their :data:`~baselines.quadruped.virtual_leg.PAPER_OFF`
+    less each addition (the keywords at their :data:`~legged_envs.baselines.quadruped.virtual_leg.PAPER_OFF`
     values)."""
-    from baselines.quadruped import QuadrupedController
-    from baselines.quadruped.virtual_leg import PAPER_OFF
+    from legged_envs.baselines.quadruped import QuadrupedController
+    from legged_envs.baselines.quadruped.virtual_leg import PAPER_OFF
+
     from legged_envs.quadruped import QuadrupedEnv
 
     expert = QuadrupedController(QuadrupedEnv().design_constants).params
@@ -195,7 +195,7 @@ def quad_rows(seconds: float, seeds: list[int], processes: int) -> list[dict[str
 
 def rabbit_rows(seconds: float, seeds: list[int], processes: int) -> list[dict[str, Any]]:
     """RabbitRun-v0: the expert and the paper's controller (``paper=True``: every addition of
-    :mod:`baselines.rabbit.hzd` off) on RABBIT as built (``PAPER_ENV_KWARGS`` is empty), at the
+    :mod:`legged_envs.baselines.rabbit.hzd` off) on RABBIT as built (``PAPER_ENV_KWARGS`` is empty), at the
     ends and the middle of the default command range."""
     config = PAPER_CONFIGURATIONS["RabbitRun-v0"]
     commands = [[0.5], [0.75], [1.0]]
@@ -221,7 +221,7 @@ NOTES = {
         "The paper's machine has the body's centre of mass at the hip ([Raibert86] Sec. II); the packaged",
         "model follows the simulation parameter set, with it 0.4 m above the hip. The paper gives no gain",
         "values: `paper=True` uses a softer, well-damped attitude servo (k_p 150, k_v 80) and k_x 0.08",
-        "(baselines.raibert_hopper.PAPER); with the expert's gains (k_p 200, k_v 20, k_x 0.05) the speed",
+        "(legged_envs.baselines.raibert_hopper.PAPER); with the expert's gains (k_p 200, k_v 20, k_x 0.05) the speed",
         "swings from hop to hop. Eq. (2) alone hops for 60 s at every command but leaves a steady speed",
         "error: about half the command, and about the 0.8 m/s of [Raibert86] Fig. 5 when commanded",
         "1.6 m/s. Why: the measurement after the table. The rows 'expert without ...' take the expert's",
@@ -240,7 +240,7 @@ NOTES = {
     ],
     "RabbitRun-v0": [
         "RABBIT as built is the paper's machine (`legged_envs.rabbit_run.PAPER_ENV_KWARGS` is empty); the",
-        "paper's controller is `RabbitHZDController(paper=True)`, every addition of `baselines.rabbit.hzd`",
+        "paper's controller is `RabbitHZDController(paper=True)`, every addition of `legged_envs.baselines.rabbit.hzd`",
         "off (`PAPER_OFF`), on the same gaits. Without the expert's stride-to-stride speed regulator its",
         "speed is set by the gait's orbit and its slow return map, not by the command (longer runs and",
         "the return map: `reports/rabbit/closed_loop.md`).",
@@ -319,7 +319,7 @@ def measure(args: argparse.Namespace, context: harness.Run) -> dict[str, Any]:
 
 
 STUDY = harness.Study(
-    module="train.studies.paper_check",
+    module="legged_envs.train.studies.paper_check",
     description=__doc__.split("\n")[0],
     output="paper_check.md",
     arguments=arguments,

@@ -1,5 +1,5 @@
 """The papers' configurations: each paper's controller on the paper's machine, and the one
-episode of it that :mod:`~train.studies.paper_check` and ``legged-evaluate`` run.
+episode of it that :mod:`~legged_envs.train.studies.paper_check` and ``legged-evaluate`` run.
 
 :data:`PAPER_CONFIGURATIONS` (env id -> the paper's machine and controller keywords, and what keeps
 it from the paper's figures on this model) and :data:`NO_PAPER_FIGURES` (the environments the papers
@@ -16,8 +16,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-import baselines
 import legged_envs  # noqa: F401  (registers the environments)
+from legged_envs import baselines
 from legged_envs.metrics import episode_metrics, heading_departure
 from legged_envs.quadruped import PAPER_ENV_KWARGS as QUAD_PAPER_ENV_KWARGS
 from legged_envs.rabbit_run import PAPER_ENV_KWARGS as RABBIT_PAPER_ENV_KWARGS

@@ -3,7 +3,7 @@
 # warm-up, log std -1.0: the shipped default-residual entry) against a zero residual with and
 # without 20k steps of critic warm-up (log std -1.5, the study's entry). Run as
 #   legged-sweep --grid train/studies/residual_start.yml --output results/residual_start --num-cpus 2
-# and reported by `python -m train.study_report --dip results/residual_start` into
+# and reported by `python -m legged_envs.train.study_report --dip results/residual_start` into
 # reports/study/residual_start.md.
 env_kwargs:
   command_resample_interval: 2.0

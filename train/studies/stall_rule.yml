@@ -6,7 +6,7 @@
 # scratch cell (train/studies/learning.yml; its learning rate is constant, so its first 300k steps
 # are these runs' budget). Run and report:
 #   legged-sweep --grid train/studies/stall_rule.yml --output results/stall_rule --num-cpus 2
-#   python -m train.study_report --runs reports/study/stall_rule/runs reports/study/runs \
+#   python -m legged_envs.train.study_report --runs reports/study/stall_rule/runs reports/study/runs \
 #     --grid train/studies/stall_rule.yml --output reports/study/stall_rule
 env_kwargs:
   command_resample_interval: 2.0

@@ -12,15 +12,15 @@ runs of the expert (``evaluate_expert(..., env_kwargs={"gait": "bound"}, record=
   the centre of mass (each force acts along its leg, through its hip, so its moment is
   ``z_hip F_x - x_hip F_z``), against the stance hip torques and their limit;
 * **pitch growth per stride**: the per-stride pitch amplitude ((max - min) / 2, between lift-offs
-  of the front pair, as :func:`~train.studies.quadruped.evaluate.stride_metrics`), its steady median,
+  of the front pair, as :func:`~legged_envs.train.studies.quadruped.evaluate.stride_metrics`), its steady median,
   and how the last strides before a fall grow;
 * **landing length and stance energy**: the hydraulic length each pair lands with, against the
   ``L2`` it is lengthened to for landing, and the hydraulic work of each stance (a pair that lands
   short is lengthened under load), beside the longest flight and the highest body; the slowest speed
   also with ``landing_extension`` off (``reports/quadruped/virtual_leg_history.md``).
 
-``python -m train.studies.quadruped.bound_check`` writes, as ``results/quadruped/bound_check.md``,
-the section that ``python -m train.studies.quadruped.gaits --gait bound`` writes into
+``python -m legged_envs.train.studies.quadruped.bound_check`` writes, as ``results/quadruped/bound_check.md``,
+the section that ``python -m legged_envs.train.studies.quadruped.gaits --gait bound`` writes into
 ``reports/quadruped/bound.md`` (:func:`measure_failure`, :func:`failure_lines`).
 """
 
@@ -31,11 +31,11 @@ import math
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
-from baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
-from train.studies import harness
-from train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
 #: the speeds and seeds of the diagnostic runs (the bound's command range, GAIT_COMMAND_RANGE)
 SPEEDS = (0.5, 0.7, 0.9, 1.0, 1.2)
@@ -191,7 +191,7 @@ def measure_failure(speeds=SPEEDS, seeds=(0, 1, 2), seconds: float = 60.0) -> di
 
 def _reach_lines(rows: list[dict[str, Any]], lim: dict[str, float], seeds, seconds: float) -> list[str]:
     lines = [
-        "## Why the bound falls (measured; `train.studies.quadruped.bound_check`)",
+        "## Why the bound falls (measured; `legged_envs.train.studies.quadruped.bound_check`)",
         "",
         f"Runs of {seconds:.0f} s at each speed, seeds {list(seeds)}, all strides from the start.",
         "",
@@ -294,7 +294,7 @@ def arguments(parser: argparse.ArgumentParser) -> None:
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.bound_check",
+    module="legged_envs.train.studies.quadruped.bound_check",
     description=__doc__.split("\n")[0],
     output="quadruped/bound_check.md",
     arguments=arguments,

@@ -1,7 +1,7 @@
 """Cost of transport against speed for the trot, the pace and the bound of the quadruped expert.
 
-``python -m train.studies.quadruped.cost_of_transport`` runs the current expert
-(:func:`baselines.make_expert`, i.e. ``QuadrupedController`` with the gait's pairs) in each gait
+``python -m legged_envs.train.studies.quadruped.cost_of_transport`` runs the current expert
+(:func:`legged_envs.baselines.make_expert`, i.e. ``QuadrupedController`` with the gait's pairs) in each gait
 of ``QuadrupedEnv`` at a fixed forward command, for each speed of the gait's command range
 (``GAIT_COMMAND_RANGE``; ``--step`` apart, zero left out), ``--seeds`` seeds each, and measures
 the cost of transport after ``--settle`` seconds: the suite's one definition,
@@ -35,13 +35,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.evaluate import stride_metrics
 
-import baselines
+from legged_envs import baselines
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from train.studies import harness
-from train.studies.quadruped.evaluate import stride_metrics
 
 #: a gait runs at a speed when its mean settled speed is within RUN_TOLERANCE m/s or
 #: RUN_TOLERANCE_SHARE of the command, whichever is larger
@@ -373,7 +373,8 @@ def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) 
         run.stack_line() + ".",
         f"Written by `{run.command}` ({run.elapsed:.0f} s wall clock).",
         "",
-        f"Each gait of `QuadrupedEnv(gait=...)` with the current expert (`baselines.make_expert`) at a fixed forward "
+        f"Each gait of `QuadrupedEnv(gait=...)` with the current expert "
+        "(`legged_envs.baselines.make_expert`) at a fixed forward "
         f"command (lateral 0), {args.seconds:g} s per run, seeds {', '.join(map(str, range(args.seeds)))}; the cost "
         f"of transport is `episode_metrics(trace)['cost_of_transport']` (actuator work / (m g |distance|), "
         f"`legged_envs.metrics`, the suite's one definition) on the part after {args.settle:g} s. A gait *runs* at a "
@@ -499,7 +500,7 @@ def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.cost_of_transport",
+    module="legged_envs.train.studies.quadruped.cost_of_transport",
     description=__doc__.split("\n")[0],
     output="quadruped/cost_of_transport.md",
     arguments=arguments,

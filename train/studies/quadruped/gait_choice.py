@@ -1,6 +1,6 @@
 """The gait-choice report: ``QuadRun-v0``'s expert on a speed ramp, against each single gait.
 
-``python -m train.studies.quadruped.gait_choice`` runs ``QuadRun-v0`` on a speed ramp, 0 to
+``python -m legged_envs.train.studies.quadruped.gait_choice`` runs ``QuadRun-v0`` on a speed ramp, 0 to
 the top of its command range and back over ``--seconds`` (60 s), for ``--seeds`` seeds, and each
 single gait on the same ramp within the speeds where it runs
 (``reports/quadruped/cost_of_transport.json``), and writes ``results/quadruped/gait_choice.md``
@@ -9,9 +9,9 @@ single gait on the same ramp within the speeds where it runs
 results beside it (``.json``) and ``gait_choice.png`` beside it (speed, command, active gait,
 pitch and roll over the ramp).
 Each ``--schedule`` runs another gait schedule after the default one. The expert is
-:class:`~baselines.quadruped.gait_choice.GaitChoiceController`.
+:class:`~legged_envs.baselines.quadruped.gait_choice.GaitChoiceController`.
 
-The margins of its gait and speed changes are :mod:`~train.studies.quadruped.gait_margins`.
+The margins of its gait and speed changes are :mod:`~legged_envs.train.studies.quadruped.gait_margins`.
 """
 
 from __future__ import annotations
@@ -22,16 +22,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.quadruped.gait_choice import GaitChoiceController
+from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.cost_of_transport import trace_segment
 
-from baselines.quadruped.gait_choice import GaitChoiceController
-from baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, RUN_GAITS, QuadRunEnv, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from train.studies import harness
-from train.studies.quadruped.cost_of_transport import trace_segment
 
-#: where the single-gait speed ranges are read from (written by train.studies.quadruped.cost_of_transport)
+#: where the single-gait speed ranges are read from (written by legged_envs.train.studies.quadruped.cost_of_transport)
 COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")
 #: the comparison window reaches this far beyond a gait's measured speeds (half the speed step of
 #: the cost-of-transport sweep, m/s)
@@ -362,7 +362,8 @@ def render_report(results: dict[str, Any], args: argparse.Namespace, run: harnes
         f"command range and back over {args.seconds:g} s (lateral 0), seeds {', '.join(map(str, range(args.seeds)))}, "
         "and each single gait on the same ramp. Cost of transport: `episode_metrics(trace)['cost_of_transport']` "
         "(actuator work / (m g |distance|), the suite's one definition). Section 1 runs the default schedule, the "
-        "cost-minimising one measured by `python -m train.studies.quadruped.cost_of_transport`; a `--schedule` section "
+        "cost-minimising one measured by `python -m "
+        "legged_envs.train.studies.quadruped.cost_of_transport`; a `--schedule` section "
         "runs another one (e.g. through every gait that runs, to show the gait changes on the ramp), whose saving "
         "is negative where it runs a costlier gait.",
     ]
@@ -481,7 +482,7 @@ def render_section(section, number) -> list[str]:
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.gait_choice",
+    module="legged_envs.train.studies.quadruped.gait_choice",
     description=__doc__.split("\n")[0],
     output="quadruped/gait_choice.md",
     arguments=arguments,

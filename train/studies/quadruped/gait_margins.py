@@ -9,9 +9,9 @@ both). ``--unfixed`` runs the expert as it was before the unsynchronized hand-ov
 trot's command slew (:data:`UNFIXED_EXPERT`); ``--sync-handover`` and ``--trot-slew`` set one of
 the two (``sync_handover_flight=True``; the trot's ``command_slew``, m/s per s, ``inf`` off)::
 
-    python -m train.studies.quadruped.gait_margins --seeds 10
-    python -m train.studies.quadruped.gait_margins --seeds 10 --unfixed
-    python -m train.studies.quadruped.gait_margins --seeds 0 --trot-slew 0.35
+    python -m legged_envs.train.studies.quadruped.gait_margins --seeds 10
+    python -m legged_envs.train.studies.quadruped.gait_margins --seeds 10 --unfixed
+    python -m legged_envs.train.studies.quadruped.gait_margins --seeds 0 --trot-slew 0.35
 
 The report is the tables as they are quoted in ``reports/quadruped/gait_change_margins.md``, under
 the command and the MuJoCo version that made them.
@@ -24,12 +24,12 @@ import json
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.quadruped.gait_choice import GaitChoiceController
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.gait_choice import TRANSITION_TIME, run_ramp, summarize_ramp
 
-from baselines.quadruped.gait_choice import GaitChoiceController
 from legged_envs.quadruped import RUN_GAITS, QuadRunEnv
 from legged_envs.rollout import Trace, run_episode
-from train.studies import harness
-from train.studies.quadruped.gait_choice import TRANSITION_TIME, run_ramp, summarize_ramp
 
 #: the keywords of ``GaitChoiceController`` that give the expert as it was before the hand-over
 #: flight went unsynchronized and the trot's command was slew-limited (``--check --unfixed``)
@@ -178,7 +178,7 @@ def expert_keywords(args: argparse.Namespace) -> dict[str, Any]:
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.gait_margins",
+    module="legged_envs.train.studies.quadruped.gait_margins",
     description=__doc__.split("\n")[0],
     output="quadruped/gait_margins.md",
     arguments=arguments,

@@ -1,6 +1,6 @@
 """Report on the quadruped's pair gaits (pace, bound): the expert over each gait's command grid.
 
-``python -m train.studies.quadruped.gaits --gait pace`` runs, single process:
+``python -m legged_envs.train.studies.quadruped.gaits --gait pace`` runs, single process:
 
 * the expert (``QuadrupedController`` with the gait's defaults, ``GAIT_DEFAULTS``) for
   ``--seconds`` per run over the gait's grid of commands and ``--seeds``; the steady speed error
@@ -13,7 +13,7 @@
 
 and writes ``results/quadruped/<gait>.md`` (``--output`` the committed ``reports/quadruped/<gait>.md``
 to replace it) with the command in its header; for the bound, the failure section of
-:mod:`~train.studies.quadruped.bound_check`. (The gait plot after Figs. 13-14 is
+:mod:`~legged_envs.train.studies.quadruped.bound_check`. (The gait plot after Figs. 13-14 is
 ``train/gait_plots/quadruped.py``, which needs matplotlib's figure of a recorded trace: the report
 names the plot file and the command that draws it, :data:`PLOT_COMMAND`.)
 """
@@ -26,11 +26,10 @@ import time
 from typing import Any
 
 import numpy as np
-
-from baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
-from train.studies import harness
-from train.studies.quadruped import bound_check
-from train.studies.quadruped.evaluate import evaluate_expert
+from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped import bound_check
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
 
 #: the command grid of each gait: forward speeds x lateral speeds (m/s)
 GRIDS: dict[str, tuple[tuple[float, ...], tuple[float, ...]]] = {
@@ -48,8 +47,8 @@ ABLATION_COMMANDS = {
 }
 #: the command that draws the gait plot of the report (train/gait_plots; not run from here)
 PLOT_COMMAND = (
-    'python -c "from train.studies.quadruped.evaluate import evaluate_expert; '
-    "from train.gait_plots.quadruped import plot_gait; "
+    'python -c "from legged_envs.train.studies.quadruped.evaluate import evaluate_expert; '
+    "from legged_envs.train.gait_plots.quadruped import plot_gait; "
     "plot_gait(evaluate_expert({command}, seconds=8.0, seed=0, settle=0.0, env_kwargs={{'gait': '{gait}'}}, "
     "record=True)['trace'], 'reports/quadruped/{gait}_gait.png')\""
 )
@@ -295,7 +294,7 @@ def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) 
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.gaits",
+    module="legged_envs.train.studies.quadruped.gaits",
     description=__doc__.split("\n")[0],
     output="quadruped/{gait}.md",
     arguments=arguments,

@@ -1,6 +1,6 @@
 """Heading, turning and sideways steps of the QuadTrot expert, measured on long runs.
 
-``python -m train.studies.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
+``python -m legged_envs.train.studies.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
 copy is ``reports/quadruped/heading.md``: ``--output`` it to replace that; the command
 that made it heads the file; about 17 minutes on two shared cores):
 
@@ -23,11 +23,11 @@ import itertools
 from typing import Any
 
 import numpy as np
+from legged_envs.baselines.quadruped import QuadrupedController
+from legged_envs.train.studies import harness
 
-from baselines.quadruped import QuadrupedController
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
-from train.studies import harness
 
 FORWARD = (0.0, 0.5, 1.0, 1.25, 1.5)
 SIDEWAYS = (-0.5, -0.25, 0.0, 0.25, 0.5)
@@ -158,9 +158,9 @@ def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) 
         "`QuadTrot-v0` has no yaw sensor: its expert integrates the heading from the stance kinematics",
         "(the turn of the feet that have been on the ground for 0.19 of the stance time; in flight, the",
         "yaw rate that conserves the angular momentum about the vertical as the legs swing; held while a",
-        "landing foot settles; see `baselines.quadruped.heading_estimate`). What it cannot see: the yaw",
+        "landing foot settles; see `legged_envs.baselines.quadruped.heading_estimate`). What it cannot see: the yaw",
         "impulse of a landing, and the settled feet's remaining slip (a median 10-12 mm/s in the trot on",
-        "the model's elliptic friction cones: `python -m train.studies.quadruped.physics_check`).",
+        "the model's elliptic friction cones: `python -m legged_envs.train.studies.quadruped.physics_check`).",
         "`turning=True` adds the rate gyro (and the yaw-rate command, here 0).",
         "",
         "| forward | sideways | QuadTrot-v0 heading | error (x, y) | turning=True heading | error (x, y) |",
@@ -229,7 +229,7 @@ def check(args: argparse.Namespace) -> str | None:
 
 
 STUDY = harness.Study(
-    module="train.studies.quadruped.heading",
+    module="legged_envs.train.studies.quadruped.heading",
     description=__doc__.split("\n")[0],
     output="quadruped/heading.md",
     arguments=arguments,

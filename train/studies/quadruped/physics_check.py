@@ -1,6 +1,6 @@
 """The quadruped's contact options and physics timestep, measured with its experts.
 
-``python -m train.studies.quadruped.physics_check`` prints one row per variant of the model's
+``python -m legged_envs.train.studies.quadruped.physics_check`` prints one row per variant of the model's
 ``<option>`` / foot contact (the cone and ``impratio``, ``noslip_iterations``, the foot contact's
 time constant, the timestep at the same 200 Hz control: ``frame_skip = 0.005 / timestep``),
 gait, command and seed: whether the expert fell, its heading change over the run, the
@@ -11,11 +11,12 @@ more than 50 N (:func:`legged_envs.contact.loaded_contact_slip`), sampled at eve
 
 The model file's figures (the table in ``assets/quadruped.xml``)::
 
-    python -m train.studies.quadruped.physics_check --variants 0 1 2 3 4 --seeds 0 1
-    python -m train.studies.quadruped.physics_check --variants 0 5 6 --gaits trot pace bound --seeds 0 1 2
+    python -m legged_envs.train.studies.quadruped.physics_check --variants 0 1 2 3 4 --seeds 0 1
+    python -m legged_envs.train.studies.quadruped.physics_check --variants 0 5 6 --gaits trot pace bound --seeds 0 1 2
 
 ``--expert KEY=VALUE`` (repeatable) builds the expert with that keyword of
-:class:`~baselines.quadruped.QuadrupedController` (a number, or a name). The variants are applied to the loaded
+:class:`~legged_envs.baselines.quadruped.QuadrupedController` (a number, or a name). The variants are applied
+to the loaded
 model (``model.opt`` and the feet's geoms) before the expert is built from ``design_constants``.
 """
 
@@ -28,8 +29,8 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from legged_envs.baselines.quadruped import QuadrupedController
 
-from baselines.quadruped import QuadrupedController
 from legged_envs.contact import PhysicsVariant, loaded_contact_slip
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.stack import stack_line
@@ -133,7 +134,7 @@ def row(
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
-        prog="python -m train.studies.quadruped.physics_check", description=__doc__.splitlines()[0]
+        prog="python -m legged_envs.train.studies.quadruped.physics_check", description=__doc__.splitlines()[0]
     )
     parser.add_argument("--gaits", nargs="+", choices=sorted(COMMANDS), default=["trot"])
     parser.add_argument("--seconds", type=float, default=20.0)
