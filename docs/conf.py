@@ -3,7 +3,7 @@
 
 The environment pages (``envs/<id>.rst``), the tables read from the committed results and the
 rendered copies of ``reports/`` are written at the start of each build by the local extension
-``docs/_ext/legged_docs.py``; none of them is committed.
+the package ``docs/_ext/legged_docs/``; none of them is committed.
 """
 
 import sys

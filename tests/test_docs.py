@@ -1,4 +1,4 @@
-"""The documentation site's generated pages (docs/_ext/legged_docs.py), without building the site:
+"""The documentation site's generated pages (docs/_ext/legged_docs/), without building the site:
 a page per registered id, with its summary, observation names, keywords and version history, and
 the committed image strip it shows. ``./tasks.sh docs`` builds the site itself."""
 
@@ -17,9 +17,15 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 
 
 def load_generator():
-    spec = importlib.util.spec_from_file_location("legged_docs", DOCS / "_ext" / "legged_docs.py")
+    """The package ``docs/_ext/legged_docs`` as Sphinx loads it (``docs/conf.py`` puts ``_ext`` first
+    on the path)."""
+    spec = importlib.util.spec_from_file_location(
+        "legged_docs",
+        DOCS / "_ext" / "legged_docs" / "__init__.py",
+        submodule_search_locations=[str(DOCS / "_ext" / "legged_docs")],
+    )
     module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up
+    sys.modules[spec.name] = module  # dataclasses and the package's modules look it up
     spec.loader.exec_module(module)
     return module
 
@@ -130,3 +136,4 @@ def test_the_readme_results_block_is_found_only_between_its_two_markers(tmp_path
     assert readme_results.main(["--check", "--readme", str(stale)]) == 1  # "old" is not the tables
     with pytest.raises(ValueError, match="exactly one"):
         readme_results.replaced("no markers", "NEW")
+

@@ -260,6 +260,11 @@ class QuadrupedEnv(LeggedMujocoEnv):
             stopped_running_time=stopped_running_time,
             **render_kwargs,
         )
+        self._index_model()
+
+    def _index_model(self) -> None:
+        """The model's joint, sensor and body indices and the views into the simulator state that
+        the estimators and the observation read; the estimators' memory at rest."""
         m = self.model
         self._gravity = float(-m.opt.gravity[2])
         jq = lambda name: int(m.jnt_qposadr[m.joint(name).id])  # noqa: E731
