@@ -5,6 +5,7 @@ the committed image strip it shows. ``./tasks.sh docs`` builds the site itself."
 import importlib.util
 import inspect
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -137,3 +138,43 @@ def test_the_readme_results_block_is_found_only_between_its_two_markers(tmp_path
     with pytest.raises(ValueError, match="exactly one"):
         readme_results.replaced("no markers", "NEW")
 
+
+#: a ``report-figure`` role in a Markdown (MyST) or reStructuredText page
+FIGURE_ROLE = re.compile(r"(?:\{report-figure\}|:report-figure:)`([^`]+)`")
+
+
+def quoted_figures() -> list[tuple[str, str]]:
+    return [
+        (page.relative_to(DOCS).as_posix(), reference)
+        for page in sorted([*DOCS.glob("*.md"), *DOCS.glob("*.rst")])
+        for reference in FIGURE_ROLE.findall(page.read_text())
+    ]
+
+
+def test_every_figure_the_pages_quote_is_in_a_committed_report():
+    """The pages' prose quotes measured figures only through the ``report-figure`` role, which reads
+    them from the committed reports' JSON: a rerun that renames or drops a quoted value fails here
+    (and the build, with warnings as errors), instead of leaving a stale copy."""
+    figures = quoted_figures()
+    assert figures, "no page quotes a report-figure"
+    missing = []
+    for page, reference in figures:
+        try:
+            legged_docs.figure_value(reference)
+        except KeyError as error:
+            missing.append(f"{page}: {error.args[0]}")
+    assert missing == []
+
+
+def test_a_figure_reference_that_does_not_resolve_is_refused():
+    value = legged_docs.figure_value("quadruped/cost_of_transport.json#rows[gait=trot,speed=1.0].speed")
+    assert value == 1.0
+    for reference in (
+        "quadruped/no_such_report.json#rows",
+        "quadruped/cost_of_transport.json#no_such_key",
+        "quadruped/cost_of_transport.json#rows[gait=trot,speed=99].speed",  # no row
+        "quadruped/cost_of_transport.json#rows[gait=trot].speed",  # many rows
+        "quadruped/cost_of_transport.json#rows",  # not one figure
+    ):
+        with pytest.raises(KeyError, match="quadruped/"):
+            legged_docs.figure_value(reference)

@@ -329,7 +329,10 @@ _TOKEN = re.compile(r"\[([^\]]*)\]|([^.\[\]]+)")
 
 
 def _matches(value: Any, wanted: str) -> bool:
-    """Whether a JSON field equals a selector's text (numbers compared as numbers)."""
+    """Whether a JSON field equals a selector's text (numbers compared as numbers; a list of one
+    value, as the commands are stored, as that value)."""
+    if isinstance(value, list) and len(value) == 1:
+        value = value[0]
     if isinstance(value, bool):
         return wanted.lower() == str(value).lower()
     if isinstance(value, int | float):
@@ -342,12 +345,12 @@ def _matches(value: Any, wanted: str) -> bool:
 
 def _select(data: Any, selector: str, reference: str) -> Any:
     """``data[i]`` for ``[i]``, or the one element of the list ``data`` whose fields match every
-    ``key=value`` of ``[key=value,...]``."""
+    ``key=value`` of ``[key=value,...]`` (a value may hold commas, not ``,key=``)."""
     if not isinstance(data, list):
         raise KeyError(f"{reference}: [{selector}] applied to a {type(data).__name__}, not a list")
     if selector.lstrip("-").isdigit():
         return data[int(selector)]
-    pairs = [part.split("=", 1) for part in selector.split(",")]
+    pairs = [part.split("=", 1) for part in re.split(r",(?=[\w-]+=)", selector)]
     if any(len(pair) != 2 for pair in pairs):
         raise KeyError(f"{reference}: [{selector}] is neither an index nor key=value pairs")
     found = [
