@@ -30,7 +30,7 @@
 <mujoco model="rabbit">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <!-- 0.2 ms steps [D] (frame_skip 10: 500 Hz control), the largest step that keeps the
-       expert's outcomes. Measured with python -m legged_envs.baselines.rabbit.timestep_check (12 kg, 20
+       expert's outcomes. Measured with python -m legged_envs.train.studies.rabbit.timestep_check (12 kg, 20
        running steps, seeds 0-1 at 0.58 / 1.0 / 1.5 m/s, mujoco 4.2.0; the env's timestep
        keyword, 2 ms control kept):
        timestep        0.05 ms        0.1 ms         0.2 ms         0.5 ms

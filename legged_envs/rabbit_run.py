@@ -78,7 +78,7 @@ class RabbitRunEnv(LeggedMujocoEnv):
     torque is held over the control period. The ``timestep`` keyword changes the physics step
     (``frame_skip`` then defaults to ``0.002 / timestep``, the 500 Hz control kept). 0.2 ms is the
     largest step that keeps the expert's outcomes, measured with
-    ``python -m legged_envs.baselines.rabbit.timestep_check`` (figures in the XML): the expert's speed error,
+    ``python -m legged_envs.train.studies.rabbit.timestep_check`` (figures in the XML): the expert's speed error,
     friction ratio, landing against the rigid impact map and stance-foot creep (< 1 mm/s) are as
     at 0.05 ms (speed errors within 0.01 m/s at 0.58 / 1.0 / 1.5 m/s), at about twice the steps
     per second; a command step from 0.5 to 1.0 m/s settles within 0.03 m/s in 7 strides (3 at

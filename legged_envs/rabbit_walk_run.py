@@ -10,7 +10,7 @@ model, action, 2 ms control period, on-board hip estimate, reward and falls) wit
 its episode; its reference data (the walking gait's rest posture and the stance constraints of
 the walking gait, the transition step and the running gaits, for the knee-error stop) are
 ``assets/rabbit_walk_run_reference.json``, written from the designed gaits by
-``python -m legged_envs.baselines.rabbit.walk_run_design --write-reference``.
+``python -m legged_envs.train.studies.rabbit.walk_run_design --write-reference``.
 """
 
 from __future__ import annotations

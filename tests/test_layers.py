@@ -149,8 +149,9 @@ def test_importing_train_and_the_studies_loads_no_learning_library():
         "legged_envs.train.studies.paper_check",
     ]
     modules += [
-        f"legged_envs.train.studies.quadruped.{p.stem}"
-        for p in sorted((ROOT / "train/studies/quadruped").glob("[!_]*.py"))
+        f"legged_envs.train.studies.{robot}.{p.stem}"
+        for robot in ("quadruped", "rabbit")
+        for p in sorted((ROOT / "train/studies" / robot).glob("[!_]*.py"))
     ]
     code = (
         "import importlib, sys\n"

@@ -122,18 +122,15 @@ assert Path(legged_envs.__file__).resolve().is_relative_to(site), legged_envs.__
 for name in ("stable_baselines3", "sb3_contrib", "torch"):
     assert importlib.util.find_spec(name) is None, f"{name} is in the core install"
 # the core install is gymnasium (with imageio, its MuJoCo extra), mujoco and numpy: the `reports`
-# extra's other packages are absent, and
-# only the studies and tools that use them fail to import, naming one of them
+# extra's other packages are absent, and every module but training and the studies
+# (legged_envs.train) imports without them: the experts' package holds no study and no design tool
 REPORTS_EXTRA = {"scipy", "matplotlib", "imageio_ffmpeg", "tqdm", "yaml"}
 for name in REPORTS_EXTRA:
     assert importlib.util.find_spec(name) is None, f"{name} is in the core install"
 for module in pkgutil.walk_packages(legged_envs.__path__, "legged_envs."):
-    if module.name.startswith("legged_envs.train"):  # training: the `train` extra
+    if module.name.startswith("legged_envs.train"):  # training and the studies: the `train`, `reports` extras
         continue
-    try:
-        importlib.import_module(module.name)
-    except ModuleNotFoundError as error:
-        assert error.name in REPORTS_EXTRA and module.name.startswith("legged_envs.baselines."), (module.name, error)
+    importlib.import_module(module.name)
 experts = set()
 for env_id in legged_envs.ENV_IDS:
     env = gym.make(env_id)
@@ -214,5 +211,5 @@ def test_packaged_task_data_name_the_command_that_made_them():
         assert importlib.util.find_spec(command.split()[2]) is not None, command
     launch = json.loads((assets / "rabbit_launch_states.json").read_text())
     assert launch["command"].startswith(
-        ("python -m legged_envs.baselines.rabbit.gait_design", "python -m baselines.rabbit.gait_design")
+        ("python -m legged_envs.train.studies.rabbit.gait_design", "python -m baselines.rabbit.gait_design")
     )

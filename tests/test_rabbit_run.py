@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from legged_envs.baselines.rabbit.bezier import bezier
 from legged_envs.baselines.rabbit.dynamics import C_THETA, RabbitDynamics
-from legged_envs.baselines.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
-from legged_envs.baselines.rabbit.gait_design import DesignSettings
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import ADDITIONS, PAPER_OFF, RabbitHZDController
+from legged_envs.train.studies.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
+from legged_envs.train.studies.rabbit.gait_design import DesignSettings
 
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
@@ -146,7 +146,7 @@ def test_stance_foot_helper_puts_the_foot_still_on_the_floor(env, gaits):
 
 def test_launch_states_are_the_ones_the_gait_design_writes(tmp_path):
     """assets/rabbit_launch_states.json is regenerated exactly from the shipped gaits."""
-    from legged_envs.baselines.rabbit.gait_design import main
+    from legged_envs.train.studies.rabbit.gait_design import main
 
     out = tmp_path / "launch_states.json"
     assert main(["--write-launch-states", str(out)]) == 0
@@ -241,7 +241,7 @@ def test_closed_loop_keeps_running(run_1ms, env):
 @pytest.mark.parametrize("which", [0, -1], ids=["slowest", "fastest"])
 def test_expert_runs_at_the_ends_of_the_family(gaits, which):
     """12 running steps at the slowest and the fastest shipped gait (200-step runs at every
-    gait: ``python -m legged_envs.baselines.rabbit.evaluate``); tolerance 0.03 m/s as in the issue (measured
+    gait: ``python -m legged_envs.train.studies.rabbit.evaluate``); tolerance 0.03 m/s as in the issue (measured
     +0.002 m/s at 0.5 m/s and -0.001 m/s at 1.5 m/s over 10 strides)."""
     v = gaits[which].speed
     r = evaluate_expert(v, steps=12, seed=1)
@@ -304,7 +304,7 @@ def test_stored_gaits_satisfy_their_constraints(torso_mass):
 
 
 def test_stored_gait_is_periodic_in_the_design_model(gaits):
-    from legged_envs.baselines.rabbit.gait_design import GaitProblem
+    from legged_envs.train.studies.rabbit.gait_design import GaitProblem
 
     g = gaits[len(gaits) // 2]
     prob = GaitProblem(g.info["target_speed"], DesignSettings(**g.info["settings"]))
@@ -329,7 +329,7 @@ def test_expert_runs_the_17kg_torso_of_the_running_study():
     ],
 )
 def test_gait_design_rejects_bad_settings(argv, message, capsys):
-    from legged_envs.baselines.rabbit.gait_design import main
+    from legged_envs.train.studies.rabbit.gait_design import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--speeds", "1.0", *argv])
@@ -341,7 +341,7 @@ def test_expert_changes_speed_between_strides():
     """The command steps from 0.7 to 1.0 m/s mid-run; the expert switches gait at the next
     landing and the stride speeds settle at the new command (measured: 0.698 m/s before,
     within 0.025 m/s of 1.0 from the fourth stride after the step, mean 1.011 m/s)."""
-    from legged_envs.baselines.rabbit.evaluate import stride_speeds
+    from legged_envs.train.studies.rabbit.evaluate import stride_speeds
 
     e = RabbitRunEnv()
     ctrl = RabbitHZDController(e.design_constants)
@@ -368,7 +368,7 @@ def test_expert_changes_speed_between_strides():
 
 
 def test_expert_evaluation_rejects_too_few_steps(capsys):
-    from legged_envs.baselines.rabbit.evaluate import main
+    from legged_envs.train.studies.rabbit.evaluate import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--steps", "2"])
@@ -381,8 +381,8 @@ def test_expert_evaluation_rejects_too_few_steps(capsys):
 def test_speed_step_settles_both_ways(torso_mass, v0, v1):
     """A step of the command down (0.75 -> 0.5 fell in 2 of 2 seeds before the gait schedule)
     and up; every later stride within 0.03 m/s of the new command (the whole table:
-    ``python -m legged_envs.baselines.rabbit.transitions``, reports/rabbit/transitions.md)."""
-    from legged_envs.baselines.rabbit.transitions import step_response
+    ``python -m legged_envs.train.studies.rabbit.transitions``, reports/rabbit/transitions.md)."""
+    from legged_envs.train.studies.rabbit.transitions import step_response
 
     r = step_response(torso_mass, v0, v1, confirm=6, max_strides=30)
     assert r["outcome"] == "ran"
@@ -394,7 +394,7 @@ def test_speed_regulator_holds_the_gait_speed_without_steady_error():
     alone: the strides 10-50 average +0.0077 m/s off the command with the integral term and
     +0.0195 m/s with ``speed_integral_gain=0`` (measured, seed 0); the bound 0.012 m/s lies
     between the two (every gait over 201 steps: reports/rabbit/closed_loop.md)."""
-    from legged_envs.baselines.rabbit.transitions import step_response
+    from legged_envs.train.studies.rabbit.transitions import step_response
 
     r = step_response(12.0, 1.0, 1.0, settle=1.0, confirm=10**6, max_strides=50)
     assert r["outcome"] == "ran"
@@ -439,7 +439,7 @@ def test_speed_integral_acts_only_at_the_command_gait_and_near_its_speed(env, ga
 
 def test_resampled_commands_run_cleanly():
     """The command redrawn every second over the whole family (0.5-1.5 m/s): no fall, no stop."""
-    from legged_envs.baselines.rabbit.transitions import resampling_run
+    from legged_envs.train.studies.rabbit.transitions import resampling_run
 
     r = resampling_run(12.0, 1.0, (0.5, 1.5), seed=1, seconds=12.0)
     assert r["outcome"] == "clean", r
@@ -479,7 +479,7 @@ def test_stall_of_an_instant_gait_switch_ends_the_episode():
     ``stopped_running`` within two step periods of the last flight."""
     e = RabbitRunEnv()
     ctrl = RabbitHZDController(e.design_constants, gait_window=None)
-    from legged_envs.baselines.rabbit.transitions import _hook
+    from legged_envs.train.studies.rabbit.transitions import _hook
 
     hook = _hook(ctrl, [], switch=(3.0, 0.55))
     trace = run_episode(e, ctrl, seed=0, options={"command": 0.8}, max_steps=5000, on_step=hook)
@@ -581,7 +581,7 @@ def test_additions_are_named_keywords_with_the_experts_values(env):
     """Each addition of :data:`ADDITIONS` is a keyword whose value there is the expert's default
     and whose value in :data:`PAPER_OFF` is the paper's; ``with_additions`` turns one on in the
     paper's controller and ``without_additions`` one off in the expert (the attribution table of
-    ``python -m legged_envs.baselines.rabbit.attribution``)."""
+    ``python -m legged_envs.train.studies.rabbit.attribution``)."""
     defaults = {k: p.default for k, p in inspect.signature(RabbitHZDController).parameters.items()}
     for name, on in ADDITIONS.items():
         for key, value in on.items():

@@ -1,6 +1,6 @@
 """[Morris06]'s experiment as ``RabbitWalkToRun-v0``: pushed from rest into walking, the designed
 walk-to-run transition step (``baselines/data/rabbit_walk_run_transitions.json``), running on, and
-the paper's knee-error stop. :mod:`legged_envs.baselines.rabbit.walk_run_design` (the transition),
+the paper's knee-error stop. :mod:`legged_envs.train.studies.rabbit.walk_run_design` (the transition),
 :mod:`legged_envs.rabbit_walk_run` (the env), :mod:`legged_envs.baselines.rabbit.walk_run` (its expert).
 About 60 s in all (the ten seeds' runs most of it).
 """
@@ -12,16 +12,14 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
-from legged_envs.baselines.rabbit.gaits import load_gaits
+from legged_envs.baselines.rabbit.gaits import load_gaits, transitions_path, walking_gaits_path
 from legged_envs.baselines.rabbit.walk_run import RabbitWalkToRunController, walk_to_run
-from legged_envs.baselines.rabbit.walk_run_design import (
+from legged_envs.train.studies.rabbit.walk_run_design import (
     TransitionProblem,
     TransitionSettings,
     load_transition,
-    transitions_path,
     write_reference,
 )
-from legged_envs.baselines.rabbit.walking_design import walking_gaits_path
 
 import legged_envs  # noqa: F401
 from legged_envs import baselines
@@ -43,7 +41,7 @@ def test_stored_transition_meets_its_constraints_and_ends_at_the_running_takeoff
     info = transition.info
     assert info["transition"] and info["feasible"] and info["relaxed_limits"] == []
     assert info["command"].startswith(
-        ("python -m legged_envs.baselines.rabbit.walk_run_design", "python -m baselines.rabbit.walk_run_design")
+        ("python -m legged_envs.train.studies.rabbit.walk_run_design", "python -m baselines.rabbit.walk_run_design")
     )
     walking = load_gaits(walking_gaits_path(), KEY)[0]
     running = min(load_gaits(None, KEY), key=lambda g: abs(g.speed - transition.speed))

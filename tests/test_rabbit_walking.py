@@ -1,21 +1,20 @@
 """RABBIT's HZD walking gait (``baselines/data/rabbit_walking_gaits.json``) and its expert.
 
 The walking of Westervelt, Grizzle, Koditschek 2003 from which [Morris06] Sec. 5.2 started
-running: :mod:`legged_envs.baselines.rabbit.walking_design` (the gait), :mod:`legged_envs.baselines.rabbit.walking` (the
-controller in ``RabbitRunEnv``). About 15 s in all.
+running: :mod:`legged_envs.train.studies.rabbit.walking_design` (the gait),
+:mod:`legged_envs.baselines.rabbit.walking` (the controller in ``RabbitRunEnv``). About 15 s in all.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from legged_envs.baselines.rabbit.gaits import load_gaits
+from legged_envs.baselines.rabbit.gaits import load_gaits, walking_gaits_path
 from legged_envs.baselines.rabbit.walking import walk
-from legged_envs.baselines.rabbit.walking_design import (
+from legged_envs.train.studies.rabbit.walking_design import (
     WalkingProblem,
     WalkingSettings,
     restricted_map,
-    walking_gaits_path,
     zero_dynamics_steps,
 )
 
@@ -36,7 +35,7 @@ def test_stored_walking_gait_satisfies_its_constraints_and_is_periodic(gait):
         info["walking"]
         and info["feasible"]
         and info["command"].startswith(
-            ("python -m legged_envs.baselines.rabbit.walking_design", "python -m baselines.rabbit.walking_design")
+            ("python -m legged_envs.train.studies.rabbit.walking_design", "python -m baselines.rabbit.walking_design")
         )
     )
     assert info["relaxed_limits"] == []

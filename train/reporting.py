@@ -40,7 +40,7 @@ TRACES_FILE = "traces.npz"
 #: per-robot report sections: env id -> "module:function" computing their results, a pair
 #: (JSON-able results, the Trace they draw); the env's gait-plot module renders them with
 #: ``report_section(results, trace, output)``
-EXTRA_SECTIONS = {"RabbitRun-v0": "legged_envs.baselines.rabbit.evaluate:report_results"}
+EXTRA_SECTIONS = {"RabbitRun-v0": "legged_envs.train.studies.rabbit.evaluate:report_results"}
 
 
 def extra_results(env_id: str) -> tuple[dict[str, Any], Trace] | None:

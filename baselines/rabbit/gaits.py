@@ -4,7 +4,7 @@ A gait is the set of design values ``*`` of Sec. 4: the stance and flight Bézie
 points, the takeoff and landing angles, the landing CoM height and the post-impact state.
 The shipped gaits live in ``baselines/data/rabbit_gaits.json``, one *family* per model
 variant (:func:`model_key`: torso mass, reflected rotor inertia, joint friction), each gait
-with the command and the settings of ``python -m legged_envs.baselines.rabbit.gait_design`` that produced it.
+with the command and the settings of ``python -m legged_envs.train.studies.rabbit.gait_design`` that produced it.
 """
 
 from __future__ import annotations
@@ -76,13 +76,13 @@ def gaits_path() -> Path:
 
 def walking_gaits_path() -> Path:
     """The shipped walking gaits file (``baselines/data/rabbit_walking_gaits.json``, written by
-    :mod:`legged_envs.baselines.rabbit.walking_design`), here so that the walking controller needs no SciPy."""
+    :mod:`legged_envs.train.studies.rabbit.walking_design`), here so that the walking controller needs no SciPy."""
     return Path(str(resources.files("legged_envs.baselines").joinpath("data", WALKING_GAITS_FILE)))
 
 
 def transitions_path() -> Path:
     """The shipped walk-to-run transitions file (``baselines/data/rabbit_walk_run_transitions.json``,
-    written by :mod:`legged_envs.baselines.rabbit.walk_run_design`)."""
+    written by :mod:`legged_envs.train.studies.rabbit.walk_run_design`)."""
     return Path(str(resources.files("legged_envs.baselines").joinpath("data", TRANSITIONS_FILE)))
 
 

@@ -33,8 +33,8 @@ Coordinates, relabeling and theta_s: :mod:`legged_envs.baselines.rabbit.dynamics
 
 Additions to the paper's controller, documented where they act (``paper=True`` turns every one
 off, :data:`PAPER_OFF`: the paper's controller as written; :data:`ADDITIONS` names them). What
-each does is measured by ``python -m legged_envs.baselines.rabbit.attribution`` and ``python -m
-legged_envs.baselines.rabbit.evaluate --without NAME`` (``reports/rabbit/closed_loop.md``, "Each addition"):
+each does is measured by ``python -m legged_envs.train.studies.rabbit.attribution`` and ``python -m
+legged_envs.train.studies.rabbit.evaluate --without NAME`` (``reports/rabbit/closed_loop.md``, "Each addition"):
 at 0.58 m/s (61 steps, seeds 0-2) the paper's controller stops running in 3 of 3 runs, 0.09-0.12
 m/s slow, within 30-38 steps; none of the six transition and tracking additions alone holds more
 than 1 of 3 runs, all six together hold 2 of 3 (+0.023, +0.062 m/s), and only with the speed
@@ -59,14 +59,14 @@ regulator 2 of 3 run.
   the landing hip moved forward in proportion to the last stride's speed excess over the gait's
   speed, plus the sum of the past excesses, kept for each shipped gait. The 0.58 m/s gait is
   neutral on its own design model (restricted Poincaré slope 1.005 with the paper's updates,
-  :mod:`legged_envs.baselines.rabbit.design_poincare`); the paper's controller on MuJoCo has slope 1.105
-  there, the expert with the regulator 0.80 (:mod:`legged_envs.baselines.rabbit.poincare`). The sum removes
+  :mod:`legged_envs.train.studies.rabbit.design_poincare`); the paper's controller on MuJoCo has slope 1.105
+  there, the expert with the regulator 0.80 (:mod:`legged_envs.train.studies.rabbit.poincare`). The sum removes
   the steady speed error that the proportional term alone left (+0.024 m/s on the 1.0 m/s gait
   of the 12 kg family, measured at the former 0.05 ms step, commit 5a7ea28);
 * a gait schedule for speed changes (``gait_window``): the next stride's gait is never more
   than ``gait_window`` m/s slower than the stride just run, so a slow-down passes through the
   gaits in between while the regulator brings the speed down (:meth:`_pick_gait`; measured:
-  ``python -m legged_envs.baselines.rabbit.transitions``);
+  ``python -m legged_envs.train.studies.rabbit.transitions``);
 * ``torque_saturation`` (default 100 N m, the design limit of Sec. 4.4; the actuators take
   150 N m): the commanded torque is clipped there (the expert at 0.58 m/s: 0.9-1.0 % of the
   control periods).
@@ -78,13 +78,13 @@ supplies the mass matrix, bias forces and kinematics; base velocities are not re
 they follow from the fixed stance foot, in flight they do not enter the joint dynamics
 (Galilean invariance).
 
-**Measured** at the 0.2 ms physics step (``python -m legged_envs.baselines.rabbit.evaluate --seeds 0 1 2 --steps
+**Measured** at the 0.2 ms physics step (``python -m legged_envs.train.studies.rabbit.evaluate --seeds 0 1 2 --steps
 61``, every shipped gait of the 12 kg family, ``reports/rabbit/closed_loop.md``): no falls (33 of
 33 runs); average speed within 0.0058 m/s of the command; flight 27-41 % of the stride; the Sec.
 4.4 quantities of the running robot are tabled next to their limits (the landing approach reaches
 46.0 deg against 45 deg, joint speeds 5.05 rad/s against 5 rad/s, and 6.9 rad/s on the 1.3-1.5 m/s
 gaits designed with that limit relaxed); the 17 kg family (``--torso-mass 17 --seeds 0``): no
-falls, within 0.0118 m/s. Changing speed (``python -m legged_envs.baselines.rabbit.transitions``,
+falls, within 0.0118 m/s. Changing speed (``python -m legged_envs.train.studies.rabbit.transitions``,
 ``reports/rabbit/transitions.md``: 48 of 48 runs with the command resampled clean, every step
 between two shipped speeds settled) was measured at the former 0.05 ms step and is not rerun.
 ``paper=True`` and each addition: ``reports/rabbit/closed_loop.md``.
@@ -119,7 +119,7 @@ PAPER_OFF: dict[str, Any] = {
 
 #: the additions to [Morris06] by name, each with the keyword values that turn it on (the
 #: expert's defaults); ``with_additions`` / ``without_additions`` of the controller and
-#: ``python -m legged_envs.baselines.rabbit.evaluate --paper --with NAME`` / ``--without NAME`` take these names
+#: ``python -m legged_envs.train.studies.rabbit.evaluate --paper --with NAME`` / ``--without NAME`` take these names
 ADDITIONS: dict[str, dict[str, Any]] = {
     "impact_hold": {"impact_hold_steps": 1},
     "landing_velocity_update": {"landing_velocity_update": True},
@@ -162,7 +162,7 @@ class RabbitHZDController(Controller):
     "takeoff", "landing"), ``dyn`` (the model copy) and ``stance_foot`` (the stance-state helper on
     it). :meth:`start_stance` restarts the controller in stance from a given configuration and
     :meth:`relabeled_state` reads an observation in stance coordinates (both for the Poincaré
-    analysis, :mod:`legged_envs.baselines.rabbit.poincare`).
+    analysis, :mod:`legged_envs.train.studies.rabbit.poincare`).
 
     ``paper=True``: the controller of [Morris06] as written, the values of :data:`PAPER_OFF`
     replacing those of the keywords they name (every addition of the module docstring off).
@@ -395,7 +395,7 @@ class RabbitHZDController(Controller):
         A gait's stance constraints act from the post-impact state of the stride before; a gait
         much slower than the robot runs asks the torso (unactuated) to turn back further than the
         saturated torque can in one stance, the outputs are not zeroed by takeoff, and the robot
-        lands short and falls or stops (measured, ``python -m legged_envs.baselines.rabbit.transitions``).
+        lands short and falls or stops (measured, ``python -m legged_envs.train.studies.rabbit.transitions``).
         Slowing down therefore passes through the gaits in between, one stride after the other,
         while the speed regulator (:meth:`_stride_speed_update`) brings the speed to each;
         speeding up needs no such schedule (every step up measured converges)."""

@@ -7,7 +7,7 @@
    basin; the walking controller has no speed regulator: its restricted Poincaré map contracts);
 2. **the transition step**: at the first walking impact after the observation ``run_commanded``
    reads 1, the stance that begins is the designed transition
-   (:mod:`legged_envs.baselines.rabbit.walk_run_design`: stance constraints from the walking post-impact state
+   (:mod:`legged_envs.train.studies.rabbit.walk_run_design`: stance constraints from the walking post-impact state
    to the running gait's takeoff state, into the running gait nearest the command of the shipped
    transitions), run by the running controller
    (:class:`~legged_envs.baselines.rabbit.hzd.RabbitHZDController`) with the transition as its gait: the same

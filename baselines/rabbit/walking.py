@@ -3,7 +3,7 @@
 The walking controller of Westervelt, Grizzle, Koditschek 2003 (IEEE TAC 48(1),
 [Morris06] ref. [21]) as RABBIT ran it (Westervelt, Buche, Grizzle 2004, IJRR 23(6), [Morris06]
 ref. [19]): one phase, single support, with the Bézier virtual constraints of
-:mod:`legged_envs.baselines.rabbit.walking_design` enforced on q_b in theta_s; when the swing foot touches
+:mod:`legged_envs.train.studies.rabbit.walking_design` enforced on q_b in theta_s; when the swing foot touches
 the ground the legs are relabeled (eq. 6 of [Morris06]) and the next step begins. [Morris06]
 Sec. 5.2: "the walking controller ... induced walking with an average forward walking rate of
 0.8 m/s", from which RABBIT changed to running in one step.
@@ -23,7 +23,7 @@ torque held for one control period through the soft impact). What walking change
   counterpart of the running controller's ``flight_overrun``), then hold.
 
 No speed regulator: the walking orbit's restricted Poincaré map is a contraction (slope
-``delta_zero^2`` = 0.44 in the design model, :func:`~legged_envs.baselines.rabbit.walking_design.restricted_map`).
+``delta_zero^2`` = 0.44 in the design model, :func:`~legged_envs.train.studies.rabbit.walking_design.restricted_map`).
 
 :func:`walk` runs it in ``RabbitRunEnv(stopped_running_time=None)`` (walking has no flight) from the
 gait's post-impact state, with per-seed noise on the joint angles and rates (a start from
@@ -204,7 +204,7 @@ def mujoco_restricted_map(scales=(0.9, 1.1), n_steps: int = 6, seed: int | None 
     stance foot, from the observation and the controller's model copy, the stance foot taken as
     still), on runs launched from the gait's post-impact state with its rates scaled by each of
     ``scales``; the slope is the fit of zeta_{k+1} on zeta_k over all pairs (as
-    :func:`legged_envs.baselines.rabbit.poincare.natural_restricted_map` does for running)."""
+    :func:`legged_envs.train.studies.rabbit.poincare.natural_restricted_map` does for running)."""
     env = walking_env()
     ctrl = RabbitHZDWalkingController(env.design_constants)
     gait = ctrl.gaits[0]

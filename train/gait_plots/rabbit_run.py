@@ -80,7 +80,7 @@ def plot_gait(trace: Trace, out_path: Path, policy: str = "the expert") -> None:
 
 def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
     """Markdown: Sec. 4.4 constraints measured on the MuJoCo closed loop + Poincaré results,
-    drawn from ``results`` (``legged_envs.baselines.rabbit.evaluate.report_results``) and the closed-loop
+    drawn from ``results`` (``legged_envs.train.studies.rabbit.evaluate.report_results``) and the closed-loop
     ``trace``. Writes ``rabbit_gait.png`` and ``rabbit_poincare.png`` into ``out_dir``.
 
     ``results``: ``speed``; ``closed_loop`` and ``design`` (the Sec. 4.4 quantities of the
@@ -88,7 +88,7 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
     (``zeta_star``, ``rho_slope``, ``restricted_map`` with ``zeta`` and ``zeta_next``);
     ``poincare_hzd`` (``zeta_star``, ``rho_slope``, ``rho_slope_restart``, ``spectral_radius``,
     ``eigenvalue_magnitudes``); ``seconds`` (time the computation took)."""
-    from legged_envs.baselines.rabbit.poincare import plot_restricted_map
+    from legged_envs.train.studies.rabbit.poincare import plot_restricted_map
 
     out_dir = Path(out_dir)
     speed, m, design = results["speed"], results["closed_loop"], results["design"]
@@ -137,9 +137,9 @@ def report_section(results: dict, trace: Trace, out_dir: Path) -> str:
     lines += [
         "",
         "The same table for every shipped gait over 201 running steps and three seeds, with the "
-        "largest pushes recovered: `python -m legged_envs.baselines.rabbit.evaluate --push-speeds 0.58 1.0` "
+        "largest pushes recovered: `python -m legged_envs.train.studies.rabbit.evaluate --push-speeds 0.58 1.0` "
         "(about 22 min on 2 shared cores); the Poincaré analysis at every gait: "
-        "`python -m legged_envs.baselines.rabbit.poincare`.",
+        "`python -m legged_envs.train.studies.rabbit.poincare`.",
         "",
         "![gait](rabbit_gait.png)",
         "",

@@ -7,6 +7,9 @@
   :mod:`~legged_envs.train.studies.neutral_point` the hopper's neutral-point measurement);
 * :mod:`legged_envs.train.studies.quadruped`: the quadruped expert's long runs, heading, gaits, the bound's
   failure, the cost of transport, the gait choice and its margins.
+* :mod:`legged_envs.train.studies.rabbit`: RABBIT's closed loop, Poincaré maps, speed changes, the
+  additions one by one, the physics step, walking and the walk-to-run experiment, and the offline
+  design of the gaits the experts load.
 
 The folder also holds the learning study's grids (``learning.yml``, ``residual_start.yml``,
 ``stall_rule.yml``), package data read by ``legged-sweep``.

@@ -1,8 +1,8 @@
 """Report of RABBIT's HZD walking gait and its expert (``reports/rabbit/walking.md``).
 
-Run as ``python -m legged_envs.baselines.rabbit.walking_report --output reports/rabbit/walking.md`` (default
+Run as ``python -m legged_envs.train.studies.rabbit.walking_report --output reports/rabbit/walking.md`` (default
 output: ``results/rabbit_walking.md``; about 3 min on 2 shared cores). It re-evaluates the stored
-gait (:mod:`legged_envs.baselines.rabbit.walking_design`; nothing is re-optimized), computes its restricted
+gait (:mod:`legged_envs.train.studies.rabbit.walking_design`; nothing is re-optimized), computes its restricted
 Poincaré map on the zero dynamics of the design model and on the MuJoCo closed loop, and walks the
 expert (:mod:`legged_envs.baselines.rabbit.walking`) for 60 s on seeds 0-4, next to the walking figures
 that [Morris06] Sec. 5.2 and Westervelt, Buche, Grizzle 2004 give.
@@ -17,13 +17,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.rabbit.gaits import load_gaits
+from legged_envs.baselines.rabbit.gaits import load_gaits, walking_gaits_path
 from legged_envs.baselines.rabbit.walking import mujoco_restricted_map, step_speeds, walk
-from legged_envs.baselines.rabbit.walking_design import (
+from legged_envs.train.studies.rabbit.walking_design import (
     WalkingProblem,
     WalkingSettings,
     restricted_map,
-    walking_gaits_path,
     zero_dynamics_steps,
 )
 
@@ -115,7 +114,7 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         "the HZD walking of Westervelt, Grizzle, Koditschek 2003 (stance with the virtual constraints",
         "enforced, an instantaneous impact, relabeling; no flight), run on RABBIT by Westervelt, Buche,",
         "Grizzle 2004. Here: the gait designed with the running design's machinery minus the flight",
-        "(`legged_envs.baselines.rabbit.walking_design`), the controller `RabbitHZDWalkingController`",
+        "(`legged_envs.train.studies.rabbit.walking_design`), the controller `RabbitHZDWalkingController`",
         "(`legged_envs.baselines.rabbit.walking`), 12 kg torso, rotor inertia, no joint friction "
         "(the env's default model).",
         "",
@@ -200,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--output", type=Path, default=Path("results/rabbit_walking.md"))
     ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
     args = ap.parse_args(argv)
-    command = "python -m legged_envs.baselines.rabbit.walking_report " + " ".join(
+    command = "python -m legged_envs.train.studies.rabbit.walking_report " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     t0 = time.perf_counter()

@@ -1,10 +1,10 @@
 """Each addition to [Morris06] in RABBIT's expert measured where it is claimed: the paper's
 controller with one addition on, with all of them, the expert, and the expert with one off.
 
-Run as ``python -m legged_envs.baselines.rabbit.attribution --speeds 0.58 --seeds 0 1 2 --steps 61``; the table
+Run as ``python -m legged_envs.train.studies.rabbit.attribution --speeds 0.58 --seeds 0 1 2 --steps 61``; the table
 is reported in ``reports/rabbit/closed_loop.md``. The additions are the names of
 :data:`legged_envs.baselines.rabbit.hzd.ADDITIONS` (``RabbitHZDController(paper=True,
-with_additions=(name,))``; ``python -m legged_envs.baselines.rabbit.evaluate --paper --with NAME`` runs one
+with_additions=(name,))``; ``python -m legged_envs.train.studies.rabbit.evaluate --paper --with NAME`` runs one
 row over the whole family). The rows here are those of the transition and tracking additions
 (:data:`MEASURED`); the speed regulator and the gait schedule have their own tables
 (``closed_loop.md``, ``transitions.md``), and the gait schedule does nothing at a fixed command
@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.rabbit.evaluate import evaluate_expert
 from legged_envs.baselines.rabbit.hzd import ADDITIONS
+from legged_envs.train.studies.rabbit.evaluate import evaluate_expert
 
 from legged_envs.fileio import atomic_write_json
 from legged_envs.stack import stack_line
@@ -86,7 +86,7 @@ def render(results: list[dict[str, Any]], labels: list[str], speeds: list[float]
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.baselines.rabbit.attribution``: the paper's controller plus each addition, and the
+    """``python -m legged_envs.train.studies.rabbit.attribution``: the paper's controller plus each addition, and the
     expert minus each (RabbitRun-v0, 12 kg torso)."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="+", default=[0.58])

@@ -1,10 +1,10 @@
 """What RabbitRun-v0's physics step changes, measured on the expert's closed loop.
 
-``python -m legged_envs.baselines.rabbit.timestep_check`` prints one row per physics timestep (the 500 Hz
+``python -m legged_envs.train.studies.rabbit.timestep_check`` prints one row per physics timestep (the 500 Hz
 control kept: ``frame_skip = 0.002 / timestep``, the env's ``timestep`` keyword), command and
 seed (12 kg torso, ``command_range`` = the gait family's 0.5-1.5 m/s):
 
-* the expert's outcome: no fall, speed error (:func:`~legged_envs.baselines.rabbit.evaluate.stride_metrics`'
+* the expert's outcome: no fall, speed error (:func:`~legged_envs.train.studies.rabbit.evaluate.stride_metrics`'
   average speed minus the command, the first two strides left out), flight fraction, largest
   stance friction ratio;
 * the landing against the rigid impact map (eq. 5 of [Morris06], :meth:`RabbitDynamics.impact`
@@ -16,9 +16,10 @@ seed (12 kg torso, ``command_range`` = the gait family's 0.5-1.5 m/s):
 * env+expert steps per second (the sampling above not counted).
 
 ``--poincare`` adds the 9-D spectral radius of the paper's controller at 0.58 m/s
-(:func:`legged_envs.baselines.rabbit.poincare.analyze`, as ``python -m legged_envs.baselines.rabbit.poincare``), and
+(:func:`legged_envs.train.studies.rabbit.poincare.analyze`, as
+``python -m legged_envs.train.studies.rabbit.poincare``), and
 ``--transitions`` the speed step 0.5 -> 1.0 m/s and a resampling episode
-(:mod:`legged_envs.baselines.rabbit.transitions`) at each timestep.
+(:mod:`legged_envs.train.studies.rabbit.transitions`) at each timestep.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ import contextlib
 import time
 from typing import Any
 
-import legged_envs.baselines.rabbit.evaluate as evaluate
-import legged_envs.baselines.rabbit.transitions as transitions
+import legged_envs.train.studies.rabbit.evaluate as evaluate
+import legged_envs.train.studies.rabbit.transitions as transitions
 import mujoco
 import numpy as np
 from legged_envs.baselines.rabbit.dynamics import RabbitDynamics
@@ -131,7 +132,7 @@ def closed_loop(timestep: float, command: float, seed: int = 0, strides: int = 2
 
 @contextlib.contextmanager
 def physics_step(timestep: float):
-    """Every RabbitRunEnv that :mod:`legged_envs.baselines.rabbit.transitions` makes steps at ``timestep``."""
+    """Every RabbitRunEnv that :mod:`legged_envs.train.studies.rabbit.transitions` makes steps at ``timestep``."""
     original = transitions.family_env
 
     def family_env(env_kwargs=None):
@@ -145,7 +146,7 @@ def physics_step(timestep: float):
 
 
 def spectral_radius(timestep: float, command: float = 0.58) -> dict[str, Any]:
-    from legged_envs.baselines.rabbit.poincare import analyze
+    from legged_envs.train.studies.rabbit.poincare import analyze
 
     env = RabbitRunEnv(timestep=timestep, command_range=FAMILY_COMMAND_RANGE)
     ctrl = RabbitHZDController(env.design_constants, paper=True)

@@ -2,17 +2,17 @@
 
 Run as (each shipped gait stores the command and the settings that produced it)::
 
-    python -m legged_envs.baselines.rabbit.gait_design --speeds 0.58 0.5 0.75 1.0 \
+    python -m legged_envs.train.studies.rabbit.gait_design --speeds 0.58 0.5 0.75 1.0 \
         --out baselines/data/rabbit_gaits.json
-    python -m legged_envs.baselines.rabbit.gait_design --speeds 1.1 1.2 --setting torque_max=95 \
+    python -m legged_envs.train.studies.rabbit.gait_design --speeds 1.1 1.2 --setting torque_max=95 \
         --setting joint_speed=4.8 --start-from baselines/data/rabbit_gaits.json \
         --out baselines/data/rabbit_gaits.json
-    python -m legged_envs.baselines.rabbit.gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
+    python -m legged_envs.train.studies.rabbit.gait_design --torso-mass 17 --start-family torso12_rotor1_friction0 \
         --start-from baselines/data/rabbit_gaits.json --speeds 0.58 0.5 0.75 1.0 1.25 ...
 
 Each speed starts from the solution nearest to it (continuation); ``--setting NAME=VALUE``
 overrides a design margin of :class:`DesignSettings`. After the gaits change, the env's launch
-states follow them: ``python -m legged_envs.baselines.rabbit.gait_design --write-launch-states`` rewrites
+states follow them: ``python -m legged_envs.train.studies.rabbit.gait_design --write-launch-states`` rewrites
 ``assets/rabbit_launch_states.json`` (the post-impact state of every gait).
 
 (One module of about 700 lines on purpose: the design model, its terms J, EQ, INEQ (Table 1)
@@ -705,7 +705,9 @@ def main(argv: list[str] | None = None) -> int:
             "joint_friction": settings.joint_friction,
         }
     )
-    command = "python -m legged_envs.baselines.rabbit.gait_design " + " ".join(sys.argv[1:] if argv is None else argv)
+    command = "python -m legged_envs.train.studies.rabbit.gait_design " + " ".join(
+        sys.argv[1:] if argv is None else argv
+    )
     if args.write_launch_states is not None:
         write_launch_states(args.out or gaits_path(), args.write_launch_states, command.rstrip())
         print(f"wrote {args.write_launch_states}")

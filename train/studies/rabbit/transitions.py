@@ -1,6 +1,6 @@
 """RABBIT's expert when the command changes: resampled commands and speed steps.
 
-``python -m legged_envs.baselines.rabbit.transitions`` measures the two things a joystick does to the
+``python -m legged_envs.train.studies.rabbit.transitions`` measures the two things a joystick does to the
 expert of ``RabbitRun-v0`` and prints them as tables (``reports/rabbit/transitions.md``):
 
 * :func:`resampling_run`: an episode of ``RabbitRun-v0`` whose command is redrawn every
@@ -25,9 +25,9 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.rabbit.evaluate import family_env
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.train.studies.rabbit.evaluate import family_env
 
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rollout import run_episode
@@ -240,7 +240,7 @@ def _print_pairs(steps: list[dict[str, Any]], who: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.baselines.rabbit.transitions``: the expert under resampled commands and under
+    """``python -m legged_envs.train.studies.rabbit.transitions``: the expert under resampled commands and under
     a step between every ordered pair of shipped gait speeds (or the ``--pairs`` given), for
     each torso mass."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])

@@ -8,7 +8,7 @@ and walking gaits), *designed* with the running design's algorithm (Sec. 4.3, Ta
 two fixed ends:
 
 * it **starts** at the walking orbit's post-impact state x_w^{+*} (the walking gait of
-  :mod:`legged_envs.baselines.rabbit.walking_design`, after its impact and relabeling): theta_t^+ and the
+  :mod:`legged_envs.train.studies.rabbit.walking_design`, after its impact and relabeling): theta_t^+ and the
   dependent points alpha_{t,0} = q_b^+, alpha_{t,1} = alpha_{t,0} + (qdot_b^+ / thetadot^+)
   Delta / M_t (eqs. 16, 23), so the constraints hold at the start of the step;
 * it **ends** at the running gait's takeoff state x_s^{-*} (the state at theta_s^{-*} of the
@@ -32,11 +32,11 @@ profile is this module's reading, approximate). The takeoff's own conditions (th
 off, the flight's landing approach within 45 deg, the landing friction) are those of the running
 gait, whose takeoff state the EQ reaches.
 
-Design model: the running design's (:class:`~legged_envs.baselines.rabbit.gait_design.GaitProblem`:
+Design model: the running design's (:class:`~legged_envs.train.studies.rabbit.gait_design.GaitProblem`:
 MuJoCo's model copy without contacts, the stance foot a holonomic constraint, RK4 on a fixed
 grid in theta_s). Run as::
 
-    python -m legged_envs.baselines.rabbit.walk_run_design --running-speed 0.58 \
+    python -m legged_envs.train.studies.rabbit.walk_run_design --running-speed 0.58 \
         --out baselines/data/rabbit_walk_run_transitions.json
 
 **Shipped**: the transition into the 0.8 m/s running gait (the walking gait's speed). Into the 0.7
@@ -63,7 +63,6 @@ from typing import Any
 import numpy as np
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients
 from legged_envs.baselines.rabbit.dynamics import C_THETA
-from legged_envs.baselines.rabbit.gait_design import DesignSettings, GaitProblem
 from legged_envs.baselines.rabbit.gaits import (
     Gait,
     load_gaits,
@@ -72,6 +71,7 @@ from legged_envs.baselines.rabbit.gaits import (
     transitions_path,
     walking_gaits_path,
 )
+from legged_envs.train.studies.rabbit.gait_design import DesignSettings, GaitProblem
 
 from legged_envs.base import asset_path
 from legged_envs.fileio import atomic_write_json
@@ -362,7 +362,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     if args.write_reference is not None:
-        command = "python -m legged_envs.baselines.rabbit.walk_run_design " + " ".join(
+        command = "python -m legged_envs.train.studies.rabbit.walk_run_design " + " ".join(
             sys.argv[1:] if argv is None else argv
         )
         write_reference(args.write_reference, command.rstrip(), args.out)
@@ -379,7 +379,7 @@ def main(argv: list[str] | None = None) -> int:
     if not gait.info["feasible"]:
         print("no feasible transition found; nothing written")
         return 1
-    gait.info["command"] = "python -m legged_envs.baselines.rabbit.walk_run_design " + " ".join(
+    gait.info["command"] = "python -m legged_envs.train.studies.rabbit.walk_run_design " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     gait.info["settings"] = asdict(settings)

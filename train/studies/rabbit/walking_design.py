@@ -7,13 +7,13 @@ constraints enforced, then the swing foot's instantaneous impact with the ground
 of zero duration), relabeling; no flight. [Morris06] Sec. 5.2 started the six running steps from
 such a walking controller (about 0.8 m/s). Run as::
 
-    python -m legged_envs.baselines.rabbit.walking_design --speed 0.8 --out baselines/data/rabbit_walking_gaits.json
+    python -m legged_envs.train.studies.rabbit.walking_design --speed 0.8 --out baselines/data/rabbit_walking_gaits.json
 
-The machinery is that of the running design, :mod:`legged_envs.baselines.rabbit.gait_design` ([Morris06]
+The machinery is that of the running design, :mod:`legged_envs.train.studies.rabbit.gait_design` ([Morris06]
 Sec. 4), minus the flight phase:
 
 * **Design model**: the same contact-free copy of the MuJoCo model and the same stance
-  integration (:meth:`~legged_envs.baselines.rabbit.gait_design.GaitProblem.integrate_stance`: the stance
+  integration (:meth:`~legged_envs.train.studies.rabbit.gait_design.GaitProblem.integrate_stance`: the stance
   foot a holonomic constraint, the Bézier virtual constraints of eq. (10a) on q_b =
   (hip_st, knee_st, hip_sw, knee_sw) in theta_s enforced, RK4 on a fixed grid in theta_s from
   theta_s^+ to theta_s^-); at theta_s^- the swing foot meets the ground (EQ) and the rigid impact
@@ -55,15 +55,14 @@ from typing import Any
 import numpy as np
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
-from legged_envs.baselines.rabbit.gait_design import MS, GaitProblem
-from legged_envs.baselines.rabbit.gaits import (  # noqa: F401  (walking_gaits_path: re-exported, its old home)
-    WALKING_GAITS_FILE,
+from legged_envs.baselines.rabbit.gaits import (
     Gait,
     load_gaits,
     model_key,
     store_gait,
     walking_gaits_path,
 )
+from legged_envs.train.studies.rabbit.gait_design import MS, GaitProblem
 
 
 @dataclass
@@ -408,7 +407,7 @@ def main(argv: list[str] | None = None) -> int:
     if not gait.info["feasible"]:
         print("no feasible gait found; nothing written")
         return 1
-    gait.info["command"] = "python -m legged_envs.baselines.rabbit.walking_design " + " ".join(
+    gait.info["command"] = "python -m legged_envs.train.studies.rabbit.walking_design " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     gait.info["settings"] = asdict(settings)

@@ -1,8 +1,8 @@
 """Report of [Morris06]'s experiment in ``RabbitWalkToRun-v0`` (``reports/rabbit/walk_to_run.md``).
 
-Run as ``python -m legged_envs.baselines.rabbit.walk_run_report --output reports/rabbit/walk_to_run.md``
+Run as ``python -m legged_envs.train.studies.rabbit.walk_run_report --output reports/rabbit/walk_to_run.md``
 (default output: ``results/rabbit_walk_to_run.md``; about 8 min on 2 shared cores). It
-re-evaluates the stored transition (:mod:`legged_envs.baselines.rabbit.walk_run_design`; nothing is
+re-evaluates the stored transition (:mod:`legged_envs.train.studies.rabbit.walk_run_design`; nothing is
 re-optimized) and runs the expert (:mod:`legged_envs.baselines.rabbit.walk_run`: pushed from rest, walking,
 the transition step, running) on seeds 0-9 of the push range for up to 200 running steps with
 [Morris06]'s knee-error stop on (0.3 rad), next to the figures of [Morris06] Sec. 5.2.
@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
+from legged_envs.baselines.rabbit.gaits import load_gaits, model_key, walking_gaits_path
 from legged_envs.baselines.rabbit.walk_run import walk_to_run
-from legged_envs.baselines.rabbit.walk_run_design import TransitionProblem, TransitionSettings, load_transition
-from legged_envs.baselines.rabbit.walking_design import walking_gaits_path
+from legged_envs.train.studies.rabbit.walk_run_design import TransitionProblem, TransitionSettings, load_transition
 
 from legged_envs.stack import stack_line
 
@@ -121,7 +120,7 @@ def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, sec
         f"Written by `{command}` ({seconds:.0f} s). The transition: `{gait.info['command']}` "
         f"(`baselines/data/rabbit_walk_run_transitions.json`, {gait.info['iterations']} SLSQP iterations, "
         f"{gait.info['seconds']:.0f} s); the env's reference data: "
-        "`python -m legged_envs.baselines.rabbit.walk_run_design --write-reference`.",
+        "`python -m legged_envs.train.studies.rabbit.walk_run_design --write-reference`.",
         "",
         "[Morris06] Sec. 5.2: RABBIT was pushed forward into the basin of a walking controller (about 0.8 m/s),",
         "walked, changed to running in a single step and ran six steps, until the control software stopped it",
@@ -144,7 +143,7 @@ def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, sec
         "The swing foot leaves the floor at the walking impact, so the 7 cm clearance of the running design",
         f"is asked only from phase {st['clearance_rise']:g} of the stance on, rising linearly to it before",
         "(this project's reading, approximate). Into the 0.7 and the 0.58 m/s running gaits",
-        "(`python -m legged_envs.baselines.rabbit.walk_run_design --running-speed 0.7 --start-from "
+        "(`python -m legged_envs.train.studies.rabbit.walk_run_design --running-speed 0.7 --start-from "
         "baselines/data/rabbit_walk_run_transitions.json --out ...`, and 0.58) the optimizer found no",
         "feasible transition (at 0.7 m/s SLSQP stalls with the takeoff EQ 0.035 off and the 90 N m torque",
         "margin active; at 0.58 m/s it ends further off); the expert therefore runs into",
@@ -195,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--running-steps", type=int, default=RUNNING_STEPS, help="running steps asked of each run")
     args = ap.parse_args(argv)
-    command = "python -m legged_envs.baselines.rabbit.walk_run_report " + " ".join(
+    command = "python -m legged_envs.train.studies.rabbit.walk_run_report " + " ".join(
         sys.argv[1:] if argv is None else argv
     )
     t0 = time.perf_counter()

@@ -1,8 +1,8 @@
 """The restricted Poincaré map of [Morris06] Sec. 3.8 and Fig. 2(b) on the *design model* of a
-running gait (not the MuJoCo closed loop of :mod:`legged_envs.baselines.rabbit.poincare`).
+running gait (not the MuJoCo closed loop of :mod:`legged_envs.train.studies.rabbit.poincare`).
 
-Run as ``python -m legged_envs.baselines.rabbit.design_poincare`` (the shipped 0.58 m/s gaits of both torso
-masses; a few seconds per map). The design model is :class:`~legged_envs.baselines.rabbit.gait_design.
+Run as ``python -m legged_envs.train.studies.rabbit.design_poincare`` (the shipped 0.58 m/s gaits of both torso
+masses; a few seconds per map). The design model is :class:`~legged_envs.train.studies.rabbit.gait_design.
 GaitProblem`'s: the rigid robot (the controller's contact-free MuJoCo copy), the stance foot a
 holonomic constraint, the rigid impact map of eq. (5). The map:
 
@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
-from legged_envs.baselines.rabbit.gait_design import MF, MS, DesignSettings, GaitProblem
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import output_feedback
+from legged_envs.train.studies.rabbit.gait_design import MF, MS, DesignSettings, GaitProblem
 
 from legged_envs.stack import stack_line
 
@@ -216,7 +216,7 @@ def zeta_terms(step: DesignStep) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.baselines.rabbit.design_poincare``: the restricted Poincaré map of the design
+    """``python -m legged_envs.train.studies.rabbit.design_poincare``: the restricted Poincaré map of the design
     model at the shipped gaits (default 0.58 m/s, both torso masses), [Morris06] as written and with
     the expert's transition updates."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])

@@ -5,7 +5,7 @@
 stance leg, outputs and decisions and the simulator's ground reaction forces to the
 :class:`~legged_envs.rollout.Trace`. :func:`stride_metrics` measures the Sec. 4.4 quantities on
 it; :func:`evaluate_expert` and :func:`push_recovery` are the runs of
-``python -m legged_envs.baselines.rabbit.evaluate``, whose table is reported in ``reports/rabbit/closed_loop.md``;
+``python -m legged_envs.train.studies.rabbit.evaluate``, whose table is reported in ``reports/rabbit/closed_loop.md``;
 :func:`report_results` computes the RabbitRun section of the suite's reports.
 """
 
@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import ADDITIONS, RabbitHZDController
-from legged_envs.baselines.rabbit.poincare import analyze
+from legged_envs.train.studies.rabbit.poincare import analyze
 
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, STATIC_PENETRATION, RabbitRunEnv
@@ -325,7 +325,7 @@ def report_results() -> tuple[dict[str, Any], Trace]:
     --extra``), rendered by ``train/gait_plots/rabbit_run.py``: the expert at 0.58 m/s (the
     gait of [Morris06]; the slowest shipped gait if there is none) for 1500 steps from seed 0, its
     Sec. 4.4 quantities next to the design model's, and the Poincaré analysis
-    (:func:`~legged_envs.baselines.rabbit.poincare.analyze`) of the expert and of the paper's controller
+    (:func:`~legged_envs.train.studies.rabbit.poincare.analyze`) of the expert and of the paper's controller
     (``paper=True``: every addition off; with the 9-D Jacobian).
 
     Returns the JSON-able results (``speed``, ``closed_loop`` (:func:`stride_metrics`),
@@ -396,7 +396,7 @@ def _evaluate_job(args: tuple) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.baselines.rabbit.evaluate``: the long closed-loop evaluation of the expert
+    """``python -m legged_envs.train.studies.rabbit.evaluate``: the long closed-loop evaluation of the expert
     (200+ running steps per shipped gait and seed, the Sec. 4.4 table, pushes)."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")

@@ -14,7 +14,7 @@ Everything here is computed numerically on the *MuJoCo* closed loop (``RabbitRun
   differences in the 9 coordinates of the section (the pitch is solved from
   ``theta_s = theta_s^-``) at the fixed point refined by Newton steps (:func:`analyze`); its
   eigenvalues decide local exponential stability. This is the one 9-D figure of the project
-  (``python -m legged_envs.baselines.rabbit.poincare`` and the suite's reports both call :func:`analyze`), for
+  (``python -m legged_envs.train.studies.rabbit.poincare`` and the suite's reports both call :func:`analyze`), for
   the paper's controller (``paper=True``, whose return map depends on the section point only).
 * :func:`natural_restricted_map` evaluates ``zeta = sigma^2 / 2`` just before liftoff (sigma =
   angular momentum of the whole robot about the stance foot, kg m^2/s, as in Fig. 2; zeta in
@@ -329,7 +329,7 @@ def _analyze_job(args: tuple) -> dict[str, Any]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.baselines.rabbit.poincare``: fixed point, restricted-map slope and Jacobian
+    """``python -m legged_envs.train.studies.rabbit.poincare``: fixed point, restricted-map slope and Jacobian
     eigenvalues of the MuJoCo closed loop at several speeds, next to the published slopes."""
     ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
     ap.add_argument("--speeds", type=float, nargs="*", default=None, help="commands (default: every shipped gait)")
