@@ -153,6 +153,7 @@ def training_table(env_ids: list[str], steps: int, rounds: int) -> None:
             times[case].append(time_training(*case, steps))
     rate = {c: steps / statistics.median(t) for c, t in times.items()}
     reference = rate.get(("Hopper-v5", False))
+    print(stack_line())
     print(f"PPO training, {steps} steps x {rounds} rounds, medians; study entry {STUDY_PPO.name}, 1 env, 1 thread")
     print(
         f"{'environment':<20}{'plain steps/s':>15}{'residual steps/s':>18}{'residual/plain':>16}{'plain/Hopper-v5':>17}"
