@@ -211,5 +211,5 @@ def test_packaged_task_data_name_the_command_that_made_them():
         assert importlib.util.find_spec(command.split()[2]) is not None, command
     launch = json.loads((assets / "rabbit_launch_states.json").read_text())
     assert launch["command"].startswith(
-        ("python -m legged_envs.train.studies.rabbit.gait_design", "python -m baselines.rabbit.gait_design")
+        ("python -m legged_envs.train.studies.rabbit.launch_states", "python -m baselines.rabbit.gait_design")
     )

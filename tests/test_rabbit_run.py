@@ -14,7 +14,7 @@ from legged_envs.baselines.rabbit.dynamics import C_THETA, RabbitDynamics
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import ADDITIONS, PAPER_OFF, RabbitHZDController
 from legged_envs.train.studies.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
-from legged_envs.train.studies.rabbit.gait_design import DesignSettings
+from legged_envs.train.studies.rabbit.gait_problem import DesignSettings
 
 from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
@@ -144,14 +144,16 @@ def test_stance_foot_helper_puts_the_foot_still_on_the_floor(env, gaits):
     assert np.abs(jac @ qd).max() < 1e-12  # the stance foot does not move
 
 
-def test_launch_states_are_the_ones_the_gait_design_writes(tmp_path):
+def test_launch_states_are_the_ones_written_from_the_shipped_gaits(tmp_path):
     """assets/rabbit_launch_states.json is regenerated exactly from the shipped gaits."""
-    from legged_envs.train.studies.rabbit.gait_design import main
+    from legged_envs.train.studies.rabbit.launch_states import main
 
     out = tmp_path / "launch_states.json"
-    assert main(["--write-launch-states", str(out)]) == 0
+    assert main(["--out", str(out)]) == 0
     shipped = json.loads(Path(asset_path(LAUNCH_STATES_FILE)).read_text())
-    assert json.loads(out.read_text())["families"] == shipped["families"]
+    written = json.loads(out.read_text())
+    assert written["families"] == shipped["families"]
+    assert written["command"] == f"python -m legged_envs.train.studies.rabbit.launch_states --out {out}"
     assert sorted(load_launch_states(str(out))) == [12.0, 17.0]
     broken = json.loads(out.read_text())
     broken["families"][0]["states"][0]["qvel"].pop()
@@ -304,7 +306,7 @@ def test_stored_gaits_satisfy_their_constraints(torso_mass):
 
 
 def test_stored_gait_is_periodic_in_the_design_model(gaits):
-    from legged_envs.train.studies.rabbit.gait_design import GaitProblem
+    from legged_envs.train.studies.rabbit.gait_problem import GaitProblem
 
     g = gaits[len(gaits) // 2]
     prob = GaitProblem(g.info["target_speed"], DesignSettings(**g.info["settings"]))

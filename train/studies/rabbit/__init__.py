@@ -12,8 +12,11 @@
   the walking gait and [Morris06] Sec. 5.2's walk-to-run experiment;
 * the design tools, which write the data the experts load (``baselines/data/*.json``,
   ``assets/rabbit_*.json``): :mod:`~legged_envs.train.studies.rabbit.gait_design` (the running
-  gaits), :mod:`~legged_envs.train.studies.rabbit.walking_design` (the walking gait) and
-  :mod:`~legged_envs.train.studies.rabbit.walk_run_design` (the walk-to-run transition).
+  gaits), :mod:`~legged_envs.train.studies.rabbit.walking_design` (the walking gait),
+  :mod:`~legged_envs.train.studies.rabbit.walk_run_design` (the walk-to-run transition) and
+  :mod:`~legged_envs.train.studies.rabbit.launch_states` (``RabbitRun-v0``'s launch states from the
+  gaits); the optimization problem the three designs share is
+  :mod:`~legged_envs.train.studies.rabbit.gait_problem`.
 
 The reports of the four tables' studies (``evaluate``, ``poincare``, ``transitions``) are
 assemblies of several of their commands' outputs (``reports/rabbit/``): they print their tables.

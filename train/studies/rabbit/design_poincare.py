@@ -2,7 +2,7 @@
 running gait (not the MuJoCo closed loop of :mod:`legged_envs.train.studies.rabbit.poincare`).
 
 Run as ``python -m legged_envs.train.studies.rabbit.design_poincare`` (the shipped 0.58 m/s gaits of both torso
-masses; a few seconds per map). The design model is :class:`~legged_envs.train.studies.rabbit.gait_design.
+masses; a few seconds per map). The design model is :class:`~legged_envs.train.studies.rabbit.gait_problem.
 GaitProblem`'s: the rigid robot (the controller's contact-free MuJoCo copy), the stance foot a
 holonomic constraint, the rigid impact map of eq. (5). The map:
 
@@ -39,7 +39,7 @@ from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import output_feedback
-from legged_envs.train.studies.rabbit.gait_design import MF, MS, DesignSettings, GaitProblem
+from legged_envs.train.studies.rabbit.gait_problem import MF, MS, DesignSettings, GaitProblem
 
 from legged_envs.stack import stack_line
 

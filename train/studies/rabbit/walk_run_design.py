@@ -32,7 +32,7 @@ profile is this module's reading, approximate). The takeoff's own conditions (th
 off, the flight's landing approach within 45 deg, the landing friction) are those of the running
 gait, whose takeoff state the EQ reaches.
 
-Design model: the running design's (:class:`~legged_envs.train.studies.rabbit.gait_design.GaitProblem`:
+Design model: the running design's (:class:`~legged_envs.train.studies.rabbit.gait_problem.GaitProblem`:
 MuJoCo's model copy without contacts, the stance foot a holonomic constraint, RK4 on a fixed
 grid in theta_s). Run as::
 
@@ -71,7 +71,7 @@ from legged_envs.baselines.rabbit.gaits import (
     transitions_path,
     walking_gaits_path,
 )
-from legged_envs.train.studies.rabbit.gait_design import DesignSettings, GaitProblem
+from legged_envs.train.studies.rabbit.gait_problem import DesignSettings, GaitProblem
 
 from legged_envs.base import asset_path
 from legged_envs.fileio import atomic_write_json

@@ -9,11 +9,11 @@ such a walking controller (about 0.8 m/s). Run as::
 
     python -m legged_envs.train.studies.rabbit.walking_design --speed 0.8 --out baselines/data/rabbit_walking_gaits.json
 
-The machinery is that of the running design, :mod:`legged_envs.train.studies.rabbit.gait_design` ([Morris06]
+The machinery is that of the running design, :mod:`legged_envs.train.studies.rabbit.gait_problem` ([Morris06]
 Sec. 4), minus the flight phase:
 
 * **Design model**: the same contact-free copy of the MuJoCo model and the same stance
-  integration (:meth:`~legged_envs.train.studies.rabbit.gait_design.GaitProblem.integrate_stance`: the stance
+  integration (:meth:`~legged_envs.train.studies.rabbit.gait_problem.GaitProblem.integrate_stance`: the stance
   foot a holonomic constraint, the Bézier virtual constraints of eq. (10a) on q_b =
   (hip_st, knee_st, hip_sw, knee_sw) in theta_s enforced, RK4 on a fixed grid in theta_s from
   theta_s^+ to theta_s^-); at theta_s^- the swing foot meets the ground (EQ) and the rigid impact
@@ -62,7 +62,7 @@ from legged_envs.baselines.rabbit.gaits import (
     store_gait,
     walking_gaits_path,
 )
-from legged_envs.train.studies.rabbit.gait_design import MS, GaitProblem
+from legged_envs.train.studies.rabbit.gait_problem import MS, GaitProblem
 
 
 @dataclass
