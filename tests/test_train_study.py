@@ -3,6 +3,7 @@ critic's warm-up, one writer per run directory, and the typed run configuration.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -169,3 +170,24 @@ def test_a_run_config_checks_its_residual_scale():
             dataclasses.replace(config, residual_scale=bad)
     with pytest.raises(tr.UsageError, match="needs a residual run"):
         dataclasses.replace(config, residual=False)
+
+
+def test_the_critic_probe_reads_a_held_residual_actor_as_the_expert_and_refuses_other_runs(tmp_path, capsys):
+    from legged_envs.train import critic_probe
+
+    held = tmp_path / "held"  # the warm-up outlasts the budget: the actor is the zero residual it started as
+    argv = train_args("RaibertHopper-v0", "sac", held, residual=True, steps=96)
+    assert run([*argv, "--set", "learning_starts=32", "--set", "critic_warmup_steps=1000"]) == 0
+    out = tmp_path / "probe" / "probe.md"
+    assert critic_probe.main([str(held), "--steps", "60", "--output", str(out)]) == 0
+    (probe,) = json.loads(out.with_suffix(".json").read_text())["runs"]
+    assert probe["residual_magnitude"] == [0.0, 0.0] and probe["residual_saturated_share"] == 0.0
+    assert len(set(probe["q_along_line"].values())) == 1 and probe["q_actor_above_expert_share"] == 0.0
+    assert probe["actor_episode"] == probe["expert_episode"] and probe["states"] == probe["expert_episode"]["length"]
+    assert "held" in out.read_text() and probe["std"][0] > 0
+
+    ppo = tmp_path / "ppo"
+    assert run(train_args("RaibertHopper-v0", "ppo", ppo, residual=True, steps=64)) == 0
+    assert critic_probe.main([str(ppo), "--output", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "SAC or TQC" in err[0]
