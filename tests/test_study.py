@@ -75,6 +75,26 @@ def test_the_stall_rule_ablation_grid_sets_each_cells_env_kwargs_and_tag(tmp_pat
     assert study_report.method_of(cfg, "RaibertHopper-v0-ppo-scratch-seed2") == "ppo_scratch"
 
 
+def test_the_sac_collapse_grid_changes_one_thing_per_cell():
+    grid_file = STUDY_GRID.parent / "sac_collapse.yml"
+    specs = sweep.grid(sweep.build_parser().parse_args(["--grid", str(grid_file), "--output", "/x"]), Path("/x"))
+    names = [s.name for s in specs]
+    assert names == [
+        f"RaibertHopper-v0-sac-residual-{tag}-seed{i}" for tag in ("gamma999", "stalloff") for i in range(3)
+    ]
+    gamma, stalloff = specs[0].config, specs[-1].config
+    assert gamma.hyperparams["gamma"] == 0.999 and stalloff.hyperparams["gamma"] == 0.99
+    assert gamma.env_kwargs == {"command_resample_interval": 2.0} and gamma.timesteps == stalloff.timesteps == 100_000
+    assert stalloff.env_kwargs == {"command_resample_interval": 2.0, "stopped_running_time": None}
+
+    def without_gamma(h):
+        return {k: v for k, v in h.items() if k != "gamma"}
+
+    assert without_gamma(gamma.hyperparams) == without_gamma(stalloff.hyperparams)
+    cfg = {"env_id": "RaibertHopper-v0", "algo": "sac", "residual": True, "seed": 0}
+    assert study_report.method_of(cfg, names[0]) == "sac_residual[gamma999]"
+
+
 def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tmp_path):
     into = tmp_path / "exported"
     assert export.main([str(finished), "--into", str(into)]) == 0
