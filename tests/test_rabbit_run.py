@@ -315,6 +315,43 @@ def test_stored_gait_is_periodic_in_the_design_model(gaits):
     assert r["step"] / (r["T_s"] + r["T_f"]) == pytest.approx(g.speed, abs=1e-3)
 
 
+def test_the_design_poincare_study_writes_its_results_and_report(tmp_path):
+    """``python -m legged_envs.train.studies.rabbit.design_poincare`` on the studies' harness: the
+    results file and the report rendered from it; the design model's restricted map of [Morris06]
+    as written is neutral at the 0.58 m/s gait (slope 1.005, ``reports/rabbit/morris06.md``)."""
+    from legged_envs.train.studies import harness
+    from legged_envs.train.studies.rabbit import design_poincare
+
+    out = tmp_path / "design_poincare.md"
+    assert harness.main(design_poincare.STUDY, ["--torso-masses", "12", "--output", str(out)]) == 0
+    maps = json.loads(out.with_suffix(".json").read_text())["results"]["maps"]
+    assert [m["updates"] for m in maps] == [label for label, _, _ in design_poincare.VARIANTS]
+    assert maps[0]["slope"] == pytest.approx(1.005, abs=0.002)
+    report = out.read_text()
+    assert all(f"| **{m['slope']:.3f}** |" in report for m in maps)
+
+
+def test_the_rabbit_studies_on_the_harness_write_under_results():
+    """The studies that write one report default to ``results/rabbit/`` (never ``reports/``)."""
+    from legged_envs.train.studies.rabbit import (
+        attribution,
+        design_poincare,
+        timestep_check,
+        walk_run_report,
+        walking_report,
+    )
+
+    studies = (attribution, design_poincare, timestep_check, walk_run_report, walking_report)
+    assert {s.STUDY.module for s in studies} == {s.__name__ for s in studies}
+    assert sorted(s.STUDY.output for s in studies) == [
+        "rabbit/attribution.md",
+        "rabbit/design_poincare.md",
+        "rabbit/timestep_check.md",
+        "rabbit/walk_to_run.md",
+        "rabbit/walking.md",
+    ]
+
+
 def test_expert_runs_the_17kg_torso_of_the_running_study():
     """The IJRR 2005 model (17 kg torso) with its own gait family and launch states."""
     r = evaluate_expert(1.0, steps=12, seed=0, env_kwargs={"torso_mass": 17.0})

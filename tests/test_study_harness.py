@@ -66,5 +66,14 @@ def test_the_arguments_check_refuses_before_anything_runs(tmp_path):
     assert exc.value.code == 2 and calls == [] and not (tmp_path / "x.md").exists()
 
 
+def test_an_output_that_is_not_a_report_is_refused(tmp_path):
+    """``--output x.json`` (or an abbreviated ``--out x.json`` of a tool's former JSON option) would
+    have the report written over its own results file."""
+    calls: list = []
+    with pytest.raises(SystemExit) as exc:
+        harness.main(toy_study(calls), ["--out", str(tmp_path / "x.json")])
+    assert exc.value.code == 2 and calls == [] and not (tmp_path / "x.json").exists()
+
+
 def test_map_cases_gives_the_same_in_one_process_or_two():
     assert harness.map_cases(abs, [-1, 2, -3], 1) == harness.map_cases(abs, [-1, 2, -3], 2) == [1, 2, 3]

@@ -113,6 +113,8 @@ def main(study: Study, argv: list[str] | None = None) -> int:
     """Parse the arguments, run the study, write ``<output>.json`` and ``<output>`` (the report), print it."""
     parser = build_parser(study)
     args = parser.parse_args(argv)
+    if args.output is not None and args.output.suffix != ".md":  # the results file is <output>.json
+        parser.error(f"--output must name the report, a .md file (the results .json goes beside it); got {args.output}")
     error = study.check(args)
     if error:
         parser.error(error)

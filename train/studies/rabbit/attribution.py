@@ -1,11 +1,13 @@
 """Each addition to [Morris06] in RABBIT's expert measured where it is claimed: the paper's
 controller with one addition on, with all of them, the expert, and the expert with one off.
 
-Run as ``python -m legged_envs.train.studies.rabbit.attribution --speeds 0.58 --seeds 0 1 2 --steps 61``; the table
-is reported in ``reports/rabbit/closed_loop.md``. The additions are the names of
-:data:`legged_envs.baselines.rabbit.hzd.ADDITIONS` (``RabbitHZDController(paper=True,
-with_additions=(name,))``; ``python -m legged_envs.train.studies.rabbit.evaluate --paper --with NAME`` runs one
-row over the whole family). The rows here are those of the transition and tracking additions
+Run as ``python -m legged_envs.train.studies.rabbit.attribution --speeds 0.58 --seeds 0 1 2 --steps 61``: it
+writes ``results/rabbit/attribution.md`` (``--output`` to change it; every run's figures in the
+results file ``.json`` beside it); the table is reported in ``reports/rabbit/closed_loop.md``. The
+additions are the names of :data:`legged_envs.baselines.rabbit.hzd.ADDITIONS`
+(``RabbitHZDController(paper=True, with_additions=(name,))``;
+``python -m legged_envs.train.studies.rabbit.evaluate --paper --with NAME`` runs one row over the
+whole family). The rows here are those of the transition and tracking additions
 (:data:`MEASURED`); the speed regulator and the gait schedule have their own tables
 (``closed_loop.md``, ``transitions.md``), and the gait schedule does nothing at a fixed command
 unless the robot runs more than 0.15 m/s faster than it.
@@ -15,15 +17,12 @@ from __future__ import annotations
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from legged_envs.baselines.rabbit.hzd import ADDITIONS
+from legged_envs.train.studies import harness
 from legged_envs.train.studies.rabbit.evaluate import evaluate_expert
-
-from legged_envs.fileio import atomic_write_json
-from legged_envs.stack import stack_line
 
 #: the additions measured one at a time, in the order of the module docstring of ``hzd.py``
 MEASURED = (
@@ -55,7 +54,7 @@ def _job(args: tuple) -> dict[str, Any]:
     return {"label": label, **{k: r.get(k) for k in keep}, "peak_torque": r.get("peak_torque", float("nan"))}
 
 
-def render(results: list[dict[str, Any]], labels: list[str], speeds: list[float], steps: int) -> list[str]:
+def table(results: list[dict[str, Any]], labels: list[str], speeds: list[float], steps: int) -> list[str]:
     """The markdown table: one row per configuration and speed, the seeds' figures side by side."""
     out = [
         "| controller | command (m/s) | runs without fall | steps held, per seed | speed error per seed (m/s) "
@@ -85,14 +84,32 @@ def render(results: list[dict[str, Any]], labels: list[str], speeds: list[float]
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.train.studies.rabbit.attribution``: the paper's controller plus each addition, and the
-    expert minus each (RabbitRun-v0, 12 kg torso)."""
-    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
-    ap.add_argument("--speeds", type=float, nargs="+", default=[0.58])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--steps", type=int, default=61, help="running steps (landings) per run")
-    ap.add_argument(
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """Every configuration's runs at every speed and seed."""
+    rows = configurations(tuple(args.expert_minus))
+    jobs = [(label, kw, v, s, args.steps) for v in args.speeds for label, kw in rows for s in args.seeds]
+    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        results = list(pool.map(_job, jobs))
+    return {"labels": [label for label, _ in rows], "runs": results}
+
+
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    lines = [
+        "# RABBIT: each addition to [Morris06] on the paper's controller and off the expert",
+        "",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s). RabbitRun-v0, 12 kg torso.",
+        "",
+        *table(results["runs"], results["labels"], args.speeds, args.steps),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.58])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--steps", type=int, default=61, help="running steps (landings) per run")
+    parser.add_argument(
         "--expert-minus",
         nargs="*",
         default=[],
@@ -100,20 +117,17 @@ def main(argv: list[str] | None = None) -> int:
         metavar="ADDITION",
         help="also the expert with each of these off (default: none)",
     )
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", type=Path, default=None, help="JSON file for every run's figures")
-    args = ap.parse_args(argv)
-    print(stack_line())
-    rows = configurations(tuple(args.expert_minus))
-    jobs = [(label, kw, v, s, args.steps) for v in args.speeds for label, kw in rows for s in args.seeds]
-    with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        results = list(pool.map(_job, jobs))
-    print()
-    print("\n".join(render(results, [label for label, _ in rows], args.speeds, args.steps)))
-    if args.out is not None:
-        atomic_write_json(args.out, results, indent=1, sort_keys=False)
-    return 0
+    parser.add_argument("--jobs", type=int, default=2)
 
+
+STUDY = harness.Study(
+    module="legged_envs.train.studies.rabbit.attribution",
+    description="The paper's controller plus each addition, and the expert minus each (RabbitRun-v0, 12 kg torso).",
+    output="rabbit/attribution.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

@@ -2,9 +2,11 @@
 running gait (not the MuJoCo closed loop of :mod:`legged_envs.train.studies.rabbit.poincare`).
 
 Run as ``python -m legged_envs.train.studies.rabbit.design_poincare`` (the shipped 0.58 m/s gaits of both torso
-masses; a few seconds per map). The design model is :class:`~legged_envs.train.studies.rabbit.gait_problem.
-GaitProblem`'s: the rigid robot (the controller's contact-free MuJoCo copy), the stance foot a
-holonomic constraint, the rigid impact map of eq. (5). The map:
+masses; a few seconds per map): it writes ``results/rabbit/design_poincare.md`` (``--output`` to change
+it; the results file ``.json`` beside it). The design model is
+:class:`~legged_envs.train.studies.rabbit.gait_problem.GaitProblem`'s: the rigid robot (the controller's
+contact-free MuJoCo copy), the stance foot a holonomic constraint, the rigid impact map of eq. (5).
+The map:
 
 * Section: takeoff, theta_s = theta_s^-. A point of the stance zero dynamics there is the
   orbit's takeoff configuration q^{-*} with the orbit's rates scaled by c (q_b' = a_{s,M-1}
@@ -39,9 +41,8 @@ from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import output_feedback
+from legged_envs.train.studies import harness
 from legged_envs.train.studies.rabbit.gait_problem import MF, MS, DesignSettings, GaitProblem
-
-from legged_envs.stack import stack_line
 
 #: [Morris06] Fig. 2(b): the fixed point and the slope of its example gait (0.58 m/s)
 PAPER_ZETA_STAR = 303.0
@@ -215,64 +216,87 @@ def zeta_terms(step: DesignStep) -> dict[str, float]:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m legged_envs.train.studies.rabbit.design_poincare``: the restricted Poincaré map of the design
-    model at the shipped gaits (default 0.58 m/s, both torso masses), [Morris06] as written and with
-    the expert's transition updates."""
-    ap = argparse.ArgumentParser(description=main.__doc__.split("\n\n")[0])
-    ap.add_argument("--speeds", type=float, nargs="+", default=[0.58])
-    ap.add_argument("--torso-masses", type=float, nargs="+", default=[12.0, 17.0])
-    args = ap.parse_args(argv)
-    print(stack_line())
-    print()
-    variants = [
-        ("[Morris06] as written, design PD in stance", PAPER, None),
-        (
-            "[Morris06] as written, finite-time stance (eps 0.05), 60 stance steps",
-            replace(PAPER, stance_control="finite_time"),
-            60,
-        ),
-        ("[Morris06] as written, design PD, 60 stance steps", PAPER, 60),
-        ("the expert's updates (takeoff state, landing velocity, flight overrun)", EXPERT, None),
-    ]
-    print(
-        "| torso (kg) | speed (m/s) | updates | zeta* (the orbit's, (kg m^2/s)^2) | slope d rho / d zeta "
-        "| the fitted line crosses the identity at "
-        "| largest abs y at the next takeoff (rad) |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    terms = []
+#: the map's variants: (label, updates, stance grid points or None for the gait's own)
+VARIANTS = [
+    ("[Morris06] as written, design PD in stance", PAPER, None),
+    (
+        "[Morris06] as written, finite-time stance (eps 0.05), 60 stance steps",
+        replace(PAPER, stance_control="finite_time"),
+        60,
+    ),
+    ("[Morris06] as written, design PD, 60 stance steps", PAPER, 60),
+    ("the expert's updates (takeoff state, landing velocity, flight overrun)", EXPERT, None),
+]
+
+
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The restricted map of each variant and :func:`zeta_terms` at the shipped gait nearest each speed."""
+    maps, terms = [], []
     for mass in args.torso_masses:
         key = model_key({"torso_mass": mass, "rotor_inertia": True, "joint_friction": False})
         for v in args.speeds:
             gait = min(load_gaits(None, key), key=lambda g: abs(g.speed - v))
-            for label, up, n in variants:
-                step = DesignStep(gait, up, n)
-                rm = restricted_map(step)
-                print(
-                    f"| {mass:g} | {gait.speed:.2f} | {label} | {rm['zeta_orbit']:.1f} | **{rm['slope']:.3f}** "
-                    f"| {rm['zeta_star']:.1f} | {rm['max_y_at_takeoff']:.1e} |"
-                )
-            terms.append((mass, gait.speed, zeta_terms(DesignStep(gait))))
-    print()
-    print(f"[Morris06] Fig. 2(b): zeta* = {PAPER_ZETA_STAR:g}, slope {PAPER_SLOPE} (its example gait, 0.58 m/s).")
-    print()
-    print(
+            for label, up, n in VARIANTS:
+                rm = restricted_map(DesignStep(gait, up, n))
+                maps.append({"torso_mass": mass, "speed": gait.speed, "updates": label, **rm})
+            terms.append({"torso_mass": mass, "speed": gait.speed, **zeta_terms(DesignStep(gait))})
+    return {"maps": maps, "zeta_terms": terms}
+
+
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    lines = [
+        "# RABBIT: the restricted Poincaré map of the design model",
+        "",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s).",
+        "",
+        "| torso (kg) | speed (m/s) | updates | zeta* (the orbit's, (kg m^2/s)^2) | slope d rho / d zeta "
+        "| the fitted line crosses the identity at "
+        "| largest abs y at the next takeoff (rad) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for rm in results["maps"]:
+        lines.append(
+            f"| {rm['torso_mass']:g} | {rm['speed']:.2f} | {rm['updates']} | {rm['zeta_orbit']:.1f} "
+            f"| **{rm['slope']:.3f}** | {rm['zeta_star']:.1f} | {rm['max_y_at_takeoff']:.1e} |"
+        )
+    lines += [
+        "",
+        f"[Morris06] Fig. 2(b): zeta* = {PAPER_ZETA_STAR:g}, slope {PAPER_SLOPE} (its example gait, 0.58 m/s).",
+        "",
         "| torso (kg) | speed (m/s) | sigma* (kg m^2/s) | M (z x' - x z') | about the CoM | M (kg) | x, z of the CoM "
         "(m) | x', z' (m/s) | sigma for zeta* = 303 | x' it asks at this z, x, z' "
-        "| zeta with sigma +- sum of I_r N^2 q_j' (rotors) |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+        "| zeta with sigma +- sum of I_r N^2 q_j' (rotors) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     sigma_paper = float(np.sqrt(2 * PAPER_ZETA_STAR))
-    for mass, v, t in terms:
+    for t in results["zeta_terms"]:
         xdot_needed = (sigma_paper - t["about_com"] + t["mass"] * t["x"] * t["zdot"]) / (t["mass"] * t["z"])
-        print(
-            f"| {mass:g} | {v:.2f} | {t['sigma']:.2f} | {t['com_term']:.2f} | {t['about_com']:.2f} | {t['mass']:.1f} "
-            f"| {t['x']:.3f}, {t['z']:.3f} | {t['xdot']:.3f}, {t['zdot']:.3f} | {sigma_paper:.2f} | {xdot_needed:.2f} "
+        lines.append(
+            f"| {t['torso_mass']:g} | {t['speed']:.2f} | {t['sigma']:.2f} | {t['com_term']:.2f} "
+            f"| {t['about_com']:.2f} | {t['mass']:.1f} | {t['x']:.3f}, {t['z']:.3f} | {t['xdot']:.3f}, {t['zdot']:.3f} "
+            f"| {sigma_paper:.2f} | {xdot_needed:.2f} "
             f"| {0.5 * (t['sigma'] + t['rotor_term']) ** 2:.1f}, {0.5 * (t['sigma'] - t['rotor_term']) ** 2:.1f} |"
         )
-    return 0
+    return "\n".join(lines) + "\n"
 
+
+def arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--speeds", type=float, nargs="+", default=[0.58])
+    parser.add_argument("--torso-masses", type=float, nargs="+", default=[12.0, 17.0])
+
+
+STUDY = harness.Study(
+    module="legged_envs.train.studies.rabbit.design_poincare",
+    description=(
+        "The restricted Poincaré map of the design model at the shipped gaits (default 0.58 m/s, both torso "
+        "masses), [Morris06] as written and with the expert's transition updates."
+    ),
+    output="rabbit/design_poincare.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

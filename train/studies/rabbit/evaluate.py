@@ -387,6 +387,54 @@ def controller_label(paper: bool, with_additions=(), without_additions=()) -> st
     return who
 
 
+def print_runs(speeds: list[float], runs: list[dict[str, Any]]) -> None:
+    """Print the Sec. 4.4 table of :func:`main`: one row per command, the worst value over its runs."""
+    print(
+        "| command (m/s) | runs without fall | steps | speed error (m/s) | step (ms) | flight (ms) | flight fraction "
+        "| peak torque (N m) | time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for v in speeds:
+        rs = [r for r in runs if r["command"] == v]
+        ok = [r for r in rs if r.get("strides", 0)]
+
+        def worst(key, fn=max, rs=ok):
+            vals = [r[key] for r in rs if np.isfinite(r[key])]
+            return fn(vals) if vals else float("nan")
+
+        print(
+            f"| {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} | {min(r['steps'] for r in rs)} "
+            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {1e3 * worst('stride_time', np.mean):.0f} "
+            f"| {1e3 * worst('flight_time', np.mean):.0f} | {worst('flight_fraction', min):.3f} "
+            f"| {worst('peak_torque'):.1f} | {worst('torque_saturated_fraction'):.4f} "
+            f"| {worst('max_friction_ratio'):.3f} | {worst('min_swing_clearance', min):.3f} "
+            f"| {worst('max_approach_angle_deg'):.1f} | {worst('peak_joint_speed'):.2f} |"
+        )
+    print()
+    print(
+        "limits (Sec. 4.4): |error| <= 0.03, flight >= 0.25, torque < 100, friction < 0.7, clearance > 0.07, "
+        "approach < 45, joint speed < 5; worst value over seeds shown (step, flight: mean over seeds)"
+    )
+
+
+def print_pushes(pushes: list[dict[str, Any]]) -> None:
+    """Print the table of the largest pushes recovered (:func:`largest_push`)."""
+    print(
+        "| command (m/s) | direction | largest push recovered (N s) | strides to recover "
+        "| next push (N s) | next push: fell or not recovered |"
+    )
+    print("|---|---|---|---|---|---|")
+    for r in pushes:
+        best, fail = r["largest"], r["first_failure"]
+        print(
+            f"| {r['command']:.2f} | {'forward' if r['direction'] > 0 else 'backward'} "
+            f"| {abs(best['impulse']) if best else 0:.1f} "
+            f"| {best['strides_to_recover'] if best else float('nan'):.0f} "
+            f"| {abs(fail['impulse']) if fail else float('nan'):.1f} "
+            f"| {('not recovered' if fail['survived'] else 'fell') if fail else '-'} |"
+        )
+
+
 def _evaluate_job(args: tuple) -> dict[str, Any]:
     kind, speed, seed, steps, env_kwargs, ctrl_kwargs = args
     if kind == "run":
@@ -452,49 +500,11 @@ def main(argv: list[str] | None = None) -> int:
     who = controller_label(args.paper, args.with_additions, args.without_additions)
     print(f"RabbitRun-v0 {who}, torso {args.torso_mass} kg, {args.steps} running steps per run, seeds {args.seeds}")
     print()
-    print(
-        "| command (m/s) | runs without fall | steps | speed error (m/s) | step (ms) | flight (ms) | flight fraction "
-        "| peak torque (N m) | time saturated | friction | swing clearance (m) | approach (deg) | joint speed (rad/s) |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for v in speeds:
-        rs = [r for r in runs if r["command"] == v]
-        ok = [r for r in rs if r.get("strides", 0)]
-
-        def worst(key, fn=max, rs=ok):
-            vals = [r[key] for r in rs if np.isfinite(r[key])]
-            return fn(vals) if vals else float("nan")
-
-        print(
-            f"| {v:.2f} | {sum(r['survived'] for r in rs)}/{len(rs)} | {min(r['steps'] for r in rs)} "
-            f"| {worst('speed_error', lambda a: max(a, key=abs)):+.4f} | {1e3 * worst('stride_time', np.mean):.0f} "
-            f"| {1e3 * worst('flight_time', np.mean):.0f} | {worst('flight_fraction', min):.3f} "
-            f"| {worst('peak_torque'):.1f} | {worst('torque_saturated_fraction'):.4f} "
-            f"| {worst('max_friction_ratio'):.3f} | {worst('min_swing_clearance', min):.3f} "
-            f"| {worst('max_approach_angle_deg'):.1f} | {worst('peak_joint_speed'):.2f} |"
-        )
-    print()
-    print(
-        "limits (Sec. 4.4): |error| <= 0.03, flight >= 0.25, torque < 100, friction < 0.7, clearance > 0.07, "
-        "approach < 45, joint speed < 5; worst value over seeds shown (step, flight: mean over seeds)"
-    )
+    print_runs(speeds, runs)
     pushes = [r for r in results if "direction" in r]
     if pushes:
         print()
-        print(
-            "| command (m/s) | direction | largest push recovered (N s) | strides to recover "
-            "| next push (N s) | next push: fell or not recovered |"
-        )
-        print("|---|---|---|---|---|---|")
-        for r in pushes:
-            best, fail = r["largest"], r["first_failure"]
-            print(
-                f"| {r['command']:.2f} | {'forward' if r['direction'] > 0 else 'backward'} "
-                f"| {abs(best['impulse']) if best else 0:.1f} "
-                f"| {best['strides_to_recover'] if best else float('nan'):.0f} "
-                f"| {abs(fail['impulse']) if fail else float('nan'):.1f} "
-                f"| {('not recovered' if fail['survived'] else 'fell') if fail else '-'} |"
-            )
+        print_pushes(pushes)
     if args.out is not None:
         atomic_write_json(args.out, results, indent=1, sort_keys=False)
     return 0

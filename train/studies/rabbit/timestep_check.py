@@ -1,8 +1,9 @@
 """What RabbitRun-v0's physics step changes, measured on the expert's closed loop.
 
-``python -m legged_envs.train.studies.rabbit.timestep_check`` prints one row per physics timestep (the 500 Hz
-control kept: ``frame_skip = 0.002 / timestep``, the env's ``timestep`` keyword), command and
-seed (12 kg torso, ``command_range`` = the gait family's 0.5-1.5 m/s):
+``python -m legged_envs.train.studies.rabbit.timestep_check`` writes ``results/rabbit/timestep_check.md``
+(``--output`` to change it; the results file ``.json`` beside it) with one row per physics
+timestep (the 500 Hz control kept: ``frame_skip = 0.002 / timestep``, the env's ``timestep``
+keyword), command and seed (12 kg torso, ``command_range`` = the gait family's 0.5-1.5 m/s):
 
 * the expert's outcome: no fall, speed error (:func:`~legged_envs.train.studies.rabbit.evaluate.stride_metrics`'
   average speed minus the command, the first two strides left out), flight fraction, largest
@@ -35,9 +36,9 @@ import mujoco
 import numpy as np
 from legged_envs.baselines.rabbit.dynamics import RabbitDynamics
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController
+from legged_envs.train.studies import harness
 
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
-from legged_envs.stack import stack_line
 
 LOAD_THRESHOLD = 50.0  # N
 TIMESTEPS = (0.00005, 0.0001, 0.0002, 0.0005)
@@ -163,58 +164,85 @@ def spectral_radius(timestep: float, command: float = 0.58) -> dict[str, Any]:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--timesteps", type=float, nargs="+", default=[t * 1000 for t in TIMESTEPS], help="ms")
-    ap.add_argument("--speeds", type=float, nargs="*", default=[0.58, 1.0, 1.5])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    ap.add_argument("--strides", type=int, default=20, help="running steps per run")
-    ap.add_argument("--poincare", action="store_true", help="the spectral radius at 0.58 m/s (paper=True)")
-    ap.add_argument("--transitions", action="store_true", help="a speed step and a resampling episode")
-    args = ap.parse_args(argv)
-    print(stack_line())
-    print(f"RabbitRun-v0, expert, 12 kg, {args.strides} running steps, mujoco {mujoco.__version__}")
-    print(
-        "| timestep ms | frame_skip | cmd m/s | seed | fell | speed err m/s | flight frac | max friction ratio "
-        "| impact map err rad/s (jump) | creep median mm/s | creep p90 mm/s | steps/s |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for ms in args.timesteps:
-        for speed in args.speeds:
-            for seed in args.seeds:
-                r = closed_loop(ms / 1000.0, speed, seed, args.strides)
-                print(
-                    f"| {r['timestep_ms']:g} | {r['frame_skip']} | {speed:.2f} | {seed} | {r['fell'] or 'no'} "
-                    f"| {r['speed_error']:+.4f} | {r['flight_fraction']:.3f} | {r['max_friction_ratio']:.3f} "
-                    f"| {r['impact_error']:.3f} ({r['impact_jump']:.2f}) | {r['creep_median']:.2f} "
-                    f"| {r['creep_p90']:.2f} | {r['steps_per_s']:.0f} |",
-                    flush=True,
-                )
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The closed-loop rows, and the speed changes and spectral radii where asked, at each timestep."""
+    rows = [
+        closed_loop(ms / 1000.0, speed, seed, args.strides)
+        for ms in args.timesteps
+        for speed in args.speeds
+        for seed in args.seeds
+    ]
+    changes = []
     if args.transitions:
-        print(
-            "\n| timestep ms | step 0.5 -> 1.0 m/s: outcome, strides to settle "
-            "| resampling 1 s, 0.5-1.5 m/s, 12 s, seed 1 |"
-        )
-        print("|---|---|---|")
         for ms in args.timesteps:
             with physics_step(ms / 1000.0):
                 step = transitions.step_response(12.0, 0.5, 1.0, confirm=6, max_strides=30)
                 resample = transitions.resampling_run(12.0, 1.0, (0.5, 1.5), seed=1, seconds=12.0)
-            print(
-                f"| {ms:g} | {step['outcome']}, {step['strides']} | {resample['outcome']} "
-                f"({resample['landings']} landings) |",
-                flush=True,
+            changes.append({"timestep_ms": ms, "step": step, "resampling": resample})
+    radii = [{"timestep_ms": ms, **spectral_radius(ms / 1000.0)} for ms in args.timesteps] if args.poincare else []
+    return {"mujoco": mujoco.__version__, "closed_loop": rows, "transitions": changes, "poincare": radii}
+
+
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    lines = [
+        "# RabbitRun-v0: what the physics step changes, on the expert's closed loop",
+        "",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s).",
+        "",
+        f"RabbitRun-v0, expert, 12 kg, {args.strides} running steps, mujoco {results['mujoco']}",
+        "| timestep ms | frame_skip | cmd m/s | seed | fell | speed err m/s | flight frac | max friction ratio "
+        "| impact map err rad/s (jump) | creep median mm/s | creep p90 mm/s | steps/s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results["closed_loop"]:
+        lines.append(
+            f"| {r['timestep_ms']:g} | {r['frame_skip']} | {r['command']:.2f} | {r['seed']} | {r['fell'] or 'no'} "
+            f"| {r['speed_error']:+.4f} | {r['flight_fraction']:.3f} | {r['max_friction_ratio']:.3f} "
+            f"| {r['impact_error']:.3f} ({r['impact_jump']:.2f}) | {r['creep_median']:.2f} "
+            f"| {r['creep_p90']:.2f} | {r['steps_per_s']:.0f} |"
+        )
+    if results["transitions"]:
+        lines += [
+            "",
+            "| timestep ms | step 0.5 -> 1.0 m/s: outcome, strides to settle "
+            "| resampling 1 s, 0.5-1.5 m/s, 12 s, seed 1 |",
+            "|---|---|---|",
+        ]
+        for c in results["transitions"]:
+            step, resample = c["step"], c["resampling"]
+            lines.append(
+                f"| {c['timestep_ms']:g} | {step['outcome']}, {step['strides']} | {resample['outcome']} "
+                f"({resample['landings']} landings) |"
             )
-    if args.poincare:
-        print("\n| timestep ms | spectral radius, 0.58 m/s, paper=True | restricted-map slope |")
-        print("|---|---|---|")
-        for ms in args.timesteps:
-            p = spectral_radius(ms / 1000.0)
-            print(f"| {ms:g} | {p['spectral_radius']:.3f} | {p['rho_slope']:.3f} | {p['error'] or ''}", flush=True)
-    return 0
+    if results["poincare"]:
+        lines += ["", "| timestep ms | spectral radius, 0.58 m/s, paper=True | restricted-map slope |", "|---|---|---|"]
+        for p in results["poincare"]:
+            lines.append(
+                f"| {p['timestep_ms']:g} | {p['spectral_radius']:.3f} | {p['rho_slope']:.3f} | {p['error'] or ''}"
+            )
+    return "\n".join(lines) + "\n"
 
 
-__all__ = ["closed_loop", "main", "physics_step", "spectral_radius"]
+def arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--timesteps", type=float, nargs="+", default=[t * 1000 for t in TIMESTEPS], help="ms")
+    parser.add_argument("--speeds", type=float, nargs="*", default=[0.58, 1.0, 1.5])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--strides", type=int, default=20, help="running steps per run")
+    parser.add_argument("--poincare", action="store_true", help="the spectral radius at 0.58 m/s (paper=True)")
+    parser.add_argument("--transitions", action="store_true", help="a speed step and a resampling episode")
+
+
+STUDY = harness.Study(
+    module="legged_envs.train.studies.rabbit.timestep_check",
+    description=__doc__.splitlines()[0],
+    output="rabbit/timestep_check.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
+
+__all__ = ["STUDY", "closed_loop", "physics_step", "spectral_radius"]
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

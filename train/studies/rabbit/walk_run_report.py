@@ -1,7 +1,8 @@
 """Report of [Morris06]'s experiment in ``RabbitWalkToRun-v0`` (``reports/rabbit/walk_to_run.md``).
 
 Run as ``python -m legged_envs.train.studies.rabbit.walk_run_report --output reports/rabbit/walk_to_run.md``
-(default output: ``results/rabbit_walk_to_run.md``; about 8 min on 2 shared cores). It
+(default output: ``results/rabbit/walk_to_run.md``, the results file ``walk_to_run.json`` beside it;
+about 8 min on 2 shared cores). It
 re-evaluates the stored transition (:mod:`legged_envs.train.studies.rabbit.walk_run_design`; nothing is
 re-optimized) and runs the expert (:mod:`legged_envs.baselines.rabbit.walk_run`: pushed from rest, walking,
 the transition step, running) on seeds 0-9 of the push range for up to 200 running steps with
@@ -11,19 +12,15 @@ the transition step, running) on seeds 0-9 of the push range for up to 200 runni
 from __future__ import annotations
 
 import argparse
-import sys
-import time
 from functools import partial
 from multiprocessing import get_context
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key, walking_gaits_path
 from legged_envs.baselines.rabbit.walk_run import walk_to_run
+from legged_envs.train.studies import harness
 from legged_envs.train.studies.rabbit.walk_run_design import TransitionProblem, TransitionSettings, load_transition
-
-from legged_envs.stack import stack_line
 
 SEEDS = tuple(range(10))
 RUNNING_STEPS = 200
@@ -111,15 +108,16 @@ def paper_rows(results: list[dict[str, Any]], asked: int) -> list[str]:
     ]
 
 
-def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, seconds: float) -> str:
-    st = gait.info["settings"]
+def render(report: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    gait, m, results, asked = report["transition"], report["design"], report["runs"], args.running_steps
+    st = gait["settings"]
     lines = [
         "# RABBIT: [Morris06]'s experiment, pushed into walking, walk to run in one step, run on",
         "",
-        f"{stack_line()}.",
-        f"Written by `{command}` ({seconds:.0f} s). The transition: `{gait.info['command']}` "
-        f"(`baselines/data/rabbit_walk_run_transitions.json`, {gait.info['iterations']} SLSQP iterations, "
-        f"{gait.info['seconds']:.0f} s); the env's reference data: "
+        f"{run.stack_line()}.",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s). The transition: `{gait['command']}` "
+        f"(`baselines/data/rabbit_walk_run_transitions.json`, {gait['iterations']} SLSQP iterations, "
+        f"{gait['seconds']:.0f} s); the env's reference data: "
         "`python -m legged_envs.train.studies.rabbit.walk_run_design --write-reference`.",
         "",
         "[Morris06] Sec. 5.2: RABBIT was pushed forward into the basin of a walking controller (about 0.8 m/s),",
@@ -129,7 +127,7 @@ def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, sec
         "(`legged_envs.baselines.rabbit.walk_run.RabbitWalkToRunController`): the HZD walking gait of",
         "`reports/rabbit/walking.md`, then at the first walking impact after the run command one",
         "transition stance designed from the walking orbit's post-impact state to the running gait's takeoff",
-        f"state (the {gait.speed:.2f} m/s running gait), its flight, then the running expert of `RabbitRun-v0`.",
+        f"state (the {gait['speed']:.2f} m/s running gait), its flight, then the running expert of `RabbitRun-v0`.",
         "",
         "## The transition step (design model)",
         "",
@@ -147,7 +145,7 @@ def render(gait, m, results: list[dict[str, Any]], asked: int, command: str, sec
         "baselines/data/rabbit_walk_run_transitions.json --out ...`, and 0.58) the optimizer found no",
         "feasible transition (at 0.7 m/s SLSQP stalls with the takeoff EQ 0.035 off and the 90 N m torque",
         "margin active; at 0.58 m/s it ends further off); the expert therefore runs into",
-        f"the {gait.speed:.2f} m/s gait and its gait schedule and speed regulator bring it to the command.",
+        f"the {gait['speed']:.2f} m/s gait and its gait schedule and speed regulator bring it to the command.",
         "",
         f"## The sequence in MuJoCo (seeds {results[0]['seed']}-{results[-1]['seed']}, up to {asked} running steps)",
         "",
@@ -187,17 +185,8 @@ def _one(seed: int, running_steps: int = RUNNING_STEPS) -> dict[str, Any]:
     return walk_to_run(seed, running_steps, env_kwargs={"knee_error_limit": KNEE_LIMIT})
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--output", type=Path, default=Path("results/rabbit_walk_to_run.md"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
-    ap.add_argument("--processes", type=int, default=2)
-    ap.add_argument("--running-steps", type=int, default=RUNNING_STEPS, help="running steps asked of each run")
-    args = ap.parse_args(argv)
-    command = "python -m legged_envs.train.studies.rabbit.walk_run_report " + " ".join(
-        sys.argv[1:] if argv is None else argv
-    )
-    t0 = time.perf_counter()
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The stored transition's design figures and the expert's runs of the seeds."""
     settings = TransitionSettings()
     gait = load_transition({"torso_mass": settings.torso_mass})
     walking = load_gaits(walking_gaits_path(), model_key(gait.info["settings"]))[0]
@@ -206,12 +195,24 @@ def main(argv: list[str] | None = None) -> int:
     m = prob.metrics(prob.simulate(np.array(gait.info["design_vector"])))
     with get_context("spawn").Pool(args.processes) as pool:
         results = pool.map(partial(_one, running_steps=args.running_steps), args.seeds)
-    text = render(gait, m, results, args.running_steps, command.strip(), time.perf_counter() - t0)
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(text)
-    print(text)
-    return 0
+    transition = {"speed": gait.speed, **{k: gait.info[k] for k in ("command", "iterations", "seconds", "settings")}}
+    return {"transition": transition, "design": m, "runs": results}
 
+
+def arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--running-steps", type=int, default=RUNNING_STEPS, help="running steps asked of each run")
+
+
+STUDY = harness.Study(
+    module="legged_envs.train.studies.rabbit.walk_run_report",
+    description=__doc__.split("\n\n")[0],
+    output="rabbit/walk_to_run.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))

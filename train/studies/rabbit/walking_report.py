@@ -1,7 +1,8 @@
 """Report of RABBIT's HZD walking gait and its expert (``reports/rabbit/walking.md``).
 
 Run as ``python -m legged_envs.train.studies.rabbit.walking_report --output reports/rabbit/walking.md`` (default
-output: ``results/rabbit_walking.md``; about 3 min on 2 shared cores). It re-evaluates the stored
+output: ``results/rabbit/walking.md``, the results file ``walking.json`` beside it; about 3 min on 2
+shared cores). It re-evaluates the stored
 gait (:mod:`legged_envs.train.studies.rabbit.walking_design`; nothing is re-optimized), computes its restricted
 Poincaré map on the zero dynamics of the design model and on the MuJoCo closed loop, and walks the
 expert (:mod:`legged_envs.baselines.rabbit.walking`) for 60 s on seeds 0-4, next to the walking figures
@@ -11,22 +12,18 @@ that [Morris06] Sec. 5.2 and Westervelt, Buche, Grizzle 2004 give.
 from __future__ import annotations
 
 import argparse
-import sys
-import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from legged_envs.baselines.rabbit.gaits import load_gaits, walking_gaits_path
 from legged_envs.baselines.rabbit.walking import mujoco_restricted_map, step_speeds, walk
+from legged_envs.train.studies import harness
 from legged_envs.train.studies.rabbit.walking_design import (
     WalkingProblem,
     WalkingSettings,
     restricted_map,
     zero_dynamics_steps,
 )
-
-from legged_envs.stack import stack_line
 
 SEEDS = (0, 1, 2, 3, 4)
 DURATION = 60.0
@@ -98,16 +95,33 @@ def basin_rows(zd: dict[str, Any]) -> list[str]:
     return out
 
 
-def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) -> str:
-    st = gait.info["settings"]
-    speeds = [r["mean_speed"] for r in results]
+def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
+    """The stored gait's design figures, its restricted maps and steps, and the expert's walks."""
+    gait = load_gaits(walking_gaits_path())[0]
+    prob = WalkingProblem(gait.info["target_speed"], WalkingSettings(**gait.info["settings"]))
+    return {
+        "gait": {k: gait.info[k] for k in ("command", "iterations", "seconds", "settings")},
+        "design": prob.metrics(prob.simulate(np.array(gait.info["design_vector"]))),
+        "restricted_map": restricted_map(gait),
+        "mujoco_restricted_map": mujoco_restricted_map(),
+        "zero_dynamics_steps": zero_dynamics_steps(gait),
+        "step_speeds": [step_speeds(c) for c in (0.82, 0.9, 1.2)],
+        "walks": [walk(seed, DURATION) for seed in args.seeds],
+    }
+
+
+def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
+    gait, m, rm, rm_mj = results["gait"], results["design"], results["restricted_map"], results["mujoco_restricted_map"]
+    zd, conv, walks = results["zero_dynamics_steps"], results["step_speeds"], results["walks"]
+    st = gait["settings"]
+    speeds = [r["mean_speed"] for r in walks]
     lines = [
         "# RABBIT: an HZD walking gait at 0.8 m/s and its expert in MuJoCo",
         "",
-        stack_line() + ".",
-        f"Written by `{command}` ({elapsed:.0f} s). The gait: `{gait.info['command']}` "
-        f"(`baselines/data/rabbit_walking_gaits.json`, {gait.info['iterations']} SLSQP iterations of the last stage, "
-        f"{gait.info['seconds']:.0f} s for both stages).",
+        run.stack_line() + ".",
+        f"Written by `{run.command}` ({run.elapsed:.0f} s). The gait: `{gait['command']}` "
+        f"(`baselines/data/rabbit_walking_gaits.json`, {gait['iterations']} SLSQP iterations of the last stage, "
+        f"{gait['seconds']:.0f} s for both stages).",
         "",
         "[Morris06] Sec. 5.2: RABBIT was pushed into the basin of attraction of a walking controller",
         "(average about 0.8 m/s), walked, changed to running in one step and ran six steps. That walking is",
@@ -168,12 +182,12 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         "the hip's advance after the first 2 s over the time; step time and length: between the landings",
         "after 2 s; peak abs y: the largest virtual-constraint output after 2 s outside the impact period.",
         "",
-        *closed_loop_rows(results),
+        *closed_loop_rows(walks),
         "",
         f"Mean speed over the seeds {np.mean(speeds):.4f} m/s (error {np.mean(speeds) - 0.8:+.4f} against",
         f"the design's 0.8; largest {max(abs(v - 0.8) for v in speeds):.4f}); no speed regulator. Against the",
-        f"design model the steps take {np.mean([r['step_time'] for r in results]):.3f} s instead of "
-        f"{m['step_time']:.3f} s and are {np.mean([r['step_length'] for r in results]):.3f} m instead of",
+        f"design model the steps take {np.mean([r['step_time'] for r in walks]):.3f} s instead of "
+        f"{m['step_time']:.3f} s and are {np.mean([r['step_length'] for r in walks]):.3f} m instead of",
         f"{m['step_length']:.3f} m long, of which the stance foot's forward creep in the soft contact (last",
         "column; the running expert's creeps < 1 mm/s) accounts for a few mm; the rest is not diagnosed",
         "(the soft impact, sampled at the 2 ms control period, against the rigid map of eq. (5)).",
@@ -184,7 +198,7 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
         "|---|---|---|---|",
         f"| this gait, design model | {m['speed']:.3f} | {m['step_time']:.3f} | {m['step_length']:.3f} |",
         f"| this expert, MuJoCo (mean of seeds) | {np.mean(speeds):.3f} | "
-        f"{np.mean([r['step_time'] for r in results]):.3f} | {np.mean([r['step_length'] for r in results]):.3f} |",
+        f"{np.mean([r['step_time'] for r in walks]):.3f} | {np.mean([r['step_length'] for r in walks]):.3f} |",
         "| [Morris06] Sec. 5.2, the walking before the transition | about 0.8 | not given | not given |",
         "| Westervelt, Buche, Grizzle 2004, hardware (the seeds' reference figures, "
         "`shared/reference/parameters.md`) | 0.7 "
@@ -194,29 +208,18 @@ def render(gait, m, rm, rm_mj, zd, conv, results, command: str, elapsed: float) 
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--output", type=Path, default=Path("results/rabbit_walking.md"))
-    ap.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
-    args = ap.parse_args(argv)
-    command = "python -m legged_envs.train.studies.rabbit.walking_report " + " ".join(
-        sys.argv[1:] if argv is None else argv
-    )
-    t0 = time.perf_counter()
-    gait = load_gaits(walking_gaits_path())[0]
-    prob = WalkingProblem(gait.info["target_speed"], WalkingSettings(**gait.info["settings"]))
-    m = prob.metrics(prob.simulate(np.array(gait.info["design_vector"])))
-    rm = restricted_map(gait)
-    rm_mj = mujoco_restricted_map()
-    zd = zero_dynamics_steps(gait)
-    conv = [step_speeds(c) for c in (0.82, 0.9, 1.2)]
-    results = [walk(seed, DURATION) for seed in args.seeds]
-    text = render(gait, m, rm, rm_mj, zd, conv, results, command.strip(), time.perf_counter() - t0)
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    args.output.write_text(text)
-    print(text)
-    return 0
+def arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS), help="seeds of the expert's walks")
 
+
+STUDY = harness.Study(
+    module="legged_envs.train.studies.rabbit.walking_report",
+    description=__doc__.split("\n\n")[0],
+    output="rabbit/walking.md",
+    arguments=arguments,
+    run=measure,
+    render=render,
+)
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(harness.main(STUDY))
