@@ -114,7 +114,8 @@
              makes the foot's solref the contact's [D]: a time constant of 0.012 s, critically damped,
              the contact of the earlier file (whose foot 0.004 s MuJoCo averaged with the floor's
              default 0.02 s). A stiffer 0.004 s grips more (4-9 mm/s) but the landing feet bounce:
-             the trot's heading estimate then turns up to 21 deg in 20 s (physics_check variant 4, then on pyramidal cones). -->
+             the trot's heading estimate then turns up to 21 deg in 20 s (python -m
+             legged_envs.train.studies.quadruped.physics_check --variants 4, then on pyramidal cones). -->
         <geom type="sphere" size="0.025" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001"
               priority="1" solref="0.012 1"/>
       </default>

@@ -92,10 +92,12 @@
     <!-- point foot: a 1 cm sphere [D] (RABBIT's feet are points). Contact [D], tuned to come
          close to the rigid, non-bouncing landing the papers assume: direct (mass-normalized)
          stiffness 2e5 1/s^2 and damping 2000 1/s (negative solref; overdamped, ratio ~2.2),
-         hard impedance solimp 0.99-0.999. Measured in the running closed loop: penetration at
-         landing < 1 mm, impact over in ~4 ms, no rebound. (MuJoCo's default-style
-         solref="0.002 1" let the foot sink 7 mm and creep back up over 40 ms, which spoils
-         the stance foot's pivot.) Floor friction 1.0 [D], rubber on rubber; gaits need < 0.7. -->
+         hard impedance solimp 0.99-0.999. Measured in the running closed loop when the contact
+         was set (commit 454c45d; the landing against the rigid impact map and the stance creep
+         now by the timestep_check command above): penetration at landing < 1 mm, impact over
+         in ~4 ms, no rebound. (MuJoCo's default-style solref="0.002 1" let the foot sink 7 mm
+         and creep back up over 40 ms, which spoils the stance foot's pivot.) Floor friction
+         1.0 [D], rubber on rubber; gaits need < 0.7. -->
     <default class="foot">
       <geom type="sphere" size="0.01" contype="1" conaffinity="0" condim="3" solref="-200000 -2000"
             solimp="0.99 0.999 0.001" friction="1.0 0.005 0.0001"/>

@@ -26,7 +26,7 @@
        speed error at 0.5 m/s 0.012 m/s worse, so 0.5 ms is kept.
        Contact: the default pyramidal cone, impratio 1 (cone="elliptic" impratio="100", as in
        Menagerie's legged robots, cuts the foot creep only 10 %; impratio 1 to 10^4 changes
-       nothing): the contact itself is on the foot geom, below. -->
+       nothing; the same command, variants 1 and 3): the contact itself is on the foot geom, below. -->
   <option timestep="0.0005" integrator="implicitfast" gravity="0 0 -9.81"/>
 
   <visual>

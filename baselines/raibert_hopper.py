@@ -25,28 +25,24 @@ refinements off and sets the gains of eqs. (1)-(2) chosen for that machine (:dat
   (body servoed towards half the leg angle).
 * The neutral point is scaled, ``x_n = 0.85 dx T_s / 2`` (``neutral_point_scale``): in this
   model the centre of mass slows during stance, so the CG-print is shorter than ``dx T_s``
-  (the neutral point it needs is 0.76 ``dx T_s / 2``, measured below). The scale alone does not
-  remove the steady speed error: without the speed integral the expert runs at 61 % of the
-  command (0.31 / 0.49 / 0.61 m/s at 0.5 / 0.8 / 1.0 m/s; with scale 1.0 as well, 0.35 at 0.8),
-  and with the integral the scale changes nothing measurable (1.0: 0.50 / 0.79 / 0.99 m/s;
-  0.85: 0.50 / 0.80 / 1.00). It shortens the error the integral has to make up.
+  and the neutral point it needs is a fraction of ``dx T_s / 2`` (measured below). The scale
+  alone does not remove the steady speed error, and with the speed integral it changes the
+  speed little; it shortens the error the integral has to make up.
 * A slow integral of the error of the stride-average speed is added to the foot
   displacement of eq. (2). The paper itself notes that eq. (2) alone leaves a steady speed
   error ("known limitations of the velocity control algorithm"); the integral removes it.
-  (These figures: the rows "expert without ..." of ``python -m legged_envs.train.studies.paper_check``, 60 s
-  runs, seeds 0-1, mean speed over the second half; reports/paper_check.md.) The expert strides
-  0.59 m at 0.8 m/s, against about 0.5 m in [Raibert86] Fig. 5 (the stride column there).
+  (The speeds with and without each: the rows "expert without ..." and "expert with
+  neutral-point scale 1.0" of reports/paper_check.md, ``python -m
+  legged_envs.train.studies.paper_check``; its stride column against [Raibert86] Fig. 5.)
 
-On the paper's machine, eqs. (1)-(2) alone hop for 60 s at every command from 0 to 1.6 m/s and
-run at about half the commanded speed: 0.42 m/s at a command of 0.8 m/s, and 0.89 m/s, about the
-speed of [Raibert86] Fig. 5, at 1.6 m/s (60 s runs, seeds 0-1, mean over the second half).
-Why, measured with ``legged_envs.train.studies.neutral_point.hopper_neutral_point`` (60 s, seed 0): eq. (2)'s ``T_s``
-and speed estimate are right (the last stance's 0.390 s against 0.390 s; 0.46 against 0.45 m/s), but
-the neutral point this model needs is 0.76 ``dx T_s / 2`` (the centre of mass slows in stance and
-passes over the foot before mid-stance), and the hip servo lands the foot 7 mm beyond eq. (2)'s
-target; eq. (2) settles where ``k_x (dx_d - dx)`` makes up for both, ``k_x (dx_d - dx) = 0.24
-dx T_s / 2 + 7 mm`` (flight speed 0.57 of the command, as measured); a ``k_x`` that closes the
-gap makes the stride unstable (the fit's largest stable value 0.14). That is what
+On the paper's machine, eqs. (1)-(2) alone hop at every command and run at about half the
+commanded speed (the rows "paper (eqs. 1-2), paper's machine" of reports/paper_check.md). Why
+is measured in that report's section "Why eq. (2) alone runs at about half the command"
+(``legged_envs.train.studies.neutral_point.hopper_neutral_point``): eq. (2)'s ``T_s`` and speed
+estimate are right, but the neutral point this model needs is a fraction of ``dx T_s / 2`` (the
+centre of mass slows in stance and passes over the foot before mid-stance), and the hip servo
+lands the foot beyond eq. (2)'s target; eq. (2) settles where ``k_x (dx_d - dx)`` makes up for
+both, and a ``k_x`` that closes the gap makes the stride unstable. That is what
 ``neutral_point_scale`` and the speed integral of the expert are for.
 """
 
@@ -60,8 +56,8 @@ FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"
 #: the keyword values of ``paper=True``: the three refinements off, and the gains of eqs. (1)-(2)
 #: for the paper's machine, whose body (centre of mass at the hip) does not topple about the hip:
 #: a softer, well-damped attitude servo and a larger placement gain (the paper gives no values;
-#: these hop for 60 s from 0 to 1.5 m/s in every run of ``python -m legged_envs.train.studies.paper_check``;
-#: with attitude_kp 200 / attitude_kv 20 the speed oscillates from hop to hop and the hopper falls)
+#: how these hop, and the expert's gains on that machine falling, is measured in
+#: reports/paper_check.md, ``python -m legged_envs.train.studies.paper_check``)
 PAPER = {
     "leg_angle_pitch_share": 0.0,
     "neutral_point_scale": 1.0,

@@ -37,7 +37,7 @@ from legged_envs.rollout import Trace
 __all__ = ["MIN_TRAVEL", "SETTLING_TIME", "episode_metrics", "heading_departure", "speed_error", "tracked_velocity"]
 
 #: seconds at the start of an episode that tracking and attitude figures leave out, while
-#: the robot gets going (the hopper's run-up to speed takes about 5 s)
+#: the robot gets going (about as long as the hopper's run-up to speed)
 SETTLING_TIME = 5.0
 
 #: distance (m) under which the cost of transport is not defined (NaN)

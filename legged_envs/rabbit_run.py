@@ -59,11 +59,13 @@ PAPER_ENV_KWARGS: dict[str, Any] = {}
 #: the commands the expert's gait family covers (m/s, 12 and 17 kg torso): ``command_range`` for it
 FAMILY_COMMAND_RANGE = (0.5, 1.5)
 #: s without a flight phase after which an episode ends as ``"stopped_running"``: two step periods
-#: of the slowest shipped gait (0.6 s at 0.5 m/s, 12 and 17 kg)
+#: of the slowest shipped gait (the 0.5 m/s gaits of ``baselines/data/rabbit_gaits.json``, 12 and
+#: 17 kg)
 STOPPED_RUNNING_TIME = 1.2
 #: s for which neither foot sensor may read contact before it counts as a flight phase: the stiff
-#: contact chatters in stance (measured in the expert's runs: no-contact readings of up to 5 control
-#: periods = 10 ms in stance; flights last 58 periods or more)
+#: contact chatters in stance, and in the expert's runs its no-contact readings in stance are much
+#: shorter than this and its flights much longer (measured in commit 0ab999f; the figures: this
+#: comment at cb2eb3e)
 MIN_FLIGHT_TIME = 0.02
 
 
@@ -77,20 +79,13 @@ class RabbitRunEnv(LeggedMujocoEnv):
     **Control period.** ``dt = timestep * frame_skip`` = 0.0002 s x 10 = 2 ms (500 Hz). The
     torque is held over the control period. The ``timestep`` keyword changes the physics step
     (``frame_skip`` then defaults to ``0.002 / timestep``, the 500 Hz control kept). 0.2 ms is the
-    largest step that keeps the expert's outcomes, measured with
-    ``python -m legged_envs.train.studies.rabbit.timestep_check`` (figures in the XML): the expert's speed error,
-    friction ratio, landing against the rigid impact map and stance-foot creep (< 1 mm/s) are as
-    at 0.05 ms (speed errors within 0.01 m/s at 0.58 / 1.0 / 1.5 m/s), at about twice the steps
-    per second; a command step from 0.5 to 1.0 m/s settles within 0.03 m/s in 7 strides (3 at
-    0.05 ms); at 0.5 ms the landing friction ratio reaches 0.51. The paper controller's
-    Poincare figures at 0.58 m/s move with the step (spectral radius 1.375 at 0.2 ms, 1.067 at
-    0.05 ms; above 1 at both), so a report that gives them names the step.
-    Measured on the running closed loop at 1 m/s (at 0.05 ms): the
-    landing foot sinks < 1 mm and stops within one control period; 2 ms after touchdown the
-    joint velocities are within 0.16 rad/s of the rigid impact map (eq. 5 of [Morris06], from
-    the mass matrix and the foot Jacobian) for velocity jumps of up to 7 rad/s (the remainder is
-    the torque and gravity acting over the 2 ms), and the ground impulse is within 2 % of the
-    rigid one.
+    largest step that keeps the expert's outcomes as at smaller steps (its speed error, friction
+    ratio, landing against the rigid impact map of [Morris06] eq. 5, stance-foot creep and
+    speed steps), at more steps per second, measured with
+    ``python -m legged_envs.train.studies.rabbit.timestep_check`` (the figures: the comment on
+    ``<option>`` in ``assets/rabbit.xml``). The paper controller's Poincare figures move with the
+    step, so a report that gives them names the step. The foot's contact is tuned to come close
+    to the rigid, non-bouncing landing the paper assumes (its comment in the XML).
 
     **Action** (normalized to [-1, 1], mapped linearly onto each actuator's range; values
     outside [-1, 1] are clipped; NaN, inf or a wrong shape raise ``ValueError``):
@@ -138,13 +133,11 @@ class RabbitRunEnv(LeggedMujocoEnv):
     at minus that point's velocity relative to the hip. In flight the centre of mass flies
     ballistically from its last stance estimate (the stance kinematics at takeoff: eq. (7)), its
     horizontal velocity constant and its vertical one falling at g, and the hip is the centre of
-    mass less its offset given by the encoders. Measured against the simulator's hip on the
-    expert's runs (6 s at 0.58, 1.0 and 1.5 m/s, 12 and 17 kg; the comparison of
-    ``tests/test_rabbit_run.py::test_onboard_hip_estimate_follows_the_hip``): in stance, the
-    control period of the landing impact aside, height within 1 mm, forward velocity within
-    0.021 m/s, vertical within 0.083 m/s; in flight height within 13 mm, forward velocity within
-    0.041 m/s (0.004 m/s on average), vertical within 0.12 m/s. The estimate is memory of the
-    environment (``deepcopy`` and pickle keep it).
+    mass less its offset given by the encoders. Its error against the simulator's hip, in stance
+    (the control period of the landing impact aside) and in flight, is bounded by
+    ``tests/test_rabbit_run.py::test_onboard_hip_estimate_follows_the_hip``; the figures of a wider
+    measurement (three speeds, both torso masses) are in this docstring at commit cb2eb3e. The
+    estimate is memory of the environment (``deepcopy`` and pickle keep it).
 
     **Reward** = ``w_tracking tracking + w_alive alive + w_upright upright + w_energy energy``,
     each weighted term also in ``info["reward_<name>"]``; the weights (``reward_weights``) are

@@ -31,8 +31,9 @@ from legged_envs.rabbit_run import OBSERVATION_NAMES as RUN_OBSERVATION_NAMES
 REFERENCE_FILE = "rabbit_walk_run_reference.json"
 #: the observation: RabbitRun-v0's entries, then the run command
 OBSERVATION_NAMES = (*RUN_OBSERVATION_NAMES, "run_commanded")
-#: s after the run command within which no flight phase is required (a walking step, 0.69 s, to
-#: reach the change, and the transition's stance, 0.53 s, before its flight)
+#: s after the run command within which no flight phase is required (a walking step to reach the
+#: change, and the transition's stance before its flight: their durations are those of the designed
+#: gaits, ``baselines/data/rabbit_walking_gaits.json`` and ``rabbit_walk_run_transitions.json``)
 RUN_ALLOWANCE = 1.5
 #: m, the rear foot's height above the floor at reset (rest posture: both feet down, the front one loaded)
 REAR_FOOT_HEIGHT = 0.001
@@ -73,12 +74,14 @@ class RabbitWalkToRunEnv(RabbitRunEnv):
     (from the seeded generator; the reset option ``push_force`` fixes it): the experimenter's
     push, whose profile the paper does not give (approximate: a force profile chosen here; the
     default range, 300 to 450 N over 0.2 s, 38 to 57 N s, puts the walking expert into its
-    walking gait's basin from rest on every seed tested). At ``run_time`` s (reset option
+    walking gait's basin from rest: the seeds of ``reports/rabbit/walk_to_run.md`` and
+    ``tests/test_rabbit_walk_run.py``). At ``run_time`` s (reset option
     ``run_time``; None: walk on) the observation ``run_commanded`` turns to 1: the change to
     running is commanded, and the expert takes it at its next walking impact, one transition
     step into the running gait's flight, then runs at the command. A policy may do anything
     else. Registered with 5000 steps (10 s, as ``RabbitRun-v0`` and the benchmark's episodes):
-    the push, about five walking steps, the transition, about nine running steps;
+    the push, the walking steps, the transition and the running steps (their counts per seed:
+    ``reports/rabbit/walk_to_run.md``);
     ``gymnasium.make("RabbitWalkToRun-v0", max_episode_steps=N)`` runs on.
 
     **Action**, **reward**, **rendering**: as :class:`~legged_envs.rabbit_run.RabbitRunEnv`.

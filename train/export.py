@@ -15,8 +15,9 @@ emptied: half a SAC model's size), and an off-policy model's critics (``critic.*
 ``critic_target.*`` of SAC/TQC, two fifths of its parameters) are stored in float16: they load with
 :func:`legged_envs.train.runs.load_run` and act exactly as trained (the actor and the normalization are
 untouched); training on from them restarts the moments from critics rounded to float16 (relative
-error below 1e-3). That keeps the study's 63 runs within its 40 MB budget. Absolute paths in the text files become
-relative to the checkout that ran them, and the machine's host name and process ids are dropped.
+error below 1e-3). That keeps the study's runs (the grid of ``train/studies/learning.yml``) within its 40 MB
+budget. Absolute paths in the text files become relative to the checkout that ran them, and the machine's
+host name and process ids are dropped.
 A run already exported (same ``manifest.json``) is skipped, so the command can be rerun at will.
 
 The study's pretrained agents load in one line: :func:`load_pretrained` picks, of the exported

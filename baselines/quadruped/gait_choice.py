@@ -61,42 +61,36 @@ from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 
 #: the side (``landing_leg``) of the old landing pair's leg whose new pair lands first, per change
 #: ``(from, to)``; "front" for any change not listed. Leaving the bound, the flight after the
-#: front stance (rear pair landing) is used: measured at 0.9 -> 0.7 m/s, the largest roll in the
-#: second after bound -> trot was 20 deg this way and 23.5 deg with "front" (with an earlier
-#: version of the bound expert); into the bound "rear" fell (body_tipped) and "front" did not.
+#: front stance (rear pair landing) is used: it rolled the body less in the second after bound ->
+#: trot than "front" did, and into the bound "rear" fell (body_tipped) where "front" did not
+#: (measured on an earlier bound expert in commit 55bdc88; the figures: this comment at cb2eb3e).
 LANDING_LEG: dict[tuple[str, str], str] = {("bound", "trot"): "rear", ("bound", "pace"): "rear"}
 
 
 #: a change of gait waits until the speed run (the forward velocity over the last step, the
 #: estimate of eqs. (3)-(4)) is within this of the forward command (m/s). A command that jumps
 #: across a switch speed (``command_resample_interval``) otherwise asks for the new gait at the
-#: old speed: into the bound at 1.3 m/s with 2.4 m/s asked, it fell within 0.5 s (see
-#: ``tests/test_quad_run.py``); with this, the old gait first runs up (or down) to about the
-#: command. On the ramps of ``legged_envs.train.studies.quadruped.gait_choice`` (speed within 0.2 m/s of the
-#: command at each
-#: change) it never delays a change.
+#: old speed, and the new gait falls (``tests/test_quad_run.py``); with this, the old gait first
+#: runs up (or down) to about the command. On the ramps of
+#: ``legged_envs.train.studies.quadruped.gait_choice`` it never delays a change (the command and
+#: speed at each change: reports/quadruped/gait_change_margins.md).
 CHANGE_SPEED_ERROR = 0.3
 #: the highest speed run (m/s, as above) at which a change out of a gait is made, per gait left:
-#: out of the bound at most 1.2 m/s. Measured with the expert before this wait, on 60 s ramps
-#: 0 -> 2.6 -> 0 m/s, seeds 0-4 (the command of ``reports/quadruped/gait_choice_hysteresis.md``
-#: and one-off runs): bound -> trot at 2.14 m/s fell in 2 of 5, at 1.75 m/s in 4 of 5, at 1.1 m/s
-#: in none; with commands resampled every 2 s a change at 1.47 m/s fell (roll 26 deg within
-#: 0.3 s). With it, that report's 0.1 m/s hysteresis runs 5 of 5 without a fall
+#: out of the bound at most 1.2 m/s. Without this wait, bound -> trot changes at higher speeds fell
+#: on the ramps of ``reports/quadruped/gait_choice_hysteresis.md`` and with resampled commands
+#: (measured in commit 968c3ca; the figures: this comment at cb2eb3e); the hysteresis runs of that
+#: report (``python -m legged_envs.train.studies.quadruped.gait_choice``) measure it as it is.
 MAX_LEAVING_SPEED: dict[str, float] = {"bound": 1.2}
 
 
 #: the trot's forward speed command in ``QuadRun-v0`` moves toward the observation's at no more than
 #: this (m/s per s; the ``command_slew`` keyword of ``QuadrupedController``, which the pace uses at
-#: 0.2): eqs. (3)-(4) brake a trot at 1.1-2.3 m/s commanded to 0.03-0.6 m/s in one or two steps,
-#: the step speed overshoots into reverse (to -0.67..-0.84 m/s) and the flights grow to 0.25 s; the
-#: command stepping back up (``command_resample_interval=2.0``) then tipped the body 1.1-1.8 s
-#: later. Measured with ``python -m legged_envs.train.studies.quadruped.gait_margins`` (QuadRun-v0,
-#: commands resampled every 2 s, 30 s episodes, on the gripping contacts (assets/quadruped.xml):
-#: falls of 20 (seeds 0-19) with 0.3 m/s^2: 0 on mujoco 4.2.0 (seeds 20-39: 0) and 0 of 40 on 4.0.1;
-#: with 0.5 (the value on the earlier creeping contacts, where it gave 0 of 20 on both): 1 (seed 6,
-#: body_tipped in the trot at 29.0 s on 4.2.0 and 29.4 s on 4.0.1, 1 s after a command drop from
-#: 2.19 to 0.71 m/s while it was still accelerating at 1.1 m/s); with 1.0: 4. Without a slew the
-#: expert before the unsynchronized hand-over fell in 6 of 20 (``--check --unfixed``).
+#: 0.2): without a slew, eqs. (3)-(4) brake a fast trot commanded to a low speed in one or two
+#: steps, the step speed overshoots into reverse and the flights grow, and the command stepping
+#: back up then tips the body. The falls with this value, and with 0.5, are measured in
+#: reports/quadruped/gait_change_margins.md (``python -m
+#: legged_envs.train.studies.quadruped.gait_margins --seeds 10``; ``--trot-slew`` and ``--unfixed``
+#: for other values; those of 1.0 and none: this comment at commit cb2eb3e).
 #: ``--trot-slew`` sets the value.
 TROT_COMMAND_SLEW = 0.3
 
@@ -106,14 +100,11 @@ RUN_GAIT_KWARGS: dict[str, dict[str, Any]] = {"trot": {"command_slew": TROT_COMM
 
 #: whether the hand-over flight of a gait change synchronizes the landing pair's touchdown (the
 #: paper's synchronization in flight; module docstring). False: both legs lengthened to ``L2``.
-#: Measured (``python -m legged_envs.train.studies.quadruped.gait_margins --seeds 10``, against
-#: ``--unfixed``, seeds 0-9): largest |roll| in the second after bound -> trot on the 30 s ramp
-#: 0 -> 2.6 -> 0 m/s 9.8-10.4 deg without it (mujoco 4.0.1: 10.0-10.3), 18.6-35.7 deg with it, 2 or
-#: 3 of the 10 body_tipped at 24.8-25.7 s (4.0.1: 17.6-36.1 deg, 3 of 10); on the 60 s ramp 8.0-8.9
-#: (4.0.1: 8.1-8.9) against 8.4-10.3 deg (4.0.1: 8.2-10.2), no fall either way. With it the ready
-#: rear leg was held short while the late front leg lengthened, the flight lasted 0.11 s instead
-#: of the bound's 0.03-0.04 s and the body pitched 18.7 deg nose up before one rear foot landed
-#: alone (30 s ramp, seed 0).
+#: With it the ready rear leg was held short while the late front leg lengthened, the flight went
+#: on and the body pitched nose up before one rear foot landed alone, and the roll after bound ->
+#: trot was larger, with falls (``python -m legged_envs.train.studies.quadruped.gait_margins
+#: --seeds 10 --unfixed`` against the same without ``--unfixed``; measured in commit 547bec0, the
+#: figures: this comment at cb2eb3e; the expert as it is: reports/quadruped/gait_change_margins.md).
 SYNC_HANDOVER_FLIGHT = False
 
 

@@ -12,25 +12,25 @@ where they are on the ground, so the line between two of them turns by minus the
 ``estimator="settled"`` (the trot's default):
 
 * *stance*: in every step in which at least two feet have been on the ground for
-  ``settle_fraction`` (0.19) of the last stance time ``T_s`` (46 ms at 1.0 m/s, 41 ms at
-  1.5 m/s; the support pair, or all four feet in a double support), the rate is minus the
-  rotation of those feet (a least-squares rigid turn about their centroid; for two feet, the
-  turn of the line between them). A foot slides after it lands, so the first steps of a stance
-  are left out; a fixed settling time was right at one speed only, the best one scaling with
-  ``T_s`` (0.240 s at 1.0 m/s, 0.214 s at 1.5 m/s; measured on the earlier, softer contacts).
-  The feet are taken as fixed once settled: on the model's elliptic friction cones
-  (``assets/quadruped.xml``) loaded feet slip a median 10-12 mm/s in the trot, and the earlier
-  model of that slip (32-36 mm/s on MuJoCo's default pyramidal cones, which turned the support
-  line by 0.6 deg in 20 s at (1.0, 0.5) m/s) is gone with it;
+  ``settle_fraction`` (0.19) of the last stance time ``T_s`` (the support pair, or all four feet
+  in a double support), the rate is minus the rotation of those feet (a least-squares rigid turn
+  about their centroid; for two feet, the turn of the line between them). A foot slides after it
+  lands, so the first steps of a stance are left out; the settling time is a share of ``T_s``
+  because a fixed one was right at one speed only (measured on the earlier, softer contacts in
+  commit 554e23b; the figures: this docstring at cb2eb3e). The feet are taken as fixed once
+  settled: on the model's elliptic friction cones (``assets/quadruped.xml``, whose comment has
+  the loaded feet's slip, measured by ``python -m legged_envs.train.studies.quadruped.physics_check``)
+  the slip is small enough that the earlier model of it, needed on MuJoCo's default pyramidal
+  cones, is gone;
 * *flight* (no foot down): the angular momentum about the vertical is conserved,
   ``L = A yaw_rate + B`` with ``A`` the yaw inertia of body and legs and ``B`` the legs' swing
   (the leg mass points of :data:`LEG_MASS_POINTS` moving relative to the body, from the hip
   angles and lengths, and the body's pitch and roll rates, which carry part of ``L`` when the
   body is tilted); ``L`` is taken from the last measured stance step and
-  ``yaw_rate = (L - B) / A`` follows the swinging legs. In the same 20 s the body turned 3.1 deg
-  in flight; holding the last stance rate missed 0.68 deg of it, the momentum model 0.51 deg
-  (the rest: the feet slip a few mm/s under load in the last stance steps, so ``L`` at lift-off
-  is measured low; figures of the earlier contacts);
+  ``yaw_rate = (L - B) / A`` follows the swinging legs. It misses less of the body's turn in
+  flight than holding the last stance rate (measured on the earlier contacts in commit cf46786;
+  the figures: this docstring at cb2eb3e); what it misses comes from the feet's slip under load
+  in the last stance steps, so ``L`` at lift-off is measured low;
 * in between (a foot down but not yet settled) the last rate is held.
 
 ``estimator="stance"`` (the pace's and the bound's default) is the estimate used before: the

@@ -18,8 +18,9 @@ the stance's duration ``T_s`` (eqs. (3)-(4)) and closes the step's averages
 
 Additions, on every gait: the start-up from standing enters "thrust A" (A extends, B shortens) and
 holds it at least ``start_up_time``; loading and compression end after ``loading_timeout`` and
-``compression_timeout`` if their sensor event never comes (in a steady trot loading lasts 5-10 ms
-and compression about 0.1 s). Hook (:class:`Hooks`): ``early_exchange`` (the bound).
+``compression_timeout`` if their sensor event never comes (each longer than the state lasts in a
+steady trot: measured in commit 454c45d; the figures: this docstring at cb2eb3e). Hook
+(:class:`Hooks`): ``early_exchange`` (the bound).
 """
 
 from __future__ import annotations

@@ -167,15 +167,13 @@ class QuadrupedEnv(LeggedMujocoEnv):
     expert's figures are in ``tests/test_quadruped.py``; ``None`` switches the check off),
     ``"simulation_unstable"``; reason in ``info["termination_reason"]``.
     The thresholds and reward terms are the same for every gait. In the pace the body rolls by
-    design (a lateral pair supports it 0.12 m to the side; the expert rocks +-5-6 deg per stride,
-    peak |roll| about 7 deg, ``tests/test_quad_pace.py``, ``reports/quadruped/pace.md``), well
-    inside ``max_tilt`` = 0.6 rad (34 deg), so rolling is not called a fall; its attitude cost,
-    about -0.011 per step (roll RMS 4.3 deg), is small beside the alive bonus.
-    In the bound the body pitches by design (the pairs
-    stand 0.388 m ahead of and behind the COM: the expert's per-stride pitch amplitude is 8-9 deg,
-    peak |pitch| 15-19 deg, ``tests/test_quad_bound.py``), also inside ``max_tilt``, so pitching is
-    not called a fall either (attitude cost about -0.02 per step, pitch RMS about 6 deg); the
-    bound's falls pass 0.6 rad in a long flight (``reports/quadruped/bound.md``).
+    design (a lateral pair supports it 0.12 m to the side; the expert's roll per stride is
+    measured in ``reports/quadruped/pace.md``, ``python -m legged_envs.train.studies.quadruped.gaits
+    --gait pace``), well inside ``max_tilt`` = 0.6 rad (34 deg), so rolling is not called a fall,
+    and its attitude cost is small beside the alive bonus. In the bound the body pitches by
+    design (the pairs stand 0.388 m ahead of and behind the COM; the expert's pitch per stride:
+    ``reports/quadruped/bound.md``, ``--gait bound``), also inside ``max_tilt``, so pitching is
+    not called a fall either; the bound's falls pass 0.6 rad in a long flight (same report).
     Truncation: ``max_episode_steps`` (2000 steps = 10 s via ``gymnasium.make``).
 
     **Info**: ``x_position``, ``y_position`` (world, m), ``z_position`` (m), ``x_velocity``,

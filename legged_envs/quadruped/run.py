@@ -76,11 +76,12 @@ class QuadRunEnv(QuadrupedEnv):
     the gait a *gait schedule* asks for at that speed (trot, pace or bound, the virtual-leg gaits
     of [Raibert86] Sec. IV; the paper is "silent on the issue of choosing which gait to use",
     Sec. VI). The default schedule picks the gait of least cost of transport at each speed, as
-    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`): measured, that is the trot up to
-    2.25 m/s and the bound above, so ``gymnasium.make("QuadRun-v0")`` trots and changes to the
-    bound at 2.25 m/s going up, back to the trot at 1.1 m/s going down (the hysteresis,
-    :data:`QUAD_RUN_GAIT_HYSTERESIS`); another schedule is ``gymnasium.make("QuadRun-v0",
-    gait_schedule=(("trot", 0.0), ("pace", 0.35), ...), gait_hysteresis=0.05)``.
+    measured for the expert (:data:`QUAD_RUN_GAIT_SCHEDULE`, :data:`QUAD_RUN_GAIT_HYSTERESIS` and
+    :data:`QUAD_RUN_TOP_SPEED`, read from ``assets/quadruped_gait_schedule.json``, which names the
+    command and report that measured each), so ``gymnasium.make("QuadRun-v0")`` changes gait at
+    the switch speeds of that file, going down at each less the hysteresis; another schedule is
+    ``gymnasium.make("QuadRun-v0", gait_schedule=(("trot", 0.0), ("pace", 0.35), ...),
+    gait_hysteresis=0.05)``.
 
     **Gait schedule** (``gait_schedule``: ``(gait, from_speed)`` pairs, the first from 0, speeds
     increasing; ``gait_hysteresis``, m/s, default :data:`QUAD_RUN_GAIT_HYSTERESIS` with the
@@ -93,11 +94,11 @@ class QuadRunEnv(QuadrupedEnv):
     (the expert at the next flight phase). The reward is that of :class:`QuadrupedEnv` plus one
     term, ``gait`` (weight ``gait_reward_weight``): the share of the active gait's two pairs
     whose two foot switches agree this step (both closed or both open), 1 when the legs move in
-    the pairs asked for (the trot expert at 1 m/s: 0.99 when the trot is asked for, 0.31 when
-    the pace or the bound is).
+    the pairs asked for (the trot expert's term when the trot is asked for and when another gait
+    is: ``tests/test_quad_run.py::test_gait_reward_term_rewards_the_pairs_asked_for``).
 
     **Command**: forward speed and lateral speed (heading frame, m/s); default range forward 0 to
-    :data:`QUAD_RUN_TOP_SPEED` (2.6 m/s) with the default schedule, else to the top of the
+    :data:`QUAD_RUN_TOP_SPEED` (the data file's) with the default schedule, else to the top of the
     schedule's last gait's range in ``GAIT_COMMAND_RANGE`` (1.5 m/s for the trot, 1.2 m/s for the
     bound); lateral fixed at 0.
 

@@ -62,7 +62,8 @@ PAPER_CHECKS = {
 }
 
 #: default length (s) of each robot's runs: the hopper's aim is 60 s of hopping; the quadruped's
-#: paper controller spins up in yaw within 2 s; RABBIT's 20 s are about 50 running steps
+#: paper controller spins up in yaw within seconds (the heading column of the report); RABBIT's
+#: 20 s are about 50 running steps
 DEFAULT_SECONDS = {"RaibertHopper-v0": 60.0, "QuadTrot-v0": 20.0, "RabbitRun-v0": 20.0}
 
 

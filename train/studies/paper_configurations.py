@@ -45,10 +45,11 @@ PAPER_CONFIGURATIONS = {
         "paper (eqs. 1-2), paper's machine",
         {"command_range": HOPPER_COMMAND_RANGE, **HOPPER_PAPER_ENV_KWARGS},
         limitation=(
-            "eq. (2)'s neutral point dx Ts/2 is 1.32 times the one this model needs (measured x_n = 0.76 dx Ts/2: "
-            "the centre of mass slows through stance and passes over the foot before mid-stance), so eq. (2) "
-            "settles where k_x (dx_d - dx) makes up the difference, at about half the command; k_x large enough "
-            "to close the gap destabilizes the stride (reports/paper_check.md)"
+            "eq. (2)'s neutral point dx Ts/2 is larger than the one this model needs (the centre of mass "
+            "slows through stance and passes over the foot before mid-stance), so eq. (2) settles where "
+            "k_x (dx_d - dx) makes up the difference, at about half the command; k_x large enough to close "
+            "the gap destabilizes the stride (measured in reports/paper_check.md, "
+            "python -m legged_envs.train.studies.paper_check)"
         ),
     ),
     "QuadTrot-v0": PaperConfiguration(
@@ -56,7 +57,7 @@ PAPER_CONFIGURATIONS = {
         dict(QUAD_PAPER_ENV_KWARGS),
         limitation=(
             "the paper controls no yaw, and a diagonal pair's stance is unstable in yaw here: the body "
-            "spins up within seconds to hundreds of deg/s (the heading column of reports/paper_check.md), the "
+            "spins up within seconds (the heading column of reports/paper_check.md), the "
             "trot turns on the spot and the heading-frame speed means nothing; runs may tip over"
         ),
     ),

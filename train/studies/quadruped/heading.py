@@ -2,7 +2,7 @@
 
 ``python -m legged_envs.train.studies.quadruped.heading`` writes ``results/quadruped/heading.md`` (the committed
 copy is ``reports/quadruped/heading.md``: ``--output`` it to replace that; the command
-that made it heads the file; about 17 minutes on two shared cores):
+that made it heads the file, with its run time):
 
 * **heading hold**: the heading change over ``--seconds`` (60 s) in each cell of the 25-cell grid
   forward {0, 0.5, 1.0, 1.25, 1.5} x sideways {-0.5, -0.25, 0, 0.25, 0.5} m/s, for
