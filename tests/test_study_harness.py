@@ -49,6 +49,9 @@ def test_the_harness_writes_the_results_then_the_report_rendered_from_them(tmp_p
     assert {"python", "mujoco", "numpy", "commit"} <= set(record["stack"])
     assert record["stack"]["mujoco"] in report.splitlines()[1]
     assert calls[0].figure(".png") == tmp_path / "sub" / "toy.png"
+    header = calls[0].header("toy")
+    assert header[:3] == ["# toy", "", report.splitlines()[1]]
+    assert header[3] == f"Written by `{record['command']}` ({record['elapsed_s']:.0f} s)."
 
 
 def test_the_default_output_is_under_results_not_reports(tmp_path, monkeypatch):

@@ -66,6 +66,10 @@ class Run:
         """The report header's stack line, of the stack the results were measured on."""
         return stack_line(self.stack)
 
+    def header(self, title: str) -> list[str]:
+        """A report's first lines: its title, the stack line and the command that wrote it."""
+        return [f"# {title}", "", self.stack_line() + ".", f"Written by `{self.command}` ({self.elapsed:.0f} s)."]
+
 
 @dataclass(frozen=True)
 class Study:

@@ -95,10 +95,8 @@ def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
 
 def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
     lines = [
-        "# RABBIT: each addition to [Morris06] on the paper's controller and off the expert",
-        "",
-        run.stack_line() + ".",
-        f"Written by `{run.command}` ({run.elapsed:.0f} s). RabbitRun-v0, 12 kg torso.",
+        *run.header("RABBIT: each addition to [Morris06] on the paper's controller and off the expert"),
+        "RabbitRun-v0, 12 kg torso.",
         "",
         *table(results["runs"], results["labels"], args.speeds, args.steps),
     ]

@@ -245,10 +245,7 @@ def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
 
 def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
     lines = [
-        "# RABBIT: the restricted Poincaré map of the design model",
-        "",
-        run.stack_line() + ".",
-        f"Written by `{run.command}` ({run.elapsed:.0f} s).",
+        *run.header("RABBIT: the restricted Poincaré map of the design model"),
         "",
         "| torso (kg) | speed (m/s) | updates | zeta* (the orbit's, (kg m^2/s)^2) | slope d rho / d zeta "
         "| the fitted line crosses the identity at "

@@ -185,10 +185,7 @@ def measure(args: argparse.Namespace, run: harness.Run) -> dict[str, Any]:
 
 def render(results: dict[str, Any], args: argparse.Namespace, run: harness.Run) -> str:
     lines = [
-        "# RabbitRun-v0: what the physics step changes, on the expert's closed loop",
-        "",
-        run.stack_line() + ".",
-        f"Written by `{run.command}` ({run.elapsed:.0f} s).",
+        *run.header("RabbitRun-v0: what the physics step changes, on the expert's closed loop"),
         "",
         f"RabbitRun-v0, expert, 12 kg, {args.strides} running steps, mujoco {results['mujoco']}",
         "| timestep ms | frame_skip | cmd m/s | seed | fell | speed err m/s | flight frac | max friction ratio "
