@@ -45,7 +45,10 @@ def play(model, venv, steps: int, seed: int, expert: bool) -> tuple[np.ndarray, 
     obs, raws, total = venv.reset(), [], 0.0
     for t in range(steps):
         raws.append(venv.get_original_obs()[0].copy())
-        action = np.zeros((1, *venv.action_space.shape), np.float32) if expert else model.predict(obs, deterministic=True)[0]
+        if expert:
+            action = np.zeros((1, *venv.action_space.shape), np.float32)
+        else:
+            action = model.predict(obs, deterministic=True)[0]
         obs, reward, done, _ = venv.step(action)
         total += float(venv.get_original_reward()[0])
         if done[0]:
