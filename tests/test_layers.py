@@ -141,6 +141,20 @@ def test_the_studies_import_no_learning_library_through_other_modules():
     assert sorted(f"{where} imports {name}" for name, where in closure.items() if forbidden(name, LEARNING)) == []
 
 
+#: training's SB3-free report plumbing: the renderers of legged-evaluate and legged-benchmark, the
+#: gait plots, the videos and the statistics (they live beside the commands that call them)
+PLUMBING = ("evaluate_report.py", "benchmark_report.py", "reporting.py", "gait_plots", "video.py", "stats.py")
+
+
+def test_the_report_plumbing_imports_no_learning_library_through_other_modules():
+    files = [
+        p for name in PLUMBING for p in sorted((ROOT / "train").glob(name if name.endswith(".py") else f"{name}/*.py"))
+    ]
+    assert len(files) >= len(PLUMBING)
+    closure = import_closure(files)
+    assert sorted(f"{where} imports {name}" for name, where in closure.items() if forbidden(name, LEARNING)) == []
+
+
 def test_importing_train_and_the_studies_loads_no_learning_library():
     modules = [
         "legged_envs.train",
