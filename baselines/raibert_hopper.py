@@ -49,6 +49,7 @@ both, and a ``k_x`` that closes the gap makes the stride unstable. That is what
 from __future__ import annotations
 
 import numpy as np
+
 from legged_envs.baselines.base import Controller
 
 FLIGHT, COMPRESSION, THRUST = "flight", "compression", "thrust"

@@ -22,10 +22,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from legged_envs.baselines import make_expert
 
 import legged_envs  # noqa: F401  (registers the suite's ids for make_residual_env)
 from legged_envs.base import validate_normalized_action
+from legged_envs.baselines import make_expert
 
 
 class ResidualActionWrapper(gym.Wrapper):

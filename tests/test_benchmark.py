@@ -16,12 +16,12 @@ import imageio.v3
 import mujoco
 import numpy as np
 import pytest
-from legged_envs.train import benchmark, evaluate, stats
-from legged_envs.train import video as video_module
 
 import legged_envs
 from legged_envs.metrics import SETTLING_TIME
 from legged_envs.perturbations import PerturbationWrapper
+from legged_envs.train import benchmark, evaluate, stats
+from legged_envs.train import video as video_module
 
 
 def test_iqm_of_a_fixed_array():
@@ -271,10 +271,9 @@ def test_a_trained_policy_meets_in_the_benchmark_the_stack_it_was_trained_in(tmp
     evaluation env shows it. The benchmark's episode length wins over the run's own (a run
     trained with max_episode_steps in its env kwargs made gym.make fail here before)."""
     from legged_envs.baselines.residual import ResidualActionWrapper
+    from legged_envs.rollout import run_episode
     from legged_envs.train import runs
     from legged_envs.train import train as legged_train
-
-    from legged_envs.rollout import run_episode
 
     run_dir = tmp_path / "run"
     train = ["--env", "RaibertHopper-v0", "--algo", "ppo", "--residual", "--timesteps", "64", "--eval-freq", "0"]

@@ -15,10 +15,10 @@ from __future__ import annotations
 import json
 
 import pytest
-from legged_envs.train import evaluate, evaluate_report
-from legged_envs.train.studies import paper_check
 
 import legged_envs
+from legged_envs.train import evaluate, evaluate_report
+from legged_envs.train.studies import paper_check
 
 
 def test_every_environment_has_a_paper_configuration_or_says_why_not():

@@ -20,10 +20,10 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-from legged_envs.train import play
-from legged_envs.train.play import KEYS, CommandKeys
 
 import legged_envs  # noqa: F401  (registers the ids)
+from legged_envs.train import play
+from legged_envs.train.play import KEYS, CommandKeys
 
 ROOT = Path(__file__).resolve().parents[1]
 GLFW_CODES = {"UP": 265, "DOWN": 264, "LEFT": 263, "RIGHT": 262, "SPACE": 32, "BACKSPACE": 259, "R": 82}

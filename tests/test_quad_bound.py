@@ -16,10 +16,10 @@ import math
 
 import numpy as np
 import pytest
-from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF, START_UP_TIME, QuadrupedController
-from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
 
+from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF, START_UP_TIME, QuadrupedController
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, QuadrupedEnv
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
 
 BOUND = {"gait": "bound"}
 #: the bound's additions (the keywords of GAIT_DEFAULTS["bound"])

@@ -15,13 +15,13 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
-from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS
-from legged_envs.train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
 import legged_envs  # noqa: F401  (registers the environments)
 from legged_envs import baselines
+from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
+from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS
 from legged_envs.quadruped import QuadrupedEnv
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
 
 PACE = {"gait": "pace"}
 

@@ -14,11 +14,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym
 import numpy as np
 import pytest
-from legged_envs.baselines.quadruped.gait_choice import CHANGE_SPEED_ERROR, GaitChoiceController
-from legged_envs.train.studies.quadruped.gait_choice import ramp_command
 
 import legged_envs  # noqa: F401
 from legged_envs import baselines
+from legged_envs.baselines.quadruped.gait_choice import CHANGE_SPEED_ERROR, GaitChoiceController
 from legged_envs.quadruped import (
     GAIT_NAMES,
     GAITS,
@@ -29,6 +28,7 @@ from legged_envs.quadruped import (
     QuadRunEnv,
 )
 from legged_envs.rollout import run_episode
+from legged_envs.train.studies.quadruped.gait_choice import ramp_command
 
 SCHEDULE = (("trot", 0.0), ("pace", 0.5), ("bound", 0.9))
 

@@ -17,16 +17,16 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
-from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
-from legged_envs.train.studies.quadruped.heading import heading_change_deg, overshoot, step_response
 
 import legged_envs  # noqa: F401  (registers the environments)
 from legged_envs import baselines
 from legged_envs.base import ObservationIndex, asset_path
+from legged_envs.baselines.quadruped import PAPER_OFF, QuadrupedController
 from legged_envs.contact import loaded_contact_slip
 from legged_envs.quadruped import OBSERVATION_NAMES, OBSERVATION_NAMES_NO_ESTIMATE, TURNING_NAMES, QuadrupedEnv
 from legged_envs.rollout import run_episode
+from legged_envs.train.studies.quadruped.evaluate import evaluate_expert
+from legged_envs.train.studies.quadruped.heading import heading_change_deg, overshoot, step_response
 
 OBS = ObservationIndex(OBSERVATION_NAMES)
 

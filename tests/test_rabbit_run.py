@@ -9,14 +9,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+
+from legged_envs.base import asset_path
 from legged_envs.baselines.rabbit.bezier import bezier
 from legged_envs.baselines.rabbit.dynamics import C_THETA, RabbitDynamics
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import ADDITIONS, PAPER_OFF, RabbitHZDController
-from legged_envs.train.studies.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
-from legged_envs.train.studies.rabbit.gait_problem import DesignSettings
-
-from legged_envs.base import asset_path
 from legged_envs.rabbit_run import (
     LAUNCH_STATES_FILE,
     OBSERVATION_NAMES,
@@ -27,6 +25,8 @@ from legged_envs.rabbit_run import (
     load_launch_states,
 )
 from legged_envs.rollout import run_episode
+from legged_envs.train.studies.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
+from legged_envs.train.studies.rabbit.gait_problem import DesignSettings
 
 
 @pytest.fixture(scope="module")

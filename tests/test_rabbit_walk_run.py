@@ -12,19 +12,19 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import legged_envs  # noqa: F401
+from legged_envs import baselines
+from legged_envs.base import asset_path
 from legged_envs.baselines.rabbit.gaits import load_gaits, transitions_path, walking_gaits_path
 from legged_envs.baselines.rabbit.walk_run import RabbitWalkToRunController, walk_to_run
+from legged_envs.rabbit_walk_run import REFERENCE_FILE
 from legged_envs.train.studies.rabbit.walk_run_design import (
     TransitionProblem,
     TransitionSettings,
     load_transition,
     write_reference,
 )
-
-import legged_envs  # noqa: F401
-from legged_envs import baselines
-from legged_envs.base import asset_path
-from legged_envs.rabbit_walk_run import REFERENCE_FILE
 
 KEY = "torso12_rotor1_friction0"
 

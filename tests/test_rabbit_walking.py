@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from legged_envs.baselines.rabbit.gaits import load_gaits, walking_gaits_path
 from legged_envs.baselines.rabbit.walking import walk
 from legged_envs.train.studies.rabbit.walking_design import (

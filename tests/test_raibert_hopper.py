@@ -14,10 +14,10 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
-from legged_envs.baselines.raibert_hopper import COMPRESSION, FLIGHT, PAPER, THRUST, RaibertHopperController
 
 import legged_envs  # noqa: F401
 from legged_envs import baselines
+from legged_envs.baselines.raibert_hopper import COMPRESSION, FLIGHT, PAPER, THRUST, RaibertHopperController
 from legged_envs.raibert_hopper import PAPER_ENV_KWARGS, RaibertHopperEnv
 from legged_envs.rollout import run_episode
 

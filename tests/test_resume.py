@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 import torch
+
 from legged_envs.train import runs
 from legged_envs.train import train as tr
 

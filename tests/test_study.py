@@ -15,6 +15,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+
 from legged_envs.train import export, runs, study_report, sweep
 from legged_envs.train import train as legged_train
 
@@ -162,8 +163,9 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
 def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():
     """SAC's rollouts are single steps and its log is written every few episodes: the recorded
     reward terms are the means over all the steps since the last write, not the last step's value."""
-    from legged_envs.train.callbacks import InfoLogger
     from stable_baselines3.common.logger import Logger
+
+    from legged_envs.train.callbacks import InfoLogger
 
     logger = Logger(folder=None, output_formats=[])
     callback = InfoLogger()

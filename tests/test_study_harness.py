@@ -9,6 +9,7 @@ import json
 import math
 
 import pytest
+
 from legged_envs.train.studies import harness
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 
 import private_network
 import pytest
+
 from legged_envs.train import benchmark, runs, sweep
 from legged_envs.train import train as legged_train
 

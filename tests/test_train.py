@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 import torch
 import yaml
-from legged_envs.train import checkpoints, experiment, hyperparams, runs, vecenv
-from legged_envs.train import train as tr
 from train_helpers import no_eval_run as _no_eval_run
 from train_helpers import params as _params
 from train_helpers import run, train_args, tree
 
 import legged_envs
+from legged_envs.train import checkpoints, experiment, hyperparams, runs, vecenv
+from legged_envs.train import train as tr
 
 torch.set_num_threads(1)
 

@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from train_helpers import ALGO_ARGS, TINY, run, train_args, tree
+from train_helpers import params as _params
+
 from legged_envs.train import experiment, runs, vecenv
 from legged_envs.train import train as tr
 from legged_envs.train.config import RunConfig, RunSettings
-from train_helpers import ALGO_ARGS, TINY, run, train_args, tree
-from train_helpers import params as _params
 
 torch.set_num_threads(1)
 

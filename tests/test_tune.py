@@ -11,6 +11,7 @@ import sys
 import optuna
 import private_network
 import pytest
+
 from legged_envs.train import hyperparams, runs, tune
 from legged_envs.train import train as legged_train
 

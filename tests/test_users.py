@@ -13,6 +13,11 @@ import imageio.v3
 import numpy as np
 import pytest
 import torch
+from matplotlib.collections import LineCollection
+from scipy.stats import binomtest
+
+from legged_envs import baselines
+from legged_envs.rollout import run_episode
 from legged_envs.train import (
     benchmark,
     benchmark_report,
@@ -27,11 +32,6 @@ from legged_envs.train import (
 )
 from legged_envs.train import train as tr
 from legged_envs.train import video as video_module
-from matplotlib.collections import LineCollection
-from scipy.stats import binomtest
-
-from legged_envs import baselines
-from legged_envs.rollout import run_episode
 
 torch.set_num_threads(1)
 

@@ -9,6 +9,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+
+import legged_envs
+from legged_envs import baselines
 from legged_envs.baselines.residual import ResidualActionWrapper, make_residual_env
 from legged_envs.train.bc import behavior_clone
 from legged_envs.train.expert_policy import (
@@ -19,9 +22,6 @@ from legged_envs.train.expert_policy import (
     record_demonstrations,
     save_demonstrations,
 )
-
-import legged_envs
-from legged_envs import baselines
 
 ENV_IDS = legged_envs.ENV_IDS
 torch.set_num_threads(1)  # small networks: threads only contend
@@ -266,8 +266,9 @@ def test_record_and_load_demonstrations(tmp_path):
 def test_demonstrations_keep_terminations_truncations_and_next_observations_apart(policy):
     """The expert runs into the 40-step time limit (truncations); zero actions stop the hopper's
     running, which ends the episode after 1 s (terminations, with a 150-step limit)."""
-    from legged_envs.train.expert_policy import collect_demonstrations
     from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from legged_envs.train.expert_policy import collect_demonstrations
 
     limit = 40 if policy == "expert" else 150
     venv = DummyVecEnv([lambda: gym.make("RaibertHopper-v0", max_episode_steps=limit)])

@@ -45,6 +45,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
+from tqdm import tqdm
+
+import legged_envs
+from legged_envs import baselines
+from legged_envs.metrics import SETTLING_TIME, episode_metrics
+from legged_envs.rollout import Trace, run_episode, save_traces
 from legged_envs.train import benchmark_report, cluster, reporting, stats, usage
 from legged_envs.train.benchmark_report import EXPERT, METRICS
 from legged_envs.train.config import RunConfig
@@ -53,12 +59,6 @@ from legged_envs.train.runs import eval_monitor_file, is_run_dir, read_config, r
 from legged_envs.train.usage import UsageError
 from legged_envs.train.vecenv import EnvFactory
 from legged_envs.train.video import VIDEO_SIZE, record_video
-from tqdm import tqdm
-
-import legged_envs
-from legged_envs import baselines
-from legged_envs.metrics import SETTLING_TIME, episode_metrics
-from legged_envs.rollout import Trace, run_episode, save_traces
 
 PROGRAM = "legged-benchmark"
 ZERO_RESIDUAL = "expert + zero residual"

@@ -15,10 +15,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from legged_envs.train import gait_plots, reporting, stats
 
 from legged_envs.rollout import load_traces
 from legged_envs.stack import stack_line
+from legged_envs.train import gait_plots, reporting, stats
 
 EXPERT = "expert"
 #: the episode metrics of the tables: (key of legged_envs.metrics, label, unit)

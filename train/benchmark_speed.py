@@ -40,11 +40,11 @@ from pathlib import Path
 import gymnasium as gym
 import mujoco
 import numpy as np
-from legged_envs.train.usage import DefaultsHelpFormatter
 
 import legged_envs
 from legged_envs import baselines
 from legged_envs.stack import stack_line
+from legged_envs.train.usage import DefaultsHelpFormatter
 
 #: the PPO entry the training mode times (the learning study's)
 STUDY_PPO = Path(__file__).resolve().parent / "hyperparams" / "study-ppo.yml"
@@ -122,10 +122,11 @@ def time_expert(env_id, observations) -> float:
 def time_training(env_id: str, residual: bool, steps: int) -> float:
     """Seconds of ``PPO.learn(steps)`` with the study's entry (model construction not counted)."""
     import torch as th
-    from legged_envs.baselines.residual import ResidualActionWrapper
-    from legged_envs.train.hyperparams import algo_kwargs, hyperparams_entry, normalize_kwargs
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    from legged_envs.baselines.residual import ResidualActionWrapper
+    from legged_envs.train.hyperparams import algo_kwargs, hyperparams_entry, normalize_kwargs
 
     th.set_num_threads(1)
     hp, _ = hyperparams_entry(STUDY_PPO, env_id, residual, allow_default=True)

@@ -8,11 +8,12 @@ import shutil
 
 import numpy as np
 import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import sync_envs_normalization
+
 from legged_envs.train import runs
 from legged_envs.train.evaluation import evaluate_seeded
 from legged_envs.train.vecenv import find_vec_normalize
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import sync_envs_normalization
 
 
 def _next_multiple(steps: int, every: int) -> float:

@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from legged_envs.fileio import atomic_write_bytes, atomic_write_json, fsync_dir
 from legged_envs.train.hyperparams import algorithms, is_off_policy, normalize_kwargs
 from legged_envs.train.run_files import (
     BEST_DIR,
@@ -37,8 +39,6 @@ from legged_envs.train.run_files import (
     short_message,
 )
 from legged_envs.train.usage import UsageError
-
-from legged_envs.fileio import atomic_write_bytes, atomic_write_json, fsync_dir
 
 
 # ---------------------------------------------------------------------------- intact or not
@@ -339,6 +339,7 @@ def restore_checkpoint(ckpt: Path, algo_cls: type, venv, *, device: str, tensorb
     """The model of checkpoint ``ckpt`` in ``venv`` (already under the checkpoint's VecNormalize),
     with the envs, running returns, random generators and replay buffer as they were saved."""
     import torch as th
+
     from legged_envs.train.vecenv import base_venv, find_vec_normalize
 
     with open(ckpt / ENV_STATE_FILE, "rb") as f:

@@ -34,11 +34,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.train import runs, sweep
 from legged_envs.train.cluster import SerialExecutor
 from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
-
-from legged_envs.fileio import atomic_write_json, atomic_write_text
 
 PROG = "legged_envs.train.compare"
 #: mode -> the legged-sweep flag of that variant (the mode is the variant's name in the run directory)

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import legged_envs
 from legged_envs.train.hyperparams import (
     RESIDUAL_KEYS,
     algorithms,
@@ -36,8 +37,6 @@ from legged_envs.train.hyperparams import (
     validate_hyperparams,
 )
 from legged_envs.train.usage import UsageError
-
-import legged_envs
 
 #: the version of config.yml's format
 CONFIG_VERSION = 1

@@ -28,11 +28,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from legged_envs.train import runs
-from legged_envs.train.usage import UsageError, report
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack_line
+from legged_envs.train import runs
+from legged_envs.train.usage import UsageError, report
 
 PROG = "legged_envs.train.critic_probe"
 FRACTIONS = (0.0, 0.25, 0.5, 0.75, 1.0)

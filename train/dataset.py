@@ -58,11 +58,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
-from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 import legged_envs
 from legged_envs import baselines
 from legged_envs.stack import stack, stack_line
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-dataset"
 #: the Minari namespace of the suite's datasets: ids ``legged/<env id>/<name>-v<version>``

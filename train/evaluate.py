@@ -33,16 +33,16 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import gymnasium as gym
 import numpy as np
-from legged_envs.train import evaluate_report, reporting, usage
-from legged_envs.train.studies import paper_configurations
-from legged_envs.train.usage import UsageError
-from legged_envs.train.video import VIDEO_SIZE, record_video
 from tqdm import tqdm
 
 import legged_envs
 from legged_envs import baselines
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
+from legged_envs.train import evaluate_report, reporting, usage
+from legged_envs.train.studies import paper_configurations
+from legged_envs.train.usage import UsageError
+from legged_envs.train.video import VIDEO_SIZE, record_video
 
 PROGRAM = "legged-evaluate"
 #: the per-command averages of the report's table (mean over seeds)

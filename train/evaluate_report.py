@@ -12,10 +12,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from legged_envs.train import gait_plots, reporting
-
 from legged_envs.rollout import load_traces
 from legged_envs.stack import stack_line
+from legged_envs.train import gait_plots, reporting
 
 COLUMNS = (
     "| command | runs | return | survival (s) | fell | speed error RMS (m/s) "

@@ -71,9 +71,10 @@ def reference_returns(env_id: str, env_kwargs: dict, run_seed: int, n_episodes: 
     """The returns of the ``"expert"`` or the ``"random"`` policy on the evaluation episodes of a
     run with seed ``run_seed`` (the plain env, as ``gymnasium.make`` builds it)."""
     import gymnasium as gym
-    from legged_envs.train.expert_policy import ExpertPolicy
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from legged_envs.train.expert_policy import ExpertPolicy
 
     venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **env_kwargs))])
     try:

@@ -19,6 +19,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import CallbackList
+
 from legged_envs.train import runs
 from legged_envs.train.bc import behavior_clone
 from legged_envs.train.callbacks import CriticWarmup, InfoLogger, RunCallback
@@ -28,7 +30,6 @@ from legged_envs.train.expert_policy import collect_demonstrations, save_demonst
 from legged_envs.train.hyperparams import algo_kwargs, algorithms
 from legged_envs.train.usage import UsageError
 from legged_envs.train.vecenv import find_vec_normalize, make_stack, make_venv, wrap_vec
-from stable_baselines3.common.callbacks import CallbackList
 
 #: callables ``hook(model, train_venv)`` run right after training (used by the tests)
 END_HOOKS: list = []

@@ -31,14 +31,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from legged_envs.baselines import expert_class_for, make_expert
-from legged_envs.baselines.base import Controller
-from legged_envs.baselines.residual import ResidualActionWrapper
-from legged_envs.train.vecenv import base_venv, find_vec_normalize
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import legged_envs  # noqa: F401  (registers the ids)
+from legged_envs.baselines import expert_class_for, make_expert
+from legged_envs.baselines.base import Controller
+from legged_envs.baselines.residual import ResidualActionWrapper
 from legged_envs.fileio import atomic_write_bytes
+from legged_envs.train.vecenv import base_venv, find_vec_normalize
 
 DEMO_KEYS = (
     "observations",

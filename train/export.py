@@ -40,10 +40,10 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-from legged_envs.train import runs
-from legged_envs.train.usage import UsageError, report
 
 from legged_envs.fileio import atomic_write_bytes, atomic_write_json, atomic_write_text
+from legged_envs.train import runs
+from legged_envs.train.usage import UsageError, report
 
 PROG = "legged_envs.train.export"
 #: an absolute path up to the checkout's results/ or train/ folder (what becomes relative)

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 import yaml
+
 from legged_envs.train.usage import UsageError
 
 #: keys of the RL Zoo's hyperparameter files that are not constructor arguments

@@ -59,11 +59,11 @@ if sys.platform == "linux":
 
 import gymnasium as gym
 import numpy as np
-from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 import legged_envs
 from legged_envs import baselines
 from legged_envs.base import TRACKING_CAMERA
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-play"
 #: change of the speed commands (m/s) and of the yaw-rate command (rad/s) per key press

@@ -16,11 +16,10 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from legged_envs.train.usage import UsageError
-
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.rollout import Trace
 from legged_envs.stack import stack
+from legged_envs.train.usage import UsageError
 
 __all__ = [
     "EXTRA_SECTIONS",

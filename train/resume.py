@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from legged_envs.fileio import atomic_write_json, atomic_write_text, fsync_dir
+from legged_envs.stack import stack
 from legged_envs.train.checkpoints import checkpoint_problem
 from legged_envs.train.run_files import (
     CORRUPT_DIR,
@@ -29,9 +31,6 @@ from legged_envs.train.run_files import (
     start_run,
 )
 from legged_envs.train.usage import UsageError
-
-from legged_envs.fileio import atomic_write_json, atomic_write_text, fsync_dir
-from legged_envs.stack import stack
 
 
 @dataclass

@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from legged_envs.train.usage import UsageError
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack
+from legged_envs.train.usage import UsageError
 
 MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"

@@ -34,12 +34,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from legged_envs.train import runs, stats
-from legged_envs.train.export import SCALARS_FILE
-from legged_envs.train.usage import UsageError, report
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stack_line
+from legged_envs.train import runs, stats
+from legged_envs.train.export import SCALARS_FILE
+from legged_envs.train.usage import UsageError, report
 
 PROG = "legged_envs.train.study_report"
 #: the thirds of a run's budget in which training is summarized, as fractions of it

@@ -52,11 +52,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import legged_envs
 from legged_envs.train.cluster import RayExecutor, SerialExecutor, connect
 from legged_envs.train.config import RunConfig, RunSettings
 from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
-
-import legged_envs
 
 PROG = "legged-sweep"
 #: variant (the run name's part) -> (the legged-sweep flag that selects it, its legged-train flags)

@@ -34,11 +34,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import legged_envs
 from legged_envs.train import runs
 from legged_envs.train.config import RunConfig, RunSettings, check_ids
 from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
-
-import legged_envs
 
 PROG = "legged-train"
 #: flags that may be given with --resume (everything else comes from the run's config)
@@ -262,6 +261,7 @@ def _train(config: RunConfig, out: Path, options: TrainOptions, from_checkpoint:
     """Train the prepared run (its lock held) and print where its files are."""
 
     import torch as th
+
     from legged_envs.train.experiment import run_training
 
     th.set_num_threads(max(1, options.threads))

@@ -50,11 +50,11 @@ from typing import Any
 
 import numpy as np
 import yaml
-from legged_envs.train.cluster import RayExecutor, connect, require_cluster_extra
-from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 import legged_envs
 from legged_envs.fileio import atomic_write_json, atomic_write_text
+from legged_envs.train.cluster import RayExecutor, connect, require_cluster_extra
+from legged_envs.train.usage import DefaultsHelpFormatter, UsageError, report, require_train_extra
 
 PROG = "legged-tune"
 METRIC, TIME_ATTR = "mean_reward", "num_timesteps"

@@ -30,13 +30,13 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+
+import legged_envs  # noqa: F401  (registers the ids, in subprocesses too)
 from legged_envs.baselines.residual import ResidualActionWrapper
+from legged_envs.perturbations import PerturbationWrapper
 from legged_envs.train.config import RunConfig, as_config
 from legged_envs.train.hyperparams import normalize_kwargs
 from legged_envs.train.run_files import VECNORMALIZE_FILE
-
-import legged_envs  # noqa: F401  (registers the ids, in subprocesses too)
-from legged_envs.perturbations import PerturbationWrapper
 
 
 def _monitor_class() -> type:

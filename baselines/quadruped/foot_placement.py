@@ -32,6 +32,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
+
 from legged_envs.baselines.quadruped.body import Body
 from legged_envs.baselines.quadruped.leg_kinematics import Rotation, hip_angles_to_foot
 from legged_envs.baselines.quadruped.memory import Memory

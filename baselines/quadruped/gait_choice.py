@@ -56,6 +56,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.base import Controller
 from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 

@@ -39,6 +39,7 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 import numpy as np
+
 from legged_envs.baselines.base import Controller
 from legged_envs.baselines.quadruped import foot_placement, leg_lengths, support_servo, table_one
 from legged_envs.baselines.quadruped.body import Body

@@ -95,11 +95,11 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.base import Controller
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q, SWAP_U, RabbitDynamics
 from legged_envs.baselines.rabbit.gaits import Gait, interpolate_gait, load_gaits, model_key
-
 from legged_envs.rabbit_run import StanceFoot
 
 #: the keyword values of the paper's controller as written (``paper=True``): every addition off

@@ -29,6 +29,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.base import Controller
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key, transitions_path
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController

@@ -36,11 +36,11 @@ from typing import Any
 
 import mujoco
 import numpy as np
+
 from legged_envs.baselines.rabbit.bezier import bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_U
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key, walking_gaits_path
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController, output_feedback
-
 from legged_envs.rabbit_run import STATIC_PENETRATION, RabbitRunEnv, StanceFoot
 
 

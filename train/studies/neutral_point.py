@@ -10,10 +10,10 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
-from legged_envs.train.studies.paper_configurations import PAPER_CONFIGURATIONS
 
 from legged_envs import baselines
 from legged_envs.rollout import run_episode
+from legged_envs.train.studies.paper_configurations import PAPER_CONFIGURATIONS
 
 #: changed models on which the hopper's neutral point is measured too: label -> keywords of
 #: :func:`hopper_neutral_point`

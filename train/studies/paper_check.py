@@ -30,6 +30,7 @@ from importlib import import_module
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.raibert_hopper import PAPER
 from legged_envs.train.studies import harness
 from legged_envs.train.studies.neutral_point import HOPPER_MODEL_VARIANTS, hopper_neutral_point, neutral_point_lines
@@ -155,7 +156,6 @@ def trot_addition_configurations(env_kwargs: dict[str, Any]) -> list[tuple[str, 
     values)."""
     from legged_envs.baselines.quadruped import QuadrupedController
     from legged_envs.baselines.quadruped.virtual_leg import PAPER_OFF
-
     from legged_envs.quadruped import QuadrupedEnv
 
     expert = QuadrupedController(QuadrupedEnv().design_constants).params

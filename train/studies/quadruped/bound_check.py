@@ -31,11 +31,11 @@ import math
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
+from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
 from legged_envs.train.studies import harness
 from legged_envs.train.studies.quadruped.evaluate import evaluate_expert, stride_boundaries
-
-from legged_envs.quadruped import foot_vectors_body, pitch_roll_rotation
 
 #: the speeds and seeds of the diagnostic runs (the bound's command range, GAIT_COMMAND_RANGE)
 SPEEDS = (0.5, 0.7, 0.9, 1.0, 1.2)

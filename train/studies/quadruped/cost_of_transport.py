@@ -35,13 +35,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from legged_envs.train.studies import harness
-from legged_envs.train.studies.quadruped.evaluate import stride_metrics
 
 from legged_envs import baselines
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, GAITS, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.evaluate import stride_metrics
 
 #: a gait runs at a speed when its mean settled speed is within RUN_TOLERANCE m/s or
 #: RUN_TOLERANCE_SHARE of the command, whichever is larger

@@ -13,8 +13,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 
+from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
 from legged_envs.metrics import heading_departure
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import run_episode

@@ -22,14 +22,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.quadruped.gait_choice import GaitChoiceController
 from legged_envs.baselines.quadruped.virtual_leg import QuadrupedController
-from legged_envs.train.studies import harness
-from legged_envs.train.studies.quadruped.cost_of_transport import trace_segment
-
 from legged_envs.metrics import episode_metrics
 from legged_envs.quadruped import GAIT_COMMAND_RANGE, RUN_GAITS, QuadRunEnv, QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.cost_of_transport import trace_segment
 
 #: where the single-gait speed ranges are read from (written by legged_envs.train.studies.quadruped.cost_of_transport)
 COT_RESULTS = Path("reports/quadruped/cost_of_transport.json")

@@ -24,12 +24,12 @@ import json
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.quadruped.gait_choice import GaitChoiceController
-from legged_envs.train.studies import harness
-from legged_envs.train.studies.quadruped.gait_choice import TRANSITION_TIME, run_ramp, summarize_ramp
 
+from legged_envs.baselines.quadruped.gait_choice import GaitChoiceController
 from legged_envs.quadruped import RUN_GAITS, QuadRunEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.train.studies import harness
+from legged_envs.train.studies.quadruped.gait_choice import TRANSITION_TIME, run_ramp, summarize_ramp
 
 #: the keywords of ``GaitChoiceController`` that give the expert as it was before the hand-over
 #: flight went unsynchronized and the trot's command was slew-limited (``--check --unfixed``)

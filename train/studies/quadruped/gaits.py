@@ -26,6 +26,7 @@ import time
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.quadruped.virtual_leg import GAIT_DEFAULTS, PAPER_OFF
 from legged_envs.train.studies import harness
 from legged_envs.train.studies.quadruped import bound_check

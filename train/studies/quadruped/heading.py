@@ -23,11 +23,11 @@ import itertools
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.quadruped import QuadrupedController
-from legged_envs.train.studies import harness
 
+from legged_envs.baselines.quadruped import QuadrupedController
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.rollout import Trace, run_episode
+from legged_envs.train.studies import harness
 
 FORWARD = (0.0, 0.5, 1.0, 1.25, 1.5)
 SIDEWAYS = (-0.5, -0.25, 0.0, 0.25, 0.5)

@@ -29,8 +29,8 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from legged_envs.baselines.quadruped import QuadrupedController
 
+from legged_envs.baselines.quadruped import QuadrupedController
 from legged_envs.contact import PhysicsVariant, loaded_contact_slip
 from legged_envs.quadruped import QuadrupedEnv
 from legged_envs.stack import stack_line

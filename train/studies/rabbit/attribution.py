@@ -20,6 +20,7 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.hzd import ADDITIONS
 from legged_envs.train.studies import harness
 from legged_envs.train.studies.rabbit.evaluate import evaluate_expert

@@ -37,6 +37,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key

@@ -20,14 +20,14 @@ from typing import Any
 import gymnasium as gym
 import mujoco
 import numpy as np
+
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import ADDITIONS, RabbitHZDController
-from legged_envs.train.studies.rabbit.poincare import analyze
-
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, STATIC_PENETRATION, RabbitRunEnv
 from legged_envs.rollout import Trace, run_episode
 from legged_envs.stack import stack_line
+from legged_envs.train.studies.rabbit.poincare import analyze
 
 #: the controller's decisions, recorded per step (1.0 in the step whose action followed one)
 EVENTS = ("landing", "takeoff")

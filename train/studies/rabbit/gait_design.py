@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.gaits import Gait, gaits_path, load_gaits, model_key, store_gait
 from legged_envs.train.studies.rabbit.gait_problem import DesignSettings, GaitProblem
 

@@ -52,12 +52,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
-from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
-from legged_envs.baselines.rabbit.gaits import Gait
 from scipy.optimize import least_squares, minimize
 
 from legged_envs.base import asset_path
+from legged_envs.baselines.rabbit.bezier import bezier_coefficients, bezier_eval
+from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q, RabbitDynamics
+from legged_envs.baselines.rabbit.gaits import Gait
 from legged_envs.rabbit_run import StanceFoot
 
 MS = 5  # stance Bézier degree (m_s)

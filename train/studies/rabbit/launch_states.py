@@ -18,10 +18,9 @@ import json
 import sys
 from pathlib import Path
 
+from legged_envs.base import asset_path
 from legged_envs.baselines.rabbit.dynamics import RabbitDynamics
 from legged_envs.baselines.rabbit.gaits import gaits_path, load_gaits
-
-from legged_envs.base import asset_path
 from legged_envs.rabbit_run import LAUNCH_STATES_FILE, StanceFoot, save_launch_states
 
 

@@ -34,10 +34,10 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.dynamics import C_THETA
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController
-
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
 from legged_envs.stack import stack_line

@@ -30,15 +30,15 @@ import contextlib
 import time
 from typing import Any
 
-import legged_envs.train.studies.rabbit.evaluate as evaluate
-import legged_envs.train.studies.rabbit.transitions as transitions
 import mujoco
 import numpy as np
+
+import legged_envs.train.studies.rabbit.evaluate as evaluate
+import legged_envs.train.studies.rabbit.transitions as transitions
 from legged_envs.baselines.rabbit.dynamics import RabbitDynamics
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController
-from legged_envs.train.studies import harness
-
 from legged_envs.rabbit_run import FAMILY_COMMAND_RANGE, RabbitRunEnv
+from legged_envs.train.studies import harness
 
 LOAD_THRESHOLD = 50.0  # N
 TIMESTEPS = (0.00005, 0.0001, 0.0002, 0.0005)

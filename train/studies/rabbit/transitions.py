@@ -25,13 +25,13 @@ from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key
 from legged_envs.baselines.rabbit.hzd import RabbitHZDController
-from legged_envs.train.studies.rabbit.evaluate import family_env
-
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rollout import run_episode
 from legged_envs.stack import stack_line
+from legged_envs.train.studies.rabbit.evaluate import family_env
 
 
 def _hook(

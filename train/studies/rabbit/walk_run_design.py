@@ -61,6 +61,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from legged_envs.base import asset_path
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients
 from legged_envs.baselines.rabbit.dynamics import C_THETA
 from legged_envs.baselines.rabbit.gaits import (
@@ -71,11 +73,9 @@ from legged_envs.baselines.rabbit.gaits import (
     transitions_path,
     walking_gaits_path,
 )
-from legged_envs.train.studies.rabbit.gait_problem import DesignSettings, GaitProblem
-
-from legged_envs.base import asset_path
 from legged_envs.fileio import atomic_write_json
 from legged_envs.rabbit_walk_run import REFERENCE_FILE
+from legged_envs.train.studies.rabbit.gait_problem import DesignSettings, GaitProblem
 
 #: Bézier degree of the transition's stance constraints
 MT = 6

@@ -17,6 +17,7 @@ from multiprocessing import get_context
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.gaits import load_gaits, model_key, walking_gaits_path
 from legged_envs.baselines.rabbit.walk_run import walk_to_run
 from legged_envs.train.studies import harness

@@ -53,6 +53,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.bezier import bezier_coefficients
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_Q
 from legged_envs.baselines.rabbit.gaits import (

@@ -15,6 +15,7 @@ import argparse
 from typing import Any
 
 import numpy as np
+
 from legged_envs.baselines.rabbit.gaits import load_gaits, walking_gaits_path
 from legged_envs.baselines.rabbit.walking import mujoco_restricted_map, step_speeds, walk
 from legged_envs.train.studies import harness
