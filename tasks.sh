@@ -35,7 +35,7 @@ LOW_REPLACED='^(mujoco|mujoco-core|mujoco-studio|mujoco-studio-wasm|gymnasium|nu
 #: gait changes, RABBIT's transitions and Poincare checks, the paper configurations, RABBIT's
 #: walking and walk-to-run sequence
 PHYSICS_TESTS=(tests/test_raibert_hopper.py tests/test_quadruped.py tests/test_quad_pace.py
-  tests/test_quad_bound.py tests/test_quad_run.py tests/test_rabbit_run.py tests/test_paper_check.py
+  tests/test_quad_bound.py tests/test_quad_run.py tests/test_rabbit_run.py tests/test_rabbit_run_env.py tests/test_paper_check.py
   tests/test_rabbit_walking.py tests/test_rabbit_walk_run.py)
 
 stamp() { cat "$LOCK" pyproject.toml "$@" | sha256sum | cut -d' ' -f1; }
