@@ -158,6 +158,11 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert cells["ppo_scratch"]["n_seeds"] == 1
     report = (out / "report.md").read_text()
     assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
+    assert "Beside this report" not in report  # nothing else in the folder yet
+    (out / "probe.md").write_text("# A diagnosis\n\ntext\n", encoding="utf-8")
+    assert study_report.main(argv) == 0
+    assert "- [probe.md](probe.md): A diagnosis" in (out / "report.md").read_text()
+    assert json.loads((out / "study.json").read_text())["beside"] == {"probe.md": "A diagnosis"}
 
 
 def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():

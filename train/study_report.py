@@ -340,7 +340,23 @@ def render(result: dict[str, Any], command: str) -> list[str]:
         lines += shortfall_lines(cells)
         lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
-    return lines
+    return lines + (beside_lines(result) if result.get("beside") else [])
+
+
+def beside_reports(folder: Path) -> dict[str, str]:
+    """The other reports in the study's folder (the residual start's dip, the critic probe, ...):
+    file name -> its title, for the report's last section."""
+    found = {}
+    for path in sorted(folder.glob("*.md")):
+        lines = path.read_text(encoding="utf-8").splitlines() if path.name != "report.md" else []
+        if lines and lines[0].startswith("# "):
+            found[path.name] = lines[0][2:].strip()
+    return found
+
+
+def beside_lines(result: dict[str, Any]) -> list[str]:
+    beside = result.get("beside") or {}
+    return ["## Beside this report", "", *(f"- [{name}]({name}): {title}" for name, title in beside.items()), ""]
 
 
 def nothing_finished(args: argparse.Namespace, planned: dict) -> int:
@@ -386,6 +402,7 @@ def study(args: argparse.Namespace) -> int:
         }
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
+    result["beside"] = beside_reports(args.output)
     atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
     atomic_write_text(args.output / "report.md", "\n".join(render(result, args.command)) + "\n")
     print(f"{PROG}: {len(found)} runs -> {args.output / 'report.md'}, {args.output / 'study.json'}")
