@@ -49,9 +49,17 @@ class Controller(abc.ABC):
     def reset(self) -> None:
         """Forget everything remembered from the previous episode."""
 
-    @abc.abstractmethod
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """Return the normalized action in [-1, 1] for this observation."""
+        """The normalized action in [-1, 1] for this observation, as ``float32`` (the action space's
+        dtype, so ``env.action_space.contains(expert.act(obs))`` holds): :meth:`compute_action`'s
+        action rounded once, at the end (a controller built of others composes their
+        :meth:`compute_action`, not their ``act``)."""
+        return self.compute_action(observation).astype(np.float32)
+
+    @abc.abstractmethod
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
+        """One control step: the normalized action in [-1, 1] as the controller computes it
+        (float64), with its memory advanced."""
 
     def ctrl_to_action(self, ctrl: np.ndarray) -> np.ndarray:
         """Actuator units (ctrlrange) to a clipped normalized action."""

@@ -142,7 +142,7 @@ class RaibertHopperController(Controller):
         self._flight_speed = 0.0
         self._speed_sum, self._stance_samples = 0.0, 0
 
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         o = self.checked_observation(observation)
         i = self.obs_index
         contact = o[i["foot_contact"]] > 0.5

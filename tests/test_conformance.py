@@ -430,9 +430,12 @@ def test_expert_exists_and_follows_the_interface(env_id):
     expert = baselines.make_expert(env)
     obs, _ = env.reset(seed=0)
     expert.reset()
-    action = expert.act(obs)
-    assert action.shape == env.action_space.shape
-    assert np.all(np.abs(action) <= 1.0)
+    for _ in range(200):  # past the first stance and flight
+        action = expert.act(obs)
+        # float32, the action space's dtype (it was float64: contains() was False on every step)
+        assert action.dtype == np.float32 and env.action_space.contains(action)
+        assert action.shape == env.action_space.shape and np.all(np.abs(action) <= 1.0)
+        obs, *_ = env.step(action)
 
 
 def test_expert_refuses_a_bad_observation_in_one_line_and_remembers_nothing_of_it(env_id):

@@ -176,7 +176,9 @@ def test_landing_extension_limits_the_lengthening_of_a_short_landing(extension):
             if low + 1e-9 < targets.min() and targets.max() < high - 1e-9:
                 top = ctrl.touchdown_length + extension + (p["L3"] - p["L2"] if phase == 3 else 0.0)
                 expected = min({1: p["L2"], 2: p["L2"], 3: p["L3"]}[phase], top)
-                assert abs(float(targets.mean()) - expected) < 1e-9, (phase, targets, expected)
+                # tolerance: the action is float32, rounded by at most 2^-24 (times ctrl_half: m)
+                rounding = float(ctrl.constants["ctrl_half"][2::3].max()) * 2.0**-24
+                assert abs(float(targets.mean()) - expected) < 1e-9 + rounding, (phase, targets, expected)
                 seen.add(phase)
         obs, _, terminated, _, _ = env.step(action)
         if terminated:

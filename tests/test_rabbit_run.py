@@ -24,6 +24,10 @@ from legged_envs.rabbit_run import (
 from legged_envs.train.studies.rabbit.evaluate import controller_events, evaluate_expert, rollout, stride_metrics
 from legged_envs.train.studies.rabbit.gait_problem import DesignSettings
 
+#: the experts' actions are float32: rounding one in [-1, 1] moves it by at most 2^-24, so a torque
+#: the controller saturates at 100 N m reaches the 150 N m actuators at most 150 * 2^-24 N m above it
+TORQUE_ROUNDING = 150.0 * 2.0**-24
+
 
 @pytest.fixture(scope="module")
 def env():
@@ -226,7 +230,8 @@ def test_closed_loop_keeps_running(run_1ms, env):
     trace, ctrl = run_1ms
     assert not trace.terminated, trace.termination_reason
     # the landing transient is saturated at the 100 N m design limit, not the 150 N m actuators
-    assert np.abs(trace.actuator_force).max() <= ctrl.torque_saturation + 1e-9 == 100.0 + 1e-9
+    assert ctrl.torque_saturation == 100.0
+    assert np.abs(trace.actuator_force).max() <= 100.0 + 1e-9 + TORQUE_ROUNDING
     m = stride_metrics(trace, skip_strides=1)
     assert m["strides"] >= 2
     assert abs(m["average_speed"] - 1.0) < 0.06
@@ -246,7 +251,7 @@ def test_expert_runs_at_the_ends_of_the_family(gaits, which):
     assert r["survived"], r["termination_reason"]
     assert abs(r["speed_error"]) < 0.03
     assert r["flight_fraction"] >= 0.25
-    assert r["peak_torque"] <= 100.0 + 1e-9
+    assert r["peak_torque"] <= 100.0 + 1e-9 + TORQUE_ROUNDING
 
 
 def test_controller_restarts_in_stance_at_a_given_configuration(env, gaits):

@@ -225,7 +225,7 @@ class GaitChoiceController(Controller):
             return self.landing_leg.get((self.gait, new_gait), "front")
         return self.landing_leg
 
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         o = self.checked_observation(observation)
         self.requested_gait = self._requested(o)
         if self.gait is None:
@@ -241,7 +241,7 @@ class GaitChoiceController(Controller):
             self._change_gait(self.requested_gait)
         self._time += self.dt
         self._time_in_gait += self.dt
-        action = self.active.act(o)
+        action = self.active.compute_action(o)
         if self._handover_flight:
             if self.active.state in (5, 10):
                 if not self.sync_handover_flight:

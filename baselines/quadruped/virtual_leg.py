@@ -201,7 +201,7 @@ class QuadrupedController(Controller):
         return self.heading_estimate.heading_reference
 
     # --------------------------------------------------------------------- act
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         """One control step: the estimates, Table I's state, then the hip torques and leg lengths of
         the support and the recovery pair, as the normalized action."""
         o = self.checked_observation(observation)

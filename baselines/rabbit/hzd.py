@@ -456,7 +456,7 @@ class RabbitHZDController(Controller):
         self._stride_samples = 0
 
     # ----------------------------------------------------------------------- act
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         obs = self.checked_observation(observation)
         contact = obs[self._i_contact] > 0.5
         command = float(obs[self._i_command])

@@ -96,11 +96,11 @@ class RabbitWalkToRunController(Controller):
         ctrl = self.active
         return float(abs(ctrl.y[1])) if ctrl.phase == "stance" and not ctrl.impact_in_progress else 0.0
 
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         obs = self.checked_observation(observation)
         if self.mode == "walking":
             n = len(self.walking.events)
-            action = self.walking.act(obs)
+            action = self.walking.compute_action(obs)
             if len(self.walking.events) > n:
                 if obs[self._i_run] > 0.5:
                     speed = float(obs[self._i_command])
@@ -112,7 +112,7 @@ class RabbitWalkToRunController(Controller):
                     self.events.append((self.time, "landing"))
         else:
             n = len(self.running.events)
-            action = self.running.act(obs)
+            action = self.running.compute_action(obs)
             for _, event in self.running.events[n:]:
                 self.events.append((self.time, event))
                 if event == "landing":

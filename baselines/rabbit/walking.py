@@ -72,7 +72,7 @@ class RabbitHZDWalkingController(RabbitHZDController):
         a = self.a_s
         return (float(C_THETA @ q) - a["theta_plus"]) / (a["theta_minus"] - a["theta_plus"])
 
-    def act(self, observation: np.ndarray) -> np.ndarray:
+    def compute_action(self, observation: np.ndarray) -> np.ndarray:
         obs = self.checked_observation(observation)
         contact = obs[self._i_contact] > 0.5
         self._stride_speed_sum += float(obs[self._i_hip_forward_velocity])
