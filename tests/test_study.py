@@ -165,6 +165,42 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert json.loads((out / "study.json").read_text())["beside"] == {"probe.md": "A diagnosis"}
 
 
+def test_the_study_videos_are_each_cells_best_and_median_run_and_the_expert(finished, tmp_path, capsys):
+    import imageio.v2 as imageio
+
+    from legged_envs.train import study_videos
+
+    out = tmp_path / "report" / "videos"
+    argv = ["--runs", str(finished), "--output", str(out), "--seconds", "0.2"]
+    assert study_videos.main(argv) == 0
+    clips = json.loads((out / "videos.json").read_text())["videos"]
+    by = {(c["method"], c["rank"]): c for c in clips}
+    assert set(by) == {
+        ("ppo_residual", "best"),
+        ("ppo_residual", "median"),
+        ("ppo_scratch", "best"),
+        ("expert", "expert"),
+    }
+    best, median = by["ppo_residual", "best"], by["ppo_residual", "median"]
+    assert best["run"] != median["run"] and best["final_return"] >= median["final_return"]
+    seed = int(best["run"][-1])
+    assert best["seed"] == seed + 10_000 and by["expert", "expert"]["run"] == best["run"]
+    for clip in clips:  # 0.2 s at 15 frames per second of the 100 Hz hopper: a frame every 7 steps
+        assert len(imageio.mimread(out / clip["file"])) == 3 and clip["episode_steps"] == 20
+    made = {c["file"]: (out / c["file"]).stat().st_mtime_ns for c in clips}
+    capsys.readouterr()
+    assert study_videos.main(argv) == 0  # nothing changed: nothing rendered again
+    assert "rendering" not in capsys.readouterr().out
+    assert made == {c["file"]: (out / c["file"]).stat().st_mtime_ns for c in clips}
+    grid = ["--runs", str(finished), "--grid", str(STUDY_GRID), "--output", str(out.parent)]
+    assert study_report.main(grid) == 0
+    report = (out.parent / "report.md").read_text()
+    assert f"ppo_residual, best run (final evaluation return {best['final_return']:.0f})" in report
+    assert "[RaibertHopper-v0-expert.mp4](videos/RaibertHopper-v0-expert.mp4)" in report
+    assert study_videos.main([*argv[:4], "--seconds", "0"]) == 2
+    assert "--seconds must be positive" in capsys.readouterr().err
+
+
 def test_info_logger_means_span_every_rollout_since_the_log_was_last_written():
     """SAC's rollouts are single steps and its log is written every few episodes: the recorded
     reward terms are the means over all the steps since the last write, not the last step's value."""

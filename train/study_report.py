@@ -303,7 +303,7 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
     return ["", head + note, "", *lines]
 
 
-def render(result: dict[str, Any], command: str) -> list[str]:
+def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list[str]:
     lines = [
         "# The learning study: learned policies against the papers' controllers",
         "",
@@ -340,7 +340,7 @@ def render(result: dict[str, Any], command: str) -> list[str]:
         lines += shortfall_lines(cells)
         lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
-    return lines + (beside_lines(result) if result.get("beside") else [])
+    return lines + list(videos) + (beside_lines(result) if result.get("beside") else [])
 
 
 def beside_reports(folder: Path) -> dict[str, str]:
@@ -352,6 +352,23 @@ def beside_reports(folder: Path) -> dict[str, str]:
         if lines and lines[0].startswith("# "):
             found[path.name] = lines[0][2:].strip()
     return found
+
+
+def video_lines(folder: Path) -> list[str]:
+    """The clips of ``legged_envs.train.study_videos`` in ``folder/videos`` (its index), per env id."""
+    index_file = folder / "videos" / "videos.json"
+    if not index_file.is_file():
+        return []
+    index = json.loads(index_file.read_text(encoding="utf-8"))
+    lines = ["## Videos", "", f"Made by `{index['command']}`; {index['stack_line']}.", ""]
+    for clip in index["videos"]:
+        who = "the expert" if clip["method"] == "expert" else f"{clip['method']}, {clip['rank']} run"
+        score = "" if clip["method"] == "expert" else f" (final evaluation return {clip['final_return']:.0f})"
+        lines.append(
+            f"- {clip['env_id']}, {who}{score}: [{clip['file']}](videos/{clip['file']}), {clip['seconds']:g} s "
+            f"of {clip['run']}'s first evaluation episode (seed {clip['seed']}; {clip['ended']})"
+        )
+    return [*lines, ""]
 
 
 def beside_lines(result: dict[str, Any]) -> list[str]:
@@ -404,7 +421,8 @@ def study(args: argparse.Namespace) -> int:
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
     result["beside"] = beside_reports(args.output)
     atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
-    atomic_write_text(args.output / "report.md", "\n".join(render(result, args.command)) + "\n")
+    text = "\n".join(render(result, args.command, video_lines(args.output))) + "\n"
+    atomic_write_text(args.output / "report.md", text)
     print(f"{PROG}: {len(found)} runs -> {args.output / 'report.md'}, {args.output / 'study.json'}")
     return 0
 

@@ -103,13 +103,14 @@ def record_video(
     seed: int | None = 0,
     options: dict[str, Any] | None = None,
     text: bool = True,
+    fps: float = FPS,
 ) -> Trace:
     """Play ``policy`` on ``env`` (made with ``render_mode="rgb_array"``, e.g. at
     :data:`VIDEO_SIZE`) for up to ``seconds`` and write the clip to ``path``, with the overlay
-    unless ``text`` is false; returns the episode's trace."""
+    unless ``text`` is false, at about ``fps`` frames per second; returns the episode's trace."""
     if env.render_mode != "rgb_array":
         raise ValueError(f"record_video needs an env made with render_mode='rgb_array', got {env.render_mode!r}")
-    recorder = VideoRecorder(env.unwrapped.dt, seconds, text=text)
+    recorder = VideoRecorder(env.unwrapped.dt, seconds, fps, text=text)
     trace = run_episode(env, policy, seed=seed, options=options, on_step=recorder)
     recorder.save(path)
     return trace
