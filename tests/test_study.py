@@ -158,6 +158,9 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert cells["ppo_scratch"]["n_seeds"] == 1
     report = (out / "report.md").read_text()
     assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
+    # the runs' expert is this checkout's (float32 actions): the residual runs' step 0 is the reference
+    assert json.loads(text)["reference_check"] == {"residual_runs": 2, "equal": 2, "max_difference": 0.0}
+    assert "step-0 evaluation of 2 of 2 residual runs" in report and "3 of 63 planned runs finished" in report
     assert "Beside this report" not in report  # nothing else in the folder yet
     (out / "probe.md").write_text("# A diagnosis\n\ntext\n", encoding="utf-8")
     assert study_report.main(argv) == 0

@@ -67,9 +67,12 @@ class UniformPolicy:
         return np.stack([self.space.sample() for _ in range(len(obs))]), None
 
 
-def reference_returns(env_id: str, env_kwargs: dict, run_seed: int, n_episodes: int, kind: str) -> list[float]:
+def reference_returns(
+    env_id: str, env_kwargs: dict, run_seed: int, n_episodes: int, kind: str, *, unrounded: bool = False
+) -> list[float]:
     """The returns of the ``"expert"`` or the ``"random"`` policy on the evaluation episodes of a
-    run with seed ``run_seed`` (the plain env, as ``gymnasium.make`` builds it)."""
+    run with seed ``run_seed`` (the plain env, as ``gymnasium.make`` builds it); ``unrounded``: the
+    expert's float64 actions (:class:`~legged_envs.train.expert_policy.ExpertPolicy`)."""
     import gymnasium as gym
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -79,7 +82,7 @@ def reference_returns(env_id: str, env_kwargs: dict, run_seed: int, n_episodes: 
     venv = DummyVecEnv([lambda: Monitor(gym.make(env_id, **env_kwargs))])
     try:
         if kind == "expert":
-            policy = ExpertPolicy(venv)
+            policy = ExpertPolicy(venv, unrounded=unrounded)
         elif kind == "random":
             policy = UniformPolicy(venv.action_space, run_seed)
         else:

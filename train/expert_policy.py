@@ -82,6 +82,9 @@ class ExpertPolicy:
         ``VecNormalize.get_original_obs()`` when ``venv`` normalizes observations (see the
         module docstring), ``None`` always uses the ``observation`` argument, or a
         ``VecNormalize`` to read from.
+    :param unrounded: act with each controller's float64 :meth:`Controller.compute_action` instead
+        of its float32 ``act``: the experts as they acted before commit 8dcef5c (the learning study's
+        grid was made then; its report pairs the runs with those experts).
     :param controller_kwargs: passed to each controller's constructor.
     """
 
@@ -91,9 +94,11 @@ class ExpertPolicy:
         *,
         controllers: Sequence[Controller] | None = None,
         obs_source: Any = "auto",
+        unrounded: bool = False,
         **controller_kwargs: Any,
     ):
         self.residual = False
+        self.unrounded = bool(unrounded)
         self._normalizer = None
         if venv is not None:
             wrapped = venv.env_is_wrapped(ResidualActionWrapper)
@@ -177,10 +182,10 @@ class ExpertPolicy:
             starts = np.asarray(episode_start, dtype=bool).reshape(-1)
             for i in np.flatnonzero(starts):
                 self.controllers[i].reset()
-        # float64, as the controllers compute them: exactly what running them directly gives
-        actions = np.stack(
-            [np.asarray(c.act(o), dtype=np.float64) for c, o in zip(self.controllers, batch, strict=True)]
-        )
+        # the controllers' float32 actions (their float64 ones if unrounded), as float64: exactly
+        # what running them directly gives
+        acts = [c.compute_action if self.unrounded else c.act for c in self.controllers]
+        actions = np.stack([np.asarray(act(o), dtype=np.float64) for act, o in zip(acts, batch, strict=True)])
         return (actions[0] if single else actions), state
 
     def __call__(self, observation: np.ndarray, state: Any = None, episode_start: Any = None):

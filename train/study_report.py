@@ -2,7 +2,7 @@
 the expert save? Rendered from whatever runs of the grid have finished::
 
     python -m legged_envs.train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
-        --output reports/study
+        --output reports/study --expert-actions float64
     python -m legged_envs.train.study_report --runs results/residual_start/runs --dip --output reports/study
 
 The first writes ``study.json`` (strict JSON: per env id and method ``budget_steps``, ``n_seeds``
@@ -21,7 +21,10 @@ a seed) with its bootstrap interval (:mod:`legged_envs.train.stats`, after Agarw
 the expert: the first evaluation step > 0 at which the IQM over seeds exceeds the expert's IQM
 (a residual run starts equal to it, on the same episodes); the expert's IQM of a method is over
 that method's own seeds. The normalized score is (final IQM - random IQM) / (expert IQM - random IQM), as D4RL
-normalizes.
+normalizes. The references must be the runs' own expert: the study's grid was made before the
+experts' actions were rounded to float32 (commit 8dcef5c), so its report plays their float64
+actions (``--expert-actions float64``), and it checks that every residual run's step-0 evaluation
+(the expert under a residual of exactly zero) equals its reference.
 """
 
 from __future__ import annotations
@@ -122,8 +125,9 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
 
 
 # -------------------------------------------------------------------------- the references
-def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, float]]]:
-    """env id -> seed -> {"expert", "random"}: their mean returns on that seed's evaluation episodes."""
+def references(found: list[dict[str, Any]], unrounded: bool = False) -> dict[str, dict[int, dict[str, float]]]:
+    """env id -> seed -> {"expert", "random"}: their mean returns on that seed's evaluation episodes
+    (``unrounded``: the expert's float64 actions, as it acted before its actions were float32)."""
     from legged_envs.train.evaluation import reference_returns
 
     out: dict[str, dict[int, dict[str, float]]] = {}
@@ -134,9 +138,34 @@ def references(found: list[dict[str, Any]]) -> dict[str, dict[int, dict[str, flo
             continue
         n, kwargs = cfg["eval_episodes"], dict(cfg["env_kwargs"])
         out[env_id][seed] = {
-            kind: float(np.mean(reference_returns(env_id, kwargs, seed, n, kind))) for kind in ("expert", "random")
+            kind: float(np.mean(reference_returns(env_id, kwargs, seed, n, kind, unrounded=unrounded)))
+            for kind in ("expert", "random")
         }
     return out
+
+
+def reference_check(found: list[dict[str, Any]], refs: dict) -> dict[str, Any]:
+    """Whether the references are the runs' own expert: a residual run's step-0 evaluation is its
+    expert with a residual of exactly zero, on the same episodes, so it must equal the reference."""
+    differences = [
+        abs(r["evaluations"][0]["mean_reward"] - refs[r["cfg"]["env_id"]][int(r["cfg"]["seed"])]["expert"])
+        for r in found
+        if r["cfg"].get("residual") and r["evaluations"] and r["evaluations"][0]["num_timesteps"] == 0
+    ]
+    equal = sum(d == 0.0 for d in differences)
+    return {"residual_runs": len(differences), "equal": equal, "max_difference": max(differences, default=None)}
+
+
+def reference_line(result: dict[str, Any]) -> str:
+    check, dtype = result["reference_check"], result["expert_actions"]
+    text = (
+        f"The expert's references play its {dtype} actions (`--expert-actions {dtype}`). Check: the step-0 "
+        f"evaluation of {check['equal']} of {check['residual_runs']} residual runs (the expert under a residual "
+        "of exactly zero, on the same episodes) equals its reference exactly"
+    )
+    if check["equal"] < check["residual_runs"]:
+        text += f"; the others differ by up to {check['max_difference']:.3g}: their expert is not the references'"
+    return text + "."
 
 
 # ---------------------------------------------------------------------------- the figures
@@ -178,7 +207,21 @@ def cell_summary(group: list[dict[str, Any]], refs: dict[int, dict[str, float]],
         summary["curve"] = {"steps": [int(x) for x in steps], "iqm": [float(y) for y in curve]}
         summary["endings"] = ending_shares(finished)
         summary["reward_terms"] = term_means(finished)
+        summary["cost"] = run_cost(finished)
     return summary
+
+
+def run_cost(finished: list[dict[str, Any]]) -> dict[str, float]:
+    """Training speed of a cell's runs, from their manifests: the median steps per second of one
+    worker and the worker-hours in all (each run's steps over its steps per second)."""
+    speeds = [(r["manifest"].get("summary") or {}).get("steps_per_second") for r in finished]
+    known = [(int(r["cfg"]["timesteps"]), float(v)) for r, v in zip(finished, speeds, strict=True) if v]
+    if not known:
+        return {"steps_per_second": None, "worker_hours": None}
+    return {
+        "steps_per_second": float(np.median([v for _, v in known])),
+        "worker_hours": sum(n / v for n, v in known) / 3600.0,
+    }
 
 
 def term_means(group: list[dict[str, Any]]) -> dict[str, Any]:
@@ -303,6 +346,26 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
     return ["", head + note, "", *lines]
 
 
+def progress_line(result: dict[str, Any]) -> str:
+    """How much of the grid is done, and what it cost."""
+    planned = result.get("runs_planned")
+    done = f"**{result['runs_finished']} of {planned} planned runs finished**" if planned else "Runs finished: "
+    done += "" if planned else str(result["runs_finished"])
+    return (
+        f"{done}, {result['worker_hours']:.1f} worker-hours of training in all (each run's steps over its "
+        "steps per second, from its manifest; the column *steps/s, worker-hours* gives each cell's median "
+        "speed of one worker, evaluations included, and its total). The grid runs 2 workers on this "
+        "machine's 2 cores, at times beside other jobs; residual SAC makes a gradient step per environment "
+        "step, which is why its cells cost the most on a CPU."
+    )
+
+
+def cost_text(cost: dict[str, float] | None) -> str:
+    if not cost or cost.get("steps_per_second") is None:
+        return "n/a"
+    return f"{cost['steps_per_second']:,.0f}, {cost['worker_hours']:.1f}"
+
+
 def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list[str]:
     lines = [
         "# The learning study: learned policies against the papers' controllers",
@@ -316,11 +379,15 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         "uneven ground), beside the experts on the same seeds: `reports/benchmark/report.md` "
         "(`legged-benchmark --runs reports/study/runs/... --which final`, the command in its header).",
         "",
+        progress_line(result),
+        "",
+        reference_line(result),
+        "",
     ]
     for env_id, cells in result["environments"].items():
         lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | expert IQM, same seeds "]
-        lines[-1] += "| P(beats expert) [95% CI] | steps to expert | normalized score |"
-        lines.append("|---|---|---|---|---|---|---|---|")
+        lines[-1] += "| P(beats expert) [95% CI] | steps to expert | normalized score | steps/s, worker-hours |"
+        lines.append("|---|---|---|---|---|---|---|---|---|")
         for method, c in cells.items():
             planned = "?" if c["n_seeds_planned"] is None else c["n_seeds_planned"]
             steps = "not within budget" if c["steps_to_expert"] is None else f"{c['steps_to_expert']:,}"
@@ -328,7 +395,8 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
             lines.append(
                 f"| {method} | {c['budget_steps']:,} | {c['n_seeds']} of {planned} | {fmt(c['final_iqm'])} | "
                 f"{c['expert_iqm']:.0f} | "
-                f"{fmt(c['prob_improvement_vs_expert'], 2)} | {steps if c['n_seeds'] else 'n/a'} | {norm} |"
+                f"{fmt(c['prob_improvement_vs_expert'], 2)} | {steps if c['n_seeds'] else 'n/a'} | {norm} | "
+                f"{cost_text(c.get('cost'))} |"
             )
         first = next(iter(cells.values()))
         lines += ["", f"Random policy IQM {first['random_iqm']:.0f} (on the first method's seeds).", ""]
@@ -403,8 +471,8 @@ def study(args: argparse.Namespace) -> int:
     if planned and not any(runs.is_run_dir(d) for f in args.runs if f.is_dir() for d in f.iterdir()):
         return nothing_finished(args, planned)
     found = collect_runs(args.runs)
-    refs = references(found)
-    result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": []}
+    refs = references(found, unrounded=args.expert_actions == "float64")
+    result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
     by_env: dict[str, dict[str, list]] = {}
     for run in found:
         by_env.setdefault(run["cfg"]["env_id"], {}).setdefault(run["method"], []).append(run)
@@ -419,6 +487,11 @@ def study(args: argparse.Namespace) -> int:
         }
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
+    result["reference_check"] = reference_check(found, refs)
+    result["runs_finished"] = sum(c["n_seeds"] for cells in result["environments"].values() for c in cells.values())
+    result["runs_planned"] = sum(len(c["seeds"]) for c in planned.values()) if planned else None
+    costs = [c["cost"]["worker_hours"] for e in result["environments"].values() for c in e.values() if c.get("cost")]
+    result["worker_hours"] = float(sum(h for h in costs if h is not None))
     result["beside"] = beside_reports(args.output)
     atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
     text = "\n".join(render(result, args.command, video_lines(args.output))) + "\n"
@@ -430,7 +503,7 @@ def study(args: argparse.Namespace) -> int:
 def dip(args: argparse.Namespace) -> int:
     """The early dip of residual starts: return at each evaluation relative to the expert's."""
     found = collect_runs(args.runs)
-    refs = references(found)
+    refs = references(found, unrounded=args.expert_actions == "float64")
     lines = [
         "# How a residual run starts: the early dip",
         "",
@@ -477,6 +550,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--grid", type=Path, default=None, help="the grid file (for the planned seeds)")
     p.add_argument("--dip", action="store_true", help="the early-dip table of residual starts instead")
     p.add_argument("--output", type=Path, default=Path("results/study/report"), help="report folder")
+    p.add_argument(
+        "--expert-actions",
+        choices=("float32", "float64"),
+        default="float32",
+        help="the expert's actions in the references: float32 (the shipped experts) or float64 (the experts "
+        "before commit 8dcef5c, which the study's grid was made with)",
+    )
     args = p.parse_args(argv)
     args.command = f"python -m {PROG} {shlex.join(argv)}"
     try:
