@@ -140,6 +140,31 @@ def test_benchmark_report_and_zero_residual_row(benchmark_run):
     assert env_result["summary"]["expert"]["return"]["runs"] == 2
 
 
+def test_two_results_compare_episode_by_episode(benchmark_run, tmp_path, capsys):
+    from legged_envs.train import benchmark_compare
+
+    output, _ = benchmark_run
+    a = json.loads((output / "results.json").read_text())
+    b = json.loads((output / "results.json").read_text())
+    fell = b["environments"]["RaibertHopper-v0"]["sweeps_raw"]["push"]["expert"][1][0]  # push=1.0, seed 0
+    fell.update(survived=False, survival_time=3.25, termination_reason="body_tipped", **{"return": fell["return"] / 2})
+    (tmp_path / "b.json").write_text(json.dumps(b))
+    argv = [str(output / "results.json"), str(tmp_path / "b.json"), "--output", str(tmp_path / "cmp.md")]
+    assert benchmark_compare.main(argv) == 0
+    expert = json.loads((tmp_path / "cmp.json").read_text())["environments"]["RaibertHopper-v0"]["expert"]
+    # 2 seeds x (nominal + 3 push levels) episodes, one changed
+    assert (expert["episodes"], expert["same_outcome"], expert["identical_return"]) == (8, 7, 7)
+    assert expert["max_relative_difference"] == pytest.approx(0.5) and expert["median_relative_difference"] == 0.0
+    text = (tmp_path / "cmp.md").read_text()
+    assert "Episodes whose outcome differs: 1." in text
+    assert "- RaibertHopper-v0, expert, push=1, seed 0: A survived; B fell at 3.25 s (body_tipped)" in text
+    b["settings"]["seconds"] = 7.0
+    (tmp_path / "b.json").write_text(json.dumps(b))
+    assert benchmark_compare.main(argv) == 2
+    assert "played different episodes" in capsys.readouterr().err
+    assert a["settings"]["sweeps"]["push"][1] == [0.5, 1.0, 1.5]  # the levels the counts above assume
+
+
 def test_report_from_results_reproduces_the_report(benchmark_run, tmp_path):
     output, _ = benchmark_run
     copy = tmp_path / "copy"
