@@ -105,7 +105,8 @@ def render(a: dict[str, Any], b: dict[str, Any], result: dict[str, dict[str, Any
         f"- B: `{b.get('command')}`; {stack_line(b['stack']) if b.get('stack') else 'stack not recorded'}",
         "",
         "Each episode of the nominal condition and of every sweep level, matched by seed and run. "
-        "*Relative return difference*: |B - A| / |A|.",
+        "*Relative return difference*: |B - A| / |A|. Each results file renders its own report: "
+        "`legged-benchmark --report-from FILE`.",
         "",
         "| env | policy | episodes | same outcome | identical return | median relative return difference | largest |",
         "|---|---|---|---|---|---|---|",
