@@ -96,6 +96,25 @@ def test_the_sac_collapse_grid_changes_one_thing_per_cell():
     assert study_report.method_of(cfg, names[0]) == "sac_residual[gamma999]"
 
 
+def test_the_discount_grid_gives_rabbit_the_hoppers_horizon_in_seconds():
+    grid_file = STUDY_GRID.parent / "discount.yml"
+    specs = sweep.grid(sweep.build_parser().parse_args(["--grid", str(grid_file), "--output", "/x"]), Path("/x"))
+    names = [s.name for s in specs]
+    assert names == [f"RabbitRun-v0-ppo-{v}-horizon1s-seed{i}" for v in ("residual", "scratch") for i in range(3)]
+    main = {
+        s.name: s.config
+        for s in sweep.grid(sweep.build_parser().parse_args(["--grid", str(STUDY_GRID), "--output", "/x"]), Path("/x"))
+    }
+    for spec in specs:
+        h, baseline = spec.config.hyperparams, main[spec.name.replace("-horizon1s", "")].hyperparams
+        # 0.998 per 2 ms and 0.99 per 10 ms look as far ahead: 0.998^5 = 0.99 to 0.1 %
+        assert h["gamma"] ** 5 == pytest.approx(baseline["gamma"], rel=1e-3) and h["gae_lambda"] == 0.99
+        assert {k: v for k, v in h.items() if k not in ("gamma", "gae_lambda", "n_timesteps")} == {
+            k: v for k, v in baseline.items() if k not in ("gamma", "gae_lambda", "n_timesteps")
+        }
+        assert spec.config.timesteps == 300_000 and spec.config.env_kwargs == {"command_resample_interval": 2.0}
+
+
 def test_export_keeps_the_compact_artifacts_and_the_run_still_loads(finished, tmp_path):
     into = tmp_path / "exported"
     assert export.main([str(finished), "--into", str(into)]) == 0
