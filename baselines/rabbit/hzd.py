@@ -507,19 +507,25 @@ class RabbitHZDController(Controller):
         return self.ctrl_to_action(u_model)
 
     def _stance_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """The stance law: the output y = q_b - h_d(theta) (eq. 11) driven to zero (eq. 13)
+        through the stance dynamics, the constraint at the phase :meth:`_stance_reference` gives."""
         a = self.a_s
         th = float(C_THETA @ q)
         th_dot = float(C_THETA @ qd)
         delta = a["theta_minus"] - a["theta_plus"]
-        s = float(np.clip((th - a["theta_plus"]) / delta, 0.0, 1.0))
-        b, db, ddb = bezier_eval(a["coeffs"], s)
-        hd, dhd, ddhd = b, db / delta, ddb / delta**2
+        hd, dhd, ddhd = self._stance_reference((th - a["theta_plus"]) / delta, delta)
         self.y = q[3:7] - hd
         self.dy = qd[3:7] - dhd * th_dot
         self.theta = th
         v = output_feedback(self.y, self.dy, self.eps_stance, self.stance_control, self.alpha_ft)
         _, u, _ = self.dyn.stance_solve(q, qd, v, hd, dhd, ddhd)
         return u
+
+    def _stance_reference(self, s: float, delta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """h_d and its first two derivatives in theta at the stance phase ``s``, held at the ends
+        of [0, 1] (``delta``: theta_s^- - theta_s^+)."""
+        b, db, ddb = bezier_eval(self.a_s["coeffs"], min(max(s, 0.0), 1.0))
+        return b, db / delta, ddb / delta**2
 
     def _flight_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         a = self.a_f

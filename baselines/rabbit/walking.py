@@ -40,7 +40,7 @@ import numpy as np
 from legged_envs.baselines.rabbit.bezier import bezier_eval
 from legged_envs.baselines.rabbit.dynamics import C_THETA, SWAP_U
 from legged_envs.baselines.rabbit.gaits import Gait, load_gaits, model_key, walking_gaits_path
-from legged_envs.baselines.rabbit.hzd import RabbitHZDController, output_feedback
+from legged_envs.baselines.rabbit.hzd import RabbitHZDController
 from legged_envs.rabbit_run import STATIC_PENETRATION, RabbitRunEnv, StanceFoot
 
 
@@ -103,27 +103,16 @@ class RabbitHZDWalkingController(RabbitHZDController):
         self.last_u = u_model
         return self.ctrl_to_action(u_model)
 
-    def _stance_torque(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Stance law of the running controller, the constraints extended past theta_s^-."""
-        a = self.a_s
-        th = float(C_THETA @ q)
-        th_dot = float(C_THETA @ qd)
-        delta = a["theta_minus"] - a["theta_plus"]
-        s = (th - a["theta_plus"]) / delta
+    def _stance_reference(self, s: float, delta: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The running controller's constraint, extended past theta_s^- (a late impact): along
+        h'(theta^-) for ``overrun`` of the phase, then held."""
         if s <= 1.0:
-            b, db, ddb = bezier_eval(a["coeffs"], max(s, 0.0))
-            hd, dhd, ddhd = b, db / delta, ddb / delta**2
-        else:  # late impact: continue along h'(theta^-), then hold
-            _, db1, _ = bezier_eval(a["coeffs"], 1.0)
-            hd = a["alpha"][:, -1] + db1 * (min(s, 1.0 + self.overrun) - 1.0)
-            dhd = db1 / delta if s < 1.0 + self.overrun else np.zeros(4)
-            ddhd = np.zeros(4)
-        self.y = q[3:7] - hd
-        self.dy = qd[3:7] - dhd * th_dot
-        self.theta = th
-        v = output_feedback(self.y, self.dy, self.eps_stance, self.stance_control, self.alpha_ft)
-        _, u, _ = self.dyn.stance_solve(q, qd, v, hd, dhd, ddhd)
-        return u
+            return super()._stance_reference(s, delta)
+        a = self.a_s
+        _, db1, _ = bezier_eval(a["coeffs"], 1.0)
+        hd = a["alpha"][:, -1] + db1 * (min(s, 1.0 + self.overrun) - 1.0)
+        dhd = db1 / delta if s < 1.0 + self.overrun else np.zeros(4)
+        return hd, dhd, np.zeros(4)
 
 
 def walking_env(**kwargs: Any) -> RabbitRunEnv:
