@@ -8,6 +8,11 @@ stack it was made on and ``--check`` refuses another stack::
     python tests/expert_hashes.py --write results/expert_hashes.json   # before the change
     python tests/expert_hashes.py --check results/expert_hashes.json   # after: exit 1 if any differs
 
+``tests/expert_hashes.json`` holds the hashes of the experts as they are (made with ``--write``
+whenever an expert changes on purpose; the changelog says when)::
+
+    python tests/expert_hashes.py --check tests/expert_hashes.json
+
 Not collected by pytest (the name does not start with ``test_``): a full pass runs 24 episodes,
 about 20 s on one core.
 """
