@@ -128,7 +128,9 @@ case "${1:-}" in
     unshare --net bash -c 'ip link set lo up &&
       legged-sweep --grid train/studies/residual_start.yml --output results/residual_start --num-cpus 2 "$@" &&
       legged-sweep --grid train/studies/learning.yml --output results/study --num-cpus 2 "$@" &&
-      legged-sweep --grid train/studies/stall_rule.yml --output results/stall_rule --num-cpus 2 "$@"' study "$@"
+      legged-sweep --grid train/studies/stall_rule.yml --output results/stall_rule --num-cpus 2 "$@" &&
+      legged-sweep --grid train/studies/discount.yml --output results/discount --num-cpus 2 "$@" &&
+      legged-sweep --grid train/studies/sac_collapse.yml --output results/sac_collapse --num-cpus 2 "$@"' study "$@"
     ;;
   *)
     echo "usage: $0 test|range|lock|evaluate|benchmark|docs|study [extra arguments]" >&2
