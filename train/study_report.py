@@ -348,9 +348,8 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
 
 def progress_line(result: dict[str, Any]) -> str:
     """How much of the grid is done, and what it cost."""
-    planned = result.get("runs_planned")
-    done = f"**{result['runs_finished']} of {planned} planned runs finished**" if planned else "Runs finished: "
-    done += "" if planned else str(result["runs_finished"])
+    planned, finished = result.get("runs_planned"), result["runs_finished"]
+    done = f"**{finished} of {planned} planned runs finished**" if planned else f"**{finished} runs finished**"
     return (
         f"{done}, {result['worker_hours']:.1f} worker-hours of training in all (each run's steps over its "
         "steps per second, from its manifest; the column *steps/s, worker-hours* gives each cell's median "

@@ -78,12 +78,14 @@ def render_clip(clip: dict[str, Any], runs_dir: Path, output: Path) -> dict[str,
 
     from legged_envs.train.benchmark import Policy, trained_policies
     from legged_envs.train.benchmark_report import EXPERT
+    from legged_envs.train.config import RunConfig
     from legged_envs.train.video import record_video
 
-    which = "final" if clip["which"] == "expert" else clip["which"]  # the expert: the run's env keywords
-    policy = trained_policies([runs_dir / clip["run"]], [0], which)[0]
-    if clip["which"] == "expert":
-        policy = Policy(EXPERT, EXPERT, 0, 0, policy.env_id, env_kwargs=policy.env_kwargs)
+    if clip["which"] == "expert":  # in the run's env (its keywords), without loading its model
+        config = RunConfig.from_dict(runs.read_config(runs_dir / clip["run"]))
+        policy = Policy(EXPERT, EXPERT, 0, 0, config.env_id, env_kwargs=dict(config.env_kwargs))
+    else:
+        policy = trained_policies([runs_dir / clip["run"]], [0], clip["which"])[0]
     env, actor = policy.make({}, max_steps=10**9, render=True)
     print(f"{PROG}: rendering {clip['seconds']:g} s of {clip['run']} ({clip['method']}) -> {output / clip['file']}")
     trace = record_video(env, actor, output / clip["file"], clip["seconds"], seed=clip["seed"], fps=FPS)
