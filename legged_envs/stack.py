@@ -56,9 +56,31 @@ def stack() -> dict[str, Any]:
     return {"python": platform.python_version(), **versions(), "commit": commit()}
 
 
+def _short(sha: str | None) -> str:
+    return sha[:12] + sha[40:] if sha else "unknown"
+
+
+def _libraries(s: dict[str, Any]) -> str:
+    return ", ".join(f"{name} {s[name]}" for name in PACKAGES if s.get(name)) + f", Python {s.get('python')}"
+
+
 def stack_line(recorded: dict[str, Any] | None = None) -> str:
     """One line naming the stack (``recorded``, else this process's), for a report's header."""
     s = stack() if recorded is None else recorded
-    libs = ", ".join(f"{name} {s[name]}" for name in PACKAGES if s.get(name))
-    sha = s.get("commit")
-    return f"Stack: {libs}, Python {s.get('python')}; commit {sha[:12] + sha[40:] if sha else 'unknown'}"
+    return f"Stack: {_libraries(s)}; commit {_short(s.get('commit'))}"
+
+
+def stacks_line(recorded: list[dict[str, Any]]) -> str:
+    """One line naming several recorded stacks (a report made of runs from several checkouts): the
+    stacks that differ only in their commit share one entry, which lists the commits."""
+    commits: dict[str, list[str]] = {}
+    for s in recorded:
+        commits.setdefault(_libraries(s), [])
+        if _short(s.get("commit")) not in commits[_libraries(s)]:
+            commits[_libraries(s)].append(_short(s.get("commit")))
+    if not commits:
+        return "no stack recorded"
+    return "; ".join(
+        f"Stack: {libs}; commit{'s' if len(shas) > 1 else ''} {', '.join(sorted(shas))}"
+        for libs, shas in sorted(commits.items())
+    )

@@ -139,6 +139,70 @@ def test_the_readme_results_block_is_found_only_between_its_two_markers(tmp_path
         readme_results.replaced("no markers", "NEW")
 
 
+def _cell(final: float, expert: float, p: tuple[float, float, float], steps: int | None, budget: int, seeds: int):
+    return {
+        "budget_steps": budget,
+        "n_seeds": seeds,
+        "n_seeds_planned": 5,
+        "final_iqm": {"point": final, "ci_low": final - 50, "ci_high": final + 50},
+        "expert_iqm": expert,
+        "prob_improvement_vs_expert": dict(zip(("point", "ci_low", "ci_high"), p, strict=True)),
+        "steps_to_expert": steps,
+        "normalized_score": final / expert,
+    }
+
+
+def test_the_readme_states_the_studys_answer_only_once_the_primary_cells_are_complete():
+    """Two sentences from study.json's figures when every primary cell has its seeds; a line saying
+    how far the grid is before, even when all the primary cells that have runs are complete."""
+    from legged_envs.train import readme_results
+
+    hopper, trot, rabbit = readme_results.PRIMARY
+    study = {
+        "runs_finished": 30,
+        "runs_planned": 33,
+        "planned": {env_id: {"ppo_scratch": 5, "ppo_residual": 5} for env_id in readme_results.PRIMARY},
+        "environments": {
+            hopper: {
+                "ppo_scratch": _cell(1307, 968, (1.0, 1.0, 1.0), 380_000, 1_000_000, 5),
+                "ppo_residual": _cell(1103, 968, (1.0, 1.0, 1.0), 50_000, 300_000, 5),
+            },
+            trot: {
+                "ppo_scratch": _cell(1004, 1723, (0.0, 0.0, 0.0), None, 1_000_000, 5),
+                "ppo_residual": _cell(1800, 1723, (0.92, 0.6, 1.0), 120_000, 300_000, 5),
+            },
+            rabbit: {
+                "ppo_scratch": _cell(635, 5046, (0.0, 0.0, 0.0), None, 1_000_000, 5),
+                "ppo_residual": _cell(4242, 5046, (0.88, 0.6, 1.0), None, 300_000, 5),  # 0.88 < 0.9: missed
+            },
+        },
+    }
+    (text,) = readme_results.answer(study)
+    assert text.count(". ") == 1 and text.endswith(".")  # two sentences
+    assert "on 2 of 3 primary robots" in text and "scratch PPO at 1,000,000 on 1 " in text
+    assert f"`{rabbit}` 4242 against 5046, P(beats expert) 0.88 [0.60, 1.00]" in text
+    assert f"`{hopper}` 50,000 against 380,000 steps, normalized score 1.14 at 300,000" in text
+    assert f"`{trot}` 120,000 against not within 1,000,000 steps" in text
+    study["planned"][trot]["ppo_bc"] = 5  # a primary cell with no finished run yet
+    assert readme_results.answer(study) == [
+        "The answer is stated here once the primary robots' cells are complete: 30 of 33 runs of the grid have "
+        "finished."
+    ]
+    del study["planned"]  # a study.json from before the grid's cells were recorded
+    assert not readme_results.primary_complete(study)
+
+
+def test_a_report_made_on_several_checkouts_names_each_stack_once_with_its_commits():
+    from legged_envs.stack import stacks_line
+
+    base = {"python": "3.11.7", "mujoco": "4.2.0", "numpy": "2.4.6"}
+    line = stacks_line([{**base, "commit": "b" * 40}, {**base, "commit": "a" * 40}, {**base, "commit": "b" * 40}])
+    assert line == f"Stack: mujoco 4.2.0, numpy 2.4.6, Python 3.11.7; commits {'a' * 12}, {'b' * 12}"
+    other = stacks_line([{**base, "commit": "a" * 40}, {**base, "mujoco": "4.0.1", "commit": "a" * 40}])
+    assert other.count("Stack:") == 2 and "mujoco 4.0.1" in other and "commits" not in other
+    assert stacks_line([]) == "no stack recorded"
+
+
 #: a ``report-figure`` role in a Markdown (MyST) or reStructuredText page
 FIGURE_ROLE = re.compile(r"(?:\{report-figure\}|:report-figure:)`([^`]+)`")
 

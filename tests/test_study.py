@@ -182,6 +182,12 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert "step-0 evaluation of 2 of 2 residual runs" in report and "3 of 63 planned runs finished" in report
     assert "Beside this report" not in report  # nothing else in the folder yet
     (out / "probe.md").write_text("# A diagnosis\n\ntext\n", encoding="utf-8")
+    assert json.loads(text)["planned"]["RaibertHopper-v0"] == {
+        "ppo_scratch": 5,
+        "sac_residual": 3,
+        "ppo_residual": 5,
+        "ppo_bc": 5,
+    }
     assert study_report.main(argv) == 0
     assert "- [probe.md](probe.md): A diagnosis" in (out / "report.md").read_text()
     assert json.loads((out / "study.json").read_text())["beside"] == {"probe.md": "A diagnosis"}

@@ -7,7 +7,8 @@ the expert save? Rendered from whatever runs of the grid have finished::
 
 The first writes ``study.json`` (strict JSON: per env id and method ``budget_steps``, ``n_seeds``
 finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`` as
-``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``), ``report.md`` and
+``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``; and the grid's
+cells as ``planned``: env id -> method -> seeds planned, finished or not), ``report.md`` and
 the learning curves; the second the early-dip table of residual starts (``residual_start.md``).
 
 Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
@@ -39,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from legged_envs.stack import stack_line
+from legged_envs.stack import stacks_line
 from legged_envs.train import runs, stats
 from legged_envs.train.export import SCALARS_FILE
 from legged_envs.train.usage import UsageError, report
@@ -370,7 +371,7 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         "# The learning study: learned policies against the papers' controllers",
         "",
         f"Produced by `{command}` from the finished runs of the grid. Runs were made on: "
-        + "; ".join(sorted({stack_line(s) for s in result["stacks"]})),
+        + stacks_line(result["stacks"]),
         "",
         "Scores are evaluation returns on the training task (the command resampled every 2 s), 5 episodes "
         "per evaluation; see the module docstring of `legged_envs.train.study_report` for every definition. The same "
@@ -489,6 +490,9 @@ def study(args: argparse.Namespace) -> int:
     result["reference_check"] = reference_check(found, refs)
     result["runs_finished"] = sum(c["n_seeds"] for cells in result["environments"].values() for c in cells.values())
     result["runs_planned"] = sum(len(c["seeds"]) for c in planned.values()) if planned else None
+    result["planned"] = {}
+    for (env_id, method), cell in planned.items():
+        result["planned"].setdefault(env_id, {})[method] = len(cell["seeds"])
     costs = [c["cost"]["worker_hours"] for e in result["environments"].values() for c in e.values() if c.get("cost")]
     result["worker_hours"] = float(sum(h for h in costs if h is not None))
     result["beside"] = beside_reports(args.output)
@@ -507,7 +511,7 @@ def dip(args: argparse.Namespace) -> int:
         "# How a residual run starts: the early dip",
         "",
         f"Produced by `{args.command}`. "
-        + "; ".join(sorted({stack_line(r["manifest"]["stack"]) for r in found if r["manifest"].get("stack")})),
+        + stacks_line([r["manifest"]["stack"] for r in found if r["manifest"].get("stack")]),
         "",
         "Evaluation return relative to the expert's on the same episodes (every evaluation of a seed plays "
         "the same 5: `legged_envs.train.evaluation`; step 0 is the policy before any update), mean "
