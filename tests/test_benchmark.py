@@ -176,6 +176,40 @@ def test_report_from_results_reproduces_the_report(benchmark_run, tmp_path):
     assert sorted(p.name for p in copy.glob("*.png")) == sorted(p.name for p in output.glob("*.png"))
 
 
+def test_pieces_run_apart_merge_into_the_report_each_would_give(benchmark_run, tmp_path, capsys):
+    """A benchmark run in pieces (one per id, as a study's cells finish) renders one report whose
+    sections are each piece's own, byte for byte; pieces of other settings or the same id are refused."""
+    hopper, _ = benchmark_run
+    trot = tmp_path / "trot"
+    trot_args = [*BENCHMARK_ARGS, "--output", str(trot)]
+    trot_args[1] = "QuadTrot-v0"
+    assert benchmark.main(trot_args) == 0
+    merged = tmp_path / "merged"
+    pieces = [str(hopper / "results.json"), str(trot / "results.json")]
+    assert benchmark.main(["--merge", *pieces, "--output", str(merged)]) == 0
+    text = (merged / "report.md").read_text()
+    assert "from 2 pieces" in text
+    for piece, env_id in ((hopper, "RaibertHopper-v0"), (trot, "QuadTrot-v0")):
+        own = (piece / "report.md").read_text()
+        assert own[own.index(f"## {env_id}") :].rstrip("\n") in text  # the piece's section, unchanged
+        assert f"`{' '.join(produced_by(own))}`" in text  # the piece's command, named
+        assert (merged / f"{env_id}_expert.mp4").read_bytes() == (piece / f"{env_id}_expert.mp4").read_bytes()
+    results = json.loads((merged / "results.json").read_text())
+    assert list(results["environments"]) == ["RaibertHopper-v0", "QuadTrot-v0"] and len(results["pieces"]) == 2
+    capsys.readouterr()
+    assert benchmark.main(["--merge", pieces[0], pieces[0], "--output", str(tmp_path / "x")]) == 2
+    assert "repeats ['RaibertHopper-v0']" in capsys.readouterr().err
+    other = json.loads((trot / "results.json").read_text())
+    other["settings"]["seconds"] = 7.0
+    (trot / "results.json").write_text(json.dumps(other))
+    assert benchmark.main(["--merge", *pieces, "--output", str(merged)]) == 2
+    assert "has other settings than" in capsys.readouterr().err
+    other["settings"]["seconds"], other["stack"]["mujoco"] = 6.0, "4.0.1"
+    (trot / "results.json").write_text(json.dumps(other))
+    assert benchmark.main(["--merge", *pieces, "--output", str(merged)]) == 2
+    assert "was made on another stack than" in capsys.readouterr().err
+
+
 def test_report_header_command_reparses_to_the_same_arguments(benchmark_run):
     output, args = benchmark_run
     words = produced_by((output / "report.md").read_text())

@@ -223,12 +223,22 @@ def learning_plot(env_id, curves: dict[str, Any], path: Path, colors: dict[str, 
 
 
 # ---------------------------------------------------------------- report
+def produced_in(results: dict[str, Any]) -> str:
+    """How long the episodes took, and, for a report merged of pieces, each piece's command."""
+    pieces = results.get("pieces", [])
+    minutes = f"{results['elapsed_minutes']:.1f} min on this machine"
+    if not pieces:
+        return f"in {minutes}"
+    made = ", ".join(f"`{piece['command']}` ({piece['elapsed_minutes']:.1f} min)" for piece in pieces)
+    return f"from {len(pieces)} pieces ({minutes} in all): {made}"
+
+
 def header(results: dict[str, Any]) -> list[str]:
     settings = results["settings"]
     return [
         "# Benchmark: experts and learned policies",
         "",
-        f"Produced by `{results['command']}` in {results['elapsed_minutes']:.1f} min on this machine. "
+        f"Produced by `{results['command']}` {produced_in(results)}. "
         f"Seed blocks (runs per policy): {len(settings['seeds'])}; episodes per run: {settings['episodes']}; "
         f"episode length: {settings['seconds']:g} s; tracking figures exclude the first "
         f"{results['settling_time']:g} s (the settling time). Cells: mean over runs "
