@@ -208,6 +208,8 @@ def test_pieces_run_apart_merge_into_the_report_each_would_give(benchmark_run, t
     (trot / "results.json").write_text(json.dumps(other))
     assert benchmark.main(["--merge", *pieces, "--output", str(merged)]) == 2
     assert "was made on another stack than" in capsys.readouterr().err
+    assert benchmark.main(["--merge", str(tmp_path / "none.json"), "--output", str(merged)]) == 2
+    assert "--merge: " in capsys.readouterr().err
 
 
 def test_report_header_command_reparses_to_the_same_arguments(benchmark_run):

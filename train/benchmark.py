@@ -476,7 +476,7 @@ def merged(paths: list[Path], output: Path) -> dict[str, Any]:
     """One results object from benchmark pieces run apart (each its own ids, all of one set of
     settings and one stack, commit included), their traces and videos copied into ``output``; each
     piece's command and time is kept under ``pieces``. Raises ``UsageError``."""
-    pieces = [reporting.read_results(path, PROGRAM) for path in paths]
+    pieces = [reporting.read_results(path, PROGRAM, "--merge") for path in paths]
     traces: dict[str, Trace] = {}
     environments: dict[str, Any] = {}
     output.mkdir(parents=True, exist_ok=True)
@@ -503,7 +503,7 @@ def merged(paths: list[Path], output: Path) -> dict[str, Any]:
     save_traces(output / reporting.TRACES_FILE, traces)
     return {
         **{k: v for k, v in pieces[0].items() if k not in ("command", "elapsed_minutes")},
-        "command": f"{PROGRAM} --merge {' '.join(map(str, paths))} --output {output}",
+        "command": reporting.command_line(PROGRAM, [("--merge", [str(p) for p in paths]), ("--output", str(output))]),
         "pieces": [{k: p.get(k) for k in ("command", "elapsed_minutes")} for p in pieces],
         "environments": environments,
         "elapsed_minutes": sum(p["elapsed_minutes"] for p in pieces),

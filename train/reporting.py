@@ -110,14 +110,15 @@ def results_for(args: Any, compute: Any, program: str) -> tuple[dict[str, Any], 
     return read_results(path, program), Path(args.output)
 
 
-def read_results(path: str | Path, program: str) -> dict[str, Any]:
-    """The results object of ``path``, checked to come from ``program`` (else :class:`UsageError`)."""
+def read_results(path: str | Path, program: str, option: str = "--report-from") -> dict[str, Any]:
+    """The results object of ``path`` (given to ``option``), checked to come from ``program`` (else
+    :class:`UsageError`)."""
     path = Path(path)
     if not path.is_file():
-        raise UsageError(f"--report-from: {str(path)!r} does not exist; pass the results.json of a run")
+        raise UsageError(f"{option}: {str(path)!r} does not exist; pass the results.json of a run")
     results = json.loads(path.read_text())
     if not isinstance(results, dict) or results.get("program") != program:
-        raise UsageError(f"--report-from: {str(path)!r} is not a results.json written by {program}")
+        raise UsageError(f"{option}: {str(path)!r} is not a results.json written by {program}")
     return results
 
 
