@@ -8,6 +8,7 @@ original, SB3's ``evaluations.npz``, and the strict ``study.json`` with the fiel
 from __future__ import annotations
 
 import json
+import shutil
 import socket
 import zipfile
 from pathlib import Path
@@ -191,6 +192,36 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert study_report.main(argv) == 0
     assert "- [probe.md](probe.md): A diagnosis" in (out / "report.md").read_text()
     assert json.loads((out / "study.json").read_text())["beside"] == {"probe.md": "A diagnosis"}
+
+
+def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, tmp_path):
+    """``--baseline``: the ablation's cells, and the main grid's runs of the same id and method
+    without the tag cut at the cell's budget; the other main-grid runs left out."""
+    grid = tmp_path / "ablation.yml"
+    grid.write_text(
+        "cells:\n  - {env: RaibertHopper-v0, algo: ppo, variant: scratch, seeds: [0], timesteps: 256, tag: short}\n"
+    )
+    ablation = tmp_path / "ablation" / "runs"
+    shutil.copytree(
+        finished / "RaibertHopper-v0-ppo-scratch-seed0", ablation / "RaibertHopper-v0-ppo-scratch-short-seed0"
+    )
+    out = tmp_path / "report"
+    argv = ["--runs", str(ablation), str(finished), "--grid", str(grid), "--output", str(out), "--baseline"]
+    assert study_report.main(argv) == 0
+    result = json.loads((out / "study.json").read_text())
+    cells = result["environments"]["RaibertHopper-v0"]
+    assert sorted(cells) == ["ppo_scratch", "ppo_scratch[short]"]  # the residual runs are no baseline of it
+    evaluations = json.loads((finished / "RaibertHopper-v0-ppo-scratch-seed0" / "evaluations.json").read_text())
+    at_budget = next(e["mean_reward"] for e in evaluations if e["num_timesteps"] == 256)
+    assert evaluations[-1]["num_timesteps"] == 512 and evaluations[-1]["mean_reward"] != at_budget
+    assert cells["ppo_scratch"]["budget_steps"] == 256 and cells["ppo_scratch"]["final_iqm"]["point"] == at_budget
+    assert cells["ppo_scratch"]["curve"]["steps"] == [0, 256]
+    assert (result["runs_finished"], result["runs_planned"]) == (1, 1)
+    assert result["baseline"] == {"RaibertHopper-v0 ppo_scratch": 256}
+    assert (
+        "the main grid's runs of RaibertHopper-v0 ppo_scratch (its first 256 steps)" in (out / "report.md").read_text()
+    )
+    assert study_report.main(["--runs", str(finished), "--output", str(out), "--baseline"]) == 2  # no grid
 
 
 def test_the_study_videos_are_each_cells_best_and_median_run_and_the_expert(finished, tmp_path, capsys):

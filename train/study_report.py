@@ -3,13 +3,17 @@ the expert save? Rendered from whatever runs of the grid have finished::
 
     python -m legged_envs.train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
         --output reports/study --expert-actions float64
+    python -m legged_envs.train.study_report --runs reports/study/stall_rule/runs reports/study/runs \\
+        --grid train/studies/stall_rule.yml --output reports/study/stall_rule --baseline
     python -m legged_envs.train.study_report --runs results/residual_start/runs --dip --output reports/study
 
 The first writes ``study.json`` (strict JSON: per env id and method ``budget_steps``, ``n_seeds``
 finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`` as
 ``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``; and the grid's
 cells as ``planned``: env id -> method -> seeds planned, finished or not), ``report.md`` and
-the learning curves; the second the early-dip table of residual starts (``residual_start.md``).
+the learning curves; the second the same for an ablation's grid, against the main grid's runs of
+each cell's method cut at the cell's budget (its baseline); the third the early-dip table of
+residual starts (``residual_start.md``).
 
 Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
 training task, the same 5 at every evaluation of every run with that seed (episode i seeded with
@@ -109,6 +113,42 @@ def collect_runs(folders: list[Path]) -> list[dict[str, Any]]:
     if not found:
         raise UsageError(f"no run directories in {', '.join(map(str, folders))}")
     return found
+
+
+def cut_at(run: dict[str, Any], budget: int) -> dict[str, Any]:
+    """``run`` as if its budget were ``budget``: its evaluations, training endings and scalars up to
+    it (finished when it has an evaluation at it), for a longer run as an ablation's baseline."""
+    evaluations = [e for e in run["evaluations"] if e["num_timesteps"] <= budget]
+    scalars = run["scalars"] and {tag: [p for p in points if p[0] <= budget] for tag, points in run["scalars"].items()}
+    return {
+        **run,
+        "cfg": {**run["cfg"], "timesteps": budget},
+        "evaluations": evaluations,
+        "finished": bool(evaluations) and evaluations[-1]["num_timesteps"] >= budget,
+        "endings": [(step, reason) for step, reason in run["endings"] if step <= budget],
+        "scalars": scalars,
+    }
+
+
+def ablation_runs(found: list[dict[str, Any]], planned: dict) -> tuple[list[dict[str, Any]], dict[str, int]]:
+    """An ablation grid's view of ``found``: the runs of its cells, and as their baseline the runs of
+    the same id and method without the cell's tag (the main grid's), each cut at the cell's budget;
+    and the baseline's methods with their budgets."""
+    budgets: dict[tuple[str, str], int] = {}
+    for (env_id, name), cell in planned.items():
+        if "[" in name:
+            key = (env_id, name.split("[")[0])
+            budgets[key] = max(budgets.get(key, 0), cell["timesteps"])
+    kept = []
+    for run in found:
+        key = (run["cfg"]["env_id"], run["method"])
+        if key in planned:
+            kept.append(run)
+        elif key in budgets:
+            kept.append(cut_at(run, budgets[key]))
+    if not kept:
+        raise UsageError("--baseline: none of the runs is a cell of the grid or its baseline")
+    return kept, {f"{env_id} {method}": budget for (env_id, method), budget in budgets.items()}
 
 
 def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any]]:
@@ -383,6 +423,7 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         "",
         reference_line(result),
         "",
+        *baseline_lines(result),
     ]
     for env_id, cells in result["environments"].items():
         lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | expert IQM, same seeds "]
@@ -409,6 +450,18 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
     return lines + list(videos) + (beside_lines(result) if result.get("beside") else [])
+
+
+def baseline_lines(result: dict[str, Any]) -> list[str]:
+    """The ablation's baseline, said: which cells are the main grid's runs cut at a budget."""
+    if not result.get("baseline"):
+        return []
+    cells = ", ".join(f"{cell} (its first {budget:,} steps)" for cell, budget in result["baseline"].items())
+    return [
+        f"The cells without a tag are the baseline: the main grid's runs of {cells}, their evaluations, "
+        "training endings and reward terms up to the ablation's budget (`--baseline`).",
+        "",
+    ]
 
 
 def beside_reports(folder: Path) -> dict[str, str]:
@@ -471,8 +524,15 @@ def study(args: argparse.Namespace) -> int:
     if planned and not any(runs.is_run_dir(d) for f in args.runs if f.is_dir() for d in f.iterdir()):
         return nothing_finished(args, planned)
     found = collect_runs(args.runs)
+    baseline: dict[str, int] = {}
+    if args.baseline:
+        if not planned:
+            raise UsageError("--baseline needs --grid, the ablation's grid file")
+        found, baseline = ablation_runs(found, planned)
     refs = references(found, unrounded=args.expert_actions == "float64")
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
+    if baseline:
+        result["baseline"] = baseline
     by_env: dict[str, dict[str, list]] = {}
     for run in found:
         by_env.setdefault(run["cfg"]["env_id"], {}).setdefault(run["method"], []).append(run)
@@ -488,7 +548,12 @@ def study(args: argparse.Namespace) -> int:
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
     result["reference_check"] = reference_check(found, refs)
-    result["runs_finished"] = sum(c["n_seeds"] for cells in result["environments"].values() for c in cells.values())
+    result["runs_finished"] = sum(
+        c["n_seeds"]
+        for env_id, cells in result["environments"].items()
+        for method, c in cells.items()
+        if not planned or (env_id, method) in planned
+    )
     result["runs_planned"] = sum(len(c["seeds"]) for c in planned.values()) if planned else None
     result["planned"] = {}
     for (env_id, method), cell in planned.items():
@@ -551,6 +616,12 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog=f"python -m {PROG}", description=__doc__.split("\n\n")[0])
     p.add_argument("--runs", type=Path, nargs="+", required=True, help="folders of run directories")
     p.add_argument("--grid", type=Path, default=None, help="the grid file (for the planned seeds)")
+    p.add_argument(
+        "--baseline",
+        action="store_true",
+        help="the grid is an ablation: runs that are not its cells count only as the baseline of a cell "
+        "(same id, the method without the cell's tag), each cut at that cell's budget",
+    )
     p.add_argument("--dip", action="store_true", help="the early-dip table of residual starts instead")
     p.add_argument("--output", type=Path, default=Path("results/study/report"), help="report folder")
     p.add_argument(

@@ -9,7 +9,7 @@
 # from the grid's worktree (its experts; see reports/study/report.md) and report:
 #   legged-sweep --grid train/studies/discount.yml --output results/discount --num-cpus 2
 #   python -m legged_envs.train.study_report --runs reports/study/discount/runs reports/study/runs \
-#     --grid train/studies/discount.yml --output reports/study/discount --expert-actions float64
+#     --grid train/studies/discount.yml --output reports/study/discount --baseline --expert-actions float64
 env_kwargs:
   command_resample_interval: 2.0
 cells:

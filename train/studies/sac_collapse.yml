@@ -8,7 +8,7 @@
 # steps) but for one thing: the discount 0.999 (10 s ahead), and the stall rule off. Run and report:
 #   legged-sweep --grid train/studies/sac_collapse.yml --output results/sac_collapse --num-cpus 2
 #   python -m legged_envs.train.study_report --runs reports/study/sac_collapse/runs reports/study/runs \
-#     --grid train/studies/sac_collapse.yml --output reports/study/sac_collapse
+#     --grid train/studies/sac_collapse.yml --output reports/study/sac_collapse --baseline --expert-actions float64
 #   python -m legged_envs.train.critic_probe reports/study/sac_collapse/runs/* --output reports/study/sac_collapse/probe.md
 env_kwargs:
   command_resample_interval: 2.0

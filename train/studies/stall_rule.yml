@@ -7,7 +7,7 @@
 # are these runs' budget). Run and report:
 #   legged-sweep --grid train/studies/stall_rule.yml --output results/stall_rule --num-cpus 2
 #   python -m legged_envs.train.study_report --runs reports/study/stall_rule/runs reports/study/runs \
-#     --grid train/studies/stall_rule.yml --output reports/study/stall_rule
+#     --grid train/studies/stall_rule.yml --output reports/study/stall_rule --baseline --expert-actions float64
 env_kwargs:
   command_resample_interval: 2.0
 cells:
