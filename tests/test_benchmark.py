@@ -389,6 +389,8 @@ def test_every_policy_plays_the_same_task_whatever_its_run_was_trained_on():
         "command_resample_interval": 3.0,
     }
     assert benchmark.common_task("RaibertHopper-v0", []) == {}
+    ablation = {**trained, "stopped_running_time": None}  # the stall-rule ablation: judged by the registered rule
+    assert benchmark.common_task("RaibertHopper-v0", [run(trained), run(ablation)]) == {"command_range": [0.0, 1.0]}
     task = {"command_range": [0.0, 1.0]}
     experts = benchmark.expert_policies("RaibertHopper-v0", [0, 1], env_kwargs=task)
     assert {p.group for p in experts} == {benchmark.EXPERT, benchmark.ZERO_RESIDUAL}

@@ -153,8 +153,9 @@ def expert_policies(
 
 #: the env keywords that set the evaluation task, which the benchmark gives every policy alike
 #: (``--command-resample-interval``; default: fixed commands, the registered task), whatever a run
-#: was trained with (the study's runs: the command resampled every 2 s)
-TASK_KEYS = ("command_resample_interval",)
+#: was trained with (the study's runs: the command resampled every 2 s; its stall-rule ablation:
+#: ``stopped_running_time`` 3 s or off, judged here under the registered rule)
+TASK_KEYS = ("command_resample_interval", "stopped_running_time")
 
 
 def common_task(env_id: str, learned: list[Policy], resample_interval: float | None = None) -> dict[str, Any]:
