@@ -16,6 +16,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import yaml
 
 from legged_envs.train import export, runs, study_report, sweep
 from legged_envs.train import train as legged_train
@@ -202,9 +203,8 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
         "cells:\n  - {env: RaibertHopper-v0, algo: ppo, variant: scratch, seeds: [0], timesteps: 256, tag: short}\n"
     )
     ablation = tmp_path / "ablation" / "runs"
-    shutil.copytree(
-        finished / "RaibertHopper-v0-ppo-scratch-seed0", ablation / "RaibertHopper-v0-ppo-scratch-short-seed0"
-    )
+    tagged = ablation / "RaibertHopper-v0-ppo-scratch-short-seed0"
+    shutil.copytree(finished / "RaibertHopper-v0-ppo-scratch-seed0", tagged)
     out = tmp_path / "report"
     argv = ["--runs", str(ablation), str(finished), "--grid", str(grid), "--output", str(out), "--baseline"]
     assert study_report.main(argv) == 0
@@ -218,9 +218,17 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
     assert cells["ppo_scratch"]["curve"]["steps"] == [0, 256]
     assert (result["runs_finished"], result["runs_planned"]) == (1, 1)
     assert result["baseline"] == {"RaibertHopper-v0 ppo_scratch": 256}
-    assert (
-        "the main grid's runs of RaibertHopper-v0 ppo_scratch (its first 256 steps)" in (out / "report.md").read_text()
-    )
+    report = (out / "report.md").read_text()
+    assert "the main grid's runs of RaibertHopper-v0 ppo_scratch (its first 256 steps)" in report
+    assert result["task_differences"] == {}  # the copy trained on its baseline's task
+    config = yaml.safe_load((tagged / "config.yml").read_text())
+    config["env_kwargs"] = {**config["env_kwargs"], "stopped_running_time": None}
+    (tagged / "config.yml").write_text(yaml.safe_dump(config))
+    assert study_report.main(argv) == 0
+    changed = {"RaibertHopper-v0 ppo_scratch[short]": {"stopped_running_time": None}}
+    assert json.loads((out / "study.json").read_text())["task_differences"] == changed
+    report = (out / "report.md").read_text()
+    assert "ppo_scratch[short] trains and is evaluated with `stopped_running_time=null`" in report
     assert study_report.main(["--runs", str(finished), "--output", str(out), "--baseline"]) == 2  # no grid
 
 

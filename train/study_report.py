@@ -151,6 +151,21 @@ def ablation_runs(found: list[dict[str, Any]], planned: dict) -> tuple[list[dict
     return kept, {f"{env_id} {method}": budget for (env_id, method), budget in budgets.items()}
 
 
+def task_differences(found: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """Per tagged cell (``"env_id method"``), the env keywords its runs train and are evaluated with
+    that differ from its baseline's: an ablation's evaluation returns are on its own task."""
+    kwargs = {(r["cfg"]["env_id"], r["method"]): dict(r["cfg"]["env_kwargs"]) for r in found}
+    out = {}
+    for (env_id, method), own in kwargs.items():
+        base = kwargs.get((env_id, method.split("[")[0]))
+        if "[" in method and base is not None:
+            keys = sorted(set(own) | set(base))
+            changed = {k: own.get(k, "default") for k in keys if (k in own, own.get(k)) != (k in base, base.get(k))}
+            if changed:
+                out[f"{env_id} {method}"] = changed
+    return out
+
+
 def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any]]:
     """(env id, method) -> {"seeds", "timesteps"} of the grid file's cells."""
     if grid_file is None:
@@ -457,11 +472,19 @@ def baseline_lines(result: dict[str, Any]) -> list[str]:
     if not result.get("baseline"):
         return []
     cells = ", ".join(f"{cell} (its first {budget:,} steps)" for cell, budget in result["baseline"].items())
-    return [
+    lines = [
         f"The cells without a tag are the baseline: the main grid's runs of {cells}, their evaluations, "
         "training endings and reward terms up to the ablation's budget (`--baseline`).",
         "",
     ]
+    for cell, changed in result.get("task_differences", {}).items():
+        said = ", ".join(f"`{k}={json.dumps(v)}`" for k, v in changed.items())
+        lines += [
+            f"{cell} trains and is evaluated with {said}, which its baseline does not: its evaluation returns "
+            "are on that task (the benchmark plays every run on the registered one).",
+            "",
+        ]
+    return lines
 
 
 def beside_reports(folder: Path) -> dict[str, str]:
@@ -533,6 +556,7 @@ def study(args: argparse.Namespace) -> int:
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
     if baseline:
         result["baseline"] = baseline
+        result["task_differences"] = task_differences(found)
     by_env: dict[str, dict[str, list]] = {}
     for run in found:
         by_env.setdefault(run["cfg"]["env_id"], {}).setdefault(run["method"], []).append(run)
