@@ -193,6 +193,10 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     assert study_report.main(argv) == 0
     assert "- [probe.md](probe.md): A diagnosis" in (out / "report.md").read_text()
     assert json.loads((out / "study.json").read_text())["beside"] == {"probe.md": "A diagnosis"}
+    (out / "ablation").mkdir()
+    (out / "ablation" / "report.md").write_text("# An ablation\n", encoding="utf-8")
+    assert study_report.main(argv) == 0
+    assert "- [ablation/report.md](ablation/report.md): An ablation" in (out / "report.md").read_text()
 
 
 def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, tmp_path):

@@ -488,13 +488,13 @@ def baseline_lines(result: dict[str, Any]) -> list[str]:
 
 
 def beside_reports(folder: Path) -> dict[str, str]:
-    """The other reports in the study's folder (the residual start's dip, the critic probe, ...):
-    file name -> its title, for the report's last section."""
+    """The other reports in the study's folder (the residual start's dip, the critic probe, ...) and
+    its subfolders' reports (the ablations'): relative path -> its title, for the report's last section."""
     found = {}
-    for path in sorted(folder.glob("*.md")):
-        lines = path.read_text(encoding="utf-8").splitlines() if path.name != "report.md" else []
+    for path in sorted([*folder.glob("*.md"), *folder.glob("*/report.md")]):
+        lines = path.read_text(encoding="utf-8").splitlines() if path != folder / "report.md" else []
         if lines and lines[0].startswith("# "):
-            found[path.name] = lines[0][2:].strip()
+            found[path.relative_to(folder).as_posix()] = lines[0][2:].strip()
     return found
 
 
