@@ -204,7 +204,8 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
     without the tag cut at the cell's budget; the other main-grid runs left out."""
     grid = tmp_path / "ablation.yml"
     grid.write_text(
-        "cells:\n  - {env: RaibertHopper-v0, algo: ppo, variant: scratch, seeds: [0], timesteps: 256, tag: short}\n"
+        "# Does a short budget do?\ncells:\n"
+        "  - {env: RaibertHopper-v0, algo: ppo, variant: scratch, seeds: [0], timesteps: 256, tag: short}\n"
     )
     ablation = tmp_path / "ablation" / "runs"
     tagged = ablation / "RaibertHopper-v0-ppo-scratch-short-seed0"
@@ -223,6 +224,7 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
     assert (result["runs_finished"], result["runs_planned"]) == (1, 1)
     assert result["baseline"] == {"RaibertHopper-v0 ppo_scratch": 256}
     report = (out / "report.md").read_text()
+    assert report.startswith("# An ablation of the learning study: Does a short budget do?\n")
     assert "the main grid's runs of RaibertHopper-v0 ppo_scratch (its first 256 steps)" in report
     assert result["task_differences"] == {}  # the copy trained on its baseline's task
     config = yaml.safe_load((tagged / "config.yml").read_text())

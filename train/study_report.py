@@ -52,6 +52,7 @@ from legged_envs.train.usage import UsageError, report
 PROG = "legged_envs.train.study_report"
 #: the thirds of a run's budget in which training is summarized, as fractions of it
 THIRDS = {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}
+TITLE = "The learning study: learned policies against the papers' controllers"
 #: the methods, in the report's order: (algo, variant) -> name
 METHODS = {("ppo", "scratch"): "ppo_scratch", ("ppo", "residual"): "ppo_residual", ("ppo", "bc"): "ppo_bc"}
 METHODS[("sac", "residual")] = "sac_residual"
@@ -423,7 +424,7 @@ def cost_text(cost: dict[str, float] | None) -> str:
 
 def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list[str]:
     lines = [
-        "# The learning study: learned policies against the papers' controllers",
+        f"# {result.get('title') or TITLE}",
         "",
         f"Produced by `{command}` from the finished runs of the grid. Runs were made on: "
         + stacks_line(result["stacks"]),
@@ -532,7 +533,7 @@ def nothing_finished(args: argparse.Namespace, planned: dict) -> int:
     args.output.mkdir(parents=True, exist_ok=True)
     atomic_write_json(args.output / "study.json", result, indent=1, sort_keys=False)
     lines = [
-        "# The learning study: learned policies against the papers' controllers",
+        f"# {result.get('title') or TITLE}",
         "",
         f"Produced by `{args.command}`. No run of the grid has finished yet: 0 of {result['runs_planned']}.",
         "",
@@ -555,6 +556,9 @@ def study(args: argparse.Namespace) -> int:
     refs = references(found, unrounded=args.expert_actions == "float64")
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
     if baseline:
+        question = args.grid.read_text(encoding="utf-8").splitlines()[0].lstrip("# ").partition("?")
+        question = "".join(question[:2]).strip()  # the grid file's first line, to its question mark
+        result["title"] = f"An ablation of the learning study: {question}" if question else None
         result["baseline"] = baseline
         result["task_differences"] = task_differences(found)
     by_env: dict[str, dict[str, list]] = {}
