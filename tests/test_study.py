@@ -227,6 +227,8 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
     assert report.startswith("# An ablation of the learning study: Does a short budget do?\n")
     assert "the main grid's runs of RaibertHopper-v0 ppo_scratch (its first 256 steps)" in report
     assert result["task_differences"] == {}  # the copy trained on its baseline's task
+    assert result["identical_cells"] == []  # the copy evaluates to 512 steps, its baseline is cut at 256
+    assert cells["ppo_scratch"]["n_seeds_planned"] == 1  # the baseline's seeds are the ablation's
     config = yaml.safe_load((tagged / "config.yml").read_text())
     config["env_kwargs"] = {**config["env_kwargs"], "stopped_running_time": None}
     (tagged / "config.yml").write_text(yaml.safe_dump(config))

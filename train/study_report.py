@@ -133,23 +133,42 @@ def cut_at(run: dict[str, Any], budget: int) -> dict[str, Any]:
 
 def ablation_runs(found: list[dict[str, Any]], planned: dict) -> tuple[list[dict[str, Any]], dict[str, int]]:
     """An ablation grid's view of ``found``: the runs of its cells, and as their baseline the runs of
-    the same id and method without the cell's tag (the main grid's), each cut at the cell's budget;
-    and the baseline's methods with their budgets."""
-    budgets: dict[tuple[str, str], int] = {}
+    the same id and method without the cell's tag (the main grid's) with the cells' seeds, each cut
+    at the cell's budget; and the baseline cells, (env id, method) -> {"seeds", "timesteps"}."""
+    budgets: dict[tuple[str, str], dict[str, Any]] = {}
     for (env_id, name), cell in planned.items():
         if "[" in name:
-            key = (env_id, name.split("[")[0])
-            budgets[key] = max(budgets.get(key, 0), cell["timesteps"])
+            base = budgets.setdefault((env_id, name.split("[")[0]), {"seeds": [], "timesteps": 0})
+            base["seeds"] = sorted(set(base["seeds"]) | set(cell["seeds"]))
+            base["timesteps"] = max(base["timesteps"], cell["timesteps"])
     kept = []
     for run in found:
         key = (run["cfg"]["env_id"], run["method"])
         if key in planned:
             kept.append(run)
-        elif key in budgets:
-            kept.append(cut_at(run, budgets[key]))
+        elif key in budgets and int(run["cfg"]["seed"]) in budgets[key]["seeds"]:  # paired: the cells' seeds
+            kept.append(cut_at(run, budgets[key]["timesteps"]))
     if not kept:
         raise UsageError("--baseline: none of the runs is a cell of the grid or its baseline")
-    return kept, {f"{env_id} {method}": budget for (env_id, method), budget in budgets.items()}
+    return kept, budgets
+
+
+def identical_cells(env_id: str, groups: dict[str, list[dict[str, Any]]]) -> list[str]:
+    """Pairs of cells whose runs evaluate identically, seed by seed, at every evaluation (an ablation
+    that changed nothing the runs met), as ``"env_id a = b"``."""
+
+    def evaluations(group: list[dict[str, Any]]) -> dict[int, list]:
+        return {
+            int(r["cfg"]["seed"]): [(e["num_timesteps"], e["mean_reward"]) for e in r["evaluations"]] for r in group
+        }
+
+    names = sorted(groups)
+    return [
+        f"{env_id} {a} = {b}"
+        for i, a in enumerate(names)
+        for b in names[i + 1 :]
+        if groups[a] and evaluations(groups[a]) == evaluations(groups[b])
+    ]
 
 
 def task_differences(found: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
@@ -215,6 +234,8 @@ def reference_check(found: list[dict[str, Any]], refs: dict) -> dict[str, Any]:
 
 def reference_line(result: dict[str, Any]) -> str:
     check, dtype = result["reference_check"], result["expert_actions"]
+    if not check["residual_runs"]:
+        return f"The expert's references play its {dtype} actions (`--expert-actions {dtype}`)."
     text = (
         f"The expert's references play its {dtype} actions (`--expert-actions {dtype}`). Check: the step-0 "
         f"evaluation of {check['equal']} of {check['residual_runs']} residual runs (the expert under a residual "
@@ -478,6 +499,10 @@ def baseline_lines(result: dict[str, Any]) -> list[str]:
         "training endings and reward terms up to the ablation's budget (`--baseline`).",
         "",
     ]
+    for pair in result.get("identical_cells", []):
+        env_id, _, cells = pair.partition(" ")
+        a, _, b = cells.partition(" = ")
+        lines += [f"{env_id}'s {a} and {b} evaluate identically, seed by seed, at every evaluation.", ""]
     for cell, changed in result.get("task_differences", {}).items():
         said = ", ".join(f"`{k}={json.dumps(v)}`" for k, v in changed.items())
         lines += [
@@ -548,7 +573,7 @@ def study(args: argparse.Namespace) -> int:
     if planned and not any(runs.is_run_dir(d) for f in args.runs if f.is_dir() for d in f.iterdir()):
         return nothing_finished(args, planned)
     found = collect_runs(args.runs)
-    baseline: dict[str, int] = {}
+    baseline: dict[tuple[str, str], dict[str, Any]] = {}
     if args.baseline:
         if not planned:
             raise UsageError("--baseline needs --grid, the ablation's grid file")
@@ -559,7 +584,7 @@ def study(args: argparse.Namespace) -> int:
         question = args.grid.read_text(encoding="utf-8").splitlines()[0].lstrip("# ").partition("?")
         question = "".join(question[:2]).strip()  # the grid file's first line, to its question mark
         result["title"] = f"An ablation of the learning study: {question}" if question else None
-        result["baseline"] = baseline
+        result["baseline"] = {f"{env_id} {method}": cell["timesteps"] for (env_id, method), cell in baseline.items()}
         result["task_differences"] = task_differences(found)
     by_env: dict[str, dict[str, list]] = {}
     for run in found:
@@ -571,8 +596,10 @@ def study(args: argparse.Namespace) -> int:
     for env_id, groups in by_env.items():
         order = sorted(groups, key=lambda m: list(METHODS.values()).index(m) if m in METHODS.values() else 99)
         result["environments"][env_id] = {
-            m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m))) for m in order
+            m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m)))
+            for m in order
         }
+        result.setdefault("identical_cells", []).extend(identical_cells(env_id, groups))
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
     result["reference_check"] = reference_check(found, refs)
