@@ -36,7 +36,6 @@ import argparse
 import dataclasses
 import json
 import os
-import shutil
 import sys
 import time
 from dataclasses import dataclass
@@ -52,8 +51,7 @@ from tqdm import tqdm
 import legged_envs
 from legged_envs import baselines
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
-from legged_envs.rollout import Trace, load_traces, run_episode, save_traces
-from legged_envs.stack import stack_line
+from legged_envs.rollout import Trace, run_episode, save_traces
 from legged_envs.train import benchmark_report, cluster, reporting, stats, usage
 from legged_envs.train.benchmark_report import EXPERT, METRICS
 from legged_envs.train.config import RunConfig
@@ -473,44 +471,6 @@ def benchmark(args) -> dict[str, Any]:
     return results
 
 
-def merged(paths: list[Path], output: Path) -> dict[str, Any]:
-    """One results object from benchmark pieces run apart (each its own ids, all of one set of
-    settings and one stack, commit included), their traces and videos copied into ``output``; each
-    piece's command and time is kept under ``pieces``. Raises ``UsageError``."""
-    pieces = [reporting.read_results(path, PROGRAM, "--merge") for path in paths]
-    traces: dict[str, Trace] = {}
-    environments: dict[str, Any] = {}
-    output.mkdir(parents=True, exist_ok=True)
-    for path, piece in zip(paths, pieces, strict=True):
-        if (piece["settings"], piece["settling_time"]) != (pieces[0]["settings"], pieces[0]["settling_time"]):
-            raise UsageError(
-                f"--merge: {str(path)!r} has other settings than {str(paths[0])!r}; merge one benchmark's pieces"
-            )
-        if piece.get("stack") != pieces[0].get("stack"):
-            raise UsageError(
-                f"--merge: {str(path)!r} was made on another stack than {str(paths[0])!r} "
-                f"({stack_line(piece.get('stack'))} against {stack_line(pieces[0].get('stack'))}); "
-                "run every piece on one stack and commit"
-            )
-        repeated = sorted(set(piece["environments"]) & set(environments))
-        if repeated:
-            raise UsageError(f"--merge: {str(path)!r} repeats {repeated}; each id must come from one piece")
-        environments.update(piece["environments"])
-        traces.update(load_traces(path.parent / piece["traces"]))
-        for env in piece["environments"].values():
-            for video in (g["video"] for g in env.get("gaits", []) if g.get("video")):
-                if (path.parent / video).resolve() != (output / video).resolve():
-                    shutil.copyfile(path.parent / video, output / video)
-    save_traces(output / reporting.TRACES_FILE, traces)
-    return {
-        **{k: v for k, v in pieces[0].items() if k not in ("command", "elapsed_minutes")},
-        "command": reporting.command_line(PROGRAM, [("--merge", [str(p) for p in paths]), ("--output", str(output))]),
-        "pieces": [{k: p.get(k) for k in ("command", "elapsed_minutes")} for p in pieces],
-        "environments": environments,
-        "elapsed_minutes": sum(p["elapsed_minutes"] for p in pieces),
-    }
-
-
 # ---------------------------------------------------------------- command line
 def command_line(args: argparse.Namespace) -> str:
     """The command that reproduces the report (every option, defaults included)."""
@@ -635,7 +595,7 @@ def main(argv=None) -> int:
     args = parse_args(argv)
     try:
         if args.merge:
-            results, output = merged(args.merge, args.output), args.output
+            results, output = reporting.merged_results(args.merge, args.output, PROGRAM), args.output
             results = reporting.read_results(reporting.write_results(output, results), PROGRAM)
         else:
             args.executor = cluster.executor(args.ray if args.report_from is None else None)

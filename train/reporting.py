@@ -4,7 +4,8 @@ reproduces a report (its "Produced by" header), and the results file a report is
 A report is computed once into a results object (``results.json``, plus the episode traces its
 plots draw from, ``traces.npz``) and rendered from it, so ``--report-from results.json``
 re-renders the same report without running an episode, as the RL Zoo's plotting scripts work
-from saved files.
+from saved files. A benchmark run in pieces (each its own ids, on one stack) becomes one results
+object with :func:`merged_results` (``legged-benchmark --merge``).
 """
 
 from __future__ import annotations
@@ -12,13 +13,14 @@ from __future__ import annotations
 import importlib
 import json
 import shlex
+import shutil
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
-from legged_envs.rollout import Trace
-from legged_envs.stack import stack
+from legged_envs.rollout import Trace, load_traces, save_traces
+from legged_envs.stack import stack, stack_line
 from legged_envs.train.usage import UsageError
 
 __all__ = [
@@ -28,6 +30,7 @@ __all__ = [
     "command_line",
     "extra_results",
     "extra_trace_name",
+    "merged_results",
     "read_results",
     "word",
     "write_report",
@@ -126,3 +129,41 @@ def write_report(output: Path, lines: list[str]) -> Path:
     path = Path(output) / "report.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     return path
+
+
+def merged_results(paths: list[Path], output: Path, program: str) -> dict[str, Any]:
+    """One results object of ``program`` from pieces run apart (each its own ids, all of one set of
+    settings and one stack, commit included), their traces and videos copied into ``output``; each
+    piece's command and time is kept under ``pieces``. Raises ``UsageError``."""
+    pieces = [read_results(path, program, "--merge") for path in paths]
+    traces: dict[str, Trace] = {}
+    environments: dict[str, Any] = {}
+    output.mkdir(parents=True, exist_ok=True)
+    for path, piece in zip(paths, pieces, strict=True):
+        if (piece["settings"], piece["settling_time"]) != (pieces[0]["settings"], pieces[0]["settling_time"]):
+            raise UsageError(
+                f"--merge: {str(path)!r} has other settings than {str(paths[0])!r}; merge one benchmark's pieces"
+            )
+        if piece.get("stack") != pieces[0].get("stack"):
+            raise UsageError(
+                f"--merge: {str(path)!r} was made on another stack than {str(paths[0])!r} "
+                f"({stack_line(piece.get('stack'))} against {stack_line(pieces[0].get('stack'))}); "
+                "run every piece on one stack and commit"
+            )
+        repeated = sorted(set(piece["environments"]) & set(environments))
+        if repeated:
+            raise UsageError(f"--merge: {str(path)!r} repeats {repeated}; each id must come from one piece")
+        environments.update(piece["environments"])
+        traces.update(load_traces(path.parent / piece["traces"]))
+        for env in piece["environments"].values():
+            for video in (g["video"] for g in env.get("gaits", []) if g.get("video")):
+                if (path.parent / video).resolve() != (output / video).resolve():
+                    shutil.copyfile(path.parent / video, output / video)
+    save_traces(output / TRACES_FILE, traces)
+    return {
+        **{k: v for k, v in pieces[0].items() if k not in ("command", "elapsed_minutes")},
+        "command": command_line(program, [("--merge", [str(p) for p in paths]), ("--output", str(output))]),
+        "pieces": [{k: p.get(k) for k in ("command", "elapsed_minutes")} for p in pieces],
+        "environments": environments,
+        "elapsed_minutes": sum(p["elapsed_minutes"] for p in pieces),
+    }

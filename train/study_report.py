@@ -12,8 +12,8 @@ finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`
 ``{"point", "ci_low", "ci_high"}``, ``steps_to_expert``, ``normalized_score``; and the grid's
 cells as ``planned``: env id -> method -> seeds planned, finished or not), ``report.md`` and
 the learning curves; the second the same for an ablation's grid, against the main grid's runs of
-each cell's method cut at the cell's budget (its baseline); the third the early-dip table of
-residual starts (``residual_start.md``).
+each cell's method cut at the cell's budget (its baseline, :mod:`legged_envs.train.study_ablation`);
+the third the early-dip table of residual starts (``residual_start.md``).
 
 Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
 training task, the same 5 at every evaluation of every run with that seed (episode i seeded with
@@ -45,7 +45,7 @@ import numpy as np
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stacks_line
-from legged_envs.train import runs, stats
+from legged_envs.train import runs, stats, study_ablation
 from legged_envs.train.export import SCALARS_FILE
 from legged_envs.train.usage import UsageError, report
 
@@ -114,76 +114,6 @@ def collect_runs(folders: list[Path]) -> list[dict[str, Any]]:
     if not found:
         raise UsageError(f"no run directories in {', '.join(map(str, folders))}")
     return found
-
-
-def cut_at(run: dict[str, Any], budget: int) -> dict[str, Any]:
-    """``run`` as if its budget were ``budget``: its evaluations, training endings and scalars up to
-    it (finished when it has an evaluation at it), for a longer run as an ablation's baseline."""
-    evaluations = [e for e in run["evaluations"] if e["num_timesteps"] <= budget]
-    scalars = run["scalars"] and {tag: [p for p in points if p[0] <= budget] for tag, points in run["scalars"].items()}
-    return {
-        **run,
-        "cfg": {**run["cfg"], "timesteps": budget},
-        "evaluations": evaluations,
-        "finished": bool(evaluations) and evaluations[-1]["num_timesteps"] >= budget,
-        "endings": [(step, reason) for step, reason in run["endings"] if step <= budget],
-        "scalars": scalars,
-    }
-
-
-def ablation_runs(found: list[dict[str, Any]], planned: dict) -> tuple[list[dict[str, Any]], dict[str, int]]:
-    """An ablation grid's view of ``found``: the runs of its cells, and as their baseline the runs of
-    the same id and method without the cell's tag (the main grid's) with the cells' seeds, each cut
-    at the cell's budget; and the baseline cells, (env id, method) -> {"seeds", "timesteps"}."""
-    budgets: dict[tuple[str, str], dict[str, Any]] = {}
-    for (env_id, name), cell in planned.items():
-        if "[" in name:
-            base = budgets.setdefault((env_id, name.split("[")[0]), {"seeds": [], "timesteps": 0})
-            base["seeds"] = sorted(set(base["seeds"]) | set(cell["seeds"]))
-            base["timesteps"] = max(base["timesteps"], cell["timesteps"])
-    kept = []
-    for run in found:
-        key = (run["cfg"]["env_id"], run["method"])
-        if key in planned:
-            kept.append(run)
-        elif key in budgets and int(run["cfg"]["seed"]) in budgets[key]["seeds"]:  # paired: the cells' seeds
-            kept.append(cut_at(run, budgets[key]["timesteps"]))
-    if not kept:
-        raise UsageError("--baseline: none of the runs is a cell of the grid or its baseline")
-    return kept, budgets
-
-
-def identical_cells(env_id: str, groups: dict[str, list[dict[str, Any]]]) -> list[str]:
-    """Pairs of cells whose runs evaluate identically, seed by seed, at every evaluation (an ablation
-    that changed nothing the runs met), as ``"env_id a = b"``."""
-
-    def evaluations(group: list[dict[str, Any]]) -> dict[int, list]:
-        return {
-            int(r["cfg"]["seed"]): [(e["num_timesteps"], e["mean_reward"]) for e in r["evaluations"]] for r in group
-        }
-
-    names = sorted(groups)
-    return [
-        f"{env_id} {a} = {b}"
-        for i, a in enumerate(names)
-        for b in names[i + 1 :]
-        if groups[a] and evaluations(groups[a]) == evaluations(groups[b])
-    ]
-
-
-def task_differences(found: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """Per tagged cell (``"env_id method"``), the env keywords its runs train and are evaluated with
-    that differ from its baseline's: an ablation's evaluation returns are on its own task."""
-    kwargs = {(r["cfg"]["env_id"], r["method"]): dict(r["cfg"]["env_kwargs"]) for r in found}
-    out = {}
-    for (env_id, method), own in kwargs.items():
-        base = kwargs.get((env_id, method.split("[")[0]))
-        if "[" in method and base is not None:
-            keys = sorted(set(own) | set(base))
-            changed = {k: own.get(k, "default") for k in keys if (k in own, own.get(k)) != (k in base, base.get(k))}
-            if changed:
-                out[f"{env_id} {method}"] = changed
-    return out
 
 
 def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any]]:
@@ -460,7 +390,7 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         "",
         reference_line(result),
         "",
-        *baseline_lines(result),
+        *study_ablation.baseline_lines(result),
     ]
     for env_id, cells in result["environments"].items():
         lines += [f"## {env_id}", "", "| method | budget | seeds done | final IQM [95% CI] | expert IQM, same seeds "]
@@ -487,30 +417,6 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         lines += terms_lines(cells)
         lines += ["", f"![curves]({env_id}_curves.png)", ""]
     return lines + list(videos) + (beside_lines(result) if result.get("beside") else [])
-
-
-def baseline_lines(result: dict[str, Any]) -> list[str]:
-    """The ablation's baseline, said: which cells are the main grid's runs cut at a budget."""
-    if not result.get("baseline"):
-        return []
-    cells = ", ".join(f"{cell} (its first {budget:,} steps)" for cell, budget in result["baseline"].items())
-    lines = [
-        f"The cells without a tag are the baseline: the main grid's runs of {cells}, their evaluations, "
-        "training endings and reward terms up to the ablation's budget (`--baseline`).",
-        "",
-    ]
-    for pair in result.get("identical_cells", []):
-        env_id, _, cells = pair.partition(" ")
-        a, _, b = cells.partition(" = ")
-        lines += [f"{env_id}'s {a} and {b} evaluate identically, seed by seed, at every evaluation.", ""]
-    for cell, changed in result.get("task_differences", {}).items():
-        said = ", ".join(f"`{k}={json.dumps(v)}`" for k, v in changed.items())
-        lines += [
-            f"{cell} trains and is evaluated with {said}, which its baseline does not: its evaluation returns "
-            "are on that task (the benchmark plays every run on the registered one).",
-            "",
-        ]
-    return lines
 
 
 def beside_reports(folder: Path) -> dict[str, str]:
@@ -577,15 +483,11 @@ def study(args: argparse.Namespace) -> int:
     if args.baseline:
         if not planned:
             raise UsageError("--baseline needs --grid, the ablation's grid file")
-        found, baseline = ablation_runs(found, planned)
+        found, baseline = study_ablation.ablation_runs(found, planned)
     refs = references(found, unrounded=args.expert_actions == "float64")
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
     if baseline:
-        question = args.grid.read_text(encoding="utf-8").splitlines()[0].lstrip("# ").partition("?")
-        question = "".join(question[:2]).strip()  # the grid file's first line, to its question mark
-        result["title"] = f"An ablation of the learning study: {question}" if question else None
-        result["baseline"] = {f"{env_id} {method}": cell["timesteps"] for (env_id, method), cell in baseline.items()}
-        result["task_differences"] = task_differences(found)
+        result.update(study_ablation.header(args.grid, baseline, found))
     by_env: dict[str, dict[str, list]] = {}
     for run in found:
         by_env.setdefault(run["cfg"]["env_id"], {}).setdefault(run["method"], []).append(run)
@@ -599,7 +501,7 @@ def study(args: argparse.Namespace) -> int:
             m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m)))
             for m in order
         }
-        result.setdefault("identical_cells", []).extend(identical_cells(env_id, groups))
+        result.setdefault("identical_cells", []).extend(study_ablation.identical_cells(env_id, groups))
         plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
     result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
     result["reference_check"] = reference_check(found, refs)
