@@ -121,27 +121,14 @@ class LeggedMujocoEnv(MujocoEnv):
                 f"render_mode {render_mode!r} is not supported; use one of {self.metadata['render_modes']} or None"
             )
         check_display(render_mode)
-        if finite_keyword("reset_noise_scale", reset_noise_scale) < 0:
-            raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
-        self._reward_weights = parse_reward_weights(reward_weights)
-        self._tracking_sigma = finite_keyword("tracking_sigma", tracking_sigma, positive=True)
-        self._command_range = parse_command_range(command_range, self.command_names)
-        self._warn_beyond_the_experts_range()
-        self._command_resample_interval = command_resample_interval
-        if command_resample_interval is not None and not (
-            isinstance(command_resample_interval, int | float | np.number)
-            and not isinstance(command_resample_interval, bool | np.bool_)
-            and command_resample_interval > 0
-        ):
-            raise ValueError(
-                "command_resample_interval must be a positive number of seconds or None, "
-                f"got {command_resample_interval!r}"
-            )
-        self._reset_noise_scale = float(reset_noise_scale)
-        self._stopped_running_time = finite_keyword(
-            "stopped_running_time", stopped_running_time, positive=True, optional=True
+        self._set_task(
+            command_range,
+            command_resample_interval,
+            reward_weights,
+            tracking_sigma,
+            reset_noise_scale,
+            stopped_running_time,
         )
-
         if camera_id is None and camera_name is None and default_camera_config is None:
             camera_name = TRACKING_CAMERA
         observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size,), dtype=np.float64)
@@ -164,7 +151,47 @@ class LeggedMujocoEnv(MujocoEnv):
                 f"camera_name {camera_name!r} is not a camera of the model (its cameras: {cameras}); "
                 f"name one of them, or pass camera_id or default_camera_config"
             )
+        self._read_model()
+        self._instabilities_seen = 0
+        self._command = self._command_range.mean(axis=1)
+        self._time_since_command = 0.0
+        self._time_since_running = 0.0
+        self._last_obs: np.ndarray | None = None
 
+    def _set_task(
+        self,
+        command_range: Any,
+        command_resample_interval: float | None,
+        reward_weights: Mapping[str, float],
+        tracking_sigma: float,
+        reset_noise_scale: float,
+        stopped_running_time: float | None,
+    ) -> None:
+        """The task's keywords, checked (one ``ValueError`` line each) and stored."""
+        if finite_keyword("reset_noise_scale", reset_noise_scale) < 0:
+            raise ValueError(f"reset_noise_scale must be >= 0, got {reset_noise_scale!r}")
+        self._reward_weights = parse_reward_weights(reward_weights)
+        self._tracking_sigma = finite_keyword("tracking_sigma", tracking_sigma, positive=True)
+        self._command_range = parse_command_range(command_range, self.command_names)
+        self._warn_beyond_the_experts_range()
+        self._command_resample_interval = command_resample_interval
+        if command_resample_interval is not None and not (
+            isinstance(command_resample_interval, int | float | np.number)
+            and not isinstance(command_resample_interval, bool | np.bool_)
+            and command_resample_interval > 0
+        ):
+            raise ValueError(
+                "command_resample_interval must be a positive number of seconds or None, "
+                f"got {command_resample_interval!r}"
+            )
+        self._reset_noise_scale = float(reset_noise_scale)
+        self._stopped_running_time = finite_keyword(
+            "stopped_running_time", stopped_running_time, positive=True, optional=True
+        )
+
+    def _read_model(self) -> None:
+        """What the steps read from the model and data: the actuators' control ranges, names, joints
+        and gears, MuJoCo's bad-state warnings, and the buffer the state is saved into."""
         low, high = self.model.actuator_ctrlrange.T.copy()
         self._ctrl_mid = (high + low) / 2.0
         self._ctrl_half = (high - low) / 2.0
@@ -183,12 +210,7 @@ class LeggedMujocoEnv(MujocoEnv):
                 mujoco.mjtWarning.mjWARN_BADQACC,
             )
         ]
-        self._instabilities_seen = 0
         self._state_buffer = np.empty(mujoco.mj_stateSize(self.model, _STATE_SPEC))
-        self._command = self._command_range.mean(axis=1)
-        self._time_since_command = 0.0
-        self._time_since_running = 0.0
-        self._last_obs: np.ndarray | None = None
 
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         model, data = super()._initialize_simulation()

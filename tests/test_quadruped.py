@@ -340,10 +340,9 @@ def test_loaded_feet_grip(gait, limit):
 
 def test_heading_estimate_without_a_gyro_follows_the_heading():
     # QuadTrot-v0 has no yaw sensor. At (1.25, -0.5) m/s over 10 s, the estimate minus the true
-    # heading change, measured (seeds 0 / 1): +0.14 / +0.09 deg; without the creep model
-    # (foot_creep=0) +0.34 / +0.36, and with a fixed 35 ms settling time too -0.21 / -0.26; with
-    # heading_estimator="stance" (the estimate used before) -0.80 / -0.83 deg. The heading itself
-    # changed -0.22 / -0.18 deg (+0.76 / +0.77 with "stance")
+    # heading change, measured on the model's gripping contacts (seeds 0 / 1): +0.06 / -0.11 deg;
+    # with heading_estimator="stance" (the estimate used before) -1.57 / -1.82 deg. The heading
+    # itself changed -0.14 / +0.05 deg (+1.55 / +1.73 with "stance")
     env = QuadrupedEnv()
     controller = QuadrupedController(env.design_constants)
     assert controller.params["heading_estimator"] == "settled"
@@ -422,3 +421,16 @@ def test_metrics_compare_the_command_with_the_heading_frame_velocity(forward_run
     heading_frame = np.stack((trace["forward_velocity"], trace["lateral_velocity"]), axis=1)
     np.testing.assert_array_equal(tracked_velocity(trace), heading_frame)
     np.testing.assert_array_equal(speed_error(trace), heading_frame - trace["command"])
+
+
+def test_feet_turn_is_the_rigid_turn_of_the_feet():
+    # the stance estimate's geometry: feet turned rigidly by an angle about any point, and moved,
+    # give that angle back (to rounding), whatever their number
+    from legged_envs.baselines.quadruped.heading_estimate import feet_turn
+
+    rng = np.random.default_rng(0)
+    for n, angle in ((2, 0.01), (3, -0.2), (4, 1.0)):
+        before = rng.uniform(-0.5, 0.5, size=(n, 3))
+        c, s = np.cos(angle), np.sin(angle)
+        now = before @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) + [0.3, -0.1, 0.0]
+        assert feet_turn(before.tolist(), now.tolist()) == pytest.approx(angle, abs=1e-12)

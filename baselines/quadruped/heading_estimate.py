@@ -191,9 +191,26 @@ class HeadingEstimate:
         pitch, roll = o[self._pitch], o[self._roll]
         sp, cp, sr, cr = math.sin(pitch), math.cos(pitch), math.sin(roll), math.cos(roll)
         rot = ((cp, sp * sr, sp * cr), (0.0, cr, -sr), (-sp, cp * sr, cp * cr))
-        r00, r01, r02 = rot[0]
-        # the legs' mass points in the heading frame (from the body's COM; x and y, all the model
-        # uses): at a + b w + c r from the hip along the leg's axis u (foot_vectors_body)
+        xs, ys = self._leg_mass_points(o, rot)
+        momentum = None
+        if self._prev_mass_points is not None:
+            momentum = self._momentum_terms(o, rot, (xs, ys), self._prev_mass_points)
+        self._prev_mass_points = (xs, ys)
+        # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
+        settle_time = self.settle_fraction * stance_time - 1e-9
+        settled = [leg for leg in range(4) if contact[leg] and prev_contact[leg] and contact_time[leg] >= settle_time]
+        if prev_feet is not None and len(settled) >= 2:
+            now, before = feet.tolist(), prev_feet.tolist()
+            self.yaw_rate = -feet_turn([before[leg] for leg in settled], [now[leg] for leg in settled]) / dt
+            if momentum is not None:
+                self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
+        elif not any(contact) and momentum is not None and self._yaw_momentum is not None:
+            self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
+
+    def _leg_mass_points(self, o: list[float], rot: tuple) -> tuple[list[float], list[float]]:
+        """The legs' mass points in the heading frame (from the body's COM; x and y, all the model
+        uses): at a + b w + c r from the hip along the leg's axis u (foot_vectors_body)."""
+        (r00, r01, r02), (_, cr, minus_sr) = rot[0], rot[1]
         xs: list[float] = []
         ys: list[float] = []
         for (hip_x, hip_y, hip_z), (k_x, k_y, k_w, k_r, _) in zip(self._hips, self._leg_obs, strict=True):
@@ -201,63 +218,57 @@ class HeadingEstimate:
             chy = math.cos(hy)
             u_x, u_y, u_z = chy * math.sin(hx), math.sin(hy), -chy * math.cos(hx)
             # the hip and the axis in the heading frame
-            hip_h_x, hip_h_y = r00 * hip_x + r01 * hip_y + r02 * hip_z, cr * hip_y - sr * hip_z
-            u_h_x, u_h_y = r00 * u_x + r01 * u_y + r02 * u_z, cr * u_y - sr * u_z
+            hip_h_x, hip_h_y = r00 * hip_x + r01 * hip_y + r02 * hip_z, cr * hip_y + minus_sr * hip_z
+            u_h_x, u_h_y = r00 * u_x + r01 * u_y + r02 * u_z, cr * u_y + minus_sr * u_z
             for a, b, c in self._point_distance:
                 d = a + b * w + c * r
                 xs.append(hip_h_x + u_h_x * d)
                 ys.append(hip_h_y + u_h_y * d)
-        # the angular momentum about the vertical through the system's COM: L = A yaw_rate + B.
-        # With the points p (mass m, velocity v relative to the body), the system's COM c = sum(m p)
-        # / M from the body's and the body (m_body = M - sum(m)) at -c: A = sum(m |p - c|^2) +
-        # m_body |c|^2 = sum(m |p|^2) - M |c|^2 and B = sum(m (p - c) x (v - c_v)) + m_body c x c_v
-        # = sum(m p x v) - M c x c_v
-        momentum = None
-        if self._prev_mass_points is not None:
-            prev_xs, prev_ys = self._prev_mass_points
-            total = self._total_mass
-            m_x = m_y = m_vx = m_vy = A = B = 0.0
-            for m, x, y, x0, y0 in zip(self._leg_point_mass, xs, ys, prev_xs, prev_ys, strict=True):
-                vx, vy = (x - x0) / dt, (y - y0) / dt  # relative to the body, heading frame
-                m_x += m * x
-                m_y += m * y
-                m_vx += m * vx
-                m_vy += m * vy
-                A += m * (x * x + y * y)
-                B += m * (x * vy - y * vx)
-            com_x, com_y, com_vx, com_vy = m_x / total, m_y / total, m_vx / total, m_vy / total
-            A -= total * (com_x * com_x + com_y * com_y)
-            B -= total * (com_x * com_vy - com_y * com_vx)
-            # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
-            # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
-            i_x, i_y, i_z = self._body_inertia
-            e_x, e_y, e_z = rot[2]
-            q = o[self._pitch_rate]
-            A += e_z * i_z * cp / cr
-            B += e_x * i_x * o[self._roll_rate] + e_y * i_y * q
-            B -= e_z * i_z * q * sr / cr
-            momentum = (A, B)
-        self._prev_mass_points = (xs, ys)
-        # a landing foot has settled after a share of the stance time T_s (the slide scales with it)
-        settle_time = self.settle_fraction * stance_time - 1e-9
-        settled = [leg for leg in range(4) if contact[leg] and prev_contact[leg] and contact_time[leg] >= settle_time]
-        if prev_feet is not None and len(settled) >= 2:
-            n = len(settled)
-            now, before = feet.tolist(), prev_feet.tolist()
-            now = [now[leg] for leg in settled]
-            before = [before[leg] for leg in settled]
-            now_cx, now_cy = sum(f[0] for f in now) / n, sum(f[1] for f in now) / n
-            before_cx, before_cy = sum(f[0] for f in before) / n, sum(f[1] for f in before) / n
-            now_x = [f[0] - now_cx for f in now]
-            now_y = [f[1] - now_cy for f in now]
-            cross = dot = 0.0
-            for (bx, by, _), nx, ny in zip(before, now_x, now_y, strict=True):
-                bx, by = bx - before_cx, by - before_cy
-                cross += bx * ny - by * nx
-                dot += bx * nx + by * ny
-            # the feet turn by minus the body's yaw (least-squares turn about their centroid)
-            self.yaw_rate = -math.atan2(cross, dot) / dt
-            if momentum is not None:
-                self._yaw_momentum = momentum[0] * self.yaw_rate + momentum[1]
-        elif not any(contact) and momentum is not None and self._yaw_momentum is not None:
-            self.yaw_rate = (self._yaw_momentum - momentum[1]) / momentum[0]
+        return xs, ys
+
+    def _momentum_terms(self, o: list[float], rot: tuple, points: tuple, prev_points: tuple) -> tuple[float, float]:
+        """``(A, B)`` of the angular momentum about the vertical through the system's COM,
+        L = A yaw_rate + B. With the points p (mass m, velocity v relative to the body), the system's
+        COM c = sum(m p) / M from the body's and the body (m_body = M - sum(m)) at -c:
+        A = sum(m |p - c|^2) + m_body |c|^2 = sum(m |p|^2) - M |c|^2 and
+        B = sum(m (p - c) x (v - c_v)) + m_body c x c_v = sum(m p x v) - M c x c_v."""
+        dt, total = self.dt, self._total_mass
+        (xs, ys), (prev_xs, prev_ys) = points, prev_points
+        m_x = m_y = m_vx = m_vy = A = B = 0.0
+        for m, x, y, x0, y0 in zip(self._leg_point_mass, xs, ys, prev_xs, prev_ys, strict=True):
+            vx, vy = (x - x0) / dt, (y - y0) / dt  # relative to the body, heading frame
+            m_x += m * x
+            m_y += m * y
+            m_vx += m * vx
+            m_vy += m * vy
+            A += m * (x * x + y * y)
+            B += m * (x * vy - y * vx)
+        com_x, com_y, com_vx, com_vy = m_x / total, m_y / total, m_vx / total, m_vy / total
+        A -= total * (com_x * com_x + com_y * com_y)
+        B -= total * (com_x * com_vy - com_y * com_vx)
+        # the body's own spin, (rot I w)_z, w = (roll_rate, pitch_rate, w_z), with
+        # w_z = (yaw_rate cos pitch - pitch_rate sin roll) / cos roll
+        i_x, i_y, i_z = self._body_inertia
+        e_x, e_y, e_z = rot[2]
+        cp, cr, sr = rot[0][0], rot[1][1], -rot[1][2]
+        q = o[self._pitch_rate]
+        A += e_z * i_z * cp / cr
+        B += e_x * i_x * o[self._roll_rate] + e_y * i_y * q
+        B -= e_z * i_z * q * sr / cr
+        return A, B
+
+
+def feet_turn(before: list[list[float]], now: list[list[float]]) -> float:
+    """The least-squares rigid turn (rad) of the feet ``before`` -> ``now`` (x, y, z each) about
+    their centroids; the feet turn by minus the body's yaw."""
+    n = len(now)
+    now_cx, now_cy = sum(f[0] for f in now) / n, sum(f[1] for f in now) / n
+    before_cx, before_cy = sum(f[0] for f in before) / n, sum(f[1] for f in before) / n
+    now_x = [f[0] - now_cx for f in now]
+    now_y = [f[1] - now_cy for f in now]
+    cross = dot = 0.0
+    for (bx, by, _), nx, ny in zip(before, now_x, now_y, strict=True):
+        bx, by = bx - before_cx, by - before_cy
+        cross += bx * ny - by * nx
+        dot += bx * nx + by * ny
+    return math.atan2(cross, dot)
