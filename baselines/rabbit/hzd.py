@@ -210,6 +210,28 @@ class RabbitHZDController(Controller):
             "gait_window": gait_window,
             "takeoff_state_update": takeoff_state_update,
         }
+        additions = self._resolve_additions(additions)
+        c = self.constants
+        self.dyn = RabbitDynamics(
+            c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
+        )
+        self.stance_foot = StanceFoot(self.dyn.model, self.dyn.data)
+        self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
+        self._set_gains(additions, eps_stance, eps_flight, finite_time_alpha, integral_band, max_speed_bias)
+        self._set_torque_saturation(additions["torque_saturation"])
+        ix = self.obs_index
+        self._i_posture = ix.span("pitch", "knee_2")
+        self._i_rates = ix.span("pitch_rate", "knee_2_rate")
+        self._i_hip_height = ix["hip_height"]
+        self._i_hip_forward_velocity = ix["hip_forward_velocity"]
+        self._i_contact = ix.span("foot_1_contact", "foot_2_contact")
+        self._i_command = ix["command_forward_speed"]
+        self.reset()
+
+    def _resolve_additions(self, additions: dict[str, Any]) -> dict[str, Any]:
+        """The keywords of the additions after ``paper``, ``with_additions`` and
+        ``without_additions``, checked."""
+        additions = dict(additions)
         if self.paper:  # the paper's values replace those of the keywords
             additions.update(PAPER_OFF)
         for name in self.with_additions:
@@ -217,24 +239,22 @@ class RabbitHZDController(Controller):
         for name in self.without_additions:
             additions.update({k: PAPER_OFF[k] for k in ADDITIONS[name]})
         stance_control, impact_hold_steps = additions["stance_control"], additions["impact_hold_steps"]
-        torque_saturation, gait_window = additions["torque_saturation"], additions["gait_window"]
         if stance_control not in ("pd", "finite_time"):
             raise ValueError(f"stance_control must be 'pd' or 'finite_time'; got {stance_control!r}")
         if not (isinstance(impact_hold_steps, int | np.integer) and impact_hold_steps >= 0):
             raise ValueError(
                 f"impact_hold_steps must be a whole number of control periods >= 0; got {impact_hold_steps!r}"
             )
-        c = self.constants
-        self.dyn = RabbitDynamics(
-            c["model_path"], c.get("torso_mass", 12.0), c.get("rotor_inertia", True), c.get("joint_friction", False)
-        )
-        self.stance_foot = StanceFoot(self.dyn.model, self.dyn.data)
-        self.gaits = gaits if gaits is not None else load_gaits(gait_file, model_key(c))
+        return additions
+
+    def _set_gains(self, additions, eps_stance, eps_flight, finite_time_alpha, integral_band, max_speed_bias) -> None:
+        """The output controllers' and the speed servo's gains, and the gait window, checked."""
+        gait_window = additions["gait_window"]
         self.eps_stance = float(eps_stance)
         self.eps_flight = float(eps_flight)
-        self.stance_control = stance_control
+        self.stance_control = additions["stance_control"]
         self.alpha_ft = float(finite_time_alpha)
-        self.impact_hold_steps = int(impact_hold_steps)
+        self.impact_hold_steps = int(additions["impact_hold_steps"])
         self.landing_velocity_update = bool(additions["landing_velocity_update"])
         self.flight_overrun = bool(additions["flight_overrun"])
         self.takeoff_state_update = bool(additions["takeoff_state_update"])
@@ -242,14 +262,16 @@ class RabbitHZDController(Controller):
         self.speed_integral_gain = float(additions["speed_integral_gain"])
         self.integral_band = float(integral_band)
         if not self.speed_integral_gain >= 0.0:
-            raise ValueError(f"speed_integral_gain must be >= 0 rad per m/s; got {speed_integral_gain!r}")
+            raise ValueError(f"speed_integral_gain must be >= 0 rad per m/s; got {additions['speed_integral_gain']!r}")
         if not self.integral_band > 0.0:
             raise ValueError(f"integral_band must be a positive number of m/s; got {integral_band!r}")
         self.max_speed_bias = float(max_speed_bias)
         if gait_window is not None and not gait_window > 0:
             raise ValueError(f"gait_window must be a positive number of m/s or None; got {gait_window!r}")
         self.gait_window = None if gait_window is None else float(gait_window)
-        self.torque_limit = float(c["torque_limit"])
+
+    def _set_torque_saturation(self, torque_saturation: float | None) -> None:
+        self.torque_limit = float(self.constants["torque_limit"])
         # the gaits are designed under 100 N m (Sec. 4.4) while the actuators take 150 N m; the
         # landing transient (soft impact, leg exchange) can ask for more than the design limit
         # for a few milliseconds, so the command is saturated there (None: actuator limit only)
@@ -259,14 +281,6 @@ class RabbitHZDController(Controller):
                 f"torque_saturation must lie in (0, {self.torque_limit}] N m (the actuator limit); "
                 f"got {torque_saturation!r}"
             )
-        ix = self.obs_index
-        self._i_posture = ix.span("pitch", "knee_2")
-        self._i_rates = ix.span("pitch_rate", "knee_2_rate")
-        self._i_hip_height = ix["hip_height"]
-        self._i_hip_forward_velocity = ix["hip_forward_velocity"]
-        self._i_contact = ix.span("foot_1_contact", "foot_2_contact")
-        self._i_command = ix["command_forward_speed"]
-        self.reset()
 
     def reset(self) -> None:
         self.phase = "stance"
