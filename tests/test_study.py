@@ -324,3 +324,12 @@ def test_an_exported_sac_model_keeps_its_actor_exact_and_its_critics_in_half(tmp
     actions = th.zeros(20, *model.action_space.shape)
     q, q_compact = model.critic(th.as_tensor(obs), actions), compact.critic(th.as_tensor(obs), actions)
     assert th.allclose(q[0], q_compact[0], rtol=1e-2, atol=1e-3)  # the critics rounded to float16
+
+
+def test_the_report_orders_the_ids_as_the_grid_file_does():
+    from legged_envs.train.study_report import env_rank
+
+    grid_order = ["RaibertHopper-v0", "RabbitRun-v0", "QuadTrot-v0"]
+    found = ["QuadTrot-v0", "QuadPace-v0", "RaibertHopper-v0", "AOther-v0", "RabbitRun-v0"]
+    ordered = sorted(found, key=lambda env_id: env_rank(env_id, grid_order))
+    assert ordered == [*grid_order, "AOther-v0", "QuadPace-v0"]

@@ -474,6 +474,11 @@ def nothing_finished(args: argparse.Namespace, planned: dict) -> int:
     return 0
 
 
+def env_rank(env_id: str, grid_order: list[str]) -> tuple[int, str]:
+    """The report's order of the ids: the grid file's, then any other by name."""
+    return (grid_order.index(env_id), "") if env_id in grid_order else (len(grid_order), env_id)
+
+
 def study(args: argparse.Namespace) -> int:
     planned = planned_cells(args.grid)
     if planned and not any(runs.is_run_dir(d) for f in args.runs if f.is_dir() for d in f.iterdir()):
@@ -495,7 +500,8 @@ def study(args: argparse.Namespace) -> int:
         if stack and stack not in result["stacks"]:
             result["stacks"].append(stack)
     args.output.mkdir(parents=True, exist_ok=True)
-    for env_id, groups in by_env.items():
+    grid_order = list(dict.fromkeys(env_id for env_id, _ in [*planned, *baseline]))  # the grid file's order
+    for env_id, groups in sorted(by_env.items(), key=lambda item: env_rank(item[0], grid_order)):
         order = sorted(groups, key=lambda m: list(METHODS.values()).index(m) if m in METHODS.values() else 99)
         result["environments"][env_id] = {
             m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m)))
