@@ -246,18 +246,50 @@ def run_episode(
     """
     if max_steps is not None and max_steps < 1:
         raise ValueError(f"max_steps must be a positive number of steps or None, got {max_steps!r}")
-    if hasattr(policy, "act"):
-        act = policy.act
-    elif callable(policy):
-        act = policy
-    else:
-        raise TypeError(f"policy must have reset() and act(obs) or be a callable obs -> action, got {type(policy)}")
-    base = env.unwrapped
+    act = _act_of(policy)
     obs, info = env.reset(seed=seed, options=options)
     if hasattr(policy, "reset"):
         policy.reset()
-    model, data = base.model, base.data
-    trace = Trace(
+    trace = _new_trace(env, obs, info, seed)
+    data = env.unwrapped.data
+    rows: dict[str, list] = {name: [] for name in Trace._FIELDS if name != "time"}
+    columns: dict[str, list] = {}
+    step = 0
+    while max_steps is None or step < max_steps:
+        started = time.perf_counter()
+        action = act(obs)
+        trace.policy_seconds += time.perf_counter() - started
+        obs, reward, terminated, truncated, info = env.step(action)
+        stop = bool(on_step(step, obs, action, reward, info, env)) if on_step is not None else False
+        rows["obs"].append(np.array(obs, dtype=np.float64))
+        rows["action"].append(np.array(action, dtype=np.float64))
+        rows["reward"].append(float(reward))
+        rows["actuator_force"].append(data.actuator_force.copy())
+        _record_info(trace, columns, info, step)
+        step += 1
+        trace.terminated, trace.truncated, trace.stopped = bool(terminated), bool(truncated), stop
+        if terminated or truncated or stop:
+            break
+    for name, values in rows.items():
+        setattr(trace, name, np.asarray(values, dtype=np.float64))
+    trace.time = trace.dt * np.arange(1, step + 1)
+    trace.info = {key: _stack(key, values) for key, values in columns.items()}
+    return trace
+
+
+def _act_of(policy: Policy | Callable[[np.ndarray], np.ndarray]) -> Callable[[np.ndarray], np.ndarray]:
+    if hasattr(policy, "act"):
+        return policy.act
+    if callable(policy):
+        return policy
+    raise TypeError(f"policy must have reset() and act(obs) or be a callable obs -> action, got {type(policy)}")
+
+
+def _new_trace(env: gym.Env, obs: np.ndarray, info: dict[str, Any], seed: int | None) -> Trace:
+    """The trace of an episode just reset to ``obs``, ``info``: its constants, no step yet."""
+    base = env.unwrapped
+    model = base.model
+    return Trace(
         time=np.zeros(0),
         obs=np.zeros(0),
         action=np.zeros(0),
@@ -274,38 +306,21 @@ def run_episode(
         env_id=env.spec.id if env.spec is not None else None,
         seed=seed,
     )
-    rows: dict[str, list] = {name: [] for name in Trace._FIELDS if name != "time"}
-    columns: dict[str, list] = {}
-    step = 0
-    while max_steps is None or step < max_steps:
-        started = time.perf_counter()
-        action = act(obs)
-        trace.policy_seconds += time.perf_counter() - started
-        obs, reward, terminated, truncated, info = env.step(action)
-        stop = bool(on_step(step, obs, action, reward, info, env)) if on_step is not None else False
-        rows["obs"].append(np.array(obs, dtype=np.float64))
-        rows["action"].append(np.array(action, dtype=np.float64))
-        rows["reward"].append(float(reward))
-        rows["actuator_force"].append(data.actuator_force.copy())
-        for key, value in info.items():
-            if isinstance(value, str):
-                trace.text[key] = value
-                continue
-            array = _numeric(value)
-            if array is not None:
-                columns.setdefault(key, [None] * step).append(array)
-        for values in columns.values():  # keys missing at this step
-            if len(values) == step:
-                values.append(None)
-        step += 1
-        trace.terminated, trace.truncated, trace.stopped = bool(terminated), bool(truncated), stop
-        if terminated or truncated or stop:
-            break
-    for name, values in rows.items():
-        setattr(trace, name, np.asarray(values, dtype=np.float64))
-    trace.time = trace.dt * np.arange(1, step + 1)
-    trace.info = {key: _stack(key, values) for key, values in columns.items()}
-    return trace
+
+
+def _record_info(trace: Trace, columns: dict[str, list], info: dict[str, Any], step: int) -> None:
+    """Step ``step``'s ``info``: text entries into ``trace.text`` (the last value), numeric ones
+    appended to their columns (None where a key is missing at a step)."""
+    for key, value in info.items():
+        if isinstance(value, str):
+            trace.text[key] = value
+            continue
+        array = _numeric(value)
+        if array is not None:
+            columns.setdefault(key, [None] * step).append(array)
+    for values in columns.values():  # keys missing at this step
+        if len(values) == step:
+            values.append(None)
 
 
 def _stack(key: str, values: list[np.ndarray | None]) -> np.ndarray:
