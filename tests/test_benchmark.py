@@ -20,7 +20,7 @@ import pytest
 import legged_envs
 from legged_envs.metrics import SETTLING_TIME
 from legged_envs.perturbations import PerturbationWrapper
-from legged_envs.train import benchmark, evaluate, stats
+from legged_envs.train import benchmark, benchmark_report, evaluate, stats
 from legged_envs.train import video as video_module
 
 
@@ -368,7 +368,7 @@ def test_a_bc_run_has_one_label_in_the_bars_and_the_learning_curves(monkeypatch,
     monkeypatch.setattr(benchmark, "read_evaluations", lambda run: [{"num_timesteps": 0, "mean_reward": 1.0}])
     monkeypatch.setattr(benchmark, "eval_monitor_file", lambda run: None)
     curves = benchmark.learning_curves("RaibertHopper-v0", [tmp_path])
-    assert benchmark.run_group(cfg) == "PPO residual + BC"
+    assert benchmark_report.run_group(cfg) == "PPO residual + BC"
     assert {c["group"] for c in curves["runs"]} == {"PPO residual + BC"}
 
 
@@ -397,3 +397,27 @@ def test_every_policy_plays_the_same_task_whatever_its_run_was_trained_on():
     assert all(p.env_kwargs == task for p in experts)
     with pytest.raises(benchmark.UsageError, match="different env keywords"):
         benchmark.common_task("RaibertHopper-v0", [run(trained), run({"command_range": [0.0, 0.5]})])
+
+
+def test_command_regimes_pair_each_episode_with_the_experts_of_its_seed():
+    def episode(seed, speed, ret, survived=True):
+        return {"seed": seed, "command": [speed], "return": ret, "survived": survived}
+
+    speeds = [0.0, 0.2, 0.5, 0.6, 0.9, 1.2]
+    env = {
+        "episodes": {
+            "expert": [episode(s, v, 100.0 + s) for s, v in enumerate(speeds)],
+            "expert + zero residual": [episode(s, v, 100.0 + s) for s, v in enumerate(speeds)],
+            "PPO residual": [episode(s, v, 50.0 + s, survived=s != 1) for s, v in enumerate(speeds)],
+        }
+    }
+    speeds_said, table = benchmark_report.command_regime_cells(env)
+    assert speeds_said == ["0.00-0.40", "0.40-0.80", "0.80-1.20"]
+    assert list(table) == ["PPO residual"]  # the expert and its sanity row are the reference, not rows
+    low, middle, high = table["PPO residual"]
+    assert low == {"ratio": pytest.approx((50 / 100 + 51 / 101) / 2), "survived": 1, "episodes": 2}
+    assert middle["episodes"] == 2 and high["episodes"] == 2  # the top speed falls in the last third
+    assert high["ratio"] == pytest.approx((54 / 104 + 55 / 105) / 2)
+    lines = benchmark_report.command_regimes(env)
+    assert "| PPO residual | 0.50, 1 of 2 | 0.51, 2 of 2 | 0.52, 2 of 2 |" in lines
+    assert benchmark_report.command_regime_cells({"episodes": {"expert": env["episodes"]["expert"]}}) == ([], {})

@@ -333,3 +333,30 @@ def test_the_report_orders_the_ids_as_the_grid_file_does():
     found = ["QuadTrot-v0", "QuadPace-v0", "RaibertHopper-v0", "AOther-v0", "RabbitRun-v0"]
     ordered = sorted(found, key=lambda env_id: env_rank(env_id, grid_order))
     assert ordered == [*grid_order, "AOther-v0", "QuadPace-v0"]
+
+
+def test_a_missed_aim_says_its_command_regimes_from_the_benchmark(tmp_path):
+    def episode(seed, speed, ret):
+        return {"seed": seed, "command": [speed], "return": ret, "survived": ret > 60}
+
+    episodes = {
+        "expert": [episode(s, 0.5 + 0.1 * s, 100.0) for s in range(6)],
+        "PPO residual": [episode(s, 0.5 + 0.1 * s, 40.0 if s < 2 else 95.0) for s in range(6)],
+    }
+    path = tmp_path / "results.json"
+    path.write_text(
+        json.dumps({"program": "legged-benchmark", "environments": {"RabbitRun-v0": {"episodes": episodes}}})
+    )
+    regimes = study_report.benchmark_regimes([path])
+    cfg = {"algo": "ppo", "residual": True, "bc_init": False}
+    summary = study_report.attach_regimes({}, [{"cfg": cfg}], regimes["RabbitRun-v0"])
+    assert summary["command_regimes"]["cells"][0] == {"ratio": 0.4, "survived": 0, "episodes": 2}
+    text = study_report.regime_text(summary["command_regimes"])
+    assert "0.40 at 0.50-0.67 m/s (0 of 2 survived), 0.95 at 0.67-0.83 m/s (2 of 2 survived)" in text
+    scratch = study_report.attach_regimes({}, [{"cfg": {**cfg, "residual": False}}], regimes["RabbitRun-v0"])
+    assert "command_regimes" not in scratch  # the benchmark played no scratch run
+    path.write_text(json.dumps({"program": "legged-evaluate", "environments": {}}))
+    with pytest.raises(
+        study_report.UsageError, match="--benchmark: .* is not a results.json written by legged-benchmark"
+    ):
+        study_report.benchmark_regimes([path])

@@ -53,7 +53,7 @@ from legged_envs import baselines
 from legged_envs.metrics import SETTLING_TIME, episode_metrics
 from legged_envs.rollout import Trace, run_episode, save_traces
 from legged_envs.train import benchmark_report, cluster, reporting, stats, usage
-from legged_envs.train.benchmark_report import EXPERT, METRICS
+from legged_envs.train.benchmark_report import EXPERT, METRICS, run_group
 from legged_envs.train.config import RunConfig
 from legged_envs.train.evaluate import add_extra_section
 from legged_envs.train.runs import eval_monitor_file, is_run_dir, read_config, read_evaluations
@@ -175,15 +175,6 @@ def common_task(env_id: str, learned: list[Policy], resample_interval: float | N
     if resample_interval:
         task["command_resample_interval"] = float(resample_interval)
     return task
-
-
-def run_group(cfg: dict[str, Any]) -> str:
-    """The group of a training run, the one label of its bars, curves and videos: algorithm and
-    mode (scratch, residual; + BC)."""
-    mode = "residual" if cfg["residual"] else "scratch"
-    if cfg.get("bc_init"):
-        mode += " + BC"
-    return f"{cfg['algo'].upper()} {mode}"
 
 
 def trained_policies(run_dirs: list[Path], blocks: list[int], which: str = "best") -> list[Policy]:

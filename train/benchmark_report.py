@@ -64,6 +64,66 @@ def iqm_table(summaries: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def run_group(cfg: dict[str, Any]) -> str:
+    """The group of a training run, the one label of its bars, curves and videos: algorithm and
+    mode (scratch, residual; + BC)."""
+    mode = "residual" if cfg["residual"] else "scratch"
+    if cfg.get("bc_init"):
+        mode += " + BC"
+    return f"{cfg['algo'].upper()} {mode}"
+
+
+def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str], dict[str, list]]:
+    """Each learned policy against the expert by commanded forward speed (the command's first entry):
+    the episodes in equal thirds of the range of commands met, each paired with the expert's episode
+    of its seed. Returns the thirds' labels and, per group, per third, ``{"ratio", "survived",
+    "episodes"}`` (the policy's return over the expert's, mean over the episodes; episodes
+    survived; episodes played) or None where the third holds none of its episodes."""
+    episodes = env["episodes"]
+    expert = {e["seed"]: e for e in episodes.get(EXPERT, [])}
+    speeds = [e["command"][0] for e in expert.values() if e.get("command")]
+    groups = [g for g in episodes if g != EXPERT and not g.startswith(f"{EXPERT} +")]
+    if not groups or len(speeds) < bins or max(speeds) <= min(speeds):
+        return [], {}
+    edges = np.linspace(min(speeds), max(speeds), bins + 1)
+    labels = [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
+    table = {}
+    for group in groups:
+        cells: list[list[tuple[float, bool]]] = [[] for _ in range(bins)]
+        for e in episodes[group]:
+            ref = expert.get(e["seed"])
+            if ref is not None and e.get("command") and ref["return"] > 0:
+                k = min(int(np.searchsorted(edges, e["command"][0], side="right")) - 1, bins - 1)
+                cells[k].append((e["return"] / ref["return"], bool(e["survived"])))
+        table[group] = [
+            {"ratio": float(np.mean([r for r, _ in c])), "survived": sum(s for _, s in c), "episodes": len(c)}
+            if c
+            else None
+            for c in cells
+        ]
+    return labels, table
+
+
+def regime_text(cell: dict[str, Any] | None) -> str:
+    return "–" if cell is None else f"{cell['ratio']:.2f}, {cell['survived']} of {cell['episodes']}"
+
+
+def command_regimes(env: dict[str, Any]) -> list[str]:
+    """The table of :func:`command_regime_cells`: where a policy loses to the expert, at which speeds."""
+    labels, table = command_regime_cells(env)
+    if not table:
+        return []
+    lines = [
+        "By commanded forward speed (m/s; the range of commands met cut in thirds): the policy's return over "
+        "the expert's on the same episodes, mean over the third's episodes; episodes survived of those played.",
+        "",
+        "| policy | " + " | ".join(labels) + " |",
+        "|---|" + "---|" * len(labels),
+    ]
+    lines += [f"| {group} | " + " | ".join(map(regime_text, cells)) + " |" for group, cells in table.items()]
+    return [*lines, ""]
+
+
 def robustness_section(curves: dict[str, dict], mass: float) -> list[str]:
     lines = ["Robustness (success rate = share of episodes without a fall):", ""]
     for sweep, data in curves.items():
@@ -268,6 +328,7 @@ def environment_section(
         lines += ["Probability that a run of the policy beats a run of the expert on return:", ""]
         lines += [f"- {g}: {p:.2f} [{lo:.2f}, {hi:.2f}]" for g, (p, lo, hi) in improvement.items()]
         lines.append("")
+    lines += command_regimes(env)
     bar_chart(env_id, summaries, output / f"{env_id}_bars.png", colors)
     lines += [f"![bars]({env_id}_bars.png)", ""]
     if env["robustness"]:

@@ -2,7 +2,7 @@
 the expert save? Rendered from whatever runs of the grid have finished::
 
     python -m legged_envs.train.study_report --runs reports/study/runs --grid train/studies/learning.yml \\
-        --output reports/study --expert-actions float64
+        --output reports/study --expert-actions float64 --benchmark reports/benchmark/pieces/*/results.json
     python -m legged_envs.train.study_report --runs reports/study/stall_rule/runs reports/study/runs \\
         --grid train/studies/stall_rule.yml --output reports/study/stall_rule --baseline
     python -m legged_envs.train.study_report --runs results/residual_start/runs --dip --output reports/study
@@ -13,7 +13,9 @@ finished of ``n_seeds_planned``, ``final_iqm`` and ``prob_improvement_vs_expert`
 cells as ``planned``: env id -> method -> seeds planned, finished or not), ``report.md`` and
 the learning curves; the second the same for an ablation's grid, against the main grid's runs of
 each cell's method cut at the cell's budget (its baseline, :mod:`legged_envs.train.study_ablation`);
-the third the early-dip table of residual starts (``residual_start.md``).
+the third the early-dip table of residual starts (``residual_start.md``). With ``--benchmark``,
+a method that misses the aim is also said by commanded speed, from the benchmark's episodes of the
+same runs on fixed commands (:func:`legged_envs.train.benchmark_report.command_regime_cells`).
 
 Definitions. A run's score at an evaluation is its mean evaluation return over 5 episodes of the
 training task, the same 5 at every evaluation of every run with that seed (episode i seeded with
@@ -45,7 +47,7 @@ import numpy as np
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stacks_line
-from legged_envs.train import runs, stats, study_ablation
+from legged_envs.train import benchmark_report, runs, stats, study_ablation
 from legged_envs.train.export import SCALARS_FILE
 from legged_envs.train.usage import UsageError, report
 
@@ -301,6 +303,18 @@ def fmt(ci: dict[str, float] | None, digits: int = 0) -> str:
 AIM_PROBABILITY = 0.9
 
 
+def regime_text(regimes: dict[str, Any] | None) -> str:
+    """The shortfall's clause on command regimes (the benchmark's fixed commands), or nothing."""
+    if not regimes:
+        return ""
+    said = ", ".join(
+        f"{cell['ratio']:.2f} at {speeds} m/s ({cell['survived']} of {cell['episodes']} survived)"
+        for speeds, cell in zip(regimes["speeds"], regimes["cells"], strict=True)
+        if cell is not None
+    )
+    return f"; on fixed commands (`{regimes['source']}`), its return over the expert's {said}"
+
+
 def shortfall_lines(cells: dict[str, Any]) -> list[str]:
     """Where each method that misses the aim (P(beats expert) < :data:`AIM_PROBABILITY`) falls
     short, from its IQM curve and its training endings: the peak and its step, the first
@@ -332,6 +346,7 @@ def shortfall_lines(cells: dict[str, Any]) -> list[str]:
                 f"; training episodes ended mostly by {firsts[0]} ({first[firsts[0]]:.0%}) in the first third "
                 f"and by {firsts[1]} ({last[firsts[1]]:.0%}) in the last"
             )
+        text += regime_text(c.get("command_regimes"))
         lines.append(f"- {method}: P(beats expert) {p['point']:.2f}, short of {AIM_PROBABILITY}: {text}.")
     return ["", "Where the aim (P(beats expert) >= 0.9) is missed:", "", *lines] if lines else []
 
@@ -474,6 +489,29 @@ def nothing_finished(args: argparse.Namespace, planned: dict) -> int:
     return 0
 
 
+def benchmark_regimes(paths: list[Path]) -> dict[str, dict[str, Any]]:
+    """env id -> {"source", "speeds", "groups"}: the command-regime cells of the ``legged-benchmark``
+    results in ``paths`` (:func:`legged_envs.train.benchmark_report.command_regime_cells`; pieces
+    of one benchmark, or the merged one). Raises ``UsageError``."""
+    from legged_envs.train.reporting import read_results
+
+    found = {}
+    for path in paths:
+        for env_id, env in read_results(path, "legged-benchmark", "--benchmark")["environments"].items():
+            speeds, groups = benchmark_report.command_regime_cells(env)
+            if groups:
+                found[env_id] = {"source": path.as_posix(), "speeds": speeds, "groups": groups}
+    return found
+
+
+def attach_regimes(summary: dict[str, Any], group: list[dict[str, Any]], regimes: dict[str, Any] | None) -> dict:
+    """``summary`` with its method's command-regime cells from the benchmark, where it has them."""
+    cells = (regimes or {}).get("groups", {}).get(benchmark_report.run_group(group[0]["cfg"]))
+    if cells is not None:
+        summary["command_regimes"] = {"source": regimes["source"], "speeds": regimes["speeds"], "cells": cells}
+    return summary
+
+
 def env_rank(env_id: str, grid_order: list[str]) -> tuple[int, str]:
     """The report's order of the ids: the grid file's, then any other by name."""
     return (grid_order.index(env_id), "") if env_id in grid_order else (len(grid_order), env_id)
@@ -490,6 +528,7 @@ def study(args: argparse.Namespace) -> int:
             raise UsageError("--baseline needs --grid, the ablation's grid file")
         found, baseline = study_ablation.ablation_runs(found, planned)
     refs = references(found, unrounded=args.expert_actions == "float64")
+    regimes = benchmark_regimes(args.benchmark)
     result: dict[str, Any] = {"program": PROG, "environments": {}, "stacks": [], "expert_actions": args.expert_actions}
     if baseline:
         result.update(study_ablation.header(args.grid, baseline, found))
@@ -504,7 +543,11 @@ def study(args: argparse.Namespace) -> int:
     for env_id, groups in sorted(by_env.items(), key=lambda item: env_rank(item[0], grid_order)):
         order = sorted(groups, key=lambda m: list(METHODS.values()).index(m) if m in METHODS.values() else 99)
         result["environments"][env_id] = {
-            m: cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m)))
+            m: attach_regimes(
+                cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m))),
+                groups[m],
+                regimes.get(env_id),
+            )
             for m in order
         }
         result.setdefault("identical_cells", []).extend(study_ablation.identical_cells(env_id, groups))
@@ -584,6 +627,15 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="the grid is an ablation: runs that are not its cells count only as the baseline of a cell "
         "(same id, the method without the cell's tag), each cut at that cell's budget",
+    )
+    p.add_argument(
+        "--benchmark",
+        type=Path,
+        nargs="*",
+        default=[],
+        metavar="RESULTS_JSON",
+        help="legged-benchmark results of the same runs (pieces or the merged one): where a method misses the "
+        "aim, its return over the expert's by commanded speed on fixed commands is said",
     )
     p.add_argument("--dip", action="store_true", help="the early-dip table of residual starts instead")
     p.add_argument("--output", type=Path, default=Path("results/study/report"), help="report folder")
