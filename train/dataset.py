@@ -360,6 +360,59 @@ def make_actor(args: argparse.Namespace):
     return RunActor(run_dir, args.which, args.env)
 
 
+def record_episodes(collector: Any, actor: Any, seeds: list[int]) -> list:
+    """Play ``actor`` through the Minari ``collector`` on one episode per seed, one line each."""
+    acting = actor.wrap(CastActions(collector))
+    episodes = []
+    for i, seed in enumerate(seeds):
+        ep = play(acting, actor, seed)
+        episodes.append(ep)
+        print(f"episode {i}: seed {seed}, return {ep.ret:.3f}, length {ep.length}, terminated {ep.terminated}")
+    return episodes
+
+
+def create_dataset(collector, args, actor, dataset_id: str, spec, seeds, ref_seeds, ref_scores) -> None:
+    """The Minari dataset of the recorded episodes, its description and the suite's metadata (the
+    stack, the policy, the seeds)."""
+    ref_min, ref_max = ref_scores
+    description = (
+        f"{args.env}: {actor.description()}. {len(seeds)} episodes of at most {spec.max_episode_steps} steps, "
+        f"reset with seeds {seeds[0]}..{seeds[-1]}. ref_min_score: a uniform random policy's mean return, "
+        f"ref_max_score: the expert's, over {len(ref_seeds)} episodes (seeds {ref_seeds[0]}..{ref_seeds[-1]}). "
+        "Infos: termination_reason (and instability) are '' except on a step that terminates the episode. "
+        f"Made with legged_envs {legged_envs.__version__} ({PROG}). {stack_line()}"
+    )
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=QUIET_METADATA, category=UserWarning)
+        warnings.filterwarnings("ignore", message=TEMPORARY_FOLDER, category=ResourceWarning)
+        dataset = collector.create_dataset(
+            dataset_id=dataset_id,
+            eval_env=spec,
+            algorithm_name=actor.algorithm(),
+            author=None,
+            author_email=None,
+            code_permalink=None,
+            ref_min_score=ref_min,
+            ref_max_score=ref_max,
+            num_episodes_average_score=len(ref_seeds),
+            description=description,
+            requirements=[f"legged_envs=={legged_envs.__version__}"],
+        )
+    dataset.storage.update_metadata(
+        {
+            "legged_envs": {
+                "version": legged_envs.__version__,
+                "stack": stack(),
+                "policy": args.policy if args.policy in NAMED_POLICIES else str(actor.run_dir),
+                "policy_description": actor.description(),
+                "noise_std": args.noise_std if args.policy == "expert-noisy" else None,
+                "episode_seeds": seeds,
+                "ref_seeds": ref_seeds,
+            }
+        }
+    )
+
+
 def write_dataset(args: argparse.Namespace, actor: Any) -> str:
     """Record the episodes and write the dataset; its path."""
     import minari
@@ -386,53 +439,13 @@ def write_dataset(args: argparse.Namespace, actor: Any) -> str:
         spec = env.spec
         collector = minari.DataCollector(env, record_infos=True, step_data_callback=RecordedInfo)
         try:
-            acting = actor.wrap(CastActions(collector))
-            episodes = []
-            for i, seed in enumerate(seeds):
-                ep = play(acting, actor, seed)
-                episodes.append(ep)
-                print(f"episode {i}: seed {seed}, return {ep.ret:.3f}, length {ep.length}, terminated {ep.terminated}")
-            description = (
-                f"{args.env}: {actor.description()}. {len(seeds)} episodes of at most {spec.max_episode_steps} steps, "
-                f"reset with seeds {seeds[0]}..{seeds[-1]}. ref_min_score: a uniform random policy's mean return, "
-                f"ref_max_score: the expert's, over {len(ref_seeds)} episodes (seeds {ref_seeds[0]}..{ref_seeds[-1]}). "
-                "Infos: termination_reason (and instability) are '' except on a step that terminates the episode. "
-                f"Made with legged_envs {legged_envs.__version__} ({PROG}). {stack_line()}"
-            )
-            with warnings.catch_warnings():
-                warnings.filterwarnings("ignore", message=QUIET_METADATA, category=UserWarning)
-                warnings.filterwarnings("ignore", message=TEMPORARY_FOLDER, category=ResourceWarning)
-                dataset = collector.create_dataset(
-                    dataset_id=dataset_id,
-                    eval_env=spec,
-                    algorithm_name=actor.algorithm(),
-                    author=None,
-                    author_email=None,
-                    code_permalink=None,
-                    ref_min_score=ref_min,
-                    ref_max_score=ref_max,
-                    num_episodes_average_score=len(ref_seeds),
-                    description=description,
-                    requirements=[f"legged_envs=={legged_envs.__version__}"],
-                )
-            dataset.storage.update_metadata(
-                {
-                    "legged_envs": {
-                        "version": legged_envs.__version__,
-                        "stack": stack(),
-                        "policy": args.policy if args.policy in NAMED_POLICIES else str(actor.run_dir),
-                        "policy_description": actor.description(),
-                        "noise_std": args.noise_std if args.policy == "expert-noisy" else None,
-                        "episode_seeds": seeds,
-                        "ref_seeds": ref_seeds,
-                    }
-                }
-            )
+            episodes = record_episodes(collector, actor, seeds)
+            create_dataset(collector, args, actor, dataset_id, spec, seeds, ref_seeds, (ref_min, ref_max))
         finally:
             with warnings.catch_warnings():
                 warnings.filterwarnings("ignore", message=TEMPORARY_FOLDER, category=ResourceWarning)
                 collector.close()
-                acting = collector = None  # the collector's emptied temporary folder goes now, quietly
+                collector = None  # the collector's emptied temporary folder goes now, quietly
     path = out / dataset_id
     steps = sum(ep.length for ep in episodes)
     print(
