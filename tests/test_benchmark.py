@@ -401,7 +401,7 @@ def test_every_policy_plays_the_same_task_whatever_its_run_was_trained_on():
 
 def test_command_regimes_pair_each_episode_with_the_experts_of_its_seed():
     def episode(seed, speed, ret, survived=True):
-        return {"seed": seed, "command": [speed], "return": ret, "survived": survived}
+        return {"seed": seed, "command": [speed], "return": ret, "survived": survived, "distance": ret / 10}
 
     speeds = [0.0, 0.2, 0.5, 0.6, 0.9, 1.2]
     env = {
@@ -415,9 +415,18 @@ def test_command_regimes_pair_each_episode_with_the_experts_of_its_seed():
     assert speeds_said == ["0.00-0.40", "0.40-0.80", "0.80-1.20"]
     assert list(table) == ["PPO residual"]  # the expert and its sanity row are the reference, not rows
     low, middle, high = table["PPO residual"]
-    assert low == {"ratio": pytest.approx((50 / 100 + 51 / 101) / 2), "survived": 1, "episodes": 2}
+    # the distance over the episodes survived only: a fall's distance is no figure
+    assert low == {
+        "ratio": pytest.approx((50 / 100 + 51 / 101) / 2),
+        "distance_ratio": 0.5,
+        "survived": 1,
+        "episodes": 2,
+    }
     assert middle["episodes"] == 2 and high["episodes"] == 2  # the top speed falls in the last third
     assert high["ratio"] == pytest.approx((54 / 104 + 55 / 105) / 2)
     lines = benchmark_report.command_regimes(env)
-    assert "| PPO residual | 0.50, 1 of 2 | 0.51, 2 of 2 | 0.52, 2 of 2 |" in lines
+    assert "| PPO residual | 0.50 / 0.50, 1 of 2 | 0.51 / 0.51, 2 of 2 | 0.52 / 0.52, 2 of 2 |" in lines
+    env["episodes"]["PPO residual"][0]["survived"] = False
+    assert benchmark_report.command_regime_cells(env)[1]["PPO residual"][0]["distance_ratio"] is None
+    assert "| PPO residual | 0.50 / n/a, 0 of 2 |" in benchmark_report.command_regimes(env)[4]
     assert benchmark_report.command_regime_cells({"episodes": {"expert": env["episodes"]["expert"]}}) == ([], {})

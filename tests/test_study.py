@@ -337,7 +337,7 @@ def test_the_report_orders_the_ids_as_the_grid_file_does():
 
 def test_a_missed_aim_says_its_command_regimes_from_the_benchmark(tmp_path):
     def episode(seed, speed, ret):
-        return {"seed": seed, "command": [speed], "return": ret, "survived": ret > 60}
+        return {"seed": seed, "command": [speed], "return": ret, "survived": ret > 60, "distance": ret / 10}
 
     episodes = {
         "expert": [episode(s, 0.5 + 0.1 * s, 100.0) for s in range(6)],
@@ -350,9 +350,14 @@ def test_a_missed_aim_says_its_command_regimes_from_the_benchmark(tmp_path):
     regimes = study_report.benchmark_regimes([path])
     cfg = {"algo": "ppo", "residual": True, "bc_init": False}
     summary = study_report.attach_regimes({}, [{"cfg": cfg}], regimes["RabbitRun-v0"])
-    assert summary["command_regimes"]["cells"][0] == {"ratio": 0.4, "survived": 0, "episodes": 2}
+    assert summary["command_regimes"]["cells"][0] == {
+        "ratio": 0.4,
+        "distance_ratio": None,
+        "survived": 0,
+        "episodes": 2,
+    }
     text = study_report.regime_text(summary["command_regimes"])
-    assert "0.40 at 0.50-0.67 m/s (0 of 2 survived), 0.95 at 0.67-0.83 m/s (2 of 2 survived)" in text
+    assert "0.40 at 0.50-0.67 m/s (0 of 2 survived), 0.95 at 0.67-0.83 m/s (2 of 2 survived, covering 0.95 of" in text
     scratch = study_report.attach_regimes({}, [{"cfg": {**cfg, "residual": False}}], regimes["RabbitRun-v0"])
     assert "command_regimes" not in scratch  # the benchmark played no scratch run
     path.write_text(json.dumps({"program": "legged-evaluate", "environments": {}}))

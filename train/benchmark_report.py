@@ -76,9 +76,11 @@ def run_group(cfg: dict[str, Any]) -> str:
 def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str], dict[str, list]]:
     """Each learned policy against the expert by commanded forward speed (the command's first entry):
     the episodes in equal thirds of the range of commands met, each paired with the expert's episode
-    of its seed. Returns the thirds' labels and, per group, per third, ``{"ratio", "survived",
-    "episodes"}`` (the policy's return over the expert's, mean over the episodes; episodes
-    survived; episodes played) or None where the third holds none of its episodes."""
+    of its seed. Returns the thirds' labels and, per group, per third, ``{"ratio", "distance_ratio",
+    "survived", "episodes"}`` (the policy's return over the expert's, mean over the episodes; its
+    distance over the expert's, mean over the episodes it survived, None if none: a fall's distance
+    is no figure; episodes survived; episodes played) or None where the third holds none of its
+    episodes."""
     episodes = env["episodes"]
     expert = {e["seed"]: e for e in episodes.get(EXPERT, [])}
     speeds = [e["command"][0] for e in expert.values() if e.get("command")]
@@ -89,14 +91,19 @@ def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str],
     labels = [f"{lo:.2f}-{hi:.2f}" for lo, hi in zip(edges[:-1], edges[1:], strict=True)]
     table = {}
     for group in groups:
-        cells: list[list[tuple[float, bool]]] = [[] for _ in range(bins)]
+        cells: list[list[tuple[float, float, bool]]] = [[] for _ in range(bins)]
         for e in episodes[group]:
             ref = expert.get(e["seed"])
-            if ref is not None and e.get("command") and ref["return"] > 0:
+            if ref is not None and e.get("command") and ref["return"] > 0 and ref["distance"] > 0:
                 k = min(int(np.searchsorted(edges, e["command"][0], side="right")) - 1, bins - 1)
-                cells[k].append((e["return"] / ref["return"], bool(e["survived"])))
+                cells[k].append((e["return"] / ref["return"], e["distance"] / ref["distance"], bool(e["survived"])))
         table[group] = [
-            {"ratio": float(np.mean([r for r, _ in c])), "survived": sum(s for _, s in c), "episodes": len(c)}
+            {
+                "ratio": float(np.mean([r for r, _, _ in c])),
+                "distance_ratio": float(np.mean([d for _, d, s in c if s])) if any(s for _, _, s in c) else None,
+                "survived": sum(s for _, _, s in c),
+                "episodes": len(c),
+            }
             if c
             else None
             for c in cells
@@ -105,7 +112,10 @@ def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str],
 
 
 def regime_text(cell: dict[str, Any] | None) -> str:
-    return "–" if cell is None else f"{cell['ratio']:.2f}, {cell['survived']} of {cell['episodes']}"
+    if cell is None:
+        return "–"
+    distance = "n/a" if cell["distance_ratio"] is None else f"{cell['distance_ratio']:.2f}"
+    return f"{cell['ratio']:.2f} / {distance}, {cell['survived']} of {cell['episodes']}"
 
 
 def command_regimes(env: dict[str, Any]) -> list[str]:
@@ -115,7 +125,8 @@ def command_regimes(env: dict[str, Any]) -> list[str]:
         return []
     lines = [
         "By commanded forward speed (m/s; the range of commands met cut in thirds): the policy's return over "
-        "the expert's on the same episodes, mean over the third's episodes; episodes survived of those played.",
+        "the expert's on the same episodes (mean over the third's episodes) / its distance over the expert's "
+        "(mean over the episodes it survived; n/a if none); episodes survived of those played.",
         "",
         "| policy | " + " | ".join(labels) + " |",
         "|---|" + "---|" * len(labels),

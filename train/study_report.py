@@ -308,7 +308,13 @@ def regime_text(regimes: dict[str, Any] | None) -> str:
     if not regimes:
         return ""
     said = ", ".join(
-        f"{cell['ratio']:.2f} at {speeds} m/s ({cell['survived']} of {cell['episodes']} survived)"
+        f"{cell['ratio']:.2f} at {speeds} m/s ({cell['survived']} of {cell['episodes']} survived"
+        + (
+            ""
+            if cell["distance_ratio"] is None
+            else f", covering {cell['distance_ratio']:.2f} of the expert's distance"
+        )
+        + ")"
         for speeds, cell in zip(regimes["speeds"], regimes["cells"], strict=True)
         if cell is not None
     )
