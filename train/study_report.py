@@ -307,17 +307,13 @@ def regime_text(regimes: dict[str, Any] | None) -> str:
     """The shortfall's clause on command regimes (the benchmark's fixed commands), or nothing."""
     if not regimes:
         return ""
-    said = ", ".join(
-        f"{cell['ratio']:.2f} at {speeds} m/s ({cell['survived']} of {cell['episodes']} survived"
-        + (
-            ""
-            if cell["distance_ratio"] is None
-            else f", covering {cell['distance_ratio']:.2f} of the expert's distance"
-        )
-        + ")"
-        for speeds, cell in zip(regimes["speeds"], regimes["cells"], strict=True)
-        if cell is not None
-    )
+
+    def third(speeds: str, cell: dict[str, Any]) -> str:
+        covered = cell["distance_ratio"]
+        covered = "" if covered is None else f", covering {covered:.2f} of the expert's distance"
+        return f"{cell['ratio']:.2f} at {speeds} m/s ({cell['survived']} of {cell['episodes']} survived{covered})"
+
+    said = ", ".join(third(s, c) for s, c in zip(regimes["speeds"], regimes["cells"], strict=True) if c is not None)
     return f"; on fixed commands (`{regimes['source']}`), its return over the expert's {said}"
 
 
