@@ -177,6 +177,10 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
         assert residual[key]["ci_low"] <= residual[key]["point"] <= residual[key]["ci_high"]
     assert "steps_to_expert" in residual and residual["normalized_score"] is not None
     assert cells["ppo_scratch"]["n_seeds"] == 1
+    terms = residual["reward_terms"]  # the training objective per step: the sum of the reward terms
+    assert terms["reward_per_step"]
+    for part, total in terms["reward_per_step"].items():
+        assert total == pytest.approx(sum(v for k, v in terms[part].items() if k != "speed_error"))
     report = (out / "report.md").read_text()
     assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
     # the runs' expert is this checkout's (float32 actions): the residual runs' step 0 is the reference

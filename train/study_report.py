@@ -237,12 +237,15 @@ def run_cost(finished: list[dict[str, Any]]) -> dict[str, float]:
 def term_means(group: list[dict[str, Any]]) -> dict[str, Any]:
     """The training rollouts' reward terms per step and speed error (``reward/*``,
     ``tracking/speed_error`` of the exported scalars) in each third of the budget: the mean over
-    a run's logged points in that third, then over the runs that have scalars (``n_runs``)."""
+    a run's logged points in that third, then over the runs that have scalars (``n_runs``); and
+    under ``reward_per_step`` the sum of the reward terms' means in each third (the training
+    objective per step: whether training raised it)."""
     budget = group[0]["cfg"]["timesteps"]
     have = [r["scalars"] for r in group if r.get("scalars")]
-    out: dict[str, Any] = {"n_runs": len(have)}
+    out: dict[str, Any] = {"n_runs": len(have), "reward_per_step": {}}
     for part, (lo, hi) in THIRDS.items():
         means: dict[str, list[float]] = {}
+        rewards = set()
         for scalars in have:
             for tag, points in scalars.items():
                 if not tag.startswith(("reward/", "tracking/")):
@@ -250,7 +253,10 @@ def term_means(group: list[dict[str, Any]]) -> dict[str, Any]:
                 inside = [value for step, value in points if lo * budget <= step < hi * budget]
                 if inside:
                     means.setdefault(tag.split("/", 1)[1], []).append(float(np.mean(inside)))
+                    rewards |= {tag.split("/", 1)[1]} if tag.startswith("reward/") else set()
         out[part] = {name: float(np.mean(values)) for name, values in sorted(means.items())}
+        if rewards:
+            out["reward_per_step"][part] = float(sum(out[part][name] for name in rewards))
     return out
 
 
@@ -317,38 +323,52 @@ def regime_text(regimes: dict[str, Any] | None) -> str:
     return f"; on fixed commands (`{regimes['source']}`), its return over the expert's {said}"
 
 
+def curve_text(c: dict[str, Any]) -> str:
+    """The shortfall's clause on the IQM curve: the peak and its step, the first evaluation after
+    the peak below the expert's IQM, the final IQM."""
+    steps, iqm, expert = c["curve"]["steps"], c["curve"]["iqm"], c["expert_iqm"]
+    peak = int(np.argmax(iqm))
+    below = next((k for k in range(peak, len(iqm)) if iqm[k] < expert), None)
+    text = f"peak IQM {iqm[peak]:.0f} at {steps[peak]:,} steps ({iqm[peak] / expert:.2f} of the expert's {expert:.0f})"
+    if iqm[peak] < expert:
+        text += "; never at the expert"
+    elif below is not None:
+        text += f"; below the expert from {steps[below]:,} steps on ({iqm[below]:.0f})"
+    return text + f"; final {iqm[-1]:.0f} ({iqm[-1] / expert:.2f})"
+
+
+def training_text(c: dict[str, Any]) -> str:
+    """The shortfall's clauses on training: the most common ending and the reward per step of the
+    training rollouts, in the first and the last third."""
+    text = ""
+    endings = c.get("endings") or {}
+    if endings.get("first third") and endings.get("last third"):
+        first, last = endings["first third"], endings["last third"]
+        a, b = max(first, key=first.get), max(last, key=last.get)
+        text += (
+            f"; training episodes ended mostly by {a} ({first[a]:.0%}) in the first third "
+            f"and by {b} ({last[b]:.0%}) in the last"
+        )
+    objective = (c.get("reward_terms") or {}).get("reward_per_step", {})
+    if "first third" in objective and "last third" in objective:
+        first, last = objective["first third"], objective["last third"]
+        text += (
+            f"; the training rollouts' reward per step went from {first:+.3f} in the first third to "
+            f"{last:+.3f} in the last ({'up' if last > first else 'down'})"
+        )
+    return text
+
+
 def shortfall_lines(cells: dict[str, Any]) -> list[str]:
     """Where each method that misses the aim (P(beats expert) < :data:`AIM_PROBABILITY`) falls
-    short, from its IQM curve and its training endings: the peak and its step, the first
-    evaluation after the peak below the expert's IQM, and the most common training ending in the
-    first and the last third (the reward terms above, where exported, say which term moved)."""
+    short: its IQM curve, how its training episodes ended and what its training reward did, and
+    (with ``--benchmark``) at which commanded speeds it loses to the expert on fixed commands."""
     lines = []
     for method, c in cells.items():
-        p, curve = c.get("prob_improvement_vs_expert"), c.get("curve")
-        if not p or not curve or p["point"] >= AIM_PROBABILITY:
+        p = c.get("prob_improvement_vs_expert")
+        if not p or not c.get("curve") or p["point"] >= AIM_PROBABILITY:
             continue
-        steps, iqm, expert = curve["steps"], curve["iqm"], c["expert_iqm"]
-        peak = int(np.argmax(iqm))
-        below = next((k for k in range(peak, len(iqm)) if iqm[k] < expert), None)
-        text = (
-            f"peak IQM {iqm[peak]:.0f} at {steps[peak]:,} steps ({iqm[peak] / expert:.2f} of the expert's {expert:.0f})"
-        )
-        if iqm[peak] < expert:
-            text += "; never at the expert"
-        elif below is not None:
-            text += f"; below the expert from {steps[below]:,} steps on ({iqm[below]:.0f})"
-        text += f"; final {iqm[-1]:.0f} ({iqm[-1] / expert:.2f})"
-        endings = c.get("endings") or {}
-        firsts = [
-            max(endings[part], key=endings[part].get) for part in ("first third", "last third") if endings.get(part)
-        ]
-        if len(firsts) == 2:
-            first, last = (endings[part] for part in ("first third", "last third"))
-            text += (
-                f"; training episodes ended mostly by {firsts[0]} ({first[firsts[0]]:.0%}) in the first third "
-                f"and by {firsts[1]} ({last[firsts[1]]:.0%}) in the last"
-            )
-        text += regime_text(c.get("command_regimes"))
+        text = curve_text(c) + training_text(c) + regime_text(c.get("command_regimes"))
         lines.append(f"- {method}: P(beats expert) {p['point']:.2f}, short of {AIM_PROBABILITY}: {text}.")
     return ["", "Where the aim (P(beats expert) >= 0.9) is missed:", "", *lines] if lines else []
 
@@ -360,10 +380,15 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
         terms = c.get("reward_terms") or {}
         for part in THIRDS if terms.get("n_runs") else ():
             text = ", ".join(f"{k} {v:+.3f}" for k, v in terms[part].items()) or "nothing logged"
+            if part in terms.get("reward_per_step", {}):
+                text = f"reward {terms['reward_per_step'][part]:+.3f} = {text}"
             lines.append(f"- {method} ({terms['n_runs']} of {c['n_seeds']} runs), {part}: {text}")
     if not lines:
         return []
-    head = "Reward terms per step and the speed error (m/s) of the training rollouts, from the runs' TensorBoard"
+    head = (
+        "Reward per step (the sum of its terms, then each term) and the speed error (m/s) of the training "
+        "rollouts, from the runs' TensorBoard"
+    )
     note = (
         " scalars (`scalars.json`; runs exported before it existed have none; an off-policy run made before "
         "commit 4edf771 logged each point as one step's values, not the mean over the steps since the last point):"
