@@ -177,10 +177,6 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
         assert residual[key]["ci_low"] <= residual[key]["point"] <= residual[key]["ci_high"]
     assert "steps_to_expert" in residual and residual["normalized_score"] is not None
     assert cells["ppo_scratch"]["n_seeds"] == 1
-    terms = residual["reward_terms"]  # the training objective per step: the sum of the reward terms
-    assert terms["reward_per_step"]
-    for part, total in terms["reward_per_step"].items():
-        assert total == pytest.approx(sum(v for k, v in terms[part].items() if k != "speed_error"))
     report = (out / "report.md").read_text()
     assert "2 of 5" in report and "Stack: mujoco" in report and (out / "RaibertHopper-v0_curves.png").is_file()
     # the runs' expert is this checkout's (float32 actions): the residual runs' step 0 is the reference
@@ -201,6 +197,19 @@ def test_the_report_renders_strict_json_from_finished_runs(finished, tmp_path):
     (out / "ablation" / "report.md").write_text("# An ablation\n", encoding="utf-8")
     assert study_report.main(argv) == 0
     assert "- [ablation/report.md](ablation/report.md): An ablation" in (out / "report.md").read_text()
+
+
+def test_the_training_objective_per_step_is_the_sum_of_the_exported_reward_terms(finished, tmp_path):
+    assert export.main([str(finished), "--into", str(tmp_path / "runs")]) == 0
+    out = tmp_path / "report"
+    assert study_report.main(["--runs", str(tmp_path / "runs"), "--grid", str(STUDY_GRID), "--output", str(out)]) == 0
+    terms = json.loads((out / "study.json").read_text())["environments"]["RaibertHopper-v0"]["ppo_residual"]
+    terms = terms["reward_terms"]
+    # points at 256 and 512 steps of a 512-step budget: the middle and the last third
+    assert terms["n_runs"] == 2 and set(terms["reward_per_step"]) == {"middle", "last third"}
+    for part, total in terms["reward_per_step"].items():
+        assert total == pytest.approx(sum(v for k, v in terms[part].items() if k != "speed_error"))
+        assert f"{part}: reward {total:+.3f} = alive" in (out / "report.md").read_text()
 
 
 def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, tmp_path):
