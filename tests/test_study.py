@@ -87,7 +87,8 @@ def test_the_sac_collapse_grid_changes_one_thing_per_cell():
     ]
     gamma, stalloff = specs[0].config, specs[-1].config
     assert gamma.hyperparams["gamma"] == 0.999 and stalloff.hyperparams["gamma"] == 0.99
-    assert gamma.env_kwargs == {"command_resample_interval": 2.0} and gamma.timesteps == stalloff.timesteps == 100_000
+    assert gamma.env_kwargs == {"command_resample_interval": 2.0} and gamma.timesteps == stalloff.timesteps == 40_000
+    assert gamma.save_freq == 20_000
     assert stalloff.env_kwargs == {"command_resample_interval": 2.0, "stopped_running_time": None}
 
     def without_gamma(h):
