@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from legged_envs.train import export, runs, study_report, sweep
+from legged_envs.train import export, runs, study_diagnosis, study_report, sweep
 from legged_envs.train import train as legged_train
 
 TINY = ["--timesteps", "512", "--eval-freq", "256", "--eval-episodes", "2", "--no-progress-bar"]
@@ -361,21 +361,21 @@ def test_a_missed_aim_says_its_command_regimes_from_the_benchmark(tmp_path):
     path.write_text(
         json.dumps({"program": "legged-benchmark", "environments": {"RabbitRun-v0": {"episodes": episodes}}})
     )
-    regimes = study_report.benchmark_regimes([path])
+    regimes = study_diagnosis.benchmark_regimes([path])
     cfg = {"algo": "ppo", "residual": True, "bc_init": False}
-    summary = study_report.attach_regimes({}, [{"cfg": cfg}], regimes["RabbitRun-v0"])
+    summary = study_diagnosis.attach_regimes({}, [{"cfg": cfg}], regimes["RabbitRun-v0"])
     assert summary["command_regimes"]["cells"][0] == {
         "ratio": 0.4,
         "distance_ratio": None,
         "survived": 0,
         "episodes": 2,
     }
-    text = study_report.regime_text(summary["command_regimes"])
+    text = study_diagnosis.regime_text(summary["command_regimes"])
     assert "0.40 at 0.50-0.67 m/s (0 of 2 survived), 0.95 at 0.67-0.83 m/s (2 of 2 survived, covering 0.95 of" in text
-    scratch = study_report.attach_regimes({}, [{"cfg": {**cfg, "residual": False}}], regimes["RabbitRun-v0"])
+    scratch = study_diagnosis.attach_regimes({}, [{"cfg": {**cfg, "residual": False}}], regimes["RabbitRun-v0"])
     assert "command_regimes" not in scratch  # the benchmark played no scratch run
     path.write_text(json.dumps({"program": "legged-evaluate", "environments": {}}))
     with pytest.raises(
         study_report.UsageError, match="--benchmark: .* is not a results.json written by legged-benchmark"
     ):
-        study_report.benchmark_regimes([path])
+        study_diagnosis.benchmark_regimes([path])
