@@ -73,6 +73,11 @@ def run_group(cfg: dict[str, Any]) -> str:
     return f"{cfg['algo'].upper()} {mode}"
 
 
+def _pairable(episode: dict[str, Any]) -> bool:
+    keys = ("seed", "command", "return", "distance", "survived")
+    return all(episode.get(key) is not None for key in keys) and len(episode["command"]) > 0
+
+
 def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str], dict[str, list]]:
     """Each learned policy against the expert by commanded forward speed (the command's first entry):
     the episodes in equal thirds of the range of commands met, each paired with the expert's episode
@@ -80,10 +85,10 @@ def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str],
     "survived", "episodes"}`` (the policy's return over the expert's, mean over the episodes; its
     distance over the expert's, mean over the episodes it survived, None if none: a fall's distance
     is no figure; episodes survived; episodes played) or None where the third holds none of its
-    episodes."""
+    episodes. Results whose episodes carry no seed, command or distance (older ones) give none."""
     episodes = env["episodes"]
-    expert = {e["seed"]: e for e in episodes.get(EXPERT, [])}
-    speeds = [e["command"][0] for e in expert.values() if e.get("command")]
+    expert = {e["seed"]: e for e in episodes.get(EXPERT, []) if _pairable(e) and e["return"] > 0 and e["distance"] > 0}
+    speeds = [e["command"][0] for e in expert.values()]
     groups = [g for g in episodes if g != EXPERT and not g.startswith(f"{EXPERT} +")]
     if not groups or len(speeds) < bins or max(speeds) <= min(speeds):
         return [], {}
@@ -93,8 +98,8 @@ def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str],
     for group in groups:
         cells: list[list[tuple[float, float, bool]]] = [[] for _ in range(bins)]
         for e in episodes[group]:
-            ref = expert.get(e["seed"])
-            if ref is not None and e.get("command") and ref["return"] > 0 and ref["distance"] > 0:
+            ref = expert.get(e.get("seed"))
+            if ref is not None and _pairable(e):
                 k = min(int(np.searchsorted(edges, e["command"][0], side="right")) - 1, bins - 1)
                 cells[k].append((e["return"] / ref["return"], e["distance"] / ref["distance"], bool(e["survived"])))
         table[group] = [
