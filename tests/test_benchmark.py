@@ -430,3 +430,5 @@ def test_command_regimes_pair_each_episode_with_the_experts_of_its_seed():
     assert benchmark_report.command_regime_cells(env)[1]["PPO residual"][0]["distance_ratio"] is None
     assert "| PPO residual | 0.50 / n/a, 0 of 2 |" in benchmark_report.command_regimes(env)[4]
     assert benchmark_report.command_regime_cells({"episodes": {"expert": env["episodes"]["expert"]}}) == ([], {})
+    older = {"episodes": {"expert": [{"return": 1.0}] * 6, "PPO residual": [{"return": 1.0}] * 6}}  # no seeds
+    assert benchmark_report.command_regime_cells(older) == ([], {})
