@@ -248,7 +248,13 @@ def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, 
     (tagged / "config.yml").write_text(yaml.safe_dump(config))
     assert study_report.main(argv) == 0
     changed = {"RaibertHopper-v0 ppo_scratch[short]": {"stopped_running_time": None}}
-    assert json.loads((out / "study.json").read_text())["task_differences"] == changed
+    result = json.loads((out / "study.json").read_text())
+    assert result["task_differences"] == changed
+    # each task has its own references: the tagged cell is measured against its expert without the rule
+    tasks = {json.dumps(r["env_kwargs"], sort_keys=True): r["seeds"]["0"] for r in result["references"]}
+    assert len(tasks) == 2 and json.dumps(config["env_kwargs"], sort_keys=True) in tasks
+    own = tasks[json.dumps(config["env_kwargs"], sort_keys=True)]
+    assert result["environments"]["RaibertHopper-v0"]["ppo_scratch[short]"]["expert_iqm"] == own["expert"]
     report = (out / "report.md").read_text()
     assert "ppo_scratch[short] trains and is evaluated with `stopped_running_time=null`" in report
     assert study_report.main(["--runs", str(finished), "--output", str(out), "--baseline"]) == 2  # no grid
@@ -370,7 +376,7 @@ def test_a_missed_aim_says_its_command_regimes_from_the_benchmark(tmp_path):
         "survived": 0,
         "episodes": 2,
     }
-    text = study_diagnosis.regime_text(summary["command_regimes"])
+    text = study_diagnosis.regime_clause(summary["command_regimes"])
     assert "0.40 at 0.50-0.67 m/s (0 of 2 survived), 0.95 at 0.67-0.83 m/s (2 of 2 survived, covering 0.95 of" in text
     scratch = study_diagnosis.attach_regimes({}, [{"cfg": {**cfg, "residual": False}}], regimes["RabbitRun-v0"])
     assert "command_regimes" not in scratch  # the benchmark played no scratch run

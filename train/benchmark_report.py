@@ -116,7 +116,8 @@ def command_regime_cells(env: dict[str, Any], bins: int = 3) -> tuple[list[str],
     return labels, table
 
 
-def regime_text(cell: dict[str, Any] | None) -> str:
+def regime_cell_text(cell: dict[str, Any] | None) -> str:
+    """One cell of the command-regime table: return ratio / distance ratio, episodes survived."""
     if cell is None:
         return "–"
     distance = "n/a" if cell["distance_ratio"] is None else f"{cell['distance_ratio']:.2f}"
@@ -136,7 +137,7 @@ def command_regimes(env: dict[str, Any]) -> list[str]:
         "| policy | " + " | ".join(labels) + " |",
         "|---|" + "---|" * len(labels),
     ]
-    lines += [f"| {group} | " + " | ".join(map(regime_text, cells)) + " |" for group, cells in table.items()]
+    lines += [f"| {group} | " + " | ".join(map(regime_cell_text, cells)) + " |" for group, cells in table.items()]
     return [*lines, ""]
 
 

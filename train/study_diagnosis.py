@@ -122,7 +122,7 @@ def training_text(c: dict[str, Any]) -> str:
     return text
 
 
-def regime_text(regimes: dict[str, Any] | None) -> str:
+def regime_clause(regimes: dict[str, Any] | None) -> str:
     """The shortfall's clause on command regimes (the benchmark's fixed commands), or nothing."""
     if not regimes:
         return ""
@@ -145,7 +145,7 @@ def shortfall_lines(cells: dict[str, Any]) -> list[str]:
         p = c.get("prob_improvement_vs_expert")
         if not p or not c.get("curve") or p["point"] >= AIM_PROBABILITY:
             continue
-        text = curve_text(c) + training_text(c) + regime_text(c.get("command_regimes"))
+        text = curve_text(c) + training_text(c) + regime_clause(c.get("command_regimes"))
         lines.append(f"- {method}: P(beats expert) {p['point']:.2f}, short of {AIM_PROBABILITY}: {text}.")
     return ["", "Where the aim (P(beats expert) >= 0.9) is missed:", "", *lines] if lines else []
 

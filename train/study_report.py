@@ -131,22 +131,43 @@ def planned_cells(grid_file: Path | None) -> dict[tuple[str, str], dict[str, Any
 
 
 # -------------------------------------------------------------------------- the references
+def task_key(cfg: dict[str, Any]) -> str:
+    """The task a run is evaluated on: its env id and env keywords (an ablation that changes the
+    task, e.g. the stall rule, gets its own references; runs of one task share them)."""
+    return json.dumps([cfg["env_id"], cfg["env_kwargs"]], sort_keys=True)
+
+
 def references(found: list[dict[str, Any]], unrounded: bool = False) -> dict[str, dict[int, dict[str, float]]]:
-    """env id -> seed -> {"expert", "random"}: their mean returns on that seed's evaluation episodes
-    (``unrounded``: the expert's float64 actions, as it acted before its actions were float32)."""
+    """:func:`task_key` -> seed -> {"expert", "random"}: their mean returns on that seed's
+    evaluation episodes of the task (``unrounded``: the expert's float64 actions, as it acted
+    before its actions were float32)."""
     from legged_envs.train.evaluation import reference_returns
 
     out: dict[str, dict[int, dict[str, float]]] = {}
     for run in found:
         cfg = run["cfg"]
-        env_id, seed = cfg["env_id"], int(cfg["seed"])
-        if seed in out.setdefault(env_id, {}):
+        task, seed = task_key(cfg), int(cfg["seed"])
+        if seed in out.setdefault(task, {}):
             continue
         n, kwargs = cfg["eval_episodes"], dict(cfg["env_kwargs"])
-        out[env_id][seed] = {
-            kind: float(np.mean(reference_returns(env_id, kwargs, seed, n, kind, unrounded=unrounded)))
+        out[task][seed] = {
+            kind: float(np.mean(reference_returns(cfg["env_id"], kwargs, seed, n, kind, unrounded=unrounded)))
             for kind in ("expert", "random")
         }
+    return out
+
+
+def expert_of(refs: dict, run: dict[str, Any]) -> float:
+    """The expert's reference return on ``run``'s task and evaluation seed."""
+    return refs[task_key(run["cfg"])][int(run["cfg"]["seed"])]["expert"]
+
+
+def references_json(refs: dict) -> list[dict[str, Any]]:
+    """The references as ``study.json`` holds them: one entry per task, seeds as strings."""
+    out = []
+    for task, seeds in refs.items():
+        env_id, kwargs = json.loads(task)
+        out.append({"env_id": env_id, "env_kwargs": kwargs, "seeds": {str(s): v for s, v in sorted(seeds.items())}})
     return out
 
 
@@ -154,7 +175,7 @@ def reference_check(found: list[dict[str, Any]], refs: dict) -> dict[str, Any]:
     """Whether the references are the runs' own expert: a residual run's step-0 evaluation is its
     expert with a residual of exactly zero, on the same episodes, so it must equal the reference."""
     differences = [
-        abs(r["evaluations"][0]["mean_reward"] - refs[r["cfg"]["env_id"]][int(r["cfg"]["seed"])]["expert"])
+        abs(r["evaluations"][0]["mean_reward"] - expert_of(refs, r))
         for r in found
         if r["cfg"].get("residual") and r["evaluations"] and r["evaluations"][0]["num_timesteps"] == 0
     ]
@@ -418,15 +439,20 @@ def study(args: argparse.Namespace) -> int:
         order = sorted(groups, key=lambda m: list(METHODS.values()).index(m) if m in METHODS.values() else 99)
         result["environments"][env_id] = {
             m: study_diagnosis.attach_regimes(
-                cell_summary(groups[m], refs[env_id], planned.get((env_id, m)) or baseline.get((env_id, m))),
+                cell_summary(
+                    groups[m],
+                    refs[task_key(groups[m][0]["cfg"])],
+                    planned.get((env_id, m)) or baseline.get((env_id, m)),
+                ),
                 groups[m],
                 regimes.get(env_id),
             )
             for m in order
         }
         result.setdefault("identical_cells", []).extend(study_ablation.identical_cells(env_id, groups))
-        plot_curves(env_id, {m: groups[m] for m in order}, refs[env_id], args.output / f"{env_id}_curves.png")
-    result["references"] = {env: {str(s): v for s, v in seeds.items()} for env, seeds in refs.items()}
+        expert_line = refs[task_key(groups[order[0]][0]["cfg"])]  # the first method's task
+        plot_curves(env_id, {m: groups[m] for m in order}, expert_line, args.output / f"{env_id}_curves.png")
+    result["references"] = references_json(refs)
     result["reference_check"] = reference_check(found, refs)
     result["runs_finished"] = sum(
         c["n_seeds"]
@@ -476,7 +502,7 @@ def dip(args: argparse.Namespace) -> int:
         cells = []
         for s in steps:
             rel = [
-                e["mean_reward"] / refs[env_id][int(r["cfg"]["seed"])]["expert"]
+                e["mean_reward"] / expert_of(refs, r)
                 for r in group
                 for e in r["evaluations"]
                 if e["num_timesteps"] == s
