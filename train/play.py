@@ -464,102 +464,127 @@ def close_viewer(viewer, viewer_threads: list[threading.Thread], texts) -> None:
         thread.join(timeout=10.0)
 
 
+class PlayLoop:
+    """The viewer's real-time loop over one env: the keys pressed (the viewer's and a ``--script``'s),
+    one env step per control period, the episode started again on a fall or a reset (the
+    environment's or the viewer's own), and the status on the overlay (printed once a second where
+    the viewer has none)."""
+
+    def __init__(self, env: gym.Env, actor, keys: CommandKeys, seed: int | None):
+        self.env, self.actor, self.keys = env, actor, keys
+        self.base = env.unwrapped
+        self.pressed = 0
+        self.obs, self.info = self._reset(seed)
+        info = self.info
+        self.status = Status(keys.command, np.asarray(info["tracked_velocity"]), info.get("gait"), 0.0, 1, False)
+        key_help = keys.help_lines()
+        self.help_texts = ("\n".join(k for k, _ in key_help), "\n".join(v for _, v in key_help))
+        self.last_print = self.last_text = self.last_reset = -math.inf
+
+    def _reset(self, seed: int | None):
+        obs, info = self.env.reset(seed=seed, options={"command": self.keys.command})
+        self.actor.reset(seed)
+        return obs, info
+
+    def _new_episode(self, now: float, counted: bool = True) -> None:
+        self.obs, self.info = self._reset(None)
+        self.status.episode += int(counted)
+        self.last_reset = now
+
+    def run(self, viewer, texts, presses: queue.SimpleQueue, script: list[tuple[float, int]], seconds) -> None:
+        """Until the viewer closes, Escape, or ``seconds`` of wall time."""
+        camera = Camera(viewer, self.base.model)
+        start = next_step = self.last_reset = time.perf_counter()
+        while viewer.is_running():
+            now = time.perf_counter()
+            if seconds is not None and now - start >= seconds:
+                break
+            while script and script[0][0] <= now - start:
+                presses.put(script.pop(0)[1])
+            if self._take_presses(viewer, camera, presses, now):
+                break
+            self._step(now)
+            self._show(texts, now)
+            camera.remember()
+            viewer.sync()
+            if self.base.data.time < self.status.time - 1e-9:
+                # the viewer reset the data itself (its Backspace, after our reset): start the episode again
+                self._new_episode(now, counted=now - self.last_reset > 0.5)
+                viewer.sync()
+            # real time: one control period per step; a schedule fallen far behind starts again
+            next_step = max(next_step + self.base.dt, time.perf_counter() - 0.1)
+            time.sleep(max(0.0, next_step - time.perf_counter()))
+
+    def _take_presses(self, viewer, camera: Camera, presses: queue.SimpleQueue, now: float) -> bool:
+        """Act on the keys pressed since the last step; whether one asked to close."""
+        close = False
+        while not presses.empty():
+            code = presses.get()
+            self.pressed += 1
+            event = self.keys.press(code)
+            if code in (KEYS["LEFT_BRACKET"], KEYS["RIGHT_BRACKET"]):  # the viewer's own [ and ]: undo
+                camera.restore()
+            if event == "command":
+                self.base.set_command(self.keys.command)
+            elif event == "reset":
+                viewer.sync()  # the viewer's own Backspace resets the data at a sync: before ours
+                self._new_episode(now)
+            close |= event == "close"
+        return close
+
+    def _step(self, now: float) -> None:
+        status = self.status
+        status.paused = self.keys.paused
+        if not self.keys.paused:
+            self.obs, _, terminated, _, self.info = self.env.step(self.actor.act(self.obs))
+            if terminated:
+                status.last_end = f"{self.info.get('termination_reason', 'ended')} at {self.base.data.time:.1f} s"
+                self._new_episode(now)
+        status.command = self.keys.command
+        status.tracked = np.asarray(self.info["tracked_velocity"])
+        status.gait = self.info.get("gait")
+        status.time = float(self.base.data.time)
+
+    def _show(self, texts, now: float) -> None:
+        import mujoco
+
+        names = self.base.command_names
+        if texts is not None and now - self.last_text >= 0.05:
+            font, grid = mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos
+            texts.show(
+                [
+                    (font, grid.mjGRID_TOPLEFT, *overlay(names, self.status)),
+                    (font, grid.mjGRID_BOTTOMLEFT, *self.help_texts),
+                ]
+            )
+            self.last_text = now
+        elif texts is None and now - self.last_print >= 1.0:
+            print(terminal_line(names, self.status), flush=True)
+            self.last_print = now
+
+
 def play(args: argparse.Namespace) -> dict[str, Any]:
+    """Open the viewer on ``args``' env and policy and run :class:`PlayLoop`; what was played."""
     env_id, env_kwargs, actor = make_actor(args)
     env = actor.wrap(make_env(env_id, env_kwargs, args.turning))
     base = env.unwrapped
     keys = CommandKeys(base.command_names, base.command_range)
     reset_command = keys.command.copy()
-
-    def reset(seed: int | None):
-        obs, info = env.reset(seed=seed, options={"command": keys.command})
-        actor.reset(seed)
-        return obs, info
-
-    obs, info = reset(args.seed)
+    loop = PlayLoop(env, actor, keys, args.seed)
     check_display_opens()
     import mujoco.viewer  # only now: GLFW needs the display checked above
 
     presses: queue.SimpleQueue[int] = queue.SimpleQueue()
     viewer, viewer_threads, texts = open_viewer(mujoco.viewer, base, presses)
-    camera = Camera(viewer, base.model)
-    key_help = keys.help_lines()
-    help_texts = ("\n".join(k for k, _ in key_help), "\n".join(v for _, v in key_help))
-    status = Status(keys.command, np.asarray(info["tracked_velocity"]), info.get("gait"), 0.0, 1, False)
-    script = list(args.script)
-    camera_keys = {KEYS["LEFT_BRACKET"], KEYS["RIGHT_BRACKET"]}
-    dt = base.dt
     start = time.perf_counter()
-    next_step, last_print, last_text, last_reset = start, -math.inf, -math.inf, start
-    pressed = 0
     try:
-        while viewer.is_running():
-            now = time.perf_counter()
-            elapsed = now - start
-            if args.seconds is not None and elapsed >= args.seconds:
-                break
-            while script and script[0][0] <= elapsed:
-                presses.put(script.pop(0)[1])
-            close = False
-            while not presses.empty():
-                code = presses.get()
-                pressed += 1
-                event = keys.press(code)
-                if code in camera_keys:  # the viewer's own [ and ] switch to the model's cameras: undo
-                    camera.restore()
-                if event == "command":
-                    base.set_command(keys.command)
-                elif event == "reset":
-                    viewer.sync()  # the viewer's own Backspace resets the data at a sync: before ours
-                    obs, info = reset(None)
-                    status.episode += 1
-                    last_reset = now
-                elif event == "close":
-                    close = True
-            if close:
-                break
-            status.paused = keys.paused
-            if not keys.paused:
-                obs, _, terminated, _, info = env.step(actor.act(obs))
-                if terminated:
-                    status.last_end = f"{info.get('termination_reason', 'ended')} at {base.data.time:.1f} s"
-                    obs, info = reset(None)
-                    status.episode += 1
-                    last_reset = now
-            status.command = keys.command
-            status.tracked = np.asarray(info["tracked_velocity"])
-            status.gait = info.get("gait")
-            status.time = float(base.data.time)
-            if texts is not None and now - last_text >= 0.05:
-                font, grid = mujoco.mjtFontScale.mjFONTSCALE_150, mujoco.mjtGridPos
-                texts.show(
-                    [
-                        (font, grid.mjGRID_TOPLEFT, *overlay(base.command_names, status)),
-                        (font, grid.mjGRID_BOTTOMLEFT, *help_texts),
-                    ]
-                )
-                last_text = now
-            elif texts is None and now - last_print >= 1.0:
-                print(terminal_line(base.command_names, status), flush=True)
-                last_print = now
-            camera.remember()
-            viewer.sync()
-            if base.data.time < status.time - 1e-9:
-                # the viewer reset the data itself (its Backspace, after our reset): start the episode again
-                obs, info = reset(None)
-                if now - last_reset > 0.5:
-                    status.episode += 1
-                last_reset = now
-                viewer.sync()
-            # real time: one control period per step; a schedule fallen far behind starts again
-            next_step = max(next_step + dt, time.perf_counter() - 0.1)
-            time.sleep(max(0.0, next_step - time.perf_counter()))
+        loop.run(viewer, texts, presses, list(args.script), args.seconds)
     finally:
         played = time.perf_counter() - start
         close_viewer(viewer, viewer_threads, texts)
     if args.screenshot is not None:
         screenshot(base.model, base.data, args.screenshot)
-    result = play_record(env_id, actor, base, reset_command, keys.command, pressed, played)
+    result = play_record(env_id, actor, base, reset_command, keys.command, loop.pressed, played)
     env.close()
     return result
 
