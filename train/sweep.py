@@ -147,26 +147,9 @@ def run_name(env_id: str, algo: str, variant: str, seed: int) -> str:
 def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
     """The runs of the command line, in the order env, algo, variant, seed (with ``--grid``: the
     file's cells in their order, each expanded so)."""
-    from legged_envs.train.hyperparams import algorithms
-
     if args.grid is not None:
         return [spec for cell in grid_cells(args) for spec in grid(cell, output)]
-    missing = [f"--{name}" for name in ("env", "algo", "timesteps") if getattr(args, name) is None]
-    if missing:
-        raise UsageError(f"{', '.join(missing)} required (or --grid FILE)")
-
-    for given, known, what in ((args.env, legged_envs.ENV_IDS, "env id"), (args.algo, algorithms(), "algorithm")):
-        unknown = [v for v in given if v.lower() not in [k.lower() for k in known]]
-        if unknown:
-            hint = "; put key=value overrides before list options, or use --set" if "=" in unknown[0] else ""
-            raise UsageError(f"unknown {what}(s) {', '.join(unknown)}; available: {', '.join(known)}{hint}")
-    for name in ("timesteps", "cpus_per_run"):
-        if getattr(args, name) < 1:
-            raise UsageError(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(args, name)}")
-    if args.max_retries < 0:
-        raise UsageError(f"--max-retries must be >= 0, got {args.max_retries}")
-    if len(set(args.seeds)) != len(args.seeds):
-        raise UsageError(f"--seeds has repeated seeds: {args.seeds}")
+    check_grid_args(args)
     variants = [v for v, (flag, _) in VARIANTS.items() if getattr(args, flag)] or ["scratch"]
     hyperparams = None if args.hyperparams is None else str(Path(args.hyperparams).resolve())
     shared = {
@@ -191,7 +174,6 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
                     flags += ["--residual-scale", str(args.residual_scale)]
                 for seed in args.seeds:
                     name = run_name(env_id, algo, f"{variant}-{tag}" if tag else variant, seed)
-                    run_dir = str(output / "runs" / name)
                     settings = RunSettings(
                         env=env_id,
                         algo=algo,
@@ -202,18 +184,43 @@ def grid(args: argparse.Namespace, output: Path) -> list[RunSpec]:
                         **shared,
                     )
                     words = ["--env", env_id, "--algo", algo, "--seed", str(seed), *flags, *common]
-                    runs.append(
-                        RunSpec(
-                            name=name,
-                            run_dir=run_dir,
-                            log=str(output / "logs" / f"{name}.log"),
-                            timesteps=args.timesteps,
-                            threads=args.cpus_per_run,
-                            settings=settings,
-                            command=shlex.join([TRAIN_PROG, *words, "--output", run_dir]),
-                        )
-                    )
+                    runs.append(run_spec(name, output, settings, words, args.cpus_per_run))
     return runs
+
+
+def check_grid_args(args: argparse.Namespace) -> None:
+    """One line for the first thing wrong with a command line's grid (ids, algorithms, sizes, seeds)."""
+    from legged_envs.train.hyperparams import algorithms
+
+    missing = [f"--{name}" for name in ("env", "algo", "timesteps") if getattr(args, name) is None]
+    if missing:
+        raise UsageError(f"{', '.join(missing)} required (or --grid FILE)")
+    for given, known, what in ((args.env, legged_envs.ENV_IDS, "env id"), (args.algo, algorithms(), "algorithm")):
+        unknown = [v for v in given if v.lower() not in [k.lower() for k in known]]
+        if unknown:
+            hint = "; put key=value overrides before list options, or use --set" if "=" in unknown[0] else ""
+            raise UsageError(f"unknown {what}(s) {', '.join(unknown)}; available: {', '.join(known)}{hint}")
+    for name in ("timesteps", "cpus_per_run"):
+        if getattr(args, name) < 1:
+            raise UsageError(f"--{name.replace('_', '-')} must be a positive integer, got {getattr(args, name)}")
+    if args.max_retries < 0:
+        raise UsageError(f"--max-retries must be >= 0, got {args.max_retries}")
+    if len(set(args.seeds)) != len(args.seeds):
+        raise UsageError(f"--seeds has repeated seeds: {args.seeds}")
+
+
+def run_spec(name: str, output: Path, settings: RunSettings, words: list[str], threads: int) -> RunSpec:
+    """The sweep's run ``name`` under ``output``: its folder, log and ``legged-train`` command."""
+    run_dir = str(output / "runs" / name)
+    return RunSpec(
+        name=name,
+        run_dir=run_dir,
+        log=str(output / "logs" / f"{name}.log"),
+        timesteps=settings.timesteps,
+        threads=threads,
+        settings=settings,
+        command=shlex.join([TRAIN_PROG, *words, "--output", run_dir]),
+    )
 
 
 def command_flags(args: argparse.Namespace, hyperparams: str | None) -> list[str]:
