@@ -104,7 +104,6 @@ def make_eval_env(config: RunConfig, files: runs.RunFiles, resume: bool):
 
 def run_training(config: RunConfig, out: Path, device: str, progress_bar: bool, resume: bool) -> dict:
     """Train (or, with ``resume``, continue from the latest checkpoint) the run in ``out``; returns its summary."""
-    algo_cls = algorithms()[config.algo]
     files = runs.RunFiles(out)
     t_setup = time.time()
     ckpt = files.latest_checkpoint() if resume else None
@@ -113,17 +112,7 @@ def run_training(config: RunConfig, out: Path, device: str, progress_bar: bool, 
     venv = make_stack(config, config.n_envs, training=True, stats=ckpt, vec_env=config.vec_env, **monitor)
     eval_env = make_eval_env(config, files, resume)
 
-    bc_info = None
-    if ckpt is not None:
-        model = runs.restore_checkpoint(ckpt, algo_cls, venv, device=device, tensorboard_log=str(files.tb))
-        runs.restore_eval_env(ckpt, eval_env)
-        runs.restore_best(ckpt)
-        start_steps = int(model.num_timesteps)
-    else:
-        model = build_model(config, venv, device, str(files.tb))
-        start_steps = 0
-        if config.bc_init:
-            bc_info = behaviour_clone_init(config, model, venv, files)
+    model, start_steps, bc_info = start_model(config, files, venv, eval_env, ckpt, device)
     callback = RunCallback(
         files,
         eval_env,
@@ -149,17 +138,39 @@ def run_training(config: RunConfig, out: Path, device: str, progress_bar: bool, 
     wall = time.time() - t0
     for hook in END_HOOKS:
         hook(model, venv)
-    steps_done = int(model.num_timesteps) - start_steps
-    # the end: a last evaluation, a checkpoint, the final model
+    timing = {"steps_this_session": int(model.num_timesteps) - start_steps, "wall": wall, "setup": t0 - t_setup}
+    return finish_run(files, model, (venv, eval_env), callback, timing, bc_info)
+
+
+def start_model(config: RunConfig, files, venv, eval_env, ckpt, device: str):
+    """``(model, its steps so far, behaviour-cloning info or None)``: the run's model restored from
+    ``ckpt`` (with its evaluation env's state and best model), or built new and, with ``bc_init``,
+    cloned."""
+    if ckpt is not None:
+        model = runs.restore_checkpoint(
+            ckpt, algorithms()[config.algo], venv, device=device, tensorboard_log=str(files.tb)
+        )
+        runs.restore_eval_env(ckpt, eval_env)
+        runs.restore_best(ckpt)
+        return model, int(model.num_timesteps), None
+    model = build_model(config, venv, device, str(files.tb))
+    return model, 0, behaviour_clone_init(config, model, venv, files) if config.bc_init else None
+
+
+def finish_run(files, model, envs: tuple, callback, timing: dict[str, float], bc_info) -> dict:
+    """The end of a run: a last evaluation, a checkpoint, the final model and its summary (``envs``:
+    the training and the evaluation env, both closed here)."""
+    venv, eval_env = envs
     if eval_env is not None and (not callback.history or callback.history[-1]["num_timesteps"] != model.num_timesteps):
         callback.evaluate()
     runs.save_checkpoint(files, model, venv, eval_env)
+    steps, wall = timing["steps_this_session"], timing["wall"]
     summary = {
         "num_timesteps": int(model.num_timesteps),
-        "steps_this_session": steps_done,
+        "steps_this_session": steps,
         "train_seconds": round(wall, 2),
-        "setup_seconds": round(t0 - t_setup, 2),
-        "steps_per_second": round(steps_done / wall, 1) if wall > 0 else None,
+        "setup_seconds": round(timing["setup"], 2),
+        "steps_per_second": round(steps / wall, 1) if wall > 0 else None,
         "best_mean_reward": None if callback.best_steps is None else callback.best_mean,
         "best_num_timesteps": callback.best_steps,
         "bc": bc_info,
