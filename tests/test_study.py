@@ -211,6 +211,9 @@ def test_the_training_objective_per_step_is_the_sum_of_the_exported_reward_terms
     for part, total in terms["reward_per_step"].items():
         assert total == pytest.approx(sum(v for k, v in terms[part].items() if k != "speed_error"))
         assert f"{part}: reward {total:+.3f} = alive" in (out / "report.md").read_text()
+    # the speed error is beside the sum, not among its terms
+    report = (out / "report.md").read_text()
+    assert "speed_error +" not in report and f"; speed error {terms['last third']['speed_error']:.3f} m/s" in report
 
 
 def test_an_ablation_report_cuts_its_baseline_at_the_ablations_budget(finished, tmp_path):

@@ -24,6 +24,8 @@ from legged_envs.train import benchmark_report
 THIRDS = {"first third": (0, 1 / 3), "middle": (1 / 3, 2 / 3), "last third": (2 / 3, 1.01)}
 #: the aim of the study: a method beats its expert when P(beats expert) reaches this
 AIM_PROBABILITY = 0.9
+#: the one ``tracking/`` scalar (the callbacks' |tracked - commanded| speed): beside the reward terms, not in their sum
+SPEED_ERROR = "speed_error"
 
 
 def ending_shares(group: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -156,9 +158,12 @@ def terms_lines(cells: dict[str, Any]) -> list[str]:
     for method, c in cells.items():
         terms = c.get("reward_terms") or {}
         for part in THIRDS if terms.get("n_runs") else ():
-            text = ", ".join(f"{k} {v:+.3f}" for k, v in terms[part].items()) or "nothing logged"
+            means = dict(terms[part])
+            speed_error = means.pop(SPEED_ERROR, None)
+            text = ", ".join(f"{k} {v:+.3f}" for k, v in means.items()) or "nothing logged"
             if part in terms.get("reward_per_step", {}):
                 text = f"reward {terms['reward_per_step'][part]:+.3f} = {text}"
+            text += "" if speed_error is None else f"; speed error {speed_error:.3f} m/s"
             lines.append(f"- {method} ({terms['n_runs']} of {c['n_seeds']} runs), {part}: {text}")
     if not lines:
         return []
