@@ -242,3 +242,16 @@ def test_a_figure_reference_that_does_not_resolve_is_refused():
     ):
         with pytest.raises(KeyError, match="quadruped/"):
             legged_docs.figure_value(reference)
+
+
+def test_the_study_report_and_the_readme_state_the_same_answer_from_study_json():
+    """Both print ``study_answer.answer`` of the committed ``study.json``: a report rendered before
+    the last runs, or a README left stale, differs."""
+    from legged_envs.train import study_answer
+
+    study = json.loads((DOCS.parent / "reports" / "study" / "study.json").read_text())
+    lines = study_answer.answer(study)
+    assert lines and lines[0] in (DOCS.parent / "README.md").read_text()
+    if study_answer.primary_complete(study):
+        assert lines[0].startswith("**The answer.**")
+        assert lines[0] in (DOCS.parent / "reports" / "study" / "report.md").read_text()

@@ -47,7 +47,7 @@ import numpy as np
 
 from legged_envs.fileio import atomic_write_json, atomic_write_text
 from legged_envs.stack import stacks_line
-from legged_envs.train import runs, stats, study_ablation, study_diagnosis
+from legged_envs.train import runs, stats, study_ablation, study_answer, study_diagnosis
 from legged_envs.train.export import SCALARS_FILE
 from legged_envs.train.usage import UsageError, report
 
@@ -321,6 +321,11 @@ def render(result: dict[str, Any], command: str, videos: list[str] = ()) -> list
         "",
         progress_line(result),
         "",
+        *(
+            [*study_answer.answer(result), ""]
+            if study_answer.primary_complete(result) and not result.get("baseline")
+            else []
+        ),
         reference_line(result),
         "",
         *study_ablation.baseline_lines(result),
